@@ -1,0 +1,20 @@
+//! # mmm — the Master Motor Map core
+//!
+//! - [`motion`]: the in-memory motion model ([`MotionFile`], [`Motion`], typed sensors).
+//! - [`xml`]: MMM motion XML, legacy and 2.0, read and written losslessly.
+//! - [`model`]: the MMM reference model built in, Winter scaling, Simox model XML.
+//! - [`kinematics`]: one kinematic-tree type, forward kinematics and Jacobians.
+//! - [`solve`]: bounded (box-constrained) Levenberg–Marquardt shared by fitting and retargeting.
+//!
+//! Units are in names: `_mm`, `_m`, `_rad`, `_s`. Positions are in the world frame unless a name says
+//! otherwise.
+
+pub mod error;
+pub mod motion;
+pub mod xml;
+
+pub use error::{Error, Location, Problem, ProblemKind, Result};
+pub use motion::{
+    Format, KinematicSensor, MarkerSensor, ModelPoseSensor, ModelProcessorConfig, ModelRef, Motion,
+    MotionFile, MotionKind, Sensor, SensorInfo,
+};

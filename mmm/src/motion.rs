@@ -1,0 +1,312 @@
+//! The in-memory motion model: what an MMM file holds, with units in the names.
+//!
+//! A [`MotionFile`] holds one or more [`Motion`]s (subjects, objects, robots). Each motion refers to a
+//! model and carries typed sensors; samples are stored contiguously (frames × channels) so that
+//! kinematics and fitting can stream over frames. Anything the reader does not understand is kept as
+//! an [`XmlElement`] and written back unchanged.
+
+use crate::xml::XmlElement;
+
+/// Which of the two MMM XML dialects a file uses.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Format {
+    /// `<MMM>` without a version: `MotionFrames/MotionFrame`, `JointOrder`, KIT-ML 2016–2017.
+    Legacy,
+    /// `<MMM version="2.0">` with sensor plug-ins.
+    #[default]
+    V2,
+}
+
+impl Format {
+    /// The name used by `mmm info --json`: `mmm-legacy` or `mmm-2.0`.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Format::Legacy => "mmm-legacy",
+            Format::V2 => "mmm-2.0",
+        }
+    }
+}
+
+/// A whole MMM document.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct MotionFile {
+    /// The dialect the file was read from (and is written in unless asked otherwise).
+    pub format: Format,
+    pub motions: Vec<Motion>,
+    /// Attributes of `<MMM>` other than `version` (e.g. `name` in ACG files), in file order.
+    pub attributes: Vec<(String, String)>,
+    /// Child elements of `<MMM>` other than `<Motion>`, verbatim.
+    pub extra: Vec<XmlElement>,
+}
+
+impl MotionFile {
+    /// The motion with this name, if any.
+    pub fn motion(&self, name: &str) -> Option<&Motion> {
+        self.motions.iter().find(|m| m.name == name)
+    }
+}
+
+/// What a motion describes. MMM files do not say this reliably (ACG files set `type="object"` on
+/// humans), so it is inferred from the model and sensors by [`Motion::kind`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum MotionKind {
+    Human,
+    Object,
+    Robot,
+}
+
+impl MotionKind {
+    pub fn as_str(self) -> &'static str {
+        match self {
+            MotionKind::Human => "human",
+            MotionKind::Object => "object",
+            MotionKind::Robot => "robot",
+        }
+    }
+}
+
+/// One entity's motion: a subject, an object or a robot.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Motion {
+    pub name: String,
+    /// The `type` attribute as written (`object` in ACG files even for humans); not trusted.
+    pub type_attr: Option<String>,
+    /// The `synchronized` attribute as written.
+    pub synchronized: Option<String>,
+    pub model: Option<ModelRef>,
+    pub sensors: Vec<Sensor>,
+    /// Free text lines of `<Comments>` (legacy) or `<Comments>` in 2.0.
+    pub comments: Vec<String>,
+    /// Other attributes of `<Motion>`, in file order.
+    pub attributes: Vec<(String, String)>,
+    /// Child elements of `<Motion>` not understood, verbatim.
+    pub extra: Vec<XmlElement>,
+}
+
+/// The model a motion refers to, with the subject's scaling.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct ModelRef {
+    /// Path as written (often absolute or foreign; resolve by basename).
+    pub path: String,
+    pub processor: Option<ModelProcessorConfig>,
+    /// Other attributes of `<Model>`.
+    pub attributes: Vec<(String, String)>,
+    /// Other children of `<Model>` (2.0) or of legacy `<Model>` besides `<File>`.
+    pub extra: Vec<XmlElement>,
+}
+
+impl ModelRef {
+    /// The file name of the model path, for resolving foreign paths (`/home/x/…/mmm.xml` → `mmm.xml`).
+    pub fn basename(&self) -> &str {
+        self.path.rsplit(['/', '\\']).next().unwrap_or(&self.path)
+    }
+
+    /// True when the path names the MMM reference model (`mmm.xml` in any folder).
+    pub fn is_reference_model(&self) -> bool {
+        self.basename().eq_ignore_ascii_case("mmm.xml")
+    }
+}
+
+/// `ModelProcessorConfig`: how the normalised model is scaled to the subject.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct ModelProcessorConfig {
+    /// The `type` attribute, normally `Winter`.
+    pub kind: String,
+    pub height_m: Option<f64>,
+    pub mass_kg: Option<f64>,
+    /// Other children (e.g. `HandLength`), verbatim.
+    pub extra: Vec<XmlElement>,
+    /// Other attributes.
+    pub attributes: Vec<(String, String)>,
+}
+
+/// Attributes every 2.0 sensor may carry.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct SensorInfo {
+    pub name: Option<String>,
+    pub version: Option<String>,
+    pub description: Option<String>,
+    /// Other attributes of `<Sensor>`.
+    pub attributes: Vec<(String, String)>,
+    /// Unknown children of `<Configuration>`, verbatim.
+    pub configuration_extra: Vec<XmlElement>,
+    /// Unknown children of `<Sensor>` besides `Configuration` and `Data`, verbatim.
+    pub extra: Vec<XmlElement>,
+}
+
+/// A sensor of a motion.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Sensor {
+    Kinematic(KinematicSensor),
+    ModelPose(ModelPoseSensor),
+    MoCapMarker(MarkerSensor),
+    /// Any other sensor type, kept verbatim (the whole `<Sensor>` element).
+    Other(XmlElement),
+}
+
+impl Sensor {
+    /// The `type` attribute of the sensor.
+    pub fn type_name(&self) -> &str {
+        match self {
+            Sensor::Kinematic(_) => "Kinematic",
+            Sensor::ModelPose(_) => "ModelPose",
+            Sensor::MoCapMarker(_) => "MoCapMarker",
+            Sensor::Other(e) => e.attribute("type").unwrap_or(""),
+        }
+    }
+
+    /// Timesteps in seconds, one per measurement (empty for unknown sensors).
+    pub fn timesteps_s(&self) -> &[f64] {
+        match self {
+            Sensor::Kinematic(s) => &s.timesteps_s,
+            Sensor::ModelPose(s) => &s.timesteps_s,
+            Sensor::MoCapMarker(s) => &s.timesteps_s,
+            Sensor::Other(_) => &[],
+        }
+    }
+
+    /// Number of measurements; for unknown sensors, the number of `Data/Measurement` elements.
+    pub fn frame_count(&self) -> usize {
+        match self {
+            Sensor::Other(e) => e
+                .child("Data")
+                .map(|d| d.children_named("Measurement").count())
+                .unwrap_or(0),
+            s => s.timesteps_s().len(),
+        }
+    }
+}
+
+/// Extra, unknown children of one measurement, kept with the index of their measurement.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct MeasurementExtras {
+    /// `(measurement index, element)` pairs in file order.
+    pub items: Vec<(usize, XmlElement)>,
+}
+
+impl MeasurementExtras {
+    pub fn is_empty(&self) -> bool {
+        self.items.is_empty()
+    }
+}
+
+/// Joint angles (`Kinematic` sensor; in legacy files the `JointOrder` + `JointPosition` of frames).
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct KinematicSensor {
+    pub info: SensorInfo,
+    /// Joint names in column order (the sensor's configuration).
+    pub joints: Vec<String>,
+    pub timesteps_s: Vec<f64>,
+    /// Joint values, frames × joints, row-major; radians (revolute) or mm (prismatic).
+    pub positions: Vec<f64>,
+    /// Optional `JointVelocity` rows (legacy files carry zeros); frames × joints.
+    pub velocities: Option<Vec<f64>>,
+    /// Optional `JointAcceleration` rows; frames × joints.
+    pub accelerations: Option<Vec<f64>>,
+    pub measurement_extra: MeasurementExtras,
+}
+
+impl KinematicSensor {
+    pub fn frames(&self) -> usize {
+        self.timesteps_s.len()
+    }
+
+    /// Joint values of frame `i` (one per joint).
+    pub fn frame(&self, i: usize) -> &[f64] {
+        let n = self.joints.len();
+        &self.positions[i * n..(i + 1) * n]
+    }
+}
+
+/// Root pose of the model (`ModelPose` sensor; legacy `RootPosition`/`RootRotation`).
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct ModelPoseSensor {
+    pub info: SensorInfo,
+    pub timesteps_s: Vec<f64>,
+    /// Root position in the world frame, mm.
+    pub root_position_mm: Vec<[f64; 3]>,
+    /// Root orientation as roll, pitch, yaw in radians with R = Rz(yaw)·Ry(pitch)·Rx(roll).
+    pub root_rotation_rpy_rad: Vec<[f64; 3]>,
+    pub measurement_extra: MeasurementExtras,
+}
+
+/// Recorded marker positions (`MoCapMarker` sensor).
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct MarkerSensor {
+    pub info: SensorInfo,
+    /// Marker labels, in order of first appearance.
+    pub labels: Vec<String>,
+    pub timesteps_s: Vec<f64>,
+    /// Positions in the world frame, mm; frames × labels, row-major. Meaningless where not `present`.
+    pub positions_mm: Vec<[f64; 3]>,
+    /// Whether each (frame, label) sample was recorded; frames × labels.
+    pub present: Vec<bool>,
+    /// Markers without a `name` attribute, per measurement: `(measurement index, position mm)`.
+    pub unlabelled: Vec<(usize, [f64; 3])>,
+    pub measurement_extra: MeasurementExtras,
+}
+
+impl MarkerSensor {
+    pub fn frames(&self) -> usize {
+        self.timesteps_s.len()
+    }
+
+    /// Position of marker `label` in frame `frame`, if recorded.
+    pub fn position_mm(&self, frame: usize, label: usize) -> Option<[f64; 3]> {
+        let k = frame * self.labels.len() + label;
+        self.present[k].then(|| self.positions_mm[k])
+    }
+
+    /// Index of a label.
+    pub fn label_index(&self, label: &str) -> Option<usize> {
+        self.labels.iter().position(|l| l == label)
+    }
+}
+
+impl Motion {
+    /// Height and mass of the subject, from `ModelProcessorConfig`.
+    pub fn height_m(&self) -> Option<f64> {
+        self.model.as_ref()?.processor.as_ref()?.height_m
+    }
+
+    pub fn mass_kg(&self) -> Option<f64> {
+        self.model.as_ref()?.processor.as_ref()?.mass_kg
+    }
+
+    /// Human, object or robot, inferred from the model and sensors: a motion of the reference
+    /// model (`mmm.xml`) or with a processor config is human; one with joint data on another model is
+    /// a robot; anything else is an object.
+    pub fn kind(&self) -> MotionKind {
+        let reference = self.model.as_ref().is_some_and(|m| m.is_reference_model());
+        let scaled = self.model.as_ref().is_some_and(|m| m.processor.is_some());
+        let has_joints = self.kinematic_sensors().next().is_some();
+        if reference || scaled {
+            MotionKind::Human
+        } else if has_joints {
+            MotionKind::Robot
+        } else {
+            MotionKind::Object
+        }
+    }
+
+    pub fn kinematic_sensors(&self) -> impl Iterator<Item = &KinematicSensor> {
+        self.sensors.iter().filter_map(|s| match s {
+            Sensor::Kinematic(k) => Some(k),
+            _ => None,
+        })
+    }
+
+    pub fn model_pose(&self) -> Option<&ModelPoseSensor> {
+        self.sensors.iter().find_map(|s| match s {
+            Sensor::ModelPose(p) => Some(p),
+            _ => None,
+        })
+    }
+
+    pub fn markers(&self) -> Option<&MarkerSensor> {
+        self.sensors.iter().find_map(|s| match s {
+            Sensor::MoCapMarker(m) => Some(m),
+            _ => None,
+        })
+    }
+}

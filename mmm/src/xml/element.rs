@@ -1,0 +1,56 @@
+//! A small owned XML tree for content the typed model does not understand, kept verbatim.
+
+/// One XML element with its attributes and children in document order.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct XmlElement {
+    pub name: String,
+    /// Attributes in document order, values unescaped.
+    pub attributes: Vec<(String, String)>,
+    pub children: Vec<XmlNode>,
+}
+
+/// Content of an element.
+#[derive(Debug, Clone, PartialEq)]
+pub enum XmlNode {
+    Element(XmlElement),
+    /// Character data, unescaped; whitespace-only runs between elements are dropped.
+    Text(String),
+    Comment(String),
+    CData(String),
+}
+
+impl XmlElement {
+    pub fn new(name: impl Into<String>) -> Self {
+        XmlElement { name: name.into(), ..Default::default() }
+    }
+
+    pub fn attribute(&self, name: &str) -> Option<&str> {
+        self.attributes.iter().find(|(k, _)| k == name).map(|(_, v)| v.as_str())
+    }
+
+    pub fn elements(&self) -> impl Iterator<Item = &XmlElement> {
+        self.children.iter().filter_map(|c| match c {
+            XmlNode::Element(e) => Some(e),
+            _ => None,
+        })
+    }
+
+    pub fn child(&self, name: &str) -> Option<&XmlElement> {
+        self.elements().find(|e| e.name == name)
+    }
+
+    pub fn children_named<'a>(&'a self, name: &'a str) -> impl Iterator<Item = &'a XmlElement> + 'a {
+        self.elements().filter(move |e| e.name == name)
+    }
+
+    /// All character data directly inside this element, concatenated.
+    pub fn text(&self) -> String {
+        let mut s = String::new();
+        for c in &self.children {
+            if let XmlNode::Text(t) | XmlNode::CData(t) = c {
+                s.push_str(t);
+            }
+        }
+        s
+    }
+}
