@@ -1,0 +1,51 @@
+//! Where test data lives.
+//!
+//! Tests on real files read the shared corpus at `../shared/corpus` and the reference outputs at
+//! `../shared/oracle`, relative to the workspace root (override with `MMM_SHARED_DIR`). Outside CI a
+//! missing corpus skips such a test with a message; when `CI` is set it fails the test, so that a CI
+//! run can never pass by testing nothing.
+
+use std::path::{Path, PathBuf};
+
+/// The workspace root (the folder of the top-level `Cargo.toml`).
+pub fn workspace_root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
+}
+
+/// The repo's own small fixtures, `tests/fixtures/`.
+pub fn fixture(rel: &str) -> PathBuf {
+    workspace_root().join("tests/fixtures").join(rel)
+}
+
+/// The shared data folder (`../shared` beside the workspace, or `$MMM_SHARED_DIR`).
+pub fn shared_dir() -> PathBuf {
+    match std::env::var_os("MMM_SHARED_DIR") {
+        Some(dir) => PathBuf::from(dir),
+        None => workspace_root().join("../shared"),
+    }
+}
+
+fn locate(kind: &str, rel: &str) -> Option<PathBuf> {
+    let path = shared_dir().join(kind).join(rel);
+    if path.exists() {
+        return Some(path);
+    }
+    if std::env::var_os("CI").is_some() {
+        panic!("CI is set but the shared {kind} file {} is missing", path.display());
+    }
+    eprintln!("skipping: shared {kind} file {} not found (set MMM_SHARED_DIR)", path.display());
+    None
+}
+
+/// A file or folder of `../shared/corpus`; `None` (test skipped) when absent outside CI.
+///
+/// # Panics
+/// When `CI` is set and the path does not exist.
+pub fn corpus(rel: &str) -> Option<PathBuf> {
+    locate("corpus", rel)
+}
+
+/// A file or folder of `../shared/oracle`; like [`corpus`].
+pub fn oracle(rel: &str) -> Option<PathBuf> {
+    locate("oracle", rel)
+}
