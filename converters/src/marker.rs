@@ -1,0 +1,332 @@
+//! [`MarkerMotion`]: what every capture reader produces, and its conversion to MMM.
+
+use mmm::{MarkerSensor, Motion, MotionFile, Sensor, SensorInfo};
+
+/// A length unit of marker coordinates.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum LengthUnit {
+    #[default]
+    Mm,
+    Cm,
+    M,
+    Inch,
+}
+
+impl LengthUnit {
+    /// Millimetres per unit.
+    pub fn to_mm(self) -> f64 {
+        match self {
+            LengthUnit::Mm => 1.0,
+            LengthUnit::Cm => 10.0,
+            LengthUnit::M => 1000.0,
+            LengthUnit::Inch => 25.4,
+        }
+    }
+
+    /// The short name (`mm`, `cm`, `m`, `in`).
+    pub fn as_str(self) -> &'static str {
+        match self {
+            LengthUnit::Mm => "mm",
+            LengthUnit::Cm => "cm",
+            LengthUnit::M => "m",
+            LengthUnit::Inch => "in",
+        }
+    }
+
+    /// Interpret a unit as files write it: `mm`, `cm`, `m`, `meters`, truncated `mete` (Peak),
+    /// `Millimeters` (Motive). `None` for anything else, which callers treat as mm.
+    pub fn parse(s: &str) -> Option<LengthUnit> {
+        let s = s.trim().trim_end_matches('\0').trim().to_ascii_lowercase();
+        match s.as_str() {
+            "mm" | "millimeter" | "millimeters" | "millimetre" | "millimetres" => {
+                Some(LengthUnit::Mm)
+            }
+            "cm" | "centimeter" | "centimeters" | "centimetre" | "centimetres" => {
+                Some(LengthUnit::Cm)
+            }
+            "in" | "inch" | "inches" => Some(LengthUnit::Inch),
+            // Peak writes "meters" into a 4-character field: "mete".
+            _ if !s.is_empty() && ("meters".starts_with(&s) || "metres".starts_with(&s)) => {
+                Some(LengthUnit::M)
+            }
+            _ => None,
+        }
+    }
+}
+
+/// What a point of a capture stands for. C3D files list model outputs in `POINT:ANGLES`,
+/// `POINT:FORCES`, …; those are not markers and must not be fitted.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum PointKind {
+    #[default]
+    Marker,
+    /// A virtual marker computed by a model (`POINT:MODELED_MARKERS`).
+    ModeledMarker,
+    Angle,
+    Force,
+    Moment,
+    Power,
+    Scalar,
+    Reaction,
+}
+
+impl PointKind {
+    /// The name used by `mmm info --json`.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            PointKind::Marker => "marker",
+            PointKind::ModeledMarker => "modeled_marker",
+            PointKind::Angle => "angle",
+            PointKind::Force => "force",
+            PointKind::Moment => "moment",
+            PointKind::Power => "power",
+            PointKind::Scalar => "scalar",
+            PointKind::Reaction => "reaction",
+        }
+    }
+
+    /// True for recorded or modelled marker positions (the points MMM keeps).
+    pub fn is_marker(self) -> bool {
+        matches!(self, PointKind::Marker | PointKind::ModeledMarker)
+    }
+}
+
+/// Point coordinates, frames × points, row-major. C3D data stays `f32` (exactly what the file
+/// stores, and half the memory of a 1 GB trial); text formats keep their decimal precision as `f64`.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Positions {
+    F32(Vec<[f32; 3]>),
+    F64(Vec<[f64; 3]>),
+}
+
+impl Default for Positions {
+    fn default() -> Self {
+        Positions::F64(Vec::new())
+    }
+}
+
+impl Positions {
+    /// Number of samples (frames × points).
+    pub fn len(&self) -> usize {
+        match self {
+            Positions::F32(v) => v.len(),
+            Positions::F64(v) => v.len(),
+        }
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// Sample `k` as `f64`.
+    pub fn get(&self, k: usize) -> [f64; 3] {
+        match self {
+            Positions::F32(v) => v[k].map(f64::from),
+            Positions::F64(v) => v[k],
+        }
+    }
+}
+
+/// Analog channels sampled alongside the points.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Analog {
+    /// Channel labels, trimmed.
+    pub labels: Vec<String>,
+    /// Channel units as stored (`ANALOG:UNITS`), empty where absent.
+    pub units: Vec<String>,
+    pub rate_hz: f64,
+    /// Analog samples per point frame.
+    pub samples_per_frame: usize,
+    /// Scaled values `(raw − offset) × scale × gen_scale`, samples × channels, row-major.
+    pub values: Vec<f32>,
+}
+
+impl Analog {
+    pub fn channels(&self) -> usize {
+        self.labels.len()
+    }
+}
+
+/// A labelled instant of a capture (C3D header events and the `EVENT` group).
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Event {
+    pub label: String,
+    /// `EVENT:CONTEXTS` (`Left`, `Right`, `General`), empty for header events.
+    pub context: String,
+    /// Seconds as stored (C3D: from the first stored frame).
+    pub time_s: f64,
+}
+
+/// Marker trajectories as a capture file holds them, in the file's own unit.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct MarkerMotion {
+    /// One label per point, as stored (trimmed), `Subject:` prefixes kept.
+    pub labels: Vec<String>,
+    /// One per point.
+    pub kinds: Vec<PointKind>,
+    /// Point frame rate, Hz (0 when the file does not say).
+    pub rate_hz: f64,
+    /// The coordinate unit.
+    pub units: LengthUnit,
+    /// The unit as written in the file, `None` when absent.
+    pub units_stored: Option<String>,
+    /// Number of frames.
+    pub frames: usize,
+    /// Coordinates in `units`, frames × points; meaningless where not `present`.
+    pub positions: Positions,
+    /// Whether each sample is valid, frames × points.
+    pub present: Vec<bool>,
+    /// C3D residuals in file units (−1 for invalid samples), frames × points; `None` for text.
+    pub residuals: Option<Vec<f32>>,
+    /// Time of each frame in seconds when the file writes one (text formats); else `index / rate`.
+    pub times_s: Option<Vec<f64>>,
+    pub analog: Analog,
+    pub events: Vec<Event>,
+}
+
+impl MarkerMotion {
+    pub fn points(&self) -> usize {
+        self.labels.len()
+    }
+
+    /// Position of point `p` in frame `f` in file units, `None` when missing.
+    pub fn position(&self, f: usize, p: usize) -> Option<[f64; 3]> {
+        let k = f * self.points() + p;
+        self.present[k].then(|| self.positions.get(k))
+    }
+
+    /// Position of point `p` in frame `f` in mm, `None` when missing.
+    pub fn position_mm(&self, f: usize, p: usize) -> Option<[f64; 3]> {
+        let s = self.units.to_mm();
+        self.position(f, p).map(|v| v.map(|c| c * s))
+    }
+
+    /// Time of frame `f` in seconds.
+    pub fn time_s(&self, f: usize) -> f64 {
+        match &self.times_s {
+            Some(t) => t[f],
+            None if self.rate_hz > 0.0 => f as f64 / self.rate_hz,
+            None => 0.0,
+        }
+    }
+
+    /// The subject of each point: the part of its label before `:` (Vicon `Subject:Marker`).
+    pub fn subject_prefix(label: &str) -> Option<&str> {
+        label.split_once(':').map(|(s, _)| s)
+    }
+
+    /// A label without its `Subject:` prefix.
+    pub fn strip_prefix(label: &str) -> &str {
+        label.split_once(':').map_or(label, |(_, m)| m)
+    }
+
+    /// Distinct subject prefixes in order of first appearance (empty when no label has one).
+    pub fn subjects(&self) -> Vec<&str> {
+        let mut out: Vec<&str> = Vec::new();
+        for l in &self.labels {
+            if let Some(s) = Self::subject_prefix(l) {
+                if !out.contains(&s) {
+                    out.push(s);
+                }
+            }
+        }
+        out
+    }
+
+    /// The MMM `MoCapMarker` sensor for the given points (indices), labels as given, mm.
+    pub fn marker_sensor(&self, points: &[usize], labels: Vec<String>) -> MarkerSensor {
+        let n = points.len();
+        let mut positions_mm = Vec::with_capacity(self.frames * n);
+        let mut present = Vec::with_capacity(self.frames * n);
+        for f in 0..self.frames {
+            for &p in points {
+                let v = self.position_mm(f, p);
+                positions_mm.push(v.unwrap_or([0.0; 3]));
+                present.push(v.is_some());
+            }
+        }
+        MarkerSensor {
+            info: SensorInfo::default(),
+            labels,
+            timesteps_s: (0..self.frames).map(|f| self.time_s(f)).collect(),
+            positions_mm,
+            present,
+            ..MarkerSensor::default()
+        }
+    }
+
+    /// MMM 2.0 with one motion per subject prefix (`Subject:Marker`), each holding a `MoCapMarker`
+    /// sensor of its markers (prefix stripped, mm). Points without a prefix go to one motion named
+    /// `markers` (or the only subject's). Model outputs (angles, forces…) are left out.
+    pub fn to_motion_file(&self) -> MotionFile {
+        let mut groups: Vec<(String, Vec<usize>)> = Vec::new();
+        for (p, label) in self.labels.iter().enumerate() {
+            if !self.kinds.get(p).copied().unwrap_or_default().is_marker() {
+                continue;
+            }
+            let name = Self::subject_prefix(label).unwrap_or("").to_string();
+            match groups.iter_mut().find(|(g, _)| *g == name) {
+                Some((_, v)) => v.push(p),
+                None => groups.push((name, vec![p])),
+            }
+        }
+        let motions = groups
+            .into_iter()
+            .map(|(name, points)| {
+                let labels = points
+                    .iter()
+                    .map(|&p| Self::strip_prefix(&self.labels[p]).to_string())
+                    .collect();
+                let name = if name.is_empty() {
+                    "markers".to_string()
+                } else {
+                    name
+                };
+                Motion {
+                    name,
+                    sensors: vec![Sensor::MoCapMarker(self.marker_sensor(&points, labels))],
+                    ..Motion::default()
+                }
+            })
+            .collect();
+        MotionFile {
+            motions,
+            ..MotionFile::default()
+        }
+    }
+
+    /// A marker motion (mm, `f64`) from an MMM `MoCapMarker` sensor, e.g. to write it as C3D.
+    /// `prefix` (a subject name) is put before every label as `prefix:label` when given.
+    pub fn from_marker_sensor(sensor: &MarkerSensor, prefix: Option<&str>) -> MarkerMotion {
+        let frames = sensor.frames();
+        let rate_hz = estimate_rate(&sensor.timesteps_s);
+        let labels = sensor
+            .labels
+            .iter()
+            .map(|l| match prefix {
+                Some(p) => format!("{p}:{l}"),
+                None => l.clone(),
+            })
+            .collect::<Vec<_>>();
+        MarkerMotion {
+            kinds: vec![PointKind::Marker; labels.len()],
+            labels,
+            rate_hz,
+            units: LengthUnit::Mm,
+            units_stored: Some("mm".into()),
+            frames,
+            positions: Positions::F64(sensor.positions_mm.clone()),
+            present: sensor.present.clone(),
+            times_s: Some(sensor.timesteps_s.clone()),
+            ..MarkerMotion::default()
+        }
+    }
+}
+
+/// The frame rate implied by timesteps: frames − 1 over the time span (0 when it cannot be told).
+pub fn estimate_rate(t: &[f64]) -> f64 {
+    match (t.first(), t.last()) {
+        (Some(a), Some(b)) if t.len() > 1 && b > a => (t.len() - 1) as f64 / (b - a),
+        _ => 0.0,
+    }
+}
