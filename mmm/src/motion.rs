@@ -75,11 +75,9 @@ pub struct Motion {
     pub synchronized: Option<String>,
     pub model: Option<ModelRef>,
     pub sensors: Vec<Sensor>,
-    /// Free text lines of `<Comments>` (legacy) or `<Comments>` in 2.0.
-    pub comments: Vec<String>,
     /// Other attributes of `<Motion>`, in file order.
     pub attributes: Vec<(String, String)>,
-    /// Child elements of `<Motion>` not understood, verbatim.
+    /// Child elements of `<Motion>` not understood (e.g. `Comments`), verbatim.
     pub extra: Vec<XmlElement>,
 }
 
@@ -130,8 +128,11 @@ pub struct SensorInfo {
     pub attributes: Vec<(String, String)>,
     /// Unknown children of `<Configuration>`, verbatim.
     pub configuration_extra: Vec<XmlElement>,
-    /// Unknown children of `<Sensor>` besides `Configuration` and `Data`, verbatim.
+    /// Unknown children of `<Sensor>` besides `Configuration` and `Data`, verbatim. In legacy files:
+    /// unknown children of `<MotionFrames>`.
     pub extra: Vec<XmlElement>,
+    /// Children of `<Data>` other than `<Measurement>`, verbatim.
+    pub data_extra: Vec<XmlElement>,
 }
 
 /// A sensor of a motion.
@@ -177,16 +178,31 @@ impl Sensor {
     }
 }
 
-/// Extra, unknown children of one measurement, kept with the index of their measurement.
+/// Unknown content of measurements, kept with the index of their measurement so that it is written
+/// back in place.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct MeasurementExtras {
-    /// `(measurement index, element)` pairs in file order.
+    /// Unknown child elements: `(measurement index, element)` in file order.
     pub items: Vec<(usize, XmlElement)>,
+    /// Unknown attributes of the measurement or of its value elements.
+    pub attributes: Vec<ExtraAttribute>,
+}
+
+/// An attribute the typed model has no field for.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ExtraAttribute {
+    /// Index of the measurement (legacy: frame).
+    pub measurement: usize,
+    /// `None` for the measurement element itself, else the value element (`JointPosition`,
+    /// `MarkerPosition:<label>`).
+    pub element: Option<String>,
+    pub key: String,
+    pub value: String,
 }
 
 impl MeasurementExtras {
     pub fn is_empty(&self) -> bool {
-        self.items.is_empty()
+        self.items.is_empty() && self.attributes.is_empty()
     }
 }
 

@@ -1,5 +1,78 @@
 //! MMM motion XML: legacy and 2.0, read by a streaming parser and written back losslessly.
+//!
+//! ```
+//! let text = r#"<MMM version="2.0"><Motion name="m"><Model path="mmm.xml"/><Sensors>
+//!   <Sensor type="Kinematic" version="1.0"><Configuration><Joint name="BPx_joint"/></Configuration>
+//!   <Data><Measurement timestep="0"><JointPosition>0.25</JointPosition></Measurement></Data></Sensor>
+//! </Sensors></Motion></MMM>"#;
+//! let file = mmm::xml::read_bytes(text.as_bytes()).unwrap();
+//! let k = file.motions[0].kinematic_sensors().next().unwrap();
+//! assert_eq!(k.frame(0), &[0.25]);
+//!
+//! let mut out = Vec::new();
+//! mmm::xml::write(&file, &mut out, mmm::Format::V2).unwrap();
+//! assert_eq!(mmm::xml::read_bytes(&out).unwrap(), file);
+//! ```
 
 mod element;
+mod events;
+mod reader;
+mod writer;
+
+use std::io::Write;
+use std::path::Path;
 
 pub use element::{XmlElement, XmlNode};
+pub use writer::{format_f64, write_legacy, write_v2};
+
+use crate::error::{Error, Problem, Result};
+use crate::motion::{Format, MotionFile};
+
+/// Read an MMM document from bytes. Fails with the first problem (and the count of all).
+pub fn read_bytes(bytes: &[u8]) -> Result<MotionFile> {
+    read_impl(bytes, None)
+}
+
+/// Read an MMM file. Errors name the file, line, column and element path.
+pub fn read_file(path: impl AsRef<Path>) -> Result<MotionFile> {
+    let path = path.as_ref();
+    let bytes = std::fs::read(path).map_err(|source| Error::Io { path: path.to_path_buf(), source })?;
+    read_impl(&bytes, Some(path))
+}
+
+fn read_impl(bytes: &[u8], path: Option<&Path>) -> Result<MotionFile> {
+    let (file, mut problems, count) = parse(bytes, path);
+    if problems.is_empty() {
+        Ok(file)
+    } else {
+        let first = Box::new(problems.swap_remove(0));
+        Err(Error::Invalid { first, count })
+    }
+}
+
+/// Every problem of a document (empty when it is valid), with what could be read.
+pub fn validate_bytes(bytes: &[u8], path: Option<&Path>) -> (MotionFile, Vec<Problem>) {
+    let (file, problems, _) = parse(bytes, path);
+    (file, problems)
+}
+
+fn parse(bytes: &[u8], path: Option<&Path>) -> (MotionFile, Vec<Problem>, usize) {
+    let mut events = events::Events::new(bytes, path);
+    let file = reader::parse(&mut events);
+    if !events.seen_root() && events.problems.is_empty() {
+        events.problem_at(0, crate::error::ProblemKind::MissingElement("MMM"));
+    }
+    let count = events.problem_count;
+    (file, events.problems, count)
+}
+
+/// Write a document in the given dialect.
+///
+/// Writing [`Format::Legacy`] expects legacy-shaped motions (see [`write_legacy`]); use
+/// [`crate::convert::to_legacy`] to get there from any motion.
+pub fn write(file: &MotionFile, sink: impl Write, format: Format) -> std::io::Result<()> {
+    match format {
+        Format::V2 => write_v2(file, sink),
+        Format::Legacy => write_legacy(file, sink),
+    }
+}

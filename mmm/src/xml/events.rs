@@ -1,0 +1,384 @@
+//! A thin layer over quick-xml's slice reader: borrowed events, the stack of open elements (for
+//! element paths in errors), problem collection with line and column, and a depth limit.
+
+use std::borrow::Cow;
+use std::path::{Path, PathBuf};
+
+use quick_xml::events::{BytesStart, Event};
+use quick_xml::Reader;
+
+use super::element::{XmlElement, XmlNode};
+use crate::error::{Location, Problem, ProblemKind};
+
+/// Deepest element nesting accepted; deeper input is rejected rather than risking the stack.
+pub(crate) const MAX_DEPTH: usize = 256;
+
+/// Problems kept in full; further ones are counted but not stored.
+const MAX_PROBLEMS: usize = 10_000;
+
+/// One event, with text already unescaped.
+pub(crate) enum Ev<'a> {
+    Start(BytesStart<'a>),
+    End,
+    Text(Cow<'a, str>),
+    CData(Cow<'a, str>),
+    Comment(Cow<'a, str>),
+    /// End of input, or a fatal syntax error (already recorded).
+    Stop,
+}
+
+/// An open element: its name, 1-based index among same-named siblings, where it starts.
+struct Level<'a> {
+    name: &'a str,
+    index: usize,
+    start: usize,
+    child_counts: Vec<(&'a str, usize)>,
+}
+
+/// Maps byte offsets to 1-based line and column, scanning forward incrementally.
+struct LineIndex {
+    offset: usize,
+    line: usize,
+    line_start: usize,
+}
+
+impl LineIndex {
+    fn locate(&mut self, src: &[u8], offset: usize) -> (usize, usize) {
+        let offset = offset.min(src.len());
+        if offset < self.offset {
+            *self = LineIndex { offset: 0, line: 1, line_start: 0 };
+        }
+        for (i, &b) in src[self.offset..offset].iter().enumerate() {
+            if b == b'\n' {
+                self.line += 1;
+                self.line_start = self.offset + i + 1;
+            }
+        }
+        self.offset = offset;
+        let column = String::from_utf8_lossy(&src[self.line_start..offset]).chars().count() + 1;
+        (self.line, column)
+    }
+}
+
+pub(crate) struct Events<'a> {
+    src: &'a [u8],
+    reader: Reader<&'a [u8]>,
+    stack: Vec<Level<'a>>,
+    /// Child counts of the document level (the root element's siblings).
+    top_counts: Vec<(&'a str, usize)>,
+    lines: LineIndex,
+    file: Option<PathBuf>,
+    pub problems: Vec<Problem>,
+    pub problem_count: usize,
+    stopped: bool,
+    seen_root: bool,
+}
+
+impl<'a> Events<'a> {
+    pub fn new(src: &'a [u8], file: Option<&Path>) -> Self {
+        let mut reader = Reader::from_reader(src);
+        let config = reader.config_mut();
+        config.expand_empty_elements = true;
+        config.check_end_names = true;
+        config.trim_text(false);
+        Events {
+            src,
+            reader,
+            stack: Vec::with_capacity(16),
+            top_counts: Vec::new(),
+            lines: LineIndex { offset: 0, line: 1, line_start: 0 },
+            file: file.map(Path::to_path_buf),
+            problems: Vec::new(),
+            problem_count: 0,
+            stopped: false,
+            seen_root: false,
+        }
+    }
+
+    /// Current nesting depth (number of open elements).
+    pub fn depth(&self) -> usize {
+        self.stack.len()
+    }
+
+    /// The next event. After [`Ev::Stop`] every call returns `Stop` again.
+    pub fn next(&mut self) -> Ev<'a> {
+        if self.stopped {
+            return Ev::Stop;
+        }
+        loop {
+            let before = self.reader.buffer_position() as usize;
+            let event = match self.reader.read_event() {
+                Ok(e) => e,
+                Err(e) => {
+                    let at = self.reader.error_position() as usize;
+                    return self.fatal_at(at, ProblemKind::Syntax(e.to_string()));
+                }
+            };
+            match event {
+                Event::Start(start) => return self.open(start, before),
+                Event::End(_) => {
+                    self.stack.pop();
+                    return Ev::End;
+                }
+                Event::Text(t) => return Ev::Text(t.into_inner()),
+                Event::CData(t) => return Ev::CData(t.into_inner()),
+                Event::Comment(t) => return Ev::Comment(t.into_inner()),
+                Event::GeneralRef(r) => match resolve_reference(&r) {
+                    Some(s) => return Ev::Text(Cow::Owned(s)),
+                    None => {
+                        let kind = ProblemKind::Syntax(format!("unknown entity `&{};`", &*r));
+                        return self.fatal_at(before, kind);
+                    }
+                },
+                Event::Eof => {
+                    if !self.stack.is_empty() {
+                        return self.fatal_at(self.src.len(), ProblemKind::UnexpectedEof);
+                    }
+                    self.stopped = true;
+                    return Ev::Stop;
+                }
+                // Expanded into Start + End by the configuration; stop rather than panic if not.
+                Event::Empty(_) => return self.fatal_at(before, ProblemKind::Other("unexpanded empty element".into())),
+                Event::Decl(_) | Event::PI(_) | Event::DocType(_) => continue,
+            }
+        }
+    }
+
+    fn open(&mut self, start: BytesStart<'a>, offset: usize) -> Ev<'a> {
+        if self.stack.len() >= MAX_DEPTH {
+            return self.fatal_at(offset, ProblemKind::TooDeep(MAX_DEPTH));
+        }
+        if self.stack.is_empty() {
+            if self.seen_root {
+                let kind = ProblemKind::Syntax("more than one root element".into());
+                return self.fatal_at(offset, kind);
+            }
+            self.seen_root = true;
+        }
+        let name = self.borrowed_name(&start, offset);
+        let counts = match self.stack.last_mut() {
+            Some(parent) => &mut parent.child_counts,
+            None => &mut self.top_counts,
+        };
+        let index = match counts.iter_mut().find(|(n, _)| *n == name) {
+            Some((_, c)) => {
+                *c += 1;
+                *c
+            }
+            None => {
+                counts.push((name, 1));
+                1
+            }
+        };
+        self.stack.push(Level { name, index, start: offset, child_counts: Vec::new() });
+        Ev::Start(start)
+    }
+
+    /// The element name as a slice of the input, which outlives the event (`offset` is the `<`).
+    fn borrowed_name(&self, start: &BytesStart<'_>, offset: usize) -> &'a str {
+        let src: &'a [u8] = self.src;
+        let name = start.name();
+        let name = name.as_ref();
+        match src.get(offset + 1..offset + 1 + name.len()) {
+            Some(bytes) if bytes == name.as_bytes() => std::str::from_utf8(bytes).unwrap_or("?"),
+            _ => "?",
+        }
+    }
+
+    fn fatal_at(&mut self, offset: usize, kind: ProblemKind) -> Ev<'a> {
+        self.problem_at(offset, kind);
+        self.stopped = true;
+        Ev::Stop
+    }
+
+    /// Whether a root element was opened.
+    pub fn seen_root(&self) -> bool {
+        self.seen_root
+    }
+
+    /// Whether a fatal error or the end of input was reached.
+    pub fn stopped(&self) -> bool {
+        self.stopped
+    }
+
+    /// The element path of the open elements, plus an optional child that was not opened.
+    pub fn path(&self) -> String {
+        let mut path = String::new();
+        for level in &self.stack {
+            if !path.is_empty() {
+                path.push('/');
+            }
+            path.push_str(level.name);
+            if level.index > 1 || always_indexed(level.name) {
+                path.push_str(&format!("[{}]", level.index));
+            }
+        }
+        path
+    }
+
+    /// Record a problem at the start of the innermost open element.
+    pub fn problem(&mut self, kind: ProblemKind) {
+        let offset = self.stack.last().map_or(0, |l| l.start);
+        self.problem_at(offset, kind);
+    }
+
+    /// Record a problem at a byte offset, with the current element path.
+    pub fn problem_at(&mut self, offset: usize, kind: ProblemKind) {
+        self.problem_count += 1;
+        if self.problems.len() >= MAX_PROBLEMS {
+            return;
+        }
+        let (line, column) = self.lines.locate(self.src, offset);
+        let location = Location {
+            file: self.file.clone(),
+            line,
+            column,
+            byte_offset: offset,
+            element_path: self.path(),
+        };
+        self.problems.push(Problem { location, kind });
+    }
+
+    /// Consume the rest of the current element (after its `Start`), ignoring content.
+    pub fn skip(&mut self) {
+        let depth = self.depth();
+        while self.depth() >= depth {
+            if let Ev::Stop = self.next() {
+                return;
+            }
+        }
+    }
+
+    /// Consume the rest of the current element and return its character data (all text directly or
+    /// indirectly inside it, borrowed when it is one chunk). Child elements are reported as problems.
+    pub fn text(&mut self) -> Cow<'a, str> {
+        let depth = self.depth();
+        let mut text: Cow<'a, str> = Cow::Borrowed("");
+        loop {
+            match self.next() {
+                Ev::Text(t) | Ev::CData(t) => {
+                    if text.is_empty() {
+                        text = t;
+                    } else {
+                        text.to_mut().push_str(&t);
+                    }
+                }
+                Ev::Start(_) => {
+                    let kind = ProblemKind::Other("unexpected element inside a value".into());
+                    self.problem(kind);
+                    self.skip();
+                }
+                Ev::End if self.depth() < depth => return text,
+                Ev::End | Ev::Comment(_) => {}
+                Ev::Stop => return text,
+            }
+        }
+    }
+
+    /// Capture the current element (whose `Start` was just returned) with everything inside it.
+    pub fn capture(&mut self, start: &BytesStart<'a>) -> XmlElement {
+        let mut open = vec![element_from_start(self, start)];
+        loop {
+            match self.next() {
+                Ev::Start(s) => {
+                    let e = element_from_start(self, &s);
+                    open.push(e);
+                }
+                Ev::End => {
+                    let done = open.pop().unwrap_or_default();
+                    match open.last_mut() {
+                        Some(parent) => parent.children.push(XmlNode::Element(done)),
+                        None => return done,
+                    }
+                }
+                Ev::Text(t) => {
+                    if let Some(e) = open.last_mut() {
+                        push_text(e, t);
+                    }
+                }
+                Ev::CData(t) => {
+                    if let Some(e) = open.last_mut() {
+                        e.children.push(XmlNode::CData(t.into_owned()));
+                    }
+                }
+                Ev::Comment(t) => {
+                    if let Some(e) = open.last_mut() {
+                        e.children.push(XmlNode::Comment(t.into_owned()));
+                    }
+                }
+                Ev::Stop => {
+                    // Fatal error inside: fold what was read so far.
+                    while open.len() > 1 {
+                        let child = open.pop().unwrap_or_default();
+                        if let Some(parent) = open.last_mut() {
+                            parent.children.push(XmlNode::Element(child));
+                        }
+                    }
+                    return open.pop().unwrap_or_default();
+                }
+            }
+        }
+    }
+
+    /// Attributes of a start tag, unescaped; malformed attributes are reported.
+    pub fn attributes(&mut self, start: &BytesStart<'_>) -> Vec<(String, String)> {
+        let mut out = Vec::new();
+        for attr in start.attributes() {
+            match attr {
+                Ok(a) => {
+                    let key = a.key.as_ref().to_string();
+                    match a.normalized_value(quick_xml::XmlVersion::Implicit1_0) {
+                        Ok(v) => out.push((key, v.into_owned())),
+                        Err(e) => self.problem(ProblemKind::Syntax(format!("attribute `{key}`: {e}"))),
+                    }
+                }
+                Err(e) => {
+                    self.problem(ProblemKind::Syntax(format!("attribute: {e}")));
+                    break;
+                }
+            }
+        }
+        out
+    }
+}
+
+/// List-like elements always carry their index in paths (`Motion[1]`), others only when repeated.
+fn always_indexed(name: &str) -> bool {
+    matches!(name, "Motion" | "Sensor" | "Measurement" | "MotionFrame" | "MarkerPosition" | "Joint")
+}
+
+/// Text between elements that is only whitespace is layout, not content.
+fn push_text(e: &mut XmlElement, t: Cow<'_, str>) {
+    if t.trim().is_empty() {
+        return;
+    }
+    if let Some(XmlNode::Text(prev)) = e.children.last_mut() {
+        prev.push_str(&t);
+    } else {
+        e.children.push(XmlNode::Text(t.into_owned()));
+    }
+}
+
+fn element_from_start(events: &mut Events<'_>, start: &BytesStart<'_>) -> XmlElement {
+    XmlElement {
+        name: start.name().as_ref().to_string(),
+        attributes: events.attributes(start),
+        children: Vec::new(),
+    }
+}
+
+
+fn resolve_reference(r: &quick_xml::events::BytesRef<'_>) -> Option<String> {
+    if r.is_char_ref() {
+        return r.resolve_char_ref().ok().flatten().map(String::from);
+    }
+    let s = match &**r {
+        "lt" => "<",
+        "gt" => ">",
+        "amp" => "&",
+        "apos" => "'",
+        "quot" => "\"",
+        _ => return None,
+    };
+    Some(s.to_string())
+}

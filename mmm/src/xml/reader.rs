@@ -1,0 +1,644 @@
+//! Streaming reader for MMM motion XML, both dialects, into [`MotionFile`].
+//!
+//! The parser walks quick-xml events over the input bytes once, parses number lists straight from
+//! the borrowed text, and keeps whatever it does not understand as [`XmlElement`]s. Every problem is
+//! recorded with its place; reading stops only at malformed XML, so [`validate`](super::validate)
+//! can list every problem of a file.
+
+use std::borrow::Cow;
+
+use quick_xml::events::BytesStart;
+
+use super::element::XmlElement;
+use super::events::{Ev, Events};
+use crate::error::ProblemKind;
+use crate::motion::*;
+
+/// Parse a whole document. Returns what could be read and every problem found.
+pub(crate) fn parse(events: &mut Events<'_>) -> MotionFile {
+    let mut file = MotionFile::default();
+    loop {
+        match events.next() {
+            Ev::Start(start) => {
+                if start.name().as_ref() != "MMM" {
+                    let name = start.name().as_ref().to_string();
+                    events.problem(ProblemKind::NotMmm(name));
+                    events.skip();
+                    continue;
+                }
+                parse_root(events, &start, &mut file);
+            }
+            Ev::Stop => break,
+            Ev::Text(t) if !t.trim().is_empty() => {
+                events.problem(ProblemKind::Syntax("text outside the root element".into()));
+            }
+            _ => {}
+        }
+    }
+    file
+}
+
+fn parse_root<'a>(events: &mut Events<'a>, start: &BytesStart<'a>, file: &mut MotionFile) {
+    for (k, v) in events.attributes(start) {
+        if k == "version" {
+            file.format = if v.trim() == "2.0" { Format::V2 } else { Format::Legacy };
+            if file.format == Format::Legacy {
+                file.attributes.push((k, v));
+            }
+        } else {
+            file.attributes.push((k, v));
+        }
+    }
+    if !start.attributes().any(|a| a.is_ok_and(|a| a.key.as_ref() == "version")) {
+        file.format = Format::Legacy;
+    }
+    let format = file.format;
+    for_each_child(events, |events, child| match child.name().as_ref() {
+        "Motion" => {
+            let motion = match format {
+                Format::V2 => parse_motion_v2(events, &child),
+                Format::Legacy => parse_motion_legacy(events, &child),
+            };
+            file.motions.push(motion);
+        }
+        _ => file.extra.push(events.capture(&child)),
+    });
+}
+
+/// Call `f` for every child element of the current element; `f` must consume the child.
+fn for_each_child<'a>(events: &mut Events<'a>, mut f: impl FnMut(&mut Events<'a>, BytesStart<'a>)) {
+    let depth = events.depth();
+    loop {
+        match events.next() {
+            Ev::Start(child) => {
+                f(events, child);
+                if events.depth() > depth {
+                    // `f` returned early (fatal error inside): nothing more to read.
+                    if events.stopped() {
+                        return;
+                    }
+                }
+            }
+            Ev::End if events.depth() < depth => return,
+            Ev::Stop => return,
+            _ => {}
+        }
+    }
+}
+
+/// Split attributes into the one named `key` and the rest.
+fn take_attribute(attrs: &mut Vec<(String, String)>, key: &str) -> Option<String> {
+    let i = attrs.iter().position(|(k, _)| k == key)?;
+    Some(attrs.remove(i).1)
+}
+
+fn motion_header(events: &mut Events<'_>, start: &BytesStart<'_>) -> Motion {
+    let mut attributes = events.attributes(start);
+    let name = take_attribute(&mut attributes, "name").unwrap_or_else(|| {
+        events.problem(ProblemKind::MissingAttribute("name"));
+        String::new()
+    });
+    Motion {
+        name,
+        type_attr: take_attribute(&mut attributes, "type"),
+        synchronized: take_attribute(&mut attributes, "synchronized"),
+        attributes,
+        ..Motion::default()
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+// MMM 2.0
+
+fn parse_motion_v2<'a>(events: &mut Events<'a>, start: &BytesStart<'a>) -> Motion {
+    let mut motion = motion_header(events, start);
+    for_each_child(events, |events, child| match child.name().as_ref() {
+        "Model" => motion.model = Some(parse_model_v2(events, &child)),
+        "Sensors" => for_each_child(events, |events, sensor| {
+            if sensor.name().as_ref() == "Sensor" {
+                motion.sensors.push(parse_sensor(events, &sensor));
+            } else {
+                // Not a sensor: keep it as an opaque "sensor" so it is written back in place.
+                motion.sensors.push(Sensor::Other(events.capture(&sensor)));
+            }
+        }),
+        _ => motion.extra.push(events.capture(&child)),
+    });
+    motion
+}
+
+fn parse_model_v2<'a>(events: &mut Events<'a>, start: &BytesStart<'a>) -> ModelRef {
+    let mut attributes = events.attributes(start);
+    let path = take_attribute(&mut attributes, "path").unwrap_or_else(|| {
+        events.problem(ProblemKind::MissingAttribute("path"));
+        String::new()
+    });
+    let mut model = ModelRef { path, attributes, ..ModelRef::default() };
+    for_each_child(events, |events, child| match child.name().as_ref() {
+        "ModelProcessorConfig" if model.processor.is_none() => {
+            model.processor = Some(parse_processor(events, &child));
+        }
+        _ => model.extra.push(events.capture(&child)),
+    });
+    model
+}
+
+fn parse_processor<'a>(events: &mut Events<'a>, start: &BytesStart<'a>) -> ModelProcessorConfig {
+    let mut attributes = events.attributes(start);
+    let kind = take_attribute(&mut attributes, "type").unwrap_or_default();
+    let mut config = ModelProcessorConfig { kind, attributes, ..Default::default() };
+    for_each_child(events, |events, child| match child.name().as_ref() {
+        "Height" if config.height_m.is_none() => config.height_m = scalar(events),
+        "Mass" if config.mass_kg.is_none() => config.mass_kg = scalar(events),
+        _ => config.extra.push(events.capture(&child)),
+    });
+    config
+}
+
+fn parse_sensor<'a>(events: &mut Events<'a>, start: &BytesStart<'a>) -> Sensor {
+    let mut attributes = events.attributes(start);
+    let kind = match attributes.iter().find(|(k, _)| k == "type") {
+        Some((_, t)) => t.clone(),
+        None => {
+            events.problem(ProblemKind::MissingAttribute("type"));
+            String::new()
+        }
+    };
+    let typed = matches!(kind.as_str(), "Kinematic" | "ModelPose" | "MoCapMarker");
+    if !typed {
+        return Sensor::Other(capture_with(events, start, attributes));
+    }
+    take_attribute(&mut attributes, "type");
+    let mut info = SensorInfo {
+        name: take_attribute(&mut attributes, "name"),
+        version: take_attribute(&mut attributes, "version"),
+        description: take_attribute(&mut attributes, "description"),
+        attributes,
+        ..SensorInfo::default()
+    };
+    let mut sensor = match kind.as_str() {
+        "Kinematic" => Sensor::Kinematic(KinematicSensor::default()),
+        "ModelPose" => Sensor::ModelPose(ModelPoseSensor::default()),
+        _ => Sensor::MoCapMarker(MarkerSensor::default()),
+    };
+    let mut scratch = Vec::new();
+    for_each_child(events, |events, child| match child.name().as_ref() {
+        "Configuration" => parse_configuration(events, &mut sensor, &mut info),
+        "Data" => for_each_child(events, |events, m| {
+            if m.name().as_ref() == "Measurement" {
+                parse_measurement(events, &m, &mut sensor, &mut scratch);
+            } else {
+                info.data_extra.push(events.capture(&m));
+            }
+        }),
+        _ => info.extra.push(events.capture(&child)),
+    });
+    finish_sensor(&mut sensor);
+    match &mut sensor {
+        Sensor::Kinematic(s) => s.info = info,
+        Sensor::ModelPose(s) => s.info = info,
+        Sensor::MoCapMarker(s) => s.info = info,
+        Sensor::Other(_) => {}
+    }
+    sensor
+}
+
+/// Capture an element whose attributes were already read.
+fn capture_with<'a>(events: &mut Events<'a>, start: &BytesStart<'a>, attributes: Vec<(String, String)>) -> XmlElement {
+    let mut e = events.capture(start);
+    e.attributes = attributes;
+    e
+}
+
+fn parse_configuration<'a>(events: &mut Events<'a>, sensor: &mut Sensor, info: &mut SensorInfo) {
+    for_each_child(events, |events, child| match (child.name().as_ref(), &mut *sensor) {
+        ("Joint", Sensor::Kinematic(k)) => {
+            let attrs = events.attributes(&child);
+            match attrs.into_iter().find(|(key, _)| key == "name") {
+                Some((_, name)) => {
+                    if k.joints.contains(&name) {
+                        events.problem(ProblemKind::DuplicateJoint(name.clone()));
+                    }
+                    k.joints.push(name);
+                }
+                None => events.problem(ProblemKind::MissingAttribute("name")),
+            }
+            events.skip();
+        }
+        _ => info.configuration_extra.push(events.capture(&child)),
+    });
+}
+
+fn parse_measurement<'a>(events: &mut Events<'a>, start: &BytesStart<'a>, sensor: &mut Sensor, scratch: &mut Vec<f64>) {
+    let index = sensor.timesteps_s().len();
+    let mut attrs = events.attributes(start);
+    let time = match take_attribute(&mut attrs, "timestep") {
+        Some(t) => parse_time(events, &t),
+        None => {
+            events.problem(ProblemKind::MissingAttribute("timestep"));
+            f64::NAN
+        }
+    };
+    check_time_increases(events, sensor.timesteps_s().last().copied(), time);
+    match sensor {
+        Sensor::Kinematic(k) => measure_kinematic(events, k, index, scratch),
+        Sensor::ModelPose(p) => measure_pose(events, p, index, scratch),
+        Sensor::MoCapMarker(m) => measure_markers(events, m, index, scratch),
+        Sensor::Other(_) => events.skip(),
+    }
+    let extra = match sensor {
+        Sensor::Kinematic(k) => &mut k.measurement_extra,
+        Sensor::ModelPose(p) => &mut p.measurement_extra,
+        Sensor::MoCapMarker(m) => &mut m.measurement_extra,
+        Sensor::Other(_) => return,
+    };
+    for (key, value) in attrs {
+        extra.attributes.push(ExtraAttribute { measurement: index, element: None, key, value });
+    }
+    match sensor {
+        Sensor::Kinematic(k) => k.timesteps_s.push(time),
+        Sensor::ModelPose(p) => p.timesteps_s.push(time),
+        Sensor::MoCapMarker(m) => m.timesteps_s.push(time),
+        Sensor::Other(_) => {}
+    }
+}
+
+fn parse_time(events: &mut Events<'_>, text: &str) -> f64 {
+    match text.trim().parse::<f64>() {
+        Ok(t) => t,
+        Err(_) => {
+            events.problem(ProblemKind::NotANumber { value: text.to_string() });
+            f64::NAN
+        }
+    }
+}
+
+fn check_time_increases(events: &mut Events<'_>, previous: Option<f64>, current: f64) {
+    if let Some(previous) = previous {
+        if current <= previous {
+            events.problem(ProblemKind::TimeNotIncreasing { previous, current });
+        }
+    }
+}
+
+/// Read the element's text as exactly `n` numbers appended to `out` (NaN-padded on error).
+fn numbers_into(events: &mut Events<'_>, n: usize, out: &mut Vec<f64>) {
+    let text = events.text();
+    let before = out.len();
+    let found = parse_numbers(events, &text, out);
+    if found != n {
+        events.problem(ProblemKind::WrongCount { expected: n, found });
+    }
+    out.resize(before + n, f64::NAN);
+}
+
+/// Parse whitespace-separated numbers; bad tokens are reported and read as NaN. Returns the count.
+fn parse_numbers(events: &mut Events<'_>, text: &str, out: &mut Vec<f64>) -> usize {
+    let mut count = 0;
+    for token in text.split_ascii_whitespace() {
+        let value = token.parse::<f64>().unwrap_or_else(|_| {
+            events.problem(ProblemKind::NotANumber { value: truncate(token) });
+            f64::NAN
+        });
+        out.push(value);
+        count += 1;
+    }
+    count
+}
+
+fn truncate(s: &str) -> String {
+    match s.char_indices().nth(40) {
+        Some((i, _)) => format!("{}…", &s[..i]),
+        None => s.to_string(),
+    }
+}
+
+fn scalar(events: &mut Events<'_>) -> Option<f64> {
+    let mut v = Vec::with_capacity(1);
+    numbers_into(events, 1, &mut v);
+    v.first().copied().filter(|x| !x.is_nan())
+}
+
+fn vec3(events: &mut Events<'_>, scratch: &mut Vec<f64>) -> [f64; 3] {
+    scratch.clear();
+    numbers_into(events, 3, scratch);
+    [scratch[0], scratch[1], scratch[2]]
+}
+
+fn measure_kinematic(events: &mut Events<'_>, k: &mut KinematicSensor, index: usize, scratch: &mut Vec<f64>) {
+    let n = k.joints.len();
+    let mut seen_position = false;
+    for_each_child(events, |events, child| match child.name().as_ref() {
+        "JointPosition" if !seen_position => {
+            seen_position = true;
+            numbers_into(events, n, &mut k.positions);
+        }
+        "JointVelocity" => optional_row(events, &mut k.velocities, index, n, scratch),
+        "JointAcceleration" => optional_row(events, &mut k.accelerations, index, n, scratch),
+        _ => k.measurement_extra.items.push((index, events.capture(&child))),
+    });
+    if !seen_position {
+        events.problem(ProblemKind::MissingElement("JointPosition"));
+        k.positions.resize((index + 1) * n, f64::NAN);
+    }
+}
+
+/// An optional per-frame row (legacy `JointVelocity`): NaN rows stand for frames that lack it.
+fn optional_row(events: &mut Events<'_>, rows: &mut Option<Vec<f64>>, index: usize, n: usize, scratch: &mut Vec<f64>) {
+    let rows = rows.get_or_insert_with(Vec::new);
+    if rows.len() > index * n {
+        events.problem(ProblemKind::Other("repeated element".into()));
+        events.skip();
+        return;
+    }
+    rows.resize(index * n, f64::NAN);
+    scratch.clear();
+    numbers_into(events, n, scratch);
+    rows.extend_from_slice(scratch);
+}
+
+fn measure_pose(events: &mut Events<'_>, p: &mut ModelPoseSensor, index: usize, scratch: &mut Vec<f64>) {
+    let (mut position, mut rotation) = (None, None);
+    for_each_child(events, |events, child| match child.name().as_ref() {
+        "RootPosition" if position.is_none() => position = Some(vec3(events, scratch)),
+        "RootRotation" if rotation.is_none() => rotation = Some(vec3(events, scratch)),
+        _ => p.measurement_extra.items.push((index, events.capture(&child))),
+    });
+    let nan3 = [f64::NAN; 3];
+    if position.is_none() {
+        events.problem(ProblemKind::MissingElement("RootPosition"));
+    }
+    if rotation.is_none() {
+        events.problem(ProblemKind::MissingElement("RootRotation"));
+    }
+    p.root_position_mm.push(position.unwrap_or(nan3));
+    p.root_rotation_rpy_rad.push(rotation.unwrap_or(nan3));
+}
+
+fn measure_markers<'a>(events: &mut Events<'a>, m: &mut MarkerSensor, index: usize, scratch: &mut Vec<f64>) {
+    let row = m.positions_mm.len();
+    let width = m.labels.len();
+    m.positions_mm.resize(row + width, [f64::NAN; 3]);
+    m.present.resize(row + width, false);
+    let mut slot = 0; // expected label index: files list markers in the same order every frame
+    for_each_child(events, |events, child| {
+        if child.name().as_ref() != "MarkerPosition" {
+            m.measurement_extra.items.push((index, events.capture(&child)));
+            return;
+        }
+        let (name, others) = marker_attributes(events, &child);
+        let position = vec3(events, scratch);
+        let Some(name) = name else {
+            m.unlabelled.push((index, position));
+            keep_value_attributes(&mut m.measurement_extra, index, "MarkerPosition", others);
+            return;
+        };
+        let label = match m.labels.get(slot) {
+            Some(l) if *l == *name => slot,
+            _ => match m.label_index(&name) {
+                Some(i) => i,
+                None => add_label(m, name.into_owned()),
+            },
+        };
+        let element = format!("MarkerPosition:{}", m.labels[label]);
+        keep_value_attributes(&mut m.measurement_extra, index, &element, others);
+        let k = row + label;
+        if m.present[k] {
+            events.problem(ProblemKind::Other(format!("marker `{}` repeated in one measurement", m.labels[label])));
+        }
+        m.positions_mm[k] = position;
+        m.present[k] = true;
+        slot = label + 1;
+    });
+}
+
+/// The `name` attribute of a `MarkerPosition` (borrowed: no allocation per marker) and any others.
+fn marker_attributes<'s>(events: &mut Events<'_>, start: &'s BytesStart<'_>) -> (Option<Cow<'s, str>>, Vec<(String, String)>) {
+    let mut name = None;
+    let mut others = Vec::new();
+    for attr in start.attributes() {
+        let Ok(attr) = attr else {
+            events.problem(ProblemKind::Syntax("malformed attribute".into()));
+            break;
+        };
+        let value = match attr.normalized_value(quick_xml::XmlVersion::Implicit1_0) {
+            Ok(v) => v,
+            Err(e) => {
+                events.problem(ProblemKind::Syntax(format!("attribute: {e}")));
+                continue;
+            }
+        };
+        if attr.key.as_ref() == "name" && name.is_none() {
+            name = Some(value);
+        } else {
+            others.push((attr.key.as_ref().to_string(), value.into_owned()));
+        }
+    }
+    (name, others)
+}
+
+/// Keep attributes of a value element that the model has no field for.
+fn keep_value_attributes(extra: &mut MeasurementExtras, index: usize, element: &str, attrs: Vec<(String, String)>) {
+    for (key, value) in attrs {
+        let element = Some(element.to_string());
+        extra.attributes.push(ExtraAttribute { measurement: index, element, key, value });
+    }
+}
+
+/// Add a label first seen in a later frame: widen every row already read (absent there).
+fn add_label(m: &mut MarkerSensor, name: String) -> usize {
+    let old = m.labels.len();
+    let new = old + 1;
+    let rows = if old == 0 { m.positions_mm.len().max(1) } else { m.positions_mm.len() / old };
+    let mut positions = Vec::with_capacity(rows * new);
+    let mut present = Vec::with_capacity(rows * new);
+    for r in 0..rows {
+        positions.extend_from_slice(m.positions_mm.get(r * old..(r + 1) * old).unwrap_or(&[]));
+        present.extend_from_slice(m.present.get(r * old..(r + 1) * old).unwrap_or(&[]));
+        positions.push([f64::NAN; 3]);
+        present.push(false);
+    }
+    if old == 0 {
+        // Rows of zero width: the current (last) row is the one being filled.
+        positions.truncate(rows);
+        present.truncate(rows);
+    }
+    m.positions_mm = positions;
+    m.present = present;
+    m.labels.push(name);
+    old
+}
+
+fn finish_sensor(sensor: &mut Sensor) {
+    if let Sensor::Kinematic(k) = sensor {
+        pad_optional_rows(k);
+    }
+}
+
+/// Frames after the last `JointVelocity`/`JointAcceleration` lack it: NaN rows.
+fn pad_optional_rows(k: &mut KinematicSensor) {
+    let full = k.timesteps_s.len() * k.joints.len();
+    for rows in [&mut k.velocities, &mut k.accelerations].into_iter().flatten() {
+        rows.resize(full, f64::NAN);
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+// Legacy
+
+/// A legacy motion becomes a `ModelPose` sensor (root) and a `Kinematic` sensor (`JointOrder`).
+fn parse_motion_legacy<'a>(events: &mut Events<'a>, start: &BytesStart<'a>) -> Motion {
+    let mut motion = motion_header(events, start);
+    let mut processor = None;
+    let mut kinematic: Option<KinematicSensor> = None;
+    let mut pose = ModelPoseSensor::default();
+    let mut frames = LegacyFrames::default();
+    let mut joint_order = false;
+    for_each_child(events, |events, child| match child.name().as_ref() {
+        "Model" if motion.model.is_none() => motion.model = Some(parse_model_legacy(events, &child)),
+        "ModelProcessorConfig" if processor.is_none() => processor = Some(parse_processor(events, &child)),
+        "JointOrder" if !joint_order => {
+            joint_order = true;
+            let mut k = parse_joint_order(events);
+            if let Some(read) = kinematic.take() {
+                // Frames came before the joint order: their values could not be assigned.
+                if !read.timesteps_s.is_empty() {
+                    events.problem(ProblemKind::Other("JointOrder after MotionFrames".into()));
+                }
+                k.info.extra = read.info.extra;
+            }
+            kinematic = Some(k);
+        }
+        "MotionFrames" => {
+            let k = kinematic.get_or_insert_with(KinematicSensor::default);
+            frames.read(events, k, &mut pose);
+        }
+        _ => motion.extra.push(events.capture(&child)),
+    });
+    if let Some(p) = processor {
+        motion.model.get_or_insert_with(ModelRef::default).processor = Some(p);
+    }
+    if frames.has_root {
+        pose.root_position_mm.resize(pose.timesteps_s.len(), [f64::NAN; 3]);
+        pose.root_rotation_rpy_rad.resize(pose.timesteps_s.len(), [f64::NAN; 3]);
+        motion.sensors.push(Sensor::ModelPose(pose));
+    }
+    // A Kinematic sensor stands for JointOrder; frames with neither root nor joints keep their
+    // timesteps in one (with no joints) so nothing is lost.
+    if let Some(mut k) = kinematic {
+        let lone_timesteps = !frames.has_root && !k.timesteps_s.is_empty();
+        if joint_order || frames.has_joints || lone_timesteps {
+            motion.sensors.push(Sensor::Kinematic(k));
+        } else if let Some(Sensor::ModelPose(pose)) = motion.sensors.last_mut() {
+            // Root-only motion: unknown frame content travels with the root pose.
+            pose.measurement_extra = std::mem::take(&mut k.measurement_extra);
+            pose.info.extra = std::mem::take(&mut k.info.extra);
+        }
+    }
+    motion
+}
+
+fn parse_model_legacy<'a>(events: &mut Events<'a>, start: &BytesStart<'a>) -> ModelRef {
+    let mut attributes = events.attributes(start);
+    let mut model = ModelRef { path: take_attribute(&mut attributes, "path").unwrap_or_default(), attributes, ..Default::default() };
+    for_each_child(events, |events, child| match child.name().as_ref() {
+        "File" if model.path.is_empty() => model.path = events.text().trim().to_string(),
+        "ModelProcessorConfig" if model.processor.is_none() => model.processor = Some(parse_processor(events, &child)),
+        _ => model.extra.push(events.capture(&child)),
+    });
+    model
+}
+
+fn parse_joint_order(events: &mut Events<'_>) -> KinematicSensor {
+    let mut k = KinematicSensor::default();
+    for_each_child(events, |events, child| {
+        if child.name().as_ref() == "Joint" {
+            let attrs = events.attributes(&child);
+            match attrs.into_iter().find(|(key, _)| key == "name") {
+                Some((_, name)) => {
+                    if k.joints.contains(&name) {
+                        events.problem(ProblemKind::DuplicateJoint(name.clone()));
+                    }
+                    k.joints.push(name);
+                }
+                None => events.problem(ProblemKind::MissingAttribute("name")),
+            }
+            events.skip();
+        } else {
+            k.info.configuration_extra.push(events.capture(&child));
+        }
+    });
+    k
+}
+
+#[derive(Default)]
+struct LegacyFrames {
+    has_root: bool,
+    has_joints: bool,
+}
+
+impl LegacyFrames {
+    fn read(&mut self, events: &mut Events<'_>, k: &mut KinematicSensor, pose: &mut ModelPoseSensor) {
+        let mut scratch = Vec::new();
+        for_each_child(events, |events, frame| {
+            if frame.name().as_ref() == "MotionFrame" {
+                self.read_frame(events, k, pose, &mut scratch);
+            } else {
+                k.info.extra.push(events.capture(&frame));
+            }
+        });
+    }
+
+    fn read_frame(&mut self, events: &mut Events<'_>, k: &mut KinematicSensor, pose: &mut ModelPoseSensor, scratch: &mut Vec<f64>) {
+        let index = k.timesteps_s.len();
+        let n = k.joints.len();
+        let (mut time, mut position, mut rotation, mut joints) = (None, None, None, false);
+        for_each_child(events, |events, child| match child.name().as_ref() {
+            "Timestep" if time.is_none() => {
+                let text = events.text();
+                time = Some(parse_time(events, &text));
+            }
+            "RootPosition" if position.is_none() => position = Some(vec3(events, scratch)),
+            "RootRotation" if rotation.is_none() => rotation = Some(vec3(events, scratch)),
+            "JointPosition" if !joints => {
+                joints = true;
+                numbers_into(events, n, &mut k.positions);
+            }
+            "JointVelocity" => optional_row(events, &mut k.velocities, index, n, scratch),
+            "JointAcceleration" => optional_row(events, &mut k.accelerations, index, n, scratch),
+            _ => k.measurement_extra.items.push((index, events.capture(&child))),
+        });
+        let time = time.unwrap_or_else(|| {
+            events.problem(ProblemKind::MissingElement("Timestep"));
+            f64::NAN
+        });
+        check_time_increases(events, k.timesteps_s.last().copied(), time);
+        k.timesteps_s.push(time);
+        if !joints && n > 0 {
+            events.problem(ProblemKind::MissingElement("JointPosition"));
+        }
+        k.positions.resize((index + 1) * n, f64::NAN);
+        self.has_joints |= joints;
+        if position.is_some() || rotation.is_some() {
+            if !self.has_root && index > 0 {
+                events.problem(ProblemKind::Other("root pose missing in earlier frames".into()));
+            }
+            self.has_root = true;
+        }
+        if self.has_root {
+            if position.is_none() {
+                events.problem(ProblemKind::MissingElement("RootPosition"));
+            }
+            if rotation.is_none() {
+                events.problem(ProblemKind::MissingElement("RootRotation"));
+            }
+            pose.timesteps_s.resize(index, f64::NAN);
+            pose.root_position_mm.resize(index, [f64::NAN; 3]);
+            pose.root_rotation_rpy_rad.resize(index, [f64::NAN; 3]);
+            pose.timesteps_s.push(time);
+            pose.root_position_mm.push(position.unwrap_or([f64::NAN; 3]));
+            pose.root_rotation_rpy_rad.push(rotation.unwrap_or([f64::NAN; 3]));
+        }
+        pad_optional_rows(k);
+    }
+}
