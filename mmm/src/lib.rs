@@ -9,12 +9,13 @@
 //! Units are in names: `_mm`, `_m`, `_rad`, `_s`. Positions are in the world frame unless a name says
 //! otherwise.
 
+pub mod convert;
 pub mod error;
 pub mod motion;
 pub mod xml;
 
 pub use error::{Error, Location, Problem, ProblemKind, Result};
 pub use motion::{
-    Format, KinematicSensor, MarkerSensor, ModelPoseSensor, ModelProcessorConfig, ModelRef, Motion,
-    MotionFile, MotionKind, Sensor, SensorInfo,
+    ExtraAttribute, Format, KinematicSensor, MarkerSensor, MeasurementExtras, ModelPoseSensor,
+    ModelProcessorConfig, ModelRef, Motion, MotionFile, MotionKind, Sensor, SensorInfo,
 };
