@@ -19,8 +19,10 @@
 
 #![forbid(unsafe_code)]
 
+pub mod c3d;
 pub mod error;
 pub mod marker;
+pub mod motion_csv;
 pub mod text;
 
 pub use error::{CaptureError, ParseError, Place};

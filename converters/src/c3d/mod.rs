@@ -1,0 +1,307 @@
+//! C3D: reader (Intel, DEC, MIPS; integer and float) and writer (Intel float).
+//!
+//! - [`header`]: the 512-byte header block, header events.
+//! - [`parameters`]: the group/parameter walk (any order, locked flags, all types and dimensions).
+//! - [`data`]: frame layout and decoding; stride from header word 3, >65535 frames, every
+//!   invalid-sample encoding seen in real files.
+//! - [`write`]: an Intel float writer whose output reads back identically.
+//!
+//! The data section is streamed in 1 MiB chunks: a 1 GB file needs its decoded size in memory, not
+//! the file plus the decoded data.
+
+pub mod data;
+pub mod header;
+pub mod parameters;
+pub mod processor;
+pub mod write;
+
+use std::fs::File;
+use std::io::{BufReader, Cursor, Read, Seek, SeekFrom};
+use std::path::Path;
+
+use crate::error::{CaptureError, ParseError, Place};
+use crate::marker::{Analog, Event, LengthUnit, MarkerMotion, PointKind, Positions};
+pub use data::Layout;
+pub use header::Header;
+pub use parameters::{DataType, Group, Parameter, Parameters};
+pub use processor::Processor;
+pub use write::{write, write_path};
+
+/// How point coordinates are stored.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Storage {
+    Int,
+    Float,
+}
+
+impl Storage {
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Storage::Int => "int",
+            Storage::Float => "float",
+        }
+    }
+}
+
+/// A whole C3D file: the raw header and parameters plus the decoded motion.
+#[derive(Debug, Clone, PartialEq)]
+pub struct C3d {
+    pub processor: Processor,
+    pub storage: Storage,
+    pub header: Header,
+    pub parameters: Parameters,
+    pub layout: Layout,
+    /// Points (file units), analog channels and events.
+    pub markers: MarkerMotion,
+    /// Number of zero bytes before the header (some Vicon files have them).
+    pub leading_zeros: u64,
+}
+
+/// Why a read stopped: a real I/O failure, or malformed content.
+#[derive(Debug)]
+pub(crate) enum Failure {
+    Io(std::io::Error),
+    Parse(ParseError),
+}
+
+impl From<ParseError> for Failure {
+    fn from(e: ParseError) -> Self {
+        Failure::Parse(e)
+    }
+}
+
+/// Read a C3D file.
+///
+/// # Examples
+/// ```
+/// use mmm_converters::c3d;
+/// // Write a one-marker, two-frame file and read it back.
+/// let mut m = mmm_converters::MarkerMotion::default();
+/// m.labels = vec!["LASI".into()];
+/// m.kinds = vec![mmm_converters::PointKind::Marker];
+/// m.rate_hz = 100.0;
+/// m.frames = 2;
+/// m.positions = mmm_converters::Positions::F32(vec![[1.0, 2.0, 3.0], [4.0, 5.0, 6.0]]);
+/// m.present = vec![true, false];
+/// let dir = std::env::temp_dir().join(format!("mmm-c3d-doctest-{}", std::process::id()));
+/// std::fs::create_dir_all(&dir).unwrap();
+/// let path = dir.join("two.c3d");
+/// c3d::write_path(&m, &path).unwrap();
+/// let back = c3d::read(&path).unwrap();
+/// assert_eq!(back.markers.labels, ["LASI"]);
+/// assert_eq!(back.markers.position(0, 0), Some([1.0, 2.0, 3.0]));
+/// assert_eq!(back.markers.position(1, 0), None);
+/// # std::fs::remove_dir_all(&dir).unwrap();
+/// ```
+pub fn read(path: &Path) -> Result<C3d, CaptureError> {
+    let file = File::open(path).map_err(|e| CaptureError::io(path, e))?;
+    let len = file
+        .metadata()
+        .map_err(|e| CaptureError::io(path, e))?
+        .len();
+    from_reader(BufReader::with_capacity(1 << 16, file), len).map_err(|f| match f {
+        Failure::Io(e) => CaptureError::io(path, e),
+        Failure::Parse(e) => e.in_file(path),
+    })
+}
+
+/// Parse C3D bytes held in memory.
+pub fn from_bytes(bytes: &[u8]) -> Result<C3d, ParseError> {
+    from_reader(Cursor::new(bytes), bytes.len() as u64).map_err(|f| match f {
+        Failure::Io(e) => ParseError::new(Place::File, e.to_string()),
+        Failure::Parse(e) => e,
+    })
+}
+
+/// Read `len` bytes worth of C3D from `r`: header and parameters into memory, then the data
+/// section streamed.
+pub(crate) fn from_reader<R: Read + Seek>(mut r: R, len: u64) -> Result<C3d, Failure> {
+    let base = skip_leading_zeros(&mut r, len)?;
+    let head = read_at(&mut r, base, 512, len, "header")?;
+    if head[1] != 0x50 {
+        let what = format!("not a C3D file: byte 2 is 0x{:02x}, expected 0x50", head[1]);
+        return Err(ParseError::new(Place::Byte(base + 1), what).into());
+    }
+    if head[0] == 0 {
+        return Err(
+            ParseError::new(Place::Byte(base), "parameter section block number is 0").into(),
+        );
+    }
+    let pstart = base + (u64::from(head[0]) - 1) * 512;
+    let phead = read_at(&mut r, pstart, 4, len, "parameter section header")?;
+    let processor = Processor::from_byte(phead[3]).ok_or_else(|| {
+        ParseError::new(
+            Place::Byte(pstart + 3),
+            format!(
+                "unknown processor type {} (expected 84, 85 or 86)",
+                phead[3]
+            ),
+        )
+    })?;
+    let header = Header::parse(&head, processor)?;
+    let section = parameter_section_len(&header, phead[2], base, pstart, len);
+    let pbytes = read_at(&mut r, pstart, section, len, "parameter section")?;
+    let parameters = Parameters::parse(&pbytes, pstart, processor)?;
+    let layout = Layout::new(&header, &parameters, base, len)?;
+    r.seek(SeekFrom::Start(layout.data_offset))
+        .map_err(Failure::Io)?;
+    let decoded = data::decode(&mut r, &layout, processor)?;
+    let markers = motion(&header, &parameters, &layout, decoded);
+    let storage = if header.is_float() {
+        Storage::Float
+    } else {
+        Storage::Int
+    };
+    Ok(C3d {
+        processor,
+        storage,
+        header,
+        parameters,
+        layout,
+        markers,
+        leading_zeros: base,
+    })
+}
+
+/// Bytes of the parameter section to read: its declared block count, or up to the data start
+/// when that is larger (some writers under-declare), at most the 255 blocks the format allows.
+fn parameter_section_len(h: &Header, blocks: u8, base: u64, pstart: u64, len: u64) -> usize {
+    let declared = u64::from(blocks.max(1)) * 512;
+    let data =
+        (base + u64::from(h.data_start_block).saturating_sub(1) * 512).saturating_sub(pstart);
+    let want = declared.max(data).min(255 * 512);
+    want.min(len.saturating_sub(pstart)) as usize
+}
+
+fn read_at<R: Read + Seek>(
+    r: &mut R,
+    at: u64,
+    n: usize,
+    len: u64,
+    what: &str,
+) -> Result<Vec<u8>, Failure> {
+    if at.saturating_add(n as u64) > len {
+        let msg = format!("file ends at byte {len}, inside the {what} ({n} bytes from byte {at})");
+        return Err(ParseError::new(Place::Byte(at), msg).into());
+    }
+    r.seek(SeekFrom::Start(at)).map_err(Failure::Io)?;
+    let mut buf = vec![0; n];
+    r.read_exact(&mut buf).map_err(Failure::Io)?;
+    Ok(buf)
+}
+
+/// Offset of the first non-zero byte within the first 64 KiB.
+fn skip_leading_zeros<R: Read + Seek>(r: &mut R, len: u64) -> Result<u64, Failure> {
+    if len < 512 {
+        return Err(ParseError::new(
+            Place::File,
+            format!("{len} bytes: too short for a C3D header"),
+        )
+        .into());
+    }
+    let probe = read_at(r, 0, len.min(1 << 16) as usize, len, "header")?;
+    match probe.iter().position(|&b| b != 0) {
+        Some(i) => Ok(i as u64),
+        None => Err(ParseError::new(Place::File, "the first 64 KiB are all zero bytes").into()),
+    }
+}
+
+/// Assemble the marker motion from the decoded samples and the parameters.
+fn motion(h: &Header, p: &Parameters, lay: &Layout, d: data::Decoded) -> MarkerMotion {
+    let mut labels = p.strings_continued("POINT", "LABELS");
+    labels.resize(lay.points, String::new());
+    let kinds = point_kinds(p, &labels);
+    let units_stored = p.get("POINT", "UNITS").map(Parameter::string);
+    let units = units_stored
+        .as_deref()
+        .and_then(LengthUnit::parse)
+        .unwrap_or(LengthUnit::Mm);
+    let rate_hz = p
+        .get("POINT", "RATE")
+        .and_then(|r| r.number())
+        .unwrap_or(f64::from(h.frame_rate));
+    MarkerMotion {
+        labels,
+        kinds,
+        rate_hz,
+        units,
+        units_stored,
+        frames: lay.frames,
+        positions: Positions::F32(d.positions),
+        present: d.present,
+        residuals: Some(d.residuals),
+        times_s: None,
+        analog: analog(p, lay, rate_hz, d.analog),
+        events: events(h, p),
+    }
+}
+
+fn analog(p: &Parameters, lay: &Layout, point_rate: f64, values: Vec<f32>) -> Analog {
+    if lay.channels == 0 {
+        return Analog::default();
+    }
+    let mut labels = p.strings_continued("ANALOG", "LABELS");
+    labels.resize(lay.channels, String::new());
+    let mut units = p.strings_continued("ANALOG", "UNITS");
+    units.resize(lay.channels, String::new());
+    let rate_hz = p
+        .get("ANALOG", "RATE")
+        .and_then(|r| r.number())
+        .filter(|r| *r > 0.0)
+        .unwrap_or(point_rate * lay.samples_per_frame as f64);
+    Analog {
+        labels,
+        units,
+        rate_hz,
+        samples_per_frame: lay.samples_per_frame,
+        values,
+    }
+}
+
+/// Model outputs are listed by label in `POINT:ANGLES`, `FORCES`, … (with or without the
+/// subject prefix); everything else is a marker.
+fn point_kinds(p: &Parameters, labels: &[String]) -> Vec<PointKind> {
+    let lists = [
+        ("ANGLES", PointKind::Angle),
+        ("FORCES", PointKind::Force),
+        ("MOMENTS", PointKind::Moment),
+        ("POWERS", PointKind::Power),
+        ("SCALARS", PointKind::Scalar),
+        ("REACTIONS", PointKind::Reaction),
+        ("MODELED_MARKERS", PointKind::ModeledMarker),
+    ]
+    .map(|(name, kind)| (p.strings_continued("POINT", name), kind));
+    labels
+        .iter()
+        .map(|l| {
+            let bare = MarkerMotion::strip_prefix(l);
+            lists
+                .iter()
+                .find(|(list, _)| list.iter().any(|e| !e.is_empty() && (e == l || e == bare)))
+                .map_or(PointKind::Marker, |(_, k)| *k)
+        })
+        .collect()
+}
+
+/// Header events, then the `EVENT` group's (times stored as `[minutes, seconds]`).
+fn events(h: &Header, p: &Parameters) -> Vec<Event> {
+    let mut out = h.events.clone();
+    let used = p
+        .get("EVENT", "USED")
+        .and_then(|u| u.count_value())
+        .unwrap_or(0.0) as usize;
+    let labels = p.strings_continued("EVENT", "LABELS");
+    let contexts = p.strings_continued("EVENT", "CONTEXTS");
+    let times = p
+        .get("EVENT", "TIMES")
+        .map(Parameter::numbers)
+        .unwrap_or_default();
+    for i in 0..used.min(times.len() / 2) {
+        out.push(Event {
+            label: labels.get(i).cloned().unwrap_or_default(),
+            context: contexts.get(i).cloned().unwrap_or_default(),
+            time_s: 60.0 * times[2 * i] + times[2 * i + 1],
+        });
+    }
+    out
+}
