@@ -42,7 +42,7 @@ pub enum ProblemKind {
     MissingElement(&'static str),
     #[error("missing required attribute `{0}`")]
     MissingAttribute(&'static str),
-    #[error("`{value}` is not a number")]
+    #[error("`{value}` is not a finite number")]
     NotANumber { value: String },
     #[error("expected {expected} values, found {found}")]
     WrongCount { expected: usize, found: usize },

@@ -207,7 +207,9 @@ impl MeasurementExtras {
 }
 
 /// Joint angles (`Kinematic` sensor; in legacy files the `JointOrder` + `JointPosition` of frames).
-#[derive(Debug, Clone, PartialEq, Default)]
+///
+/// Equality treats NaN as equal to NaN: NaN marks a value that was not in the file.
+#[derive(Debug, Clone, Default)]
 pub struct KinematicSensor {
     pub info: SensorInfo,
     /// Joint names in column order (the sensor's configuration).
@@ -247,7 +249,9 @@ pub struct ModelPoseSensor {
 }
 
 /// Recorded marker positions (`MoCapMarker` sensor).
-#[derive(Debug, Clone, PartialEq, Default)]
+///
+/// Equality compares positions only where `present`.
+#[derive(Debug, Clone, Default)]
 pub struct MarkerSensor {
     pub info: SensorInfo,
     /// Marker labels, in order of first appearance.
@@ -324,5 +328,41 @@ impl Motion {
             Sensor::MoCapMarker(m) => Some(m),
             _ => None,
         })
+    }
+}
+
+/// Float equality for data where NaN marks an absent value.
+fn same_values(a: &[f64], b: &[f64]) -> bool {
+    a.len() == b.len() && a.iter().zip(b).all(|(x, y)| x == y || (x.is_nan() && y.is_nan()))
+}
+
+impl PartialEq for KinematicSensor {
+    fn eq(&self, o: &Self) -> bool {
+        let rows = |a: &Option<Vec<f64>>, b: &Option<Vec<f64>>| match (a, b) {
+            (Some(a), Some(b)) => same_values(a, b),
+            (None, None) => true,
+            _ => false,
+        };
+        self.info == o.info
+            && self.joints == o.joints
+            && same_values(&self.timesteps_s, &o.timesteps_s)
+            && same_values(&self.positions, &o.positions)
+            && rows(&self.velocities, &o.velocities)
+            && rows(&self.accelerations, &o.accelerations)
+            && self.measurement_extra == o.measurement_extra
+    }
+}
+
+impl PartialEq for MarkerSensor {
+    fn eq(&self, o: &Self) -> bool {
+        let positions_equal = self.positions_mm.len() == o.positions_mm.len()
+            && self.present.iter().zip(&self.positions_mm).zip(&o.positions_mm).all(|((&p, a), b)| !p || a == b);
+        self.info == o.info
+            && self.labels == o.labels
+            && same_values(&self.timesteps_s, &o.timesteps_s)
+            && self.present == o.present
+            && positions_equal
+            && self.unlabelled == o.unlabelled
+            && self.measurement_extra == o.measurement_extra
     }
 }

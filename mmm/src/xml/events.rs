@@ -72,6 +72,8 @@ pub(crate) struct Events<'a> {
     pub problem_count: usize,
     stopped: bool,
     seen_root: bool,
+    /// The element closed last, for problems found after its content was read.
+    closed: Option<Level<'a>>,
 }
 
 impl<'a> Events<'a> {
@@ -92,6 +94,7 @@ impl<'a> Events<'a> {
             problem_count: 0,
             stopped: false,
             seen_root: false,
+            closed: None,
         }
     }
 
@@ -117,7 +120,7 @@ impl<'a> Events<'a> {
             match event {
                 Event::Start(start) => return self.open(start, before),
                 Event::End(_) => {
-                    self.stack.pop();
+                    self.closed = self.stack.pop();
                     return Ev::End;
                 }
                 Event::Text(t) => return Ev::Text(t.into_inner()),
@@ -201,10 +204,14 @@ impl<'a> Events<'a> {
         self.stopped
     }
 
-    /// The element path of the open elements, plus an optional child that was not opened.
+    /// The element path of the open elements.
     pub fn path(&self) -> String {
+        self.path_of(self.stack.iter())
+    }
+
+    fn path_of<'l>(&self, levels: impl Iterator<Item = &'l Level<'l>>) -> String {
         let mut path = String::new();
-        for level in &self.stack {
+        for level in levels {
             if !path.is_empty() {
                 path.push('/');
             }
@@ -222,20 +229,29 @@ impl<'a> Events<'a> {
         self.problem_at(offset, kind);
     }
 
+    /// Record a problem in the element just closed (found after reading its content).
+    pub fn problem_in_closed(&mut self, kind: ProblemKind) {
+        let Some(closed) = self.closed.as_ref() else {
+            return self.problem(kind);
+        };
+        let offset = closed.start;
+        let path = self.path_of(self.stack.iter().chain(std::iter::once(closed)));
+        self.record(offset, path, kind);
+    }
+
     /// Record a problem at a byte offset, with the current element path.
     pub fn problem_at(&mut self, offset: usize, kind: ProblemKind) {
+        let path = self.path();
+        self.record(offset, path, kind);
+    }
+
+    fn record(&mut self, offset: usize, element_path: String, kind: ProblemKind) {
         self.problem_count += 1;
         if self.problems.len() >= MAX_PROBLEMS {
             return;
         }
         let (line, column) = self.lines.locate(self.src, offset);
-        let location = Location {
-            file: self.file.clone(),
-            line,
-            column,
-            byte_offset: offset,
-            element_path: self.path(),
-        };
+        let location = Location { file: self.file.clone(), line, column, byte_offset: offset, element_path };
         self.problems.push(Problem { location, kind });
     }
 

@@ -76,3 +76,6 @@ pub fn write(file: &MotionFile, sink: impl Write, format: Format) -> std::io::Re
         Format::Legacy => write_legacy(file, sink),
     }
 }
+
+#[cfg(test)]
+mod tests;

@@ -233,7 +233,7 @@ fn parse_measurement<'a>(events: &mut Events<'a>, start: &BytesStart<'a>, sensor
     let index = sensor.timesteps_s().len();
     let mut attrs = events.attributes(start);
     let time = match take_attribute(&mut attrs, "timestep") {
-        Some(t) => parse_time(events, &t),
+        Some(t) => parse_time(events, &t, false),
         None => {
             events.problem(ProblemKind::MissingAttribute("timestep"));
             f64::NAN
@@ -263,11 +263,17 @@ fn parse_measurement<'a>(events: &mut Events<'a>, start: &BytesStart<'a>, sensor
     }
 }
 
-fn parse_time(events: &mut Events<'_>, text: &str) -> f64 {
+/// A time from an attribute of the open element, or from the text of the element just closed.
+fn parse_time(events: &mut Events<'_>, text: &str, in_closed: bool) -> f64 {
     match text.trim().parse::<f64>() {
-        Ok(t) => t,
-        Err(_) => {
-            events.problem(ProblemKind::NotANumber { value: text.to_string() });
+        Ok(t) if t.is_finite() => t,
+        _ => {
+            let kind = ProblemKind::NotANumber { value: truncate(text) };
+            if in_closed {
+                events.problem_in_closed(kind);
+            } else {
+                events.problem(kind);
+            }
             f64::NAN
         }
     }
@@ -287,7 +293,7 @@ fn numbers_into(events: &mut Events<'_>, n: usize, out: &mut Vec<f64>) {
     let before = out.len();
     let found = parse_numbers(events, &text, out);
     if found != n {
-        events.problem(ProblemKind::WrongCount { expected: n, found });
+        events.problem_in_closed(ProblemKind::WrongCount { expected: n, found });
     }
     out.resize(before + n, f64::NAN);
 }
@@ -296,10 +302,14 @@ fn numbers_into(events: &mut Events<'_>, n: usize, out: &mut Vec<f64>) {
 fn parse_numbers(events: &mut Events<'_>, text: &str, out: &mut Vec<f64>) -> usize {
     let mut count = 0;
     for token in text.split_ascii_whitespace() {
-        let value = token.parse::<f64>().unwrap_or_else(|_| {
-            events.problem(ProblemKind::NotANumber { value: truncate(token) });
-            f64::NAN
-        });
+        // MMM has no notation for missing values: NaN and infinities are errors like garbage.
+        let value = match token.parse::<f64>() {
+            Ok(v) if v.is_finite() => v,
+            _ => {
+                events.problem_in_closed(ProblemKind::NotANumber { value: truncate(token) });
+                f64::NAN
+            }
+        };
         out.push(value);
         count += 1;
     }
@@ -376,10 +386,9 @@ fn measure_pose(events: &mut Events<'_>, p: &mut ModelPoseSensor, index: usize, 
 }
 
 fn measure_markers<'a>(events: &mut Events<'a>, m: &mut MarkerSensor, index: usize, scratch: &mut Vec<f64>) {
-    let row = m.positions_mm.len();
     let width = m.labels.len();
-    m.positions_mm.resize(row + width, [f64::NAN; 3]);
-    m.present.resize(row + width, false);
+    m.positions_mm.resize((index + 1) * width, [f64::NAN; 3]);
+    m.present.resize((index + 1) * width, false);
     let mut slot = 0; // expected label index: files list markers in the same order every frame
     for_each_child(events, |events, child| {
         if child.name().as_ref() != "MarkerPosition" {
@@ -397,14 +406,16 @@ fn measure_markers<'a>(events: &mut Events<'a>, m: &mut MarkerSensor, index: usi
             Some(l) if *l == *name => slot,
             _ => match m.label_index(&name) {
                 Some(i) => i,
-                None => add_label(m, name.into_owned()),
+                None => add_label(m, name.into_owned(), index + 1),
             },
         };
-        let element = format!("MarkerPosition:{}", m.labels[label]);
-        keep_value_attributes(&mut m.measurement_extra, index, &element, others);
-        let k = row + label;
+        if !others.is_empty() {
+            let element = format!("MarkerPosition:{}", m.labels[label]);
+            keep_value_attributes(&mut m.measurement_extra, index, &element, others);
+        }
+        let k = index * m.labels.len() + label;
         if m.present[k] {
-            events.problem(ProblemKind::Other(format!("marker `{}` repeated in one measurement", m.labels[label])));
+            events.problem_in_closed(ProblemKind::Other(format!("marker `{}` repeated in one measurement", m.labels[label])));
         }
         m.positions_mm[k] = position;
         m.present[k] = true;
@@ -445,23 +456,16 @@ fn keep_value_attributes(extra: &mut MeasurementExtras, index: usize, element: &
     }
 }
 
-/// Add a label first seen in a later frame: widen every row already read (absent there).
-fn add_label(m: &mut MarkerSensor, name: String) -> usize {
+/// Add a label first seen in a later frame: widen the `rows` rows read so far (absent there).
+fn add_label(m: &mut MarkerSensor, name: String, rows: usize) -> usize {
     let old = m.labels.len();
-    let new = old + 1;
-    let rows = if old == 0 { m.positions_mm.len().max(1) } else { m.positions_mm.len() / old };
-    let mut positions = Vec::with_capacity(rows * new);
-    let mut present = Vec::with_capacity(rows * new);
+    let mut positions = Vec::with_capacity(rows * (old + 1));
+    let mut present = Vec::with_capacity(rows * (old + 1));
     for r in 0..rows {
-        positions.extend_from_slice(m.positions_mm.get(r * old..(r + 1) * old).unwrap_or(&[]));
-        present.extend_from_slice(m.present.get(r * old..(r + 1) * old).unwrap_or(&[]));
+        positions.extend_from_slice(&m.positions_mm[r * old..(r + 1) * old]);
+        present.extend_from_slice(&m.present[r * old..(r + 1) * old]);
         positions.push([f64::NAN; 3]);
         present.push(false);
-    }
-    if old == 0 {
-        // Rows of zero width: the current (last) row is the one being filled.
-        positions.truncate(rows);
-        present.truncate(rows);
     }
     m.positions_mm = positions;
     m.present = present;
@@ -596,7 +600,7 @@ impl LegacyFrames {
         for_each_child(events, |events, child| match child.name().as_ref() {
             "Timestep" if time.is_none() => {
                 let text = events.text();
-                time = Some(parse_time(events, &text));
+                time = Some(parse_time(events, &text, true));
             }
             "RootPosition" if position.is_none() => position = Some(vec3(events, scratch)),
             "RootRotation" if rotation.is_none() => rotation = Some(vec3(events, scratch)),

@@ -1,0 +1,28 @@
+//! The MMM XML reader on arbitrary bytes: it must return a motion file or problems, never panic,
+//! and whatever it reads must survive a write and a second read unchanged.
+#![no_main]
+
+use libfuzzer_sys::fuzz_target;
+
+fuzz_target!(|data: &[u8]| {
+    let (file, problems) = mmm::xml::validate_bytes(data, None);
+    if !problems.is_empty() {
+        return;
+    }
+    for format in [mmm::Format::V2, mmm::Format::Legacy] {
+        let file = match format {
+            mmm::Format::V2 => mmm::convert::to_v2(&file),
+            mmm::Format::Legacy => match mmm::convert::to_legacy(&file) {
+                // Gaps between unaligned sensors are written as NaN, which is not valid MMM.
+                c if c.warnings.iter().any(|w| w.contains("NaN")) => continue,
+                c => c.file,
+            },
+        };
+        let mut out = Vec::new();
+        mmm::xml::write(&file, &mut out, format).expect("writing to memory cannot fail");
+        let again = mmm::xml::read_bytes(&out).expect("what we write must read back");
+        let mut out2 = Vec::new();
+        mmm::xml::write(&again, &mut out2, format).expect("writing to memory cannot fail");
+        assert!(out == out2, "write → read → write is not stable");
+    }
+});

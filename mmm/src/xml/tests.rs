@@ -1,0 +1,217 @@
+//! Reader and writer on small in-memory documents: every branch, every error, no panics.
+
+use super::*;
+use crate::error::ProblemKind;
+use crate::motion::*;
+
+const V2: &str = r#"<?xml version="1.0"?>
+<MMM version="2.0" name="seq">
+	<Motion name="a" type="object" synchronized="true" extra="kept">
+		<Model path="/far/away/mmm.xml">
+			<ModelProcessorConfig type="Winter">
+				<Height>1.79</Height>
+				<Mass>78</Mass>
+				<HandLength>18.9</HandLength>
+			</ModelProcessorConfig>
+		</Model>
+		<Sensors>
+			<Sensor type="ModelPose" version="1.0">
+				<Configuration/>
+				<Data>
+					<Measurement timestep="0"><RootPosition>1 2 3</RootPosition><RootRotation>0.1 0.2 0.3</RootRotation></Measurement>
+					<Measurement timestep="0.1"><RootPosition>4 5 6</RootPosition><RootRotation>0 0 0</RootRotation></Measurement>
+				</Data>
+			</Sensor>
+			<Sensor type="Kinematic" version="1.0" name="body">
+				<Configuration><Joint name="BPx_joint"/><Joint name="Shoulder 1 L"/></Configuration>
+				<Data>
+					<Measurement timestep="0"><JointPosition>0.5 -0.25 </JointPosition></Measurement>
+					<Measurement timestep="0.1"><JointPosition>1e-7 2.5E3</JointPosition><Note>hi</Note></Measurement>
+				</Data>
+			</Sensor>
+			<Sensor type="MoCapMarker" version="1.0">
+				<Configuration/>
+				<Data>
+					<Measurement timestep="0"><MarkerPosition name="C7">1 2 3</MarkerPosition><MarkerPosition>7 8 9</MarkerPosition></Measurement>
+					<Measurement timestep="0.1"><MarkerPosition name="LTOE">4 5 6</MarkerPosition><MarkerPosition name="C7">1 1 1</MarkerPosition></Measurement>
+				</Data>
+			</Sensor>
+			<Sensor type="Force" version="1.0"><Configuration><Unit>N</Unit></Configuration><Data><Measurement timestep="0"><F>1 2 3</F></Measurement></Data></Sensor>
+		</Sensors>
+		<Comments><Text>walk &amp; turn</Text></Comments>
+	</Motion>
+</MMM>
+"#;
+
+fn problems(text: &str) -> Vec<crate::Problem> {
+    validate_bytes(text.as_bytes(), None).1
+}
+
+fn first_kind(text: &str) -> ProblemKind {
+    problems(text).into_iter().next().expect("a problem").kind
+}
+
+#[test]
+fn reads_every_typed_and_unknown_part() {
+    let file = read_bytes(V2.as_bytes()).expect("valid");
+    assert_eq!(file.attributes, [("name".to_string(), "seq".to_string())]);
+    let m = &file.motions[0];
+    assert_eq!(m.attributes, [("extra".to_string(), "kept".to_string())]);
+    assert_eq!(m.model.as_ref().map(|m| m.basename()), Some("mmm.xml"));
+    assert_eq!(m.height_m(), Some(1.79));
+    assert_eq!(m.model.as_ref().and_then(|m| m.processor.as_ref()).map(|p| p.extra.len()), Some(1));
+    let k = m.kinematic_sensors().next().expect("kinematic");
+    assert_eq!(k.joints, ["BPx_joint", "Shoulder 1 L"]);
+    assert_eq!(k.positions, [0.5, -0.25, 1e-7, 2500.0]);
+    assert_eq!(k.measurement_extra.items.len(), 1);
+    let markers = m.markers().expect("markers");
+    assert_eq!(markers.labels, ["C7", "LTOE"]);
+    assert_eq!(markers.position_mm(0, 1), None);
+    assert_eq!(markers.position_mm(1, 0), Some([1.0, 1.0, 1.0]));
+    assert_eq!(markers.unlabelled, [(0, [7.0, 8.0, 9.0])]);
+    assert!(matches!(&m.sensors[3], Sensor::Other(e) if e.attribute("type") == Some("Force")));
+    assert_eq!(m.extra[0].child("Text").map(|t| t.text()), Some("walk & turn".to_string()));
+}
+
+#[test]
+fn writes_back_what_it_read() {
+    let file = read_bytes(V2.as_bytes()).expect("valid");
+    let mut out = Vec::new();
+    write(&file, &mut out, Format::V2).expect("write");
+    assert_eq!(read_bytes(&out).expect("re-read"), file);
+}
+
+#[test]
+fn numbers_keep_every_bit() {
+    let values = [0.1, 1.0 / 3.0, -0.0476239, 1e-300, 123456789.123, f64::MIN_POSITIVE, 0.0];
+    for v in values {
+        let mut text = Vec::new();
+        format_f64(&mut text, v);
+        let back: f64 = std::str::from_utf8(&text).expect("ascii").parse().expect("number");
+        assert_eq!(back.to_bits(), v.to_bits(), "{v}");
+    }
+    let mut text = Vec::new();
+    format_f64(&mut text, 1.0);
+    assert_eq!(text, b"1");
+}
+
+#[test]
+fn legacy_frames_become_pose_and_kinematic_sensors() {
+    let text = "<MMM><Motion name='s'><Model><File>mmm.xml</File></Model>\
+        <ModelProcessorConfig type='Winter'><Height>1.82</Height><Mass>100</Mass></ModelProcessorConfig>\
+        <JointOrder><Joint name='BLNx_joint'/><Joint name='BLNy_joint'/></JointOrder><MotionFrames>\
+        <MotionFrame><Timestep>0</Timestep><RootPosition>1 2 3</RootPosition><RootRotation>0 0 1.5</RootRotation>\
+        <JointPosition>0.1 0.2 </JointPosition><JointVelocity>0 0</JointVelocity></MotionFrame>\
+        <MotionFrame><Timestep>0.01</Timestep><RootPosition>1 2 4</RootPosition><RootRotation>0 0 1.5</RootRotation>\
+        <JointPosition>0.3 0.4</JointPosition></MotionFrame></MotionFrames></Motion></MMM>";
+    let file = read_bytes(text.as_bytes()).expect("valid");
+    assert_eq!(file.format, Format::Legacy);
+    let m = &file.motions[0];
+    assert_eq!(m.mass_kg(), Some(100.0));
+    assert_eq!(m.model_pose().expect("pose").root_position_mm[1], [1.0, 2.0, 4.0]);
+    let k = m.kinematic_sensors().next().expect("kinematic");
+    assert_eq!(k.positions, [0.1, 0.2, 0.3, 0.4]);
+    let velocities = k.velocities.as_ref().expect("velocities");
+    assert_eq!(&velocities[..2], &[0.0, 0.0]);
+    assert!(velocities[2].is_nan());
+    let mut out = Vec::new();
+    write(&file, &mut out, Format::Legacy).expect("write");
+    let again = read_bytes(&out).expect("re-read");
+    assert_eq!(again.motions[0].model_pose(), m.model_pose());
+    let k2 = again.motions[0].kinematic_sensors().next().expect("kinematic");
+    assert_eq!(k2.positions, k.positions);
+}
+
+#[test]
+fn wrong_count_names_the_element_path() {
+    let text = V2.replace("<JointPosition>1e-7 2.5E3</JointPosition>", "<JointPosition>1e-7</JointPosition>");
+    let p = &problems(&text)[0];
+    assert_eq!(p.kind, ProblemKind::WrongCount { expected: 2, found: 1 });
+    assert_eq!(p.location.element_path, "MMM/Motion[1]/Sensors/Sensor[2]/Data/Measurement[2]/JointPosition");
+    assert_eq!(p.location.line, 23);
+    assert!(p.location.column > 1);
+}
+
+#[test]
+fn garbage_numbers_and_nan_are_reported() {
+    let text = V2.replace("4 5 6</RootPosition>", "4 x5 NaN</RootPosition>");
+    let found = problems(&text);
+    assert_eq!(found.len(), 2);
+    assert_eq!(found[0].kind, ProblemKind::NotANumber { value: "x5".into() });
+    assert!(found[0].location.element_path.ends_with("Measurement[2]/RootPosition"));
+}
+
+#[test]
+fn validate_lists_every_problem() {
+    let text = V2
+        .replace("<RootPosition>1 2 3</RootPosition>", "<RootPosition>1 2</RootPosition>")
+        .replace("timestep=\"0.1\"><JointPosition>", "timestep=\"0\"><JointPosition>")
+        .replace("<Joint name=\"BPx_joint\"/>", "<Joint/>");
+    let kinds: Vec<ProblemKind> = problems(&text).into_iter().map(|p| p.kind).collect();
+    assert!(kinds.contains(&ProblemKind::WrongCount { expected: 3, found: 2 }));
+    assert!(kinds.contains(&ProblemKind::TimeNotIncreasing { previous: 0.0, current: 0.0 }));
+    assert!(kinds.contains(&ProblemKind::MissingAttribute("name")));
+    let err = read_bytes(text.as_bytes()).expect_err("invalid");
+    assert!(err.to_string().contains("more problems"), "{err}");
+}
+
+#[test]
+fn malformed_xml_is_an_error_with_a_place() {
+    for (text, line) in [("<MMM version=\"2.0\">\n<Motion name=\"a\">\n</Mot>", 3), ("<MMM>\n<Motion name='a'", 2)] {
+        let p = &problems(text)[0];
+        assert!(matches!(p.kind, ProblemKind::Syntax(_) | ProblemKind::UnexpectedEof), "{p}");
+        assert_eq!(p.location.line, line, "{p}");
+    }
+}
+
+#[test]
+fn truncated_files_never_panic() {
+    for end in 0..V2.len() {
+        if V2.is_char_boundary(end) {
+            let _ = validate_bytes(&V2.as_bytes()[..end], None);
+        }
+    }
+    assert!(read_bytes(&V2.as_bytes()[..V2.len() / 2]).is_err());
+    assert!(read_bytes(b"").is_err());
+}
+
+#[test]
+fn deep_nesting_is_refused_not_recursed() {
+    let depth = 100_000;
+    let text = format!("<MMM version=\"2.0\">{}{}</MMM>", "<x>".repeat(depth), "</x>".repeat(depth));
+    assert_eq!(first_kind(&text), ProblemKind::TooDeep(events::MAX_DEPTH));
+}
+
+#[test]
+fn huge_attribute_is_kept() {
+    let value = "v".repeat(5_000_000);
+    let text = format!("<MMM version=\"2.0\"><Motion name=\"{value}\"/></MMM>");
+    let file = read_bytes(text.as_bytes()).expect("valid");
+    assert_eq!(file.motions[0].name.len(), value.len());
+}
+
+#[test]
+fn other_roots_and_missing_parts_are_reported() {
+    assert_eq!(first_kind("<Robot/>"), ProblemKind::NotMmm("Robot".into()));
+    assert_eq!(first_kind("<MMM version=\"2.0\"><Motion/></MMM>"), ProblemKind::MissingAttribute("name"));
+    let no_time = "<MMM version=\"2.0\"><Motion name=\"a\"><Sensors><Sensor type=\"ModelPose\"><Data><Measurement>\
+        <RootPosition>1 2 3</RootPosition></Measurement></Data></Sensor></Sensors></Motion></MMM>";
+    let kinds: Vec<ProblemKind> = problems(no_time).into_iter().map(|p| p.kind).collect();
+    assert_eq!(kinds, [ProblemKind::MissingAttribute("timestep"), ProblemKind::MissingElement("RootRotation")]);
+}
+
+#[test]
+fn unknown_entities_and_bad_utf8_are_errors() {
+    assert!(read_bytes(b"<MMM version=\"2.0\"><Motion name=\"&bogus;\"/></MMM>").is_err());
+    assert!(read_bytes(b"<MMM version=\"2.0\"><Motion name=\"\xff\xfe\"/></MMM>").is_err());
+}
+
+#[test]
+fn escaped_text_round_trips() {
+    let text = "<MMM version=\"2.0\"><Motion name=\"a &lt;b&gt; &quot;c&quot;\"><Note k=\"line&#10;two\">x &amp; y<![CDATA[ <raw> ]]></Note></Motion></MMM>";
+    let file = read_bytes(text.as_bytes()).expect("valid");
+    assert_eq!(file.motions[0].name, "a <b> \"c\"");
+    let mut out = Vec::new();
+    write(&file, &mut out, Format::V2).expect("write");
+    assert_eq!(read_bytes(&out).expect("re-read"), file);
+}
