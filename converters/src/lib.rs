@@ -20,10 +20,13 @@
 #![forbid(unsafe_code)]
 
 pub mod c3d;
+pub mod capture;
 pub mod error;
 pub mod marker;
 pub mod motion_csv;
 pub mod text;
+pub mod trc;
 
+pub use capture::{Capture, Format};
 pub use error::{CaptureError, ParseError, Place};
 pub use marker::{Analog, Event, LengthUnit, MarkerMotion, PointKind, Positions};

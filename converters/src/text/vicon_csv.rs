@@ -1,1 +1,110 @@
-//! TODO
+//! Vicon Nexus CSV export: the `Trajectories` section.
+//!
+//! Sections start with a title line (`Trajectories`, `Devices`, `Model Outputs`, …), then the
+//! rate, the names line (`Subject:Marker` every third column from column 3), `Frame,Sub Frame,X,Y,Z…`,
+//! the units line (`mm`), the data rows and a blank line. Missing samples are empty cells.
+
+use std::path::Path;
+
+use crate::error::{CaptureError, ParseError, Place};
+use crate::marker::{LengthUnit, MarkerMotion, PointKind, Positions};
+use crate::text::{lines, number, push_triples, read_text};
+
+const SECTIONS: [&str; 5] = [
+    "Trajectories",
+    "Devices",
+    "Model Outputs",
+    "Segments",
+    "Joints",
+];
+
+/// Read the trajectories of a Vicon Nexus CSV export.
+///
+/// # Examples
+/// ```
+/// let csv = "Trajectories\n100\n,,Bob:LASI,,,Bob:RASI,,\nFrame,Sub Frame,X,Y,Z,X,Y,Z\n,,mm,mm,mm,mm,mm,mm\n\
+/// 1,0,1,2,3,4,5,6\n2,0,1,2,3,,,\n\n";
+/// let m = mmm_converters::text::vicon_csv::parse(csv).unwrap();
+/// assert_eq!(m.labels, ["Bob:LASI", "Bob:RASI"]);
+/// assert_eq!((m.frames, m.rate_hz), (2, 100.0));
+/// assert_eq!(m.position(1, 1), None);
+/// ```
+pub fn read(path: &Path) -> Result<MarkerMotion, CaptureError> {
+    parse(&read_text(path)?).map_err(|e| e.in_file(path))
+}
+
+/// True when the first line is a Nexus section title.
+pub fn sniff(first_line: &str) -> bool {
+    let first = first_line
+        .trim_start_matches('\u{feff}')
+        .split(',')
+        .next()
+        .unwrap_or("")
+        .trim();
+    SECTIONS.contains(&first)
+}
+
+/// Parse Nexus CSV text (see [`read`]).
+pub fn parse(text: &str) -> Result<MarkerMotion, ParseError> {
+    let all: Vec<(usize, &str)> = lines(text).collect();
+    let Some(i) = all.iter().position(|(_, l)| {
+        l.split(',')
+            .next()
+            .is_some_and(|c| c.trim() == "Trajectories")
+    }) else {
+        return Err(ParseError::new(Place::File, "no Trajectories section"));
+    };
+    let line = |k: usize| all.get(i + k).map_or("", |(_, l)| *l);
+    if all.len() < i + 5 {
+        return Err(ParseError::new(
+            Place::Line(all.len()),
+            "Trajectories section ends before its data",
+        ));
+    }
+    let rate_hz = number(line(1).split(',').next().unwrap_or("")).unwrap_or(0.0);
+    let names: Vec<&str> = line(2).split(',').collect();
+    let labels: Vec<String> = names
+        .iter()
+        .skip(2)
+        .step_by(3)
+        .map(|s| s.trim())
+        .filter(|s| !s.is_empty())
+        .map(str::to_string)
+        .collect();
+    let units_stored = line(4)
+        .split(',')
+        .nth(2)
+        .map(|u| u.trim().to_string())
+        .filter(|u| !u.is_empty());
+    let units = units_stored
+        .as_deref()
+        .and_then(LengthUnit::parse)
+        .unwrap_or_default();
+    let n = labels.len();
+    let (mut pos, mut present, mut times) = (Vec::new(), Vec::new(), Vec::new());
+    for (_, l) in &all[i + 5..] {
+        if !l.starts_with(|c: char| c.is_ascii_digit()) {
+            break;
+        }
+        let cells: Vec<&str> = l.split(',').collect();
+        let f = times.len();
+        times.push(if rate_hz > 0.0 {
+            f as f64 / rate_hz
+        } else {
+            f64::NAN
+        });
+        push_triples(&cells, 2, n, &mut pos, &mut present);
+    }
+    Ok(MarkerMotion {
+        kinds: vec![PointKind::Marker; n],
+        labels,
+        rate_hz,
+        units,
+        units_stored,
+        frames: times.len(),
+        positions: Positions::F64(pos),
+        present,
+        times_s: Some(times),
+        ..MarkerMotion::default()
+    })
+}
