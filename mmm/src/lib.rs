@@ -11,6 +11,8 @@
 
 pub mod convert;
 pub mod error;
+pub mod kinematics;
+pub mod model;
 pub mod motion;
 pub mod xml;
 

@@ -1,0 +1,42 @@
+//! One kinematic-tree type for the MMM reference model and for robots, with forward kinematics
+//! into a reusable workspace and analytic Jacobians.
+//!
+//! - [`KinematicTree`]: flat arrays of [`Node`]s in topological order (parent index < child
+//!   index), each with a pre-joint [`RigidTransform`] (mm), a [`JointKind`] (fixed, revolute,
+//!   prismatic), [`Limits`] (rad or mm), an optional [`Mimic`] relation, mass and CoM; plus
+//!   [`AttachedPoint`]s (virtual markers, TCPs) with offsets in their node's frame.
+//! - Degrees of freedom are the movable, non-mimic nodes in node order; `q` vectors are indexed by
+//!   [`KinematicTree::joint_index`].
+//! - [`KinematicTree::forward`] fills an [`FkWorkspace`] with the world transform of every node and
+//!   the world position of every point, without allocating. The root pose is a [`ModelPose`]
+//!   (position mm, roll-pitch-yaw rad with `R = Rz·Ry·Rx`), applied before the root's
+//!   pre-transform.
+//! - [`KinematicTree::points_jacobian`] writes position Jacobians with respect to the 6 root-pose
+//!   parameters and the DoFs into a caller-provided matrix (layout in [`jacobian`]).
+//!
+//! ```
+//! use mmm::kinematics::{KinematicTree, ModelPose};
+//! use mmm::model::reference_model;
+//!
+//! let tree: KinematicTree = reference_model().scaled(1.75, 70.0);
+//! let mut ws = tree.workspace();
+//! let mut q = vec![0.0; tree.dof_count()];
+//! q[tree.joint_index("LKx_joint").expect("joint")] = -0.5; // bend the left knee
+//! let pose = ModelPose::new([0.0, 0.0, 927.5], [0.0, 0.0, 0.0]);
+//! tree.forward(&pose, &q, &mut ws);
+//! let toe_mm = ws.point_world_mm(tree.point_index("LTOE").expect("marker"));
+//! assert!(toe_mm.z > 0.0 && toe_mm.z < 100.0);
+//! ```
+
+mod fk;
+pub mod jacobian;
+mod pose;
+mod tree;
+
+pub use fk::FkWorkspace;
+pub use jacobian::ROOT_COLUMNS;
+pub use pose::{rpy_matrix, ModelPose};
+pub use tree::{
+    joint_transform, rigid_from_matrix, AttachedPoint, JointKind, KinematicTree, Limits, Mimic,
+    Node, RigidTransform, TreeError,
+};

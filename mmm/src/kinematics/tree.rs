@@ -1,0 +1,656 @@
+//! The kinematic tree: nodes in topological order, joints, limits, masses and attached points.
+
+use std::collections::HashMap;
+
+use nalgebra::{IsometryMatrix3, Matrix3, Matrix4, Rotation3, Translation3, Unit, Vector3};
+
+/// A rigid transform stored as a rotation matrix and a translation in mm.
+///
+/// A matrix (not a quaternion) keeps numbers read from model files exact and makes composition in
+/// the FK loop cheap.
+pub type RigidTransform = IsometryMatrix3<f64>;
+
+/// How a node moves relative to its pre-joint frame.
+///
+/// A URDF `continuous` joint is a [`JointKind::Revolute`] with infinite limits.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum JointKind {
+    /// No motion: the node is a fixed link carrying its pre-joint transform.
+    Fixed,
+    /// Rotation by the joint value (rad) about `axis`, given in the node's pre-joint frame.
+    Revolute { axis: Unit<Vector3<f64>> },
+    /// Translation by the joint value (mm) along `axis`, given in the node's pre-joint frame.
+    Prismatic { axis: Unit<Vector3<f64>> },
+}
+
+impl JointKind {
+    /// Revolute or prismatic.
+    pub fn is_movable(&self) -> bool {
+        !matches!(self, JointKind::Fixed)
+    }
+
+    /// The joint axis in the node's pre-joint frame, if the joint moves.
+    pub fn axis(&self) -> Option<Unit<Vector3<f64>>> {
+        match self {
+            JointKind::Fixed => None,
+            JointKind::Revolute { axis } | JointKind::Prismatic { axis } => Some(*axis),
+        }
+    }
+}
+
+/// A joint driven by another one: `value = multiplier · value(source) + offset`.
+///
+/// A mimic joint is not a degree of freedom of its own; its limits are informational.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Mimic {
+    /// Node index of the driving joint; it must be movable and not itself a mimic.
+    pub source: usize,
+    pub multiplier: f64,
+    /// rad for a revolute mimic joint, mm for a prismatic one.
+    pub offset: f64,
+}
+
+/// Joint limits: rad for revolute joints, mm for prismatic joints; `lo == hi` locks the joint.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Limits {
+    pub lo: f64,
+    pub hi: f64,
+}
+
+impl Limits {
+    pub const LOCKED: Limits = Limits { lo: 0.0, hi: 0.0 };
+    pub const UNBOUNDED: Limits = Limits {
+        lo: f64::NEG_INFINITY,
+        hi: f64::INFINITY,
+    };
+
+    /// `value` clamped into `[lo, hi]`.
+    pub fn clamp(&self, value: f64) -> f64 {
+        value.max(self.lo).min(self.hi)
+    }
+
+    pub fn contains(&self, value: f64) -> bool {
+        self.lo <= value && value <= self.hi
+    }
+}
+
+/// One node (link + the joint that moves it) of a [`KinematicTree`].
+///
+/// World pose: `world(parent) · pre_transform_mm · joint(value)`; the root's parent frame is the
+/// model pose.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Node {
+    pub name: String,
+    /// Index of the parent node; `None` only for the root (index 0).
+    pub parent: Option<usize>,
+    /// Pre-joint transform relative to the parent node's frame, translation in mm.
+    pub pre_transform_mm: RigidTransform,
+    pub joint: JointKind,
+    pub limits: Limits,
+    pub mimic: Option<Mimic>,
+    pub mass_kg: Option<f64>,
+    /// Centre of mass in the node frame, mm.
+    pub com_mm: Option<Vector3<f64>>,
+}
+
+impl Node {
+    /// A fixed node with identity transform and no mass.
+    pub fn fixed(name: impl Into<String>, parent: Option<usize>) -> Self {
+        Node {
+            name: name.into(),
+            parent,
+            pre_transform_mm: RigidTransform::identity(),
+            joint: JointKind::Fixed,
+            limits: Limits::LOCKED,
+            mimic: None,
+            mass_kg: None,
+            com_mm: None,
+        }
+    }
+}
+
+/// A point fixed in a node frame: a virtual marker, a TCP, a sensor position.
+#[derive(Debug, Clone, PartialEq)]
+pub struct AttachedPoint {
+    pub name: String,
+    pub node: usize,
+    pub offset_mm: Vector3<f64>,
+}
+
+/// Why a set of nodes and points does not form a valid [`KinematicTree`].
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum TreeError {
+    #[error("a kinematic tree needs at least one node")]
+    Empty,
+    #[error(
+        "node `{name}` (index {index}): the root must be node 0 and the only node without a parent"
+    )]
+    Root { name: String, index: usize },
+    #[error("node `{name}` (index {index}): parent index {parent} is not before it (nodes must be in topological order)")]
+    NotTopological {
+        name: String,
+        index: usize,
+        parent: usize,
+    },
+    #[error("node name `{0}` is used twice")]
+    DuplicateNode(String),
+    #[error("point name `{0}` is used twice")]
+    DuplicatePoint(String),
+    #[error("point `{name}`: node index {node} does not exist")]
+    PointNode { name: String, node: usize },
+    #[error("node `{name}`: mimic source {source_index} must be another movable, non-mimic node")]
+    MimicSource { name: String, source_index: usize },
+    #[error("node `{name}`: limits {lo}..{hi} are not ordered")]
+    Limits { name: String, lo: f64, hi: f64 },
+    #[error("node `{name}`: a non-finite number in its transform, CoM or mass")]
+    NotFinite { name: String },
+    #[error("node `{name}`: the parent cycle or missing parent makes the nodes unorderable")]
+    Unreachable { name: String },
+}
+
+/// How a node's joint value is obtained from the DoF vector (precomputed for the FK loop).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) enum ValueSource {
+    None,
+    Dof(usize),
+    Mimic {
+        dof: usize,
+        multiplier: f64,
+        offset: f64,
+    },
+}
+
+/// The motion of a node after its pre-transform, specialised for speed: most axes are coordinate axes.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) enum Motion {
+    None,
+    RotX,
+    RotY,
+    RotZ,
+    Rot(Vector3<f64>),
+    Slide(Vector3<f64>),
+}
+
+/// One precomputed FK step per node.
+#[derive(Debug, Clone, PartialEq)]
+pub(crate) struct Step {
+    pub parent: Option<usize>,
+    /// `None` when the pre-transform has no rotation (most body nodes).
+    pub pre_rotation: Option<Matrix3<f64>>,
+    pub pre_translation_mm: Vector3<f64>,
+    pub motion: Motion,
+    pub value: ValueSource,
+}
+
+/// A kinematic tree: flat arrays of nodes in topological order (parent index < child index),
+/// joints, limits, masses and attached points, with name look-ups.
+///
+/// Degrees of freedom (DoF) are the movable, non-mimic nodes in node order. Joint vectors `q` are
+/// indexed by DoF ([`KinematicTree::joint_index`]), not by node.
+#[derive(Debug, Clone, PartialEq)]
+pub struct KinematicTree {
+    nodes: Vec<Node>,
+    points: Vec<AttachedPoint>,
+    dof_nodes: Vec<usize>,
+    node_dofs: Vec<Option<usize>>,
+    lower_rad_or_mm: Vec<f64>,
+    upper_rad_or_mm: Vec<f64>,
+    node_by_name: HashMap<String, usize>,
+    point_by_name: HashMap<String, usize>,
+    pub(crate) steps: Vec<Step>,
+}
+
+impl KinematicTree {
+    /// Builds a tree from nodes already in topological order (root first, parents before children).
+    pub fn new(nodes: Vec<Node>, points: Vec<AttachedPoint>) -> Result<Self, TreeError> {
+        check_nodes(&nodes)?;
+        let node_by_name = name_index(
+            nodes.iter().map(|n| n.name.as_str()),
+            TreeError::DuplicateNode,
+        )?;
+        let point_by_name = name_index(
+            points.iter().map(|p| p.name.as_str()),
+            TreeError::DuplicatePoint,
+        )?;
+        check_points(&nodes, &points)?;
+        let mut node_dofs = vec![None; nodes.len()];
+        let mut dof_nodes = Vec::new();
+        for (i, node) in nodes.iter().enumerate() {
+            if node.joint.is_movable() && node.mimic.is_none() {
+                node_dofs[i] = Some(dof_nodes.len());
+                dof_nodes.push(i);
+            }
+        }
+        check_mimics(&nodes, &node_dofs)?;
+        let lower_rad_or_mm = dof_nodes.iter().map(|&i| nodes[i].limits.lo).collect();
+        let upper_rad_or_mm = dof_nodes.iter().map(|&i| nodes[i].limits.hi).collect();
+        let steps = compile_steps(&nodes, &node_dofs);
+        Ok(KinematicTree {
+            nodes,
+            points,
+            dof_nodes,
+            node_dofs,
+            lower_rad_or_mm,
+            upper_rad_or_mm,
+            node_by_name,
+            point_by_name,
+            steps,
+        })
+    }
+
+    /// Builds a tree from nodes in any order (the root need not be first): nodes are reordered
+    /// depth-first from the root, children in their given order, and every index (`parent`,
+    /// `mimic.source`, point `node`) is remapped.
+    pub fn from_unordered(
+        mut nodes: Vec<Node>,
+        mut points: Vec<AttachedPoint>,
+    ) -> Result<Self, TreeError> {
+        let order = depth_first_order(&nodes)?;
+        let mut new_index = vec![0usize; nodes.len()];
+        for (new, &old) in order.iter().enumerate() {
+            new_index[old] = new;
+        }
+        let mut slots: Vec<Option<Node>> = nodes.drain(..).map(Some).collect();
+        let mut ordered = Vec::with_capacity(slots.len());
+        for &old in &order {
+            if let Some(mut node) = slots[old].take() {
+                node.parent = node.parent.map(|p| new_index[p]);
+                if let Some(m) = node.mimic.as_mut() {
+                    m.source = new_index.get(m.source).copied().unwrap_or(usize::MAX);
+                }
+                ordered.push(node);
+            }
+        }
+        for p in &mut points {
+            p.node = new_index.get(p.node).copied().unwrap_or(usize::MAX);
+        }
+        Self::new(ordered, points)
+    }
+
+    pub fn nodes(&self) -> &[Node] {
+        &self.nodes
+    }
+
+    pub fn node(&self, index: usize) -> &Node {
+        &self.nodes[index]
+    }
+
+    pub fn node_count(&self) -> usize {
+        self.nodes.len()
+    }
+
+    /// Index of the node with this name.
+    pub fn node_index(&self, name: &str) -> Option<usize> {
+        self.node_by_name.get(name).copied()
+    }
+
+    /// Number of degrees of freedom (movable, non-mimic joints): the length of `q`.
+    pub fn dof_count(&self) -> usize {
+        self.dof_nodes.len()
+    }
+
+    /// DoF index (position in `q`) of the joint node with this name; `None` for unknown, fixed or
+    /// mimic nodes.
+    pub fn joint_index(&self, name: &str) -> Option<usize> {
+        self.node_index(name).and_then(|i| self.node_dofs[i])
+    }
+
+    /// Node index of each DoF, in DoF order.
+    pub fn dof_nodes(&self) -> &[usize] {
+        &self.dof_nodes
+    }
+
+    /// DoF index of a node, if it is a degree of freedom.
+    pub fn node_dof(&self, node: usize) -> Option<usize> {
+        self.node_dofs[node]
+    }
+
+    /// Joint names in DoF order.
+    pub fn joint_names(&self) -> impl ExactSizeIterator<Item = &str> + '_ {
+        self.dof_nodes.iter().map(|&i| self.nodes[i].name.as_str())
+    }
+
+    /// Lower joint limits in DoF order (rad or mm).
+    pub fn lower_limits(&self) -> &[f64] {
+        &self.lower_rad_or_mm
+    }
+
+    /// Upper joint limits in DoF order (rad or mm).
+    pub fn upper_limits(&self) -> &[f64] {
+        &self.upper_rad_or_mm
+    }
+
+    pub fn points(&self) -> &[AttachedPoint] {
+        &self.points
+    }
+
+    pub fn point(&self, index: usize) -> &AttachedPoint {
+        &self.points[index]
+    }
+
+    pub fn point_count(&self) -> usize {
+        self.points.len()
+    }
+
+    /// Index of the attached point (marker) with this name.
+    pub fn point_index(&self, name: &str) -> Option<usize> {
+        self.point_by_name.get(name).copied()
+    }
+
+    /// Sum of all node masses, kg.
+    pub fn total_mass_kg(&self) -> f64 {
+        self.nodes.iter().filter_map(|n| n.mass_kg).sum()
+    }
+
+    /// A copy with every length multiplied by `length_factor` (translations, point offsets, CoMs,
+    /// prismatic limits and offsets) and every mass by `mass_factor`.
+    ///
+    /// For the normalised MMM reference model (1000 mm = 1 m of body height, masses summing to 1)
+    /// these are the subject's height in metres and mass in kg (Winter scaling).
+    pub fn scaled(&self, length_factor: f64, mass_factor: f64) -> KinematicTree {
+        let mut tree = self.clone();
+        for node in &mut tree.nodes {
+            scale_node(node, length_factor, mass_factor);
+        }
+        for point in &mut tree.points {
+            point.offset_mm *= length_factor;
+        }
+        tree.rebuild_derived();
+        tree
+    }
+
+    /// A copy in which every node matching `pred` becomes a fixed link, its joint frozen at
+    /// `value(node)` (rad or mm), folded into the pre-transform. Mimic joints of a frozen source are
+    /// frozen too.
+    pub fn with_fixed_joints(
+        &self,
+        mut pred: impl FnMut(&Node) -> bool,
+        mut value: impl FnMut(&Node) -> f64,
+    ) -> Result<KinematicTree, TreeError> {
+        let mut nodes = self.nodes.clone();
+        let mut frozen_value = vec![None; nodes.len()];
+        for (i, node) in self.nodes.iter().enumerate() {
+            if node.joint.is_movable() && node.mimic.is_none() && pred(node) {
+                frozen_value[i] = Some(value(node));
+            }
+        }
+        for (i, node) in self.nodes.iter().enumerate() {
+            if let Some(m) = node.mimic {
+                if let Some(v) = frozen_value[m.source] {
+                    frozen_value[i] = Some(m.multiplier * v + m.offset);
+                }
+            }
+        }
+        for (node, v) in nodes.iter_mut().zip(frozen_value) {
+            if let Some(v) = v {
+                node.pre_transform_mm *= joint_transform(&node.joint, v);
+                node.joint = JointKind::Fixed;
+                node.limits = Limits::LOCKED;
+                node.mimic = None;
+            }
+        }
+        KinematicTree::new(nodes, self.points.clone())
+    }
+
+    fn rebuild_derived(&mut self) {
+        for (i, &n) in self.dof_nodes.iter().enumerate() {
+            self.lower_rad_or_mm[i] = self.nodes[n].limits.lo;
+            self.upper_rad_or_mm[i] = self.nodes[n].limits.hi;
+        }
+        self.steps = compile_steps(&self.nodes, &self.node_dofs);
+    }
+}
+
+/// The transform a joint adds at value `value` (rad or mm).
+pub fn joint_transform(joint: &JointKind, value: f64) -> RigidTransform {
+    match joint {
+        JointKind::Fixed => RigidTransform::identity(),
+        JointKind::Revolute { axis } => RigidTransform::from_parts(
+            Translation3::identity(),
+            Rotation3::from_axis_angle(axis, value),
+        ),
+        JointKind::Prismatic { axis } => RigidTransform::from_parts(
+            Translation3::from(axis.into_inner() * value),
+            Rotation3::identity(),
+        ),
+    }
+}
+
+/// The rigid transform nearest to a homogeneous 4×4 matrix whose rotation part is orthonormal to
+/// within `tolerance` (max |RᵀR − I|), or `None` when it is not rigid: bottom row not (0, 0, 0, 1),
+/// a reflection, shear or scale, or non-finite numbers.
+///
+/// Model files write rotations with 4–6 digits; projecting them onto the nearest rotation keeps
+/// the analytic Jacobians exact.
+pub fn rigid_from_matrix(m: &Matrix4<f64>, tolerance: f64) -> Option<RigidTransform> {
+    if m.iter().any(|v| !v.is_finite()) {
+        return None;
+    }
+    let bottom = m.fixed_view::<1, 4>(3, 0);
+    if (bottom - nalgebra::RowVector4::new(0.0, 0.0, 0.0, 1.0)).amax() > tolerance {
+        return None;
+    }
+    let r: Matrix3<f64> = m.fixed_view::<3, 3>(0, 0).into_owned();
+    if (r.transpose() * r - Matrix3::identity()).amax() > tolerance || r.determinant() <= 0.0 {
+        return None;
+    }
+    let rotation = nearest_rotation(&r)?;
+    let t = Vector3::new(m[(0, 3)], m[(1, 3)], m[(2, 3)]);
+    Some(RigidTransform::from_parts(Translation3::from(t), rotation))
+}
+
+/// Polar decomposition: the rotation `U·Vᵀ` of the SVD `R = U·Σ·Vᵀ`.
+fn nearest_rotation(r: &Matrix3<f64>) -> Option<Rotation3<f64>> {
+    if *r == Matrix3::identity() {
+        return Some(Rotation3::identity());
+    }
+    let svd = r.svd(true, true);
+    let rot = svd.u? * svd.v_t?;
+    (rot.determinant() > 0.0).then(|| Rotation3::from_matrix_unchecked(rot))
+}
+
+fn check_nodes(nodes: &[Node]) -> Result<(), TreeError> {
+    if nodes.is_empty() {
+        return Err(TreeError::Empty);
+    }
+    for (i, node) in nodes.iter().enumerate() {
+        match node.parent {
+            None if i != 0 => {
+                return Err(TreeError::Root {
+                    name: node.name.clone(),
+                    index: i,
+                })
+            }
+            Some(_) if i == 0 => {
+                return Err(TreeError::Root {
+                    name: node.name.clone(),
+                    index: i,
+                })
+            }
+            Some(p) if p >= i => {
+                return Err(TreeError::NotTopological {
+                    name: node.name.clone(),
+                    index: i,
+                    parent: p,
+                })
+            }
+            _ => {}
+        }
+        if node.limits.lo.is_nan() || node.limits.hi.is_nan() || node.limits.lo > node.limits.hi {
+            return Err(TreeError::Limits {
+                name: node.name.clone(),
+                lo: node.limits.lo,
+                hi: node.limits.hi,
+            });
+        }
+        if !node_is_finite(node) {
+            return Err(TreeError::NotFinite {
+                name: node.name.clone(),
+            });
+        }
+    }
+    Ok(())
+}
+
+fn node_is_finite(node: &Node) -> bool {
+    let t = &node.pre_transform_mm;
+    let axis_ok = node
+        .joint
+        .axis()
+        .is_none_or(|a| a.iter().all(|v| v.is_finite()));
+    t.translation
+        .vector
+        .iter()
+        .chain(t.rotation.matrix().iter())
+        .all(|v| v.is_finite())
+        && axis_ok
+        && node.mass_kg.is_none_or(f64::is_finite)
+        && node.com_mm.is_none_or(|c| c.iter().all(|v| v.is_finite()))
+}
+
+fn check_points(nodes: &[Node], points: &[AttachedPoint]) -> Result<(), TreeError> {
+    for p in points {
+        if p.node >= nodes.len() {
+            return Err(TreeError::PointNode {
+                name: p.name.clone(),
+                node: p.node,
+            });
+        }
+    }
+    Ok(())
+}
+
+fn check_mimics(nodes: &[Node], node_dofs: &[Option<usize>]) -> Result<(), TreeError> {
+    for (i, node) in nodes.iter().enumerate() {
+        if let Some(m) = node.mimic {
+            let source_ok = m.source != i && node_dofs.get(m.source).copied().flatten().is_some();
+            if !source_ok || !node.joint.is_movable() {
+                return Err(TreeError::MimicSource {
+                    name: node.name.clone(),
+                    source_index: m.source,
+                });
+            }
+        }
+    }
+    Ok(())
+}
+
+fn name_index<'a>(
+    names: impl Iterator<Item = &'a str>,
+    duplicate: fn(String) -> TreeError,
+) -> Result<HashMap<String, usize>, TreeError> {
+    let mut map = HashMap::new();
+    for (i, name) in names.enumerate() {
+        if map.insert(name.to_owned(), i).is_some() {
+            return Err(duplicate(name.to_owned()));
+        }
+    }
+    Ok(map)
+}
+
+/// Depth-first order from the single parentless node; fails on several roots, cycles or bad indices.
+fn depth_first_order(nodes: &[Node]) -> Result<Vec<usize>, TreeError> {
+    let mut children: Vec<Vec<usize>> = vec![Vec::new(); nodes.len()];
+    let mut roots = Vec::new();
+    for (i, node) in nodes.iter().enumerate() {
+        match node.parent {
+            None => roots.push(i),
+            Some(p) if p < nodes.len() && p != i => children[p].push(i),
+            Some(_) => {
+                return Err(TreeError::Unreachable {
+                    name: node.name.clone(),
+                })
+            }
+        }
+    }
+    let root = match roots.as_slice() {
+        [r] => *r,
+        [] => return Err(TreeError::Empty),
+        [_, second, ..] => {
+            return Err(TreeError::Root {
+                name: nodes[*second].name.clone(),
+                index: *second,
+            })
+        }
+    };
+    let mut order = Vec::with_capacity(nodes.len());
+    let mut stack = vec![root];
+    while let Some(i) = stack.pop() {
+        order.push(i);
+        stack.extend(children[i].iter().rev());
+    }
+    if order.len() != nodes.len() {
+        let mut seen = vec![false; nodes.len()];
+        order.iter().for_each(|&i| seen[i] = true);
+        let missing = seen.iter().position(|s| !s).unwrap_or(0);
+        return Err(TreeError::Unreachable {
+            name: nodes[missing].name.clone(),
+        });
+    }
+    Ok(order)
+}
+
+fn scale_node(node: &mut Node, length: f64, mass: f64) {
+    node.pre_transform_mm.translation.vector *= length;
+    node.com_mm = node.com_mm.map(|c| c * length);
+    node.mass_kg = node.mass_kg.map(|m| m * mass);
+    if let JointKind::Prismatic { .. } = node.joint {
+        node.limits = Limits {
+            lo: node.limits.lo * length,
+            hi: node.limits.hi * length,
+        };
+        if let Some(m) = node.mimic.as_mut() {
+            m.offset *= length;
+        }
+    }
+}
+
+fn compile_steps(nodes: &[Node], node_dofs: &[Option<usize>]) -> Vec<Step> {
+    nodes
+        .iter()
+        .zip(node_dofs)
+        .map(|(node, own_dof)| compile_step(node, *own_dof, node_dofs))
+        .collect()
+}
+
+fn compile_step(node: &Node, own_dof: Option<usize>, node_dofs: &[Option<usize>]) -> Step {
+    let rotation = node.pre_transform_mm.rotation.matrix();
+    let pre_rotation = (*rotation != Matrix3::identity()).then_some(*rotation);
+    let motion = match node.joint {
+        JointKind::Fixed => Motion::None,
+        JointKind::Prismatic { axis } => Motion::Slide(axis.into_inner()),
+        JointKind::Revolute { axis } => revolute_motion(axis.into_inner()),
+    };
+    let mimic_dof = node
+        .mimic
+        .and_then(|m| node_dofs.get(m.source).copied().flatten().map(|d| (d, m)));
+    let value = match (own_dof, mimic_dof) {
+        (Some(dof), _) => ValueSource::Dof(dof),
+        (None, Some((dof, m))) => ValueSource::Mimic {
+            dof,
+            multiplier: m.multiplier,
+            offset: m.offset,
+        },
+        (None, None) => ValueSource::None,
+    };
+    Step {
+        parent: node.parent,
+        pre_rotation,
+        pre_translation_mm: node.pre_transform_mm.translation.vector,
+        motion,
+        value,
+    }
+}
+
+fn revolute_motion(axis: Vector3<f64>) -> Motion {
+    if axis == Vector3::x() {
+        Motion::RotX
+    } else if axis == Vector3::y() {
+        Motion::RotY
+    } else if axis == Vector3::z() {
+        Motion::RotZ
+    } else {
+        Motion::Rot(axis)
+    }
+}
