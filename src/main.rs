@@ -1,1 +1,40 @@
-fn main() {}
+//! `mmm`: inspect, validate and convert Master Motor Map motions.
+//!
+//! All printing and exit codes live here; the libraries return typed errors.
+
+mod cmd;
+mod exit;
+mod output;
+
+use clap::{Parser, Subcommand};
+
+
+#[derive(Parser)]
+#[command(name = "mmm", version, about = "Master Motor Map motions: inspect, validate, convert", long_about = None)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Describe a motion or capture file: format, motions, sensors, frames, rates, names.
+    Info(cmd::info::Args),
+    /// Check MMM files; one line per problem, exit 1 if any file is invalid.
+    Validate(cmd::validate::Args),
+    /// Convert between MMM dialects, or export a motion as CSV.
+    Convert(cmd::convert::Args),
+    /// Write the embedded example motion and what the suite makes of it into a folder.
+    Demo(cmd::demo::Args),
+}
+
+fn main() {
+    let cli = Cli::parse();
+    let outcome = match cli.command {
+        Command::Info(args) => cmd::info::run(args),
+        Command::Validate(args) => cmd::validate::run(args),
+        Command::Convert(args) => cmd::convert::run(args),
+        Command::Demo(args) => cmd::demo::run(args),
+    };
+    std::process::exit(exit::report(outcome));
+}

@@ -1,0 +1,217 @@
+//! MMM motions as wide CSV tables: joint angles, joint centres and virtual markers after forward
+//! kinematics, and recorded markers. One row per frame, `time` (s) first; positions in mm in the
+//! world frame, angles in rad; an empty field where a value is missing.
+//!
+//! ```
+//! use mmm_converters::motion_csv::{write_angles};
+//! let text = r#"<MMM version="2.0"><Motion name="m"><Model path="mmm.xml"/><Sensors>
+//!   <Sensor type="Kinematic"><Configuration><Joint name="BPx_joint"/></Configuration>
+//!   <Data><Measurement timestep="0"><JointPosition>0.25</JointPosition></Measurement></Data></Sensor>
+//! </Sensors></Motion></MMM>"#;
+//! let file = mmm::xml::read_bytes(text.as_bytes()).unwrap();
+//! let mut csv = Vec::new();
+//! write_angles(&file.motions[0], &mut csv).unwrap();
+//! assert_eq!(String::from_utf8(csv).unwrap(),
+//!     "time,root_x,root_y,root_z,root_roll,root_pitch,root_yaw,BPx_joint\n0,,,,,,,0.25\n");
+//! ```
+
+use std::io::{self, Write};
+
+use mmm::convert::JointTrajectory;
+use mmm::kinematics::{FkWorkspace, KinematicTree, ModelPose};
+use mmm::xml::format_f64;
+use mmm::Motion;
+
+/// Which table to write.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum CsvKind {
+    /// `time,root_x,root_y,root_z,root_roll,root_pitch,root_yaw,<joint>…` (mm, rad).
+    Angles,
+    /// `time,<joint>_x,<joint>_y,<joint>_z,…`: every joint centre after FK (mm, world).
+    JointPositions,
+    /// `time,<marker>_x,…`: the model's virtual markers after FK (mm, world).
+    VirtualMarkers,
+    /// `time,<label>_x,…`: the recorded `MoCapMarker` data (mm, world).
+    Markers,
+}
+
+impl CsvKind {
+    /// Whether the table needs the motion's kinematic model.
+    pub fn needs_model(self) -> bool {
+        matches!(self, CsvKind::JointPositions | CsvKind::VirtualMarkers)
+    }
+}
+
+/// Row buffer: numbers in shortest round-trip form, NaN as an empty field.
+struct Row(Vec<u8>);
+
+impl Row {
+    fn new() -> Self {
+        Row(Vec::with_capacity(4096))
+    }
+
+    fn value(&mut self, x: f64) {
+        self.0.push(b',');
+        if x.is_finite() {
+            format_f64(&mut self.0, x);
+        }
+    }
+
+    fn start(&mut self, time_s: f64) {
+        self.0.clear();
+        format_f64(&mut self.0, time_s);
+    }
+
+    fn finish(&mut self, w: &mut dyn Write) -> io::Result<()> {
+        self.0.push(b'\n');
+        w.write_all(&self.0)
+    }
+}
+
+fn header(w: &mut dyn Write, first: &str, names: impl Iterator<Item = String>) -> io::Result<()> {
+    let mut line = String::from(first);
+    for n in names {
+        line.push(',');
+        line.push_str(&csv_field(&n));
+    }
+    line.push('\n');
+    w.write_all(line.as_bytes())
+}
+
+/// Quote a header field when it holds a comma, quote or line break (robot joint names have spaces,
+/// which need no quoting).
+fn csv_field(s: &str) -> String {
+    if s.contains([',', '"', '\n', '\r']) {
+        format!("\"{}\"", s.replace('"', "\"\""))
+    } else {
+        s.to_string()
+    }
+}
+
+fn xyz(names: &[String]) -> impl Iterator<Item = String> + '_ {
+    names
+        .iter()
+        .flat_map(|n| ["x", "y", "z"].map(|a| format!("{n}_{a}")))
+}
+
+/// Joint angles with the root pose (the motion's `ModelPose` and `Kinematic` sensors merged).
+pub fn write_angles(motion: &Motion, w: &mut dyn Write) -> io::Result<()> {
+    let t = motion.joint_trajectory();
+    let root = [
+        "root_x",
+        "root_y",
+        "root_z",
+        "root_roll",
+        "root_pitch",
+        "root_yaw",
+    ];
+    let names = root
+        .iter()
+        .map(|s| s.to_string())
+        .chain(t.joints.iter().cloned());
+    header(w, "time", names)?;
+    let mut row = Row::new();
+    for i in 0..t.frames() {
+        row.start(t.timesteps_s[i]);
+        let (position, rotation) = root_at(&t, i);
+        position.iter().chain(&rotation).for_each(|&v| row.value(v));
+        t.frame(i).iter().for_each(|&v| row.value(v));
+        row.finish(w)?;
+    }
+    Ok(())
+}
+
+fn root_at(t: &JointTrajectory, i: usize) -> ([f64; 3], [f64; 3]) {
+    let nan = [f64::NAN; 3];
+    let position = t.root_position_mm.as_ref().map_or(nan, |p| p[i]);
+    let rotation = t.root_rotation_rpy_rad.as_ref().map_or(nan, |r| r[i]);
+    (position, rotation)
+}
+
+/// The recorded markers, in label order.
+pub fn write_markers(motion: &Motion, w: &mut dyn Write) -> io::Result<()> {
+    let Some(m) = motion.markers() else {
+        return header(w, "time", std::iter::empty());
+    };
+    header(w, "time", xyz(&m.labels))?;
+    let mut row = Row::new();
+    for i in 0..m.frames() {
+        row.start(m.timesteps_s[i]);
+        for j in 0..m.labels.len() {
+            let p = m.position_mm(i, j).unwrap_or([f64::NAN; 3]);
+            p.iter().for_each(|&v| row.value(v));
+        }
+        row.finish(w)?;
+    }
+    Ok(())
+}
+
+/// Positions after forward kinematics of `tree` (already scaled to the subject): joint centres of
+/// the motion's joints, or the tree's attached points (virtual markers).
+///
+/// Joints of the tree that the motion does not drive stay at 0; a frame with a missing value (or no
+/// root pose) gets empty fields. Returns the names of motion joints the tree does not have.
+pub fn write_fk(
+    motion: &Motion,
+    tree: &KinematicTree,
+    kind: CsvKind,
+    w: &mut dyn Write,
+) -> io::Result<Vec<String>> {
+    let t = motion.joint_trajectory();
+    let columns: Vec<Option<usize>> = t.joints.iter().map(|j| tree.joint_index(j)).collect();
+    let unknown = t
+        .joints
+        .iter()
+        .zip(&columns)
+        .filter(|(_, c)| c.is_none())
+        .map(|(j, _)| j.clone())
+        .collect();
+    let outputs: Vec<(String, Output)> = match kind {
+        CsvKind::VirtualMarkers => tree
+            .points()
+            .iter()
+            .enumerate()
+            .map(|(i, p)| (p.name.clone(), Output::Point(i)))
+            .collect(),
+        _ => t
+            .joints
+            .iter()
+            .filter_map(|j| tree.node_index(j).map(|n| (j.clone(), Output::Node(n))))
+            .collect(),
+    };
+    let names: Vec<String> = outputs.iter().map(|(n, _)| n.clone()).collect();
+    header(w, "time", xyz(&names))?;
+    let mut ws = FkWorkspace::new(tree);
+    let mut q = vec![0.0; tree.dof_count()];
+    let mut row = Row::new();
+    for i in 0..t.frames() {
+        row.start(t.timesteps_s[i]);
+        let (position, rotation) = root_at(&t, i);
+        let root = ModelPose::new(position, rotation);
+        let mut complete = position.iter().chain(&rotation).all(|v| v.is_finite());
+        for (&value, column) in t.frame(i).iter().zip(&columns) {
+            if let Some(dof) = column {
+                q[*dof] = value;
+                complete &= value.is_finite();
+            }
+        }
+        if complete {
+            tree.forward(&root, &q, &mut ws);
+        }
+        for (_, output) in &outputs {
+            let p = match (complete, output) {
+                (false, _) => [f64::NAN; 3],
+                (true, Output::Node(n)) => ws.node_origin_mm(*n).coords.into(),
+                (true, Output::Point(k)) => ws.point_world_mm(*k).coords.into(),
+            };
+            p.iter().for_each(|&v| row.value(v));
+        }
+        row.finish(w)?;
+    }
+    Ok(unknown)
+}
+
+enum Output {
+    Node(usize),
+    Point(usize),
+}

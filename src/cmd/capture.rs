@@ -1,0 +1,30 @@
+//! Capture files (C3D, TRC, CSV exports) in `info` and `convert`.
+
+use std::path::Path;
+
+use anyhow::bail;
+use serde_json::Value;
+
+use crate::exit::{self, Outcome};
+use crate::output::write_atomically;
+
+/// The `mmm info --json` document of a capture file.
+pub fn info_json(path: &Path) -> anyhow::Result<Value> {
+    Ok(mmm_converters::capture::read(path)?.info_json())
+}
+
+/// `mmm convert CAPTURE -o OUT.csv --csv markers` and `-o OUT.xml --markers-only`.
+pub fn convert(input: &Path, output: &Path, markers_only: bool) -> exit::Result {
+    let capture = mmm_converters::capture::read(input)?;
+    let extension = output.extension().map(|e| e.to_string_lossy().to_ascii_lowercase()).unwrap_or_default();
+    match extension.as_str() {
+        "csv" => write_atomically(output, |mut w| Ok(capture.write_markers_csv(&mut w)?))?,
+        "xml" if markers_only => {
+            let file = capture.to_motion_file();
+            write_atomically(output, |w| Ok(mmm::xml::write(&file, w, mmm::Format::V2)?))?;
+        }
+        "xml" => bail!("fitting the model to markers is not available yet; use --markers-only for a MoCapMarker motion"),
+        other => bail!("cannot write .{other} from a capture file (known: .csv, .xml)"),
+    }
+    Ok(Outcome::Ok)
+}

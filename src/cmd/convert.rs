@@ -1,0 +1,145 @@
+//! `mmm convert IN -o OUT`: MMM legacy ⇄ 2.0, and MMM → CSV tables.
+
+use std::path::{Path, PathBuf};
+
+use anyhow::{bail, Context};
+use mmm::kinematics::KinematicTree;
+use mmm::{Format, Motion, MotionKind};
+use mmm_converters::motion_csv::{self, CsvKind};
+
+use super::input::{self, InputKind};
+use crate::output::{check_distinct, write_atomically};
+use crate::exit::{self, Outcome};
+
+#[derive(clap::Args)]
+pub struct Args {
+    /// Input: an MMM motion file (legacy or 2.0), or a capture file (C3D, TRC, CSV/TSV exports).
+    pub input: PathBuf,
+    /// Output file; its extension chooses the format (.xml, .csv).
+    #[arg(short, long)]
+    pub output: PathBuf,
+    /// Write the legacy MMM dialect instead of 2.0.
+    #[arg(long)]
+    pub legacy: bool,
+    /// Which table to write to a CSV output.
+    #[arg(long, value_enum)]
+    pub csv: Option<CsvArg>,
+    /// The motion to use in a file with several motions (default: the only one, else the first human).
+    #[arg(long)]
+    pub motion: Option<String>,
+    /// Subject height in metres for FK, overriding the file's ModelProcessorConfig.
+    #[arg(long)]
+    pub height: Option<f64>,
+    /// From a capture file: write the markers as an MMM MoCapMarker motion, without fitting.
+    #[arg(long)]
+    pub markers_only: bool,
+}
+
+#[derive(Clone, Copy, clap::ValueEnum)]
+pub enum CsvArg {
+    /// time, root pose (mm, rad) and joint angles (rad).
+    Angles,
+    /// Every joint centre after forward kinematics (mm, world frame).
+    JointPositions,
+    /// The 53 virtual markers of the model after forward kinematics (mm, world frame).
+    VirtualMarkers,
+    /// The recorded MoCapMarker data (mm, world frame).
+    Markers,
+}
+
+impl From<CsvArg> for CsvKind {
+    fn from(a: CsvArg) -> Self {
+        match a {
+            CsvArg::Angles => CsvKind::Angles,
+            CsvArg::JointPositions => CsvKind::JointPositions,
+            CsvArg::VirtualMarkers => CsvKind::VirtualMarkers,
+            CsvArg::Markers => CsvKind::Markers,
+        }
+    }
+}
+
+pub fn run(args: Args) -> exit::Result {
+    check_distinct(&args.input, &args.output)?;
+    if input::kind(&args.input)? == InputKind::Capture {
+        if !matches!(args.csv, None | Some(CsvArg::Markers)) {
+            bail!("a capture file has only markers: use --csv markers");
+        }
+        return super::capture::convert(&args.input, &args.output, args.markers_only);
+    }
+    let file = input::read_motions(&args.input)?;
+    match (extension(&args.output).as_str(), args.csv) {
+        ("csv", kind) => write_csv(&args, &file, kind.map_or(CsvKind::Angles, CsvKind::from)),
+        (_, Some(_)) => bail!("--csv needs a .csv output, not {}", args.output.display()),
+        ("xml", None) => write_mmm(&args, &file),
+        (ext, None) => bail!("cannot write .{ext} files (known: .xml, .csv)"),
+    }
+}
+
+fn extension(path: &Path) -> String {
+    path.extension().map(|e| e.to_string_lossy().to_ascii_lowercase()).unwrap_or_default()
+}
+
+fn write_mmm(args: &Args, file: &mmm::MotionFile) -> exit::Result {
+    let (file, warnings) = if args.legacy {
+        let converted = mmm::convert::to_legacy(file);
+        (converted.file, converted.warnings)
+    } else {
+        (mmm::convert::to_v2(file), Vec::new())
+    };
+    let format = if args.legacy { Format::Legacy } else { Format::V2 };
+    write_atomically(&args.output, |w| Ok(mmm::xml::write(&file, w, format)?))?;
+    Ok(Outcome::Warnings(warnings))
+}
+
+fn write_csv(args: &Args, file: &mmm::MotionFile, kind: CsvKind) -> exit::Result {
+    let motion = input::select(file, args.motion.as_deref(), &args.input)?;
+    if args.motion.is_none() && file.motions.len() > 1 {
+        eprintln!("note: using motion '{}' of {} (choose with --motion)", motion.name, file.motions.len());
+    }
+    let mut warnings = Vec::new();
+    if !kind.needs_model() {
+        if kind == CsvKind::Markers && motion.markers().is_none() {
+            bail!("{}: motion '{}' has no MoCapMarker sensor", args.input.display(), motion.name);
+        }
+        write_atomically(&args.output, |w| {
+            match kind {
+                CsvKind::Markers => motion_csv::write_markers(motion, w)?,
+                _ => motion_csv::write_angles(motion, w)?,
+            }
+            Ok(())
+        })?;
+        return Ok(Outcome::Warnings(warnings));
+    }
+    let tree = model_for(motion, &args.input, args.height, &mut warnings)?;
+    let unknown = write_atomically(&args.output, |w| Ok(motion_csv::write_fk(motion, &tree, kind, w)?))?;
+    if !unknown.is_empty() {
+        warnings.push(format!("joints not in the model, ignored: {}", unknown.join(", ")));
+    }
+    Ok(Outcome::Warnings(warnings))
+}
+
+/// The kinematic model of a motion: the built-in reference model scaled to the subject for human
+/// motions, else the Simox model file the motion names (looked up beside the motion file too,
+/// since real files carry foreign absolute paths).
+fn model_for(motion: &Motion, motion_path: &Path, height: Option<f64>, warnings: &mut Vec<String>) -> anyhow::Result<KinematicTree> {
+    if motion.kind() == MotionKind::Human {
+        let height_m = match height.or(motion.height_m()) {
+            Some(h) => h,
+            None => {
+                warnings.push(format!("motion '{}' has no Height: using the unscaled model (1 m), as MMMTools does", motion.name));
+                1.0
+            }
+        };
+        let mass_kg = motion.mass_kg().unwrap_or(1.0);
+        return Ok(mmm::model::reference_model().scaled(height_m, mass_kg));
+    }
+    let Some(model) = &motion.model else {
+        bail!("motion '{}' names no model", motion.name);
+    };
+    let dir = motion_path.parent().unwrap_or(Path::new("."));
+    let candidates = [PathBuf::from(&model.path), dir.join(&model.path), dir.join(model.basename())];
+    let found = candidates.iter().find(|p| p.is_file()).with_context(|| {
+        format!("model '{}' of motion '{}' not found (looked beside {})", model.path, motion.name, motion_path.display())
+    })?;
+    Ok(mmm::model::simox::load_file(found)?)
+}

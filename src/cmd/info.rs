@@ -1,0 +1,172 @@
+//! `mmm info FILE [--json]`.
+
+use std::path::{Path, PathBuf};
+
+use serde_json::{json, Map, Value};
+
+use super::input::{self, InputKind};
+use crate::exit::{self, Outcome};
+use mmm::{Motion, MotionFile, Sensor};
+
+#[derive(clap::Args)]
+pub struct Args {
+    /// An MMM motion (legacy or 2.0), a capture file or a model.
+    pub file: PathBuf,
+    /// Print one JSON object instead of text.
+    #[arg(long)]
+    pub json: bool,
+}
+
+pub fn run(args: Args) -> exit::Result {
+    let info = match input::kind(&args.file)? {
+        InputKind::Motion => motion_file_json(&input::read_motions(&args.file)?),
+        InputKind::Model => model_json(&args.file)?,
+        InputKind::Capture => super::capture::info_json(&args.file)?,
+    };
+    if args.json {
+        exit::print(&format!("{}\n", serde_json::to_string_pretty(&info)?));
+    } else {
+        exit::print(&describe(&args.file, &info));
+    }
+    Ok(Outcome::Ok)
+}
+
+/// The `--json` document of a motion file.
+pub fn motion_file_json(file: &MotionFile) -> Value {
+    json!({
+        "format": file.format.as_str(),
+        "motions": file.motions.iter().map(motion_json).collect::<Vec<_>>(),
+    })
+}
+
+fn motion_json(m: &Motion) -> Value {
+    let mut o = Map::new();
+    o.insert("name".into(), json!(m.name));
+    o.insert("kind".into(), json!(m.kind().as_str()));
+    if let Some(model) = &m.model {
+        o.insert("model".into(), json!(model.path));
+    }
+    if let Some(h) = m.height_m() {
+        o.insert("height_m".into(), json!(h));
+    }
+    if let Some(kg) = m.mass_kg() {
+        o.insert("mass_kg".into(), json!(kg));
+    }
+    o.insert("sensors".into(), m.sensors.iter().map(sensor_json).collect());
+    Value::Object(o)
+}
+
+fn sensor_json(s: &Sensor) -> Value {
+    let times = s.timesteps_s();
+    let mut o = Map::new();
+    o.insert("type".into(), json!(s.type_name()));
+    o.insert("frames".into(), json!(s.frame_count()));
+    if let (Some(first), Some(last)) = (times.first(), times.last()) {
+        o.insert("duration_s".into(), json!(round(last - first, 1e-9)));
+    }
+    if let Some(rate) = rate_hz(times) {
+        o.insert("rate_hz".into(), json!(round(rate, 1e-6)));
+    }
+    match s {
+        Sensor::Kinematic(k) => {
+            o.insert("joints".into(), json!(k.joints));
+        }
+        Sensor::MoCapMarker(m) => {
+            o.insert("markers".into(), json!(m.labels));
+        }
+        _ => {}
+    }
+    Value::Object(o)
+}
+
+/// Sampling rate from the median time step (robust to a dropped frame).
+pub fn rate_hz(times: &[f64]) -> Option<f64> {
+    let mut steps: Vec<f64> = times.windows(2).map(|w| w[1] - w[0]).filter(|d| *d > 0.0).collect();
+    if steps.is_empty() {
+        return None;
+    }
+    steps.sort_by(f64::total_cmp);
+    Some(1.0 / steps[steps.len() / 2])
+}
+
+/// Round to a multiple of `step`, so that 99.99999999999991 Hz reads 100.
+fn round(x: f64, step: f64) -> f64 {
+    (x / step).round() * step
+}
+
+fn model_json(path: &Path) -> anyhow::Result<Value> {
+    let tree = mmm::model::simox::load_file(path)?;
+    Ok(json!({
+        "format": "simox-model",
+        "nodes": tree.node_count(),
+        "dofs": tree.dof_count(),
+        "joints": tree.joint_names().collect::<Vec<_>>(),
+        "markers": tree.points().iter().map(|p| p.name.as_str()).collect::<Vec<_>>(),
+    }))
+}
+
+/// A human-readable rendering of an info document.
+fn describe(path: &Path, info: &Value) -> String {
+    let mut s = format!("{}: {}\n", path.display(), info["format"].as_str().unwrap_or("?"));
+    if let Some(motions) = info["motions"].as_array() {
+        for m in motions {
+            s += &describe_motion(m);
+        }
+        return s;
+    }
+    if let Some(o) = info.as_object() {
+        for (k, v) in o.iter().filter(|(k, _)| *k != "format") {
+            s += &format!("  {k}: {}\n", short(v));
+        }
+    }
+    s
+}
+
+fn describe_motion(m: &Value) -> String {
+    let mut s = format!("  motion '{}' ({})", m["name"].as_str().unwrap_or(""), m["kind"].as_str().unwrap_or(""));
+    if let Some(model) = m["model"].as_str() {
+        s += &format!(", model {model}");
+    }
+    if let Some(h) = m["height_m"].as_f64() {
+        s += &format!(", height {h} m");
+    }
+    if let Some(kg) = m["mass_kg"].as_f64() {
+        s += &format!(", mass {kg} kg");
+    }
+    s.push('\n');
+    for sensor in m["sensors"].as_array().into_iter().flatten() {
+        s += &format!("    {}: {} frames", sensor["type"].as_str().unwrap_or(""), sensor["frames"]);
+        if let Some(d) = sensor["duration_s"].as_f64() {
+            s += &format!(", {d} s");
+        }
+        if let Some(r) = sensor["rate_hz"].as_f64() {
+            s += &format!(", {r} Hz");
+        }
+        for key in ["joints", "markers"] {
+            if let Some(names) = sensor[key].as_array() {
+                s += &format!(", {} {key}: {}", names.len(), short(&sensor[key]));
+            }
+        }
+        s.push('\n');
+    }
+    s
+}
+
+/// Lists shortened to their first few items.
+fn short(v: &Value) -> String {
+    match v.as_array() {
+        Some(items) if items.len() > 6 => {
+            let head: Vec<String> = items[..5].iter().map(plain).collect();
+            format!("{}, … ({} more)", head.join(", "), items.len() - 5)
+        }
+        Some(items) => items.iter().map(plain).collect::<Vec<_>>().join(", "),
+        None => plain(v),
+    }
+}
+
+fn plain(v: &Value) -> String {
+    match v {
+        Value::String(s) => s.clone(),
+        other => other.to_string(),
+    }
+}

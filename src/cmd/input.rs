@@ -1,0 +1,73 @@
+//! What kind of file an input is, and loading MMM motions with errors that name the file.
+
+use std::io::Read;
+use std::path::Path;
+
+use anyhow::{bail, Context};
+use mmm::{Motion, MotionFile};
+
+/// What an input file holds, judged from its first bytes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum InputKind {
+    /// An MMM motion document (`<MMM>`).
+    Motion,
+    /// A Simox model or robot (`<Robot>`).
+    Model,
+    /// Anything else: a capture file (C3D, TRC, CSV, …).
+    Capture,
+}
+
+/// Sniff the root element of an XML file; non-XML files are captures.
+pub fn kind(path: &Path) -> anyhow::Result<InputKind> {
+    let mut head = vec![0u8; 4096];
+    let mut f = std::fs::File::open(path).with_context(|| format!("cannot open {}", path.display()))?;
+    let n = f.read(&mut head).with_context(|| format!("cannot read {}", path.display()))?;
+    head.truncate(n);
+    let text = String::from_utf8_lossy(&head);
+    let text = text.trim_start_matches('\u{feff}').trim_start();
+    if !text.starts_with('<') {
+        return Ok(InputKind::Capture);
+    }
+    Ok(match first_element(text) {
+        Some("Robot") => InputKind::Model,
+        _ => InputKind::Motion,
+    })
+}
+
+/// Name of the first element, skipping the declaration, comments and processing instructions.
+fn first_element(mut text: &str) -> Option<&str> {
+    loop {
+        text = text.trim_start();
+        if let Some(rest) = text.strip_prefix("<?") {
+            text = &rest[rest.find("?>")? + 2..];
+        } else if let Some(rest) = text.strip_prefix("<!--") {
+            text = &rest[rest.find("-->")? + 3..];
+        } else if let Some(rest) = text.strip_prefix("<!") {
+            text = &rest[rest.find('>')? + 1..];
+        } else {
+            let rest = text.strip_prefix('<')?;
+            let end = rest.find(|c: char| c.is_whitespace() || c == '>' || c == '/').unwrap_or(rest.len());
+            return Some(&rest[..end]);
+        }
+    }
+}
+
+/// Read an MMM motion file.
+pub fn read_motions(path: &Path) -> anyhow::Result<MotionFile> {
+    Ok(mmm::xml::read_file(path)?)
+}
+
+/// The motion named `name`, or the only motion, or the first human motion of a file.
+pub fn select<'f>(file: &'f MotionFile, name: Option<&str>, path: &Path) -> anyhow::Result<&'f Motion> {
+    if let Some(name) = name {
+        return file.motion(name).with_context(|| {
+            let names: Vec<&str> = file.motions.iter().map(|m| m.name.as_str()).collect();
+            format!("{}: no motion named '{name}' (motions: {})", path.display(), names.join(", "))
+        });
+    }
+    match file.motions.as_slice() {
+        [] => bail!("{}: the file holds no motion", path.display()),
+        [only] => Ok(only),
+        many => Ok(many.iter().find(|m| m.kind() == mmm::MotionKind::Human).unwrap_or(&many[0])),
+    }
+}

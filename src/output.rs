@@ -1,0 +1,41 @@
+//! Output files are written to a temporary file beside the target and renamed into place, so a
+//! failed or interrupted conversion never leaves a partial file, and the input is never opened for
+//! writing.
+
+use std::io::{BufWriter, Write};
+use std::path::Path;
+
+use anyhow::{bail, Context};
+
+/// Write `path` atomically through `write`, which gets a buffered writer.
+pub fn write_atomically<T>(path: &Path, write: impl FnOnce(&mut dyn Write) -> anyhow::Result<T>) -> anyhow::Result<T> {
+    let dir = match path.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d,
+        _ => Path::new("."),
+    };
+    let mut temp = tempfile::Builder::new()
+        .prefix(".mmm-")
+        .suffix(".part")
+        .tempfile_in(dir)
+        .with_context(|| format!("cannot create a file in {}", dir.display()))?;
+    let value = {
+        let mut w = BufWriter::with_capacity(1 << 16, temp.as_file_mut());
+        let value = write(&mut w)?;
+        w.flush().with_context(|| format!("writing {}", path.display()))?;
+        value
+    };
+    temp.persist(path).with_context(|| format!("cannot write {}", path.display()))?;
+    Ok(value)
+}
+
+/// Refuse to overwrite the input with the output.
+pub fn check_distinct(input: &Path, output: &Path) -> anyhow::Result<()> {
+    let same = match (input.canonicalize(), output.canonicalize()) {
+        (Ok(a), Ok(b)) => a == b,
+        _ => false,
+    };
+    if same {
+        bail!("output {} is the input file", output.display());
+    }
+    Ok(())
+}
