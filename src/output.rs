@@ -24,8 +24,29 @@ pub fn write_atomically<T>(path: &Path, write: impl FnOnce(&mut dyn Write) -> an
         w.flush().with_context(|| format!("writing {}", path.display()))?;
         value
     };
+    let permissions = output_permissions(path);
     temp.persist(path).with_context(|| format!("cannot write {}", path.display()))?;
+    if let Some(p) = permissions {
+        // Best effort: the data is in place either way.
+        let _ = std::fs::set_permissions(path, p);
+    }
     Ok(value)
+}
+
+/// The mode an output should get: that of the file it replaces, else rw-r--r-- (temporary files
+/// are created private, which would surprise a user sharing results).
+#[cfg(unix)]
+fn output_permissions(path: &Path) -> Option<std::fs::Permissions> {
+    use std::os::unix::fs::PermissionsExt;
+    match std::fs::metadata(path) {
+        Ok(m) => Some(m.permissions()),
+        Err(_) => Some(std::fs::Permissions::from_mode(0o644)),
+    }
+}
+
+#[cfg(not(unix))]
+fn output_permissions(_path: &Path) -> Option<std::fs::Permissions> {
+    None
 }
 
 /// Refuse to overwrite the input with the output.

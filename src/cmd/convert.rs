@@ -131,7 +131,7 @@ fn model_for(motion: &Motion, motion_path: &Path, height: Option<f64>, warnings:
             }
         };
         let mass_kg = motion.mass_kg().unwrap_or(1.0);
-        return Ok(mmm::model::reference_model().scaled(height_m, mass_kg));
+        return Ok(mmm::model::scaled_reference_model(height_m, mass_kg));
     }
     let Some(model) = &motion.model else {
         bail!("motion '{}' names no model", motion.name);

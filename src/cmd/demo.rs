@@ -1,8 +1,17 @@
-//! `mmm demo -o DIR`: the embedded example motion and what the suite makes of it.
+//! `mmm demo [-o DIR]`: the example motion embedded in the binary, converted to every output the
+//! core offers, so a new user sees what the suite does without any data of their own.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
+
+use anyhow::Context;
+use mmm_converters::motion_csv::{self, CsvKind};
 
 use crate::exit::{self, Outcome};
+use crate::output::write_atomically;
+
+/// `tests/fixtures/wave.xml`: written by this project with the reference model (see
+/// `tests/fixture_wave.rs`).
+const WAVE: &[u8] = include_bytes!("../../tests/fixtures/wave.xml");
 
 #[derive(clap::Args)]
 pub struct Args {
@@ -11,6 +20,50 @@ pub struct Args {
     pub output: PathBuf,
 }
 
-pub fn run(_args: Args) -> exit::Result {
+pub fn run(args: Args) -> exit::Result {
+    let dir = &args.output;
+    std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
+    let file = mmm::xml::read_bytes(WAVE)?;
+    let motion = &file.motions[0];
+    let tree = mmm::model::scaled_reference_model(motion.height_m().unwrap_or(1.0), motion.mass_kg().unwrap_or(1.0));
+    let mut written = Vec::new();
+    let mut write = |name: &str, what: &str, f: &dyn Fn(&mut dyn std::io::Write) -> anyhow::Result<()>| -> anyhow::Result<()> {
+        let path = dir.join(name);
+        write_atomically(&path, f)?;
+        written.push(format!("  {:<40} {what}", path.display()));
+        Ok(())
+    };
+    write("wave.xml", "the example motion, MMM 2.0", &|w| Ok(w.write_all(WAVE)?))?;
+    let legacy = mmm::convert::to_legacy(&file);
+    write("wave_legacy.xml", "root pose and joints in the legacy dialect (no markers)", &|w| {
+        Ok(mmm::xml::write(&legacy.file, w, mmm::Format::Legacy)?)
+    })?;
+    write("wave_angles.csv", "root pose and joint angles (mm, rad)", &|w| Ok(motion_csv::write_angles(motion, w)?))?;
+    write("wave_joint_positions.csv", "joint centres after forward kinematics (mm)", &|w| {
+        motion_csv::write_fk(motion, &tree, CsvKind::JointPositions, w)?;
+        Ok(())
+    })?;
+    write("wave_virtual_markers.csv", "the model's 53 markers after forward kinematics (mm)", &|w| {
+        motion_csv::write_fk(motion, &tree, CsvKind::VirtualMarkers, w)?;
+        Ok(())
+    })?;
+    exit::print(&summary(dir, &file, &written));
     Ok(Outcome::Ok)
+}
+
+fn summary(dir: &Path, file: &mmm::MotionFile, written: &[String]) -> String {
+    let motion = &file.motions[0];
+    let frames = motion.model_pose().map_or(0, |p| p.timesteps_s.len());
+    format!(
+        "Example motion '{}': a {} m subject waving, {frames} frames at 50 Hz, {} sensors.\nWrote to {}:\n{}\n\
+         Next: mmm info {} · mmm validate {} · mmm convert {} -o out.csv --csv joint-positions\n",
+        motion.name,
+        motion.height_m().unwrap_or(0.0),
+        motion.sensors.len(),
+        dir.display(),
+        written.join("\n"),
+        dir.join("wave.xml").display(),
+        dir.join("wave.xml").display(),
+        dir.join("wave.xml").display(),
+    )
 }
