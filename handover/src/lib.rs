@@ -1,1 +1,48 @@
-//! Placeholder: filled by its own issue.
+//! # mmm-handover — a hierarchical human motion database for human-to-robot handover
+//!
+//! Implements the binary-tree / node-transition-graph motion database of Yamane, Yamaguchi and
+//! Nakamura ([Y09], RSS 2009) and its handover extension by Yamane, Revfi and Asfour ([Y13], ICRA
+//! 2013): observe the passer, synthesise the receiver in real time. Motions come in and go out as
+//! MMM [`mmm::MotionFile`]s with `MoCapMarker` sensors.
+//!
+//! - [`state`]: passer/receiver states (marker positions + velocities), normalisation, marker sets.
+//! - [`tree`]: PCA split with the Kittler–Illingworth minimum-error threshold, equal-depth layers.
+//! - [`graph`]: global and per-clip transition graphs per layer.
+//! - [`search`]: top-down DP search (Eq. 1), sliding window with m candidates (Eq. 2–3).
+//! - [`synth`]: Eq. 4 non-negative weights → receiver pose; streaming and batch.
+//! - [`db`]: building, the versioned checksummed file, `describe()` for `mmm info`.
+//! - [`recognize`]: motion recognition, state estimation and prediction of [Y09].
+//! - [`evaluate`]: leave-one-out / grouped evaluation against two baselines.
+//!
+//! ```
+//! use mmm_handover::{build, synthesize, synthetic, BuildParams, Database, SynthParams};
+//! let clips = synthetic::clips(12, 40, 5);
+//! let db = build(&clips[1..], "passer", "receiver", &BuildParams::default()).unwrap();
+//! let db = Database::from_bytes(&db.to_bytes()).unwrap();
+//! let (receiver, report) = synthesize(&db, &clips[0].1, &SynthParams::default()).unwrap();
+//! assert_eq!(receiver.motions[0].name, "receiver");
+//! assert!(report.rmse_mm.unwrap() < 150.0);
+//! ```
+
+#![forbid(unsafe_code)]
+
+pub mod db;
+pub mod error;
+pub mod evaluate;
+pub mod graph;
+mod linalg;
+mod nnls;
+pub mod recognize;
+pub mod search;
+pub mod state;
+pub mod synth;
+pub mod synthetic;
+pub mod tree;
+
+pub use db::{build, BuildParams, ClipInfo, Database, Meta};
+pub use error::{Error, Result};
+pub use evaluate::{evaluate, EvalParams, Evaluation};
+pub use search::{Candidate, SearchParams, SlidingSearch};
+pub use state::MarkerSelection;
+pub use synth::{synthesize, ReceiverPose, Report, SynthParams, Synthesizer};
+pub use tree::TreeParams;

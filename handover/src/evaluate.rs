@@ -1,0 +1,493 @@
+//! Leave-one-out / leave-one-group-out evaluation of the database against two baselines computed on
+//! the same split: the time-normalised mean receiver trajectory (duration known) and k-nearest-
+//! neighbour regression of the receiver from the passer's window of positions.
+
+use crate::db::{build, BuildParams, Database};
+use crate::error::{Error, Result};
+use crate::state::{self, Track};
+use crate::synth::{synthesize, SynthParams, Synthesizer};
+use mmm::MotionFile;
+use regex::Regex;
+use serde::{Deserialize, Serialize};
+use std::fmt;
+
+/// Parameters of [`evaluate`].
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct EvalParams {
+    pub build: BuildParams,
+    pub synth: SynthParams,
+    /// Folds: clips whose names give the same key (first capture group, else the whole match) are
+    /// left out together; `None` = leave one clip out.
+    pub group_by: Option<String>,
+    /// Neighbours of the kNN baseline.
+    pub knn_k: usize,
+    /// Window widths (frames) whose search time is measured (the paper's Fig. 7).
+    pub timing_widths: Vec<usize>,
+    /// Test clips of the first fold used for the timing sweep.
+    pub timing_clips: usize,
+}
+
+impl Default for EvalParams {
+    fn default() -> Self {
+        EvalParams {
+            build: BuildParams::default(),
+            synth: SynthParams::default(),
+            group_by: None,
+            knn_k: 5,
+            timing_widths: (1..=7).collect(),
+            timing_clips: 20,
+        }
+    }
+}
+
+/// Error figures of one method over all test clips.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct MethodScore {
+    pub method: String,
+    /// RMS receiver-marker distance over all test frames, mm.
+    pub rmse_mm: f64,
+    /// Mean over clips of each clip's RMSE, mm.
+    pub clip_rmse_mm: f64,
+    /// Mean squared distance over the last 0.5 s of each clip, m² ([Y13] Table III).
+    pub mse_last_0_5s_m2: f64,
+}
+
+/// When the synthesised receiver starts moving relative to the passer's arrival.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct LeadTime {
+    /// Median over clips of (passer arrival − synthesised receiver onset), s; positive = early.
+    pub median_s: f64,
+    /// Share of clips with a positive lead.
+    pub positive_share: f64,
+    /// The same median for the true receiver, for reference.
+    pub true_receiver_median_s: f64,
+}
+
+/// Search time per sliding-window update at one window width.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct WidthTiming {
+    pub window_frames: usize,
+    pub median_us: f64,
+    pub p95_us: f64,
+    pub rmse_mm: f64,
+}
+
+/// The result of [`evaluate`]; `Display` prints the table, `serde_json` gives the JSON.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Evaluation {
+    pub clips: usize,
+    pub folds: usize,
+    pub test_frames: usize,
+    pub window_frames: usize,
+    /// Mean frames, layers and bottom-layer nodes of the fold databases.
+    pub db_frames: f64,
+    pub db_layers: f64,
+    pub db_bottom_nodes: f64,
+    pub methods: Vec<MethodScore>,
+    pub lead_time: LeadTime,
+    pub search_time: Vec<WidthTiming>,
+}
+
+/// Leave-one-out (or leave-one-group-out) build-and-synthesise over `clips`.
+pub fn evaluate(
+    clips: &[(String, MotionFile)],
+    passer: &str,
+    receiver: &str,
+    p: &EvalParams,
+) -> Result<Evaluation> {
+    let folds = folds(clips, p.group_by.as_deref())?;
+    if folds.len() < 2 {
+        return Err(Error::param("group_by", "need at least two folds"));
+    }
+    let mut acc = Accumulator::default();
+    let mut timing = Vec::new();
+    let mut stats = [0.0; 3];
+    for (f, test) in folds.iter().enumerate() {
+        let train: Vec<(String, MotionFile)> = clips
+            .iter()
+            .enumerate()
+            .filter(|(i, _)| !test.contains(i))
+            .map(|(_, c)| c.clone())
+            .collect();
+        let db = build(&train, passer, receiver, &p.build)?;
+        stats[0] += db.frames() as f64;
+        stats[1] += db.tree.layers.len() as f64;
+        stats[2] += db.tree.layers[db.bottom()].len() as f64;
+        let base = Baselines::fit(&db, &train, p)?;
+        for &i in test {
+            evaluate_clip(&db, &base, &clips[i], p, &mut acc)?;
+        }
+        if f == 0 {
+            let sample: Vec<&(String, MotionFile)> = test
+                .iter()
+                .take(p.timing_clips)
+                .map(|&i| &clips[i])
+                .collect();
+            timing = time_widths(&db, &sample, p)?;
+        }
+    }
+    let nf = folds.len() as f64;
+    Ok(Evaluation {
+        clips: clips.len(),
+        folds: folds.len(),
+        test_frames: acc.frames,
+        window_frames: p.synth.window_frames(acc.fps),
+        db_frames: stats[0] / nf,
+        db_layers: stats[1] / nf,
+        db_bottom_nodes: stats[2] / nf,
+        methods: acc.scores(p),
+        lead_time: acc.lead_time(),
+        search_time: timing,
+    })
+}
+
+/// Test-clip index sets, one per fold.
+fn folds(clips: &[(String, MotionFile)], group_by: Option<&str>) -> Result<Vec<Vec<usize>>> {
+    let Some(pattern) = group_by else {
+        return Ok((0..clips.len()).map(|i| vec![i]).collect());
+    };
+    let re = Regex::new(pattern)?;
+    let mut keys: Vec<(String, Vec<usize>)> = Vec::new();
+    for (i, (name, _)) in clips.iter().enumerate() {
+        let key = match re.captures(name) {
+            Some(c) => c
+                .get(1)
+                .or_else(|| c.get(0))
+                .map_or(name.clone(), |m| m.as_str().to_string()),
+            None => name.clone(),
+        };
+        match keys.iter_mut().find(|k| k.0 == key) {
+            Some(k) => k.1.push(i),
+            None => keys.push((key, vec![i])),
+        }
+    }
+    Ok(keys.into_iter().map(|k| k.1).collect())
+}
+
+/// Samples of the normalised-time mean receiver trajectory.
+const MEAN_SAMPLES: usize = 101;
+
+/// The two baselines fitted on the training clips.
+struct Baselines {
+    /// Mean receiver positions at normalised time s = i / (MEAN_SAMPLES − 1), per marker, m.
+    mean: Vec<Vec<[f64; 3]>>,
+    /// kNN features (passer window positions, m) and targets (receiver positions, m).
+    features: Vec<f64>,
+    targets: Vec<Vec<[f64; 3]>>,
+    width: usize,
+}
+
+impl Baselines {
+    fn fit(db: &Database, train: &[(String, MotionFile)], p: &EvalParams) -> Result<Baselines> {
+        let width = p.synth.window_frames(db.meta.fps);
+        let mut b = Baselines {
+            mean: vec![vec![[0.0; 3]; db.meta.receiver_labels.len()]; MEAN_SAMPLES],
+            features: Vec::new(),
+            targets: Vec::new(),
+            width,
+        };
+        for (name, file) in train {
+            let (pt, rt) = tracks(db, name, file)?;
+            for (s, row) in b.mean.iter_mut().enumerate() {
+                let at = resample(&rt, s as f64 / (MEAN_SAMPLES - 1) as f64);
+                row.iter_mut()
+                    .zip(at)
+                    .for_each(|(m, v)| (0..3).for_each(|a| m[a] += v[a]));
+            }
+            for i in 0..pt.frames() {
+                b.features.extend(window_features(&pt, i, width));
+                b.targets.push(rt.frame(i).to_vec());
+            }
+        }
+        let n = train.len().max(1) as f64;
+        b.mean
+            .iter_mut()
+            .flatten()
+            .for_each(|m| m.iter_mut().for_each(|v| *v /= n));
+        Ok(b)
+    }
+
+    fn mean_at(&self, s: f64) -> Vec<[f64; 3]> {
+        let x = s.clamp(0.0, 1.0) * (MEAN_SAMPLES - 1) as f64;
+        let i = (x.floor() as usize).min(MEAN_SAMPLES - 2);
+        let f = x - i as f64;
+        self.mean[i]
+            .iter()
+            .zip(&self.mean[i + 1])
+            .map(|(a, b)| [0, 1, 2].map(|k| a[k] + f * (b[k] - a[k])))
+            .collect()
+    }
+
+    fn knn(&self, query: &[f64], k: usize) -> Vec<[f64; 3]> {
+        let dim = query.len();
+        let mut best: Vec<(f64, usize)> = Vec::with_capacity(k + 1);
+        for (j, row) in self.features.chunks_exact(dim).enumerate() {
+            let d2: f64 = row.iter().zip(query).map(|(a, b)| (a - b) * (a - b)).sum();
+            if best.len() < k || d2 < best[best.len() - 1].0 {
+                let at = best.partition_point(|e| e.0 <= d2);
+                best.insert(at, (d2, j));
+                best.truncate(k);
+            }
+        }
+        let markers = self.targets.first().map_or(0, Vec::len);
+        let mut out = vec![[0.0; 3]; markers];
+        for &(_, j) in &best {
+            out.iter_mut()
+                .zip(&self.targets[j])
+                .for_each(|(o, t)| (0..3).for_each(|a| o[a] += t[a]));
+        }
+        let n = best.len().max(1) as f64;
+        out.iter_mut()
+            .for_each(|o| o.iter_mut().for_each(|v| *v /= n));
+        out
+    }
+}
+
+/// Passer and receiver tracks of a clip, with the database's labels.
+fn tracks(db: &Database, name: &str, file: &MotionFile) -> Result<(Track, Track)> {
+    let p = state::motion(file, &db.meta.passer, name)?;
+    let r = state::motion(file, &db.meta.receiver, name)?;
+    Ok((
+        state::track(p, &db.meta.passer_labels)?,
+        state::track(r, &db.meta.receiver_labels)?,
+    ))
+}
+
+/// Receiver positions at normalised time s (linear interpolation between frames).
+fn resample(t: &Track, s: f64) -> Vec<[f64; 3]> {
+    let x = s * (t.frames() - 1) as f64;
+    let i = (x.floor() as usize).min(t.frames().saturating_sub(2));
+    let f = (x - i as f64).clamp(0.0, 1.0);
+    let j = (i + 1).min(t.frames() - 1);
+    t.frame(i)
+        .iter()
+        .zip(t.frame(j))
+        .map(|(a, b)| [0, 1, 2].map(|k| a[k] + f * (b[k] - a[k])))
+        .collect()
+}
+
+/// Passer positions of frames i−w+1..=i (the first frame repeated before the clip starts), flat.
+fn window_features(t: &Track, i: usize, w: usize) -> Vec<f64> {
+    (0..w)
+        .flat_map(|k| {
+            t.frame((i + k + 1).saturating_sub(w))
+                .iter()
+                .flatten()
+                .copied()
+                .collect::<Vec<_>>()
+        })
+        .collect()
+}
+
+/// Per-method squared errors (m², mean over markers) per frame, plus clip timing figures.
+#[derive(Default)]
+struct Accumulator {
+    /// Per method: (Σ sq over frames, per-clip RMSEs, per-clip last-0.5 s MSEs).
+    sums: [(f64, Vec<f64>, Vec<f64>); 3],
+    frames: usize,
+    fps: f64,
+    leads: Vec<f64>,
+    true_leads: Vec<f64>,
+}
+
+fn evaluate_clip(
+    db: &Database,
+    base: &Baselines,
+    clip: &(String, MotionFile),
+    p: &EvalParams,
+    acc: &mut Accumulator,
+) -> Result<()> {
+    let (pt, rt) = tracks(db, &clip.0, &clip.1)?;
+    let (synth, _) = synthesize(db, &clip.1, &p.synth)?;
+    let synth_m: Track = state::track(&synth.motions[0], &db.meta.receiver_labels)?;
+    let n = pt.frames();
+    let times = &pt.times_s;
+    let end = times[n - 1];
+    let predictions: [Vec<Vec<[f64; 3]>>; 3] = [
+        (0..n).map(|i| synth_m.frame(i).to_vec()).collect(),
+        (0..n)
+            .map(|i| base.mean_at(i as f64 / (n - 1).max(1) as f64))
+            .collect(),
+        (0..n)
+            .map(|i| base.knn(&window_features(&pt, i, base.width), p.knn_k.max(1)))
+            .collect(),
+    ];
+    for (m, pred) in predictions.iter().enumerate() {
+        let sq: Vec<f64> = (0..n).map(|i| sq_m2(&pred[i], rt.frame(i))).collect();
+        let tail: Vec<f64> = (0..n)
+            .filter(|&i| times[i] >= end - 0.5 - 1e-9)
+            .map(|i| sq[i])
+            .collect();
+        let s = &mut acc.sums[m];
+        s.0 += sq.iter().sum::<f64>();
+        s.1.push((sq.iter().sum::<f64>() / n as f64).sqrt());
+        s.2.push(tail.iter().sum::<f64>() / tail.len().max(1) as f64);
+    }
+    acc.frames += n;
+    acc.fps = db.meta.fps;
+    let arrival = arrival_frame(&pt);
+    let scale = dist(rt.frame(0)[0], rt.frame(n - 1)[0]);
+    let dt = 1.0 / db.meta.fps.max(1e-9);
+    if let Some(o) = onset_frame(&synth_m, scale) {
+        acc.leads.push((arrival as f64 - o as f64) * dt);
+    }
+    if let Some(o) = onset_frame(&rt, scale) {
+        acc.true_leads.push((arrival as f64 - o as f64) * dt);
+    }
+    Ok(())
+}
+
+fn sq_m2(pred: &[[f64; 3]], truth: &[[f64; 3]]) -> f64 {
+    let n = pred.len().min(truth.len()).max(1) as f64;
+    pred.iter()
+        .zip(truth)
+        .map(|(a, b)| dist(*a, *b).powi(2))
+        .sum::<f64>()
+        / n
+}
+
+fn dist(a: [f64; 3], b: [f64; 3]) -> f64 {
+    ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt()
+}
+
+/// Share of the total path that counts as "moving" or "arrived".
+const MOTION_SHARE: f64 = 0.1;
+
+/// First frame where the passer's first marker is within 10 % of its start–end distance of the
+/// handover point (its final position: the clips end at the transfer).
+fn arrival_frame(t: &Track) -> usize {
+    let n = t.frames();
+    let goal = t.frame(n - 1)[0];
+    let total = dist(t.frame(0)[0], goal);
+    (0..n)
+        .find(|&i| dist(t.frame(i)[0], goal) <= MOTION_SHARE * total)
+        .unwrap_or(n - 1)
+}
+
+/// First frame where the first marker has moved 10 % of `scale` from its first position.
+fn onset_frame(t: &Track, scale: f64) -> Option<usize> {
+    let start = t.frame(0)[0];
+    (0..t.frames()).find(|&i| dist(t.frame(i)[0], start) >= MOTION_SHARE * scale)
+}
+
+impl Accumulator {
+    fn scores(&self, p: &EvalParams) -> Vec<MethodScore> {
+        let names = [
+            format!(
+                "database (m={}, wc={})",
+                p.synth.search.m, p.synth.search.wc
+            ),
+            "mean trajectory (time-normalised)".to_string(),
+            format!("kNN-{} on passer window", p.knn_k),
+        ];
+        names
+            .into_iter()
+            .zip(&self.sums)
+            .map(|(method, s)| MethodScore {
+                method,
+                rmse_mm: (s.0 / self.frames.max(1) as f64).sqrt() * 1e3,
+                clip_rmse_mm: mean(&s.1) * 1e3,
+                mse_last_0_5s_m2: mean(&s.2),
+            })
+            .collect()
+    }
+
+    fn lead_time(&self) -> LeadTime {
+        LeadTime {
+            median_s: median(&self.leads),
+            positive_share: self.leads.iter().filter(|&&l| l > 0.0).count() as f64
+                / self.leads.len().max(1) as f64,
+            true_receiver_median_s: median(&self.true_leads),
+        }
+    }
+}
+
+fn mean(v: &[f64]) -> f64 {
+    v.iter().sum::<f64>() / v.len().max(1) as f64
+}
+
+fn median(v: &[f64]) -> f64 {
+    let mut s = v.to_vec();
+    s.sort_by(f64::total_cmp);
+    s.get(s.len() / 2).copied().unwrap_or(f64::NAN)
+}
+
+/// Streams `clips` through the database at each window width and times every update.
+fn time_widths(
+    db: &Database,
+    clips: &[&(String, MotionFile)],
+    p: &EvalParams,
+) -> Result<Vec<WidthTiming>> {
+    let mut out = Vec::new();
+    for &w in &p.timing_widths {
+        let mut sp = p.synth.clone();
+        sp.window_s = w as f64 / db.meta.fps.max(1e-9);
+        let (mut us, mut sq, mut n) = (Vec::new(), 0.0, 0usize);
+        for (name, file) in clips {
+            let (pt, rt) = tracks(db, name, file)?;
+            let mut s = Synthesizer::new(db, sp.clone());
+            for i in 0..pt.frames() {
+                let mm: Vec<[f64; 3]> = pt.frame(i).iter().map(|q| q.map(|c| c * 1e3)).collect();
+                let pose = s.push(pt.times_s[i], &mm);
+                us.push(pose.search_us);
+                sq += crate::synth::mean_sq_m2(&pose.positions_mm, rt.frame(i));
+                n += 1;
+            }
+        }
+        us.sort_by(f64::total_cmp);
+        let pct = |q: f64| {
+            us.get(((us.len() as f64 - 1.0) * q).round() as usize)
+                .copied()
+                .unwrap_or(0.0)
+        };
+        out.push(WidthTiming {
+            window_frames: w,
+            median_us: pct(0.5),
+            p95_us: pct(0.95),
+            rmse_mm: (sq / n.max(1) as f64).sqrt() * 1e3,
+        });
+    }
+    Ok(out)
+}
+
+impl fmt::Display for Evaluation {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        writeln!(
+            f,
+            "{} clips, {} folds, {} test frames, window {} frames",
+            self.clips, self.folds, self.test_frames, self.window_frames
+        )?;
+        writeln!(
+            f,
+            "fold databases: {:.0} frames, {:.1} layers, {:.0} bottom nodes (mean)",
+            self.db_frames, self.db_layers, self.db_bottom_nodes
+        )?;
+        writeln!(
+            f,
+            "{:<36} {:>10} {:>13} {:>18}",
+            "method", "rmse_mm", "clip_rmse_mm", "mse_last_0.5s_m2"
+        )?;
+        for m in &self.methods {
+            writeln!(
+                f,
+                "{:<36} {:>10.1} {:>13.1} {:>18.3e}",
+                m.method, m.rmse_mm, m.clip_rmse_mm, m.mse_last_0_5s_m2
+            )?;
+        }
+        let l = &self.lead_time;
+        writeln!(f, "lead time (passer arrival - receiver onset): synthesised median {:.3} s ({:.0} % early), true receiver {:.3} s", l.median_s, 100.0 * l.positive_share, l.true_receiver_median_s)?;
+        writeln!(
+            f,
+            "{:>7} {:>11} {:>9} {:>9}",
+            "window", "median_us", "p95_us", "rmse_mm"
+        )?;
+        for t in &self.search_time {
+            writeln!(
+                f,
+                "{:>7} {:>11.1} {:>9.1} {:>9.1}",
+                t.window_frames, t.median_us, t.p95_us, t.rmse_mm
+            )?;
+        }
+        Ok(())
+    }
+}

@@ -1,0 +1,494 @@
+//! Search: the top-down dynamic programme of [Y09] §IV-A / [Y13] §III-B over the cost of [Y13] Eq. 1,
+//! and the sliding-window search with m candidates and the consistency term of Eq. 2–3.
+//!
+//! Cost of a node sequence N over window frames x_1..x_r (Eq. 1):
+//! Z = Σ_i −log P_{N_i}(x_i) − Σ_i log T(N_i, N_{i+1}), with P the node's Gaussian (regularised
+//! covariance) shifted by a database constant so that Z ≥ 0 (the Eq. 3 penalties Z_i − Z_{i,k} must
+//! not reward inconsistency; a constant per frame changes no ranking).
+//!
+//! Descending from layer l to l+1, the candidates of each frame are the children of the nodes that the
+//! K surviving sequences use at that frame, pruned to those within `delta` of the frame's best child
+//! (at most `max_per_frame`); a K-best list Viterbi over these sets, which drops zero-probability
+//! transitions, gives the K best sequences of layer l+1. The work per layer is about
+//! r · B² · K, independent of the database size, which is what makes the search sublinear.
+
+use crate::db::Database;
+use crate::graph::Graph;
+use crate::linalg::mahalanobis_sq;
+use serde::{Deserialize, Serialize};
+
+/// Search parameters.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SearchParams {
+    /// Candidates kept per window (m of [Y13]; 10 in the paper).
+    pub m: usize,
+    /// Weight of the consistency term (w_c; 0.1 in the paper).
+    pub wc: f64,
+    /// Sequences kept per layer during the descent (K ≥ m).
+    pub beam: usize,
+    /// Per-frame pruning: children costing more than the best child + `delta` (nats) are dropped.
+    pub delta: f64,
+    /// Per-frame pruning: at most this many children per frame.
+    pub max_per_frame: usize,
+    /// Stop at this layer (coarser, faster); `None` = bottom layer.
+    pub layer: Option<usize>,
+}
+
+impl Default for SearchParams {
+    fn default() -> Self {
+        SearchParams {
+            m: 10,
+            wc: 0.1,
+            beam: 10,
+            delta: 20.0,
+            max_per_frame: 6,
+            layer: None,
+        }
+    }
+}
+
+/// Cost of a transition absent from the graph, used only when no valid sequence survives a layer
+/// (an observation unlike anything in the database), so the search still answers.
+const JUMP_COST: f64 = 50.0;
+
+/// One node sequence of a window.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Candidate {
+    /// Node per window frame, in the searched layer.
+    pub nodes: Vec<u32>,
+    /// Eq. 1 cost Z.
+    pub cost: f64,
+    /// Eq. 2 cost Z′ = Z + w_c Σ_k Z_{c,k} (equals `cost` without a previous window).
+    pub total: f64,
+    /// Absolute index of the window's first frame (for matching overlaps across windows).
+    pub first_frame: u64,
+}
+
+/// Σ_k Z_{c,k} of [Y13] Eq. 3 for a sequence starting at `first_frame`, against the previous
+/// window's candidates: 0 for each previous candidate whose nodes agree on every shared frame, else
+/// Z_i − Z_{i,k} with Z_i the sum of the previous Eq. 1 costs.
+///
+/// ```
+/// use mmm_handover::search::{consistency_penalty, Candidate};
+/// let prev = |nodes: Vec<u32>, cost| Candidate { nodes, cost, total: cost, first_frame: 0 };
+/// let window_i = [prev(vec![1, 2, 2], 3.0), prev(vec![1, 2, 3], 5.0), prev(vec![2, 2, 2], 10.0)];
+/// assert_eq!(consistency_penalty(&[2, 3, 4], 1, &window_i), 15.0 + 0.0 + 8.0);
+/// ```
+pub fn consistency_penalty(nodes: &[u32], first_frame: u64, prev: &[Candidate]) -> f64 {
+    let z_i: f64 = prev.iter().map(|c| c.cost).sum();
+    prev.iter()
+        .filter(|p| !agrees(nodes, first_frame, p))
+        .map(|p| z_i - p.cost)
+        .sum()
+}
+
+fn agrees(nodes: &[u32], first: u64, p: &Candidate) -> bool {
+    let start = first.max(p.first_frame);
+    let end = (first + nodes.len() as u64).min(p.first_frame + p.nodes.len() as u64);
+    (start..end).all(|f| nodes[(f - first) as usize] == p.nodes[(f - p.first_frame) as usize])
+}
+
+/// Partial path in the list Viterbi: cost so far and back-pointer (candidate index, rank).
+#[derive(Debug, Clone, Copy)]
+struct Entry {
+    cost: f64,
+    from: u16,
+    rank: u16,
+}
+
+/// Reusable buffers and an emission cache, so a search allocates little.
+#[derive(Debug, Default)]
+pub struct Searcher {
+    /// Per frame: (cluster, cost) already evaluated in this window.
+    cache: Vec<Vec<(u32, f64)>>,
+    tmp: Vec<f64>,
+    resid: Vec<f64>,
+}
+
+impl Searcher {
+    /// A searcher with empty buffers.
+    pub fn new() -> Self {
+        Searcher::default()
+    }
+
+    /// The K best sequences (by Eq. 1) of the window `states` (frames × passer dim), descending from
+    /// the root to `params.layer` (or the bottom). Sorted by cost.
+    pub fn search(
+        &mut self,
+        db: &Database,
+        states: &[f64],
+        params: &SearchParams,
+    ) -> Vec<Candidate> {
+        let d = db.passer_dim();
+        let r = states.len() / d.max(1);
+        if r == 0 || d == 0 {
+            return Vec::new();
+        }
+        self.cache.iter_mut().for_each(Vec::clear);
+        self.cache.resize(r, Vec::new());
+        self.tmp.resize(d, 0.0);
+        self.resid.resize(d, 0.0);
+        let target = params.layer.unwrap_or(db.bottom()).min(db.bottom());
+        let beam = params.beam.max(params.m).max(1);
+        let mut seqs = vec![Candidate {
+            nodes: vec![0; r],
+            cost: 0.0,
+            total: 0.0,
+            first_frame: 0,
+        }];
+        for l in 1..=target {
+            let cands = self.children(db, l, states, &seqs, params);
+            let mut next = kbest(db, l, &cands, beam, false);
+            if next.is_empty() {
+                next = kbest(db, l, &cands, beam, true);
+            }
+            seqs = next;
+        }
+        if target == 0 {
+            let cost = (0..r).map(|t| self.cost(db, 0, 0, states, t)).sum::<f64>();
+            seqs[0].cost = cost;
+            seqs[0].total = cost;
+        }
+        seqs
+    }
+
+    /// Per frame, the pruned children (node, emission cost) in layer `l` of the sequences' nodes.
+    fn children(
+        &mut self,
+        db: &Database,
+        l: usize,
+        states: &[f64],
+        seqs: &[Candidate],
+        p: &SearchParams,
+    ) -> Vec<Vec<(u32, f64)>> {
+        let up = &db.tree.layers[l - 1];
+        let r = seqs[0].nodes.len();
+        let mut out = Vec::with_capacity(r);
+        for t in 0..r {
+            let mut set: Vec<(u32, f64)> = Vec::new();
+            for s in seqs {
+                for child in up.children(s.nodes[t]) {
+                    if !set.iter().any(|c| c.0 == child) {
+                        let e = self.cost(db, l, child, states, t);
+                        set.push((child, e));
+                    }
+                }
+            }
+            set.sort_unstable_by(|a, b| a.1.total_cmp(&b.1));
+            let best = set.first().map_or(0.0, |c| c.1);
+            set.retain(|c| c.1 <= best + p.delta);
+            set.truncate(p.max_per_frame.max(1));
+            out.push(set);
+        }
+        out
+    }
+
+    /// Emission cost of node `k` of layer `l` for window frame `t`, cached per cluster.
+    fn cost(&mut self, db: &Database, l: usize, k: u32, states: &[f64], t: usize) -> f64 {
+        let c = db.tree.layers[l].cluster[k as usize];
+        if let Some(&(_, e)) = self.cache[t].iter().find(|e| e.0 == c) {
+            return e;
+        }
+        let d = db.passer_dim();
+        let x = &states[t * d..(t + 1) * d];
+        let e = emission_cost(db, c, x, &mut self.resid, &mut self.tmp);
+        self.cache[t].push((c, e));
+        e
+    }
+}
+
+/// −log P_c(x) shifted by the database's minimum log-normaliser.
+pub(crate) fn emission_cost(
+    db: &Database,
+    c: u32,
+    x: &[f64],
+    resid: &mut [f64],
+    tmp: &mut [f64],
+) -> f64 {
+    let cl = &db.tree.clusters[c as usize];
+    resid
+        .iter_mut()
+        .zip(x.iter().zip(&cl.passer.mean))
+        .for_each(|(r, (a, b))| *r = a - b);
+    let m = mahalanobis_sq(&db.emission.chol[c as usize], resid, tmp);
+    db.emission.log_norm[c as usize] + 0.5 * m
+}
+
+/// K-best list Viterbi over per-frame candidate sets in layer `l`. With `soft`, transitions absent
+/// from the graph cost [`JUMP_COST`] instead of being dropped.
+fn kbest(
+    db: &Database,
+    l: usize,
+    cands: &[Vec<(u32, f64)>],
+    k: usize,
+    soft: bool,
+) -> Vec<Candidate> {
+    kbest_on(&db.graphs[l].global, cands, k, soft)
+}
+
+/// K-best list Viterbi on any graph of the layer (global or a clip's).
+pub(crate) fn kbest_on(
+    graph: &Graph,
+    cands: &[Vec<(u32, f64)>],
+    k: usize,
+    soft: bool,
+) -> Vec<Candidate> {
+    let k = k.max(1);
+    if cands.iter().any(Vec::is_empty) {
+        return Vec::new();
+    }
+    let r = cands.len();
+    let mut lists: Vec<Vec<Vec<Entry>>> = Vec::with_capacity(r);
+    lists.push(
+        cands[0]
+            .iter()
+            .map(|c| {
+                vec![Entry {
+                    cost: c.1,
+                    from: 0,
+                    rank: 0,
+                }]
+            })
+            .collect(),
+    );
+    for t in 1..r {
+        let prev = &lists[t - 1];
+        let mut cur = Vec::with_capacity(cands[t].len());
+        for &(node, e) in &cands[t] {
+            let mut pool: Vec<Entry> = Vec::new();
+            for (i, &(from, _)) in cands[t - 1].iter().enumerate() {
+                let p = graph.prob(from, node);
+                let tc = if p > 0.0 {
+                    -p.ln()
+                } else if soft {
+                    JUMP_COST
+                } else {
+                    continue;
+                };
+                for (rank, en) in prev[i].iter().enumerate() {
+                    pool.push(Entry {
+                        cost: en.cost + tc + e,
+                        from: i as u16,
+                        rank: rank as u16,
+                    });
+                }
+            }
+            keep_best(&mut pool, k);
+            cur.push(pool);
+        }
+        lists.push(cur);
+    }
+    backtrack(cands, &lists, k)
+}
+
+fn keep_best(pool: &mut Vec<Entry>, k: usize) {
+    if pool.len() > k {
+        pool.select_nth_unstable_by(k - 1, |a, b| a.cost.total_cmp(&b.cost));
+        pool.truncate(k);
+    }
+    pool.sort_unstable_by(|a, b| a.cost.total_cmp(&b.cost));
+}
+
+fn backtrack(cands: &[Vec<(u32, f64)>], lists: &[Vec<Vec<Entry>>], k: usize) -> Vec<Candidate> {
+    let r = cands.len();
+    let Some(last) = lists.last() else {
+        return Vec::new();
+    };
+    let mut ends: Vec<(f64, usize, usize)> = last
+        .iter()
+        .enumerate()
+        .flat_map(|(j, list)| {
+            list.iter()
+                .enumerate()
+                .map(move |(rank, e)| (e.cost, j, rank))
+        })
+        .collect();
+    ends.sort_unstable_by(|a, b| a.0.total_cmp(&b.0));
+    ends.truncate(k);
+    ends.into_iter()
+        .map(|(cost, mut j, mut rank)| {
+            let mut nodes = vec![0u32; r];
+            for t in (0..r).rev() {
+                nodes[t] = cands[t][j].0;
+                let e = lists[t][j][rank];
+                j = e.from as usize;
+                rank = e.rank as usize;
+            }
+            Candidate {
+                nodes,
+                cost,
+                total: cost,
+                first_frame: 0,
+            }
+        })
+        .collect()
+}
+
+/// Sliding-window search state: the m candidates of the previous window ([Y13] §V-B).
+#[derive(Debug, Default)]
+pub struct SlidingSearch {
+    searcher: Searcher,
+    prev: Vec<Candidate>,
+}
+
+impl SlidingSearch {
+    /// A search with no previous window.
+    pub fn new() -> Self {
+        SlidingSearch::default()
+    }
+
+    /// Forgets the previous window.
+    pub fn reset(&mut self) {
+        self.prev.clear();
+    }
+
+    /// The previous window's candidates.
+    pub fn previous(&self) -> &[Candidate] {
+        &self.prev
+    }
+
+    /// Searches the window whose first frame has absolute index `first_frame`, reranks the K best by
+    /// Eq. 2 against the previous window, keeps the m best (with their plain Eq. 1 cost for the next
+    /// window) and returns them best first.
+    pub fn update(
+        &mut self,
+        db: &Database,
+        states: &[f64],
+        first_frame: u64,
+        p: &SearchParams,
+    ) -> &[Candidate] {
+        let mut cands = self.searcher.search(db, states, p);
+        for c in &mut cands {
+            c.first_frame = first_frame;
+            c.total = c.cost + p.wc * consistency_penalty(&c.nodes, first_frame, &self.prev);
+        }
+        cands.sort_by(|a, b| a.total.total_cmp(&b.total));
+        cands.truncate(p.m.max(1));
+        self.prev = cands;
+        &self.prev
+    }
+}
+
+/// Dense Viterbi over all nodes of one layer: the O(r·N²) search the tree avoids. Used as the speed
+/// baseline in the benchmarks and as an exactness oracle in tests.
+#[derive(Debug)]
+pub struct DenseViterbi {
+    layer: usize,
+    /// Transition costs −log p, N × N row-major (∞ where there is no edge).
+    trans: Vec<f64>,
+}
+
+impl DenseViterbi {
+    /// Precomputes the dense transition-cost matrix of `layer` (N² memory).
+    pub fn new(db: &Database, layer: usize) -> Self {
+        let n = db.tree.layers[layer].len();
+        let mut trans = vec![f64::INFINITY; n * n];
+        let g = &db.graphs[layer].global;
+        for m in 0..n as u32 {
+            for (to, p) in g.successors(m) {
+                trans[m as usize * n + to as usize] = -p.ln();
+            }
+        }
+        DenseViterbi { layer, trans }
+    }
+
+    /// The best sequence and its Eq. 1 cost.
+    pub fn search(&self, db: &Database, states: &[f64]) -> (Vec<u32>, f64) {
+        let d = db.passer_dim();
+        let r = states.len() / d.max(1);
+        let layer = &db.tree.layers[self.layer];
+        let n = layer.len();
+        let (mut resid, mut tmp) = (vec![0.0; d], vec![0.0; d]);
+        let mut emit = |t: usize, k: usize| {
+            emission_cost(
+                db,
+                layer.cluster[k],
+                &states[t * d..(t + 1) * d],
+                &mut resid,
+                &mut tmp,
+            )
+        };
+        let mut score: Vec<f64> = (0..n).map(|k| emit(0, k)).collect();
+        let mut back = vec![0u32; r * n];
+        for t in 1..r {
+            let mut next = vec![f64::INFINITY; n];
+            for (j, nj) in next.iter_mut().enumerate() {
+                let (mut best, mut arg) = (f64::INFINITY, 0);
+                for (i, s) in score.iter().enumerate() {
+                    let c = s + self.trans[i * n + j];
+                    if c < best {
+                        best = c;
+                        arg = i;
+                    }
+                }
+                if best.is_finite() {
+                    *nj = best + emit(t, j);
+                }
+                back[t * n + j] = arg as u32;
+            }
+            score = next;
+        }
+        let (mut j, cost) =
+            score.iter().enumerate().fold(
+                (0, f64::INFINITY),
+                |a, (k, &s)| if s < a.1 { (k, s) } else { a },
+            );
+        let mut nodes = vec![0u32; r];
+        for t in (0..r).rev() {
+            nodes[t] = j as u32;
+            j = back[t * n + j] as usize;
+        }
+        (nodes, cost)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn cand(nodes: Vec<u32>, cost: f64, first_frame: u64) -> Candidate {
+        Candidate {
+            nodes,
+            cost,
+            total: cost,
+            first_frame,
+        }
+    }
+
+    /// Table I of [Y13]: window i candidates N1→N2→N2 (3), N1→N2→N3 (5), N2→N2→N2 (10); the window
+    /// i+1 candidates get Σ_k Z_{c,k} = 36, 23 and 13.
+    #[test]
+    fn table_one_of_the_icra_paper() {
+        let window_i = [
+            cand(vec![1, 2, 2], 3.0, 10),
+            cand(vec![1, 2, 3], 5.0, 10),
+            cand(vec![2, 2, 2], 10.0, 10),
+        ];
+        assert_eq!(
+            consistency_penalty(&[3, 3, 4], 11, &window_i),
+            15.0 + 13.0 + 8.0
+        );
+        assert_eq!(
+            consistency_penalty(&[2, 3, 4], 11, &window_i),
+            15.0 + 0.0 + 8.0
+        );
+        assert_eq!(
+            consistency_penalty(&[2, 2, 3], 11, &window_i),
+            0.0 + 13.0 + 0.0
+        );
+        assert_eq!(consistency_penalty(&[3, 3, 4], 11, &window_i), 36.0);
+        assert_eq!(consistency_penalty(&[2, 3, 4], 11, &window_i), 23.0);
+        assert_eq!(consistency_penalty(&[2, 2, 3], 11, &window_i), 13.0);
+        // The weighted term of Eq. 2 with w_c = 0.1 on top of an Eq. 1 cost.
+        let z = 4.0 + 0.1 * consistency_penalty(&[2, 2, 3], 11, &window_i);
+        assert!((z - 5.3).abs() < 1e-12);
+    }
+
+    #[test]
+    fn no_previous_window_no_penalty() {
+        assert_eq!(consistency_penalty(&[1, 2], 0, &[]), 0.0);
+        // Windows that share no frame always agree.
+        let prev = [cand(vec![1], 2.0, 0), cand(vec![2], 3.0, 0)];
+        assert_eq!(consistency_penalty(&[5], 1, &prev), 0.0);
+    }
+}

@@ -1,0 +1,334 @@
+//! Receiver synthesis ([Y13] §V-C, Eq. 4): non-negative weights that best reproduce the current
+//! passer state from the passer means of the last nodes of the m candidates, applied to the receiver
+//! means of the same nodes. A streaming [`Synthesizer`] (one observed frame in, one receiver pose out)
+//! and a batch [`synthesize`] over a whole observed motion.
+
+use crate::db::Database;
+use crate::error::{Error, Result};
+use crate::nnls::nnls;
+use crate::search::{SearchParams, SlidingSearch};
+use crate::state::{self, Normalisation, RootFrames, StateEncoder};
+use mmm::{Format, MotionFile};
+use serde::{Deserialize, Serialize};
+use std::collections::VecDeque;
+use std::time::Instant;
+
+/// Parameters of synthesis.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SynthParams {
+    /// Window length in seconds (0.1 in [Y13]); rounded to frames at the database rate, at least 1.
+    pub window_s: f64,
+    /// Search parameters, including m and w_c.
+    pub search: SearchParams,
+}
+
+impl Default for SynthParams {
+    fn default() -> Self {
+        SynthParams {
+            window_s: 0.1,
+            search: SearchParams::default(),
+        }
+    }
+}
+
+impl SynthParams {
+    /// Window width in frames at `fps`.
+    pub fn window_frames(&self, fps: f64) -> usize {
+        let w = (self.window_s * fps).round();
+        if w.is_finite() && w >= 1.0 {
+            (w as usize).min(1000)
+        } else {
+            1
+        }
+    }
+}
+
+/// One synthesised receiver pose.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ReceiverPose {
+    /// Receiver marker positions (database receiver labels), mm, in the observation's frame.
+    pub positions_mm: Vec<[f64; 3]>,
+    /// Distinct last nodes of the m candidates (bottom layer, or the searched layer) and their weights.
+    pub nodes: Vec<u32>,
+    pub weights: Vec<f64>,
+    /// Time spent in search + weights, µs.
+    pub search_us: f64,
+}
+
+/// Streaming synthesis: push one observed passer frame, get the receiver pose.
+///
+/// ```
+/// use mmm_handover::{build, synthetic, BuildParams, SynthParams, Synthesizer};
+/// let clips = synthetic::clips(8, 40, 2);
+/// let db = build(&clips, "passer", "receiver", &BuildParams::default()).unwrap();
+/// let mut s = Synthesizer::new(&db, SynthParams::default());
+/// let pose = s.push(0.0, &[[100.0, -300.0, 1000.0]]);
+/// assert_eq!(pose.positions_mm.len(), db.meta.receiver_labels.len());
+/// ```
+#[derive(Debug)]
+pub struct Synthesizer<'a> {
+    db: &'a Database,
+    params: SynthParams,
+    window: usize,
+    encoder: StateEncoder,
+    states: VecDeque<Vec<f64>>,
+    frame: u64,
+    search: SlidingSearch,
+    root: Option<([f64; 2], f64)>,
+    flat: Vec<f64>,
+}
+
+impl<'a> Synthesizer<'a> {
+    /// A synthesiser at the start of an observation.
+    pub fn new(db: &'a Database, params: SynthParams) -> Self {
+        let window = params.window_frames(db.meta.fps);
+        Synthesizer {
+            db,
+            window,
+            params,
+            encoder: StateEncoder::new(db.meta.params.velocity_weight_s),
+            states: VecDeque::new(),
+            frame: 0,
+            search: SlidingSearch::new(),
+            root: None,
+            flat: Vec::new(),
+        }
+    }
+
+    /// Window width in frames.
+    pub fn window_frames(&self) -> usize {
+        self.window
+    }
+
+    /// Sets the receiver root's floor point (m) and heading (rad) for the following frames; needed
+    /// when the database is normalised by the receiver root.
+    pub fn set_receiver_root(&mut self, origin_m: [f64; 2], heading_rad: f64) {
+        self.root = Some((origin_m, heading_rad));
+    }
+
+    /// Starts a new observation.
+    pub fn reset(&mut self) {
+        self.encoder.reset();
+        self.states.clear();
+        self.frame = 0;
+        self.search.reset();
+    }
+
+    /// Pushes the passer's markers (database passer labels, mm, world frame) at time `t_s`.
+    pub fn push(&mut self, t_s: f64, passer_mm: &[[f64; 3]]) -> ReceiverPose {
+        let start = Instant::now();
+        let frame = self.root_frames();
+        let local: Vec<[f64; 3]> = passer_mm
+            .iter()
+            .map(|p| frame.to_local(0, p.map(|c| c * 1e-3)))
+            .collect();
+        let mut x = Vec::with_capacity(self.db.passer_dim());
+        self.encoder.encode(t_s, &local, &mut x);
+        x.resize(self.db.passer_dim(), 0.0);
+        self.states.push_back(x);
+        if self.states.len() > self.window {
+            self.states.pop_front();
+        }
+        self.flat.clear();
+        self.states
+            .iter()
+            .for_each(|s| self.flat.extend_from_slice(s));
+        let first = self.frame + 1 - self.states.len() as u64;
+        self.frame += 1;
+        let cands = self
+            .search
+            .update(self.db, &self.flat, first, &self.params.search);
+        let layer = self
+            .params
+            .search
+            .layer
+            .unwrap_or(self.db.bottom())
+            .min(self.db.bottom());
+        let mut nodes: Vec<u32> = Vec::new();
+        for c in cands {
+            if let Some(&n) = c.nodes.last() {
+                if !nodes.contains(&n) {
+                    nodes.push(n);
+                }
+            }
+        }
+        let current = self.states.back().map(Vec::as_slice).unwrap_or(&[]);
+        let (weights, positions_m) = receiver_from_nodes(self.db, layer, &nodes, current);
+        let positions_mm = positions_m
+            .iter()
+            .map(|&p| frame.to_world(0, p).map(|c| c * 1e3))
+            .collect();
+        ReceiverPose {
+            positions_mm,
+            nodes,
+            weights,
+            search_us: start.elapsed().as_secs_f64() * 1e6,
+        }
+    }
+
+    fn root_frames(&self) -> RootFrames {
+        let (o, h) = self.root.unwrap_or(([0.0; 2], 0.0));
+        RootFrames {
+            origin_m: vec![o],
+            heading_rad: vec![h],
+        }
+    }
+}
+
+/// Eq. 4 weights over the passer means of `nodes`, and the weighted receiver marker positions (m).
+fn receiver_from_nodes(
+    db: &Database,
+    layer: usize,
+    nodes: &[u32],
+    x: &[f64],
+) -> (Vec<f64>, Vec<[f64; 3]>) {
+    let markers = db.meta.receiver_labels.len();
+    let clusters: Vec<_> = nodes.iter().map(|&n| db.cluster(layer, n)).collect();
+    let cols: Vec<&[f64]> = clusters.iter().map(|c| c.passer.mean.as_slice()).collect();
+    let weights = if cols.is_empty() {
+        Vec::new()
+    } else {
+        nnls(&cols, x)
+    };
+    let mut out = vec![[0.0; 3]; markers];
+    for (c, &w) in clusters.iter().zip(&weights) {
+        for (j, o) in out.iter_mut().enumerate() {
+            for a in 0..3 {
+                o[a] += w * c.receiver.mean.get(6 * j + a).copied().unwrap_or(0.0);
+            }
+        }
+    }
+    (weights, out)
+}
+
+/// What `mmm handover synthesize --report` writes.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Report {
+    pub frames: usize,
+    /// RMS receiver-marker distance over all frames, mm (when the observation holds the receiver).
+    pub rmse_mm: Option<f64>,
+    /// Mean squared receiver-marker distance over the last 0.5 s, m² ([Y13] Table III).
+    pub mean_sq_error_m2_last_0_5s: Option<f64>,
+    /// Per-frame search + synthesis time, µs.
+    pub search_us_median: f64,
+    pub search_us_p95: f64,
+    pub window_frames: usize,
+}
+
+/// Synthesises the receiver for a whole observed motion file: the passer is the database's passer
+/// motion; when the file also holds the receiver, the report gives the errors against it.
+pub fn synthesize(
+    db: &Database,
+    observed: &MotionFile,
+    params: &SynthParams,
+) -> Result<(MotionFile, Report)> {
+    let passer = state::motion(observed, &db.meta.passer, "observed")?;
+    let track = state::track(passer, &db.meta.passer_labels)?;
+    let receiver = observed.motion(&db.meta.receiver);
+    let root = receiver.and_then(RootFrames::of);
+    if db.meta.normalisation == Normalisation::ReceiverRoot && root.is_none() {
+        return Err(Error::BadClip {
+            clip: "observed".into(),
+            reason: format!(
+                "database is normalised by the receiver root but `{}` has no ModelPose",
+                db.meta.receiver
+            ),
+        });
+    }
+    let mut synth = Synthesizer::new(db, params.clone());
+    let mut poses = Vec::with_capacity(track.frames());
+    let mut times = Vec::with_capacity(track.frames());
+    for i in 0..track.frames() {
+        if let Some(r) = &root {
+            let (o, h) = (
+                r.origin_m[i.min(r.origin_m.len() - 1)],
+                r.heading_rad[i.min(r.heading_rad.len() - 1)],
+            );
+            synth.set_receiver_root(o, h);
+        }
+        let mm: Vec<[f64; 3]> = track.frame(i).iter().map(|p| p.map(|c| c * 1e3)).collect();
+        poses.push(synth.push(track.times_s[i], &mm));
+        times.push(synth_time(&track.times_s, i));
+    }
+    let truth = match receiver {
+        Some(r) => state::track(r, &db.meta.receiver_labels).ok(),
+        None => None,
+    };
+    let report = report(
+        &poses,
+        &track.times_s,
+        truth.as_ref(),
+        synth.window_frames(),
+    );
+    let positions: Vec<[f64; 3]> = poses
+        .iter()
+        .flat_map(|p| p.positions_mm.iter().copied())
+        .collect();
+    let motion = state::marker_motion(
+        &db.meta.receiver,
+        &db.meta.receiver_labels,
+        times,
+        positions,
+    );
+    let file = MotionFile {
+        format: Format::V2,
+        motions: vec![motion],
+        ..MotionFile::default()
+    };
+    Ok((file, report))
+}
+
+fn synth_time(times: &[f64], i: usize) -> f64 {
+    times[i]
+}
+
+fn report(
+    poses: &[ReceiverPose],
+    times: &[f64],
+    truth: Option<&state::Track>,
+    window: usize,
+) -> Report {
+    let mut us: Vec<f64> = poses.iter().map(|p| p.search_us).collect();
+    us.sort_by(f64::total_cmp);
+    let pct = |q: f64| {
+        us.get(((us.len() as f64 - 1.0) * q).round() as usize)
+            .copied()
+            .unwrap_or(0.0)
+    };
+    let (mut rmse_mm, mut last) = (None, None);
+    if let Some(t) = truth.filter(|t| t.frames() == poses.len() && !poses.is_empty()) {
+        let sq: Vec<f64> = poses
+            .iter()
+            .enumerate()
+            .map(|(i, p)| mean_sq_m2(&p.positions_mm, t.frame(i)))
+            .collect();
+        rmse_mm = Some((sq.iter().sum::<f64>() / sq.len() as f64).sqrt() * 1e3);
+        let end = times.last().copied().unwrap_or(0.0);
+        let tail: Vec<f64> = sq
+            .iter()
+            .zip(times)
+            .filter(|(_, &s)| s >= end - 0.5 - 1e-9)
+            .map(|(v, _)| *v)
+            .collect();
+        last = Some(tail.iter().sum::<f64>() / tail.len().max(1) as f64);
+    }
+    Report {
+        frames: poses.len(),
+        rmse_mm,
+        mean_sq_error_m2_last_0_5s: last,
+        search_us_median: pct(0.5),
+        search_us_p95: pct(0.95),
+        window_frames: window,
+    }
+}
+
+/// Mean over markers of the squared distance between synthesised (mm) and true (m) positions, m².
+pub(crate) fn mean_sq_m2(synth_mm: &[[f64; 3]], truth_m: &[[f64; 3]]) -> f64 {
+    let n = synth_mm.len().min(truth_m.len()).max(1);
+    synth_mm
+        .iter()
+        .zip(truth_m)
+        .map(|(s, t)| (0..3).map(|a| (s[a] * 1e-3 - t[a]).powi(2)).sum::<f64>())
+        .sum::<f64>()
+        / n as f64
+}

@@ -1,0 +1,151 @@
+//! End-to-end checks on the synthetic fixture (no corpus needed).
+
+use mmm_handover::recognize::{estimate_state, passer_states, predict, recognize};
+use mmm_handover::search::{DenseViterbi, SearchParams, Searcher};
+use mmm_handover::{
+    build, evaluate, synthesize, synthetic, BuildParams, Database, Error, EvalParams, SynthParams,
+    Synthesizer,
+};
+
+fn fixture() -> (Vec<(String, mmm::MotionFile)>, Database) {
+    let clips = synthetic::clips(30, 40, 9);
+    let db = build(&clips[2..], "passer", "receiver", &BuildParams::default()).expect("build");
+    (clips, db)
+}
+
+#[test]
+fn batch_equals_streaming_and_beats_doing_nothing() {
+    let (clips, db) = fixture();
+    let params = SynthParams::default();
+    let (out, report) = synthesize(&db, &clips[0].1, &params).expect("synthesize");
+    let m = out
+        .motion("receiver")
+        .and_then(|m| m.markers())
+        .expect("receiver markers");
+    assert_eq!(m.frames(), report.frames);
+    let mut s = Synthesizer::new(&db, params);
+    let passer = clips[0]
+        .1
+        .motion("passer")
+        .and_then(|m| m.markers())
+        .expect("passer");
+    for i in 0..passer.frames() {
+        let pose = s.push(passer.timesteps_s[i], &[passer.positions_mm[i]]);
+        let (a, b) = (pose.positions_mm[0], m.positions_mm[i]);
+        assert!(
+            (0..3).all(|k| (a[k] - b[k]).abs() < 1e-6),
+            "frame {i}: {a:?} vs {b:?}"
+        );
+    }
+    let rmse = report.rmse_mm.expect("truth present");
+    assert!(rmse < 60.0, "rmse {rmse} mm");
+    assert!(report.mean_sq_error_m2_last_0_5s.expect("tail") < 0.01);
+}
+
+#[test]
+fn save_load_round_trip_and_corruption() {
+    let (_, db) = fixture();
+    let dir = std::env::temp_dir().join(format!("mmm-handover-test-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("tmp");
+    let path = dir.join("db.mmmdb");
+    db.save(&path).expect("save");
+    assert_eq!(Database::load(&path).expect("load"), db);
+    let mut bytes = std::fs::read(&path).expect("read");
+    bytes.truncate(bytes.len() / 2);
+    assert!(matches!(
+        Database::from_bytes(&bytes),
+        Err(Error::Corrupt { .. })
+    ));
+    assert!(matches!(
+        Database::load(&dir.join("missing.mmmdb")),
+        Err(Error::Io { .. })
+    ));
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn top_down_search_finds_the_dense_optimum_on_training_data() {
+    let (clips, db) = fixture();
+    let states = passer_states(&db, &clips[5].1).expect("states");
+    let d = db.passer_dim();
+    let dense = DenseViterbi::new(&db, db.bottom());
+    let mut searcher = Searcher::new();
+    let (mut equal, mut total) = (0, 0);
+    for t in 3..states.len() / d {
+        let window = &states[(t - 3) * d..t * d];
+        let (_, best) = dense.search(&db, window);
+        let found = searcher.search(&db, window, &SearchParams::default());
+        let cost = found.first().map(|c| c.cost).expect("a candidate");
+        assert!(cost >= best - 1e-9, "top-down beat the exact optimum");
+        equal += usize::from((cost - best).abs() < 1e-6);
+        total += 1;
+    }
+    assert!(
+        equal * 10 >= total * 8,
+        "top-down optimal in only {equal}/{total} windows"
+    );
+}
+
+#[test]
+fn recognition_estimation_prediction() {
+    let (clips, db) = fixture();
+    let states = passer_states(&db, &clips[7].1).expect("states");
+    let layer = db.bottom();
+    let ranked = recognize(&db, &states, layer);
+    assert_eq!(ranked.len(), db.clips.len());
+    let rank = ranked
+        .iter()
+        .position(|r| r.name == "clip_7")
+        .expect("ranked");
+    assert!(rank < 3, "clip_7 ranked {rank}: {:?}", &ranked[..4]);
+    let (node, _) = estimate_state(&db, &states[..4 * db.passer_dim()], layer).expect("state");
+    let next = predict(&db, layer, node, 1);
+    let total: f64 = next.iter().map(|e| e.1).sum();
+    assert!((total - 1.0).abs() < 1e-9 || next.is_empty());
+}
+
+#[test]
+fn leave_one_out_evaluation_runs_and_prints() {
+    let clips = synthetic::clips(10, 30, 4);
+    let p = EvalParams {
+        timing_widths: vec![1, 3],
+        timing_clips: 2,
+        ..EvalParams::default()
+    };
+    let e = evaluate(&clips, "passer", "receiver", &p).expect("evaluate");
+    assert_eq!(e.folds, 10);
+    assert_eq!(e.methods.len(), 3);
+    let text = e.to_string();
+    assert!(text.contains("kNN-5"));
+    let json = serde_json::to_value(&e).expect("json");
+    assert!(json["methods"][0]["rmse_mm"].as_f64().is_some());
+}
+
+#[test]
+fn bad_inputs_are_errors() {
+    let clips = synthetic::clips(3, 20, 1);
+    assert!(matches!(
+        build(&clips, "nobody", "receiver", &BuildParams::default()),
+        Err(Error::MissingMotion { .. })
+    ));
+    assert!(matches!(
+        build(&[], "passer", "receiver", &BuildParams::default()),
+        Err(Error::InvalidParam { .. })
+    ));
+    let bad = BuildParams {
+        markers: "LKNE".parse().expect("list"),
+        ..BuildParams::default()
+    };
+    assert!(matches!(
+        build(&clips, "passer", "receiver", &bad),
+        Err(Error::MissingLabel { .. })
+    ));
+    let p = EvalParams {
+        group_by: Some("(".into()),
+        ..EvalParams::default()
+    };
+    assert!(matches!(
+        evaluate(&clips, "passer", "receiver", &p),
+        Err(Error::Regex(_))
+    ));
+}
