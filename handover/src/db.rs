@@ -51,8 +51,8 @@ impl Default for BuildParams {
         BuildParams {
             markers: MarkerSelection::All,
             tree: TreeParams::default(),
-            velocity_weight_s: 0.2,
-            cov_reg: 1e-3,
+            velocity_weight_s: 0.05,
+            cov_reg: 1e-2,
         }
     }
 }

@@ -24,8 +24,11 @@ pub struct SearchParams {
     pub m: usize,
     /// Weight of the consistency term (w_c; 0.1 in the paper).
     pub wc: f64,
-    /// Sequences kept per layer during the descent (K ≥ m).
+    /// Sequences kept at the target layer (K ≥ m), reranked by Eq. 2.
     pub beam: usize,
+    /// Sequences kept at the layers above the target: the descent only needs the plausible region,
+    /// and this bounds the work per layer.
+    pub beam_mid: usize,
     /// Per-frame pruning: children costing more than the best child + `delta` (nats) are dropped.
     pub delta: f64,
     /// Per-frame pruning: at most this many children per frame.
@@ -40,8 +43,9 @@ impl Default for SearchParams {
             m: 10,
             wc: 0.1,
             beam: 10,
+            beam_mid: 4,
             delta: 20.0,
-            max_per_frame: 6,
+            max_per_frame: 4,
             layer: None,
         }
     }
@@ -138,9 +142,14 @@ impl Searcher {
         }];
         for l in 1..=target {
             let cands = self.children(db, l, states, &seqs, params);
-            let mut next = kbest(db, l, &cands, beam, false);
+            let k = if l == target {
+                beam
+            } else {
+                params.beam_mid.max(1)
+            };
+            let mut next = kbest(db, l, &cands, k, false);
             if next.is_empty() {
-                next = kbest(db, l, &cands, beam, true);
+                next = kbest(db, l, &cands, k, true);
             }
             seqs = next;
         }

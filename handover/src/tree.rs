@@ -34,7 +34,7 @@ impl Default for TreeParams {
     fn default() -> Self {
         TreeParams {
             min_frames: 16,
-            min_fraction: 0.1,
+            min_fraction: 0.2,
             max_layers: 32,
             unimodal_margin: None,
         }

@@ -1,0 +1,52 @@
+//! Evaluation on the KTH handover corpus:
+//! `cargo run --release -p mmm-handover --example kth_eval -- DIR [GROUP_REGEX]`
+//! (DIR = the corpus's `kth_stl_handovers/learning_data`; default grouping: by pair, `^(P\d+)_`).
+
+use mmm_handover::{evaluate, EvalParams};
+use std::path::PathBuf;
+
+fn main() -> Result<(), Box<dyn std::error::Error>> {
+    let mut args = std::env::args().skip(1);
+    let dir = PathBuf::from(args.next().ok_or("usage: kth_eval DIR [GROUP_REGEX]")?);
+    let group = args.next().unwrap_or_else(|| r"^(P\d+)_".to_string());
+    let mut names: Vec<_> = std::fs::read_dir(&dir)?
+        .filter_map(|e| e.ok()?.file_name().into_string().ok())
+        .filter(|n| n.ends_with(".csv"))
+        .collect();
+    names.sort();
+    let mut clips = Vec::new();
+    for n in names {
+        let file = mmm_converters::text::kth::read(&dir.join(&n))?;
+        clips.push((n.trim_end_matches(".csv").to_string(), file));
+    }
+    let mut p = EvalParams {
+        group_by: Some(group),
+        ..EvalParams::default()
+    };
+    // Optional overrides for parameter studies.
+    let env = |k: &str| std::env::var(k).ok().and_then(|v| v.parse::<f64>().ok());
+    if let Some(v) = env("HO_VELOCITY_WEIGHT_S") {
+        p.build.velocity_weight_s = v;
+    }
+    if let Some(v) = env("HO_MIN_FRACTION") {
+        p.build.tree.min_fraction = v;
+    }
+    if let Some(v) = env("HO_COV_REG") {
+        p.build.cov_reg = v;
+    }
+    if let Some(v) = env("HO_WINDOW_S") {
+        p.synth.window_s = v;
+    }
+    if let Some(v) = env("HO_BEAM_MID") {
+        p.synth.search.beam_mid = v as usize;
+    }
+    if let Some(v) = env("HO_MAX_PER_FRAME") {
+        p.synth.search.max_per_frame = v as usize;
+    }
+    let start = std::time::Instant::now();
+    let e = evaluate(&clips, "giver", "taker", &p)?;
+    println!("{e}");
+    println!("{}", serde_json::to_string(&e)?);
+    eprintln!("evaluated in {:.1} s", start.elapsed().as_secs_f64());
+    Ok(())
+}
