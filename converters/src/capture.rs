@@ -98,6 +98,37 @@ pub fn read(path: &Path) -> Result<Capture, CaptureError> {
     }
 }
 
+/// Detect and parse a capture held in memory (C3D or any text format except the generic CSV);
+/// `name` only serves format detection by extension. This is what the fuzz targets call.
+pub fn from_bytes(bytes: &[u8], name: &Path) -> Result<Capture, crate::error::ParseError> {
+    use crate::error::{ParseError, Place};
+    let head = &bytes[..bytes.len().min(4096)];
+    let Some(format) = detect(head, name) else {
+        return Err(ParseError::new(Place::Line(1), unknown_reason(head)));
+    };
+    if format == Format::C3d {
+        let c = c3d::from_bytes(bytes)?;
+        return Ok(Capture {
+            format,
+            c3d: Some((c.processor, c.storage)),
+            markers: c.markers,
+        });
+    }
+    let text = String::from_utf8_lossy(bytes);
+    let markers = match format {
+        Format::Trc => trc::parse(&text)?,
+        Format::ViconCsv => vicon_csv::parse(&text)?,
+        Format::QualisysTsv => qualisys_tsv::parse(&text)?,
+        Format::MotiveCsv => motive_csv::parse(&text)?,
+        _ => kth::parse(&text)?,
+    };
+    Ok(Capture {
+        format,
+        markers,
+        c3d: None,
+    })
+}
+
 /// The first 4 KiB of the file.
 fn head(path: &Path) -> Result<Vec<u8>, CaptureError> {
     let f = std::fs::File::open(path).map_err(|e| CaptureError::io(path, e))?;

@@ -22,6 +22,8 @@
 pub mod c3d;
 pub mod capture;
 pub mod error;
+#[doc(hidden)]
+pub mod fuzz;
 pub mod marker;
 pub mod motion_csv;
 pub mod text;

@@ -80,9 +80,11 @@ pub fn parse(text: &str) -> Result<MarkerMotion, ParseError> {
     let header: Vec<(&str, &str)> = keys.zip(vals).collect();
     let get = |k: &str| header.iter().find(|(key, _)| *key == k).map(|(_, v)| *v);
     let slots = label_slots(all[3].1);
-    let n = get("NumMarkers")
-        .and_then(number)
-        .map_or(slots.len(), |v| v.max(0.0) as usize);
+    let n = marker_count(
+        get("NumMarkers").and_then(number),
+        slots.len(),
+        &all[5.min(all.len())..],
+    );
     let labels = (0..n)
         .map(|i| match slots.get(i) {
             Some(s) if !s.is_empty() => s.clone(),
@@ -105,6 +107,21 @@ pub fn parse(text: &str) -> Result<MarkerMotion, ParseError> {
     };
     data_rows(&all[5.min(all.len())..], &mut m);
     Ok(m)
+}
+
+/// `NumMarkers` wins (BTK `Gait.trc` says 66 with 33 labels and 35 column triples), but never more
+/// than twice what the labels or data columns show: a corrupt `NumMarkers` must not size buffers.
+fn marker_count(declared: Option<f64>, slots: usize, rows: &[(usize, &str)]) -> usize {
+    let widest = rows
+        .iter()
+        .map(|(_, l)| split(l).len().saturating_sub(2) / 3)
+        .max()
+        .unwrap_or(0);
+    let seen = slots.max(widest);
+    match declared {
+        Some(v) if v >= 0.0 => (v as usize).min(2 * seen + 16),
+        _ => slots,
+    }
 }
 
 /// Labels of line 4: the first cell of each X/Y/Z triple after `Frame#` and `Time`, trimmed,

@@ -174,7 +174,11 @@ fn frame_count(h: &Header, p: &Parameters, fit: usize, warnings: &mut Vec<String
             (None, None) => stored,
         };
     }
-    if frames > fit {
+    if fit == usize::MAX {
+        // No points and no analog: nothing is stored per frame, so keep the count but within the
+        // range a 16-bit header can state (a float FRAMES of 1e30 must not size any buffer).
+        frames = frames.min(65535);
+    } else if frames > fit {
         warnings.push(format!(
             "{frames} frames declared but the data section holds {fit}: reading {fit}"
         ));

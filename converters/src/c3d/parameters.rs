@@ -324,8 +324,16 @@ fn parameter(
         .iter()
         .map(|&d| usize::from(d))
         .collect();
-    let count: usize = dims.iter().product();
-    let data = c.take(count * data_type.size(), "data")?.to_vec();
+    let bytes = dims
+        .iter()
+        .try_fold(data_type.size(), |n, &d| n.checked_mul(d));
+    let bytes = bytes.ok_or_else(|| {
+        ParseError::new(
+            Place::Byte(at),
+            format!("parameter {name}: dimensions overflow"),
+        )
+    })?;
+    let data = c.take(bytes, "data")?.to_vec();
     // A few writers end the last record without a description byte.
     let description = if c.pos < c.b.len() {
         description(c)?

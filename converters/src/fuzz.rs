@@ -1,0 +1,58 @@
+//! Bodies of the fuzz targets, shared by `fuzz/fuzz_targets/{c3d,text}.rs` (libFuzzer) and the
+//! stable-Rust mutation smoke test (`tests/fuzz_smoke.rs`), so both exercise the same code.
+//! They panic only when a reader breaks its contract (a panic, or an inconsistent result).
+
+use std::path::Path;
+
+use crate::marker::MarkerMotion;
+use crate::{c3d, capture, text, trc};
+
+/// C3D bytes: parse; when they parse, check the shape invariants, convert to MMM, and check that
+/// writing and re-reading keeps frames and the presence mask.
+pub fn c3d_target(data: &[u8]) {
+    let Ok(c) = c3d::from_bytes(data) else { return };
+    check_shape(&c.markers);
+    let _ = c.markers.to_motion_file();
+    let mut out = Vec::new();
+    if c3d::write(&c.markers, &mut out).is_ok() {
+        let back = c3d::from_bytes(&out).expect("re-reading our own C3D output");
+        assert_eq!(back.markers.frames, c.markers.frames);
+        assert_eq!(back.markers.present, c.markers.present);
+    }
+}
+
+/// Text bytes: every text parser directly, then detection as `.trc`, `.csv` and `.tsv`.
+pub fn text_target(data: &[u8]) {
+    let s = String::from_utf8_lossy(data);
+    let results = [
+        trc::parse(&s),
+        text::qualisys_tsv::parse(&s),
+        text::vicon_csv::parse(&s),
+        text::motive_csv::parse(&s),
+        text::kth::parse(&s),
+    ];
+    for m in results.iter().flatten() {
+        check_shape(m);
+        let _ = m.to_motion_file();
+    }
+    for name in ["x.trc", "x.csv", "x.tsv"] {
+        if let Ok(c) = capture::from_bytes(data, Path::new(name)) {
+            let _ = c.info_json();
+            let mut csv = Vec::new();
+            c.write_markers_csv(&mut csv).expect("CSV into memory");
+        }
+    }
+}
+
+fn check_shape(m: &MarkerMotion) {
+    let n = m.frames * m.points();
+    assert_eq!(m.positions.len(), n, "positions");
+    assert_eq!(m.present.len(), n, "presence mask");
+    assert_eq!(m.kinds.len(), m.points(), "point kinds");
+    let a = &m.analog;
+    assert_eq!(
+        a.values.len(),
+        m.frames * a.samples_per_frame * a.channels(),
+        "analog"
+    );
+}

@@ -1,0 +1,176 @@
+//! A stable-Rust mutation fuzzer over the same target functions as `fuzz/` (libFuzzer needs
+//! nightly). Seeds: the crate's own generated fixtures plus, when present, the shared corpus.
+//! Ignored by default; run with
+//! `MMM_FUZZ_ITERS=200000 cargo test -p mmm-converters --release --test fuzz_smoke -- --ignored --nocapture`.
+
+use std::path::{Path, PathBuf};
+
+use mmm_converters::{c3d, fuzz, MarkerMotion, PointKind, Positions};
+
+/// xorshift64*: deterministic, dependency-free.
+struct Rng(u64);
+
+impl Rng {
+    fn next(&mut self) -> u64 {
+        self.0 ^= self.0 >> 12;
+        self.0 ^= self.0 << 25;
+        self.0 ^= self.0 >> 27;
+        self.0.wrapping_mul(0x2545_f491_4f6c_dd1d)
+    }
+
+    fn below(&mut self, n: usize) -> usize {
+        (self.next() % n.max(1) as u64) as usize
+    }
+}
+
+const INTERESTING: [u8; 10] = [0, 1, 0x50, 0x7f, 0x80, 0xff, b'\t', b',', b'\n', b'-'];
+
+/// One to eight mutations: bit flips, interesting bytes, 16-bit extremes, truncation, chunk
+/// duplication or deletion, and (for text) digit/separator swaps.
+fn mutate(rng: &mut Rng, seed: &[u8]) -> Vec<u8> {
+    let mut d = seed.to_vec();
+    for _ in 0..1 + rng.below(8) {
+        if d.is_empty() {
+            d.push(rng.next() as u8);
+            continue;
+        }
+        let i = rng.below(d.len());
+        match rng.below(7) {
+            0 => d[i] ^= 1 << rng.below(8),
+            1 => d[i] = INTERESTING[rng.below(INTERESTING.len())],
+            2 => {
+                let v = [0x0000u16, 0x7fff, 0x8000, 0xffff, 0x00ff][rng.below(5)].to_le_bytes();
+                d[i] = v[0];
+                if i + 1 < d.len() {
+                    d[i + 1] = v[1];
+                }
+            }
+            3 => d.truncate(i),
+            4 => {
+                let n = rng.below(64.min(d.len() - i)) + 1;
+                let chunk = d[i..i + n].to_vec();
+                let at = rng.below(d.len());
+                d.splice(at..at, chunk);
+            }
+            5 => {
+                let n = rng.below(64.min(d.len() - i)) + 1;
+                d.drain(i..i + n);
+            }
+            _ => d[i] = b"0123456789.eE+-"[rng.below(15)],
+        }
+    }
+    d
+}
+
+fn fixture_c3d() -> Vec<u8> {
+    let n = 4;
+    let frames = 6;
+    let m = MarkerMotion {
+        labels: (0..n).map(|i| format!("S:M{i}")).collect(),
+        kinds: vec![PointKind::Marker; n],
+        rate_hz: 100.0,
+        frames,
+        positions: Positions::F32((0..n * frames).map(|i| [i as f32, 1.5, -2.0]).collect()),
+        present: (0..n * frames).map(|i| i % 5 != 0).collect(),
+        ..MarkerMotion::default()
+    };
+    let mut out = Vec::new();
+    c3d::write(&m, &mut out).expect("fixture");
+    out
+}
+
+const TRC: &str = "PathFileType\t4\t(X/Y/Z)\tf.trc\nDataRate\tCameraRate\tNumFrames\tNumMarkers\tUnits\n\
+100\t100\t3\t2\tmm\nFrame#\tTime\tA\t\t\tB\t\t\n\t\tX1\tY1\tZ1\tX2\tY2\tZ2\n\n1\t0\t1\t2\t3\t4\t5\t6\n\
+2\t0.01\t1\t2\t3\t\t\t\n3\t0.02\t1\tNaN\t3\t4\t5\t6\n";
+const TSV: &str = "NO_OF_FRAMES\t2\nFREQUENCY\t100\nMARKER_NAMES\tA\tB\nFrame\tTime\tA X\tA Y\tA Z\tB X\tB Y\tB Z\n\
+1\t0\t1\t2\t3\t4\t5\t6\n2\t0.01\t1\t2\t3\t\t\t\n";
+const VICON: &str =
+    "Trajectories\n100\n,,S:A,,,S:B,,\nFrame,Sub Frame,X,Y,Z,X,Y,Z\n,,mm,mm,mm,mm,mm,mm\n\
+1,0,1,2,3,4,5,6\n2,0,1,2,3,,,\n\nDevices\n1000\n";
+const MOTIVE: &str = "Format Version,1.23,Export Frame Rate,120,Length Units,Meters\n\n,Type,Marker,Marker,Marker\n\
+,Name,H,H,H\n,ID,1,1,1\n,,Position,Position,Position\nFrame,Time (Seconds),X,Y,Z\n0,0,0.1,0.2,0.3\n1,0.01,,,\n";
+const KTH: &str =
+    "time,x_taker_RHand,y_taker_RHand,z_taker_RHand,dx_taker_RHand,dy_taker_RHand,dz_taker_RHand\n\
+0,0.1,0.2,0.3,1,0,0\n0.0416666666666667,0.2,0.2,0.3,0,0,0\n0.0833333333333333,0.2,0.2,0.3,0,0,0\n";
+
+fn shared(kind: &str, exts: &[&str], max_bytes: u64) -> Vec<Vec<u8>> {
+    let Some(dir) = mmm_testdata::corpus(kind) else {
+        return Vec::new();
+    };
+    let mut paths = Vec::new();
+    walk(&dir, &mut paths);
+    paths
+        .into_iter()
+        .filter(|p| {
+            p.extension()
+                .is_some_and(|e| exts.iter().any(|x| e.eq_ignore_ascii_case(x)))
+        })
+        .filter(|p| std::fs::metadata(p).is_ok_and(|m| m.len() <= max_bytes))
+        .filter_map(|p| std::fs::read(p).ok())
+        .collect()
+}
+
+fn walk(dir: &Path, out: &mut Vec<PathBuf>) {
+    for e in std::fs::read_dir(dir).into_iter().flatten().flatten() {
+        let p = e.path();
+        if p.is_dir() {
+            walk(&p, out)
+        } else {
+            out.push(p)
+        }
+    }
+}
+
+fn iterations() -> usize {
+    std::env::var("MMM_FUZZ_ITERS")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(20_000)
+}
+
+fn run(name: &str, seeds: Vec<Vec<u8>>, target: fn(&[u8])) {
+    let n = iterations();
+    let mut rng = Rng(0x9e37_79b9_7f4a_7c15 ^ name.len() as u64);
+    for s in &seeds {
+        target(s);
+    }
+    for _ in 0..n {
+        let seed = &seeds[rng.below(seeds.len())];
+        target(&mutate(&mut rng, seed));
+    }
+    eprintln!(
+        "{name}: {n} mutated inputs from {} seeds ran clean",
+        seeds.len()
+    );
+}
+
+#[test]
+#[ignore = "fuzzing smoke run; see the module docs"]
+fn c3d_mutations_never_panic() {
+    let mut seeds = vec![fixture_c3d()];
+    seeds.extend(shared("c3d", &["c3d"], 400_000));
+    run("c3d", seeds, fuzz::c3d_target);
+}
+
+#[test]
+#[ignore = "fuzzing smoke run; see the module docs"]
+fn text_mutations_never_panic() {
+    let mut seeds: Vec<Vec<u8>> = [TRC, TSV, VICON, MOTIVE, KTH]
+        .iter()
+        .map(|s| s.as_bytes().to_vec())
+        .collect();
+    seeds.extend(shared("text", &["trc", "tsv"], 100_000));
+    run("text", seeds, fuzz::text_target);
+}
+
+/// A few hundred mutations in every normal test run, so a regression shows without `--ignored`.
+#[test]
+fn quick_mutation_pass() {
+    let mut rng = Rng(7);
+    let c3d = fixture_c3d();
+    for _ in 0..300 {
+        fuzz::c3d_target(&mutate(&mut rng, &c3d));
+        let t = [TRC, TSV, VICON, MOTIVE, KTH][rng.below(5)];
+        fuzz::text_target(&mutate(&mut rng, t.as_bytes()));
+    }
+}
