@@ -193,8 +193,8 @@ fn receiver_from_nodes(
     let mut out = vec![[0.0; 3]; markers];
     for (c, &w) in clusters.iter().zip(&weights) {
         for (j, o) in out.iter_mut().enumerate() {
-            for a in 0..3 {
-                o[a] += w * c.receiver.mean.get(6 * j + a).copied().unwrap_or(0.0);
+            for (a, oa) in o.iter_mut().enumerate() {
+                *oa += w * c.receiver.mean.get(6 * j + a).copied().unwrap_or(0.0);
             }
         }
     }
@@ -248,7 +248,7 @@ pub fn synthesize(
         }
         let mm: Vec<[f64; 3]> = track.frame(i).iter().map(|p| p.map(|c| c * 1e3)).collect();
         poses.push(synth.push(track.times_s[i], &mm));
-        times.push(synth_time(&track.times_s, i));
+        times.push(track.times_s[i]);
     }
     let truth = match receiver {
         Some(r) => state::track(r, &db.meta.receiver_labels).ok(),
@@ -276,10 +276,6 @@ pub fn synthesize(
         ..MotionFile::default()
     };
     Ok((file, report))
-}
-
-fn synth_time(times: &[f64], i: usize) -> f64 {
-    times[i]
 }
 
 fn report(

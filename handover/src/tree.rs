@@ -214,7 +214,7 @@ fn ki_j(p1: &[f64], p2: &[f64], i: usize, n: usize, floor: f64) -> Option<f64> {
 
 /// Builds the tree over `n` passer states (`n × d`) with their receiver states (`n × e`).
 pub fn build(passer: &[f64], d: usize, receiver: &[f64], e: usize, params: &TreeParams) -> Tree {
-    let n = if d == 0 { 0 } else { passer.len() / d };
+    let n = passer.len().checked_div(d).unwrap_or(0);
     let perm: Vec<u32> = (0..n as u32).collect();
     let mut b = Builder {
         passer,
