@@ -14,6 +14,7 @@ pub mod error;
 pub mod kinematics;
 pub mod model;
 pub mod motion;
+pub mod solve;
 pub mod xml;
 
 pub use error::{Error, Location, Problem, ProblemKind, Result};
@@ -21,3 +22,4 @@ pub use motion::{
     ExtraAttribute, Format, KinematicSensor, MarkerSensor, MeasurementExtras, ModelPoseSensor,
     ModelProcessorConfig, ModelRef, Motion, MotionFile, MotionKind, Sensor, SensorInfo,
 };
+pub use solve::{Bounds, BoundedLm, LeastSquares, SolveError};
