@@ -1,8 +1,11 @@
 //! FK of the whole MMM reference model (125 nodes, 94 DoFs, 53 markers) and its marker Jacobian.
 //!
 //! `cargo bench -p mmm --bench fk`
+//!
+//! On a busy machine wall-clock figures are inflated; `MMM_FK_LOOP=<n>` instead runs n plain FK
+//! evaluations, so that `perf stat -e task-clock` on the bench binary gives CPU time per frame.
 
-use criterion::{criterion_group, criterion_main, Criterion};
+use criterion::{criterion_group, Criterion};
 use mmm::kinematics::{KinematicTree, ModelPose};
 use mmm::model::scaled_reference_model;
 use nalgebra::DMatrix;
@@ -68,4 +71,29 @@ fn fk(c: &mut Criterion) {
 }
 
 criterion_group!(benches, fk);
-criterion_main!(benches);
+
+fn main() {
+    match std::env::var("MMM_FK_LOOP")
+        .ok()
+        .and_then(|n| n.parse::<usize>().ok())
+    {
+        Some(n) => plain_loop(n),
+        None => {
+            benches();
+            Criterion::default().configure_from_args().final_summary();
+        }
+    }
+}
+
+fn plain_loop(n: usize) {
+    let tree = scaled_reference_model(1.75, 70.0);
+    let samples = poses(&tree);
+    let mut ws = tree.workspace();
+    let mut sum = 0.0;
+    for i in 0..n {
+        let (root, q) = &samples[i % samples.len()];
+        tree.forward(black_box(root), black_box(q), &mut ws);
+        sum += ws.point_world_mm(i % tree.point_count()).z;
+    }
+    println!("{n} FK evaluations (checksum {sum:.3})");
+}

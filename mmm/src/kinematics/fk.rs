@@ -1,6 +1,6 @@
 //! Forward kinematics into a reusable workspace.
 
-use nalgebra::{Matrix3, Point3, Rotation3, Translation3, Unit, Vector3};
+use nalgebra::{Matrix3, Point3, Rotation3, Unit};
 
 use super::tree::{Motion, Step, ValueSource};
 use super::{KinematicTree, ModelPose, RigidTransform};
@@ -82,17 +82,12 @@ impl KinematicTree {
             "joint vector length must equal the DoF count"
         );
         ws.fit(self);
-        let base = Frame {
-            r: *root.rotation.matrix(),
-            t: root.translation.vector,
-        };
         for (i, step) in self.steps.iter().enumerate() {
-            let parent = match step.parent {
-                Some(p) => Frame::of(&ws.node_world[p]),
-                None => base,
-            };
-            let frame = parent.then_step(step, joint_value(step.value, q));
-            ws.node_world[i] = frame.into_transform();
+            let value = joint_value(step.value, q);
+            // Parents come first, so the parent is in the already computed part.
+            let (done, rest) = ws.node_world.split_at_mut(i);
+            let parent = step.parent.map_or(root, |p| &done[p]);
+            compose(parent, step, value, &mut rest[0]);
         }
         for (out, point) in ws.point_world_mm.iter_mut().zip(self.points()) {
             let node = &ws.node_world[point.node];
@@ -145,56 +140,43 @@ fn joint_value(source: ValueSource, q: &[f64]) -> f64 {
     }
 }
 
-/// Rotation matrix + translation, the FK working representation.
-#[derive(Clone, Copy)]
-struct Frame {
-    r: Matrix3<f64>,
-    t: Vector3<f64>,
+/// `out = parent · pre · joint(value)`, with cheap paths for translation-only pre-transforms and
+/// coordinate-axis joints (every joint of the MMM model). Writes straight into the workspace.
+#[inline(always)]
+fn compose(parent: &RigidTransform, step: &Step, value: f64, out: &mut RigidTransform) {
+    let parent_r = parent.rotation.matrix();
+    let mut t = parent.translation.vector;
+    if let Some(pre_t) = &step.pre_translation_mm {
+        t += parent_r * pre_t;
+    }
+    let mut r = match &step.pre_rotation {
+        Some(pre_r) => parent_r * pre_r,
+        None => *parent_r,
+    };
+    match step.motion {
+        Motion::None => {}
+        Motion::RotX => rotate_columns::<1, 2>(&mut r, value),
+        Motion::RotY => rotate_columns::<2, 0>(&mut r, value),
+        Motion::RotZ => rotate_columns::<0, 1>(&mut r, value),
+        Motion::Rot(axis) => {
+            r *= Rotation3::from_axis_angle(&Unit::new_unchecked(axis), value).matrix();
+        }
+        Motion::Slide(axis) => t += r * (axis * value),
+    }
+    out.translation.vector = t;
+    out.rotation = Rotation3::from_matrix_unchecked(r);
 }
 
-impl Frame {
-    fn of(tf: &RigidTransform) -> Self {
-        Frame {
-            r: *tf.rotation.matrix(),
-            t: tf.translation.vector,
-        }
+/// `R ← R · Rot(k, θ)` for a coordinate axis k, where (A, B) are the other two axes in cyclic order
+/// (x: (y, z), y: (z, x), z: (x, y)): only columns A and B change. Constant indices let the
+/// compiler drop bounds checks.
+#[inline(always)]
+fn rotate_columns<const A: usize, const B: usize>(r: &mut Matrix3<f64>, theta: f64) {
+    let (s, c) = super::trig::sin_cos(theta);
+    let columns = &mut r.data.0;
+    let (ca, cb) = (columns[A], columns[B]);
+    for k in 0..3 {
+        columns[A][k] = ca[k] * c + cb[k] * s;
+        columns[B][k] = cb[k] * c - ca[k] * s;
     }
-
-    fn into_transform(self) -> RigidTransform {
-        RigidTransform::from_parts(
-            Translation3::from(self.t),
-            Rotation3::from_matrix_unchecked(self.r),
-        )
-    }
-
-    /// `self · pre · joint(value)`, with the cheap paths for translation-only pre-transforms and
-    /// coordinate-axis joints (every joint of the MMM model).
-    fn then_step(mut self, step: &Step, value: f64) -> Frame {
-        self.t += self.r * step.pre_translation_mm;
-        if let Some(pre) = &step.pre_rotation {
-            self.r *= pre;
-        }
-        match step.motion {
-            Motion::None => {}
-            Motion::RotX => rotate_columns(&mut self.r, 1, 2, value),
-            Motion::RotY => rotate_columns(&mut self.r, 2, 0, value),
-            Motion::RotZ => rotate_columns(&mut self.r, 0, 1, value),
-            Motion::Rot(axis) => {
-                self.r *= Rotation3::from_axis_angle(&Unit::new_unchecked(axis), value).matrix();
-            }
-            Motion::Slide(axis) => self.t += self.r * (axis * value),
-        }
-        self
-    }
-}
-
-/// `R ← R · Rot(k, θ)` for a coordinate axis k, where (a, b) are the other two axes in cyclic order
-/// (x: (y, z), y: (z, x), z: (x, y)): only columns a and b change.
-#[inline]
-fn rotate_columns(r: &mut Matrix3<f64>, a: usize, b: usize, theta: f64) {
-    let (s, c) = theta.sin_cos();
-    let ca = r.column(a).into_owned();
-    let cb = r.column(b).into_owned();
-    r.set_column(a, &(ca * c + cb * s));
-    r.set_column(b, &(cb * c - ca * s));
 }

@@ -31,6 +31,8 @@ impl KinematicTree {
             (3 * points.len(), ROOT_COLUMNS + self.dof_count()),
             "Jacobian shape"
         );
+        // One contiguous pass: zeroing 3-row blocks of a column-major matrix would stride.
+        jac.fill(0.0);
         for (k, &p) in points.iter().enumerate() {
             let point = self.point(p);
             let mut rows = jac.rows_mut(3 * k, 3);
@@ -59,9 +61,11 @@ impl KinematicTree {
         );
         let tf = ws.node_world(node);
         let p = Point3::from(tf.translation.vector + tf.rotation.matrix() * offset_mm);
+        jac.fill(0.0);
         self.fill_position_jacobian(root, ws, node, p, &mut jac);
     }
 
+    /// Writes one point's 3 rows, which must be zero on entry (joint columns accumulate).
     fn fill_position_jacobian(
         &self,
         root: &ModelPose,
@@ -70,7 +74,6 @@ impl KinematicTree {
         p: Point3<f64>,
         rows: &mut DMatrixViewMut<'_, f64>,
     ) {
-        rows.fill(0.0);
         let root_t = Vector3::from(root.root_position_mm);
         for axis in 0..3 {
             rows[(axis, axis)] = 1.0;

@@ -32,6 +32,7 @@ mod fk;
 pub mod jacobian;
 mod pose;
 mod tree;
+mod trig;
 
 pub use fk::FkWorkspace;
 pub use jacobian::ROOT_COLUMNS;
@@ -40,3 +41,6 @@ pub use tree::{
     joint_transform, rigid_from_matrix, AttachedPoint, JointKind, KinematicTree, Limits, Mimic,
     Node, RigidTransform, TreeError,
 };
+
+#[cfg(test)]
+mod tests;

@@ -178,7 +178,8 @@ pub(crate) struct Step {
     pub parent: Option<usize>,
     /// `None` when the pre-transform has no rotation (most body nodes).
     pub pre_rotation: Option<Matrix3<f64>>,
-    pub pre_translation_mm: Vector3<f64>,
+    /// `None` when the pre-transform has no translation (the x → z → y joint chains).
+    pub pre_translation_mm: Option<Vector3<f64>>,
     pub motion: Motion,
     pub value: ValueSource,
 }
@@ -637,7 +638,8 @@ fn compile_step(node: &Node, own_dof: Option<usize>, node_dofs: &[Option<usize>]
     Step {
         parent: node.parent,
         pre_rotation,
-        pre_translation_mm: node.pre_transform_mm.translation.vector,
+        pre_translation_mm: Some(node.pre_transform_mm.translation.vector)
+            .filter(|t| *t != Vector3::zeros()),
         motion,
         value,
     }

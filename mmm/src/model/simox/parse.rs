@@ -403,12 +403,8 @@ fn physics(doc: &Doc<'_>, at: &At<'_>) -> Result<(Option<f64>, Option<Vector3<f6
         return Ok((mass, None));
     };
     let com = at.child(com);
-    match com
-        .elem
-        .attr("location")
-        .map(str::to_ascii_lowercase)
-        .as_deref()
-    {
+    let location = com.elem.attr("location");
+    match location.map(str::to_ascii_lowercase).as_deref() {
         // Needs the visualisation mesh, which this loader does not read.
         Some("visualizationbboxcenter") => Ok((mass, None)),
         None | Some("custom") | Some("joint") => {
@@ -416,10 +412,11 @@ fn physics(doc: &Doc<'_>, at: &At<'_>) -> Result<(Option<f64>, Option<Vector3<f6
             let get = |n: &str| opt_num(doc, &com, n).map(|v| v.unwrap_or(0.0) * k);
             Ok((mass, Some(Vector3::new(get("x")?, get("y")?, get("z")?))))
         }
-        Some(other) => Err(doc.error(
-            &com,
-            SimoxProblem::UnsupportedElement(format!("CoM location='{other}'")),
-        )),
+        Some(_) => {
+            let written = location.unwrap_or_default();
+            let problem = SimoxProblem::UnsupportedElement(format!("CoM location='{written}'"));
+            Err(doc.error(&com, problem))
+        }
     }
 }
 
