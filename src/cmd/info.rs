@@ -62,10 +62,10 @@ fn sensor_json(s: &Sensor) -> Value {
     o.insert("type".into(), json!(s.type_name()));
     o.insert("frames".into(), json!(s.frame_count()));
     if let (Some(first), Some(last)) = (times.first(), times.last()) {
-        o.insert("duration_s".into(), json!(round(last - first, 1e-9)));
+        o.insert("duration_s".into(), json!(round(last - first, 9)));
     }
     if let Some(rate) = rate_hz(times) {
-        o.insert("rate_hz".into(), json!(round(rate, 1e-6)));
+        o.insert("rate_hz".into(), json!(round(rate, 6)));
     }
     match s {
         Sensor::Kinematic(k) => {
@@ -89,9 +89,11 @@ pub fn rate_hz(times: &[f64]) -> Option<f64> {
     Some(1.0 / steps[steps.len() / 2])
 }
 
-/// Round to a multiple of `step`, so that 99.99999999999991 Hz reads 100.
-fn round(x: f64, step: f64) -> f64 {
-    (x / step).round() * step
+/// Round to `decimals` places, so that 99.99999999999991 Hz reads 100 and 10.6000000001 s 10.6
+/// (dividing by the power of ten gives the double nearest the decimal).
+fn round(x: f64, decimals: i32) -> f64 {
+    let scale = 10f64.powi(decimals);
+    (x * scale).round() / scale
 }
 
 fn model_json(path: &Path) -> anyhow::Result<Value> {

@@ -29,10 +29,11 @@ pub(crate) enum Ev<'a> {
 
 /// An open element: its name, 1-based index among same-named siblings, where it starts.
 struct Level<'a> {
-    name: &'a str,
+    /// The name as input bytes (quick-xml has checked them; paths decode them only on a problem).
+    name: &'a [u8],
     index: usize,
     start: usize,
-    child_counts: Vec<(&'a str, usize)>,
+    child_counts: Vec<(&'a [u8], usize)>,
 }
 
 /// Maps byte offsets to 1-based line and column, scanning forward incrementally.
@@ -65,13 +66,15 @@ pub(crate) struct Events<'a> {
     reader: Reader<&'a [u8]>,
     stack: Vec<Level<'a>>,
     /// Child counts of the document level (the root element's siblings).
-    top_counts: Vec<(&'a str, usize)>,
+    top_counts: Vec<(&'a [u8], usize)>,
     lines: LineIndex,
     file: Option<PathBuf>,
     pub problems: Vec<Problem>,
     pub problem_count: usize,
     stopped: bool,
     seen_root: bool,
+    /// Bytes consumed by `value_text` behind quick-xml's back (its positions lag by this much).
+    skipped: usize,
     /// The element closed last, for problems found after its content was read.
     closed: Option<Level<'a>>,
 }
@@ -81,7 +84,9 @@ impl<'a> Events<'a> {
         let mut reader = Reader::from_reader(src);
         let config = reader.config_mut();
         config.expand_empty_elements = true;
-        config.check_end_names = true;
+        // End names are checked against our own stack (see `next`), which lets `value_text` step
+        // over a value element without quick-xml seeing its end tag.
+        config.check_end_names = false;
         config.trim_text(false);
         Events {
             src,
@@ -94,8 +99,48 @@ impl<'a> Events<'a> {
             problem_count: 0,
             stopped: false,
             seen_root: false,
+            skipped: 0,
             closed: None,
         }
+    }
+
+    /// Byte offset in the input of the next unread byte.
+    fn position(&self) -> usize {
+        self.reader.buffer_position() as usize + self.skipped
+    }
+
+    /// The text of a value element whose `Start` was just returned, consuming the element, when it
+    /// has the plain shape `<Name …>text</Name>` (no markup or references inside): the hot path of
+    /// number lists, which then costs one event instead of three. `None` leaves everything as it
+    /// was; read the content with [`Events::text`] then.
+    pub fn value_text(&mut self) -> Option<&'a [u8]> {
+        let src: &'a [u8] = self.src;
+        let pos = self.position();
+        // After a start tag; `<Name/>` (expanded into Start + End by quick-xml) takes the slow path.
+        if pos < 2 || src.get(pos - 1) != Some(&b'>') || src[pos - 2] == b'/' {
+            return None;
+        }
+        let rest = &src[pos..];
+        let lt = memchr::memchr2(b'<', b'&', rest)?;
+        if rest[lt] == b'&' {
+            return None;
+        }
+        let text = &rest[..lt];
+        let name = self.stack.last()?.name;
+        let end = rest[lt..].strip_prefix(b"</")?.strip_prefix(name)?;
+        let spaces = end.iter().take_while(|b| b.is_ascii_whitespace()).count();
+        if end.get(spaces) != Some(&b'>') {
+            return None;
+        }
+        let consumed = lt + 2 + name.len() + spaces + 1;
+        let unread = self.reader.get_mut();
+        if unread.as_ptr() != rest.as_ptr() || unread.len() < consumed {
+            return None;
+        }
+        *unread = &unread[consumed..];
+        self.skipped += consumed;
+        self.closed = self.stack.pop();
+        Some(text)
     }
 
     /// Current nesting depth (number of open elements).
@@ -109,17 +154,23 @@ impl<'a> Events<'a> {
             return Ev::Stop;
         }
         loop {
-            let before = self.reader.buffer_position() as usize;
+            let before = self.position();
             let event = match self.reader.read_event() {
                 Ok(e) => e,
                 Err(e) => {
-                    let at = self.reader.error_position() as usize;
+                    let at = self.reader.error_position() as usize + self.skipped;
                     return self.fatal_at(at, ProblemKind::Syntax(e.to_string()));
                 }
             };
             match event {
                 Event::Start(start) => return self.open(start, before),
-                Event::End(_) => {
+                Event::End(end) => {
+                    let expected = self.stack.last().map(|l| l.name);
+                    if expected != Some(end.name().as_ref().as_bytes()) {
+                        let expected = expected.map(String::from_utf8_lossy).unwrap_or_default();
+                        let kind = ProblemKind::Syntax(format!("expected </{expected}>, found </{}>", end.name().as_ref()));
+                        return self.fatal_at(before, kind);
+                    }
                     self.closed = self.stack.pop();
                     return Ev::End;
                 }
@@ -178,13 +229,13 @@ impl<'a> Events<'a> {
     }
 
     /// The element name as a slice of the input, which outlives the event (`offset` is the `<`).
-    fn borrowed_name(&self, start: &BytesStart<'_>, offset: usize) -> &'a str {
+    fn borrowed_name(&self, start: &BytesStart<'_>, offset: usize) -> &'a [u8] {
         let src: &'a [u8] = self.src;
         let name = start.name();
-        let name = name.as_ref();
+        let name = name.as_ref().as_bytes();
         match src.get(offset + 1..offset + 1 + name.len()) {
-            Some(bytes) if bytes == name.as_bytes() => std::str::from_utf8(bytes).unwrap_or("?"),
-            _ => "?",
+            Some(bytes) if bytes == name => bytes,
+            _ => b"?",
         }
     }
 
@@ -215,8 +266,9 @@ impl<'a> Events<'a> {
             if !path.is_empty() {
                 path.push('/');
             }
-            path.push_str(level.name);
-            if level.index > 1 || always_indexed(level.name) {
+            let name = String::from_utf8_lossy(level.name);
+            path.push_str(&name);
+            if level.index > 1 || always_indexed(&name) {
                 path.push_str(&format!("[{}]", level.index));
             }
         }

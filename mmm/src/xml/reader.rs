@@ -231,9 +231,9 @@ fn parse_configuration<'a>(events: &mut Events<'a>, sensor: &mut Sensor, info: &
 
 fn parse_measurement<'a>(events: &mut Events<'a>, start: &BytesStart<'a>, sensor: &mut Sensor, scratch: &mut Vec<f64>) {
     let index = sensor.timesteps_s().len();
-    let mut attrs = events.attributes(start);
-    let time = match take_attribute(&mut attrs, "timestep") {
-        Some(t) => parse_time(events, &t, false),
+    let (time, attrs) = measurement_attributes(events, start);
+    let time = match time {
+        Some(t) => t,
         None => {
             events.problem(ProblemKind::MissingAttribute("timestep"));
             f64::NAN
@@ -263,6 +263,28 @@ fn parse_measurement<'a>(events: &mut Events<'a>, start: &BytesStart<'a>, sensor
     }
 }
 
+/// The `timestep` of a `Measurement` and its other attributes, without allocating for the common
+/// case of `timestep` alone.
+fn measurement_attributes(events: &mut Events<'_>, start: &BytesStart<'_>) -> (Option<f64>, Vec<(String, String)>) {
+    let mut time = None;
+    let mut others: Vec<(String, String)> = Vec::new();
+    for attr in start.attributes().with_checks(false) {
+        let Ok(attr) = attr else {
+            events.problem(ProblemKind::Syntax("malformed attribute".into()));
+            break;
+        };
+        let key = attr.key.as_ref();
+        let duplicate = (key == "timestep" && time.is_some()) || others.iter().any(|(k, _)| k == key);
+        match attr.normalized_value(quick_xml::XmlVersion::Implicit1_0) {
+            _ if duplicate => events.problem(ProblemKind::Syntax(format!("duplicate attribute `{key}`"))),
+            Ok(v) if key == "timestep" => time = Some(parse_time(events, &v, false)),
+            Ok(v) => others.push((key.to_string(), v.into_owned())),
+            Err(e) => events.problem(ProblemKind::Syntax(format!("attribute: {e}"))),
+        }
+    }
+    (time, others)
+}
+
 /// A time from an attribute of the open element, or from the text of the element just closed.
 fn parse_time(events: &mut Events<'_>, text: &str, in_closed: bool) -> f64 {
     match text.trim().parse::<f64>() {
@@ -289,9 +311,14 @@ fn check_time_increases(events: &mut Events<'_>, previous: Option<f64>, current:
 
 /// Read the element's text as exactly `n` numbers appended to `out` (NaN-padded on error).
 fn numbers_into(events: &mut Events<'_>, n: usize, out: &mut Vec<f64>) {
-    let text = events.text();
     let before = out.len();
-    let found = parse_numbers(events, &text, out);
+    let found = match events.value_text() {
+        Some(text) => parse_numbers(events, text, out),
+        None => {
+            let text = events.text();
+            parse_numbers(events, text.as_bytes(), out)
+        }
+    };
     if found != n {
         events.problem_in_closed(ProblemKind::WrongCount { expected: n, found });
     }
@@ -299,21 +326,39 @@ fn numbers_into(events: &mut Events<'_>, n: usize, out: &mut Vec<f64>) {
 }
 
 /// Parse whitespace-separated numbers; bad tokens are reported and read as NaN. Returns the count.
-fn parse_numbers(events: &mut Events<'_>, text: &str, out: &mut Vec<f64>) -> usize {
+///
+/// Numbers are parsed straight from the text bytes (fast-float: exact, about twice the speed of
+/// `str::parse` on these short tokens); MMM has no notation for missing values, so NaN and infinities
+/// are errors like garbage.
+fn parse_numbers(events: &mut Events<'_>, bytes: &[u8], out: &mut Vec<f64>) -> usize {
     let mut count = 0;
-    for token in text.split_ascii_whitespace() {
-        // MMM has no notation for missing values: NaN and infinities are errors like garbage.
-        let value = match token.parse::<f64>() {
-            Ok(v) if v.is_finite() => v,
+    let mut i = 0;
+    loop {
+        while i < bytes.len() && bytes[i].is_ascii_whitespace() {
+            i += 1;
+        }
+        if i == bytes.len() {
+            return count;
+        }
+        // A number must end at white space or the end of the text ("1.5x" is garbage).
+        let parsed = fast_float2::parse_partial::<f64, _>(&bytes[i..]);
+        let ends_token = |used: usize| bytes.get(i + used).is_none_or(u8::is_ascii_whitespace);
+        let value = match parsed {
+            Ok((v, used)) if used > 0 && ends_token(used) && v.is_finite() => {
+                i += used;
+                v
+            }
             _ => {
-                events.problem_in_closed(ProblemKind::NotANumber { value: truncate(token) });
+                let end = bytes[i..].iter().position(u8::is_ascii_whitespace).map_or(bytes.len(), |n| i + n);
+                let token = String::from_utf8_lossy(&bytes[i..end]);
+                events.problem_in_closed(ProblemKind::NotANumber { value: truncate(&token) });
+                i = end;
                 f64::NAN
             }
         };
         out.push(value);
         count += 1;
     }
-    count
 }
 
 fn truncate(s: &str) -> String {
@@ -426,8 +471,9 @@ fn measure_markers<'a>(events: &mut Events<'a>, m: &mut MarkerSensor, index: usi
 /// The `name` attribute of a `MarkerPosition` (borrowed: no allocation per marker) and any others.
 fn marker_attributes<'s>(events: &mut Events<'_>, start: &'s BytesStart<'_>) -> (Option<Cow<'s, str>>, Vec<(String, String)>) {
     let mut name = None;
-    let mut others = Vec::new();
-    for attr in start.attributes() {
+    let mut others: Vec<(String, String)> = Vec::new();
+    // quick-xml's duplicate check allocates per element; with one or two attributes ours is free.
+    for attr in start.attributes().with_checks(false) {
         let Ok(attr) = attr else {
             events.problem(ProblemKind::Syntax("malformed attribute".into()));
             break;
@@ -439,10 +485,14 @@ fn marker_attributes<'s>(events: &mut Events<'_>, start: &'s BytesStart<'_>) -> 
                 continue;
             }
         };
-        if attr.key.as_ref() == "name" && name.is_none() {
+        let key = attr.key.as_ref();
+        let duplicate = (key == "name" && name.is_some()) || others.iter().any(|(k, _)| k == key);
+        if duplicate {
+            events.problem(ProblemKind::Syntax(format!("duplicate attribute `{key}`")));
+        } else if key == "name" {
             name = Some(value);
         } else {
-            others.push((attr.key.as_ref().to_string(), value.into_owned()));
+            others.push((key.to_string(), value.into_owned()));
         }
     }
     (name, others)

@@ -215,3 +215,39 @@ fn escaped_text_round_trips() {
     write(&file, &mut out, Format::V2).expect("write");
     assert_eq!(read_bytes(&out).expect("re-read"), file);
 }
+
+#[test]
+fn value_elements_of_every_shape_read_the_same() {
+    let doc = |value: &str| {
+        format!(
+            "<MMM version=\"2.0\"><Motion name=\"a\"><Sensors><Sensor type=\"Kinematic\"><Configuration>\
+             <Joint name=\"j1\"/><Joint name=\"j2\"/></Configuration><Data><Measurement timestep=\"0\">{value}</Measurement>\
+             </Data></Sensor></Sensors></Motion></MMM>\n<!-- after -->"
+        )
+    };
+    let plain = read_bytes(doc("<JointPosition>1.5 -2</JointPosition>").as_bytes()).expect("plain");
+    for shape in [
+        "<JointPosition >1.5 -2</JointPosition >",
+        "<JointPosition>1.5&#32;-2</JointPosition>",
+        "<JointPosition>1.5 <!-- c --> -2</JointPosition>",
+        "<JointPosition><![CDATA[1.5 -2]]></JointPosition>",
+        "<JointPosition>\n\t1.5\n\t-2\n</JointPosition>",
+    ] {
+        assert_eq!(read_bytes(doc(shape).as_bytes()).expect(shape), plain, "{shape}");
+    }
+    let empty = validate_bytes(doc("<JointPosition/>").as_bytes(), None).1;
+    assert_eq!(empty[0].kind, ProblemKind::WrongCount { expected: 2, found: 0 });
+    let mismatched = validate_bytes(doc("<JointPosition>1 2</JointPositio>").as_bytes(), None).1;
+    assert!(matches!(&mismatched[0].kind, ProblemKind::Syntax(m) if m.contains("expected </JointPosition>")), "{mismatched:?}");
+    let stray_end = validate_bytes(b"<MMM version=\"2.0\"></Motion></MMM>", None).1;
+    assert!(matches!(stray_end[0].kind, ProblemKind::Syntax(_)));
+}
+
+#[test]
+fn places_stay_right_after_fast_value_elements() {
+    let text = V2.replace("<Note>hi</Note>", "<Note>hi</Nope>");
+    let p = &problems(&text)[0];
+    assert_eq!(p.location.line, 23, "{p}");
+    let line = text.lines().nth(22).expect("line 23");
+    assert_eq!(&line[p.location.column - 1..][..6], "</Nope", "{p}");
+}
