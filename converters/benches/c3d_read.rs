@@ -24,6 +24,8 @@ fn bench(c: &mut Criterion) {
         .collect();
     let mut g = c.benchmark_group("c3d_read");
     g.sample_size(30);
+    g.warm_up_time(std::time::Duration::from_secs(1));
+    g.measurement_time(std::time::Duration::from_secs(2));
     for path in &files {
         let bytes = std::fs::read(path).expect("corpus file");
         let name = path

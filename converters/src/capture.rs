@@ -98,6 +98,16 @@ pub fn read(path: &Path) -> Result<Capture, CaptureError> {
     }
 }
 
+/// Read a generic wide CSV through a TOML column map (see [`crate::text::generic_csv`]).
+pub fn read_with_mapping(csv: &Path, mapping: &Path) -> Result<Capture, CaptureError> {
+    let markers = crate::text::generic_csv::read(csv, mapping)?;
+    Ok(Capture {
+        format: Format::GenericCsv,
+        markers,
+        c3d: None,
+    })
+}
+
 /// Detect and parse a capture held in memory (C3D or any text format except the generic CSV);
 /// `name` only serves format detection by extension. This is what the fuzz targets call.
 pub fn from_bytes(bytes: &[u8], name: &Path) -> Result<Capture, crate::error::ParseError> {

@@ -206,3 +206,59 @@ fn tempdir() -> std::path::PathBuf {
     std::fs::create_dir_all(&d).expect("tempdir");
     d
 }
+
+#[test]
+fn generic_csv_with_a_column_map() {
+    let dir = tempdir();
+    let csv = dir.join("wide.csv");
+    let map = dir.join("wide.toml");
+    std::fs::write(
+        &csv,
+        "frame;time;hx;hy;hz\n;s;m;m;m\n0;0;1;2;3\n1;0.01;1;;3\n",
+    )
+    .expect("write");
+    std::fs::write(&map, "delimiter = \";\"\nskip_lines = 1\nunits = \"m\"\ntime_column = \"time\"\n[[marker]]\nlabel = \"Head\"\nx = \"hx\"\ny = \"hy\"\nz = 5\n")
+        .expect("write");
+    let cap = capture::read_with_mapping(&csv, &map).expect("read");
+    assert_eq!(cap.info_json()["format"], "csv");
+    assert_eq!(
+        cap.markers.position_mm(0, 0),
+        Some([1000.0, 2000.0, 3000.0])
+    );
+    assert_eq!(cap.markers.position(1, 0), None);
+    assert_eq!(cap.markers.rate_hz, 100.0);
+    std::fs::write(
+        &map,
+        "[[marker]]\nlabel = \"Head\"\nx = \"nope\"\ny = 2\nz = 3\n",
+    )
+    .expect("write");
+    let e = capture::read_with_mapping(&csv, &map).expect_err("unknown column");
+    assert!(
+        e.to_string().contains("\"nope\" is not in the header"),
+        "{e}"
+    );
+    std::fs::remove_dir_all(dir).expect("cleanup");
+}
+
+#[test]
+fn integer_file_with_a_nan_scale_has_no_valid_non_finite_samples() {
+    // Found by `cargo fuzz run c3d`: header scale NaN (so integer storage) and no POINT:SCALE.
+    let mut bytes = Vec::new();
+    c3d::write(&fixture(2), &mut bytes).expect("write");
+    bytes[12..16].copy_from_slice(&f32::NAN.to_le_bytes()); // header words 7–8
+    let Ok(c) = c3d::from_bytes(&bytes) else {
+        return;
+    };
+    let m = &c.markers;
+    for f in 0..m.frames {
+        for p in 0..m.points() {
+            if let Some(v) = m.position(f, p) {
+                assert!(
+                    v.iter().all(|x| x.is_finite()),
+                    "frame {f} point {p}: {v:?}"
+                );
+            }
+        }
+    }
+    mmm_converters::fuzz::c3d_target(&bytes);
+}

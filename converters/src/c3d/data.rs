@@ -307,7 +307,8 @@ fn int_points<N: Num>(pts: &[u8], scale: f32, out: &mut Decoded) {
         let xyz =
             [N::i16(b2(s, 0)), N::i16(b2(s, 2)), N::i16(b2(s, 4))].map(|v| f32::from(v) * scale);
         let w = N::i16(b2(s, 6));
-        let valid = w >= 0;
+        // A corrupt scale (inf, NaN, 1e38) must not yield "valid" non-finite coordinates.
+        let valid = w >= 0 && xyz.iter().all(|c| c.is_finite());
         out.positions.push(xyz);
         out.present.push(valid);
         out.residuals.push(residual(w, valid, scale));

@@ -1,1 +1,204 @@
-//! TODO
+//! A generic wide CSV (one row per frame, x/y/z columns per marker) read through a column map in
+//! TOML, for exports no preset knows.
+//!
+//! ```toml
+//! header_line = 1        # 1-based line holding the column names (0: no names, use numbers)
+//! skip_lines = 1         # lines between the header and the data (e.g. a units row)
+//! delimiter = ","        # default: tab if the header line has one, else ","
+//! units = "m"            # mm (default), cm, m, in
+//! time_column = "time"   # seconds; or give rate_hz instead
+//! # rate_hz = 100
+//!
+//! [[marker]]
+//! label = "RHand"
+//! x = "x_RHand"          # a column name, or its 1-based number
+//! y = "y_RHand"
+//! z = "z_RHand"
+//! ```
+
+use std::path::Path;
+
+use serde::Deserialize;
+
+use crate::error::{CaptureError, ParseError, Place};
+use crate::marker::{estimate_rate, LengthUnit, MarkerMotion, PointKind, Positions};
+use crate::text::{lines, number, read_text, tidy_rate};
+
+/// A column given by name or by 1-based number.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(untagged)]
+pub enum Column {
+    Number(usize),
+    Name(String),
+}
+
+/// One marker of the map.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+pub struct MarkerColumns {
+    pub label: String,
+    pub x: Column,
+    pub y: Column,
+    pub z: Column,
+}
+
+/// The column map (see the module docs).
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Mapping {
+    #[serde(default = "one")]
+    pub header_line: usize,
+    #[serde(default)]
+    pub skip_lines: usize,
+    pub delimiter: Option<String>,
+    pub units: Option<String>,
+    pub time_column: Option<Column>,
+    pub rate_hz: Option<f64>,
+    #[serde(rename = "marker", default)]
+    pub markers: Vec<MarkerColumns>,
+}
+
+fn one() -> usize {
+    1
+}
+
+impl Mapping {
+    /// Parse a TOML column map.
+    pub fn from_toml(text: &str) -> Result<Mapping, ParseError> {
+        let m: Mapping = toml::from_str(text).map_err(|e| {
+            let line = e.span().map_or(1, |s| {
+                text[..s.start.min(text.len())].lines().count().max(1)
+            });
+            ParseError::new(Place::Line(line), format!("column map: {}", e.message()))
+        })?;
+        if m.markers.is_empty() {
+            return Err(ParseError::new(
+                Place::File,
+                "column map has no [[marker]] entries",
+            ));
+        }
+        Ok(m)
+    }
+}
+
+/// Read `csv` with the column map in `mapping` (TOML).
+///
+/// # Examples
+/// ```
+/// use mmm_converters::text::generic_csv::{parse, Mapping};
+/// let map = Mapping::from_toml("units = \"m\"\ntime_column = \"t\"\n\
+/// [[marker]]\nlabel = \"Tip\"\nx = \"tx\"\ny = \"ty\"\nz = 4\n").unwrap();
+/// let m = parse("t,tx,ty,tz\n0,0.1,0.2,0.3\n0.5,,0.2,0.3\n", &map).unwrap();
+/// assert_eq!(m.position_mm(0, 0), Some([100.0, 200.0, 300.0]));
+/// assert_eq!(m.position(1, 0), None);
+/// assert_eq!(m.rate_hz, 2.0);
+/// ```
+pub fn read(csv: &Path, mapping: &Path) -> Result<MarkerMotion, CaptureError> {
+    let map = Mapping::from_toml(&read_text(mapping)?).map_err(|e| e.in_file(mapping))?;
+    parse(&read_text(csv)?, &map).map_err(|e| e.in_file(csv))
+}
+
+/// Parse CSV text with a column map (see [`read`]).
+pub fn parse(text: &str, map: &Mapping) -> Result<MarkerMotion, ParseError> {
+    let all: Vec<(usize, &str)> = lines(text).collect();
+    let header = match map.header_line {
+        0 => "",
+        n => all
+            .get(n - 1)
+            .map(|(_, l)| *l)
+            .ok_or_else(|| ParseError::new(Place::Line(n), "no such header line"))?,
+    };
+    let delim = match &map.delimiter {
+        Some(d) if d == "\\t" || d == "tab" => "\t".to_string(),
+        Some(d) if !d.is_empty() => d.clone(),
+        _ if header.contains('\t') => "\t".to_string(),
+        _ => ",".to_string(),
+    };
+    let names: Vec<&str> = header.split(delim.as_str()).map(str::trim).collect();
+    let col = |c: &Column| resolve(c, &names, map.header_line);
+    let xyz = map
+        .markers
+        .iter()
+        .map(|m| Ok([col(&m.x)?, col(&m.y)?, col(&m.z)?]))
+        .collect::<Result<Vec<_>, ParseError>>()?;
+    let time = map.time_column.as_ref().map(col).transpose()?;
+    let (mut pos, mut present, mut times) = (Vec::new(), Vec::new(), Vec::new());
+    for (n, line) in all.iter().skip(map.header_line + map.skip_lines) {
+        if line.trim().is_empty() {
+            continue;
+        }
+        let cells: Vec<&str> = line.split(delim.as_str()).collect();
+        let t = match time {
+            Some(c) => Some(cells.get(c).and_then(|s| number(s)).ok_or_else(|| {
+                ParseError::new(
+                    Place::Cell {
+                        line: *n,
+                        column: c + 1,
+                    },
+                    "time cell is not a number",
+                )
+            })?),
+            None => None,
+        };
+        times.push(t);
+        for c in &xyz {
+            match c.map(|c| cells.get(c).and_then(|s| number(s))) {
+                [Some(x), Some(y), Some(z)] => {
+                    pos.push([x, y, z]);
+                    present.push(true);
+                }
+                _ => {
+                    pos.push([0.0; 3]);
+                    present.push(false);
+                }
+            }
+        }
+    }
+    finish(map, pos, present, times)
+}
+
+/// A 0-based column index.
+fn resolve(c: &Column, names: &[&str], header_line: usize) -> Result<usize, ParseError> {
+    match c {
+        Column::Number(0) => Err(ParseError::new(Place::File, "column numbers start at 1")),
+        Column::Number(n) => Ok(n - 1),
+        Column::Name(s) => names.iter().position(|n| n == s).ok_or_else(|| {
+            ParseError::new(
+                Place::Line(header_line.max(1)),
+                format!("column {s:?} is not in the header"),
+            )
+        }),
+    }
+}
+
+fn finish(
+    map: &Mapping,
+    pos: Vec<[f64; 3]>,
+    present: Vec<bool>,
+    times: Vec<Option<f64>>,
+) -> Result<MarkerMotion, ParseError> {
+    let units = match &map.units {
+        Some(u) => LengthUnit::parse(u)
+            .ok_or_else(|| ParseError::new(Place::File, format!("unknown unit {u:?}")))?,
+        None => LengthUnit::Mm,
+    };
+    let frames = times.len();
+    let times: Option<Vec<f64>> = times.into_iter().collect();
+    let rate_hz = match (map.rate_hz, &times) {
+        (Some(r), _) => r,
+        (None, Some(t)) => tidy_rate(estimate_rate(t)),
+        (None, None) => 0.0,
+    };
+    let n = map.markers.len();
+    Ok(MarkerMotion {
+        labels: map.markers.iter().map(|m| m.label.clone()).collect(),
+        kinds: vec![PointKind::Marker; n],
+        rate_hz,
+        units,
+        units_stored: map.units.clone(),
+        frames,
+        positions: Positions::F64(pos),
+        present,
+        times_s: times.filter(|t| !t.is_empty()),
+        ..MarkerMotion::default()
+    })
+}

@@ -4,7 +4,7 @@
 //! All of them are read whole into memory (text exports are small) and parsed line by line; a cell
 //! that is empty, `NaN` or not a number makes its marker sample missing.
 
-// pub mod generic_csv;
+pub mod generic_csv;
 pub mod kth;
 pub mod motive_csv;
 pub mod qualisys_tsv;
