@@ -18,6 +18,8 @@ pub mod solve;
 pub mod xml;
 
 pub use error::{Error, Location, Problem, ProblemKind, Result};
+pub use kinematics::{FkWorkspace, KinematicTree, ModelPose};
+pub use model::{reference_model, scaled_reference_model};
 pub use motion::{
     ExtraAttribute, Format, KinematicSensor, MarkerSensor, MeasurementExtras, ModelPoseSensor,
     ModelProcessorConfig, ModelRef, Motion, MotionFile, MotionKind, Sensor, SensorInfo,

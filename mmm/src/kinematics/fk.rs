@@ -1,8 +1,8 @@
 //! Forward kinematics into a reusable workspace.
 
-use nalgebra::{Matrix3, Point3, Rotation3, Unit};
+use nalgebra::{Matrix3, Point3, Rotation3, Vector3};
 
-use super::tree::{Motion, Step, ValueSource};
+use super::tree::{JointKind, Node};
 use super::{KinematicTree, ModelPose, RigidTransform};
 
 /// Results of one FK evaluation: the world transform of every node and the world position of
@@ -12,6 +12,11 @@ use super::{KinematicTree, ModelPose, RigidTransform};
 pub struct FkWorkspace {
     node_world: Vec<RigidTransform>,
     point_world_mm: Vec<Point3<f64>>,
+    /// Per node: joint value (rad or mm), then its sine and cosine. Computing all sines in one
+    /// pass lets the CPU overlap them; inside the dependent FK chain each one would stall.
+    values: Vec<f64>,
+    sin: Vec<f64>,
+    cos: Vec<f64>,
 }
 
 impl FkWorkspace {
@@ -20,6 +25,9 @@ impl FkWorkspace {
         FkWorkspace {
             node_world: vec![RigidTransform::identity(); tree.node_count()],
             point_world_mm: vec![Point3::origin(); tree.point_count()],
+            values: vec![0.0; tree.node_count()],
+            sin: vec![0.0; tree.node_count()],
+            cos: vec![1.0; tree.node_count()],
         }
     }
 
@@ -54,6 +62,9 @@ impl FkWorkspace {
             .resize(tree.node_count(), RigidTransform::identity());
         self.point_world_mm
             .resize(tree.point_count(), Point3::origin());
+        self.values.resize(tree.node_count(), 0.0);
+        self.sin.resize(tree.node_count(), 0.0);
+        self.cos.resize(tree.node_count(), 1.0);
     }
 }
 
@@ -82,12 +93,21 @@ impl KinematicTree {
             "joint vector length must equal the DoF count"
         );
         ws.fit(self);
+        for (value, step) in ws.values.iter_mut().zip(&self.steps) {
+            *value = joint_value(step.value, q);
+        }
+        super::trig::sin_cos_slice(&ws.values, &mut ws.sin, &mut ws.cos);
         for (i, step) in self.steps.iter().enumerate() {
-            let value = joint_value(step.value, q);
             // Parents come first, so the parent is in the already computed part.
             let (done, rest) = ws.node_world.split_at_mut(i);
             let parent = step.parent.map_or(root, |p| &done[p]);
-            compose(parent, step, value, &mut rest[0]);
+            compose(
+                parent,
+                step,
+                ws.values[i],
+                (ws.sin[i], ws.cos[i]),
+                &mut rest[0],
+            );
         }
         for (out, point) in ws.point_world_mm.iter_mut().zip(self.points()) {
             let node = &ws.node_world[point.node];
@@ -140,43 +160,187 @@ fn joint_value(source: ValueSource, q: &[f64]) -> f64 {
     }
 }
 
-/// `out = parent · pre · joint(value)`, with cheap paths for translation-only pre-transforms and
-/// coordinate-axis joints (every joint of the MMM model). Writes straight into the workspace.
-#[inline(always)]
-fn compose(parent: &RigidTransform, step: &Step, value: f64, out: &mut RigidTransform) {
-    let parent_r = parent.rotation.matrix();
-    let mut t = parent.translation.vector;
-    if let Some(pre_t) = &step.pre_translation_mm {
-        t += parent_r * pre_t;
-    }
-    let mut r = match &step.pre_rotation {
-        Some(pre_r) => parent_r * pre_r,
-        None => *parent_r,
-    };
-    match step.motion {
-        Motion::None => {}
-        Motion::RotX => rotate_columns::<1, 2>(&mut r, value),
-        Motion::RotY => rotate_columns::<2, 0>(&mut r, value),
-        Motion::RotZ => rotate_columns::<0, 1>(&mut r, value),
-        Motion::Rot(axis) => {
-            r *= Rotation3::from_axis_angle(&Unit::new_unchecked(axis), value).matrix();
-        }
-        Motion::Slide(axis) => t += r * (axis * value),
-    }
-    out.translation.vector = t;
-    out.rotation = Rotation3::from_matrix_unchecked(r);
+/// How a node's joint value is obtained from the DoF vector.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) enum ValueSource {
+    None,
+    Dof(usize),
+    Mimic {
+        dof: usize,
+        multiplier: f64,
+        offset: f64,
+    },
 }
 
-/// `R ← R · Rot(k, θ)` for a coordinate axis k, where (A, B) are the other two axes in cyclic order
-/// (x: (y, z), y: (z, x), z: (x, y)): only columns A and B change. Constant indices let the
-/// compiler drop bounds checks.
-#[inline(always)]
-fn rotate_columns<const A: usize, const B: usize>(r: &mut Matrix3<f64>, theta: f64) {
-    let (s, c) = super::trig::sin_cos(theta);
-    let columns = &mut r.data.0;
-    let (ca, cb) = (columns[A], columns[B]);
-    for k in 0..3 {
-        columns[A][k] = ca[k] * c + cb[k] * s;
-        columns[B][k] = cb[k] * c - ca[k] * s;
+/// One precompiled FK step per node.
+#[derive(Debug, Clone, PartialEq)]
+pub(crate) struct Step {
+    pub parent: Option<usize>,
+    pub value: ValueSource,
+    kind: StepKind,
+}
+
+/// The node's transform, specialised: in the MMM model 30 segments only translate and 79 of 94
+/// joints turn about a coordinate axis right after a translation, so most steps skip the general
+/// matrix product.
+#[derive(Debug, Clone, PartialEq)]
+enum StepKind {
+    /// A fixed link whose pre-transform only translates.
+    Translate(Vector3<f64>),
+    /// A revolute joint about x, y or z with no pre-transform.
+    RotX,
+    RotY,
+    RotZ,
+    /// A revolute joint about x, y or z after a translation-only pre-transform.
+    TranslateRotX(Vector3<f64>),
+    TranslateRotY(Vector3<f64>),
+    TranslateRotZ(Vector3<f64>),
+    /// Anything else: rotated pre-transforms, skew axes, prismatic joints.
+    General(Box<GeneralStep>),
+}
+
+#[derive(Debug, Clone, PartialEq)]
+struct GeneralStep {
+    pre_rotation: Matrix3<f64>,
+    pre_translation_mm: Vector3<f64>,
+    motion: Motion,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Motion {
+    None,
+    RotX,
+    RotY,
+    RotZ,
+    Rot(Vector3<f64>),
+    Slide(Vector3<f64>),
+}
+
+pub(crate) fn compile_steps(nodes: &[Node], node_dofs: &[Option<usize>]) -> Vec<Step> {
+    nodes
+        .iter()
+        .zip(node_dofs)
+        .map(|(node, own)| compile_step(node, *own, node_dofs))
+        .collect()
+}
+
+fn compile_step(node: &Node, own_dof: Option<usize>, node_dofs: &[Option<usize>]) -> Step {
+    let mimic_dof = node
+        .mimic
+        .and_then(|m| node_dofs.get(m.source).copied().flatten().map(|d| (d, m)));
+    let value = match (own_dof, mimic_dof) {
+        (Some(dof), _) => ValueSource::Dof(dof),
+        (None, Some((dof, m))) => ValueSource::Mimic {
+            dof,
+            multiplier: m.multiplier,
+            offset: m.offset,
+        },
+        (None, None) => ValueSource::None,
+    };
+    Step {
+        parent: node.parent,
+        value,
+        kind: step_kind(node),
     }
+}
+
+fn step_kind(node: &Node) -> StepKind {
+    let rotation = *node.pre_transform_mm.rotation.matrix();
+    let t = node.pre_transform_mm.translation.vector;
+    let translation_only = rotation == Matrix3::identity();
+    let coordinate_axis = match node.joint {
+        JointKind::Revolute { axis } => [Vector3::x(), Vector3::y(), Vector3::z()]
+            .iter()
+            .position(|a| *a == *axis),
+        _ => None,
+    };
+    match (
+        translation_only,
+        &node.joint,
+        coordinate_axis,
+        t == Vector3::zeros(),
+    ) {
+        (true, JointKind::Fixed, _, _) => StepKind::Translate(t),
+        (true, _, Some(0), true) => StepKind::RotX,
+        (true, _, Some(1), true) => StepKind::RotY,
+        (true, _, Some(2), true) => StepKind::RotZ,
+        (true, _, Some(0), false) => StepKind::TranslateRotX(t),
+        (true, _, Some(1), false) => StepKind::TranslateRotY(t),
+        (true, _, Some(2), false) => StepKind::TranslateRotZ(t),
+        _ => {
+            let motion = match (node.joint, coordinate_axis) {
+                (JointKind::Fixed, _) => Motion::None,
+                (JointKind::Revolute { .. }, Some(0)) => Motion::RotX,
+                (JointKind::Revolute { .. }, Some(1)) => Motion::RotY,
+                (JointKind::Revolute { .. }, Some(2)) => Motion::RotZ,
+                (JointKind::Revolute { axis }, _) => Motion::Rot(axis.into_inner()),
+                (JointKind::Prismatic { axis }, _) => Motion::Slide(axis.into_inner()),
+            };
+            StepKind::General(Box::new(GeneralStep {
+                pre_rotation: rotation,
+                pre_translation_mm: t,
+                motion,
+            }))
+        }
+    }
+}
+
+/// `out = parent · pre · joint(value)`, writing straight into the workspace.
+#[inline(always)]
+fn compose(
+    parent: &RigidTransform,
+    step: &Step,
+    value: f64,
+    (s, c): (f64, f64),
+    out: &mut RigidTransform,
+) {
+    let pr = parent.rotation.matrix();
+    let pt = &parent.translation.vector;
+    match &step.kind {
+        StepKind::Translate(t) => set(out, *pr, pt + pr * t),
+        StepKind::RotX => set(out, rotated::<1, 2>(pr, s, c), *pt),
+        StepKind::RotY => set(out, rotated::<2, 0>(pr, s, c), *pt),
+        StepKind::RotZ => set(out, rotated::<0, 1>(pr, s, c), *pt),
+        StepKind::TranslateRotX(t) => set(out, rotated::<1, 2>(pr, s, c), pt + pr * t),
+        StepKind::TranslateRotY(t) => set(out, rotated::<2, 0>(pr, s, c), pt + pr * t),
+        StepKind::TranslateRotZ(t) => set(out, rotated::<0, 1>(pr, s, c), pt + pr * t),
+        StepKind::General(g) => {
+            let r = pr * g.pre_rotation;
+            let t = pt + pr * g.pre_translation_mm;
+            match g.motion {
+                Motion::None => set(out, r, t),
+                Motion::RotX => set(out, rotated::<1, 2>(&r, s, c), t),
+                Motion::RotY => set(out, rotated::<2, 0>(&r, s, c), t),
+                Motion::RotZ => set(out, rotated::<0, 1>(&r, s, c), t),
+                Motion::Rot(axis) => set(out, r * axis_rotation(&axis, s, c), t),
+                Motion::Slide(axis) => set(out, r, t + r * (axis * value)),
+            }
+        }
+    }
+}
+
+/// Rodrigues: the rotation by θ about the unit `axis`, from sin θ and cos θ.
+fn axis_rotation(axis: &Vector3<f64>, s: f64, c: f64) -> Matrix3<f64> {
+    let k = axis.cross_matrix();
+    Matrix3::identity() + k * s + k * k * (1.0 - c)
+}
+
+#[inline(always)]
+fn set(out: &mut RigidTransform, r: Matrix3<f64>, t: Vector3<f64>) {
+    out.rotation = Rotation3::from_matrix_unchecked(r);
+    out.translation.vector = t;
+}
+
+/// `R · Rot(k, θ)` (given sin θ and cos θ) for a coordinate axis k, where (A, B) are the other
+/// two axes in cyclic order (x: (y, z), y: (z, x), z: (x, y)): only columns A and B change.
+/// Constant indices let the compiler drop bounds checks.
+#[inline(always)]
+fn rotated<const A: usize, const B: usize>(r: &Matrix3<f64>, s: f64, c: f64) -> Matrix3<f64> {
+    let mut out = *r;
+    let (ca, cb) = (r.data.0[A], r.data.0[B]);
+    for k in 0..3 {
+        out.data.0[A][k] = ca[k] * c + cb[k] * s;
+        out.data.0[B][k] = cb[k] * c - ca[k] * s;
+    }
+    out
 }

@@ -5,7 +5,7 @@
 
 use nalgebra::{DMatrixViewMut, Point3, Vector3};
 
-use super::tree::ValueSource;
+use super::fk::ValueSource;
 use super::{FkWorkspace, KinematicTree, ModelPose};
 
 /// Number of root-pose columns before the joint columns.

@@ -18,14 +18,22 @@
 //! use mmm::kinematics::{KinematicTree, ModelPose};
 //! use mmm::model::reference_model;
 //!
+//! // The built-in model scaled to a 1.75 m, 70 kg subject, standing with the hips at 0.530 · 1750 mm.
 //! let tree: KinematicTree = reference_model().scaled(1.75, 70.0);
 //! let mut ws = tree.workspace();
 //! let mut q = vec![0.0; tree.dof_count()];
-//! q[tree.joint_index("LKx_joint").expect("joint")] = -0.5; // bend the left knee
 //! let pose = ModelPose::new([0.0, 0.0, 927.5], [0.0, 0.0, 0.0]);
 //! tree.forward(&pose, &q, &mut ws);
-//! let toe_mm = ws.point_world_mm(tree.point_index("LTOE").expect("marker"));
-//! assert!(toe_mm.z > 0.0 && toe_mm.z < 100.0);
+//! let ltoe = tree.point_index("LTOE").expect("marker");
+//! let standing_mm = ws.point_world_mm(ltoe);
+//! assert!((standing_mm.z - 32.0).abs() < 0.1); // the toe marker sits 32 mm above the floor
+//!
+//! // Raise the left leg: flex the hip (x axis) by 0.5 rad.
+//! q[tree.joint_index("LHx_joint").expect("joint")] = 0.5;
+//! tree.forward(&pose, &q, &mut ws);
+//! let raised_mm = ws.point_world_mm(ltoe);
+//! assert!(raised_mm.z > standing_mm.z + 50.0 && raised_mm.y > standing_mm.y);
+//! ```
 //! ```
 
 mod fk;

@@ -27,6 +27,13 @@ impl ModelPose {
         }
     }
 
+    /// Frame `frame` of a motion's `ModelPose` sensor.
+    pub fn from_sensor(sensor: &crate::ModelPoseSensor, frame: usize) -> Option<ModelPose> {
+        let position = *sensor.root_position_mm.get(frame)?;
+        let rotation = *sensor.root_rotation_rpy_rad.get(frame)?;
+        Some(ModelPose::new(position, rotation))
+    }
+
     /// The rotation matrix `Rz(yaw) · Ry(pitch) · Rx(roll)`.
     pub fn rotation(&self) -> Matrix3<f64> {
         rpy_matrix(self.root_rotation_rpy_rad)

@@ -149,6 +149,10 @@ fn dof_order_skips_fixed_and_mimic_nodes() {
         ["root", "a", "b", "slide", "c"]
     );
     assert_eq!(tree.joint_index("c"), Some(4));
+    assert_eq!(
+        tree.joint_indices(["c", "tip", "a"]),
+        [Some(4), None, Some(1)]
+    );
     assert_eq!(tree.joint_index("tip"), None);
     assert_eq!(tree.joint_index("mimic"), None);
     assert_eq!(tree.point_index("P_mimic"), Some(1));
@@ -477,4 +481,18 @@ fn limits_clamp_and_contain() {
     );
     assert!(l.contains(2.0) && !l.contains(2.1));
     assert!(Limits::UNBOUNDED.contains(1e300));
+}
+
+#[test]
+fn model_pose_from_a_sensor_frame() {
+    let sensor = crate::ModelPoseSensor {
+        root_position_mm: vec![[1.0, 2.0, 3.0]],
+        root_rotation_rpy_rad: vec![[0.1, 0.2, 0.3]],
+        ..Default::default()
+    };
+    assert_eq!(
+        ModelPose::from_sensor(&sensor, 0),
+        Some(ModelPose::new([1.0, 2.0, 3.0], [0.1, 0.2, 0.3]))
+    );
+    assert_eq!(ModelPose::from_sensor(&sensor, 1), None);
 }

@@ -4,6 +4,8 @@ use std::collections::HashMap;
 
 use nalgebra::{IsometryMatrix3, Matrix3, Matrix4, Rotation3, Translation3, Unit, Vector3};
 
+use super::fk::{compile_steps, Step};
+
 /// A rigid transform stored as a rotation matrix and a translation in mm.
 ///
 /// A matrix (not a quaternion) keeps numbers read from model files exact and makes composition in
@@ -149,41 +151,6 @@ pub enum TreeError {
     Unreachable { name: String },
 }
 
-/// How a node's joint value is obtained from the DoF vector (precomputed for the FK loop).
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub(crate) enum ValueSource {
-    None,
-    Dof(usize),
-    Mimic {
-        dof: usize,
-        multiplier: f64,
-        offset: f64,
-    },
-}
-
-/// The motion of a node after its pre-transform, specialised for speed: most axes are coordinate axes.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub(crate) enum Motion {
-    None,
-    RotX,
-    RotY,
-    RotZ,
-    Rot(Vector3<f64>),
-    Slide(Vector3<f64>),
-}
-
-/// One precomputed FK step per node.
-#[derive(Debug, Clone, PartialEq)]
-pub(crate) struct Step {
-    pub parent: Option<usize>,
-    /// `None` when the pre-transform has no rotation (most body nodes).
-    pub pre_rotation: Option<Matrix3<f64>>,
-    /// `None` when the pre-transform has no translation (the x → z → y joint chains).
-    pub pre_translation_mm: Option<Vector3<f64>>,
-    pub motion: Motion,
-    pub value: ValueSource,
-}
-
 /// A kinematic tree: flat arrays of nodes in topological order (parent index < child index),
 /// joints, limits, masses and attached points, with name look-ups.
 ///
@@ -199,6 +166,7 @@ pub struct KinematicTree {
     upper_rad_or_mm: Vec<f64>,
     node_by_name: HashMap<String, usize>,
     point_by_name: HashMap<String, usize>,
+    /// The FK program: one precompiled step per node.
     pub(crate) steps: Vec<Step>,
 }
 
@@ -295,6 +263,15 @@ impl KinematicTree {
     /// mimic nodes.
     pub fn joint_index(&self, name: &str) -> Option<usize> {
         self.node_index(name).and_then(|i| self.node_dofs[i])
+    }
+
+    /// The DoF index of each name (`None` for names that are not DoFs of this tree), e.g. to map
+    /// a motion's joint order onto `q`.
+    pub fn joint_indices<'a>(
+        &self,
+        names: impl IntoIterator<Item = &'a str>,
+    ) -> Vec<Option<usize>> {
+        names.into_iter().map(|n| self.joint_index(n)).collect()
     }
 
     /// Node index of each DoF, in DoF order.
@@ -604,55 +581,5 @@ fn scale_node(node: &mut Node, length: f64, mass: f64) {
         if let Some(m) = node.mimic.as_mut() {
             m.offset *= length;
         }
-    }
-}
-
-fn compile_steps(nodes: &[Node], node_dofs: &[Option<usize>]) -> Vec<Step> {
-    nodes
-        .iter()
-        .zip(node_dofs)
-        .map(|(node, own_dof)| compile_step(node, *own_dof, node_dofs))
-        .collect()
-}
-
-fn compile_step(node: &Node, own_dof: Option<usize>, node_dofs: &[Option<usize>]) -> Step {
-    let rotation = node.pre_transform_mm.rotation.matrix();
-    let pre_rotation = (*rotation != Matrix3::identity()).then_some(*rotation);
-    let motion = match node.joint {
-        JointKind::Fixed => Motion::None,
-        JointKind::Prismatic { axis } => Motion::Slide(axis.into_inner()),
-        JointKind::Revolute { axis } => revolute_motion(axis.into_inner()),
-    };
-    let mimic_dof = node
-        .mimic
-        .and_then(|m| node_dofs.get(m.source).copied().flatten().map(|d| (d, m)));
-    let value = match (own_dof, mimic_dof) {
-        (Some(dof), _) => ValueSource::Dof(dof),
-        (None, Some((dof, m))) => ValueSource::Mimic {
-            dof,
-            multiplier: m.multiplier,
-            offset: m.offset,
-        },
-        (None, None) => ValueSource::None,
-    };
-    Step {
-        parent: node.parent,
-        pre_rotation,
-        pre_translation_mm: Some(node.pre_transform_mm.translation.vector)
-            .filter(|t| *t != Vector3::zeros()),
-        motion,
-        value,
-    }
-}
-
-fn revolute_motion(axis: Vector3<f64>) -> Motion {
-    if axis == Vector3::x() {
-        Motion::RotX
-    } else if axis == Vector3::y() {
-        Motion::RotY
-    } else if axis == Vector3::z() {
-        Motion::RotZ
-    } else {
-        Motion::Rot(axis)
     }
 }
