@@ -346,23 +346,38 @@ fn float_points<N: Num>(pts: &[u8], scale: f32, out: &mut Decoded) {
 
 fn int_analog<N: Num>(analog: &[u8], lay: &Layout, out: &mut Decoded) {
     let n = lay.channels * lay.samples_per_frame;
-    for (i, s) in analog.chunks_exact(2).take(n).enumerate() {
-        let v = N::i16(b2(s, 0));
-        let raw = if lay.analog_unsigned {
-            f32::from(v as u16)
-        } else {
-            f32::from(v)
-        };
-        let (o, k) = lay.analog_scaling[i % lay.channels];
-        out.analog.push((raw - o) * k);
+    if n == 0 {
+        return;
+    }
+    // One sample of every channel at a time, zipped with the per-channel scaling (no modulo).
+    for sample in analog[..2 * n].chunks_exact(2 * lay.channels) {
+        let values = sample
+            .chunks_exact(2)
+            .zip(&lay.analog_scaling)
+            .map(|(s, &(o, k))| {
+                let v = N::i16(b2(s, 0));
+                let raw = if lay.analog_unsigned {
+                    f32::from(v as u16)
+                } else {
+                    f32::from(v)
+                };
+                (raw - o) * k
+            });
+        out.analog.extend(values);
     }
 }
 
 fn float_analog<N: Num>(analog: &[u8], lay: &Layout, out: &mut Decoded) {
     let n = lay.channels * lay.samples_per_frame;
-    for (i, s) in analog.chunks_exact(4).take(n).enumerate() {
-        let (o, k) = lay.analog_scaling[i % lay.channels];
-        out.analog.push((N::f32(b4(s, 0)) - o) * k);
+    if n == 0 {
+        return;
+    }
+    for sample in analog[..4 * n].chunks_exact(4 * lay.channels) {
+        let values = sample
+            .chunks_exact(4)
+            .zip(&lay.analog_scaling)
+            .map(|(s, &(o, k))| (N::f32(b4(s, 0)) - o) * k);
+        out.analog.extend(values);
     }
 }
 
