@@ -8,7 +8,6 @@ mod output;
 
 use clap::{Parser, Subcommand};
 
-
 #[derive(Parser)]
 #[command(name = "mmm", version, about = "Master Motor Map motions: inspect, validate, convert", long_about = None)]
 struct Cli {

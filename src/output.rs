@@ -8,7 +8,10 @@ use std::path::Path;
 use anyhow::{bail, Context};
 
 /// Write `path` atomically through `write`, which gets a buffered writer.
-pub fn write_atomically<T>(path: &Path, write: impl FnOnce(&mut dyn Write) -> anyhow::Result<T>) -> anyhow::Result<T> {
+pub fn write_atomically<T>(
+    path: &Path,
+    write: impl FnOnce(&mut dyn Write) -> anyhow::Result<T>,
+) -> anyhow::Result<T> {
     let dir = match path.parent() {
         Some(d) if !d.as_os_str().is_empty() => d,
         _ => Path::new("."),
@@ -21,11 +24,13 @@ pub fn write_atomically<T>(path: &Path, write: impl FnOnce(&mut dyn Write) -> an
     let value = {
         let mut w = BufWriter::with_capacity(1 << 16, temp.as_file_mut());
         let value = write(&mut w)?;
-        w.flush().with_context(|| format!("writing {}", path.display()))?;
+        w.flush()
+            .with_context(|| format!("writing {}", path.display()))?;
         value
     };
     let permissions = output_permissions(path);
-    temp.persist(path).with_context(|| format!("cannot write {}", path.display()))?;
+    temp.persist(path)
+        .with_context(|| format!("cannot write {}", path.display()))?;
     if let Some(p) = permissions {
         // Best effort: the data is in place either way.
         let _ = std::fs::set_permissions(path, p);

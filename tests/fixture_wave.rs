@@ -8,7 +8,10 @@
 //! Regenerate it with `cargo test --release --test fixture_wave -- --ignored`.
 
 use mmm::kinematics::ModelPose;
-use mmm::{KinematicSensor, MarkerSensor, ModelPoseSensor, ModelProcessorConfig, ModelRef, Motion, MotionFile, Sensor, SensorInfo};
+use mmm::{
+    KinematicSensor, MarkerSensor, ModelPoseSensor, ModelProcessorConfig, ModelRef, Motion,
+    MotionFile, Sensor, SensorInfo,
+};
 
 const HEIGHT_M: f64 = 1.75;
 const MASS_KG: f64 = 70.0;
@@ -22,8 +25,8 @@ fn angle(joint: &str, t: f64) -> f64 {
     let sway = (std::f64::consts::PI * t).sin();
     let raise = (t / 0.5).min(1.0); // the arm comes up during the first half second
     match joint {
-        "RSx_joint" => 2.4 * raise,       // shoulder flexion: arm raised
-        "RSy_joint" => -0.35 * raise,     // abduction (right side: negative)
+        "RSx_joint" => 2.4 * raise,               // shoulder flexion: arm raised
+        "RSy_joint" => -0.35 * raise,             // abduction (right side: negative)
         "REx_joint" => 0.6 + 0.35 * wave * raise, // elbow: the wave
         "RWx_joint" => 0.15 * wave * raise,
         "BTz_joint" => 0.1 * sway,
@@ -32,7 +35,7 @@ fn angle(joint: &str, t: f64) -> f64 {
         "RHy_joint" => -0.04 * (-sway).max(0.0),
         "LKx_joint" => -0.1 * (1.0 + sway) / 2.0,
         "RKx_joint" => -0.1 * (1.0 - sway) / 2.0,
-        "BUNx_joint" => 0.1 * raise,      // looks up at the hand
+        "BUNx_joint" => 0.1 * raise, // looks up at the hand
         "LEx_joint" => 0.15,
         _ => 0.0,
     }
@@ -49,14 +52,35 @@ fn wave_motion() -> MotionFile {
     let joints: Vec<String> = KIT_ML_JOINTS.iter().map(|j| j.to_string()).collect();
     let times: Vec<f64> = (0..FRAMES).map(|i| i as f64 / RATE_HZ).collect();
     let hip_mm = 0.530 * HEIGHT_M * 1000.0;
-    let mut pose = ModelPoseSensor { info: version(), timesteps_s: times.clone(), ..Default::default() };
-    let mut kinematic = KinematicSensor { info: version(), joints: joints.clone(), timesteps_s: times.clone(), ..Default::default() };
+    let mut pose = ModelPoseSensor {
+        info: version(),
+        timesteps_s: times.clone(),
+        ..Default::default()
+    };
+    let mut kinematic = KinematicSensor {
+        info: version(),
+        joints: joints.clone(),
+        timesteps_s: times.clone(),
+        ..Default::default()
+    };
     let labels: Vec<String> = tree.points().iter().map(|p| p.name.clone()).collect();
-    let mut markers = MarkerSensor { info: version(), labels, timesteps_s: times.clone(), ..Default::default() };
+    let mut markers = MarkerSensor {
+        info: version(),
+        labels,
+        timesteps_s: times.clone(),
+        ..Default::default()
+    };
     let mut ws = tree.workspace();
     let mut q = vec![0.0; tree.dof_count()];
     for &t in &times {
-        let root = ModelPose::new([round_to(15.0 * (std::f64::consts::PI * t).sin(), 0.01), 0.0, round_to(hip_mm - 4.0, 0.01)], [0.0, 0.0, 0.0]);
+        let root = ModelPose::new(
+            [
+                round_to(15.0 * (std::f64::consts::PI * t).sin(), 0.01),
+                0.0,
+                round_to(hip_mm - 4.0, 0.01),
+            ],
+            [0.0, 0.0, 0.0],
+        );
         pose.root_position_mm.push(root.root_position_mm);
         pose.root_rotation_rpy_rad.push(root.root_rotation_rpy_rad);
         for j in &joints {
@@ -66,33 +90,92 @@ fn wave_motion() -> MotionFile {
         }
         tree.forward(&root, &q, &mut ws);
         for p in ws.points_world_mm() {
-            markers.positions_mm.push([p.x, p.y, p.z].map(|v| round_to(v, 0.01)));
+            markers
+                .positions_mm
+                .push([p.x, p.y, p.z].map(|v| round_to(v, 0.01)));
             markers.present.push(true);
         }
     }
-    let processor = ModelProcessorConfig { kind: "Winter".into(), height_m: Some(HEIGHT_M), mass_kg: Some(MASS_KG), ..Default::default() };
-    let model = ModelRef { path: "mmm.xml".into(), processor: Some(processor), ..Default::default() };
+    let processor = ModelProcessorConfig {
+        kind: "Winter".into(),
+        height_m: Some(HEIGHT_M),
+        mass_kg: Some(MASS_KG),
+        ..Default::default()
+    };
+    let model = ModelRef {
+        path: "mmm.xml".into(),
+        processor: Some(processor),
+        ..Default::default()
+    };
     let motion = Motion {
         name: "wave".into(),
         model: Some(model),
-        sensors: vec![Sensor::ModelPose(pose), Sensor::Kinematic(kinematic), Sensor::MoCapMarker(markers)],
+        sensors: vec![
+            Sensor::ModelPose(pose),
+            Sensor::Kinematic(kinematic),
+            Sensor::MoCapMarker(markers),
+        ],
         ..Default::default()
     };
-    MotionFile { motions: vec![motion], ..Default::default() }
+    MotionFile {
+        motions: vec![motion],
+        ..Default::default()
+    }
 }
 
 fn version() -> SensorInfo {
-    SensorInfo { version: Some("1.0".into()), ..Default::default() }
+    SensorInfo {
+        version: Some("1.0".into()),
+        ..Default::default()
+    }
 }
 
 /// The 44 body joints of KIT-ML files, in their order.
 const KIT_ML_JOINTS: [&str; 44] = [
-    "BLNx_joint", "BLNy_joint", "BLNz_joint", "BPx_joint", "BPy_joint", "BPz_joint", "BTx_joint", "BTy_joint",
-    "BTz_joint", "BUNx_joint", "BUNy_joint", "BUNz_joint", "LAx_joint", "LAy_joint", "LAz_joint", "LEx_joint",
-    "LEz_joint", "LHx_joint", "LHy_joint", "LHz_joint", "LKx_joint", "LSx_joint", "LSy_joint", "LSz_joint",
-    "LWx_joint", "LWy_joint", "LFx_joint", "LMrot_joint", "RAx_joint", "RAy_joint", "RAz_joint", "REx_joint",
-    "REz_joint", "RHx_joint", "RHy_joint", "RHz_joint", "RKx_joint", "RSx_joint", "RSy_joint", "RSz_joint",
-    "RWx_joint", "RWy_joint", "RFx_joint", "RMrot_joint",
+    "BLNx_joint",
+    "BLNy_joint",
+    "BLNz_joint",
+    "BPx_joint",
+    "BPy_joint",
+    "BPz_joint",
+    "BTx_joint",
+    "BTy_joint",
+    "BTz_joint",
+    "BUNx_joint",
+    "BUNy_joint",
+    "BUNz_joint",
+    "LAx_joint",
+    "LAy_joint",
+    "LAz_joint",
+    "LEx_joint",
+    "LEz_joint",
+    "LHx_joint",
+    "LHy_joint",
+    "LHz_joint",
+    "LKx_joint",
+    "LSx_joint",
+    "LSy_joint",
+    "LSz_joint",
+    "LWx_joint",
+    "LWy_joint",
+    "LFx_joint",
+    "LMrot_joint",
+    "RAx_joint",
+    "RAy_joint",
+    "RAz_joint",
+    "REx_joint",
+    "REz_joint",
+    "RHx_joint",
+    "RHy_joint",
+    "RHz_joint",
+    "RKx_joint",
+    "RSx_joint",
+    "RSy_joint",
+    "RSz_joint",
+    "RWx_joint",
+    "RWy_joint",
+    "RFx_joint",
+    "RMrot_joint",
 ];
 
 fn fixture_path() -> std::path::PathBuf {
@@ -120,7 +203,10 @@ fn wave_fixture_is_inside_the_joint_limits() {
         let dof = tree.joint_index(j).expect("joint");
         for i in 0..FRAMES {
             let v = angle(j, i as f64 / RATE_HZ);
-            assert!(v >= tree.lower_limits()[dof] && v <= tree.upper_limits()[dof], "{j} = {v}");
+            assert!(
+                v >= tree.lower_limits()[dof] && v <= tree.upper_limits()[dof],
+                "{j} = {v}"
+            );
         }
     }
 }

@@ -42,13 +42,19 @@ fn large_document() -> Option<(PathBuf, Vec<u8>)> {
 }
 
 fn bench(c: &mut Criterion) {
-    let Some((path, bytes)) = large_document() else { return };
+    let Some((path, bytes)) = large_document() else {
+        return;
+    };
     eprintln!("{}: {:.1} MB", path.display(), bytes.len() as f64 / 1e6);
     let file = mmm::xml::read_bytes(&bytes).expect("reads");
     let mut group = c.benchmark_group("mmm_xml");
     group.throughput(Throughput::Bytes(bytes.len() as u64));
-    group.sample_size(10).measurement_time(Duration::from_secs(20));
-    group.bench_function("read", |b| b.iter(|| mmm::xml::read_bytes(&bytes).expect("reads")));
+    group
+        .sample_size(10)
+        .measurement_time(Duration::from_secs(20));
+    group.bench_function("read", |b| {
+        b.iter(|| mmm::xml::read_bytes(&bytes).expect("reads"))
+    });
     let mut out = Vec::with_capacity(bytes.len() + (1 << 20));
     group.bench_function("write", |b| {
         b.iter(|| {

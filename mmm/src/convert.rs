@@ -64,7 +64,10 @@ impl Motion {
     pub fn joint_trajectory(&self) -> JointTrajectory {
         let kinematic: Vec<&KinematicSensor> = self.kinematic_sensors().collect();
         let pose = self.model_pose();
-        let bases = kinematic.iter().map(|k| k.timesteps_s.as_slice()).chain(pose.map(|p| p.timesteps_s.as_slice()));
+        let bases = kinematic
+            .iter()
+            .map(|k| k.timesteps_s.as_slice())
+            .chain(pose.map(|p| p.timesteps_s.as_slice()));
         let times = union_times(bases);
         let mut joints: Vec<String> = Vec::new();
         let mut columns: Vec<(usize, usize)> = Vec::new(); // (sensor, column) per merged joint
@@ -103,7 +106,13 @@ impl Motion {
             }
             None => (None, None),
         };
-        JointTrajectory { joints, timesteps_s: times, values, root_position_mm, root_rotation_rpy_rad }
+        JointTrajectory {
+            joints,
+            timesteps_s: times,
+            values,
+            root_position_mm,
+            root_rotation_rpy_rad,
+        }
     }
 }
 
@@ -120,8 +129,16 @@ pub struct Converted {
 /// other sensors: those are dropped with a warning.
 pub fn to_legacy(file: &MotionFile) -> Converted {
     let mut warnings = Vec::new();
-    let motions = file.motions.iter().map(|m| motion_to_legacy(m, &mut warnings)).collect();
-    let file = MotionFile { format: Format::Legacy, motions, ..file.clone() };
+    let motions = file
+        .motions
+        .iter()
+        .map(|m| motion_to_legacy(m, &mut warnings))
+        .collect();
+    let file = MotionFile {
+        format: Format::Legacy,
+        motions,
+        ..file.clone()
+    };
     Converted { file, warnings }
 }
 
@@ -130,11 +147,24 @@ fn motion_to_legacy(motion: &Motion, warnings: &mut Vec<String>) -> Motion {
     let pose = motion.model_pose();
     for s in &motion.sensors {
         if !matches!(s, Sensor::Kinematic(_) | Sensor::ModelPose(_)) {
-            warnings.push(format!("motion '{}': {} sensor dropped (legacy files cannot hold it)", motion.name, s.type_name()));
+            warnings.push(format!(
+                "motion '{}': {} sensor dropped (legacy files cannot hold it)",
+                motion.name,
+                s.type_name()
+            ));
         }
     }
-    if motion.sensors.iter().filter(|s| matches!(s, Sensor::ModelPose(_))).count() > 1 {
-        warnings.push(format!("motion '{}': only the first ModelPose sensor kept", motion.name));
+    if motion
+        .sensors
+        .iter()
+        .filter(|s| matches!(s, Sensor::ModelPose(_)))
+        .count()
+        > 1
+    {
+        warnings.push(format!(
+            "motion '{}': only the first ModelPose sensor kept",
+            motion.name
+        ));
     }
     let already_legacy_shaped = kinematic.len() <= 1
         && match (kinematic.first(), pose) {
@@ -148,25 +178,49 @@ fn motion_to_legacy(motion: &Motion, warnings: &mut Vec<String>) -> Motion {
     } else {
         let t = motion.joint_trajectory();
         if t.values.iter().any(|v| v.is_nan()) {
-            warnings.push(format!("motion '{}': sensors on different timesteps; gaps written as NaN", motion.name));
+            warnings.push(format!(
+                "motion '{}': sensors on different timesteps; gaps written as NaN",
+                motion.name
+            ));
         }
         if let (Some(position), Some(rotation)) = (t.root_position_mm, t.root_rotation_rpy_rad) {
             let info = pose.map(|p| p.info.clone()).unwrap_or_default();
             let timesteps_s = t.timesteps_s.clone();
-            let p = ModelPoseSensor { info, timesteps_s, root_position_mm: position, root_rotation_rpy_rad: rotation, ..Default::default() };
+            let p = ModelPoseSensor {
+                info,
+                timesteps_s,
+                root_position_mm: position,
+                root_rotation_rpy_rad: rotation,
+                ..Default::default()
+            };
             sensors.push(Sensor::ModelPose(p));
         }
-        let info = kinematic.first().map(|k| k.info.clone()).unwrap_or_default();
-        let k = KinematicSensor { info, joints: t.joints, timesteps_s: t.timesteps_s, positions: t.values, ..Default::default() };
+        let info = kinematic
+            .first()
+            .map(|k| k.info.clone())
+            .unwrap_or_default();
+        let k = KinematicSensor {
+            info,
+            joints: t.joints,
+            timesteps_s: t.timesteps_s,
+            positions: t.values,
+            ..Default::default()
+        };
         sensors.push(Sensor::Kinematic(k));
     }
-    Motion { sensors, ..motion.clone() }
+    Motion {
+        sensors,
+        ..motion.clone()
+    }
 }
 
 /// Convert to the 2.0 dialect. Sensors without a `version` get `version="1.0"`, as MMMTools
 /// writes it.
 pub fn to_v2(file: &MotionFile) -> MotionFile {
-    let mut out = MotionFile { format: Format::V2, ..file.clone() };
+    let mut out = MotionFile {
+        format: Format::V2,
+        ..file.clone()
+    };
     for motion in &mut out.motions {
         for sensor in &mut motion.sensors {
             let info = match sensor {

@@ -333,7 +333,10 @@ impl Motion {
 
 /// Float equality for data where NaN marks an absent value.
 fn same_values(a: &[f64], b: &[f64]) -> bool {
-    a.len() == b.len() && a.iter().zip(b).all(|(x, y)| x == y || (x.is_nan() && y.is_nan()))
+    a.len() == b.len()
+        && a.iter()
+            .zip(b)
+            .all(|(x, y)| x == y || (x.is_nan() && y.is_nan()))
 }
 
 impl PartialEq for KinematicSensor {
@@ -356,7 +359,12 @@ impl PartialEq for KinematicSensor {
 impl PartialEq for MarkerSensor {
     fn eq(&self, o: &Self) -> bool {
         let positions_equal = self.positions_mm.len() == o.positions_mm.len()
-            && self.present.iter().zip(&self.positions_mm).zip(&o.positions_mm).all(|((&p, a), b)| !p || a == b);
+            && self
+                .present
+                .iter()
+                .zip(&self.positions_mm)
+                .zip(&o.positions_mm)
+                .all(|((&p, a), b)| !p || a == b);
         self.info == o.info
             && self.labels == o.labels
             && same_values(&self.timesteps_s, &o.timesteps_s)

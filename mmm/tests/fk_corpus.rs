@@ -15,9 +15,17 @@ fn marker_errors(motion: &Motion) -> (f64, Vec<(String, f64)>) {
     let height = motion.height_m().expect("height");
     let tree = mmm::model::reference_model().scaled(height, motion.mass_kg().unwrap_or(1.0));
     let trajectory = motion.joint_trajectory();
-    let columns: Vec<Option<usize>> = trajectory.joints.iter().map(|j| tree.joint_index(j)).collect();
+    let columns: Vec<Option<usize>> = trajectory
+        .joints
+        .iter()
+        .map(|j| tree.joint_index(j))
+        .collect();
     let recorded = motion.markers().expect("markers");
-    let points: Vec<Option<usize>> = recorded.labels.iter().map(|l| tree.points().iter().position(|p| p.name == *l)).collect();
+    let points: Vec<Option<usize>> = recorded
+        .labels
+        .iter()
+        .map(|l| tree.points().iter().position(|p| p.name == *l))
+        .collect();
     let mut ws = tree.workspace();
     let mut q = vec![0.0; tree.dof_count()];
     let mut sums = vec![(0.0, 0usize); recorded.labels.len()];
@@ -31,7 +39,13 @@ fn marker_errors(motion: &Motion) -> (f64, Vec<(String, f64)>) {
         }
         tree.forward(&ModelPose::new(positions[f], rotations[f]), &q, &mut ws);
         let t = trajectory.timesteps_s[f];
-        let Some(rf) = recorded.timesteps_s.iter().position(|&rt| (rt - t).abs() < 1e-9) else { continue };
+        let Some(rf) = recorded
+            .timesteps_s
+            .iter()
+            .position(|&rt| (rt - t).abs() < 1e-9)
+        else {
+            continue;
+        };
         for (j, point) in points.iter().enumerate() {
             if let (Some(p), Some(r)) = (point, recorded.position_mm(rf, j)) {
                 let d = (ws.point_world_mm(*p) - nalgebra::Point3::from(r)).norm();
@@ -40,7 +54,13 @@ fn marker_errors(motion: &Motion) -> (f64, Vec<(String, f64)>) {
             }
         }
     }
-    let per_label: Vec<(String, f64)> = recorded.labels.iter().zip(&sums).filter(|(_, s)| s.1 > 0).map(|(l, s)| (l.clone(), s.0 / s.1 as f64)).collect();
+    let per_label: Vec<(String, f64)> = recorded
+        .labels
+        .iter()
+        .zip(&sums)
+        .filter(|(_, s)| s.1 > 0)
+        .map(|(l, s)| (l.clone(), s.0 / s.1 as f64))
+        .collect();
     let total: (f64, usize) = sums.iter().fold((0.0, 0), |a, s| (a.0 + s.0, a.1 + s.1));
     (total.0 / total.1 as f64, per_label)
 }
@@ -57,22 +77,33 @@ fn limit_mm(motion: &str, label: &str) -> f64 {
 }
 
 fn human_true_motions(file: &MotionFile) -> impl Iterator<Item = &Motion> {
-    file.motions.iter().filter(|m| m.name.starts_with("true_") && m.kind() == mmm::MotionKind::Human)
+    file.motions
+        .iter()
+        .filter(|m| m.name.starts_with("true_") && m.kind() == mmm::MotionKind::Human)
 }
 
 #[test]
 fn virtual_markers_follow_the_recorded_ones() {
     for rel in V2_FILES {
-        let Some(path) = mmm_testdata::corpus(rel) else { return };
+        let Some(path) = mmm_testdata::corpus(rel) else {
+            return;
+        };
         let file = xml::read_file(&path).expect("read");
         let mut checked = 0;
         for motion in human_true_motions(&file) {
             let (mean, per_label) = marker_errors(motion);
             eprintln!("{}: mean marker error {mean:.1} mm", motion.name);
             assert!(mean < 40.0, "{}: mean {mean:.1} mm", motion.name);
-            for (label, err) in per_label.iter().filter(|(l, _)| FEET_AND_HANDS.contains(&l.as_str())) {
+            for (label, err) in per_label
+                .iter()
+                .filter(|(l, _)| FEET_AND_HANDS.contains(&l.as_str()))
+            {
                 eprintln!("  {label}: {err:.1} mm");
-                assert!(*err < limit_mm(&motion.name, label), "{}: {label} {err:.1} mm", motion.name);
+                assert!(
+                    *err < limit_mm(&motion.name, label),
+                    "{}: {label} {err:.1} mm",
+                    motion.name
+                );
             }
             checked += 1;
         }
@@ -82,12 +113,22 @@ fn virtual_markers_follow_the_recorded_ones() {
 
 #[test]
 fn kit_ml_walk_stands_on_the_floor() {
-    let Some(path) = mmm_testdata::corpus("mmm/legacy_kitml/00001_mmm.xml") else { return };
+    let Some(path) = mmm_testdata::corpus("mmm/legacy_kitml/00001_mmm.xml") else {
+        return;
+    };
     let file = xml::read_file(&path).expect("read");
     let motion = &file.motions[0];
     let tree = mmm::model::reference_model().scaled(motion.height_m().expect("height"), 1.0);
     let head_top = tree.node_index("HeadSegment_joint").expect("head top node");
-    let feet: Vec<usize> = ["LHEE", "RHEE", "LTOE", "RTOE"].iter().map(|m| tree.points().iter().position(|p| p.name == *m).expect("marker")).collect();
+    let feet: Vec<usize> = ["LHEE", "RHEE", "LTOE", "RTOE"]
+        .iter()
+        .map(|m| {
+            tree.points()
+                .iter()
+                .position(|p| p.name == *m)
+                .expect("marker")
+        })
+        .collect();
     let t = motion.joint_trajectory();
     let columns: Vec<Option<usize>> = t.joints.iter().map(|j| tree.joint_index(j)).collect();
     let mut ws = tree.workspace();
@@ -98,7 +139,10 @@ fn kit_ml_walk_stands_on_the_floor() {
         for (v, c) in t.frame(f).iter().zip(&columns) {
             q[c.expect("every KIT-ML joint is in the model")] = *v;
         }
-        let root = ModelPose::new(t.root_position_mm.as_ref().expect("root")[f], t.root_rotation_rpy_rad.as_ref().expect("root")[f]);
+        let root = ModelPose::new(
+            t.root_position_mm.as_ref().expect("root")[f],
+            t.root_rotation_rpy_rad.as_ref().expect("root")[f],
+        );
         tree.forward(&root, &q, &mut ws);
         let z = ws.node_origin_mm(head_top).z;
         head_min = head_min.min(z);
@@ -109,14 +153,23 @@ fn kit_ml_walk_stands_on_the_floor() {
     }
     // The documented figures are to the centimetre: 1.76–1.81 m.
     eprintln!("head top {head_min:.0}–{head_max:.0} mm");
-    assert!((head_min / 10.0).round() >= 176.0 && (head_max / 10.0).round() <= 181.0, "head top {head_min:.0}–{head_max:.0} mm");
+    assert!(
+        (head_min / 10.0).round() >= 176.0 && (head_max / 10.0).round() <= 181.0,
+        "head top {head_min:.0}–{head_max:.0} mm"
+    );
     // Heel and toe markers over the walk: typical (median) height 40–100 mm above the floor, and
     // never below it.
-    for (heights, name) in foot_heights.iter_mut().zip(["LHEE", "RHEE", "LTOE", "RTOE"]) {
+    for (heights, name) in foot_heights
+        .iter_mut()
+        .zip(["LHEE", "RHEE", "LTOE", "RTOE"])
+    {
         heights.sort_by(f64::total_cmp);
         let median = heights[heights.len() / 2];
         eprintln!("{name}: lowest {:.0} mm, median {median:.0} mm", heights[0]);
-        assert!((40.0..=100.0).contains(&median), "{name}: median height {median:.0} mm");
+        assert!(
+            (40.0..=100.0).contains(&median),
+            "{name}: median height {median:.0} mm"
+        );
         assert!(heights[0] > 0.0, "{name} below the floor");
     }
 }

@@ -10,7 +10,10 @@ const FILES: &[&str] = &[
 ];
 
 fn corpus_files() -> Vec<PathBuf> {
-    FILES.iter().filter_map(|f| mmm_testdata::corpus(f)).collect()
+    FILES
+        .iter()
+        .filter_map(|f| mmm_testdata::corpus(f))
+        .collect()
 }
 
 fn round_trip(file: &MotionFile, format: Format) -> MotionFile {
@@ -30,7 +33,9 @@ fn every_corpus_file_round_trips_in_its_own_format() {
 
 #[test]
 fn legacy_file_has_the_documented_shape() {
-    let Some(path) = mmm_testdata::corpus(FILES[0]) else { return };
+    let Some(path) = mmm_testdata::corpus(FILES[0]) else {
+        return;
+    };
     let file = xml::read_file(path).expect("read");
     assert_eq!(file.format, Format::Legacy);
     let motion = &file.motions[0];
@@ -44,12 +49,17 @@ fn legacy_file_has_the_documented_shape() {
     assert_eq!(k.frame(0)[1], 0.0476239);
     let pose = motion.model_pose().expect("pose");
     assert_eq!(pose.root_position_mm[0], [1142.97, -252.854, 973.526]);
-    assert_eq!(pose.root_rotation_rpy_rad[0], [-0.0735726, -0.0238353, 1.64312]);
+    assert_eq!(
+        pose.root_rotation_rpy_rad[0],
+        [-0.0735726, -0.0238353, 1.64312]
+    );
 }
 
 #[test]
 fn v2_files_keep_motions_sensors_and_markers() {
-    let Some(path) = mmm_testdata::corpus(FILES[2]) else { return };
+    let Some(path) = mmm_testdata::corpus(FILES[2]) else {
+        return;
+    };
     let file = xml::read_file(path).expect("read");
     assert_eq!(file.format, Format::V2);
     assert_eq!(file.motions.len(), 7);
@@ -63,7 +73,10 @@ fn v2_files_keep_motions_sensors_and_markers() {
     assert!(markers.present.iter().all(|&p| p));
     let merged = human.joint_trajectory();
     assert_eq!(merged.joints.len(), 82);
-    assert_eq!(merged.frames(), human.model_pose().expect("pose").timesteps_s.len());
+    assert_eq!(
+        merged.frames(),
+        human.model_pose().expect("pose").timesteps_s.len()
+    );
     assert!(merged.values.iter().all(|v| v.is_finite()));
     let cup = file.motion("true_cup_small").expect("cup");
     assert_eq!(cup.kind(), mmm::MotionKind::Object);
@@ -72,7 +85,9 @@ fn v2_files_keep_motions_sensors_and_markers() {
 
 #[test]
 fn legacy_to_v2_and_back_keeps_every_value() {
-    let Some(path) = mmm_testdata::corpus(FILES[0]) else { return };
+    let Some(path) = mmm_testdata::corpus(FILES[0]) else {
+        return;
+    };
     let legacy = xml::read_file(path).expect("read");
     let v2 = round_trip(&mmm::convert::to_v2(&legacy), Format::V2);
     let back = mmm::convert::to_legacy(&v2);
@@ -97,11 +112,20 @@ fn legacy_to_v2_and_back_keeps_every_value() {
 
 #[test]
 fn v2_to_legacy_merges_hands_into_one_joint_list() {
-    let Some(path) = mmm_testdata::corpus(FILES[1]) else { return };
+    let Some(path) = mmm_testdata::corpus(FILES[1]) else {
+        return;
+    };
     let file = xml::read_file(path).expect("read");
     let legacy = mmm::convert::to_legacy(&file);
     assert!(legacy.warnings.iter().any(|w| w.contains("MoCapMarker")));
     let again = round_trip(&legacy.file, Format::Legacy);
-    let human = again.motions.iter().find(|m| m.name.starts_with("true_") && m.kinematic_sensors().next().is_some()).expect("human");
-    assert_eq!(human.kinematic_sensors().next().expect("k").joints.len(), 82);
+    let human = again
+        .motions
+        .iter()
+        .find(|m| m.name.starts_with("true_") && m.kinematic_sensors().next().is_some())
+        .expect("human");
+    assert_eq!(
+        human.kinematic_sensors().next().expect("k").joints.len(),
+        82
+    );
 }

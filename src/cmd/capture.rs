@@ -16,7 +16,10 @@ pub fn info_json(path: &Path) -> anyhow::Result<Value> {
 /// `mmm convert CAPTURE -o OUT.csv --csv markers` and `-o OUT.xml --markers-only`.
 pub fn convert(input: &Path, output: &Path, markers_only: bool) -> exit::Result {
     let capture = mmm_converters::capture::read(input)?;
-    let extension = output.extension().map(|e| e.to_string_lossy().to_ascii_lowercase()).unwrap_or_default();
+    let extension = output
+        .extension()
+        .map(|e| e.to_string_lossy().to_ascii_lowercase())
+        .unwrap_or_default();
     match extension.as_str() {
         "csv" => write_atomically(output, |mut w| Ok(capture.write_markers_csv(&mut w)?))?,
         "xml" if markers_only => {

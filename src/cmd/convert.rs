@@ -8,8 +8,8 @@ use mmm::{Format, Motion, MotionKind};
 use mmm_converters::motion_csv::{self, CsvKind};
 
 use super::input::{self, InputKind};
-use crate::output::{check_distinct, write_atomically};
 use crate::exit::{self, Outcome};
+use crate::output::{check_distinct, write_atomically};
 
 #[derive(clap::Args)]
 pub struct Args {
@@ -76,7 +76,9 @@ pub fn run(args: Args) -> exit::Result {
 }
 
 fn extension(path: &Path) -> String {
-    path.extension().map(|e| e.to_string_lossy().to_ascii_lowercase()).unwrap_or_default()
+    path.extension()
+        .map(|e| e.to_string_lossy().to_ascii_lowercase())
+        .unwrap_or_default()
 }
 
 fn write_mmm(args: &Args, file: &mmm::MotionFile) -> exit::Result {
@@ -86,7 +88,11 @@ fn write_mmm(args: &Args, file: &mmm::MotionFile) -> exit::Result {
     } else {
         (mmm::convert::to_v2(file), Vec::new())
     };
-    let format = if args.legacy { Format::Legacy } else { Format::V2 };
+    let format = if args.legacy {
+        Format::Legacy
+    } else {
+        Format::V2
+    };
     write_atomically(&args.output, |w| Ok(mmm::xml::write(&file, w, format)?))?;
     Ok(Outcome::Warnings(warnings))
 }
@@ -94,12 +100,20 @@ fn write_mmm(args: &Args, file: &mmm::MotionFile) -> exit::Result {
 fn write_csv(args: &Args, file: &mmm::MotionFile, kind: CsvKind) -> exit::Result {
     let motion = input::select(file, args.motion.as_deref(), &args.input)?;
     if args.motion.is_none() && file.motions.len() > 1 {
-        eprintln!("note: using motion '{}' of {} (choose with --motion)", motion.name, file.motions.len());
+        eprintln!(
+            "note: using motion '{}' of {} (choose with --motion)",
+            motion.name,
+            file.motions.len()
+        );
     }
     let mut warnings = Vec::new();
     if !kind.needs_model() {
         if kind == CsvKind::Markers && motion.markers().is_none() {
-            bail!("{}: motion '{}' has no MoCapMarker sensor", args.input.display(), motion.name);
+            bail!(
+                "{}: motion '{}' has no MoCapMarker sensor",
+                args.input.display(),
+                motion.name
+            );
         }
         write_atomically(&args.output, |w| {
             match kind {
@@ -111,9 +125,14 @@ fn write_csv(args: &Args, file: &mmm::MotionFile, kind: CsvKind) -> exit::Result
         return Ok(Outcome::Warnings(warnings));
     }
     let tree = model_for(motion, &args.input, args.height, &mut warnings)?;
-    let unknown = write_atomically(&args.output, |w| Ok(motion_csv::write_fk(motion, &tree, kind, w)?))?;
+    let unknown = write_atomically(&args.output, |w| {
+        Ok(motion_csv::write_fk(motion, &tree, kind, w)?)
+    })?;
     if !unknown.is_empty() {
-        warnings.push(format!("joints not in the model, ignored: {}", unknown.join(", ")));
+        warnings.push(format!(
+            "joints not in the model, ignored: {}",
+            unknown.join(", ")
+        ));
     }
     Ok(Outcome::Warnings(warnings))
 }
@@ -121,12 +140,20 @@ fn write_csv(args: &Args, file: &mmm::MotionFile, kind: CsvKind) -> exit::Result
 /// The kinematic model of a motion: the built-in reference model scaled to the subject for human
 /// motions, else the Simox model file the motion names (looked up beside the motion file too,
 /// since real files carry foreign absolute paths).
-fn model_for(motion: &Motion, motion_path: &Path, height: Option<f64>, warnings: &mut Vec<String>) -> anyhow::Result<KinematicTree> {
+fn model_for(
+    motion: &Motion,
+    motion_path: &Path,
+    height: Option<f64>,
+    warnings: &mut Vec<String>,
+) -> anyhow::Result<KinematicTree> {
     if motion.kind() == MotionKind::Human {
         let height_m = match height.or(motion.height_m()) {
             Some(h) => h,
             None => {
-                warnings.push(format!("motion '{}' has no Height: using the unscaled model (1 m), as MMMTools does", motion.name));
+                warnings.push(format!(
+                    "motion '{}' has no Height: using the unscaled model (1 m), as MMMTools does",
+                    motion.name
+                ));
                 1.0
             }
         };
@@ -137,9 +164,18 @@ fn model_for(motion: &Motion, motion_path: &Path, height: Option<f64>, warnings:
         bail!("motion '{}' names no model", motion.name);
     };
     let dir = motion_path.parent().unwrap_or(Path::new("."));
-    let candidates = [PathBuf::from(&model.path), dir.join(&model.path), dir.join(model.basename())];
+    let candidates = [
+        PathBuf::from(&model.path),
+        dir.join(&model.path),
+        dir.join(model.basename()),
+    ];
     let found = candidates.iter().find(|p| p.is_file()).with_context(|| {
-        format!("model '{}' of motion '{}' not found (looked beside {})", model.path, motion.name, motion_path.display())
+        format!(
+            "model '{}' of motion '{}' not found (looked beside {})",
+            model.path,
+            motion.name,
+            motion_path.display()
+        )
     })?;
     Ok(mmm::model::simox::load_file(found)?)
 }

@@ -25,28 +25,50 @@ pub fn run(args: Args) -> exit::Result {
     std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
     let file = mmm::xml::read_bytes(WAVE)?;
     let motion = &file.motions[0];
-    let tree = mmm::model::scaled_reference_model(motion.height_m().unwrap_or(1.0), motion.mass_kg().unwrap_or(1.0));
+    let tree = mmm::model::scaled_reference_model(
+        motion.height_m().unwrap_or(1.0),
+        motion.mass_kg().unwrap_or(1.0),
+    );
     let mut written = Vec::new();
-    let mut write = |name: &str, what: &str, f: &dyn Fn(&mut dyn std::io::Write) -> anyhow::Result<()>| -> anyhow::Result<()> {
+    let mut write = |name: &str,
+                     what: &str,
+                     f: &dyn Fn(&mut dyn std::io::Write) -> anyhow::Result<()>|
+     -> anyhow::Result<()> {
         let path = dir.join(name);
         write_atomically(&path, f)?;
         written.push(format!("  {:<40} {what}", path.display()));
         Ok(())
     };
-    write("wave.xml", "the example motion, MMM 2.0", &|w| Ok(w.write_all(WAVE)?))?;
+    write("wave.xml", "the example motion, MMM 2.0", &|w| {
+        Ok(w.write_all(WAVE)?)
+    })?;
     let legacy = mmm::convert::to_legacy(&file);
-    write("wave_legacy.xml", "root pose and joints in the legacy dialect (no markers)", &|w| {
-        Ok(mmm::xml::write(&legacy.file, w, mmm::Format::Legacy)?)
-    })?;
-    write("wave_angles.csv", "root pose and joint angles (mm, rad)", &|w| Ok(motion_csv::write_angles(motion, w)?))?;
-    write("wave_joint_positions.csv", "joint centres after forward kinematics (mm)", &|w| {
-        motion_csv::write_fk(motion, &tree, CsvKind::JointPositions, w)?;
-        Ok(())
-    })?;
-    write("wave_virtual_markers.csv", "the model's 53 markers after forward kinematics (mm)", &|w| {
-        motion_csv::write_fk(motion, &tree, CsvKind::VirtualMarkers, w)?;
-        Ok(())
-    })?;
+    write(
+        "wave_legacy.xml",
+        "root pose and joints in the legacy dialect (no markers)",
+        &|w| Ok(mmm::xml::write(&legacy.file, w, mmm::Format::Legacy)?),
+    )?;
+    write(
+        "wave_angles.csv",
+        "root pose and joint angles (mm, rad)",
+        &|w| Ok(motion_csv::write_angles(motion, w)?),
+    )?;
+    write(
+        "wave_joint_positions.csv",
+        "joint centres after forward kinematics (mm)",
+        &|w| {
+            motion_csv::write_fk(motion, &tree, CsvKind::JointPositions, w)?;
+            Ok(())
+        },
+    )?;
+    write(
+        "wave_virtual_markers.csv",
+        "the model's 53 markers after forward kinematics (mm)",
+        &|w| {
+            motion_csv::write_fk(motion, &tree, CsvKind::VirtualMarkers, w)?;
+            Ok(())
+        },
+    )?;
     exit::print(&summary(dir, &file, &written));
     Ok(Outcome::Ok)
 }

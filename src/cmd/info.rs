@@ -52,7 +52,10 @@ fn motion_json(m: &Motion) -> Value {
     if let Some(kg) = m.mass_kg() {
         o.insert("mass_kg".into(), json!(kg));
     }
-    o.insert("sensors".into(), m.sensors.iter().map(sensor_json).collect());
+    o.insert(
+        "sensors".into(),
+        m.sensors.iter().map(sensor_json).collect(),
+    );
     Value::Object(o)
 }
 
@@ -81,7 +84,11 @@ fn sensor_json(s: &Sensor) -> Value {
 
 /// Sampling rate from the median time step (robust to a dropped frame).
 pub fn rate_hz(times: &[f64]) -> Option<f64> {
-    let mut steps: Vec<f64> = times.windows(2).map(|w| w[1] - w[0]).filter(|d| *d > 0.0).collect();
+    let mut steps: Vec<f64> = times
+        .windows(2)
+        .map(|w| w[1] - w[0])
+        .filter(|d| *d > 0.0)
+        .collect();
     if steps.is_empty() {
         return None;
     }
@@ -109,7 +116,11 @@ fn model_json(path: &Path) -> anyhow::Result<Value> {
 
 /// A human-readable rendering of an info document.
 fn describe(path: &Path, info: &Value) -> String {
-    let mut s = format!("{}: {}\n", path.display(), info["format"].as_str().unwrap_or("?"));
+    let mut s = format!(
+        "{}: {}\n",
+        path.display(),
+        info["format"].as_str().unwrap_or("?")
+    );
     if let Some(motions) = info["motions"].as_array() {
         for m in motions {
             s += &describe_motion(m);
@@ -125,7 +136,11 @@ fn describe(path: &Path, info: &Value) -> String {
 }
 
 fn describe_motion(m: &Value) -> String {
-    let mut s = format!("  motion '{}' ({})", m["name"].as_str().unwrap_or(""), m["kind"].as_str().unwrap_or(""));
+    let mut s = format!(
+        "  motion '{}' ({})",
+        m["name"].as_str().unwrap_or(""),
+        m["kind"].as_str().unwrap_or("")
+    );
     if let Some(model) = m["model"].as_str() {
         s += &format!(", model {model}");
     }
@@ -137,7 +152,11 @@ fn describe_motion(m: &Value) -> String {
     }
     s.push('\n');
     for sensor in m["sensors"].as_array().into_iter().flatten() {
-        s += &format!("    {}: {} frames", sensor["type"].as_str().unwrap_or(""), sensor["frames"]);
+        s += &format!(
+            "    {}: {} frames",
+            sensor["type"].as_str().unwrap_or(""),
+            sensor["frames"]
+        );
         if let Some(d) = sensor["duration_s"].as_f64() {
             s += &format!(", {d} s");
         }

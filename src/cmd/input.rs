@@ -20,8 +20,11 @@ pub enum InputKind {
 /// Sniff the root element of an XML file; non-XML files are captures.
 pub fn kind(path: &Path) -> anyhow::Result<InputKind> {
     let mut head = vec![0u8; 4096];
-    let mut f = std::fs::File::open(path).with_context(|| format!("cannot open {}", path.display()))?;
-    let n = f.read(&mut head).with_context(|| format!("cannot read {}", path.display()))?;
+    let mut f =
+        std::fs::File::open(path).with_context(|| format!("cannot open {}", path.display()))?;
+    let n = f
+        .read(&mut head)
+        .with_context(|| format!("cannot read {}", path.display()))?;
     head.truncate(n);
     let text = String::from_utf8_lossy(&head);
     let text = text.trim_start_matches('\u{feff}').trim_start();
@@ -46,7 +49,9 @@ fn first_element(mut text: &str) -> Option<&str> {
             text = &rest[rest.find('>')? + 1..];
         } else {
             let rest = text.strip_prefix('<')?;
-            let end = rest.find(|c: char| c.is_whitespace() || c == '>' || c == '/').unwrap_or(rest.len());
+            let end = rest
+                .find(|c: char| c.is_whitespace() || c == '>' || c == '/')
+                .unwrap_or(rest.len());
             return Some(&rest[..end]);
         }
     }
@@ -58,16 +63,27 @@ pub fn read_motions(path: &Path) -> anyhow::Result<MotionFile> {
 }
 
 /// The motion named `name`, or the only motion, or the first human motion of a file.
-pub fn select<'f>(file: &'f MotionFile, name: Option<&str>, path: &Path) -> anyhow::Result<&'f Motion> {
+pub fn select<'f>(
+    file: &'f MotionFile,
+    name: Option<&str>,
+    path: &Path,
+) -> anyhow::Result<&'f Motion> {
     if let Some(name) = name {
         return file.motion(name).with_context(|| {
             let names: Vec<&str> = file.motions.iter().map(|m| m.name.as_str()).collect();
-            format!("{}: no motion named '{name}' (motions: {})", path.display(), names.join(", "))
+            format!(
+                "{}: no motion named '{name}' (motions: {})",
+                path.display(),
+                names.join(", ")
+            )
         });
     }
     match file.motions.as_slice() {
         [] => bail!("{}: the file holds no motion", path.display()),
         [only] => Ok(only),
-        many => Ok(many.iter().find(|m| m.kind() == mmm::MotionKind::Human).unwrap_or(&many[0])),
+        many => Ok(many
+            .iter()
+            .find(|m| m.kind() == mmm::MotionKind::Human)
+            .unwrap_or(&many[0])),
     }
 }

@@ -1,7 +1,7 @@
 //! One module per subcommand.
 
-pub mod convert;
 pub mod capture;
+pub mod convert;
 pub mod demo;
 pub mod info;
 pub mod input;

@@ -35,7 +35,11 @@ pub fn run(args: Args) -> exit::Result {
         }
         exit::print(&report);
         if problems.is_empty() {
-            exit::print(&format!("{}: ok ({} motions)\n", path.display(), file.motions.len()));
+            exit::print(&format!(
+                "{}: ok ({} motions)\n",
+                path.display(),
+                file.motions.len()
+            ));
         } else {
             invalid += 1;
         }
@@ -76,7 +80,11 @@ fn motion_warnings(m: &Motion) -> Vec<String> {
     }
     let mut warnings = Vec::new();
     if !unknown.is_empty() {
-        warnings.push(format!("{} joints not in the reference model: {}", unknown.len(), unknown.join(", ")));
+        warnings.push(format!(
+            "{} joints not in the reference model: {}",
+            unknown.len(),
+            unknown.join(", ")
+        ));
     }
     if let Some((joint, frames, worst)) = outside.iter().max_by(|a, b| a.2.total_cmp(&b.2)) {
         warnings.push(format!(

@@ -21,11 +21,17 @@ pub enum XmlNode {
 
 impl XmlElement {
     pub fn new(name: impl Into<String>) -> Self {
-        XmlElement { name: name.into(), ..Default::default() }
+        XmlElement {
+            name: name.into(),
+            ..Default::default()
+        }
     }
 
     pub fn attribute(&self, name: &str) -> Option<&str> {
-        self.attributes.iter().find(|(k, _)| k == name).map(|(_, v)| v.as_str())
+        self.attributes
+            .iter()
+            .find(|(k, _)| k == name)
+            .map(|(_, v)| v.as_str())
     }
 
     pub fn elements(&self) -> impl Iterator<Item = &XmlElement> {
@@ -39,7 +45,10 @@ impl XmlElement {
         self.elements().find(|e| e.name == name)
     }
 
-    pub fn children_named<'a>(&'a self, name: &'a str) -> impl Iterator<Item = &'a XmlElement> + 'a {
+    pub fn children_named<'a>(
+        &'a self,
+        name: &'a str,
+    ) -> impl Iterator<Item = &'a XmlElement> + 'a {
         self.elements().filter(move |e| e.name == name)
     }
 

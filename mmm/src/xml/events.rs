@@ -27,6 +27,13 @@ pub(crate) enum Ev<'a> {
     Stop,
 }
 
+/// A child element read by [`Events::simple_child`].
+pub(crate) struct SimpleChild<'a> {
+    /// The value of the one attribute asked for, if present.
+    pub attribute: Option<&'a str>,
+    pub text: &'a [u8],
+}
+
 /// An open element: its name, 1-based index among same-named siblings, where it starts.
 struct Level<'a> {
     /// The name as input bytes (quick-xml has checked them; paths decode them only on a problem).
@@ -47,7 +54,11 @@ impl LineIndex {
     fn locate(&mut self, src: &[u8], offset: usize) -> (usize, usize) {
         let offset = offset.min(src.len());
         if offset < self.offset {
-            *self = LineIndex { offset: 0, line: 1, line_start: 0 };
+            *self = LineIndex {
+                offset: 0,
+                line: 1,
+                line_start: 0,
+            };
         }
         for (i, &b) in src[self.offset..offset].iter().enumerate() {
             if b == b'\n' {
@@ -56,7 +67,10 @@ impl LineIndex {
             }
         }
         self.offset = offset;
-        let column = String::from_utf8_lossy(&src[self.line_start..offset]).chars().count() + 1;
+        let column = String::from_utf8_lossy(&src[self.line_start..offset])
+            .chars()
+            .count()
+            + 1;
         (self.line, column)
     }
 }
@@ -93,7 +107,11 @@ impl<'a> Events<'a> {
             reader,
             stack: Vec::with_capacity(16),
             top_counts: Vec::new(),
-            lines: LineIndex { offset: 0, line: 1, line_start: 0 },
+            lines: LineIndex {
+                offset: 0,
+                line: 1,
+                line_start: 0,
+            },
             file: file.map(Path::to_path_buf),
             problems: Vec::new(),
             problem_count: 0,
@@ -143,6 +161,83 @@ impl<'a> Events<'a> {
         Some(text)
     }
 
+    /// Read the next child of the current element straight from the input when it is exactly
+    /// `<tag>text</tag>` or `<tag attr="value">text</tag>` (only white space before it; no
+    /// references, tabs or newlines in the value; no markup in the text), the shape of almost every
+    /// marker in real files. `None` consumes nothing: read the child through [`Events::next`].
+    pub fn simple_child(&mut self, tag: &[u8], attr: &[u8]) -> Option<SimpleChild<'a>> {
+        let src: &'a [u8] = self.src;
+        let pos = self.position();
+        let rest = &src[pos..];
+        let lead = rest.iter().take_while(|b| b.is_ascii_whitespace()).count();
+        let after_name = rest[lead..].strip_prefix(b"<")?.strip_prefix(tag)?;
+        let (attribute, content) = match after_name.first()? {
+            b'>' => (None, &after_name[1..]),
+            b' ' => {
+                let value_and_rest = after_name[1..].strip_prefix(attr)?.strip_prefix(b"=\"")?;
+                let quote = memchr::memchr(b'"', value_and_rest)?;
+                let value = &value_and_rest[..quote];
+                if value
+                    .iter()
+                    .any(|b| matches!(b, b'&' | b'<' | b'\t' | b'\n' | b'\r'))
+                {
+                    return None;
+                }
+                (
+                    Some(std::str::from_utf8(value).ok()?),
+                    value_and_rest[quote + 1..].strip_prefix(b">")?,
+                )
+            }
+            _ => return None,
+        };
+        let lt = memchr::memchr2(b'<', b'&', content)?;
+        if content[lt] != b'<' {
+            return None;
+        }
+        let after = content[lt..]
+            .strip_prefix(b"</")?
+            .strip_prefix(tag)?
+            .strip_prefix(b">")?;
+        let consumed = rest.len() - after.len();
+        let unread = self.reader.get_mut();
+        if unread.as_ptr() != rest.as_ptr() || unread.len() < consumed {
+            return None;
+        }
+        *unread = &unread[consumed..];
+        self.skipped += consumed;
+        let start = pos + lead;
+        let name = &src[start + 1..start + 1 + tag.len()];
+        let index = self.count_child(name);
+        self.closed = Some(Level {
+            name,
+            index,
+            start,
+            child_counts: Vec::new(),
+        });
+        Some(SimpleChild {
+            attribute,
+            text: &content[..lt],
+        })
+    }
+
+    /// Count a child of the innermost open element; returns its 1-based index among its namesakes.
+    fn count_child(&mut self, name: &'a [u8]) -> usize {
+        let counts = match self.stack.last_mut() {
+            Some(parent) => &mut parent.child_counts,
+            None => &mut self.top_counts,
+        };
+        match counts.iter_mut().find(|(n, _)| *n == name) {
+            Some((_, c)) => {
+                *c += 1;
+                *c
+            }
+            None => {
+                counts.push((name, 1));
+                1
+            }
+        }
+    }
+
     /// Current nesting depth (number of open elements).
     pub fn depth(&self) -> usize {
         self.stack.len()
@@ -168,7 +263,10 @@ impl<'a> Events<'a> {
                     let expected = self.stack.last().map(|l| l.name);
                     if expected != Some(end.name().as_ref().as_bytes()) {
                         let expected = expected.map(String::from_utf8_lossy).unwrap_or_default();
-                        let kind = ProblemKind::Syntax(format!("expected </{expected}>, found </{}>", end.name().as_ref()));
+                        let kind = ProblemKind::Syntax(format!(
+                            "expected </{expected}>, found </{}>",
+                            end.name().as_ref()
+                        ));
                         return self.fatal_at(before, kind);
                     }
                     self.closed = self.stack.pop();
@@ -192,7 +290,12 @@ impl<'a> Events<'a> {
                     return Ev::Stop;
                 }
                 // Expanded into Start + End by the configuration; stop rather than panic if not.
-                Event::Empty(_) => return self.fatal_at(before, ProblemKind::Other("unexpanded empty element".into())),
+                Event::Empty(_) => {
+                    return self.fatal_at(
+                        before,
+                        ProblemKind::Other("unexpanded empty element".into()),
+                    )
+                }
                 Event::Decl(_) | Event::PI(_) | Event::DocType(_) => continue,
             }
         }
@@ -210,21 +313,13 @@ impl<'a> Events<'a> {
             self.seen_root = true;
         }
         let name = self.borrowed_name(&start, offset);
-        let counts = match self.stack.last_mut() {
-            Some(parent) => &mut parent.child_counts,
-            None => &mut self.top_counts,
-        };
-        let index = match counts.iter_mut().find(|(n, _)| *n == name) {
-            Some((_, c)) => {
-                *c += 1;
-                *c
-            }
-            None => {
-                counts.push((name, 1));
-                1
-            }
-        };
-        self.stack.push(Level { name, index, start: offset, child_counts: Vec::new() });
+        let index = self.count_child(name);
+        self.stack.push(Level {
+            name,
+            index,
+            start: offset,
+            child_counts: Vec::new(),
+        });
         Ev::Start(start)
     }
 
@@ -303,7 +398,13 @@ impl<'a> Events<'a> {
             return;
         }
         let (line, column) = self.lines.locate(self.src, offset);
-        let location = Location { file: self.file.clone(), line, column, byte_offset: offset, element_path };
+        let location = Location {
+            file: self.file.clone(),
+            line,
+            column,
+            byte_offset: offset,
+            element_path,
+        };
         self.problems.push(Problem { location, kind });
     }
 
@@ -397,7 +498,9 @@ impl<'a> Events<'a> {
                     let key = a.key.as_ref().to_string();
                     match a.normalized_value(quick_xml::XmlVersion::Implicit1_0) {
                         Ok(v) => out.push((key, v.into_owned())),
-                        Err(e) => self.problem(ProblemKind::Syntax(format!("attribute `{key}`: {e}"))),
+                        Err(e) => {
+                            self.problem(ProblemKind::Syntax(format!("attribute `{key}`: {e}")))
+                        }
                     }
                 }
                 Err(e) => {
@@ -412,7 +515,10 @@ impl<'a> Events<'a> {
 
 /// List-like elements always carry their index in paths (`Motion[1]`), others only when repeated.
 fn always_indexed(name: &str) -> bool {
-    matches!(name, "Motion" | "Sensor" | "Measurement" | "MotionFrame" | "MarkerPosition" | "Joint")
+    matches!(
+        name,
+        "Motion" | "Sensor" | "Measurement" | "MotionFrame" | "MarkerPosition" | "Joint"
+    )
 }
 
 /// Text between elements that is only whitespace is layout, not content.
@@ -434,7 +540,6 @@ fn element_from_start(events: &mut Events<'_>, start: &BytesStart<'_>) -> XmlEle
         children: Vec::new(),
     }
 }
-
 
 fn resolve_reference(r: &quick_xml::events::BytesRef<'_>) -> Option<String> {
     if r.is_char_ref() {

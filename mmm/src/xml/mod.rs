@@ -36,7 +36,10 @@ pub fn read_bytes(bytes: &[u8]) -> Result<MotionFile> {
 /// Read an MMM file. Errors name the file, line, column and element path.
 pub fn read_file(path: impl AsRef<Path>) -> Result<MotionFile> {
     let path = path.as_ref();
-    let bytes = std::fs::read(path).map_err(|source| Error::Io { path: path.to_path_buf(), source })?;
+    let bytes = std::fs::read(path).map_err(|source| Error::Io {
+        path: path.to_path_buf(),
+        source,
+    })?;
     read_impl(&bytes, Some(path))
 }
 

@@ -41,7 +41,11 @@ pub(crate) fn parse(events: &mut Events<'_>) -> MotionFile {
 fn parse_root<'a>(events: &mut Events<'a>, start: &BytesStart<'a>, file: &mut MotionFile) {
     for (k, v) in events.attributes(start) {
         if k == "version" {
-            file.format = if v.trim() == "2.0" { Format::V2 } else { Format::Legacy };
+            file.format = if v.trim() == "2.0" {
+                Format::V2
+            } else {
+                Format::Legacy
+            };
             if file.format == Format::Legacy {
                 file.attributes.push((k, v));
             }
@@ -49,7 +53,10 @@ fn parse_root<'a>(events: &mut Events<'a>, start: &BytesStart<'a>, file: &mut Mo
             file.attributes.push((k, v));
         }
     }
-    if !start.attributes().any(|a| a.is_ok_and(|a| a.key.as_ref() == "version")) {
+    if !start
+        .attributes()
+        .any(|a| a.is_ok_and(|a| a.key.as_ref() == "version"))
+    {
         file.format = Format::Legacy;
     }
     let format = file.format;
@@ -133,7 +140,11 @@ fn parse_model_v2<'a>(events: &mut Events<'a>, start: &BytesStart<'a>) -> ModelR
         events.problem(ProblemKind::MissingAttribute("path"));
         String::new()
     });
-    let mut model = ModelRef { path, attributes, ..ModelRef::default() };
+    let mut model = ModelRef {
+        path,
+        attributes,
+        ..ModelRef::default()
+    };
     for_each_child(events, |events, child| match child.name().as_ref() {
         "ModelProcessorConfig" if model.processor.is_none() => {
             model.processor = Some(parse_processor(events, &child));
@@ -146,7 +157,11 @@ fn parse_model_v2<'a>(events: &mut Events<'a>, start: &BytesStart<'a>) -> ModelR
 fn parse_processor<'a>(events: &mut Events<'a>, start: &BytesStart<'a>) -> ModelProcessorConfig {
     let mut attributes = events.attributes(start);
     let kind = take_attribute(&mut attributes, "type").unwrap_or_default();
-    let mut config = ModelProcessorConfig { kind, attributes, ..Default::default() };
+    let mut config = ModelProcessorConfig {
+        kind,
+        attributes,
+        ..Default::default()
+    };
     for_each_child(events, |events, child| match child.name().as_ref() {
         "Height" if config.height_m.is_none() => config.height_m = scalar(events),
         "Mass" if config.mass_kg.is_none() => config.mass_kg = scalar(events),
@@ -204,32 +219,43 @@ fn parse_sensor<'a>(events: &mut Events<'a>, start: &BytesStart<'a>) -> Sensor {
 }
 
 /// Capture an element whose attributes were already read.
-fn capture_with<'a>(events: &mut Events<'a>, start: &BytesStart<'a>, attributes: Vec<(String, String)>) -> XmlElement {
+fn capture_with<'a>(
+    events: &mut Events<'a>,
+    start: &BytesStart<'a>,
+    attributes: Vec<(String, String)>,
+) -> XmlElement {
     let mut e = events.capture(start);
     e.attributes = attributes;
     e
 }
 
 fn parse_configuration<'a>(events: &mut Events<'a>, sensor: &mut Sensor, info: &mut SensorInfo) {
-    for_each_child(events, |events, child| match (child.name().as_ref(), &mut *sensor) {
-        ("Joint", Sensor::Kinematic(k)) => {
-            let attrs = events.attributes(&child);
-            match attrs.into_iter().find(|(key, _)| key == "name") {
-                Some((_, name)) => {
-                    if k.joints.contains(&name) {
-                        events.problem(ProblemKind::DuplicateJoint(name.clone()));
+    for_each_child(events, |events, child| {
+        match (child.name().as_ref(), &mut *sensor) {
+            ("Joint", Sensor::Kinematic(k)) => {
+                let attrs = events.attributes(&child);
+                match attrs.into_iter().find(|(key, _)| key == "name") {
+                    Some((_, name)) => {
+                        if k.joints.contains(&name) {
+                            events.problem(ProblemKind::DuplicateJoint(name.clone()));
+                        }
+                        k.joints.push(name);
                     }
-                    k.joints.push(name);
+                    None => events.problem(ProblemKind::MissingAttribute("name")),
                 }
-                None => events.problem(ProblemKind::MissingAttribute("name")),
+                events.skip();
             }
-            events.skip();
+            _ => info.configuration_extra.push(events.capture(&child)),
         }
-        _ => info.configuration_extra.push(events.capture(&child)),
     });
 }
 
-fn parse_measurement<'a>(events: &mut Events<'a>, start: &BytesStart<'a>, sensor: &mut Sensor, scratch: &mut Vec<f64>) {
+fn parse_measurement<'a>(
+    events: &mut Events<'a>,
+    start: &BytesStart<'a>,
+    sensor: &mut Sensor,
+    scratch: &mut Vec<f64>,
+) {
     let index = sensor.timesteps_s().len();
     let (time, attrs) = measurement_attributes(events, start);
     let time = match time {
@@ -253,7 +279,12 @@ fn parse_measurement<'a>(events: &mut Events<'a>, start: &BytesStart<'a>, sensor
         Sensor::Other(_) => return,
     };
     for (key, value) in attrs {
-        extra.attributes.push(ExtraAttribute { measurement: index, element: None, key, value });
+        extra.attributes.push(ExtraAttribute {
+            measurement: index,
+            element: None,
+            key,
+            value,
+        });
     }
     match sensor {
         Sensor::Kinematic(k) => k.timesteps_s.push(time),
@@ -265,7 +296,10 @@ fn parse_measurement<'a>(events: &mut Events<'a>, start: &BytesStart<'a>, sensor
 
 /// The `timestep` of a `Measurement` and its other attributes, without allocating for the common
 /// case of `timestep` alone.
-fn measurement_attributes(events: &mut Events<'_>, start: &BytesStart<'_>) -> (Option<f64>, Vec<(String, String)>) {
+fn measurement_attributes(
+    events: &mut Events<'_>,
+    start: &BytesStart<'_>,
+) -> (Option<f64>, Vec<(String, String)>) {
     let mut time = None;
     let mut others: Vec<(String, String)> = Vec::new();
     for attr in start.attributes().with_checks(false) {
@@ -274,9 +308,12 @@ fn measurement_attributes(events: &mut Events<'_>, start: &BytesStart<'_>) -> (O
             break;
         };
         let key = attr.key.as_ref();
-        let duplicate = (key == "timestep" && time.is_some()) || others.iter().any(|(k, _)| k == key);
+        let duplicate =
+            (key == "timestep" && time.is_some()) || others.iter().any(|(k, _)| k == key);
         match attr.normalized_value(quick_xml::XmlVersion::Implicit1_0) {
-            _ if duplicate => events.problem(ProblemKind::Syntax(format!("duplicate attribute `{key}`"))),
+            _ if duplicate => {
+                events.problem(ProblemKind::Syntax(format!("duplicate attribute `{key}`")))
+            }
             Ok(v) if key == "timestep" => time = Some(parse_time(events, &v, false)),
             Ok(v) => others.push((key.to_string(), v.into_owned())),
             Err(e) => events.problem(ProblemKind::Syntax(format!("attribute: {e}"))),
@@ -290,7 +327,9 @@ fn parse_time(events: &mut Events<'_>, text: &str, in_closed: bool) -> f64 {
     match text.trim().parse::<f64>() {
         Ok(t) if t.is_finite() => t,
         _ => {
-            let kind = ProblemKind::NotANumber { value: truncate(text) };
+            let kind = ProblemKind::NotANumber {
+                value: truncate(text),
+            };
             if in_closed {
                 events.problem_in_closed(kind);
             } else {
@@ -319,10 +358,18 @@ fn numbers_into(events: &mut Events<'_>, n: usize, out: &mut Vec<f64>) {
             parse_numbers(events, text.as_bytes(), out)
         }
     };
+    out.truncate(before + found.min(n));
+    check_count(events, n, found, out);
+}
+
+/// Report a wrong number count in the element just read, and pad `out` with NaN to the `n` values
+/// expected of it.
+fn check_count(events: &mut Events<'_>, n: usize, found: usize, out: &mut Vec<f64>) {
     if found != n {
         events.problem_in_closed(ProblemKind::WrongCount { expected: n, found });
     }
-    out.resize(before + n, f64::NAN);
+    let start = out.len() - found.min(n);
+    out.resize(start + n, f64::NAN);
 }
 
 /// Parse whitespace-separated numbers; bad tokens are reported and read as NaN. Returns the count.
@@ -349,9 +396,14 @@ fn parse_numbers(events: &mut Events<'_>, bytes: &[u8], out: &mut Vec<f64>) -> u
                 v
             }
             _ => {
-                let end = bytes[i..].iter().position(u8::is_ascii_whitespace).map_or(bytes.len(), |n| i + n);
+                let end = bytes[i..]
+                    .iter()
+                    .position(u8::is_ascii_whitespace)
+                    .map_or(bytes.len(), |n| i + n);
                 let token = String::from_utf8_lossy(&bytes[i..end]);
-                events.problem_in_closed(ProblemKind::NotANumber { value: truncate(&token) });
+                events.problem_in_closed(ProblemKind::NotANumber {
+                    value: truncate(&token),
+                });
                 i = end;
                 f64::NAN
             }
@@ -380,7 +432,12 @@ fn vec3(events: &mut Events<'_>, scratch: &mut Vec<f64>) -> [f64; 3] {
     [scratch[0], scratch[1], scratch[2]]
 }
 
-fn measure_kinematic(events: &mut Events<'_>, k: &mut KinematicSensor, index: usize, scratch: &mut Vec<f64>) {
+fn measure_kinematic(
+    events: &mut Events<'_>,
+    k: &mut KinematicSensor,
+    index: usize,
+    scratch: &mut Vec<f64>,
+) {
     let n = k.joints.len();
     let mut seen_position = false;
     for_each_child(events, |events, child| match child.name().as_ref() {
@@ -390,7 +447,10 @@ fn measure_kinematic(events: &mut Events<'_>, k: &mut KinematicSensor, index: us
         }
         "JointVelocity" => optional_row(events, &mut k.velocities, index, n, scratch),
         "JointAcceleration" => optional_row(events, &mut k.accelerations, index, n, scratch),
-        _ => k.measurement_extra.items.push((index, events.capture(&child))),
+        _ => k
+            .measurement_extra
+            .items
+            .push((index, events.capture(&child))),
     });
     if !seen_position {
         events.problem(ProblemKind::MissingElement("JointPosition"));
@@ -399,7 +459,13 @@ fn measure_kinematic(events: &mut Events<'_>, k: &mut KinematicSensor, index: us
 }
 
 /// An optional per-frame row (legacy `JointVelocity`): NaN rows stand for frames that lack it.
-fn optional_row(events: &mut Events<'_>, rows: &mut Option<Vec<f64>>, index: usize, n: usize, scratch: &mut Vec<f64>) {
+fn optional_row(
+    events: &mut Events<'_>,
+    rows: &mut Option<Vec<f64>>,
+    index: usize,
+    n: usize,
+    scratch: &mut Vec<f64>,
+) {
     let rows = rows.get_or_insert_with(Vec::new);
     if rows.len() > index * n {
         events.problem(ProblemKind::Other("repeated element".into()));
@@ -412,12 +478,20 @@ fn optional_row(events: &mut Events<'_>, rows: &mut Option<Vec<f64>>, index: usi
     rows.extend_from_slice(scratch);
 }
 
-fn measure_pose(events: &mut Events<'_>, p: &mut ModelPoseSensor, index: usize, scratch: &mut Vec<f64>) {
+fn measure_pose(
+    events: &mut Events<'_>,
+    p: &mut ModelPoseSensor,
+    index: usize,
+    scratch: &mut Vec<f64>,
+) {
     let (mut position, mut rotation) = (None, None);
     for_each_child(events, |events, child| match child.name().as_ref() {
         "RootPosition" if position.is_none() => position = Some(vec3(events, scratch)),
         "RootRotation" if rotation.is_none() => rotation = Some(vec3(events, scratch)),
-        _ => p.measurement_extra.items.push((index, events.capture(&child))),
+        _ => p
+            .measurement_extra
+            .items
+            .push((index, events.capture(&child))),
     });
     let nan3 = [f64::NAN; 3];
     if position.is_none() {
@@ -430,14 +504,34 @@ fn measure_pose(events: &mut Events<'_>, p: &mut ModelPoseSensor, index: usize, 
     p.root_rotation_rpy_rad.push(rotation.unwrap_or(nan3));
 }
 
-fn measure_markers<'a>(events: &mut Events<'a>, m: &mut MarkerSensor, index: usize, scratch: &mut Vec<f64>) {
+fn measure_markers<'a>(
+    events: &mut Events<'a>,
+    m: &mut MarkerSensor,
+    index: usize,
+    scratch: &mut Vec<f64>,
+) {
     let width = m.labels.len();
     m.positions_mm.resize((index + 1) * width, [f64::NAN; 3]);
     m.present.resize((index + 1) * width, false);
     let mut slot = 0; // expected label index: files list markers in the same order every frame
+                      // Hot path: `<MarkerPosition name="C7">x y z</MarkerPosition>` read straight from the bytes.
+    while let Some(child) = events.simple_child(b"MarkerPosition", b"name") {
+        scratch.clear();
+        let found = parse_numbers(events, child.text, scratch);
+        check_count(events, 3, found, scratch);
+        let position = [scratch[0], scratch[1], scratch[2]];
+        match child.attribute {
+            Some(name) => {
+                slot = store_marker(events, m, index, slot, Cow::Borrowed(name), position)
+            }
+            None => m.unlabelled.push((index, position)),
+        }
+    }
     for_each_child(events, |events, child| {
         if child.name().as_ref() != "MarkerPosition" {
-            m.measurement_extra.items.push((index, events.capture(&child)));
+            m.measurement_extra
+                .items
+                .push((index, events.capture(&child)));
             return;
         }
         let (name, others) = marker_attributes(events, &child);
@@ -447,29 +541,47 @@ fn measure_markers<'a>(events: &mut Events<'a>, m: &mut MarkerSensor, index: usi
             keep_value_attributes(&mut m.measurement_extra, index, "MarkerPosition", others);
             return;
         };
-        let label = match m.labels.get(slot) {
-            Some(l) if *l == *name => slot,
-            _ => match m.label_index(&name) {
-                Some(i) => i,
-                None => add_label(m, name.into_owned(), index + 1),
-            },
-        };
+        slot = store_marker(events, m, index, slot, name, position);
         if !others.is_empty() {
-            let element = format!("MarkerPosition:{}", m.labels[label]);
+            let element = format!("MarkerPosition:{}", m.labels[slot - 1]);
             keep_value_attributes(&mut m.measurement_extra, index, &element, others);
         }
-        let k = index * m.labels.len() + label;
-        if m.present[k] {
-            events.problem_in_closed(ProblemKind::Other(format!("marker `{}` repeated in one measurement", m.labels[label])));
-        }
-        m.positions_mm[k] = position;
-        m.present[k] = true;
-        slot = label + 1;
     });
 }
 
+/// Put a labelled marker position into frame `index`; returns the next expected label slot.
+fn store_marker(
+    events: &mut Events<'_>,
+    m: &mut MarkerSensor,
+    index: usize,
+    slot: usize,
+    name: Cow<'_, str>,
+    position: [f64; 3],
+) -> usize {
+    let label = match m.labels.get(slot) {
+        Some(l) if *l == *name => slot,
+        _ => match m.label_index(&name) {
+            Some(i) => i,
+            None => add_label(m, name.into_owned(), index + 1),
+        },
+    };
+    let k = index * m.labels.len() + label;
+    if m.present[k] {
+        events.problem_in_closed(ProblemKind::Other(format!(
+            "marker `{}` repeated in one measurement",
+            m.labels[label]
+        )));
+    }
+    m.positions_mm[k] = position;
+    m.present[k] = true;
+    label + 1
+}
+
 /// The `name` attribute of a `MarkerPosition` (borrowed: no allocation per marker) and any others.
-fn marker_attributes<'s>(events: &mut Events<'_>, start: &'s BytesStart<'_>) -> (Option<Cow<'s, str>>, Vec<(String, String)>) {
+fn marker_attributes<'s>(
+    events: &mut Events<'_>,
+    start: &'s BytesStart<'_>,
+) -> (Option<Cow<'s, str>>, Vec<(String, String)>) {
     let mut name = None;
     let mut others: Vec<(String, String)> = Vec::new();
     // quick-xml's duplicate check allocates per element; with one or two attributes ours is free.
@@ -499,10 +611,20 @@ fn marker_attributes<'s>(events: &mut Events<'_>, start: &'s BytesStart<'_>) -> 
 }
 
 /// Keep attributes of a value element that the model has no field for.
-fn keep_value_attributes(extra: &mut MeasurementExtras, index: usize, element: &str, attrs: Vec<(String, String)>) {
+fn keep_value_attributes(
+    extra: &mut MeasurementExtras,
+    index: usize,
+    element: &str,
+    attrs: Vec<(String, String)>,
+) {
     for (key, value) in attrs {
         let element = Some(element.to_string());
-        extra.attributes.push(ExtraAttribute { measurement: index, element, key, value });
+        extra.attributes.push(ExtraAttribute {
+            measurement: index,
+            element,
+            key,
+            value,
+        });
     }
 }
 
@@ -532,7 +654,10 @@ fn finish_sensor(sensor: &mut Sensor) {
 /// Frames after the last `JointVelocity`/`JointAcceleration` lack it: NaN rows.
 fn pad_optional_rows(k: &mut KinematicSensor) {
     let full = k.timesteps_s.len() * k.joints.len();
-    for rows in [&mut k.velocities, &mut k.accelerations].into_iter().flatten() {
+    for rows in [&mut k.velocities, &mut k.accelerations]
+        .into_iter()
+        .flatten()
+    {
         rows.resize(full, f64::NAN);
     }
 }
@@ -549,8 +674,12 @@ fn parse_motion_legacy<'a>(events: &mut Events<'a>, start: &BytesStart<'a>) -> M
     let mut frames = LegacyFrames::default();
     let mut joint_order = false;
     for_each_child(events, |events, child| match child.name().as_ref() {
-        "Model" if motion.model.is_none() => motion.model = Some(parse_model_legacy(events, &child)),
-        "ModelProcessorConfig" if processor.is_none() => processor = Some(parse_processor(events, &child)),
+        "Model" if motion.model.is_none() => {
+            motion.model = Some(parse_model_legacy(events, &child))
+        }
+        "ModelProcessorConfig" if processor.is_none() => {
+            processor = Some(parse_processor(events, &child))
+        }
         "JointOrder" if !joint_order => {
             joint_order = true;
             let mut k = parse_joint_order(events);
@@ -573,8 +702,10 @@ fn parse_motion_legacy<'a>(events: &mut Events<'a>, start: &BytesStart<'a>) -> M
         motion.model.get_or_insert_with(ModelRef::default).processor = Some(p);
     }
     if frames.has_root {
-        pose.root_position_mm.resize(pose.timesteps_s.len(), [f64::NAN; 3]);
-        pose.root_rotation_rpy_rad.resize(pose.timesteps_s.len(), [f64::NAN; 3]);
+        pose.root_position_mm
+            .resize(pose.timesteps_s.len(), [f64::NAN; 3]);
+        pose.root_rotation_rpy_rad
+            .resize(pose.timesteps_s.len(), [f64::NAN; 3]);
         motion.sensors.push(Sensor::ModelPose(pose));
     }
     // A Kinematic sensor stands for JointOrder; frames with neither root nor joints keep their
@@ -594,10 +725,16 @@ fn parse_motion_legacy<'a>(events: &mut Events<'a>, start: &BytesStart<'a>) -> M
 
 fn parse_model_legacy<'a>(events: &mut Events<'a>, start: &BytesStart<'a>) -> ModelRef {
     let mut attributes = events.attributes(start);
-    let mut model = ModelRef { path: take_attribute(&mut attributes, "path").unwrap_or_default(), attributes, ..Default::default() };
+    let mut model = ModelRef {
+        path: take_attribute(&mut attributes, "path").unwrap_or_default(),
+        attributes,
+        ..Default::default()
+    };
     for_each_child(events, |events, child| match child.name().as_ref() {
         "File" if model.path.is_empty() => model.path = events.text().trim().to_string(),
-        "ModelProcessorConfig" if model.processor.is_none() => model.processor = Some(parse_processor(events, &child)),
+        "ModelProcessorConfig" if model.processor.is_none() => {
+            model.processor = Some(parse_processor(events, &child))
+        }
         _ => model.extra.push(events.capture(&child)),
     });
     model
@@ -632,7 +769,12 @@ struct LegacyFrames {
 }
 
 impl LegacyFrames {
-    fn read(&mut self, events: &mut Events<'_>, k: &mut KinematicSensor, pose: &mut ModelPoseSensor) {
+    fn read(
+        &mut self,
+        events: &mut Events<'_>,
+        k: &mut KinematicSensor,
+        pose: &mut ModelPoseSensor,
+    ) {
         let mut scratch = Vec::new();
         for_each_child(events, |events, frame| {
             if frame.name().as_ref() == "MotionFrame" {
@@ -643,7 +785,13 @@ impl LegacyFrames {
         });
     }
 
-    fn read_frame(&mut self, events: &mut Events<'_>, k: &mut KinematicSensor, pose: &mut ModelPoseSensor, scratch: &mut Vec<f64>) {
+    fn read_frame(
+        &mut self,
+        events: &mut Events<'_>,
+        k: &mut KinematicSensor,
+        pose: &mut ModelPoseSensor,
+        scratch: &mut Vec<f64>,
+    ) {
         let index = k.timesteps_s.len();
         let n = k.joints.len();
         let (mut time, mut position, mut rotation, mut joints) = (None, None, None, false);
@@ -660,7 +808,10 @@ impl LegacyFrames {
             }
             "JointVelocity" => optional_row(events, &mut k.velocities, index, n, scratch),
             "JointAcceleration" => optional_row(events, &mut k.accelerations, index, n, scratch),
-            _ => k.measurement_extra.items.push((index, events.capture(&child))),
+            _ => k
+                .measurement_extra
+                .items
+                .push((index, events.capture(&child))),
         });
         let time = time.unwrap_or_else(|| {
             events.problem(ProblemKind::MissingElement("Timestep"));
@@ -675,7 +826,9 @@ impl LegacyFrames {
         self.has_joints |= joints;
         if position.is_some() || rotation.is_some() {
             if !self.has_root && index > 0 {
-                events.problem(ProblemKind::Other("root pose missing in earlier frames".into()));
+                events.problem(ProblemKind::Other(
+                    "root pose missing in earlier frames".into(),
+                ));
             }
             self.has_root = true;
         }
@@ -690,8 +843,10 @@ impl LegacyFrames {
             pose.root_position_mm.resize(index, [f64::NAN; 3]);
             pose.root_rotation_rpy_rad.resize(index, [f64::NAN; 3]);
             pose.timesteps_s.push(time);
-            pose.root_position_mm.push(position.unwrap_or([f64::NAN; 3]));
-            pose.root_rotation_rpy_rad.push(rotation.unwrap_or([f64::NAN; 3]));
+            pose.root_position_mm
+                .push(position.unwrap_or([f64::NAN; 3]));
+            pose.root_rotation_rpy_rad
+                .push(rotation.unwrap_or([f64::NAN; 3]));
         }
         pad_optional_rows(k);
     }

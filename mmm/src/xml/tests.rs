@@ -59,7 +59,13 @@ fn reads_every_typed_and_unknown_part() {
     assert_eq!(m.attributes, [("extra".to_string(), "kept".to_string())]);
     assert_eq!(m.model.as_ref().map(|m| m.basename()), Some("mmm.xml"));
     assert_eq!(m.height_m(), Some(1.79));
-    assert_eq!(m.model.as_ref().and_then(|m| m.processor.as_ref()).map(|p| p.extra.len()), Some(1));
+    assert_eq!(
+        m.model
+            .as_ref()
+            .and_then(|m| m.processor.as_ref())
+            .map(|p| p.extra.len()),
+        Some(1)
+    );
     let k = m.kinematic_sensors().next().expect("kinematic");
     assert_eq!(k.joints, ["BPx_joint", "Shoulder 1 L"]);
     assert_eq!(k.positions, [0.5, -0.25, 1e-7, 2500.0]);
@@ -70,7 +76,10 @@ fn reads_every_typed_and_unknown_part() {
     assert_eq!(markers.position_mm(1, 0), Some([1.0, 1.0, 1.0]));
     assert_eq!(markers.unlabelled, [(0, [7.0, 8.0, 9.0])]);
     assert!(matches!(&m.sensors[3], Sensor::Other(e) if e.attribute("type") == Some("Force")));
-    assert_eq!(m.extra[0].child("Text").map(|t| t.text()), Some("walk & turn".to_string()));
+    assert_eq!(
+        m.extra[0].child("Text").map(|t| t.text()),
+        Some("walk & turn".to_string())
+    );
 }
 
 #[test]
@@ -83,11 +92,22 @@ fn writes_back_what_it_read() {
 
 #[test]
 fn numbers_keep_every_bit() {
-    let values = [0.1, 1.0 / 3.0, -0.0476239, 1e-300, 123456789.123, f64::MIN_POSITIVE, 0.0];
+    let values = [
+        0.1,
+        1.0 / 3.0,
+        -0.0476239,
+        1e-300,
+        123456789.123,
+        f64::MIN_POSITIVE,
+        0.0,
+    ];
     for v in values {
         let mut text = Vec::new();
         format_f64(&mut text, v);
-        let back: f64 = std::str::from_utf8(&text).expect("ascii").parse().expect("number");
+        let back: f64 = std::str::from_utf8(&text)
+            .expect("ascii")
+            .parse()
+            .expect("number");
         assert_eq!(back.to_bits(), v.to_bits(), "{v}");
     }
     let mut text = Vec::new();
@@ -108,7 +128,10 @@ fn legacy_frames_become_pose_and_kinematic_sensors() {
     assert_eq!(file.format, Format::Legacy);
     let m = &file.motions[0];
     assert_eq!(m.mass_kg(), Some(100.0));
-    assert_eq!(m.model_pose().expect("pose").root_position_mm[1], [1.0, 2.0, 4.0]);
+    assert_eq!(
+        m.model_pose().expect("pose").root_position_mm[1],
+        [1.0, 2.0, 4.0]
+    );
     let k = m.kinematic_sensors().next().expect("kinematic");
     assert_eq!(k.positions, [0.1, 0.2, 0.3, 0.4]);
     let velocities = k.velocities.as_ref().expect("velocities");
@@ -118,16 +141,31 @@ fn legacy_frames_become_pose_and_kinematic_sensors() {
     write(&file, &mut out, Format::Legacy).expect("write");
     let again = read_bytes(&out).expect("re-read");
     assert_eq!(again.motions[0].model_pose(), m.model_pose());
-    let k2 = again.motions[0].kinematic_sensors().next().expect("kinematic");
+    let k2 = again.motions[0]
+        .kinematic_sensors()
+        .next()
+        .expect("kinematic");
     assert_eq!(k2.positions, k.positions);
 }
 
 #[test]
 fn wrong_count_names_the_element_path() {
-    let text = V2.replace("<JointPosition>1e-7 2.5E3</JointPosition>", "<JointPosition>1e-7</JointPosition>");
+    let text = V2.replace(
+        "<JointPosition>1e-7 2.5E3</JointPosition>",
+        "<JointPosition>1e-7</JointPosition>",
+    );
     let p = &problems(&text)[0];
-    assert_eq!(p.kind, ProblemKind::WrongCount { expected: 2, found: 1 });
-    assert_eq!(p.location.element_path, "MMM/Motion[1]/Sensors/Sensor[2]/Data/Measurement[2]/JointPosition");
+    assert_eq!(
+        p.kind,
+        ProblemKind::WrongCount {
+            expected: 2,
+            found: 1
+        }
+    );
+    assert_eq!(
+        p.location.element_path,
+        "MMM/Motion[1]/Sensors/Sensor[2]/Data/Measurement[2]/JointPosition"
+    );
     assert_eq!(p.location.line, 23);
     assert!(p.location.column > 1);
 }
@@ -137,19 +175,37 @@ fn garbage_numbers_and_nan_are_reported() {
     let text = V2.replace("4 5 6</RootPosition>", "4 x5 NaN</RootPosition>");
     let found = problems(&text);
     assert_eq!(found.len(), 2);
-    assert_eq!(found[0].kind, ProblemKind::NotANumber { value: "x5".into() });
-    assert!(found[0].location.element_path.ends_with("Measurement[2]/RootPosition"));
+    assert_eq!(
+        found[0].kind,
+        ProblemKind::NotANumber { value: "x5".into() }
+    );
+    assert!(found[0]
+        .location
+        .element_path
+        .ends_with("Measurement[2]/RootPosition"));
 }
 
 #[test]
 fn validate_lists_every_problem() {
     let text = V2
-        .replace("<RootPosition>1 2 3</RootPosition>", "<RootPosition>1 2</RootPosition>")
-        .replace("timestep=\"0.1\"><JointPosition>", "timestep=\"0\"><JointPosition>")
+        .replace(
+            "<RootPosition>1 2 3</RootPosition>",
+            "<RootPosition>1 2</RootPosition>",
+        )
+        .replace(
+            "timestep=\"0.1\"><JointPosition>",
+            "timestep=\"0\"><JointPosition>",
+        )
         .replace("<Joint name=\"BPx_joint\"/>", "<Joint/>");
     let kinds: Vec<ProblemKind> = problems(&text).into_iter().map(|p| p.kind).collect();
-    assert!(kinds.contains(&ProblemKind::WrongCount { expected: 3, found: 2 }));
-    assert!(kinds.contains(&ProblemKind::TimeNotIncreasing { previous: 0.0, current: 0.0 }));
+    assert!(kinds.contains(&ProblemKind::WrongCount {
+        expected: 3,
+        found: 2
+    }));
+    assert!(kinds.contains(&ProblemKind::TimeNotIncreasing {
+        previous: 0.0,
+        current: 0.0
+    }));
     assert!(kinds.contains(&ProblemKind::MissingAttribute("name")));
     let err = read_bytes(text.as_bytes()).expect_err("invalid");
     assert!(err.to_string().contains("more problems"), "{err}");
@@ -157,9 +213,15 @@ fn validate_lists_every_problem() {
 
 #[test]
 fn malformed_xml_is_an_error_with_a_place() {
-    for (text, line) in [("<MMM version=\"2.0\">\n<Motion name=\"a\">\n</Mot>", 3), ("<MMM>\n<Motion name='a'", 2)] {
+    for (text, line) in [
+        ("<MMM version=\"2.0\">\n<Motion name=\"a\">\n</Mot>", 3),
+        ("<MMM>\n<Motion name='a'", 2),
+    ] {
         let p = &problems(text)[0];
-        assert!(matches!(p.kind, ProblemKind::Syntax(_) | ProblemKind::UnexpectedEof), "{p}");
+        assert!(
+            matches!(p.kind, ProblemKind::Syntax(_) | ProblemKind::UnexpectedEof),
+            "{p}"
+        );
         assert_eq!(p.location.line, line, "{p}");
     }
 }
@@ -178,7 +240,11 @@ fn truncated_files_never_panic() {
 #[test]
 fn deep_nesting_is_refused_not_recursed() {
     let depth = 100_000;
-    let text = format!("<MMM version=\"2.0\">{}{}</MMM>", "<x>".repeat(depth), "</x>".repeat(depth));
+    let text = format!(
+        "<MMM version=\"2.0\">{}{}</MMM>",
+        "<x>".repeat(depth),
+        "</x>".repeat(depth)
+    );
     assert_eq!(first_kind(&text), ProblemKind::TooDeep(events::MAX_DEPTH));
 }
 
@@ -193,11 +259,20 @@ fn huge_attribute_is_kept() {
 #[test]
 fn other_roots_and_missing_parts_are_reported() {
     assert_eq!(first_kind("<Robot/>"), ProblemKind::NotMmm("Robot".into()));
-    assert_eq!(first_kind("<MMM version=\"2.0\"><Motion/></MMM>"), ProblemKind::MissingAttribute("name"));
+    assert_eq!(
+        first_kind("<MMM version=\"2.0\"><Motion/></MMM>"),
+        ProblemKind::MissingAttribute("name")
+    );
     let no_time = "<MMM version=\"2.0\"><Motion name=\"a\"><Sensors><Sensor type=\"ModelPose\"><Data><Measurement>\
         <RootPosition>1 2 3</RootPosition></Measurement></Data></Sensor></Sensors></Motion></MMM>";
     let kinds: Vec<ProblemKind> = problems(no_time).into_iter().map(|p| p.kind).collect();
-    assert_eq!(kinds, [ProblemKind::MissingAttribute("timestep"), ProblemKind::MissingElement("RootRotation")]);
+    assert_eq!(
+        kinds,
+        [
+            ProblemKind::MissingAttribute("timestep"),
+            ProblemKind::MissingElement("RootRotation")
+        ]
+    );
 }
 
 #[test]
@@ -233,12 +308,25 @@ fn value_elements_of_every_shape_read_the_same() {
         "<JointPosition><![CDATA[1.5 -2]]></JointPosition>",
         "<JointPosition>\n\t1.5\n\t-2\n</JointPosition>",
     ] {
-        assert_eq!(read_bytes(doc(shape).as_bytes()).expect(shape), plain, "{shape}");
+        assert_eq!(
+            read_bytes(doc(shape).as_bytes()).expect(shape),
+            plain,
+            "{shape}"
+        );
     }
     let empty = validate_bytes(doc("<JointPosition/>").as_bytes(), None).1;
-    assert_eq!(empty[0].kind, ProblemKind::WrongCount { expected: 2, found: 0 });
+    assert_eq!(
+        empty[0].kind,
+        ProblemKind::WrongCount {
+            expected: 2,
+            found: 0
+        }
+    );
     let mismatched = validate_bytes(doc("<JointPosition>1 2</JointPositio>").as_bytes(), None).1;
-    assert!(matches!(&mismatched[0].kind, ProblemKind::Syntax(m) if m.contains("expected </JointPosition>")), "{mismatched:?}");
+    assert!(
+        matches!(&mismatched[0].kind, ProblemKind::Syntax(m) if m.contains("expected </JointPosition>")),
+        "{mismatched:?}"
+    );
     let stray_end = validate_bytes(b"<MMM version=\"2.0\"></Motion></MMM>", None).1;
     assert!(matches!(stray_end[0].kind, ProblemKind::Syntax(_)));
 }
@@ -250,4 +338,46 @@ fn places_stay_right_after_fast_value_elements() {
     assert_eq!(p.location.line, 23, "{p}");
     let line = text.lines().nth(22).expect("line 23");
     assert_eq!(&line[p.location.column - 1..][..6], "</Nope", "{p}");
+}
+
+#[test]
+fn markers_of_every_shape_read_the_same() {
+    let doc = |markers: &str| {
+        format!(
+            "<MMM version=\"2.0\"><Motion name=\"a\"><Sensors><Sensor type=\"MoCapMarker\"><Data>\
+             <Measurement timestep=\"0\">{markers}</Measurement></Data></Sensor></Sensors></Motion></MMM>"
+        )
+    };
+    let plain = read_bytes(doc("<MarkerPosition name=\"C7\">1 2 3</MarkerPosition>\n\t<MarkerPosition name=\"T10\">4 5 6</MarkerPosition>").as_bytes()).expect("plain");
+    for shape in [
+        "<MarkerPosition name='C7'>1 2 3</MarkerPosition><MarkerPosition name=\"T10\">4 5 6</MarkerPosition>",
+        "<MarkerPosition name=\"C&#55;\">1 2 3</MarkerPosition><MarkerPosition  name=\"T10\" >4 5 6</MarkerPosition >",
+        "<MarkerPosition name=\"C7\"> 1\n2 3 </MarkerPosition><!-- x --><MarkerPosition name=\"T10\">4 5 6</MarkerPosition>",
+    ] {
+        assert_eq!(read_bytes(doc(shape).as_bytes()).expect(shape), plain, "{shape}");
+    }
+    let short = validate_bytes(doc("<MarkerPosition name=\"C7\">1 2 3</MarkerPosition><MarkerPosition name=\"T10\">4 5</MarkerPosition>").as_bytes(), None).1;
+    assert_eq!(
+        short[0].kind,
+        ProblemKind::WrongCount {
+            expected: 3,
+            found: 2
+        }
+    );
+    assert!(
+        short[0]
+            .location
+            .element_path
+            .ends_with("Measurement[1]/MarkerPosition[2]"),
+        "{}",
+        short[0]
+    );
+    let twice = validate_bytes(doc("<MarkerPosition name=\"C7\">1 2 3</MarkerPosition><MarkerPosition name=\"C7\">1 2 3</MarkerPosition>").as_bytes(), None).1;
+    assert_eq!(twice.len(), 1);
+    let unlabelled =
+        read_bytes(doc("<MarkerPosition>7 8 9</MarkerPosition>").as_bytes()).expect("unlabelled");
+    assert_eq!(
+        unlabelled.motions[0].markers().expect("markers").unlabelled,
+        [(0, [7.0, 8.0, 9.0])]
+    );
 }

@@ -34,7 +34,10 @@ const FLUSH_AT: usize = 1 << 16;
 
 impl<W: Write> Out<W> {
     fn new(sink: W) -> Self {
-        Out { sink, buf: Vec::with_capacity(FLUSH_AT * 2) }
+        Out {
+            sink,
+            buf: Vec::with_capacity(FLUSH_AT * 2),
+        }
     }
 
     fn maybe_flush(&mut self) -> io::Result<()> {
@@ -320,7 +323,11 @@ fn write_processor<W: Write>(out: &mut Out<W>, depth: usize, p: &ModelProcessorC
 
 fn sensor_open<W: Write>(out: &mut Out<W>, kind: &str, info: &SensorInfo) {
     out.open_tag(3, "Sensor", &[("type", kind)]);
-    for (key, value) in [("name", &info.name), ("version", &info.version), ("description", &info.description)] {
+    for (key, value) in [
+        ("name", &info.name),
+        ("version", &info.version),
+        ("description", &info.description),
+    ] {
         if let Some(v) = value {
             out.attr(key, v);
         }
@@ -402,7 +409,12 @@ fn write_kinematic_data<W: Write>(out: &mut Out<W>, k: &KinematicSensor) -> io::
     for (i, &t) in k.timesteps_s.iter().enumerate() {
         measurement_open(out, t, &extras.attributes(i, None));
         let attrs = extras.attributes(i, Some("JointPosition"));
-        out.numbers(6, "JointPosition", k.positions.get(i * n..(i + 1) * n).unwrap_or(&[]), &attrs);
+        out.numbers(
+            6,
+            "JointPosition",
+            k.positions.get(i * n..(i + 1) * n).unwrap_or(&[]),
+            &attrs,
+        );
         write_optional_rows(out, 6, k, i, &extras);
         for (_, e) in extras.items(i) {
             out.element(6, e);
@@ -413,9 +425,18 @@ fn write_kinematic_data<W: Write>(out: &mut Out<W>, k: &KinematicSensor) -> io::
     Ok(())
 }
 
-fn write_optional_rows<W: Write>(out: &mut Out<W>, depth: usize, k: &KinematicSensor, i: usize, extras: &ExtrasCursor<'_>) {
+fn write_optional_rows<W: Write>(
+    out: &mut Out<W>,
+    depth: usize,
+    k: &KinematicSensor,
+    i: usize,
+    extras: &ExtrasCursor<'_>,
+) {
     let n = k.joints.len();
-    for (name, rows) in [("JointVelocity", &k.velocities), ("JointAcceleration", &k.accelerations)] {
+    for (name, rows) in [
+        ("JointVelocity", &k.velocities),
+        ("JointAcceleration", &k.accelerations),
+    ] {
         if let Some(row) = present_row(rows, i, n) {
             out.numbers(depth, name, row, &extras.attributes(i, Some(name)));
         }
@@ -436,12 +457,28 @@ fn write_pose_data<W: Write>(out: &mut Out<W>, p: &ModelPoseSensor) -> io::Resul
     Ok(())
 }
 
-fn write_root<W: Write>(out: &mut Out<W>, depth: usize, p: &ModelPoseSensor, i: usize, extras: &ExtrasCursor<'_>) {
+fn write_root<W: Write>(
+    out: &mut Out<W>,
+    depth: usize,
+    p: &ModelPoseSensor,
+    i: usize,
+    extras: &ExtrasCursor<'_>,
+) {
     let nan = [f64::NAN; 3];
     let position = p.root_position_mm.get(i).unwrap_or(&nan);
     let rotation = p.root_rotation_rpy_rad.get(i).unwrap_or(&nan);
-    out.numbers(depth, "RootPosition", position, &extras.attributes(i, Some("RootPosition")));
-    out.numbers(depth, "RootRotation", rotation, &extras.attributes(i, Some("RootRotation")));
+    out.numbers(
+        depth,
+        "RootPosition",
+        position,
+        &extras.attributes(i, Some("RootPosition")),
+    );
+    out.numbers(
+        depth,
+        "RootRotation",
+        rotation,
+        &extras.attributes(i, Some("RootRotation")),
+    );
 }
 
 fn write_marker_data<W: Write>(out: &mut Out<W>, m: &MarkerSensor) -> io::Result<()> {
@@ -534,8 +571,15 @@ fn write_motion_legacy<W: Write>(out: &mut Out<W>, motion: &Motion) -> io::Resul
     Ok(())
 }
 
-fn write_frames_legacy<W: Write>(out: &mut Out<W>, k: Option<&KinematicSensor>, p: Option<&ModelPoseSensor>) -> io::Result<()> {
-    let times = k.map(|k| &k.timesteps_s).or(p.map(|p| &p.timesteps_s)).map_or(&[][..], |t| t.as_slice());
+fn write_frames_legacy<W: Write>(
+    out: &mut Out<W>,
+    k: Option<&KinematicSensor>,
+    p: Option<&ModelPoseSensor>,
+) -> io::Result<()> {
+    let times = k
+        .map(|k| &k.timesteps_s)
+        .or(p.map(|p| &p.timesteps_s))
+        .map_or(&[][..], |t| t.as_slice());
     let empty = MeasurementExtras::default();
     let mut k_extras = ExtrasCursor::new(k.map_or(&empty, |k| &k.measurement_extra));
     let mut p_extras = ExtrasCursor::new(p.map_or(&empty, |p| &p.measurement_extra));
@@ -553,7 +597,12 @@ fn write_frames_legacy<W: Write>(out: &mut Out<W>, k: Option<&KinematicSensor>, 
             let n = k.joints.len();
             if n > 0 {
                 let row = k.positions.get(i * n..(i + 1) * n).unwrap_or(&[]);
-                out.numbers(4, "JointPosition", row, &k_extras.attributes(i, Some("JointPosition")));
+                out.numbers(
+                    4,
+                    "JointPosition",
+                    row,
+                    &k_extras.attributes(i, Some("JointPosition")),
+                );
             }
             write_optional_rows(out, 4, k, i, &k_extras);
         }
