@@ -12,9 +12,9 @@ use super::{KinematicTree, ModelPose, RigidTransform};
 pub struct FkWorkspace {
     node_world: Vec<RigidTransform>,
     point_world_mm: Vec<Point3<f64>>,
-    /// Per node: joint value (rad or mm), then its sine and cosine. Computing all sines in one
+    /// The revolute joints' angles (rad) and their sines and cosines. Computing all of them in one
     /// pass lets the CPU overlap them; inside the dependent FK chain each one would stall.
-    values: Vec<f64>,
+    angles: Vec<f64>,
     sin: Vec<f64>,
     cos: Vec<f64>,
 }
@@ -25,9 +25,9 @@ impl FkWorkspace {
         FkWorkspace {
             node_world: vec![RigidTransform::identity(); tree.node_count()],
             point_world_mm: vec![Point3::origin(); tree.point_count()],
-            values: vec![0.0; tree.node_count()],
-            sin: vec![0.0; tree.node_count()],
-            cos: vec![1.0; tree.node_count()],
+            angles: vec![0.0; tree.program.angles.len()],
+            sin: vec![0.0; tree.program.angles.len()],
+            cos: vec![1.0; tree.program.angles.len()],
         }
     }
 
@@ -46,6 +46,11 @@ impl FkWorkspace {
         Point3::from(self.node_world[index].translation.vector)
     }
 
+    /// World position (mm) of the centre of joint `dof` (a DoF index of `tree`).
+    pub fn joint_centre_mm(&self, tree: &KinematicTree, dof: usize) -> Point3<f64> {
+        self.node_origin_mm(tree.dof_nodes()[dof])
+    }
+
     /// World position (mm) of attached point `index`.
     pub fn point_world_mm(&self, index: usize) -> Point3<f64> {
         self.point_world_mm[index]
@@ -62,9 +67,10 @@ impl FkWorkspace {
             .resize(tree.node_count(), RigidTransform::identity());
         self.point_world_mm
             .resize(tree.point_count(), Point3::origin());
-        self.values.resize(tree.node_count(), 0.0);
-        self.sin.resize(tree.node_count(), 0.0);
-        self.cos.resize(tree.node_count(), 1.0);
+        let angles = tree.program.angles.len();
+        self.angles.resize(angles, 0.0);
+        self.sin.resize(angles, 0.0);
+        self.cos.resize(angles, 1.0);
     }
 }
 
@@ -93,21 +99,20 @@ impl KinematicTree {
             "joint vector length must equal the DoF count"
         );
         ws.fit(self);
-        for (value, step) in ws.values.iter_mut().zip(&self.steps) {
-            *value = joint_value(step.value, q);
+        let program = &self.program;
+        for (angle, source) in ws.angles.iter_mut().zip(&program.angles) {
+            *angle = joint_value(*source, q);
         }
-        super::trig::sin_cos_slice(&ws.values, &mut ws.sin, &mut ws.cos);
-        for (i, step) in self.steps.iter().enumerate() {
+        super::trig::sin_cos_slice(&ws.angles, &mut ws.sin, &mut ws.cos);
+        let trig = Trig {
+            sin: &ws.sin,
+            cos: &ws.cos,
+        };
+        for (i, step) in program.steps.iter().enumerate() {
             // Parents come first, so the parent is in the already computed part.
             let (done, rest) = ws.node_world.split_at_mut(i);
             let parent = step.parent.map_or(root, |p| &done[p]);
-            compose(
-                parent,
-                step,
-                ws.values[i],
-                (ws.sin[i], ws.cos[i]),
-                &mut rest[0],
-            );
+            compose(parent, step, q, &trig, &mut rest[0]);
         }
         for (out, point) in ws.point_world_mm.iter_mut().zip(self.points()) {
             let node = &ws.node_world[point.node];
@@ -172,12 +177,21 @@ pub(crate) enum ValueSource {
     },
 }
 
-/// One precompiled FK step per node.
+/// One precompiled FK step per node, in node order.
 #[derive(Debug, Clone, PartialEq)]
 pub(crate) struct Step {
     pub parent: Option<usize>,
-    pub value: ValueSource,
+    /// For prismatic joints (rotations take their angle from [`Program::angles`]).
+    value: ValueSource,
     kind: StepKind,
+}
+
+/// The FK program of a tree: its steps, and the source of every joint angle whose sine and cosine
+/// the steps use (`StepKind` variants name their angle by slot in this list).
+#[derive(Debug, Clone, PartialEq, Default)]
+pub(crate) struct Program {
+    steps: Vec<Step>,
+    angles: Vec<ValueSource>,
 }
 
 /// The node's transform, specialised: in the MMM model 30 segments only translate and 79 of 94
@@ -187,14 +201,14 @@ pub(crate) struct Step {
 enum StepKind {
     /// A fixed link whose pre-transform only translates.
     Translate(Vector3<f64>),
-    /// A revolute joint about x, y or z with no pre-transform.
-    RotX,
-    RotY,
-    RotZ,
+    /// A revolute joint about x, y or z with no pre-transform; its angle slot.
+    RotX(usize),
+    RotY(usize),
+    RotZ(usize),
     /// A revolute joint about x, y or z after a translation-only pre-transform.
-    TranslateRotX(Vector3<f64>),
-    TranslateRotY(Vector3<f64>),
-    TranslateRotZ(Vector3<f64>),
+    TranslateRotX(Vector3<f64>, usize),
+    TranslateRotY(Vector3<f64>, usize),
+    TranslateRotZ(Vector3<f64>, usize),
     /// Anything else: rotated pre-transforms, skew axes, prismatic joints.
     General(Box<GeneralStep>),
 }
@@ -209,26 +223,38 @@ struct GeneralStep {
 #[derive(Debug, Clone, Copy, PartialEq)]
 enum Motion {
     None,
-    RotX,
-    RotY,
-    RotZ,
-    Rot(Vector3<f64>),
+    RotX(usize),
+    RotY(usize),
+    RotZ(usize),
+    Rot(Vector3<f64>, usize),
     Slide(Vector3<f64>),
 }
 
-pub(crate) fn compile_steps(nodes: &[Node], node_dofs: &[Option<usize>]) -> Vec<Step> {
-    nodes
-        .iter()
-        .zip(node_dofs)
-        .map(|(node, own)| compile_step(node, *own, node_dofs))
-        .collect()
+pub(crate) fn compile(nodes: &[Node], node_dofs: &[Option<usize>]) -> Program {
+    let mut program = Program::default();
+    for (node, own) in nodes.iter().zip(node_dofs) {
+        let value = value_source(node, *own, node_dofs);
+        let slot = match node.joint {
+            JointKind::Revolute { .. } => {
+                program.angles.push(value);
+                program.angles.len() - 1
+            }
+            _ => usize::MAX,
+        };
+        program.steps.push(Step {
+            parent: node.parent,
+            value,
+            kind: step_kind(node, slot),
+        });
+    }
+    program
 }
 
-fn compile_step(node: &Node, own_dof: Option<usize>, node_dofs: &[Option<usize>]) -> Step {
+fn value_source(node: &Node, own_dof: Option<usize>, node_dofs: &[Option<usize>]) -> ValueSource {
     let mimic_dof = node
         .mimic
         .and_then(|m| node_dofs.get(m.source).copied().flatten().map(|d| (d, m)));
-    let value = match (own_dof, mimic_dof) {
+    match (own_dof, mimic_dof) {
         (Some(dof), _) => ValueSource::Dof(dof),
         (None, Some((dof, m))) => ValueSource::Mimic {
             dof,
@@ -236,15 +262,11 @@ fn compile_step(node: &Node, own_dof: Option<usize>, node_dofs: &[Option<usize>]
             offset: m.offset,
         },
         (None, None) => ValueSource::None,
-    };
-    Step {
-        parent: node.parent,
-        value,
-        kind: step_kind(node),
     }
 }
 
-fn step_kind(node: &Node) -> StepKind {
+/// The specialised step of `node`; `slot` is its angle slot if it is revolute.
+fn step_kind(node: &Node, slot: usize) -> StepKind {
     let rotation = *node.pre_transform_mm.rotation.matrix();
     let t = node.pre_transform_mm.translation.vector;
     let translation_only = rotation == Matrix3::identity();
@@ -261,19 +283,19 @@ fn step_kind(node: &Node) -> StepKind {
         t == Vector3::zeros(),
     ) {
         (true, JointKind::Fixed, _, _) => StepKind::Translate(t),
-        (true, _, Some(0), true) => StepKind::RotX,
-        (true, _, Some(1), true) => StepKind::RotY,
-        (true, _, Some(2), true) => StepKind::RotZ,
-        (true, _, Some(0), false) => StepKind::TranslateRotX(t),
-        (true, _, Some(1), false) => StepKind::TranslateRotY(t),
-        (true, _, Some(2), false) => StepKind::TranslateRotZ(t),
+        (true, _, Some(0), true) => StepKind::RotX(slot),
+        (true, _, Some(1), true) => StepKind::RotY(slot),
+        (true, _, Some(2), true) => StepKind::RotZ(slot),
+        (true, _, Some(0), false) => StepKind::TranslateRotX(t, slot),
+        (true, _, Some(1), false) => StepKind::TranslateRotY(t, slot),
+        (true, _, Some(2), false) => StepKind::TranslateRotZ(t, slot),
         _ => {
             let motion = match (node.joint, coordinate_axis) {
                 (JointKind::Fixed, _) => Motion::None,
-                (JointKind::Revolute { .. }, Some(0)) => Motion::RotX,
-                (JointKind::Revolute { .. }, Some(1)) => Motion::RotY,
-                (JointKind::Revolute { .. }, Some(2)) => Motion::RotZ,
-                (JointKind::Revolute { axis }, _) => Motion::Rot(axis.into_inner()),
+                (JointKind::Revolute { .. }, Some(0)) => Motion::RotX(slot),
+                (JointKind::Revolute { .. }, Some(1)) => Motion::RotY(slot),
+                (JointKind::Revolute { .. }, Some(2)) => Motion::RotZ(slot),
+                (JointKind::Revolute { axis }, _) => Motion::Rot(axis.into_inner(), slot),
                 (JointKind::Prismatic { axis }, _) => Motion::Slide(axis.into_inner()),
             };
             StepKind::General(Box::new(GeneralStep {
@@ -285,42 +307,55 @@ fn step_kind(node: &Node) -> StepKind {
     }
 }
 
-/// `out = parent · pre · joint(value)`, writing straight into the workspace.
+/// Sines and cosines of the program's angles, by slot.
+struct Trig<'a> {
+    sin: &'a [f64],
+    cos: &'a [f64],
+}
+
+impl Trig<'_> {
+    #[inline(always)]
+    fn get(&self, slot: usize) -> (f64, f64) {
+        (self.sin[slot], self.cos[slot])
+    }
+}
+
+/// `out = parent · pre · joint`, writing straight into the workspace.
 #[inline(always)]
 fn compose(
     parent: &RigidTransform,
     step: &Step,
-    value: f64,
-    (s, c): (f64, f64),
+    q: &[f64],
+    trig: &Trig<'_>,
     out: &mut RigidTransform,
 ) {
     let pr = parent.rotation.matrix();
     let pt = &parent.translation.vector;
     match &step.kind {
         StepKind::Translate(t) => set(out, *pr, pt + pr * t),
-        StepKind::RotX => set(out, rotated::<1, 2>(pr, s, c), *pt),
-        StepKind::RotY => set(out, rotated::<2, 0>(pr, s, c), *pt),
-        StepKind::RotZ => set(out, rotated::<0, 1>(pr, s, c), *pt),
-        StepKind::TranslateRotX(t) => set(out, rotated::<1, 2>(pr, s, c), pt + pr * t),
-        StepKind::TranslateRotY(t) => set(out, rotated::<2, 0>(pr, s, c), pt + pr * t),
-        StepKind::TranslateRotZ(t) => set(out, rotated::<0, 1>(pr, s, c), pt + pr * t),
+        StepKind::RotX(k) => set(out, rotated::<1, 2>(pr, trig.get(*k)), *pt),
+        StepKind::RotY(k) => set(out, rotated::<2, 0>(pr, trig.get(*k)), *pt),
+        StepKind::RotZ(k) => set(out, rotated::<0, 1>(pr, trig.get(*k)), *pt),
+        StepKind::TranslateRotX(t, k) => set(out, rotated::<1, 2>(pr, trig.get(*k)), pt + pr * t),
+        StepKind::TranslateRotY(t, k) => set(out, rotated::<2, 0>(pr, trig.get(*k)), pt + pr * t),
+        StepKind::TranslateRotZ(t, k) => set(out, rotated::<0, 1>(pr, trig.get(*k)), pt + pr * t),
         StepKind::General(g) => {
             let r = pr * g.pre_rotation;
             let t = pt + pr * g.pre_translation_mm;
             match g.motion {
                 Motion::None => set(out, r, t),
-                Motion::RotX => set(out, rotated::<1, 2>(&r, s, c), t),
-                Motion::RotY => set(out, rotated::<2, 0>(&r, s, c), t),
-                Motion::RotZ => set(out, rotated::<0, 1>(&r, s, c), t),
-                Motion::Rot(axis) => set(out, r * axis_rotation(&axis, s, c), t),
-                Motion::Slide(axis) => set(out, r, t + r * (axis * value)),
+                Motion::RotX(k) => set(out, rotated::<1, 2>(&r, trig.get(k)), t),
+                Motion::RotY(k) => set(out, rotated::<2, 0>(&r, trig.get(k)), t),
+                Motion::RotZ(k) => set(out, rotated::<0, 1>(&r, trig.get(k)), t),
+                Motion::Rot(axis, k) => set(out, r * axis_rotation(&axis, trig.get(k)), t),
+                Motion::Slide(axis) => set(out, r, t + r * (axis * joint_value(step.value, q))),
             }
         }
     }
 }
 
 /// Rodrigues: the rotation by θ about the unit `axis`, from sin θ and cos θ.
-fn axis_rotation(axis: &Vector3<f64>, s: f64, c: f64) -> Matrix3<f64> {
+fn axis_rotation(axis: &Vector3<f64>, (s, c): (f64, f64)) -> Matrix3<f64> {
     let k = axis.cross_matrix();
     Matrix3::identity() + k * s + k * k * (1.0 - c)
 }
@@ -335,7 +370,7 @@ fn set(out: &mut RigidTransform, r: Matrix3<f64>, t: Vector3<f64>) {
 /// two axes in cyclic order (x: (y, z), y: (z, x), z: (x, y)): only columns A and B change.
 /// Constant indices let the compiler drop bounds checks.
 #[inline(always)]
-fn rotated<const A: usize, const B: usize>(r: &Matrix3<f64>, s: f64, c: f64) -> Matrix3<f64> {
+fn rotated<const A: usize, const B: usize>(r: &Matrix3<f64>, (s, c): (f64, f64)) -> Matrix3<f64> {
     let mut out = *r;
     let (ca, cb) = (r.data.0[A], r.data.0[B]);
     for k in 0..3 {

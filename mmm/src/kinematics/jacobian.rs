@@ -5,7 +5,6 @@
 
 use nalgebra::{DMatrixViewMut, Point3, Vector3};
 
-use super::fk::ValueSource;
 use super::{FkWorkspace, KinematicTree, ModelPose};
 
 /// Number of root-pose columns before the joint columns.
@@ -96,12 +95,14 @@ impl KinematicTree {
         p: &Point3<f64>,
         rows: &mut DMatrixViewMut<'_, f64>,
     ) {
-        let (dof, factor) = match self.steps[i].value {
-            ValueSource::None => return,
-            ValueSource::Dof(d) => (d, 1.0),
-            ValueSource::Mimic {
-                dof, multiplier, ..
-            } => (dof, multiplier),
+        let node = self.node(i);
+        let (dof, factor) = match (self.node_dof(i), node.mimic) {
+            (Some(d), _) => (d, 1.0),
+            (None, Some(m)) => match self.node_dof(m.source) {
+                Some(d) => (d, m.multiplier),
+                None => return,
+            },
+            (None, None) => return,
         };
         let Some(axis) = self.node(i).joint.axis() else {
             return;

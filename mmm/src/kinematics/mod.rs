@@ -34,7 +34,6 @@
 //! let raised_mm = ws.point_world_mm(ltoe);
 //! assert!(raised_mm.z > standing_mm.z + 50.0 && raised_mm.y > standing_mm.y);
 //! ```
-//! ```
 
 mod fk;
 pub mod jacobian;

@@ -178,6 +178,8 @@ fn fk_matches_naive_composition() {
                 "node {i}"
             );
         }
+        let c = tree.joint_index("c").expect("c");
+        assert_eq!(ws.joint_centre_mm(&tree, c), ws.node_origin_mm(5));
         for (p, point) in tree.points().iter().enumerate() {
             let e = expected[point.node] * Point3::from(point.offset_mm);
             assert!((ws.point_world_mm(p) - e).norm() < 1e-9, "point {p}");

@@ -4,7 +4,7 @@ use std::collections::HashMap;
 
 use nalgebra::{IsometryMatrix3, Matrix3, Matrix4, Rotation3, Translation3, Unit, Vector3};
 
-use super::fk::{compile_steps, Step};
+use super::fk::{compile, Program};
 
 /// A rigid transform stored as a rotation matrix and a translation in mm.
 ///
@@ -167,7 +167,7 @@ pub struct KinematicTree {
     node_by_name: HashMap<String, usize>,
     point_by_name: HashMap<String, usize>,
     /// The FK program: one precompiled step per node.
-    pub(crate) steps: Vec<Step>,
+    pub(crate) program: Program,
 }
 
 impl KinematicTree {
@@ -194,7 +194,7 @@ impl KinematicTree {
         check_mimics(&nodes, &node_dofs)?;
         let lower_rad_or_mm = dof_nodes.iter().map(|&i| nodes[i].limits.lo).collect();
         let upper_rad_or_mm = dof_nodes.iter().map(|&i| nodes[i].limits.hi).collect();
-        let steps = compile_steps(&nodes, &node_dofs);
+        let program = compile(&nodes, &node_dofs);
         Ok(KinematicTree {
             nodes,
             points,
@@ -204,7 +204,7 @@ impl KinematicTree {
             upper_rad_or_mm,
             node_by_name,
             point_by_name,
-            steps,
+            program,
         })
     }
 
@@ -376,7 +376,7 @@ impl KinematicTree {
             self.lower_rad_or_mm[i] = self.nodes[n].limits.lo;
             self.upper_rad_or_mm[i] = self.nodes[n].limits.hi;
         }
-        self.steps = compile_steps(&self.nodes, &self.node_dofs);
+        self.program = compile(&self.nodes, &self.node_dofs);
     }
 }
 

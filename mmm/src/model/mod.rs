@@ -9,6 +9,15 @@
 //! Winter scaling multiplies every length by the subject's height in metres and every mass by the
 //! subject's mass in kg: [`KinematicTree::scaled`] or [`scaled_reference_model`].
 //!
+//! The numbers are compiled in from a table generated from HumanPoseMatching `data/MMM/mmm.xml`
+//! (the KIT reference model, GPL-2.0); a test checks the table against that file and regenerates
+//! it with `cargo test -p mmm --test model_reference_data -- --ignored regenerate_reference_data`.
+//! The hand-edited variant of the model found in language2pose (pelvis, torso, neck and shoulder
+//! segments changed, no longer summing to the body height) is not this model; a test guards the
+//! segment sums.
+//!
+//! [`simox`] loads any Simox robot or object model file into the same tree type.
+//!
 //! ```
 //! use mmm::kinematics::ModelPose;
 //! use mmm::model::scaled_reference_model;

@@ -10,7 +10,7 @@
 //! document order; units `unit`/`units`/`unitsLength`/`unitsAngle`/`unitsWeight`, defaulting to mm,
 //! rad and kg; a node without `<Joint>` (or with a `type`-less one) is fixed; a revolute joint
 //! without `<Axis>` turns about z; a joint `offset` is folded into the pre-joint transform;
-//! `PropagateJointValue` becomes a [`Mimic`](crate::kinematics::Mimic) of the target;
+//! `PropagateJointValue` becomes a [`Mimic`] of the target;
 //! `ChildFromRobot` files are resolved relative to the including file and their root becomes a
 //! child of the including node. Position sensors become attached points; a `MARKER_` prefix is
 //! removed from their names (`MARKER_LTOE` → `LTOE`). Visualisation, collision models, node sets
