@@ -234,3 +234,55 @@ pub fn to_v2(file: &MotionFile) -> MotionFile {
     }
     out
 }
+
+/// The virtual markers of `tree` (already scaled to the subject) over the motion's frames, as a
+/// `MoCapMarker` sensor: what a capture of the model would record. Frames with a missing root or
+/// joint value have no marker samples. Joints of the motion that the tree lacks are ignored.
+pub fn virtual_marker_sensor(
+    motion: &Motion,
+    tree: &crate::kinematics::KinematicTree,
+) -> MarkerSensor {
+    let t = motion.joint_trajectory();
+    let columns: Vec<Option<usize>> = t.joints.iter().map(|j| tree.joint_index(j)).collect();
+    let labels: Vec<String> = tree.points().iter().map(|p| p.name.clone()).collect();
+    let n = labels.len();
+    let mut ws = tree.workspace();
+    let mut q = vec![0.0; tree.dof_count()];
+    let mut positions_mm = Vec::with_capacity(t.frames() * n);
+    let mut present = Vec::with_capacity(t.frames() * n);
+    for i in 0..t.frames() {
+        let nan = [f64::NAN; 3];
+        let position = t.root_position_mm.as_ref().map_or(nan, |p| p[i]);
+        let rotation = t.root_rotation_rpy_rad.as_ref().map_or(nan, |r| r[i]);
+        let mut complete = position.iter().chain(&rotation).all(|v| v.is_finite());
+        for (&value, column) in t.frame(i).iter().zip(&columns) {
+            if let Some(dof) = column {
+                q[*dof] = value;
+                complete &= value.is_finite();
+            }
+        }
+        if complete {
+            tree.forward(
+                &crate::kinematics::ModelPose::new(position, rotation),
+                &q,
+                &mut ws,
+            );
+            positions_mm.extend(ws.points_world_mm().iter().map(|p| [p.x, p.y, p.z]));
+        } else {
+            positions_mm.extend(std::iter::repeat_n(nan, n));
+        }
+        present.extend(std::iter::repeat_n(complete, n));
+    }
+    let info = SensorInfo {
+        version: Some("1.0".into()),
+        ..Default::default()
+    };
+    MarkerSensor {
+        info,
+        labels,
+        timesteps_s: t.timesteps_s,
+        positions_mm,
+        present,
+        ..Default::default()
+    }
+}

@@ -15,7 +15,7 @@ use crate::output::{check_distinct, write_atomically};
 pub struct Args {
     /// Input: an MMM motion file (legacy or 2.0), or a capture file (C3D, TRC, CSV/TSV exports).
     pub input: PathBuf,
-    /// Output file; its extension chooses the format (.xml, .csv).
+    /// Output file; its extension chooses the format (.xml, .csv, .c3d).
     #[arg(short, long)]
     pub output: PathBuf,
     /// Write the legacy MMM dialect instead of 2.0.
@@ -71,7 +71,8 @@ pub fn run(args: Args) -> exit::Result {
         ("csv", kind) => write_csv(&args, &file, kind.map_or(CsvKind::Angles, CsvKind::from)),
         (_, Some(_)) => bail!("--csv needs a .csv output, not {}", args.output.display()),
         ("xml", None) => write_mmm(&args, &file),
-        (ext, None) => bail!("cannot write .{ext} files (known: .xml, .csv)"),
+        ("c3d", None) => write_c3d(&args, &file),
+        (ext, None) => bail!("cannot write .{ext} files (known: .xml, .csv, .c3d)"),
     }
 }
 
@@ -95,6 +96,45 @@ fn write_mmm(args: &Args, file: &mmm::MotionFile) -> exit::Result {
     };
     write_atomically(&args.output, |w| Ok(mmm::xml::write(&file, w, format)?))?;
     Ok(Outcome::Warnings(warnings))
+}
+
+/// The motion's recorded markers as C3D, or, for a motion without any, its model's virtual markers
+/// after forward kinematics.
+fn write_c3d(args: &Args, file: &mmm::MotionFile) -> exit::Result {
+    let motion = select_motion(args, file)?;
+    let mut warnings = Vec::new();
+    let virtual_markers;
+    let sensor = match motion.markers() {
+        Some(recorded) if recorded.frames() > 0 => recorded,
+        _ => {
+            let tree = model_for(motion, &args.input, args.height, &mut warnings)?;
+            virtual_markers = mmm::convert::virtual_marker_sensor(motion, &tree);
+            eprintln!(
+                "note: motion '{}' has no recorded markers: writing its {} virtual markers",
+                motion.name,
+                virtual_markers.labels.len()
+            );
+            &virtual_markers
+        }
+    };
+    let markers = mmm_converters::MarkerMotion::from_marker_sensor(sensor, None);
+    write_atomically(&args.output, |mut w| {
+        Ok(mmm_converters::c3d::write(&markers, &mut w)?)
+    })?;
+    Ok(Outcome::Warnings(warnings))
+}
+
+/// `--motion`, or the default motion with a note when the file has several.
+fn select_motion<'f>(args: &Args, file: &'f mmm::MotionFile) -> anyhow::Result<&'f Motion> {
+    let motion = input::select(file, args.motion.as_deref(), &args.input)?;
+    if args.motion.is_none() && file.motions.len() > 1 {
+        eprintln!(
+            "note: using motion '{}' of {} (choose with --motion)",
+            motion.name,
+            file.motions.len()
+        );
+    }
+    Ok(motion)
 }
 
 fn write_csv(args: &Args, file: &mmm::MotionFile, kind: CsvKind) -> exit::Result {

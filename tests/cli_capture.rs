@@ -1,0 +1,193 @@
+//! End-to-end tests of the capture side of `mmm`: info and convert on C3D and text captures, and
+//! motions written as C3D.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn mmm(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_mmm"))
+        .args(args)
+        .output()
+        .expect("run mmm")
+}
+
+fn s(p: &Path) -> &str {
+    p.to_str().expect("utf-8 path")
+}
+
+fn json(out: &Output) -> serde_json::Value {
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    serde_json::from_slice(&out.stdout).expect("JSON")
+}
+
+const PIG: &str = "c3d/pig/PiG_Motion-FlatFoot-Full.c3d";
+
+#[test]
+fn info_json_of_a_c3d() {
+    let Some(path) = mmm_testdata::corpus(PIG) else {
+        return;
+    };
+    let info = json(&mmm(&["info", s(&path), "--json"]));
+    assert_eq!(info["format"], "c3d");
+    assert_eq!(info["points"], 193);
+    assert_eq!(info["frames"], 315);
+    assert_eq!(info["rate_hz"], 100.0);
+    assert_eq!(info["units"], "mm");
+    assert_eq!(info["labels"].as_array().map(Vec::len), Some(193));
+    assert_eq!(info["processor"], "intel");
+    assert!(info["storage"] == "int" || info["storage"] == "float");
+}
+
+#[test]
+fn capture_to_markers_csv_and_to_mmm() {
+    let Some(path) = mmm_testdata::corpus(PIG) else {
+        return;
+    };
+    let dir = tempfile::tempdir().expect("tmp");
+    let csv = dir.path().join("m.csv");
+    assert!(
+        mmm(&["convert", s(&path), "-o", s(&csv), "--csv", "markers"])
+            .status
+            .success()
+    );
+    let body = std::fs::read_to_string(&csv).expect("csv");
+    let mut lines = body.lines();
+    let header: Vec<&str> = lines.next().expect("header").split(',').collect();
+    assert_eq!(
+        &header[..5],
+        ["frame", "time", "RFHD_x", "RFHD_y", "RFHD_z"]
+    );
+    assert_eq!(header.len(), 2 + 3 * 193);
+    assert_eq!(lines.count(), 315);
+    let xml = dir.path().join("m.xml");
+    assert!(mmm(&["convert", s(&path), "-o", s(&xml), "--markers-only"])
+        .status
+        .success());
+    let file = mmm::xml::read_file(&xml).expect("valid MMM");
+    let markers = file.motions[0].markers().expect("MoCapMarker");
+    assert_eq!(markers.frames(), 315);
+}
+
+fn read_back_c3d(path: &Path) -> serde_json::Value {
+    json(&mmm(&["info", s(path), "--json"]))
+}
+
+#[test]
+fn motion_with_markers_to_c3d() {
+    let dir = tempfile::tempdir().expect("tmp");
+    let out = dir.path().join("wave.c3d");
+    let wave = mmm_testdata::fixture("wave.xml");
+    assert!(mmm(&["convert", s(&wave), "-o", s(&out)]).status.success());
+    let info = read_back_c3d(&out);
+    assert_eq!(info["points"], 53);
+    assert_eq!(info["frames"], 101);
+    assert_eq!(info["rate_hz"], 50.0);
+    let csv = dir.path().join("wave.csv");
+    assert!(
+        mmm(&["convert", s(&out), "-o", s(&csv), "--csv", "markers"])
+            .status
+            .success()
+    );
+    let body = std::fs::read_to_string(&csv).expect("csv");
+    let first: Vec<f64> = body
+        .lines()
+        .nth(1)
+        .expect("row")
+        .split(',')
+        .skip(2)
+        .map(|x| x.parse().expect("number"))
+        .collect();
+    let motion = mmm::xml::read_file(&wave).expect("fixture");
+    let recorded = motion.motions[0].markers().expect("markers");
+    let expected: Vec<f64> = (0..recorded.labels.len())
+        .flat_map(|j| recorded.position_mm(0, j).expect("present"))
+        .collect();
+    for (a, b) in first.iter().zip(&expected) {
+        assert!((a - b).abs() < 1e-3, "{a} vs {b} (C3D stores f32)");
+    }
+}
+
+#[test]
+fn motion_without_markers_writes_virtual_markers() {
+    let Some(path) = mmm_testdata::corpus("mmm/legacy_kitml/00001_mmm.xml") else {
+        return;
+    };
+    let dir = tempfile::tempdir().expect("tmp");
+    let out = dir.path().join("walk.c3d");
+    let result = mmm(&["convert", s(&path), "-o", s(&out)]);
+    assert!(
+        result.status.success(),
+        "{}",
+        String::from_utf8_lossy(&result.stderr)
+    );
+    assert!(String::from_utf8_lossy(&result.stderr).contains("virtual markers"));
+    let info = read_back_c3d(&out);
+    assert_eq!(info["points"], 53);
+    assert_eq!(info["frames"], 378);
+    assert_eq!(info["rate_hz"], 100.0);
+}
+
+#[test]
+fn kth_handover_csv_becomes_giver_and_taker() {
+    let Some(dir) = mmm_testdata::corpus("handover") else {
+        return;
+    };
+    let file = find_csv(&dir).expect("a KTH CSV");
+    let info = json(&mmm(&["info", s(&file), "--json"]));
+    assert_eq!(info["format"], "kth_csv");
+    let out_dir = tempfile::tempdir().expect("tmp");
+    let xml = out_dir.path().join("h.xml");
+    assert!(mmm(&["convert", s(&file), "-o", s(&xml), "--markers-only"])
+        .status
+        .success());
+    let motions = mmm::xml::read_file(&xml).expect("valid");
+    let mut names: Vec<&str> = motions.motions.iter().map(|m| m.name.as_str()).collect();
+    names.sort_unstable();
+    assert_eq!(names, ["giver", "taker"]);
+    assert!(motions
+        .motions
+        .iter()
+        .all(|m| m.markers().is_some_and(|s| s.labels == ["RHand"])));
+}
+
+fn find_csv(dir: &Path) -> Option<PathBuf> {
+    let mut stack = vec![dir.to_path_buf()];
+    while let Some(d) = stack.pop() {
+        let mut entries: Vec<PathBuf> = std::fs::read_dir(&d)
+            .ok()?
+            .filter_map(|e| e.ok().map(|e| e.path()))
+            .collect();
+        entries.sort();
+        for p in entries {
+            if p.is_dir() && !p.ends_with("raw_120hz") {
+                stack.push(p);
+            } else if p.extension().is_some_and(|e| e == "csv") {
+                return Some(p);
+            }
+        }
+    }
+    None
+}
+
+#[test]
+fn broken_capture_is_an_error_naming_the_file() {
+    let dir = tempfile::tempdir().expect("tmp");
+    let bad = dir.path().join("bad.c3d");
+    let mut bytes = vec![0u8; 512];
+    bytes[0] = 2;
+    bytes[1] = 0x50;
+    std::fs::write(&bad, &bytes).expect("write");
+    let out_csv = dir.path().join("out.csv");
+    let out = mmm(&["convert", s(&bad), "-o", s(&out_csv), "--csv", "markers"]);
+    assert_eq!(out.status.code(), Some(1));
+    assert!(
+        String::from_utf8_lossy(&out.stderr).contains("bad.c3d"),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(!out_csv.exists());
+}
