@@ -70,7 +70,7 @@ impl fmt::Display for Problem {
 }
 
 /// Error of reading an MMM document: the first problem, and how many there were in all
-/// ([`crate::xml::validate`] lists every one).
+/// ([`crate::xml::validate_bytes`] lists every one).
 #[derive(Debug, thiserror::Error)]
 #[non_exhaustive]
 pub enum Error {

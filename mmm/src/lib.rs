@@ -24,4 +24,4 @@ pub use motion::{
     ExtraAttribute, Format, KinematicSensor, MarkerSensor, MeasurementExtras, ModelPoseSensor,
     ModelProcessorConfig, ModelRef, Motion, MotionFile, MotionKind, Sensor, SensorInfo,
 };
-pub use solve::{Bounds, BoundedLm, LeastSquares, SolveError};
+pub use solve::{BoundedLm, Bounds, LeastSquares, SolveError};

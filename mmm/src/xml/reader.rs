@@ -2,7 +2,7 @@
 //!
 //! The parser walks quick-xml events over the input bytes once, parses number lists straight from
 //! the borrowed text, and keeps whatever it does not understand as [`XmlElement`]s. Every problem is
-//! recorded with its place; reading stops only at malformed XML, so [`validate`](super::validate)
+//! recorded with its place; reading stops only at malformed XML, so [`validate_bytes`](super::validate_bytes)
 //! can list every problem of a file.
 
 use std::borrow::Cow;

@@ -31,9 +31,15 @@ fn locate(kind: &str, rel: &str) -> Option<PathBuf> {
         return Some(path);
     }
     if std::env::var_os("CI").is_some() {
-        panic!("CI is set but the shared {kind} file {} is missing", path.display());
+        panic!(
+            "CI is set but the shared {kind} file {} is missing",
+            path.display()
+        );
     }
-    eprintln!("skipping: shared {kind} file {} not found (set MMM_SHARED_DIR)", path.display());
+    eprintln!(
+        "skipping: shared {kind} file {} not found (set MMM_SHARED_DIR)",
+        path.display()
+    );
     None
 }
 
