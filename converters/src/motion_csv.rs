@@ -195,8 +195,10 @@ pub fn write_fk(
                 complete &= value.is_finite();
             }
         }
-        if complete {
-            tree.forward(&root, &q, &mut ws);
+        match (complete, kind) {
+            (true, CsvKind::VirtualMarkers) => tree.forward_points(&root, &q, &mut ws),
+            (true, _) => tree.forward(&root, &q, &mut ws),
+            (false, _) => {}
         }
         for (_, output) in &outputs {
             let p = match (complete, output) {

@@ -1,4 +1,5 @@
-//! FK of the whole MMM reference model (125 nodes, 94 DoFs, 53 markers) and its marker Jacobian.
+//! FK of the whole MMM reference model (125 nodes, 94 DoFs, 53 markers), FK of just the 53
+//! markers (`forward_points`: skips fingers and eyes), and the marker Jacobian.
 //!
 //! `cargo bench -p mmm --bench fk`
 //!
@@ -54,6 +55,14 @@ fn fk(c: &mut Criterion) {
             let (root, q) = &samples[i % samples.len()];
             i += 1;
             tree.forward(black_box(root), black_box(q), &mut ws);
+            black_box(ws.point_world_mm(0))
+        })
+    });
+    c.bench_function("fk_reference_model_53_markers_only", |b| {
+        b.iter(|| {
+            let (root, q) = &samples[i % samples.len()];
+            i += 1;
+            tree.forward_points(black_box(root), black_box(q), &mut ws);
             black_box(ws.point_world_mm(0))
         })
     });

@@ -114,6 +114,44 @@ impl KinematicTree {
             let parent = step.parent.map_or(root, |p| &done[p]);
             compose(parent, step, q, &trig, &mut rest[0]);
         }
+        self.place_points(ws);
+    }
+
+    /// Forward kinematics of the attached points only (the virtual markers): evaluates just the
+    /// nodes that carry points and their ancestors, which for the MMM reference model skips the 44
+    /// finger joints and the eyes. Afterwards `ws` holds every point's world position; transforms
+    /// of the skipped nodes are left as they were.
+    ///
+    /// # Panics
+    /// When `q.len() != self.dof_count()`.
+    pub fn forward_points(&self, root: &ModelPose, q: &[f64], ws: &mut FkWorkspace) {
+        assert_eq!(
+            q.len(),
+            self.dof_count(),
+            "joint vector length must equal the DoF count"
+        );
+        ws.fit(self);
+        let program = &self.program;
+        let n = program.point_angles;
+        for (angle, source) in ws.angles[..n].iter_mut().zip(&program.angles[..n]) {
+            *angle = joint_value(*source, q);
+        }
+        super::trig::sin_cos_slice(&ws.angles[..n], &mut ws.sin[..n], &mut ws.cos[..n]);
+        let trig = Trig {
+            sin: &ws.sin,
+            cos: &ws.cos,
+        };
+        let root = root.transform();
+        for &i in &program.point_steps {
+            let step = &program.steps[i];
+            let (done, rest) = ws.node_world.split_at_mut(i);
+            let parent = step.parent.map_or(&root, |p| &done[p]);
+            compose(parent, step, q, &trig, &mut rest[0]);
+        }
+        self.place_points(ws);
+    }
+
+    fn place_points(&self, ws: &mut FkWorkspace) {
         for (out, point) in ws.point_world_mm.iter_mut().zip(self.points()) {
             let node = &ws.node_world[point.node];
             *out = Point3::from(node.translation.vector + node.rotation.matrix() * point.offset_mm);
@@ -144,7 +182,7 @@ impl KinematicTree {
             "output must hold frames × point_count"
         );
         for (frame, root) in roots.iter().enumerate() {
-            self.forward(root, &q_frames[frame * dofs..(frame + 1) * dofs], ws);
+            self.forward_points(root, &q_frames[frame * dofs..(frame + 1) * dofs], ws);
             let out = &mut points_out_mm[frame * points..(frame + 1) * points];
             for (o, p) in out.iter_mut().zip(ws.points_world_mm()) {
                 *o = [p.x, p.y, p.z];
@@ -192,6 +230,11 @@ pub(crate) struct Step {
 pub(crate) struct Program {
     steps: Vec<Step>,
     angles: Vec<ValueSource>,
+    /// Steps that some attached point depends on (its node and the node's ancestors), in order.
+    pub(crate) point_steps: Vec<usize>,
+    /// The angles of those steps take the slots `0..point_angles`, so that point-only FK computes
+    /// one contiguous run of sines and cosines.
+    point_angles: usize,
 }
 
 /// The node's transform, specialised: in the MMM model 30 segments only translate and 79 of 94
@@ -230,24 +273,59 @@ enum Motion {
     Slide(Vector3<f64>),
 }
 
-pub(crate) fn compile(nodes: &[Node], node_dofs: &[Option<usize>]) -> Program {
-    let mut program = Program::default();
-    for (node, own) in nodes.iter().zip(node_dofs) {
-        let value = value_source(node, *own, node_dofs);
-        let slot = match node.joint {
-            JointKind::Revolute { .. } => {
-                program.angles.push(value);
-                program.angles.len() - 1
+/// `point_nodes`: the nodes that carry attached points.
+pub(crate) fn compile(
+    nodes: &[Node],
+    node_dofs: &[Option<usize>],
+    point_nodes: &[usize],
+) -> Program {
+    let needed = needed_by_points(nodes, point_nodes);
+    let revolute = |n: &Node| matches!(n.joint, JointKind::Revolute { .. });
+    // Angle slots: first the revolute joints that points depend on, then the others.
+    let mut slots = vec![usize::MAX; nodes.len()];
+    let mut angles = Vec::new();
+    for pass in [true, false] {
+        for (i, node) in nodes.iter().enumerate() {
+            if revolute(node) && needed[i] == pass {
+                slots[i] = angles.len();
+                angles.push(value_source(node, node_dofs[i], node_dofs));
             }
-            _ => usize::MAX,
-        };
-        program.steps.push(Step {
-            parent: node.parent,
-            value,
-            kind: step_kind(node, slot),
-        });
+        }
     }
-    program
+    let point_angles = nodes
+        .iter()
+        .zip(&needed)
+        .filter(|(n, &k)| k && revolute(n))
+        .count();
+    let steps = nodes
+        .iter()
+        .enumerate()
+        .map(|(i, node)| Step {
+            parent: node.parent,
+            value: value_source(node, node_dofs[i], node_dofs),
+            kind: step_kind(node, slots[i]),
+        })
+        .collect();
+    let point_steps = (0..nodes.len()).filter(|&i| needed[i]).collect();
+    Program {
+        steps,
+        angles,
+        point_steps,
+        point_angles,
+    }
+}
+
+/// Which nodes the attached points depend on: their nodes and every ancestor.
+fn needed_by_points(nodes: &[Node], point_nodes: &[usize]) -> Vec<bool> {
+    let mut needed = vec![false; nodes.len()];
+    for &start in point_nodes {
+        let mut node = Some(start);
+        while let Some(i) = node.filter(|&i| i < nodes.len() && !needed[i]) {
+            needed[i] = true;
+            node = nodes[i].parent;
+        }
+    }
+    needed
 }
 
 fn value_source(node: &Node, own_dof: Option<usize>, node_dofs: &[Option<usize>]) -> ValueSource {

@@ -498,3 +498,27 @@ fn model_pose_from_a_sensor_frame() {
     );
     assert_eq!(ModelPose::from_sensor(&sensor, 1), None);
 }
+
+#[test]
+fn point_only_fk_places_every_point_like_full_fk() {
+    let tree = crate::model::scaled_reference_model(1.8, 75.0);
+    let (mut full, mut points_only) = (tree.workspace(), tree.workspace());
+    for seed in 0..20 {
+        let q = sample_q(&tree, seed as f64);
+        let root = ModelPose::new(
+            [seed as f64 * 10.0, -5.0, 900.0],
+            [0.1, -0.2, seed as f64 * 0.3],
+        );
+        tree.forward(&root, &q, &mut full);
+        tree.forward_points(&root, &q, &mut points_only);
+        for (a, b) in full
+            .points_world_mm()
+            .iter()
+            .zip(points_only.points_world_mm())
+        {
+            assert!((a - b).norm() < 1e-9, "{a} vs {b}");
+        }
+    }
+    // The fingers and eyes carry no marker: point-only FK skips them.
+    assert!(tree.program.point_steps.len() < tree.node_count() - 44);
+}

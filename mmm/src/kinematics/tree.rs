@@ -194,7 +194,8 @@ impl KinematicTree {
         check_mimics(&nodes, &node_dofs)?;
         let lower_rad_or_mm = dof_nodes.iter().map(|&i| nodes[i].limits.lo).collect();
         let upper_rad_or_mm = dof_nodes.iter().map(|&i| nodes[i].limits.hi).collect();
-        let program = compile(&nodes, &node_dofs);
+        let point_nodes: Vec<usize> = points.iter().map(|p| p.node).collect();
+        let program = compile(&nodes, &node_dofs, &point_nodes);
         Ok(KinematicTree {
             nodes,
             points,
@@ -376,7 +377,8 @@ impl KinematicTree {
             self.lower_rad_or_mm[i] = self.nodes[n].limits.lo;
             self.upper_rad_or_mm[i] = self.nodes[n].limits.hi;
         }
-        self.program = compile(&self.nodes, &self.node_dofs);
+        let point_nodes: Vec<usize> = self.points.iter().map(|p| p.node).collect();
+        self.program = compile(&self.nodes, &self.node_dofs, &point_nodes);
     }
 }
 
