@@ -138,14 +138,7 @@ fn select_motion<'f>(args: &Args, file: &'f mmm::MotionFile) -> anyhow::Result<&
 }
 
 fn write_csv(args: &Args, file: &mmm::MotionFile, kind: CsvKind) -> exit::Result {
-    let motion = input::select(file, args.motion.as_deref(), &args.input)?;
-    if args.motion.is_none() && file.motions.len() > 1 {
-        eprintln!(
-            "note: using motion '{}' of {} (choose with --motion)",
-            motion.name,
-            file.motions.len()
-        );
-    }
+    let motion = select_motion(args, file)?;
     let mut warnings = Vec::new();
     if !kind.needs_model() {
         if kind == CsvKind::Markers && motion.markers().is_none() {

@@ -93,28 +93,8 @@ impl KinematicTree {
     /// # Panics
     /// When `q.len() != self.dof_count()`.
     pub fn forward_from(&self, root: &RigidTransform, q: &[f64], ws: &mut FkWorkspace) {
-        assert_eq!(
-            q.len(),
-            self.dof_count(),
-            "joint vector length must equal the DoF count"
-        );
-        ws.fit(self);
         let program = &self.program;
-        for (angle, source) in ws.angles.iter_mut().zip(&program.angles) {
-            *angle = joint_value(*source, q);
-        }
-        super::trig::sin_cos_slice(&ws.angles, &mut ws.sin, &mut ws.cos);
-        let trig = Trig {
-            sin: &ws.sin,
-            cos: &ws.cos,
-        };
-        for (i, step) in program.steps.iter().enumerate() {
-            // Parents come first, so the parent is in the already computed part.
-            let (done, rest) = ws.node_world.split_at_mut(i);
-            let parent = step.parent.map_or(root, |p| &done[p]);
-            compose(parent, step, q, &trig, &mut rest[0]);
-        }
-        self.place_points(ws);
+        self.run(root, q, ws, program.angles.len(), 0..program.steps.len());
     }
 
     /// Forward kinematics of the attached points only (the virtual markers): evaluates just the
@@ -125,6 +105,21 @@ impl KinematicTree {
     /// # Panics
     /// When `q.len() != self.dof_count()`.
     pub fn forward_points(&self, root: &ModelPose, q: &[f64], ws: &mut FkWorkspace) {
+        let program = &self.program;
+        let steps = program.point_steps.iter().copied();
+        self.run(&root.transform(), q, ws, program.point_angles, steps);
+    }
+
+    /// Evaluate `steps` (ascending node indices, closed under parents) whose angles are in the
+    /// slots `0..angles`, then place the points.
+    fn run(
+        &self,
+        root: &RigidTransform,
+        q: &[f64],
+        ws: &mut FkWorkspace,
+        angles: usize,
+        steps: impl Iterator<Item = usize>,
+    ) {
         assert_eq!(
             q.len(),
             self.dof_count(),
@@ -132,20 +127,26 @@ impl KinematicTree {
         );
         ws.fit(self);
         let program = &self.program;
-        let n = program.point_angles;
-        for (angle, source) in ws.angles[..n].iter_mut().zip(&program.angles[..n]) {
+        for (angle, source) in ws.angles[..angles]
+            .iter_mut()
+            .zip(&program.angles[..angles])
+        {
             *angle = joint_value(*source, q);
         }
-        super::trig::sin_cos_slice(&ws.angles[..n], &mut ws.sin[..n], &mut ws.cos[..n]);
+        super::trig::sin_cos_slice(
+            &ws.angles[..angles],
+            &mut ws.sin[..angles],
+            &mut ws.cos[..angles],
+        );
         let trig = Trig {
             sin: &ws.sin,
             cos: &ws.cos,
         };
-        let root = root.transform();
-        for &i in &program.point_steps {
+        for i in steps {
             let step = &program.steps[i];
+            // Parents come first, so the parent is in the already computed part.
             let (done, rest) = ws.node_world.split_at_mut(i);
-            let parent = step.parent.map_or(&root, |p| &done[p]);
+            let parent = step.parent.map_or(root, |p| &done[p]);
             compose(parent, step, q, &trig, &mut rest[0]);
         }
         self.place_points(ws);

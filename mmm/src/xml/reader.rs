@@ -229,22 +229,25 @@ fn capture_with<'a>(
     e
 }
 
+/// A `<Joint name="…"/>` of a joint list (2.0 `Configuration`, legacy `JointOrder`).
+fn read_joint<'a>(events: &mut Events<'a>, start: &BytesStart<'a>, joints: &mut Vec<String>) {
+    let attrs = events.attributes(start);
+    match attrs.into_iter().find(|(key, _)| key == "name") {
+        Some((_, name)) => {
+            if joints.contains(&name) {
+                events.problem(ProblemKind::DuplicateJoint(name.clone()));
+            }
+            joints.push(name);
+        }
+        None => events.problem(ProblemKind::MissingAttribute("name")),
+    }
+    events.skip();
+}
+
 fn parse_configuration<'a>(events: &mut Events<'a>, sensor: &mut Sensor, info: &mut SensorInfo) {
     for_each_child(events, |events, child| {
         match (child.name().as_ref(), &mut *sensor) {
-            ("Joint", Sensor::Kinematic(k)) => {
-                let attrs = events.attributes(&child);
-                match attrs.into_iter().find(|(key, _)| key == "name") {
-                    Some((_, name)) => {
-                        if k.joints.contains(&name) {
-                            events.problem(ProblemKind::DuplicateJoint(name.clone()));
-                        }
-                        k.joints.push(name);
-                    }
-                    None => events.problem(ProblemKind::MissingAttribute("name")),
-                }
-                events.skip();
-            }
+            ("Joint", Sensor::Kinematic(k)) => read_joint(events, &child, &mut k.joints),
             _ => info.configuration_extra.push(events.capture(&child)),
         }
     });
@@ -744,17 +747,7 @@ fn parse_joint_order(events: &mut Events<'_>) -> KinematicSensor {
     let mut k = KinematicSensor::default();
     for_each_child(events, |events, child| {
         if child.name().as_ref() == "Joint" {
-            let attrs = events.attributes(&child);
-            match attrs.into_iter().find(|(key, _)| key == "name") {
-                Some((_, name)) => {
-                    if k.joints.contains(&name) {
-                        events.problem(ProblemKind::DuplicateJoint(name.clone()));
-                    }
-                    k.joints.push(name);
-                }
-                None => events.problem(ProblemKind::MissingAttribute("name")),
-            }
-            events.skip();
+            read_joint(events, &child, &mut k.joints);
         } else {
             k.info.configuration_extra.push(events.capture(&child));
         }
