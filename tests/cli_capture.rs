@@ -191,3 +191,32 @@ fn broken_capture_is_an_error_naming_the_file() {
     );
     assert!(!out_csv.exists());
 }
+
+#[test]
+fn generic_csv_through_a_column_map() {
+    let dir = tempfile::tempdir().expect("tmp");
+    let csv = dir.path().join("export.csv");
+    let map = dir.path().join("map.toml");
+    std::fs::write(&csv, "t,ax,ay,az\n0,1,2,3\n0.1,1.5,2.5,3.5\n").expect("write");
+    std::fs::write(&map, "units = \"m\"\ntime_column = \"t\"\n[[marker]]\nlabel = \"A\"\nx = \"ax\"\ny = \"ay\"\nz = \"az\"\n").expect("write");
+    let info = json(&mmm(&["info", s(&csv), "--mapping", s(&map), "--json"]));
+    assert_eq!(info["format"], "csv");
+    assert_eq!(info["frames"], 2);
+    let out = dir.path().join("markers.csv");
+    assert!(mmm(&[
+        "convert",
+        s(&csv),
+        "--mapping",
+        s(&map),
+        "-o",
+        s(&out),
+        "--csv",
+        "markers"
+    ])
+    .status
+    .success());
+    assert_eq!(
+        std::fs::read_to_string(&out).expect("csv"),
+        "frame,time,A_x,A_y,A_z\n0,0,1000,2000,3000\n1,0.1,1500,2500,3500\n"
+    );
+}

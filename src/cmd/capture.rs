@@ -8,14 +8,27 @@ use serde_json::Value;
 use crate::exit::{self, Outcome};
 use crate::output::write_atomically;
 
+/// Read a capture file; a CSV no preset knows is read through a TOML column map (`--mapping`).
+fn read(path: &Path, mapping: Option<&Path>) -> anyhow::Result<mmm_converters::Capture> {
+    Ok(match mapping {
+        Some(map) => mmm_converters::capture::read_with_mapping(path, map)?,
+        None => mmm_converters::capture::read(path)?,
+    })
+}
+
 /// The `mmm info --json` document of a capture file.
-pub fn info_json(path: &Path) -> anyhow::Result<Value> {
-    Ok(mmm_converters::capture::read(path)?.info_json())
+pub fn info_json(path: &Path, mapping: Option<&Path>) -> anyhow::Result<Value> {
+    Ok(read(path, mapping)?.info_json())
 }
 
 /// `mmm convert CAPTURE -o OUT.csv --csv markers` and `-o OUT.xml --markers-only`.
-pub fn convert(input: &Path, output: &Path, markers_only: bool) -> exit::Result {
-    let capture = mmm_converters::capture::read(input)?;
+pub fn convert(
+    input: &Path,
+    output: &Path,
+    mapping: Option<&Path>,
+    markers_only: bool,
+) -> exit::Result {
+    let capture = read(input, mapping)?;
     let extension = output
         .extension()
         .map(|e| e.to_string_lossy().to_ascii_lowercase())

@@ -33,6 +33,9 @@ pub struct Args {
     /// From a capture file: write the markers as an MMM MoCapMarker motion, without fitting.
     #[arg(long)]
     pub markers_only: bool,
+    /// For a CSV export no preset recognises: a TOML column map (see the README).
+    #[arg(long, value_name = "MAP.toml")]
+    pub mapping: Option<PathBuf>,
 }
 
 #[derive(Clone, Copy, clap::ValueEnum)]
@@ -64,7 +67,12 @@ pub fn run(args: Args) -> exit::Result {
         if !matches!(args.csv, None | Some(CsvArg::Markers)) {
             bail!("a capture file has only markers: use --csv markers");
         }
-        return super::capture::convert(&args.input, &args.output, args.markers_only);
+        return super::capture::convert(
+            &args.input,
+            &args.output,
+            args.mapping.as_deref(),
+            args.markers_only,
+        );
     }
     let file = input::read_motions(&args.input)?;
     match (extension(&args.output).as_str(), args.csv) {

@@ -15,13 +15,16 @@ pub struct Args {
     /// Print one JSON object instead of text.
     #[arg(long)]
     pub json: bool,
+    /// For a CSV export no preset recognises: a TOML column map (see the README).
+    #[arg(long, value_name = "MAP.toml")]
+    pub mapping: Option<PathBuf>,
 }
 
 pub fn run(args: Args) -> exit::Result {
     let info = match input::kind(&args.file)? {
         InputKind::Motion => motion_file_json(&input::read_motions(&args.file)?),
         InputKind::Model => model_json(&args.file)?,
-        InputKind::Capture => super::capture::info_json(&args.file)?,
+        InputKind::Capture => super::capture::info_json(&args.file, args.mapping.as_deref())?,
     };
     if args.json {
         exit::print(&format!("{}\n", serde_json::to_string_pretty(&info)?));
