@@ -446,10 +446,17 @@ fn measure_kinematic(
     for_each_child(events, |events, child| match child.name().as_ref() {
         "JointPosition" if !seen_position => {
             seen_position = true;
+            keep_element_attributes(events, &child, &mut k.measurement_extra, index);
             numbers_into(events, n, &mut k.positions);
         }
-        "JointVelocity" => optional_row(events, &mut k.velocities, index, n, scratch),
-        "JointAcceleration" => optional_row(events, &mut k.accelerations, index, n, scratch),
+        "JointVelocity" => {
+            keep_element_attributes(events, &child, &mut k.measurement_extra, index);
+            optional_row(events, &mut k.velocities, index, n, scratch)
+        }
+        "JointAcceleration" => {
+            keep_element_attributes(events, &child, &mut k.measurement_extra, index);
+            optional_row(events, &mut k.accelerations, index, n, scratch)
+        }
         _ => k
             .measurement_extra
             .items
@@ -489,8 +496,14 @@ fn measure_pose(
 ) {
     let (mut position, mut rotation) = (None, None);
     for_each_child(events, |events, child| match child.name().as_ref() {
-        "RootPosition" if position.is_none() => position = Some(vec3(events, scratch)),
-        "RootRotation" if rotation.is_none() => rotation = Some(vec3(events, scratch)),
+        "RootPosition" if position.is_none() => {
+            keep_element_attributes(events, &child, &mut p.measurement_extra, index);
+            position = Some(vec3(events, scratch));
+        }
+        "RootRotation" if rotation.is_none() => {
+            keep_element_attributes(events, &child, &mut p.measurement_extra, index);
+            rotation = Some(vec3(events, scratch));
+        }
         _ => p
             .measurement_extra
             .items
@@ -613,6 +626,21 @@ fn marker_attributes<'s>(
     (name, others)
 }
 
+/// Keep the attributes of a value element (`<RootPosition unit="…">`), which the model has no
+/// field for; free when there are none, as in every real file.
+fn keep_element_attributes(
+    events: &mut Events<'_>,
+    start: &BytesStart<'_>,
+    extra: &mut MeasurementExtras,
+    index: usize,
+) {
+    if start.attributes_raw().trim().is_empty() {
+        return;
+    }
+    let attrs = events.attributes(start);
+    keep_value_attributes(extra, index, start.name().as_ref(), attrs);
+}
+
 /// Keep attributes of a value element that the model has no field for.
 fn keep_value_attributes(
     extra: &mut MeasurementExtras,
@@ -719,7 +747,10 @@ fn parse_motion_legacy<'a>(events: &mut Events<'a>, start: &BytesStart<'a>) -> M
             motion.sensors.push(Sensor::Kinematic(k));
         } else if let Some(Sensor::ModelPose(pose)) = motion.sensors.last_mut() {
             // Root-only motion: unknown frame content travels with the root pose.
-            pose.measurement_extra = std::mem::take(&mut k.measurement_extra);
+            // (Its own extras are only value-element attributes, so the items stay in frame order.)
+            let extra = std::mem::take(&mut k.measurement_extra);
+            pose.measurement_extra.items.extend(extra.items);
+            pose.measurement_extra.attributes.extend(extra.attributes);
             pose.info.extra = std::mem::take(&mut k.info.extra);
         }
     }
@@ -793,14 +824,27 @@ impl LegacyFrames {
                 let text = events.text();
                 time = Some(parse_time(events, &text, true));
             }
-            "RootPosition" if position.is_none() => position = Some(vec3(events, scratch)),
-            "RootRotation" if rotation.is_none() => rotation = Some(vec3(events, scratch)),
+            "RootPosition" if position.is_none() => {
+                keep_element_attributes(events, &child, &mut pose.measurement_extra, index);
+                position = Some(vec3(events, scratch));
+            }
+            "RootRotation" if rotation.is_none() => {
+                keep_element_attributes(events, &child, &mut pose.measurement_extra, index);
+                rotation = Some(vec3(events, scratch));
+            }
             "JointPosition" if !joints => {
                 joints = true;
+                keep_element_attributes(events, &child, &mut k.measurement_extra, index);
                 numbers_into(events, n, &mut k.positions);
             }
-            "JointVelocity" => optional_row(events, &mut k.velocities, index, n, scratch),
-            "JointAcceleration" => optional_row(events, &mut k.accelerations, index, n, scratch),
+            "JointVelocity" => {
+                keep_element_attributes(events, &child, &mut k.measurement_extra, index);
+                optional_row(events, &mut k.velocities, index, n, scratch)
+            }
+            "JointAcceleration" => {
+                keep_element_attributes(events, &child, &mut k.measurement_extra, index);
+                optional_row(events, &mut k.accelerations, index, n, scratch)
+            }
             _ => k
                 .measurement_extra
                 .items

@@ -381,3 +381,32 @@ fn markers_of_every_shape_read_the_same() {
         [(0, [7.0, 8.0, 9.0])]
     );
 }
+
+#[test]
+fn attributes_of_value_elements_round_trip() {
+    let text = V2
+        .replace(
+            "<RootPosition>1 2 3</RootPosition>",
+            "<RootPosition unit=\"mm\">1 2 3</RootPosition>",
+        )
+        .replace(
+            "<JointPosition>0.5 -0.25 </JointPosition>",
+            "<JointPosition q=\"x\">0.5 -0.25 </JointPosition>",
+        );
+    let file = read_bytes(text.as_bytes()).expect("valid");
+    let pose = file.motions[0].model_pose().expect("pose");
+    assert_eq!(
+        pose.measurement_extra.attributes[0].element.as_deref(),
+        Some("RootPosition")
+    );
+    let mut out = Vec::new();
+    write(&file, &mut out, Format::V2).expect("write");
+    assert_eq!(read_bytes(&out).expect("re-read"), file);
+    let legacy = "<MMM><Motion name='s'><JointOrder><Joint name='j'/></JointOrder><MotionFrames><MotionFrame>\
+        <Timestep>0</Timestep><RootPosition a='1'>1 2 3</RootPosition><RootRotation>0 0 0</RootRotation>\
+        <JointPosition b='2'>0.5</JointPosition></MotionFrame></MotionFrames></Motion></MMM>";
+    let file = read_bytes(legacy.as_bytes()).expect("valid legacy");
+    let mut out = Vec::new();
+    write(&file, &mut out, Format::Legacy).expect("write");
+    assert_eq!(read_bytes(&out).expect("re-read"), file);
+}
