@@ -21,7 +21,7 @@ enum Command {
     Info(cmd::info::Args),
     /// Check MMM files; one line per problem, exit 1 if any file is invalid.
     Validate(cmd::validate::Args),
-    /// Convert between MMM dialects, or export a motion as CSV.
+    /// Convert: MMM legacy ⇄ 2.0, motions to CSV or C3D, captures to CSV or MMM markers.
     Convert(cmd::convert::Args),
     /// Write the embedded example motion and what the suite makes of it into a folder.
     Demo(cmd::demo::Args),
