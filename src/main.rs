@@ -23,6 +23,8 @@ enum Command {
     Validate(cmd::validate::Args),
     /// Convert: MMM legacy ⇄ 2.0, motions to CSV or C3D, captures to CSV or MMM markers.
     Convert(cmd::convert::Args),
+    /// The handover motion database: build it, synthesise a receiver, evaluate against baselines.
+    Handover(cmd::handover::Args),
     /// Write the embedded example motion and what the suite makes of it into a folder.
     Demo(cmd::demo::Args),
 }
@@ -33,6 +35,7 @@ fn main() {
         Command::Info(args) => cmd::info::run(args),
         Command::Validate(args) => cmd::validate::run(args),
         Command::Convert(args) => cmd::convert::run(args),
+        Command::Handover(args) => cmd::handover::run(args),
         Command::Demo(args) => cmd::demo::run(args),
     };
     std::process::exit(exit::report(outcome));

@@ -24,6 +24,7 @@ pub fn run(args: Args) -> exit::Result {
     let info = match input::kind(&args.file)? {
         InputKind::Motion => motion_file_json(&input::read_motions(&args.file)?),
         InputKind::Model => model_json(&args.file)?,
+        InputKind::HandoverDb => mmm_handover::Database::load(&args.file)?.describe(),
         InputKind::Capture => super::capture::info_json(&args.file, args.mapping.as_deref())?,
     };
     if args.json {

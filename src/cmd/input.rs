@@ -13,6 +13,8 @@ pub enum InputKind {
     Motion,
     /// A Simox model or robot (`<Robot>`).
     Model,
+    /// A handover motion database (`mmm handover build`).
+    HandoverDb,
     /// Anything else: a capture file (C3D, TRC, CSV, …).
     Capture,
 }
@@ -26,6 +28,9 @@ pub fn kind(path: &Path) -> anyhow::Result<InputKind> {
         .read(&mut head)
         .with_context(|| format!("cannot read {}", path.display()))?;
     head.truncate(n);
+    if head.starts_with(b"MMMHODB\0") {
+        return Ok(InputKind::HandoverDb);
+    }
     let text = String::from_utf8_lossy(&head);
     let text = text.trim_start_matches('\u{feff}').trim_start();
     if !text.starts_with('<') {
