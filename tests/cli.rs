@@ -1,14 +1,10 @@
 //! End-to-end tests of the `mmm` binary: the command-line contract other tools rely on.
 
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::process::Output;
 
-fn mmm(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_mmm"))
-        .args(args)
-        .output()
-        .expect("run mmm")
-}
+mod common;
+use common::{json, mmm, s};
 
 fn text(out: &Output) -> String {
     String::from_utf8_lossy(&out.stdout).into_owned()
@@ -16,19 +12,6 @@ fn text(out: &Output) -> String {
 
 fn wave() -> PathBuf {
     mmm_testdata::fixture("wave.xml")
-}
-
-fn s(p: &Path) -> &str {
-    p.to_str().expect("utf-8 path")
-}
-
-fn json(out: &Output) -> serde_json::Value {
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    serde_json::from_slice(&out.stdout).expect("JSON")
 }
 
 #[test]

@@ -2,27 +2,9 @@
 //! motions written as C3D.
 
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
 
-fn mmm(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_mmm"))
-        .args(args)
-        .output()
-        .expect("run mmm")
-}
-
-fn s(p: &Path) -> &str {
-    p.to_str().expect("utf-8 path")
-}
-
-fn json(out: &Output) -> serde_json::Value {
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    serde_json::from_slice(&out.stdout).expect("JSON")
-}
+mod common;
+use common::{json, mmm, s};
 
 const PIG: &str = "c3d/pig/PiG_Motion-FlatFoot-Full.c3d";
 

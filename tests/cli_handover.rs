@@ -1,18 +1,9 @@
 //! End-to-end tests of `mmm handover` on the KTH handover CSVs.
 
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
 
-fn mmm(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_mmm"))
-        .args(args)
-        .output()
-        .expect("run mmm")
-}
-
-fn s(p: &Path) -> &str {
-    p.to_str().expect("utf-8 path")
-}
+mod common;
+use common::{mmm, s};
 
 fn csvs(dir: &Path, count: usize) -> Vec<PathBuf> {
     let mut files: Vec<PathBuf> = std::fs::read_dir(dir)

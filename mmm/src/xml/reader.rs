@@ -443,29 +443,65 @@ fn measure_kinematic(
 ) {
     let n = k.joints.len();
     let mut seen_position = false;
-    for_each_child(events, |events, child| match child.name().as_ref() {
-        "JointPosition" if !seen_position => {
-            seen_position = true;
-            keep_element_attributes(events, &child, &mut k.measurement_extra, index);
-            numbers_into(events, n, &mut k.positions);
+    for_each_child(events, |events, child| {
+        if !read_joint_element(events, &child, k, index, &mut seen_position, scratch) {
+            k.measurement_extra
+                .items
+                .push((index, events.capture(&child)));
         }
-        "JointVelocity" => {
-            keep_element_attributes(events, &child, &mut k.measurement_extra, index);
-            optional_row(events, &mut k.velocities, index, n, scratch)
-        }
-        "JointAcceleration" => {
-            keep_element_attributes(events, &child, &mut k.measurement_extra, index);
-            optional_row(events, &mut k.accelerations, index, n, scratch)
-        }
-        _ => k
-            .measurement_extra
-            .items
-            .push((index, events.capture(&child))),
     });
     if !seen_position {
         events.problem(ProblemKind::MissingElement("JointPosition"));
         k.positions.resize((index + 1) * n, f64::NAN);
     }
+}
+
+/// A joint value element of a measurement or a legacy frame (`JointPosition`, `JointVelocity`,
+/// `JointAcceleration`), read into `k`; false when `child` is none of them or a repeated position.
+fn read_joint_element<'a>(
+    events: &mut Events<'a>,
+    child: &BytesStart<'a>,
+    k: &mut KinematicSensor,
+    index: usize,
+    seen_position: &mut bool,
+    scratch: &mut Vec<f64>,
+) -> bool {
+    let n = k.joints.len();
+    let rows = match child.name().as_ref() {
+        "JointPosition" if !*seen_position => None,
+        "JointVelocity" => Some(&mut k.velocities),
+        "JointAcceleration" => Some(&mut k.accelerations),
+        _ => return false,
+    };
+    keep_element_attributes(events, child, &mut k.measurement_extra, index);
+    match rows {
+        Some(rows) => optional_row(events, rows, index, n, scratch),
+        None => {
+            *seen_position = true;
+            numbers_into(events, n, &mut k.positions);
+        }
+    }
+    true
+}
+
+/// `RootPosition` or `RootRotation` of a measurement or a legacy frame, into `root` (position,
+/// rotation); false for anything else or a repeat.
+fn read_root_element<'a>(
+    events: &mut Events<'a>,
+    child: &BytesStart<'a>,
+    extra: &mut MeasurementExtras,
+    index: usize,
+    root: &mut (&mut Option<[f64; 3]>, &mut Option<[f64; 3]>),
+    scratch: &mut Vec<f64>,
+) -> bool {
+    let slot = match child.name().as_ref() {
+        "RootPosition" if root.0.is_none() => &mut *root.0,
+        "RootRotation" if root.1.is_none() => &mut *root.1,
+        _ => return false,
+    };
+    keep_element_attributes(events, child, extra, index);
+    *slot = Some(vec3(events, scratch));
+    true
 }
 
 /// An optional per-frame row (legacy `JointVelocity`): NaN rows stand for frames that lack it.
@@ -495,19 +531,20 @@ fn measure_pose(
     scratch: &mut Vec<f64>,
 ) {
     let (mut position, mut rotation) = (None, None);
-    for_each_child(events, |events, child| match child.name().as_ref() {
-        "RootPosition" if position.is_none() => {
-            keep_element_attributes(events, &child, &mut p.measurement_extra, index);
-            position = Some(vec3(events, scratch));
+    for_each_child(events, |events, child| {
+        let root = &mut (&mut position, &mut rotation);
+        if !read_root_element(
+            events,
+            &child,
+            &mut p.measurement_extra,
+            index,
+            root,
+            scratch,
+        ) {
+            p.measurement_extra
+                .items
+                .push((index, events.capture(&child)));
         }
-        "RootRotation" if rotation.is_none() => {
-            keep_element_attributes(events, &child, &mut p.measurement_extra, index);
-            rotation = Some(vec3(events, scratch));
-        }
-        _ => p
-            .measurement_extra
-            .items
-            .push((index, events.capture(&child))),
     });
     let nan3 = [f64::NAN; 3];
     if position.is_none() {
@@ -824,31 +861,22 @@ impl LegacyFrames {
                 let text = events.text();
                 time = Some(parse_time(events, &text, true));
             }
-            "RootPosition" if position.is_none() => {
-                keep_element_attributes(events, &child, &mut pose.measurement_extra, index);
-                position = Some(vec3(events, scratch));
+            _ => {
+                let root = &mut (&mut position, &mut rotation);
+                let known = read_root_element(
+                    events,
+                    &child,
+                    &mut pose.measurement_extra,
+                    index,
+                    root,
+                    scratch,
+                ) || read_joint_element(events, &child, k, index, &mut joints, scratch);
+                if !known {
+                    k.measurement_extra
+                        .items
+                        .push((index, events.capture(&child)));
+                }
             }
-            "RootRotation" if rotation.is_none() => {
-                keep_element_attributes(events, &child, &mut pose.measurement_extra, index);
-                rotation = Some(vec3(events, scratch));
-            }
-            "JointPosition" if !joints => {
-                joints = true;
-                keep_element_attributes(events, &child, &mut k.measurement_extra, index);
-                numbers_into(events, n, &mut k.positions);
-            }
-            "JointVelocity" => {
-                keep_element_attributes(events, &child, &mut k.measurement_extra, index);
-                optional_row(events, &mut k.velocities, index, n, scratch)
-            }
-            "JointAcceleration" => {
-                keep_element_attributes(events, &child, &mut k.measurement_extra, index);
-                optional_row(events, &mut k.accelerations, index, n, scratch)
-            }
-            _ => k
-                .measurement_extra
-                .items
-                .push((index, events.capture(&child))),
         });
         let time = time.unwrap_or_else(|| {
             events.problem(ProblemKind::MissingElement("Timestep"));
