@@ -141,16 +141,8 @@ pub fn parse(text: &str, map: &Mapping) -> Result<MarkerMotion, ParseError> {
         };
         times.push(t);
         for c in &xyz {
-            match c.map(|c| cells.get(c).and_then(|s| number(s))) {
-                [Some(x), Some(y), Some(z)] => {
-                    pos.push([x, y, z]);
-                    present.push(true);
-                }
-                _ => {
-                    pos.push([0.0; 3]);
-                    present.push(false);
-                }
-            }
+            let v = c.map(|c| cells.get(c).and_then(|s| number(s)));
+            super::push_sample(&mut pos, &mut present, v);
         }
     }
     finish(map, pos, present, times)

@@ -60,20 +60,25 @@ pub(crate) fn push_triples(
 ) {
     for p in 0..points {
         let c = first + 3 * p;
-        let xyz = (
-            cells.get(c).and_then(|s| number(s)),
-            cells.get(c + 1).and_then(|s| number(s)),
-            cells.get(c + 2).and_then(|s| number(s)),
-        );
-        match xyz {
-            (Some(x), Some(y), Some(z)) => {
-                positions.push([x, y, z]);
-                present.push(true);
-            }
-            _ => {
-                positions.push([0.0; 3]);
-                present.push(false);
-            }
+        let xyz = [c, c + 1, c + 2].map(|i| cells.get(i).and_then(|s| number(s)));
+        push_sample(positions, present, xyz);
+    }
+}
+
+/// Append one sample: its position when all three coordinates were read, else a missing mark.
+pub(crate) fn push_sample(
+    positions: &mut Vec<[f64; 3]>,
+    present: &mut Vec<bool>,
+    xyz: [Option<f64>; 3],
+) {
+    match xyz {
+        [Some(x), Some(y), Some(z)] => {
+            positions.push([x, y, z]);
+            present.push(true);
+        }
+        _ => {
+            positions.push([0.0; 3]);
+            present.push(false);
         }
     }
 }

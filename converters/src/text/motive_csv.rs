@@ -98,16 +98,7 @@ pub fn parse(text: &str) -> Result<MarkerMotion, ParseError> {
         times.push(c.get(1).and_then(|t| number(t)).unwrap_or(f64::NAN));
         for (_, j) in &cols {
             let v = [0, 1, 2].map(|a| c.get(j + a).and_then(|s| number(s)));
-            match v {
-                [Some(x), Some(y), Some(z)] => {
-                    pos.push([x, y, z]);
-                    present.push(true);
-                }
-                _ => {
-                    pos.push([0.0; 3]);
-                    present.push(false);
-                }
-            }
+            super::push_sample(&mut pos, &mut present, v);
         }
     }
     Ok(MarkerMotion {
