@@ -23,6 +23,8 @@ pub enum Format {
     MotiveCsv,
     KthCsv,
     GenericCsv,
+    /// BVH: joint positions after forward kinematics (see [`crate::bvh`]).
+    Bvh,
 }
 
 impl Format {
@@ -36,6 +38,7 @@ impl Format {
             Format::MotiveCsv => "motive_csv",
             Format::KthCsv => "kth_csv",
             Format::GenericCsv => "csv",
+            Format::Bvh => "bvh",
         }
     }
 }
@@ -83,6 +86,7 @@ pub fn read(path: &Path) -> Result<Capture, CaptureError> {
                 Format::ViconCsv => vicon_csv::read(path)?,
                 Format::QualisysTsv => qualisys_tsv::read(path)?,
                 Format::MotiveCsv => motive_csv::read(path)?,
+                Format::Bvh => crate::bvh::read_markers(path, Default::default())?.0,
                 _ => kth::read_markers(path)?,
             };
             Ok(Capture {
@@ -130,6 +134,7 @@ pub fn from_bytes(bytes: &[u8], name: &Path) -> Result<Capture, crate::error::Pa
         Format::ViconCsv => vicon_csv::parse(&text)?,
         Format::QualisysTsv => qualisys_tsv::parse(&text)?,
         Format::MotiveCsv => motive_csv::parse(&text)?,
+        Format::Bvh => crate::bvh::parse(&text)?.to_marker_motion(Default::default()).0,
         _ => kth::parse(&text)?,
     };
     Ok(Capture {
@@ -171,6 +176,8 @@ pub fn detect(head: &[u8], path: &Path) -> Option<Format> {
         Format::ViconCsv
     } else if qualisys_tsv::sniff(first) {
         Format::QualisysTsv
+    } else if crate::bvh::sniff(first) {
+        Format::Bvh
     } else if kth::is_kth_header(first) {
         Format::KthCsv
     } else if c3d_ext {
@@ -187,7 +194,7 @@ fn unknown_reason(head: &[u8]) -> String {
     }
     let text = String::from_utf8_lossy(head);
     let first: String = text.lines().next().unwrap_or("").chars().take(60).collect();
-    format!("unknown text mocap format: line 1 is {first:?}; expected C3D, TRC, Vicon/Motive/KTH CSV or QTM TSV")
+    format!("unknown text mocap format: line 1 is {first:?}; expected C3D, TRC, BVH, Vicon/Motive/KTH CSV or QTM TSV")
 }
 
 impl Capture {

@@ -19,12 +19,14 @@
 
 #![forbid(unsafe_code)]
 
+pub mod bvh;
 pub mod c3d;
 pub mod capture;
 pub mod error;
 #[doc(hidden)]
 pub mod fuzz;
 pub mod marker;
+pub mod mcap;
 pub mod motion_csv;
 pub mod text;
 pub mod trc;

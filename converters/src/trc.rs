@@ -164,3 +164,93 @@ fn data_rows(rows: &[(usize, &str)], m: &mut MarkerMotion) {
     m.present = present;
     m.times_s = Some(times);
 }
+
+/// How [`write`] lays out coordinates.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct WriteOptions {
+    /// `Y`: OpenSim's frame (y up): MMM `(x, y, z)` is written as `(−x, z, y)`, a proper rotation
+    /// ([`crate::bvh::UpAxis::bvh_to_mmm`]). `Z`: the motion's own axes.
+    pub up: crate::bvh::UpAxis,
+}
+
+/// Write markers as TRC (`PathFileType 4`, tab-separated, mm), as OpenSim reads it: header lines
+/// 2–3 (`DataRate … OrigNumFrames`), labels, `X1 Y1 Z1 …`, a blank line, then one row per frame
+/// (`Frame#` 1-based, `Time` s). Missing samples are empty cells. `file_name` goes on line 1.
+///
+/// # Examples
+/// ```
+/// use mmm_converters::{trc, MarkerMotion, Positions};
+/// let mut m = MarkerMotion::default();
+/// m.labels = vec!["RHEE".into()];
+/// m.rate_hz = 100.0;
+/// m.frames = 2;
+/// m.positions = Positions::F64(vec![[1.0, 2.0, 3.0], [0.0; 3]]);
+/// m.present = vec![true, false];
+/// let mut out = Vec::new();
+/// let z_up = trc::WriteOptions { up: mmm_converters::bvh::UpAxis::Z };
+/// trc::write(&m, "walk.trc", z_up, &mut out).unwrap();
+/// let back = trc::parse(std::str::from_utf8(&out).unwrap()).unwrap();
+/// assert_eq!((back.frames, back.labels.clone()), (2, m.labels.clone()));
+/// assert_eq!(back.position_mm(0, 0), Some([1.0, 2.0, 3.0]));
+/// assert_eq!(back.position_mm(1, 0), None);
+/// ```
+pub fn write(
+    m: &MarkerMotion,
+    file_name: &str,
+    options: WriteOptions,
+    w: &mut impl std::io::Write,
+) -> std::io::Result<()> {
+    let n = m.points();
+    if m.positions.len() != m.frames * n || m.present.len() != m.frames * n {
+        return Err(std::io::Error::new(
+            std::io::ErrorKind::InvalidInput,
+            format!("{} frames × {n} points but {} samples", m.frames, m.positions.len()),
+        ));
+    }
+    let rate = if m.rate_hz > 0.0 {
+        m.rate_hz
+    } else {
+        crate::marker::estimate_rate(&(0..m.frames).map(|f| m.time_s(f)).collect::<Vec<_>>())
+    };
+    let clean = |s: &str| s.replace(['\t', '\n', '\r'], " ");
+    let mut out = Vec::with_capacity(1 << 16);
+    let mut text = format!(
+        "PathFileType\t4\t(X/Y/Z)\t{}\n\
+         DataRate\tCameraRate\tNumFrames\tNumMarkers\tUnits\tOrigDataRate\tOrigDataStartFrame\tOrigNumFrames\n\
+         {rate}\t{rate}\t{frames}\t{n}\tmm\t{rate}\t1\t{frames}\nFrame#\tTime",
+        clean(file_name),
+        frames = m.frames,
+    );
+    for l in &m.labels {
+        text.push_str(&format!("\t{}\t\t", clean(l)));
+    }
+    text.push_str("\n\t");
+    for k in 1..=n {
+        text.push_str(&format!("\tX{k}\tY{k}\tZ{k}"));
+    }
+    text.push_str("\n\n");
+    out.extend_from_slice(text.as_bytes());
+    let c = options.up.bvh_to_mmm();
+    for f in 0..m.frames {
+        out.extend_from_slice(format!("{}\t", f + 1).as_bytes());
+        mmm::xml::format_f64(&mut out, m.time_s(f));
+        for p in 0..n {
+            match m.position_mm(f, p) {
+                Some(v) => {
+                    let v = c * nalgebra::Vector3::from(v);
+                    for x in v.iter() {
+                        out.push(b'\t');
+                        mmm::xml::format_f64(&mut out, *x);
+                    }
+                }
+                None => out.extend_from_slice(b"\t\t\t"),
+            }
+        }
+        out.push(b'\n');
+        if out.len() > 1 << 16 {
+            w.write_all(&out)?;
+            out.clear();
+        }
+    }
+    w.write_all(&out)
+}

@@ -1,0 +1,405 @@
+//! An MMM motion as BVH: the skeleton of its kinematic tree (the reference model scaled to the
+//! subject, or a robot), one BVH joint per chain of co-located movable joints.
+//!
+//! Chains: a movable node whose pre-transform has no translation joins its movable parent's chain
+//! (up to 3 nodes): `BPx → BPz → BPy` is the BVH joint `BP` with channels in the model's chain
+//! order. The root is the model pose, with rotation channels in its RPY order (`R = Rz·Ry·Rx`).
+//! Axes are converted to the BVH frame ([`UpAxis::bvh_to_mmm`]), so with Y up MMM `x → z → y`
+//! chains become `Xrotation Yrotation Zrotation` and the root `Yrotation Zrotation Xrotation`;
+//! with Z up the letters are the model's own (`Xrotation Zrotation Yrotation`, root
+//! `Zrotation Yrotation Xrotation`).
+//!
+//! BVH has no rest rotations, so each BVH joint's rest frame is world-aligned: its rotation is
+//! `C · M(t) · M(rest)ᵀ · Cᵀ` (C the axis change, M the node's world rotation), its offset the rest
+//! position difference to its parent. BVH forward kinematics then puts every joint exactly where
+//! the model's FK puts the node: positions are exact whatever the model's frames; only for joints
+//! whose frames are world-aligned at rest (all body joints) are the channel values the joint
+//! angles themselves (in degrees, signs following the axis change).
+
+use mmm::kinematics::{KinematicTree, ModelPose};
+use mmm::Motion;
+use nalgebra::{Matrix3, Vector3};
+
+use super::{euler_angles, Axis, Bvh, BvhJoint, Channel, UpAxis};
+use crate::marker::LengthUnit;
+
+/// How to write a motion as BVH.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ExportOptions {
+    /// Y up (Blender's default import) or Z up (MMM's own axes).
+    pub up: UpAxis,
+    /// Length unit of offsets and root positions; metres for Blender (1 unit = 1 m).
+    pub unit: LengthUnit,
+}
+
+impl Default for ExportOptions {
+    fn default() -> Self {
+        ExportOptions {
+            up: UpAxis::Y,
+            unit: LengthUnit::M,
+        }
+    }
+}
+
+/// A motion's BVH and what it is made of.
+#[derive(Debug, Clone, PartialEq)]
+pub struct BvhExport {
+    pub bvh: Bvh,
+    /// Per BVH joint: the tree node whose origin it sits at (an end site: the node farthest from
+    /// its parent joint in the rigid part it closes).
+    pub nodes: Vec<usize>,
+    /// Things guessed or filled in (missing samples, non-uniform timesteps).
+    pub warnings: Vec<String>,
+}
+
+/// One BVH joint of the skeleton (not an end site).
+struct Chain {
+    /// Tree nodes of the chain, root-most first; the last one's frame is the BVH joint's frame.
+    nodes: Vec<usize>,
+    parent: Option<usize>,
+    order: [Axis; 3],
+    /// Whether a prismatic node is in the chain (the joint then gets position channels).
+    translates: bool,
+}
+
+/// The skeleton of a tree: chains, their rest frames and end sites.
+struct Skeleton {
+    chains: Vec<Chain>,
+    /// Depth-first order of BVH joints: `Ok(chain)` or `Err(end-site node)` after its chain.
+    order: Vec<Result<usize, (usize, usize)>>,
+    /// Rest world rotation of each chain's frame (MMM axes).
+    rest_rotation: Vec<Matrix3<f64>>,
+    /// Rest world position of each tree node, mm.
+    rest_origin_mm: Vec<Vector3<f64>>,
+}
+
+/// Build the BVH of `motion` on `tree` (the tree the motion's joints refer to, already scaled).
+/// Joints of the motion that the tree lacks are ignored; tree joints the motion lacks stay at 0.
+pub fn from_motion(motion: &Motion, tree: &KinematicTree, options: ExportOptions) -> BvhExport {
+    let c = options.up.bvh_to_mmm(); // its own inverse: MMM → BVH too
+    let skeleton = Skeleton::new(tree, &c);
+    let mut warnings = Vec::new();
+    let trajectory = motion.joint_trajectory();
+    let columns: Vec<Option<usize>> = trajectory
+        .joints
+        .iter()
+        .map(|j| tree.joint_index(j))
+        .collect();
+    let frames = trajectory.frames();
+    let mut q = vec![0.0; tree.dof_count()];
+    let mut ws = tree.workspace();
+    let mut values = Vec::new();
+    let mut filled = 0usize;
+    let scale = 1.0 / options.unit.to_mm();
+    let mut world: Vec<Matrix3<f64>> = vec![Matrix3::identity(); skeleton.chains.len()];
+    for f in 0..frames {
+        for (&v, column) in trajectory.frame(f).iter().zip(&columns) {
+            if let Some(dof) = column {
+                filled += usize::from(!v.is_finite());
+                q[*dof] = if v.is_finite() { v } else { 0.0 };
+            }
+        }
+        let mut pose = |s: &Option<Vec<[f64; 3]>>| {
+            let v = s.as_ref().map_or([0.0; 3], |p| p[f]);
+            filled += v.iter().filter(|x| !x.is_finite()).count();
+            v.map(|x| if x.is_finite() { x } else { 0.0 })
+        };
+        let root = ModelPose::new(
+            pose(&trajectory.root_position_mm),
+            pose(&trajectory.root_rotation_rpy_rad),
+        );
+        tree.forward(&root, &q, &mut ws);
+        for (k, w) in world.iter_mut().enumerate() {
+            let m = ws.node_world(skeleton.frame_node(k)).rotation.matrix();
+            *w = c * m * skeleton.rest_rotation[k].transpose() * c;
+        }
+        for entry in &skeleton.order {
+            let Ok(k) = *entry else { continue };
+            let chain = &skeleton.chains[k];
+            let (parent_world, parent_origin) = match chain.parent {
+                Some(p) => (world[p], ws.node_origin_mm(skeleton.frame_node(p)).coords),
+                None => (Matrix3::identity(), Vector3::zeros()),
+            };
+            if chain.parent.is_none() || chain.translates {
+                let origin = ws.node_origin_mm(chain.nodes[0]).coords;
+                let local = parent_world.transpose() * (c * (origin - parent_origin)) * scale;
+                values.extend_from_slice(local.as_slice());
+            }
+            let local = parent_world.transpose() * world[k];
+            values.extend(euler_angles(&local, chain.order).map(f64::to_degrees));
+        }
+    }
+    if filled > 0 {
+        warnings.push(format!(
+            "motion '{}': {filled} missing joint or root samples written as 0",
+            motion.name
+        ));
+    }
+    let frame_time_s = frame_time(&trajectory.timesteps_s, &motion.name, &mut warnings);
+    let (joints, nodes) = skeleton.joints(tree, &c, scale);
+    BvhExport {
+        bvh: Bvh {
+            joints,
+            frame_time_s,
+            frames,
+            values,
+        },
+        nodes,
+        warnings,
+    }
+}
+
+/// The mean step of the timesteps; a warning when they are not evenly spaced (BVH has one rate).
+fn frame_time(t: &[f64], motion: &str, warnings: &mut Vec<String>) -> f64 {
+    let rate = crate::marker::estimate_rate(t);
+    if rate <= 0.0 {
+        warnings.push(format!(
+            "motion '{motion}': fewer than 2 timesteps, Frame Time set to 0.01 s"
+        ));
+        return 0.01;
+    }
+    let step = 1.0 / rate;
+    let uneven = t
+        .windows(2)
+        .any(|w| ((w[1] - w[0]) - step).abs() > 1e-6 * step.max(1e-3));
+    if uneven {
+        warnings.push(format!(
+            "motion '{motion}': timesteps are not evenly spaced; BVH frames use the mean step {step} s"
+        ));
+    }
+    step
+}
+
+impl Skeleton {
+    fn new(tree: &KinematicTree, c: &Matrix3<f64>) -> Skeleton {
+        let n = tree.node_count();
+        let mut rest = tree.workspace();
+        tree.forward(&ModelPose::IDENTITY, &vec![0.0; tree.dof_count()], &mut rest);
+        let mut chains: Vec<Chain> = Vec::new();
+        // The chain whose frame each node rides in, and whether it is rigidly attached to the
+        // chain's last frame (false for nodes hanging off the middle of a chain).
+        let mut chain_of: Vec<usize> = vec![0; n];
+        let mut rigid: Vec<bool> = vec![true; n];
+        for i in 0..n {
+            let node = tree.node(i);
+            let Some(p) = node.parent else {
+                chains.push(Chain {
+                    nodes: vec![0],
+                    parent: None,
+                    order: [2, 1, 0].map(|k| mapped_axis(c, &Vector3::ith(k, 1.0))),
+                    translates: true,
+                });
+                continue;
+            };
+            let pc = chain_of[p];
+            let at_chain_end = chains[pc].nodes.last() == Some(&p);
+            if !node.joint.is_movable() {
+                chain_of[i] = pc;
+                rigid[i] = rigid[p] && at_chain_end;
+                continue;
+            }
+            let co_located = node.pre_transform_mm.translation.vector.norm() < 1e-9;
+            let joins = pc != 0
+                && at_chain_end
+                && co_located
+                && tree.node(p).joint.is_movable()
+                && chains[pc].nodes.len() < 3;
+            if joins {
+                chains[pc].nodes.push(i);
+                chain_of[i] = pc;
+            } else {
+                chains.push(Chain {
+                    nodes: vec![i],
+                    parent: Some(pc),
+                    order: [Axis::X, Axis::Y, Axis::Z],
+                    translates: false,
+                });
+                chain_of[i] = chains.len() - 1;
+            }
+        }
+        let rest_rotation: Vec<Matrix3<f64>> = chains
+            .iter()
+            .map(|ch| *rest.node_world(*ch.nodes.last().unwrap_or(&0)).rotation.matrix())
+            .collect();
+        for ch in chains.iter_mut().skip(1) {
+            let axes = ch.nodes.iter().map(|&i| {
+                let node = tree.node(i);
+                let pre_joint = rest.node_world(i).rotation.matrix();
+                node.joint.axis().map(|a| mapped_axis_opt(c, &(pre_joint * a.into_inner())))
+            });
+            ch.translates = ch
+                .nodes
+                .iter()
+                .any(|&i| matches!(tree.node(i).joint, mmm::kinematics::JointKind::Prismatic { .. }));
+            ch.order = chain_order(axes.map(Option::flatten));
+        }
+        let rest_origin_mm = (0..n).map(|i| rest.node_origin_mm(i).coords).collect();
+        let mut skeleton = Skeleton {
+            chains,
+            order: Vec::new(),
+            rest_rotation,
+            rest_origin_mm,
+        };
+        skeleton.order = skeleton.depth_first(tree, &chain_of, &rigid);
+        skeleton
+    }
+
+    /// The node whose frame chain `k` moves in.
+    fn frame_node(&self, k: usize) -> usize {
+        *self.chains[k].nodes.last().unwrap_or(&0)
+    }
+
+    /// Chains depth-first, each leaf chain followed by its end site (the rigidly attached node
+    /// farthest from the chain's origin), when it has one at a distance.
+    fn depth_first(
+        &self,
+        tree: &KinematicTree,
+        chain_of: &[usize],
+        rigid: &[bool],
+    ) -> Vec<Result<usize, (usize, usize)>> {
+        let mut children: Vec<Vec<usize>> = vec![Vec::new(); self.chains.len()];
+        for (k, ch) in self.chains.iter().enumerate() {
+            if let Some(p) = ch.parent {
+                children[p].push(k);
+            }
+        }
+        let mut end: Vec<Option<(usize, f64)>> = vec![None; self.chains.len()];
+        for i in 0..tree.node_count() {
+            let k = chain_of[i];
+            if !rigid[i] || self.chains[k].nodes.contains(&i) {
+                continue;
+            }
+            let d = (self.rest_origin_mm[i] - self.rest_origin_mm[self.chains[k].nodes[0]]).norm();
+            if d > 1e-9 && end[k].is_none_or(|(_, best)| d > best) {
+                end[k] = Some((i, d));
+            }
+        }
+        let mut order = Vec::new();
+        let mut stack = vec![0usize];
+        while let Some(k) = stack.pop() {
+            order.push(Ok(k));
+            if children[k].is_empty() {
+                if let Some((node, _)) = end[k] {
+                    order.push(Err((k, node)));
+                }
+            }
+            stack.extend(children[k].iter().rev());
+        }
+        order
+    }
+
+    /// The BVH joints in depth-first order and the tree node of each.
+    fn joints(&self, tree: &KinematicTree, c: &Matrix3<f64>, scale: f64) -> (Vec<BvhJoint>, Vec<usize>) {
+        let mut names = Vec::new();
+        let mut index_of_chain = vec![0usize; self.chains.len()];
+        let mut joints = Vec::new();
+        let mut nodes = Vec::new();
+        for entry in &self.order {
+            let (chain, node, end_site) = match *entry {
+                Ok(k) => (k, self.chains[k].nodes[0], false),
+                Err((k, node)) => (k, node, true),
+            };
+            let ch = &self.chains[chain];
+            let (parent, base) = if end_site {
+                (Some(index_of_chain[chain]), self.rest_origin_mm[ch.nodes[0]])
+            } else {
+                match ch.parent {
+                    Some(p) => (
+                        Some(index_of_chain[p]),
+                        self.rest_origin_mm[self.chains[p].nodes[0]],
+                    ),
+                    None => (None, self.rest_origin_mm[node]),
+                }
+            };
+            let offset: [f64; 3] = (c * (self.rest_origin_mm[node] - base) * scale).into();
+            let mut channels = Vec::new();
+            if !end_site {
+                if ch.parent.is_none() || ch.translates {
+                    channels.extend([Axis::X, Axis::Y, Axis::Z].map(Channel::Position));
+                }
+                channels.extend(ch.order.map(Channel::Rotation));
+            }
+            let name = if end_site {
+                format!("{}_End", joints_name(&joints, parent))
+            } else {
+                unique(chain_name(tree, &ch.nodes), &mut names)
+            };
+            if !end_site {
+                index_of_chain[chain] = joints.len();
+            }
+            joints.push(BvhJoint {
+                name,
+                parent,
+                offset,
+                channels,
+                end_site,
+            });
+            nodes.push(node);
+        }
+        (joints, nodes)
+    }
+}
+
+fn joints_name(joints: &[BvhJoint], parent: Option<usize>) -> String {
+    parent.map_or_else(String::new, |p| joints[p].name.clone())
+}
+
+/// The BVH axis `C · v` lies along, for a unit coordinate vector.
+fn mapped_axis(c: &Matrix3<f64>, v: &Vector3<f64>) -> Axis {
+    mapped_axis_opt(c, v).unwrap_or(Axis::X)
+}
+
+/// The BVH axis `C · v` lies along, if it is (within 1e-6) a coordinate axis.
+fn mapped_axis_opt(c: &Matrix3<f64>, v: &Vector3<f64>) -> Option<Axis> {
+    let m = c * v;
+    (0..3)
+        .find(|&k| (m[k].abs() - 1.0).abs() < 1e-6)
+        .and_then(Axis::from_index)
+}
+
+/// The chain's axes in order, then the missing ones in X, Y, Z order; a joint axis that is no
+/// coordinate axis (finger frames) leaves its slot to that fill-in.
+fn chain_order(axes: impl Iterator<Item = Option<Axis>>) -> [Axis; 3] {
+    let mut order: Vec<Axis> = Vec::with_capacity(3);
+    for a in axes.flatten() {
+        if !order.contains(&a) {
+            order.push(a);
+        }
+    }
+    for a in [Axis::X, Axis::Y, Axis::Z] {
+        if !order.contains(&a) {
+            order.push(a);
+        }
+    }
+    [order[0], order[1], order[2]]
+}
+
+/// `BPx_joint, BPz_joint, BPy_joint` → `BP`; a single node keeps its name without `_joint`
+/// (`LMrot`), except a trailing axis letter after an upper-case one (`LFx` → `LF`).
+fn chain_name(tree: &KinematicTree, nodes: &[usize]) -> String {
+    let first = &tree.node(nodes[0]).name;
+    let base = first
+        .strip_suffix("_joint")
+        .or_else(|| first.strip_suffix("_Joint"))
+        .unwrap_or(first);
+    let strip_axis = nodes.len() > 1 || {
+        let b = base.as_bytes();
+        b.len() >= 2 && b[b.len() - 2].is_ascii_uppercase()
+    };
+    match base.chars().last() {
+        Some('x' | 'y' | 'z') if strip_axis && base.len() > 1 => base[..base.len() - 1].to_string(),
+        _ => base.to_string(),
+    }
+}
+
+/// `name`, or `name_2`, `name_3`, … when taken.
+fn unique(name: String, taken: &mut Vec<String>) -> String {
+    let mut candidate = name.clone();
+    let mut k = 2;
+    while taken.contains(&candidate) {
+        candidate = format!("{name}_{k}");
+        k += 1;
+    }
+    taken.push(candidate.clone());
+    candidate
+}

@@ -1,0 +1,490 @@
+//! MCAP for Foxglove (and Rerun): a human skeleton, captured markers, joint angles and, for
+//! robot motions, the URDF and link transforms, so that Foxglove's 3D panel shows them moving.
+//!
+//! | topic | schema (encoding) | content |
+//! |---|---|---|
+//! | `/tf` | `foxglove.FrameTransforms` (protobuf) | one transform per joint or link per frame; roots hang from `world` |
+//! | `/skeleton` | `foxglove.SceneUpdate` (protobuf) | entity `skeleton` in `world`: bones as a `LINE_LIST`, joints as spheres |
+//! | `/markers` | `foxglove.SceneUpdate` (protobuf) | entity `markers`: one sphere per present marker |
+//! | `/joint_states` | `sensor_msgs/msg/JointState` (ROS 2 CDR) | joint angles (rad) or positions (m) |
+//! | `/robot_description` | `std_msgs/msg/String` (ROS 2 CDR) | the URDF, once at t = 0 (also as an attachment) |
+//!
+//! Units and frame: metres, radians, the MMM world frame (z up), which is also ROS's and
+//! Foxglove's. Times start at 0 (the first sample); log, publish and message times are equal.
+//! Output is deterministic: no wall clock, fixed library string, uncompressed chunks, so the same
+//! input gives byte-identical files (tested). Robot motions plug in through plain data
+//! ([`TransformTrack`], [`JointStates`], [`RobotDescription`]), without depending on a robot crate.
+
+mod cdr;
+mod proto;
+
+use std::collections::BTreeMap;
+use std::io::{Cursor, Write};
+
+use nalgebra::{Matrix3, Rotation3, UnitQuaternion, Vector3};
+
+use crate::bvh::{Bvh, UpAxis};
+use crate::marker::MarkerMotion;
+use proto::Pb;
+
+const FRAME_TRANSFORMS: &[u8] = include_bytes!("schemas/FrameTransforms.bin");
+const SCENE_UPDATE: &[u8] = include_bytes!("schemas/SceneUpdate.bin");
+
+/// The MCAP header's library string: the suite, not the `mcap` crate version, so that golden
+/// files survive crate updates.
+pub const LIBRARY: &str = concat!("mmm-suite/", env!("CARGO_PKG_VERSION"));
+
+/// Why an MCAP could not be written.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum McapExportError {
+    #[error(transparent)]
+    Mcap(#[from] ::mcap::McapError),
+    #[error(transparent)]
+    Io(#[from] std::io::Error),
+    /// The scene's tracks are inconsistent (lengths, parents).
+    #[error("invalid scene: {0}")]
+    Invalid(String),
+}
+
+/// A rigid transform from a parent frame to a child frame: translation in metres, rotation as a
+/// unit quaternion `[x, y, z, w]`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LocalTransform {
+    pub translation_m: [f64; 3],
+    pub rotation_xyzw: [f64; 4],
+}
+
+impl LocalTransform {
+    /// From a translation (m) and a rotation matrix.
+    pub fn new(translation_m: Vector3<f64>, rotation: &Matrix3<f64>) -> Self {
+        let q = UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(*rotation));
+        LocalTransform {
+            translation_m: translation_m.into(),
+            rotation_xyzw: [q.i, q.j, q.k, q.w],
+        }
+    }
+}
+
+/// A tree of frames moving over time (a skeleton's joints or a robot's links), for `/tf`.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct TransformTrack {
+    /// Child frame ids.
+    pub frames: Vec<String>,
+    /// Parent of each frame (an index into `frames`), `None` for `world`.
+    pub parents: Vec<Option<usize>>,
+    pub times_s: Vec<f64>,
+    /// times × frames, parent → child.
+    pub local: Vec<LocalTransform>,
+}
+
+/// A skeleton drawn in `world`: bones between joint positions, for `/skeleton`.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Skeleton3d {
+    pub joints: Vec<String>,
+    /// Bones as (parent joint, child joint) index pairs.
+    pub bones: Vec<(usize, usize)>,
+    pub times_s: Vec<f64>,
+    /// times × joints, metres, world.
+    pub positions_m: Vec<[f64; 3]>,
+}
+
+/// Points such as captured markers, for `/markers`; `None` where a sample is missing.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct PointsTrack {
+    pub labels: Vec<String>,
+    pub times_s: Vec<f64>,
+    /// times × labels, metres, world.
+    pub positions_m: Vec<Option<[f64; 3]>>,
+}
+
+/// Joint values over time, for `/joint_states`.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct JointStates {
+    pub names: Vec<String>,
+    pub times_s: Vec<f64>,
+    /// times × names: rad (revolute) or m (prismatic); NaN is written as NaN.
+    pub positions: Vec<f64>,
+}
+
+/// A robot's URDF, published on `/robot_description` at t = 0 and attached as `<name>.urdf`.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct RobotDescription {
+    pub name: String,
+    pub urdf: String,
+}
+
+/// Everything an MCAP file holds; absent tracks are not written.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Scene {
+    pub transforms: Option<TransformTrack>,
+    pub skeleton: Option<Skeleton3d>,
+    pub markers: Option<PointsTrack>,
+    pub joint_states: Option<JointStates>,
+    pub robot: Option<RobotDescription>,
+    /// Written as the metadata record `mmm` (e.g. the source motion's name).
+    pub metadata: BTreeMap<String, String>,
+}
+
+/// What [`write`] wrote.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct McapSummary {
+    pub messages: u64,
+    /// The most frames of any track.
+    pub frames: usize,
+}
+
+impl Scene {
+    /// The frames of a BVH as `/tf` transforms and a `/skeleton`, converted to metres and z up.
+    /// `to_m` is metres per file unit; `up` the file's up axis.
+    pub fn from_bvh(bvh: &Bvh, to_m: f64, up: UpAxis) -> Scene {
+        let c = up.bvh_to_mmm();
+        let times_s: Vec<f64> = (0..bvh.frames)
+            .map(|f| f as f64 * bvh.frame_time_s)
+            .collect();
+        let mut local = Vec::with_capacity(bvh.frames * bvh.joints.len());
+        for f in 0..bvh.frames {
+            for (t, r) in bvh.local_transforms(f) {
+                local.push(LocalTransform::new(c * t * to_m, &(c * r * c.transpose())));
+            }
+        }
+        let positions_m = bvh
+            .joint_positions()
+            .into_iter()
+            .map(|p| (c * Vector3::from(p) * to_m).into())
+            .collect();
+        let names: Vec<String> = bvh.joints.iter().map(|j| j.name.clone()).collect();
+        let parents: Vec<Option<usize>> = bvh.joints.iter().map(|j| j.parent).collect();
+        Scene {
+            transforms: Some(TransformTrack {
+                frames: names.clone(),
+                parents: parents.clone(),
+                times_s: times_s.clone(),
+                local,
+            }),
+            skeleton: Some(Skeleton3d {
+                joints: names,
+                bones: parents
+                    .iter()
+                    .enumerate()
+                    .filter_map(|(j, p)| p.map(|p| (p, j)))
+                    .collect(),
+                times_s,
+                positions_m,
+            }),
+            ..Scene::default()
+        }
+    }
+
+    /// An MMM motion on its kinematic tree (reference model scaled to the subject, or a robot's
+    /// model): the skeleton of [`crate::bvh::from_motion`] on `/tf` and `/skeleton` at the motion's
+    /// own timesteps, its joint values on `/joint_states`, its recorded markers on `/markers`.
+    /// Returns the scene and warnings (missing samples).
+    pub fn from_motion(
+        motion: &mmm::Motion,
+        tree: &mmm::kinematics::KinematicTree,
+    ) -> (Scene, Vec<String>) {
+        let options = crate::bvh::ExportOptions {
+            up: UpAxis::Z,
+            unit: crate::LengthUnit::M,
+        };
+        let export = crate::bvh::from_motion(motion, tree, options);
+        let mut scene = Scene::from_bvh(&export.bvh, 1.0, UpAxis::Z);
+        let trajectory = motion.joint_trajectory();
+        if let Some(t) = scene.transforms.as_mut() {
+            t.times_s.clone_from(&trajectory.timesteps_s);
+        }
+        if let Some(s) = scene.skeleton.as_mut() {
+            s.times_s.clone_from(&trajectory.timesteps_s);
+        }
+        if !trajectory.joints.is_empty() {
+            scene.joint_states = Some(JointStates {
+                names: trajectory.joints.clone(),
+                times_s: trajectory.timesteps_s.clone(),
+                positions: trajectory.values.clone(),
+            });
+        }
+        if let Some(sensor) = motion.markers().filter(|m| m.frames() > 0) {
+            let markers = MarkerMotion::from_marker_sensor(sensor, None);
+            scene.markers = Some(Scene::markers_track(&markers));
+        }
+        scene.metadata.insert("motion".into(), motion.name.clone());
+        scene
+            .metadata
+            .insert("frame".into(), "MMM world: z up, +y forward; metres, radians".into());
+        (scene, export.warnings)
+    }
+
+    /// Markers (any unit) as a `/markers` track in metres.
+    pub fn markers_track(m: &MarkerMotion) -> PointsTrack {
+        let mut positions_m = Vec::with_capacity(m.frames * m.points());
+        for f in 0..m.frames {
+            for p in 0..m.points() {
+                positions_m.push(m.position_mm(f, p).map(|v| v.map(|x| x / 1000.0)));
+            }
+        }
+        PointsTrack {
+            labels: m.labels.clone(),
+            times_s: (0..m.frames).map(|f| m.time_s(f)).collect(),
+            positions_m,
+        }
+    }
+
+    fn check(&self) -> Result<(), McapExportError> {
+        let bad = |what: &str| Err(McapExportError::Invalid(what.to_string()));
+        if let Some(t) = &self.transforms {
+            if t.parents.len() != t.frames.len()
+                || t.local.len() != t.times_s.len() * t.frames.len()
+            {
+                return bad("transform track sizes");
+            }
+            if t.parents.iter().flatten().any(|&p| p >= t.frames.len()) {
+                return bad("transform parent out of range");
+            }
+        }
+        if let Some(s) = &self.skeleton {
+            let n = s.joints.len();
+            if s.positions_m.len() != s.times_s.len() * n
+                || s.bones.iter().any(|&(a, b)| a >= n || b >= n)
+            {
+                return bad("skeleton track sizes");
+            }
+        }
+        if let Some(m) = &self.markers {
+            if m.positions_m.len() != m.times_s.len() * m.labels.len() {
+                return bad("marker track sizes");
+            }
+        }
+        if let Some(j) = &self.joint_states {
+            if j.positions.len() != j.times_s.len() * j.names.len() {
+                return bad("joint state track sizes");
+            }
+        }
+        Ok(())
+    }
+
+    /// The earliest time of any track (the file's t = 0).
+    fn start_s(&self) -> f64 {
+        [
+            self.transforms.as_ref().map(|t| &t.times_s),
+            self.skeleton.as_ref().map(|t| &t.times_s),
+            self.markers.as_ref().map(|t| &t.times_s),
+            self.joint_states.as_ref().map(|t| &t.times_s),
+        ]
+        .into_iter()
+        .flatten()
+        .flat_map(|t| t.iter().copied())
+        .filter(|t| t.is_finite())
+        .fold(f64::INFINITY, f64::min)
+    }
+}
+
+/// Message times in ns from the file's start (non-finite or earlier times clamp to 0).
+fn nanos(t: f64, start: f64) -> u64 {
+    let ns = ((t - start) * 1e9).round();
+    if ns.is_finite() && ns > 0.0 {
+        ns as u64
+    } else {
+        0
+    }
+}
+
+/// Topics in the order their messages are written within one instant.
+#[derive(Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
+enum Topic {
+    RobotDescription,
+    Tf,
+    Skeleton,
+    Markers,
+    JointStates,
+}
+
+/// Write `scene` as MCAP into `w` (built in memory, then written in one go).
+pub fn write(scene: &Scene, w: &mut dyn Write) -> Result<McapSummary, McapExportError> {
+    scene.check()?;
+    let options = ::mcap::WriteOptions::new()
+        .library(LIBRARY)
+        .profile("")
+        .compression(None);
+    let mut out = options.create(Cursor::new(Vec::new()))?;
+    let start = scene.start_s();
+    let start = if start.is_finite() { start } else { 0.0 };
+    let none = BTreeMap::new();
+    let channel = |out: &mut ::mcap::Writer<_>, topic: Topic| -> Result<u16, McapExportError> {
+        let (name, schema, encoding, data, message_encoding) = match topic {
+            Topic::Tf => ("/tf", "foxglove.FrameTransforms", "protobuf", FRAME_TRANSFORMS, "protobuf"),
+            Topic::Skeleton => ("/skeleton", "foxglove.SceneUpdate", "protobuf", SCENE_UPDATE, "protobuf"),
+            Topic::Markers => ("/markers", "foxglove.SceneUpdate", "protobuf", SCENE_UPDATE, "protobuf"),
+            Topic::JointStates => (
+                "/joint_states",
+                "sensor_msgs/msg/JointState",
+                "ros2msg",
+                cdr::JOINT_STATE_SCHEMA.as_bytes(),
+                "cdr",
+            ),
+            Topic::RobotDescription => (
+                "/robot_description",
+                "std_msgs/msg/String",
+                "ros2msg",
+                cdr::STRING_SCHEMA.as_bytes(),
+                "cdr",
+            ),
+        };
+        let schema_id = out.add_schema(schema, encoding, data)?;
+        Ok(out.add_channel(schema_id, name, message_encoding, &none)?)
+    };
+    // (time, topic, frame): every message, sorted by time then topic, so log times never decrease.
+    let mut events: Vec<(u64, Topic, usize)> = Vec::new();
+    let mut push = |times: &[f64], topic: Topic| {
+        events.extend(times.iter().enumerate().map(|(f, &t)| (nanos(t, start), topic, f)));
+    };
+    if let Some(t) = &scene.transforms {
+        push(&t.times_s, Topic::Tf);
+    }
+    if let Some(t) = &scene.skeleton {
+        push(&t.times_s, Topic::Skeleton);
+    }
+    if let Some(t) = &scene.markers {
+        push(&t.times_s, Topic::Markers);
+    }
+    if let Some(t) = &scene.joint_states {
+        push(&t.times_s, Topic::JointStates);
+    }
+    if scene.robot.is_some() {
+        events.push((0, Topic::RobotDescription, 0));
+    }
+    events.sort();
+    let mut ids: BTreeMap<Topic, u16> = BTreeMap::new();
+    let mut sequence = 0u32;
+    let mut frames = 0usize;
+    for &(log_time, topic, f) in &events {
+        let id = match ids.get(&topic) {
+            Some(&id) => id,
+            None => {
+                let id = channel(&mut out, topic)?;
+                ids.insert(topic, id);
+                id
+            }
+        };
+        let data = match topic {
+            Topic::Tf => scene.transforms.as_ref().map(|t| frame_transforms(t, f, log_time)),
+            Topic::Skeleton => scene.skeleton.as_ref().map(|s| skeleton_update(s, f, log_time)),
+            Topic::Markers => scene.markers.as_ref().map(|m| markers_update(m, f, log_time)),
+            Topic::JointStates => scene.joint_states.as_ref().map(|j| {
+                let n = j.names.len();
+                cdr::joint_state(log_time, &j.names, &j.positions[f * n..(f + 1) * n])
+            }),
+            Topic::RobotDescription => scene.robot.as_ref().map(|r| cdr::string_message(&r.urdf)),
+        }
+        .unwrap_or_default();
+        sequence += 1;
+        frames = frames.max(f + 1);
+        out.write_to_known_channel(
+            &::mcap::records::MessageHeader {
+                channel_id: id,
+                sequence,
+                log_time,
+                publish_time: log_time,
+            },
+            &data,
+        )?;
+    }
+    if let Some(robot) = &scene.robot {
+        out.attach(&::mcap::Attachment {
+            log_time: 0,
+            create_time: 0,
+            name: format!("{}.urdf", robot.name),
+            media_type: "application/xml".into(),
+            data: std::borrow::Cow::Borrowed(robot.urdf.as_bytes()),
+        })?;
+    }
+    if !scene.metadata.is_empty() {
+        out.write_metadata(&::mcap::records::Metadata {
+            name: "mmm".into(),
+            metadata: scene.metadata.clone(),
+        })?;
+    }
+    out.finish()?;
+    let bytes = out.into_inner().into_inner();
+    w.write_all(&bytes)?;
+    Ok(McapSummary {
+        messages: u64::from(sequence),
+        frames,
+    })
+}
+
+/// `foxglove.FrameTransforms` of frame `f`.
+fn frame_transforms(t: &TransformTrack, f: usize, nanos: u64) -> Vec<u8> {
+    let n = t.frames.len();
+    let mut pb = Pb::default();
+    for (k, tf) in t.local[f * n..(f + 1) * n].iter().enumerate() {
+        pb.message(1, |m| {
+            m.time(1, nanos);
+            m.string(2, t.parents[k].map_or("world", |p| t.frames[p].as_str()));
+            m.string(3, &t.frames[k]);
+            m.vec3(4, tf.translation_m);
+            m.quat(5, tf.rotation_xyzw);
+        });
+    }
+    pb.buf
+}
+
+const IDENTITY: [f64; 4] = [0.0, 0.0, 0.0, 1.0];
+
+/// `SceneEntity` header fields: timestamp, frame `world`, id, lifetime 0 (until replaced),
+/// not frame-locked.
+fn entity_header(m: &mut Pb, nanos: u64, id: &str) {
+    m.time(1, nanos);
+    m.string(2, "world");
+    m.string(3, id);
+    m.time(4, 0);
+    m.int(5, 0);
+}
+
+/// `SpherePrimitive` {pose = 1, size = 2, color = 3}.
+fn sphere(m: &mut Pb, at: [f64; 3], diameter_m: f64, rgba: [f64; 4]) {
+    m.message(9, |s| {
+        s.pose(1, at, IDENTITY);
+        s.vec3(2, [diameter_m; 3]);
+        s.color(3, rgba);
+    });
+}
+
+/// `foxglove.SceneUpdate` with the `skeleton` entity of frame `f`: a `LINE_LIST` of bones and a
+/// sphere per joint.
+fn skeleton_update(s: &Skeleton3d, f: usize, nanos: u64) -> Vec<u8> {
+    let n = s.joints.len();
+    let p = &s.positions_m[f * n..(f + 1) * n];
+    let mut pb = Pb::default();
+    pb.message(2, |e| {
+        entity_header(e, nanos, "skeleton");
+        for &at in p {
+            sphere(e, at, 0.03, [0.2, 0.6, 1.0, 1.0]);
+        }
+        e.message(11, |l| {
+            l.int(1, 2); // LINE_LIST
+            l.pose(2, [0.0; 3], IDENTITY);
+            l.double(3, 0.01);
+            l.int(4, 0);
+            for &(a, b) in &s.bones {
+                l.vec3(5, p[a]);
+                l.vec3(5, p[b]);
+            }
+            l.color(6, [1.0, 1.0, 1.0, 1.0]);
+        });
+    });
+    pb.buf
+}
+
+/// `foxglove.SceneUpdate` with the `markers` entity of frame `f`: a sphere per present marker.
+fn markers_update(m: &PointsTrack, f: usize, nanos: u64) -> Vec<u8> {
+    let n = m.labels.len();
+    let mut pb = Pb::default();
+    pb.message(2, |e| {
+        entity_header(e, nanos, "markers");
+        for at in m.positions_m[f * n..(f + 1) * n].iter().flatten() {
+            sphere(e, *at, 0.02, [1.0, 0.5, 0.1, 1.0]);
+        }
+    });
+    pb.buf
+}
