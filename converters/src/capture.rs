@@ -134,7 +134,11 @@ pub fn from_bytes(bytes: &[u8], name: &Path) -> Result<Capture, crate::error::Pa
         Format::ViconCsv => vicon_csv::parse(&text)?,
         Format::QualisysTsv => qualisys_tsv::parse(&text)?,
         Format::MotiveCsv => motive_csv::parse(&text)?,
-        Format::Bvh => crate::bvh::parse(&text)?.to_marker_motion(Default::default()).0,
+        Format::Bvh => {
+            crate::bvh::parse(&text)?
+                .to_marker_motion(Default::default())
+                .0
+        }
         _ => kth::parse(&text)?,
     };
     Ok(Capture {

@@ -204,7 +204,11 @@ pub fn write(
     if m.positions.len() != m.frames * n || m.present.len() != m.frames * n {
         return Err(std::io::Error::new(
             std::io::ErrorKind::InvalidInput,
-            format!("{} frames × {n} points but {} samples", m.frames, m.positions.len()),
+            format!(
+                "{} frames × {n} points but {} samples",
+                m.frames,
+                m.positions.len()
+            ),
         ));
     }
     let rate = if m.rate_hz > 0.0 {

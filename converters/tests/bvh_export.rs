@@ -25,8 +25,10 @@ fn sweep_motion(tree: &KinematicTree) -> Motion {
             positions.push(a + (b - a) * u);
         }
         pose.timesteps_s.push(f as f64 * 0.01);
-        pose.root_position_mm.push([300.0 * s, -50.0 * s, 900.0 + 20.0 * s]);
-        pose.root_rotation_rpy_rad.push([0.2 * s, -0.3 * s, 1.5 + 2.0 * s]);
+        pose.root_position_mm
+            .push([300.0 * s, -50.0 * s, 900.0 + 20.0 * s]);
+        pose.root_rotation_rpy_rad
+            .push([0.2 * s, -0.3 * s, 1.5 + 2.0 * s]);
     }
     let kinematic = KinematicSensor {
         joints,
@@ -84,7 +86,10 @@ fn exported_reference_model_reimports_within_0_1_mm() {
         let err = round_trip_error_mm(&motion, &tree, ExportOptions { up, unit });
         eprintln!("{up:?} {unit:?}: max joint position error {err:e} mm");
         assert!(err < 0.1, "{up:?} {unit:?}: {err} mm");
-        assert!(err < 1e-6, "{up:?} {unit:?}: {err} mm (expected float rounding only)");
+        assert!(
+            err < 1e-6,
+            "{up:?} {unit:?}: {err} mm (expected float rounding only)"
+        );
     }
 }
 
@@ -93,21 +98,38 @@ fn body_channels_follow_the_model_chain_order() {
     let tree = mmm::scaled_reference_model(1.75, 70.0);
     let motion = sweep_motion(&tree);
     let names = |up| {
-        let e = bvh::from_motion(&motion, &tree, ExportOptions { up, unit: LengthUnit::M });
+        let e = bvh::from_motion(
+            &motion,
+            &tree,
+            ExportOptions {
+                up,
+                unit: LengthUnit::M,
+            },
+        );
         let find = |n: &str| {
             let j = e.bvh.joints.iter().find(|j| j.name == n).expect(n);
-            j.channels.iter().map(|c| c.name()).collect::<Vec<_>>().join(" ")
+            j.channels
+                .iter()
+                .map(|c| c.name())
+                .collect::<Vec<_>>()
+                .join(" ")
         };
         (find("root"), find("BP"), find("LS"), find("LE"))
     };
     let (root, bp, ls, le) = names(UpAxis::Z);
-    assert_eq!(root, "Xposition Yposition Zposition Zrotation Yrotation Xrotation");
+    assert_eq!(
+        root,
+        "Xposition Yposition Zposition Zrotation Yrotation Xrotation"
+    );
     assert_eq!(bp, "Xrotation Zrotation Yrotation");
     assert_eq!(ls, "Xrotation Zrotation Yrotation");
     assert_eq!(le, "Xrotation Zrotation Yrotation");
     // Y up: MMM x, y, z are BVH X, Z, Y.
     let (root, bp, _, _) = names(UpAxis::Y);
-    assert_eq!(root, "Xposition Yposition Zposition Yrotation Zrotation Xrotation");
+    assert_eq!(
+        root,
+        "Xposition Yposition Zposition Yrotation Zrotation Xrotation"
+    );
     assert_eq!(bp, "Xrotation Yrotation Zrotation");
 }
 
@@ -115,7 +137,14 @@ fn body_channels_follow_the_model_chain_order() {
 fn channel_values_are_the_joint_angles_in_degrees() {
     let tree = mmm::scaled_reference_model(1.75, 70.0);
     let motion = sweep_motion(&tree);
-    let e = bvh::from_motion(&motion, &tree, ExportOptions { up: UpAxis::Z, unit: LengthUnit::M });
+    let e = bvh::from_motion(
+        &motion,
+        &tree,
+        ExportOptions {
+            up: UpAxis::Z,
+            unit: LengthUnit::M,
+        },
+    );
     let t = motion.joint_trajectory();
     let mut first = 0;
     for j in &e.bvh.joints {
@@ -127,13 +156,16 @@ fn channel_values_are_the_joint_angles_in_degrees() {
     let frame = e.bvh.frame(7);
     for (k, joint) in ["BPx_joint", "BPz_joint", "BPy_joint"].iter().enumerate() {
         let rad = t.frame(7)[t.joint_index(joint).unwrap()];
-        assert!((frame[first + k] - rad.to_degrees()).abs() < 1e-9, "{joint}");
+        assert!(
+            (frame[first + k] - rad.to_degrees()).abs() < 1e-9,
+            "{joint}"
+        );
     }
 }
 
 #[test]
 fn wave_fixture_exports_and_reimports() {
-    let path = mmm_testdata::fixture("wave.xml");
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../tests/fixtures/wave.xml");
     let file = mmm::xml::read_file(&path).unwrap();
     let motion = &file.motions[0];
     let tree = mmm::scaled_reference_model(motion.height_m().unwrap(), 70.0);
@@ -168,7 +200,9 @@ fn assert_round_trips(b: &bvh::Bvh) {
 
 #[test]
 fn corpus_test_simple() {
-    let Some(b) = corpus_bvh("bvh_anim__test_simple.bvh") else { return };
+    let Some(b) = corpus_bvh("bvh_anim__test_simple.bvh") else {
+        return;
+    };
     assert_eq!(b.joints.len(), 3);
     assert_eq!((b.frames, b.channel_count()), (2, 9));
     assert_round_trips(&b);
@@ -176,7 +210,9 @@ fn corpus_test_simple() {
 
 #[test]
 fn corpus_cmu_walk() {
-    let Some(b) = corpus_bvh("pybvh__cmu_12_01_walk.bvh") else { return };
+    let Some(b) = corpus_bvh("pybvh__cmu_12_01_walk.bvh") else {
+        return;
+    };
     assert_eq!(b.frames, 524);
     assert_eq!(b.frame_time_s, 0.0083333);
     assert_eq!(b.joints[0].name, "Hips");
@@ -199,7 +235,9 @@ fn corpus_cmu_walk() {
 
 #[test]
 fn corpus_standard_skeleton_z_up() {
-    let Some(b) = corpus_bvh("pybvh__standard_skeleton.bvh") else { return };
+    let Some(b) = corpus_bvh("pybvh__standard_skeleton.bvh") else {
+        return;
+    };
     assert_round_trips(&b);
     // Z-up file: its height shows along z, not y.
     assert!(b.rest_height(UpAxis::Z) > 2.0 * b.rest_height(UpAxis::Y));

@@ -15,7 +15,7 @@ use crate::output::{check_distinct, write_atomically};
 pub struct Args {
     /// Input: an MMM motion file (legacy or 2.0), or a capture file (C3D, TRC, CSV/TSV exports).
     pub input: PathBuf,
-    /// Output file; its extension chooses the format (.xml, .csv, .c3d).
+    /// Output file; its extension chooses the format (.xml, .csv, .c3d, .bvh, .mcap, .trc).
     #[arg(short, long)]
     pub output: PathBuf,
     /// Write the legacy MMM dialect instead of 2.0.
@@ -36,6 +36,8 @@ pub struct Args {
     /// For a CSV export no preset recognises: a TOML column map (see the README).
     #[arg(long, value_name = "MAP.toml")]
     pub mapping: Option<PathBuf>,
+    #[command(flatten)]
+    pub export: super::export::ExportArgs,
 }
 
 #[derive(Clone, Copy, clap::ValueEnum)]
@@ -63,6 +65,9 @@ impl From<CsvArg> for CsvKind {
 
 pub fn run(args: Args) -> exit::Result {
     check_distinct(&args.input, &args.output)?;
+    if let Some(result) = super::export::convert(&args) {
+        return result;
+    }
     if input::kind(&args.input)? == InputKind::Capture {
         if !matches!(args.csv, None | Some(CsvArg::Markers)) {
             bail!("a capture file has only markers: use --csv markers");
@@ -181,7 +186,7 @@ fn write_csv(args: &Args, file: &mmm::MotionFile, kind: CsvKind) -> exit::Result
 /// The kinematic model of a motion: the built-in reference model scaled to the subject for human
 /// motions, else the Simox model file the motion names (looked up beside the motion file too,
 /// since real files carry foreign absolute paths).
-fn model_for(
+pub(crate) fn model_for(
     motion: &Motion,
     motion_path: &Path,
     height: Option<f64>,

@@ -90,7 +90,7 @@ pub fn from_motion(motion: &Motion, tree: &KinematicTree, options: ExportOptions
     let mut ws = tree.workspace();
     let mut values = Vec::new();
     let mut filled = 0usize;
-    let scale = 1.0 / options.unit.to_mm();
+    let mm_per_unit = options.unit.to_mm();
     let mut world: Vec<Matrix3<f64>> = vec![Matrix3::identity(); skeleton.chains.len()];
     for f in 0..frames {
         for (&v, column) in trajectory.frame(f).iter().zip(&columns) {
@@ -122,7 +122,7 @@ pub fn from_motion(motion: &Motion, tree: &KinematicTree, options: ExportOptions
             };
             if chain.parent.is_none() || chain.translates {
                 let origin = ws.node_origin_mm(chain.nodes[0]).coords;
-                let local = parent_world.transpose() * (c * (origin - parent_origin)) * scale;
+                let local = parent_world.transpose() * (c * (origin - parent_origin)) / mm_per_unit;
                 values.extend_from_slice(local.as_slice());
             }
             let local = parent_world.transpose() * world[k];
@@ -136,7 +136,7 @@ pub fn from_motion(motion: &Motion, tree: &KinematicTree, options: ExportOptions
         ));
     }
     let frame_time_s = frame_time(&trajectory.timesteps_s, &motion.name, &mut warnings);
-    let (joints, nodes) = skeleton.joints(tree, &c, scale);
+    let (joints, nodes) = skeleton.joints(tree, &c, mm_per_unit);
     BvhExport {
         bvh: Bvh {
             joints,
@@ -174,7 +174,11 @@ impl Skeleton {
     fn new(tree: &KinematicTree, c: &Matrix3<f64>) -> Skeleton {
         let n = tree.node_count();
         let mut rest = tree.workspace();
-        tree.forward(&ModelPose::IDENTITY, &vec![0.0; tree.dof_count()], &mut rest);
+        tree.forward(
+            &ModelPose::IDENTITY,
+            &vec![0.0; tree.dof_count()],
+            &mut rest,
+        );
         let mut chains: Vec<Chain> = Vec::new();
         // The chain whose frame each node rides in, and whether it is rigidly attached to the
         // chain's last frame (false for nodes hanging off the middle of a chain).
@@ -219,18 +223,27 @@ impl Skeleton {
         }
         let rest_rotation: Vec<Matrix3<f64>> = chains
             .iter()
-            .map(|ch| *rest.node_world(*ch.nodes.last().unwrap_or(&0)).rotation.matrix())
+            .map(|ch| {
+                *rest
+                    .node_world(*ch.nodes.last().unwrap_or(&0))
+                    .rotation
+                    .matrix()
+            })
             .collect();
         for ch in chains.iter_mut().skip(1) {
             let axes = ch.nodes.iter().map(|&i| {
                 let node = tree.node(i);
                 let pre_joint = rest.node_world(i).rotation.matrix();
-                node.joint.axis().map(|a| mapped_axis_opt(c, &(pre_joint * a.into_inner())))
+                node.joint
+                    .axis()
+                    .map(|a| mapped_axis_opt(c, &(pre_joint * a.into_inner())))
             });
-            ch.translates = ch
-                .nodes
-                .iter()
-                .any(|&i| matches!(tree.node(i).joint, mmm::kinematics::JointKind::Prismatic { .. }));
+            ch.translates = ch.nodes.iter().any(|&i| {
+                matches!(
+                    tree.node(i).joint,
+                    mmm::kinematics::JointKind::Prismatic { .. }
+                )
+            });
             ch.order = chain_order(axes.map(Option::flatten));
         }
         let rest_origin_mm = (0..n).map(|i| rest.node_origin_mm(i).coords).collect();
@@ -289,7 +302,12 @@ impl Skeleton {
     }
 
     /// The BVH joints in depth-first order and the tree node of each.
-    fn joints(&self, tree: &KinematicTree, c: &Matrix3<f64>, scale: f64) -> (Vec<BvhJoint>, Vec<usize>) {
+    fn joints(
+        &self,
+        tree: &KinematicTree,
+        c: &Matrix3<f64>,
+        mm_per_unit: f64,
+    ) -> (Vec<BvhJoint>, Vec<usize>) {
         let mut names = Vec::new();
         let mut index_of_chain = vec![0usize; self.chains.len()];
         let mut joints = Vec::new();
@@ -301,7 +319,10 @@ impl Skeleton {
             };
             let ch = &self.chains[chain];
             let (parent, base) = if end_site {
-                (Some(index_of_chain[chain]), self.rest_origin_mm[ch.nodes[0]])
+                (
+                    Some(index_of_chain[chain]),
+                    self.rest_origin_mm[ch.nodes[0]],
+                )
             } else {
                 match ch.parent {
                     Some(p) => (
@@ -311,7 +332,7 @@ impl Skeleton {
                     None => (None, self.rest_origin_mm[node]),
                 }
             };
-            let offset: [f64; 3] = (c * (self.rest_origin_mm[node] - base) * scale).into();
+            let offset: [f64; 3] = (c * (self.rest_origin_mm[node] - base) / mm_per_unit).into();
             let mut channels = Vec::new();
             if !end_site {
                 if ch.parent.is_none() || ch.translates {

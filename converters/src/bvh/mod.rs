@@ -275,9 +275,16 @@ impl Bvh {
             units: LengthUnit::Mm,
             units_stored: Some(unit.as_str().to_string()),
             frames: self.frames,
-            present: positions.iter().map(|p| p.iter().all(|c| c.is_finite())).collect(),
+            present: positions
+                .iter()
+                .map(|p| p.iter().all(|c| c.is_finite()))
+                .collect(),
             positions: Positions::F64(positions),
-            times_s: Some((0..self.frames).map(|f| f as f64 * self.frame_time_s).collect()),
+            times_s: Some(
+                (0..self.frames)
+                    .map(|f| f as f64 * self.frame_time_s)
+                    .collect(),
+            ),
             ..MarkerMotion::default()
         };
         (motion, warnings)

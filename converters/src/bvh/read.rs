@@ -16,7 +16,8 @@ pub fn read(path: &Path) -> Result<Bvh, CaptureError> {
 /// True when the first line starts with `HIERARCHY` (case-insensitive), as Blender requires.
 pub fn sniff(first_line: &str) -> bool {
     let t = first_line.trim_start_matches('\u{feff}').trim_start();
-    t.get(..9).is_some_and(|h| h.eq_ignore_ascii_case("HIERARCHY"))
+    t.get(..9)
+        .is_some_and(|h| h.eq_ignore_ascii_case("HIERARCHY"))
 }
 
 /// A whitespace-separated token and its 1-based line.
@@ -108,7 +109,10 @@ fn at(t: Token<'_>, what: impl Into<String>) -> ParseError {
 fn parse_number(t: Token<'_>, what: &str) -> Result<f64, ParseError> {
     match t.text.parse::<f64>() {
         Ok(v) if v.is_finite() => Ok(v),
-        _ => Err(at(t, format!("expected a number ({what}), found {:?}", t.text))),
+        _ => Err(at(
+            t,
+            format!("expected a number ({what}), found {:?}", t.text),
+        )),
     }
 }
 
@@ -121,7 +125,10 @@ pub fn parse(text: &str) -> Result<Bvh, ParseError> {
         .trim_start_matches('\u{feff}')
         .eq_ignore_ascii_case("HIERARCHY")
     {
-        return Err(at(first, "not a BVH file: it does not start with HIERARCHY"));
+        return Err(at(
+            first,
+            "not a BVH file: it does not start with HIERARCHY",
+        ));
     }
     let joints = hierarchy(&mut tokens)?;
     let (frames, frame_time_s, values) = motion(&mut tokens, &joints)?;
@@ -160,7 +167,10 @@ fn hierarchy(tokens: &mut Tokens<'_>) -> Result<Vec<BvhJoint>, ParseError> {
             "end" => {
                 let site = tokens.expect("Site")?;
                 if !site.text.eq_ignore_ascii_case("site") {
-                    return Err(at(site, format!("expected End Site, found End {:?}", site.text)));
+                    return Err(at(
+                        site,
+                        format!("expected End Site, found End {:?}", site.text),
+                    ));
                 }
                 let Some(&parent) = open.last() else {
                     return Err(at(t, "End Site outside any joint"));
@@ -190,7 +200,10 @@ fn hierarchy(tokens: &mut Tokens<'_>) -> Result<Vec<BvhJoint>, ParseError> {
             _ => {
                 return Err(at(
                     t,
-                    format!("expected ROOT, JOINT, End Site, }} or MOTION, found {:?}", t.text),
+                    format!(
+                        "expected ROOT, JOINT, End Site, }} or MOTION, found {:?}",
+                        t.text
+                    ),
                 ))
             }
         }
@@ -255,10 +268,12 @@ fn motion(
 ) -> Result<(usize, f64, Vec<f64>), ParseError> {
     let frames_token = tokens.keyword("Frames:")?;
     let count = tokens.expect("the frame count")?;
-    let frames = count
-        .text
-        .parse::<usize>()
-        .map_err(|_| at(count, format!("expected a frame count, found {:?}", count.text)))?;
+    let frames = count.text.parse::<usize>().map_err(|_| {
+        at(
+            count,
+            format!("expected a frame count, found {:?}", count.text),
+        )
+    })?;
     tokens.keyword("Frame")?;
     tokens.keyword("Time:")?;
     let frame_time_s = tokens.number("Frame Time")?;
@@ -270,7 +285,15 @@ fn motion(
     }
     let per_frame: usize = joints.iter().map(|j| j.channels.len()).sum();
     let remaining = tokens.all.len() - tokens.next;
-    let wanted = frames.checked_mul(per_frame).unwrap_or(usize::MAX);
+    // Without channels the frame count sizes nothing in the file, but it sizes the joint
+    // positions computed later: refuse implausible counts instead of allocating them.
+    if per_frame == 0 && frames > 100_000 {
+        return Err(at(
+            count,
+            format!("{frames} frames but the hierarchy has no channels"),
+        ));
+    }
+    let wanted = frames.saturating_mul(per_frame);
     let mut values = Vec::with_capacity(wanted.min(remaining));
     while let Some(t) = tokens.bump() {
         if values.len() == wanted {

@@ -87,7 +87,10 @@ fn error_line(text: &str) -> (usize, String) {
 
 #[test]
 fn bad_input_names_the_line() {
-    let bad_channel = SIMPLE.replace("Zrotation Xrotation Yrotation\n    End", "Zrotation Xrot Yrotation\n    End");
+    let bad_channel = SIMPLE.replace(
+        "Zrotation Xrotation Yrotation\n    End",
+        "Zrotation Xrot Yrotation\n    End",
+    );
     assert_eq!(error_line(&bad_channel).0, 9);
     let bad_number = SIMPLE.replace("OFFSET 0 0 15", "OFFSET 0 zero 15");
     assert_eq!(error_line(&bad_number).0, 8);
@@ -97,10 +100,16 @@ fn bad_input_names_the_line() {
     assert!(what.contains("truncated"), "{what}");
     let extra = format!("{SIMPLE}7\n");
     assert_eq!(error_line(&extra).0, 21);
-    assert!(error_line("HIERARCHY\nROOT a\n{\nOFFSET 0 0 0\n").1.contains("end of file"));
+    assert!(error_line("HIERARCHY\nROOT a\n{\nOFFSET 0 0 0\n")
+        .1
+        .contains("end of file"));
     assert_eq!(error_line("MOTION\n").0, 1);
     assert!(error_line("HIERARCHY\nJOINT a\n").1.contains("outside"));
-    assert!(error_line("HIERARCHY\nROOT a\n{\nOFFSET 0 0 0\nCHANNELS 9\n").1.contains("0–6"));
+    assert!(
+        error_line("HIERARCHY\nROOT a\n{\nOFFSET 0 0 0\nCHANNELS 9\n")
+            .1
+            .contains("0–6")
+    );
 }
 
 #[test]
@@ -110,7 +119,10 @@ fn read_errors_name_the_file() {
     let path = dir.join("bad.bvh");
     std::fs::write(&path, "HIERARCHY\nROOT a\n{\nOFFSET 0 0 x\n").unwrap();
     let text = read(&path).unwrap_err().to_string();
-    assert!(text.contains("bad.bvh") && text.contains("line 4"), "{text}");
+    assert!(
+        text.contains("bad.bvh") && text.contains("line 4"),
+        "{text}"
+    );
     std::fs::remove_dir_all(&dir).unwrap();
 }
 

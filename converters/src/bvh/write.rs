@@ -68,7 +68,10 @@ fn check(bvh: &Bvh) -> io::Result<()> {
             return Err(invalid(format!("end site {:?} has channels", joint.name)));
         }
         if joint.parent.is_some_and(|p| bvh.joints[p].end_site) {
-            return Err(invalid(format!("joint {:?} is a child of an end site", joint.name)));
+            return Err(invalid(format!(
+                "joint {:?} is a child of an end site",
+                joint.name
+            )));
         }
         if joint.end_site && joint.parent.is_none() {
             return Err(invalid(format!("end site {:?} has no parent", joint.name)));
@@ -105,7 +108,11 @@ fn hierarchy(bvh: &Bvh, out: &mut Vec<u8>) {
         if joint.end_site {
             out.extend_from_slice(b"End Site\n");
         } else {
-            let keyword = if joint.parent.is_none() { "ROOT" } else { "JOINT" };
+            let keyword = if joint.parent.is_none() {
+                "ROOT"
+            } else {
+                "JOINT"
+            };
             let name: String = joint
                 .name
                 .chars()

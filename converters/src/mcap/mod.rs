@@ -209,9 +209,10 @@ impl Scene {
             scene.markers = Some(Scene::markers_track(&markers));
         }
         scene.metadata.insert("motion".into(), motion.name.clone());
-        scene
-            .metadata
-            .insert("frame".into(), "MMM world: z up, +y forward; metres, radians".into());
+        scene.metadata.insert(
+            "frame".into(),
+            "MMM world: z up, +y forward; metres, radians".into(),
+        );
         (scene, export.warnings)
     }
 
@@ -312,9 +313,27 @@ pub fn write(scene: &Scene, w: &mut dyn Write) -> Result<McapSummary, McapExport
     let none = BTreeMap::new();
     let channel = |out: &mut ::mcap::Writer<_>, topic: Topic| -> Result<u16, McapExportError> {
         let (name, schema, encoding, data, message_encoding) = match topic {
-            Topic::Tf => ("/tf", "foxglove.FrameTransforms", "protobuf", FRAME_TRANSFORMS, "protobuf"),
-            Topic::Skeleton => ("/skeleton", "foxglove.SceneUpdate", "protobuf", SCENE_UPDATE, "protobuf"),
-            Topic::Markers => ("/markers", "foxglove.SceneUpdate", "protobuf", SCENE_UPDATE, "protobuf"),
+            Topic::Tf => (
+                "/tf",
+                "foxglove.FrameTransforms",
+                "protobuf",
+                FRAME_TRANSFORMS,
+                "protobuf",
+            ),
+            Topic::Skeleton => (
+                "/skeleton",
+                "foxglove.SceneUpdate",
+                "protobuf",
+                SCENE_UPDATE,
+                "protobuf",
+            ),
+            Topic::Markers => (
+                "/markers",
+                "foxglove.SceneUpdate",
+                "protobuf",
+                SCENE_UPDATE,
+                "protobuf",
+            ),
             Topic::JointStates => (
                 "/joint_states",
                 "sensor_msgs/msg/JointState",
@@ -336,7 +355,12 @@ pub fn write(scene: &Scene, w: &mut dyn Write) -> Result<McapSummary, McapExport
     // (time, topic, frame): every message, sorted by time then topic, so log times never decrease.
     let mut events: Vec<(u64, Topic, usize)> = Vec::new();
     let mut push = |times: &[f64], topic: Topic| {
-        events.extend(times.iter().enumerate().map(|(f, &t)| (nanos(t, start), topic, f)));
+        events.extend(
+            times
+                .iter()
+                .enumerate()
+                .map(|(f, &t)| (nanos(t, start), topic, f)),
+        );
     };
     if let Some(t) = &scene.transforms {
         push(&t.times_s, Topic::Tf);
@@ -367,9 +391,18 @@ pub fn write(scene: &Scene, w: &mut dyn Write) -> Result<McapSummary, McapExport
             }
         };
         let data = match topic {
-            Topic::Tf => scene.transforms.as_ref().map(|t| frame_transforms(t, f, log_time)),
-            Topic::Skeleton => scene.skeleton.as_ref().map(|s| skeleton_update(s, f, log_time)),
-            Topic::Markers => scene.markers.as_ref().map(|m| markers_update(m, f, log_time)),
+            Topic::Tf => scene
+                .transforms
+                .as_ref()
+                .map(|t| frame_transforms(t, f, log_time)),
+            Topic::Skeleton => scene
+                .skeleton
+                .as_ref()
+                .map(|s| skeleton_update(s, f, log_time)),
+            Topic::Markers => scene
+                .markers
+                .as_ref()
+                .map(|m| markers_update(m, f, log_time)),
             Topic::JointStates => scene.joint_states.as_ref().map(|j| {
                 let n = j.names.len();
                 cdr::joint_state(log_time, &j.names, &j.positions[f * n..(f + 1) * n])

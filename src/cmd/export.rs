@@ -1,0 +1,370 @@
+//! Exports chosen by output extension — `.bvh`, `.mcap`, `.trc` (and `.c3d` of virtual markers) —
+//! and BVH input, for `mmm convert` and batch runners.
+//!
+//! [`export_file`] converts one file and returns an [`ExportSummary`] (format, frames, warnings);
+//! it never prints, so a batch runner can call it per file in parallel. [`convert`] is the hook
+//! `mmm convert` calls first: it takes the cases this module handles and leaves the rest.
+
+use std::path::Path;
+
+use anyhow::{bail, Context};
+use mmm::MotionFile;
+use mmm_converters::bvh::{self, UpAxis};
+use mmm_converters::mcap::{self as mcap_export, Scene};
+use mmm_converters::{trc, LengthUnit, MarkerMotion};
+
+use super::input::{self, InputKind};
+use crate::exit::{self, Outcome};
+use crate::output::write_atomically;
+
+/// Export options of `mmm convert` (flattened into its arguments).
+#[derive(clap::Args, Clone, Debug, Default)]
+pub struct ExportArgs {
+    /// BVH input: its length unit (default: guessed from the skeleton's height, with a warning).
+    #[arg(long, value_enum, value_name = "UNIT")]
+    pub bvh_unit: Option<UnitArg>,
+    /// Up axis of BVH and TRC files written or read: y (Blender, OpenSim, most BVH; the default)
+    /// or z (MMM's own axes).
+    #[arg(long, value_enum)]
+    pub up: Option<UpArg>,
+    /// .trc/.c3d/.mcap from an MMM motion: the model's virtual markers even when the motion has
+    /// recorded markers.
+    #[arg(long)]
+    pub virtual_markers: bool,
+}
+
+#[derive(Clone, Copy, Debug, clap::ValueEnum)]
+pub enum UnitArg {
+    M,
+    Cm,
+    Mm,
+    In,
+}
+
+impl From<UnitArg> for LengthUnit {
+    fn from(u: UnitArg) -> Self {
+        match u {
+            UnitArg::M => LengthUnit::M,
+            UnitArg::Cm => LengthUnit::Cm,
+            UnitArg::Mm => LengthUnit::Mm,
+            UnitArg::In => LengthUnit::Inch,
+        }
+    }
+}
+
+#[derive(Clone, Copy, Debug, clap::ValueEnum)]
+pub enum UpArg {
+    Y,
+    Z,
+}
+
+/// Everything an export of one file needs.
+#[derive(Clone, Debug, Default)]
+pub struct ExportOptions {
+    /// The motion to use in a file with several (default: the only one, else the first human).
+    pub motion: Option<String>,
+    /// Subject height (m) overriding the file's.
+    pub height_m: Option<f64>,
+    /// `--markers-only` (BVH → MMM XML of joint positions).
+    pub markers_only: bool,
+    pub export: ExportArgs,
+}
+
+impl ExportOptions {
+    fn up(&self) -> UpAxis {
+        match self.export.up {
+            Some(UpArg::Z) => UpAxis::Z,
+            _ => UpAxis::Y,
+        }
+    }
+}
+
+/// What one export did.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct ExportSummary {
+    /// The output format (`bvh`, `mcap`, `trc`, `c3d`, `csv`, `xml`).
+    pub format: &'static str,
+    pub frames: usize,
+    /// Things guessed, filled in or substituted; a batch counts them as warnings (exit 3).
+    pub warnings: Vec<String>,
+}
+
+/// Output formats by extension.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Out {
+    Bvh,
+    Mcap,
+    Trc,
+    C3d,
+    Csv,
+    Xml,
+}
+
+fn out_format(path: &Path) -> Option<Out> {
+    let ext = path.extension()?.to_string_lossy().to_ascii_lowercase();
+    Some(match ext.as_str() {
+        "bvh" => Out::Bvh,
+        "mcap" => Out::Mcap,
+        "trc" => Out::Trc,
+        "c3d" => Out::C3d,
+        "csv" => Out::Csv,
+        "xml" => Out::Xml,
+        _ => return None,
+    })
+}
+
+/// Whether [`export_file`] handles `input` → `output` (the rest is `mmm convert`'s own).
+pub fn handles(input: &Path, output: &Path, options: &ExportOptions) -> anyhow::Result<bool> {
+    let Some(out) = out_format(output) else {
+        return Ok(false);
+    };
+    Ok(match input::kind(input)? {
+        _ if is_bvh(input)? => out != Out::Xml || options.markers_only,
+        InputKind::Motion => {
+            matches!(out, Out::Bvh | Out::Mcap | Out::Trc)
+                || (out == Out::C3d && options.export.virtual_markers)
+        }
+        InputKind::Capture => matches!(out, Out::Mcap | Out::Trc | Out::Bvh),
+        _ => false,
+    })
+}
+
+/// Convert `input` to `output` (format by extension), atomically.
+pub fn export_file(
+    input: &Path,
+    output: &Path,
+    options: &ExportOptions,
+) -> anyhow::Result<ExportSummary> {
+    let out = out_format(output)
+        .with_context(|| format!("{}: unknown output extension", output.display()))?;
+    if is_bvh(input)? {
+        return from_bvh(input, output, out, options);
+    }
+    match input::kind(input)? {
+        InputKind::Motion => from_motion(&input::read_motions(input)?, input, output, out, options),
+        InputKind::Capture => from_capture(input, output, out, options),
+        _ => bail!("{}: not a motion or capture file", input.display()),
+    }
+}
+
+/// `mmm convert`'s hook: `Some` when this module handled the conversion.
+pub fn convert(args: &super::convert::Args) -> Option<exit::Result> {
+    let options = ExportOptions {
+        motion: args.motion.clone(),
+        height_m: args.height,
+        markers_only: args.markers_only,
+        export: args.export.clone(),
+    };
+    match handles(&args.input, &args.output, &options) {
+        Ok(false) => None,
+        Ok(true) => Some(
+            export_file(&args.input, &args.output, &options)
+                .map(|summary| Outcome::Warnings(summary.warnings)),
+        ),
+        Err(e) => Some(Err(e)),
+    }
+}
+
+fn is_bvh(path: &Path) -> anyhow::Result<bool> {
+    use std::io::Read;
+    let mut head = [0u8; 64];
+    let mut f =
+        std::fs::File::open(path).with_context(|| format!("cannot open {}", path.display()))?;
+    let n = f
+        .read(&mut head)
+        .with_context(|| format!("cannot read {}", path.display()))?;
+    let text = String::from_utf8_lossy(&head[..n]);
+    Ok(bvh::sniff(text.lines().next().unwrap_or("")))
+}
+
+fn file_name(path: &Path) -> String {
+    path.file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default()
+}
+
+/// Markers to TRC, C3D, CSV, MMM XML or MCAP.
+fn write_markers(
+    markers: &MarkerMotion,
+    output: &Path,
+    out: Out,
+    options: &ExportOptions,
+) -> anyhow::Result<&'static str> {
+    Ok(match out {
+        Out::Trc => {
+            let trc_options = trc::WriteOptions { up: options.up() };
+            write_atomically(output, |mut w| {
+                Ok(trc::write(
+                    markers,
+                    &file_name(output),
+                    trc_options,
+                    &mut w,
+                )?)
+            })?;
+            "trc"
+        }
+        Out::C3d => {
+            write_atomically(output, |mut w| {
+                Ok(mmm_converters::c3d::write(markers, &mut w)?)
+            })?;
+            "c3d"
+        }
+        Out::Csv => {
+            write_atomically(output, |mut w| {
+                Ok(mmm_converters::capture::write_markers_csv(markers, &mut w)?)
+            })?;
+            "csv"
+        }
+        Out::Xml => {
+            let file = markers.to_motion_file();
+            write_atomically(output, |w| Ok(mmm::xml::write(&file, w, mmm::Format::V2)?))?;
+            "xml"
+        }
+        Out::Mcap => {
+            let scene = Scene {
+                markers: Some(Scene::markers_track(markers)),
+                ..Scene::default()
+            };
+            write_mcap(&scene, output)?;
+            "mcap"
+        }
+        Out::Bvh => bail!("BVH needs a skeleton: fit the markers to the model first"),
+    })
+}
+
+fn write_mcap(scene: &Scene, output: &Path) -> anyhow::Result<()> {
+    write_atomically(output, |w| Ok(mcap_export::write(scene, w).map(|_| ())?))
+}
+
+/// BVH in: joint positions (mm, MMM frame) to any marker output, the skeleton to MCAP, or the BVH
+/// rewritten.
+fn from_bvh(
+    input: &Path,
+    output: &Path,
+    out: Out,
+    options: &ExportOptions,
+) -> anyhow::Result<ExportSummary> {
+    let b = bvh::read(input)?;
+    let import = bvh::ImportOptions {
+        unit: options.export.bvh_unit.map(LengthUnit::from),
+        up: options.up(),
+    };
+    let (markers, warnings) = b.to_marker_motion(import);
+    let format = match out {
+        Out::Bvh => {
+            write_atomically(output, |mut w| Ok(bvh::write(&b, &mut w)?))?;
+            "bvh"
+        }
+        Out::Mcap => {
+            let unit = markers
+                .units_stored
+                .as_deref()
+                .and_then(LengthUnit::parse)
+                .unwrap_or_default();
+            let mut scene = Scene::from_bvh(&b, unit.to_mm() / 1000.0, import.up);
+            scene.metadata.insert("source".into(), file_name(input));
+            write_mcap(&scene, output)?;
+            "mcap"
+        }
+        // TRC of BVH joints: positions are already in the MMM frame; `--up` was the input's axis.
+        Out::Trc => {
+            let trc_options = trc::WriteOptions { up: UpAxis::Z };
+            write_atomically(output, |mut w| {
+                Ok(trc::write(
+                    &markers,
+                    &file_name(output),
+                    trc_options,
+                    &mut w,
+                )?)
+            })?;
+            "trc"
+        }
+        _ => write_markers(&markers, output, out, options)?,
+    };
+    Ok(ExportSummary {
+        format,
+        frames: b.frames,
+        warnings,
+    })
+}
+
+/// A capture file (C3D, TRC, CSV…) to TRC or MCAP markers.
+fn from_capture(
+    input: &Path,
+    output: &Path,
+    out: Out,
+    options: &ExportOptions,
+) -> anyhow::Result<ExportSummary> {
+    let capture = mmm_converters::capture::read(input)?;
+    let format = write_markers(&capture.markers, output, out, options)?;
+    Ok(ExportSummary {
+        format,
+        frames: capture.markers.frames,
+        warnings: Vec::new(),
+    })
+}
+
+/// An MMM motion to BVH (skeleton), MCAP (skeleton, joint states, markers), TRC or C3D (recorded
+/// markers, else — or with `--virtual-markers` — the model's virtual markers).
+fn from_motion(
+    file: &MotionFile,
+    input: &Path,
+    output: &Path,
+    out: Out,
+    options: &ExportOptions,
+) -> anyhow::Result<ExportSummary> {
+    let motion = input::select(file, options.motion.as_deref(), input)?;
+    let mut warnings = Vec::new();
+    if options.motion.is_none() && file.motions.len() > 1 {
+        warnings.push(format!(
+            "using motion '{}' of {} (choose with --motion)",
+            motion.name,
+            file.motions.len()
+        ));
+    }
+    let tree = super::convert::model_for(motion, input, options.height_m, &mut warnings)?;
+    let recorded = motion
+        .markers()
+        .filter(|m| m.frames() > 0 && !options.export.virtual_markers);
+    let virtual_markers = || {
+        let sensor = mmm::convert::virtual_marker_sensor(motion, &tree);
+        MarkerMotion::from_marker_sensor(&sensor, None)
+    };
+    let frames;
+    let format = match out {
+        Out::Bvh => {
+            let export_options = bvh::ExportOptions {
+                up: options.up(),
+                unit: LengthUnit::M,
+            };
+            let export = bvh::from_motion(motion, &tree, export_options);
+            warnings.extend(export.warnings);
+            frames = export.bvh.frames;
+            write_atomically(output, |mut w| Ok(bvh::write(&export.bvh, &mut w)?))?;
+            "bvh"
+        }
+        Out::Mcap => {
+            let (mut scene, scene_warnings) = Scene::from_motion(motion, &tree);
+            warnings.extend(scene_warnings);
+            if recorded.is_none() {
+                scene.markers = Some(Scene::markers_track(&virtual_markers()));
+            }
+            frames = scene.skeleton.as_ref().map_or(0, |s| s.times_s.len());
+            write_mcap(&scene, output)?;
+            "mcap"
+        }
+        _ => {
+            let markers = match recorded {
+                Some(sensor) => MarkerMotion::from_marker_sensor(sensor, None),
+                None => virtual_markers(),
+            };
+            frames = markers.frames;
+            write_markers(&markers, output, out, options)?
+        }
+    };
+    Ok(ExportSummary {
+        format,
+        frames,
+        warnings,
+    })
+}
