@@ -5,7 +5,7 @@
 use std::path::Path;
 
 use crate::marker::MarkerMotion;
-use crate::{c3d, capture, text, trc};
+use crate::{bvh, c3d, capture, text, trc};
 
 /// C3D bytes: parse; when they parse, check the shape invariants, convert to MMM, and check that
 /// writing and re-reading keeps frames and the presence mask.
@@ -42,6 +42,26 @@ pub fn text_target(data: &[u8]) {
             c.write_markers_csv(&mut csv).expect("CSV into memory");
         }
     }
+}
+
+/// BVH text: parse; when it parses, run FK to joint positions, write it and check that parsing the
+/// output gives the same hierarchy shape and bit-identical values; write TRC and MCAP of it too.
+pub fn bvh_target(data: &[u8]) {
+    let s = String::from_utf8_lossy(data);
+    let Ok(b) = bvh::parse(&s) else { return };
+    assert_eq!(b.values.len(), b.frames * b.channel_count(), "values");
+    let (m, _) = b.to_marker_motion(Default::default());
+    check_shape(&m);
+    let mut out = Vec::new();
+    bvh::write(&b, &mut out).expect("writing a parsed BVH");
+    let again = bvh::parse(&String::from_utf8_lossy(&out)).expect("re-reading our own BVH output");
+    assert_eq!(again.values, b.values);
+    assert_eq!(again.frames, b.frames);
+    assert_eq!(again.joints.len(), b.joints.len());
+    let mut trc_out = Vec::new();
+    trc::write(&m, "f.trc", Default::default(), &mut trc_out).expect("TRC into memory");
+    let scene = crate::mcap::Scene::from_bvh(&b, 0.01, bvh::UpAxis::Y);
+    crate::mcap::write(&scene, &mut Vec::new()).expect("MCAP into memory");
 }
 
 fn check_shape(m: &MarkerMotion) {

@@ -93,6 +93,11 @@ const KTH: &str =
     "time,x_taker_RHand,y_taker_RHand,z_taker_RHand,dx_taker_RHand,dy_taker_RHand,dz_taker_RHand\n\
 0,0.1,0.2,0.3,1,0,0\n0.0416666666666667,0.2,0.2,0.3,0,0,0\n0.0833333333333333,0.2,0.2,0.3,0,0,0\n";
 
+const BVH: &str = "HIERARCHY\nROOT Hips\n{\n\tOFFSET 0 0 0\n\tCHANNELS 6 Xposition Yposition Zposition \
+Zrotation Xrotation Yrotation\n\tJOINT Spine\n\t{\n\t\tOFFSET 0 10 0\n\t\tCHANNELS 3 Zrotation Xrotation \
+Yrotation\n\t\tEnd Site\n\t\t{\n\t\t\tOFFSET 0 5 0\n\t\t}\n\t}\n}\nMOTION\nFrames: 2\nFrame Time: .0083333\n\
+0 90 0 0 0 0 10 20 30\n1 91 2 -5 3 0 11 21 31\n";
+
 fn shared(kind: &str, exts: &[&str], max_bytes: u64) -> Vec<Vec<u8>> {
     let Some(dir) = mmm_testdata::corpus(kind) else {
         return Vec::new();
@@ -163,6 +168,14 @@ fn text_mutations_never_panic() {
     run("text", seeds, fuzz::text_target);
 }
 
+#[test]
+#[ignore = "fuzzing smoke run; see the module docs"]
+fn bvh_mutations_never_panic() {
+    let mut seeds = vec![BVH.as_bytes().to_vec()];
+    seeds.extend(shared("bvh", &["bvh"], 10_000));
+    run("bvh", seeds, fuzz::bvh_target);
+}
+
 /// A few hundred mutations in every normal test run, so a regression shows without `--ignored`.
 #[test]
 fn quick_mutation_pass() {
@@ -172,5 +185,6 @@ fn quick_mutation_pass() {
         fuzz::c3d_target(&mutate(&mut rng, &c3d));
         let t = [TRC, TSV, VICON, MOTIVE, KTH][rng.below(5)];
         fuzz::text_target(&mutate(&mut rng, t.as_bytes()));
+        fuzz::bvh_target(&mutate(&mut rng, BVH.as_bytes()));
     }
 }
