@@ -165,7 +165,8 @@ fn capture_cannot_become_bvh_without_fitting() {
 }
 
 /// Blender's BVH importer on our export, headless, when `blender` is installed:
-/// `blender -b --factory-startup --python tools/blender_import_bvh.py -- FILE.bvh`.
+/// `blender -b --factory-startup --python tools/blender_import_bvh.py -- FILE.bvh JOINTS.csv`:
+/// the armature imports, has every frame, and its bone heads sit where our reader puts the joints.
 #[test]
 fn blender_imports_our_bvh_when_installed() {
     let found = Command::new("blender")
@@ -181,12 +182,17 @@ fn blender_imports_our_bvh_when_installed() {
     assert!(mmm(&["convert", s(&wave()), "-o", s(&bvh)])
         .status
         .success());
+    // Our reader's joint positions, which Blender's bone heads must match.
+    let joints = dir.path().join("joints.csv");
+    let out = mmm(&["convert", s(&bvh), "-o", s(&joints), "--bvh-unit", "m"]);
+    assert!(out.status.success(), "{}", stderr(&out));
     let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("tools/blender_import_bvh.py");
     let out = Command::new("blender")
         .args(["-b", "--factory-startup", "--python"])
         .arg(&script)
         .arg("--")
         .arg(&bvh)
+        .arg(&joints)
         .output()
         .unwrap();
     let text = String::from_utf8_lossy(&out.stdout);

@@ -87,6 +87,9 @@ pub struct ExportSummary {
     pub frames: usize,
     /// Things guessed, filled in or substituted; a batch counts them as warnings (exit 3).
     pub warnings: Vec<String>,
+    /// Information that is no warning (which motion of several was used, virtual markers
+    /// written for want of recorded ones); `mmm convert` prints them as `note:` lines.
+    pub notes: Vec<String>,
 }
 
 /// Output formats by extension.
@@ -158,8 +161,12 @@ pub fn convert(args: &super::convert::Args) -> Option<exit::Result> {
     match handles(&args.input, &args.output, &options) {
         Ok(false) => None,
         Ok(true) => Some(
-            export_file(&args.input, &args.output, &options)
-                .map(|summary| Outcome::Warnings(summary.warnings)),
+            export_file(&args.input, &args.output, &options).map(|summary| {
+                for note in &summary.notes {
+                    eprintln!("note: {note}");
+                }
+                Outcome::Warnings(summary.warnings)
+            }),
         ),
         Err(e) => Some(Err(e)),
     }
@@ -183,16 +190,16 @@ fn file_name(path: &Path) -> String {
         .unwrap_or_default()
 }
 
-/// Markers to TRC, C3D, CSV, MMM XML or MCAP.
+/// Markers (mm, MMM frame) to TRC (with `trc_up` as its up axis), C3D, CSV, MMM XML or MCAP.
 fn write_markers(
     markers: &MarkerMotion,
     output: &Path,
     out: Out,
-    options: &ExportOptions,
+    trc_up: UpAxis,
 ) -> anyhow::Result<&'static str> {
     Ok(match out {
         Out::Trc => {
-            let trc_options = trc::WriteOptions { up: options.up() };
+            let trc_options = trc::WriteOptions { up: trc_up };
             write_atomically(output, |mut w| {
                 Ok(trc::write(
                     markers,
@@ -266,25 +273,14 @@ fn from_bvh(
             write_mcap(&scene, output)?;
             "mcap"
         }
-        // TRC of BVH joints: positions are already in the MMM frame; `--up` was the input's axis.
-        Out::Trc => {
-            let trc_options = trc::WriteOptions { up: UpAxis::Z };
-            write_atomically(output, |mut w| {
-                Ok(trc::write(
-                    &markers,
-                    &file_name(output),
-                    trc_options,
-                    &mut w,
-                )?)
-            })?;
-            "trc"
-        }
-        _ => write_markers(&markers, output, out, options)?,
+        // Joint positions are already in the MMM frame (`--up` was the input's axis): TRC keeps it.
+        _ => write_markers(&markers, output, out, UpAxis::Z)?,
     };
     Ok(ExportSummary {
         format,
         frames: b.frames,
         warnings,
+        notes: Vec::new(),
     })
 }
 
@@ -296,11 +292,11 @@ fn from_capture(
     options: &ExportOptions,
 ) -> anyhow::Result<ExportSummary> {
     let capture = mmm_converters::capture::read(input)?;
-    let format = write_markers(&capture.markers, output, out, options)?;
+    let format = write_markers(&capture.markers, output, out, options.up())?;
     Ok(ExportSummary {
         format,
         frames: capture.markers.frames,
-        warnings: Vec::new(),
+        ..ExportSummary::default()
     })
 }
 
@@ -315,8 +311,9 @@ fn from_motion(
 ) -> anyhow::Result<ExportSummary> {
     let motion = input::select(file, options.motion.as_deref(), input)?;
     let mut warnings = Vec::new();
+    let mut notes = Vec::new();
     if options.motion.is_none() && file.motions.len() > 1 {
-        warnings.push(format!(
+        notes.push(format!(
             "using motion '{}' of {} (choose with --motion)",
             motion.name,
             file.motions.len()
@@ -326,8 +323,13 @@ fn from_motion(
     let recorded = motion
         .markers()
         .filter(|m| m.frames() > 0 && !options.export.virtual_markers);
-    let virtual_markers = || {
+    let mut virtual_markers = || {
         let sensor = mmm::convert::virtual_marker_sensor(motion, &tree);
+        notes.push(format!(
+            "motion '{}': writing the model's {} virtual markers",
+            motion.name,
+            sensor.labels.len()
+        ));
         MarkerMotion::from_marker_sensor(&sensor, None)
     };
     let frames;
@@ -359,12 +361,13 @@ fn from_motion(
                 None => virtual_markers(),
             };
             frames = markers.frames;
-            write_markers(&markers, output, out, options)?
+            write_markers(&markers, output, out, options.up())?
         }
     };
     Ok(ExportSummary {
         format,
         frames,
         warnings,
+        notes,
     })
 }
