@@ -199,7 +199,12 @@ impl Skeleton {
             let at_chain_end = chains[pc].nodes.last() == Some(&p);
             if !node.joint.is_movable() {
                 chain_of[i] = pc;
-                rigid[i] = rigid[p] && at_chain_end;
+                // Below a fixed node: as rigid as it; below a joint: only if it ends its chain.
+                rigid[i] = if tree.node(p).joint.is_movable() {
+                    at_chain_end
+                } else {
+                    rigid[p]
+                };
                 continue;
             }
             let co_located = node.pre_transform_mm.translation.vector.norm() < 1e-9;

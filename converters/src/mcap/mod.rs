@@ -449,7 +449,7 @@ pub fn write(scene: &Scene, w: &mut dyn Write) -> Result<McapSummary, McapExport
 /// `foxglove.FrameTransforms` of frame `f`.
 fn frame_transforms(t: &TransformTrack, f: usize, nanos: u64) -> Vec<u8> {
     let n = t.frames.len();
-    let mut pb = Pb::default();
+    let mut pb = Pb::with_capacity(160 * n);
     for (k, tf) in t.local[f * n..(f + 1) * n].iter().enumerate() {
         pb.message(1, |m| {
             m.time(1, nanos);
@@ -488,7 +488,7 @@ fn sphere(m: &mut Pb, at: [f64; 3], diameter_m: f64, rgba: [f64; 4]) {
 fn skeleton_update(s: &Skeleton3d, f: usize, nanos: u64) -> Vec<u8> {
     let n = s.joints.len();
     let p = &s.positions_m[f * n..(f + 1) * n];
-    let mut pb = Pb::default();
+    let mut pb = Pb::with_capacity(180 * n + 64 * s.bones.len());
     pb.message(2, |e| {
         entity_header(e, nanos, "skeleton");
         for &at in p {
@@ -512,7 +512,7 @@ fn skeleton_update(s: &Skeleton3d, f: usize, nanos: u64) -> Vec<u8> {
 /// `foxglove.SceneUpdate` with the `markers` entity of frame `f`: a sphere per present marker.
 fn markers_update(m: &PointsTrack, f: usize, nanos: u64) -> Vec<u8> {
     let n = m.labels.len();
-    let mut pb = Pb::default();
+    let mut pb = Pb::with_capacity(180 * n + 64);
     pb.message(2, |e| {
         entity_header(e, nanos, "markers");
         for at in m.positions_m[f * n..(f + 1) * n].iter().flatten() {

@@ -16,6 +16,12 @@ pub(crate) struct Pb {
 }
 
 impl Pb {
+    pub fn with_capacity(bytes: usize) -> Self {
+        Pb {
+            buf: Vec::with_capacity(bytes),
+        }
+    }
+
     fn varint(&mut self, mut v: u64) {
         while v >= 0x80 {
             self.buf.push((v as u8) | 0x80);
@@ -45,13 +51,23 @@ impl Pb {
         self.buf.extend_from_slice(s.as_bytes());
     }
 
-    /// A nested message written by `body`.
+    /// A nested message written by `body`. The body goes straight into the buffer and its length
+    /// prefix is inserted before it afterwards: no allocation per nested message (allocations were
+    /// half the MCAP export time).
     pub fn message(&mut self, field: u32, body: impl FnOnce(&mut Pb)) {
-        let mut inner = Pb::default();
-        body(&mut inner);
         self.tag(field, LEN);
-        self.varint(inner.buf.len() as u64);
-        self.buf.extend_from_slice(&inner.buf);
+        let start = self.buf.len();
+        body(self);
+        let mut len = (self.buf.len() - start) as u64;
+        let mut prefix = [0u8; 10];
+        let mut n = 0;
+        while len >= 0x80 {
+            prefix[n] = (len as u8) | 0x80;
+            len >>= 7;
+            n += 1;
+        }
+        prefix[n] = len as u8;
+        self.buf.splice(start..start, prefix[..=n].iter().copied());
     }
 
     /// `google.protobuf.Timestamp` / `Duration` {seconds = 1, nanos = 2}.
@@ -64,20 +80,22 @@ impl Pb {
 
     /// `foxglove.Vector3` / `Point3` {x = 1, y = 2, z = 3}.
     pub fn vec3(&mut self, field: u32, v: [f64; 3]) {
-        self.message(field, |m| {
-            for (k, x) in v.iter().enumerate() {
-                m.double(k as u32 + 1, *x);
-            }
-        });
+        self.doubles(field, &v);
+    }
+
+    /// A message of doubles in fields 1, 2, …: its length (9 bytes per field, all written) is
+    /// known up front, so it skips [`Pb::message`]'s length insertion (the hot path of exports).
+    fn doubles(&mut self, field: u32, values: &[f64]) {
+        self.tag(field, LEN);
+        self.varint(9 * values.len() as u64);
+        for (k, x) in values.iter().enumerate() {
+            self.double(k as u32 + 1, *x);
+        }
     }
 
     /// `foxglove.Quaternion` {x = 1, y = 2, z = 3, w = 4}, given as `[x, y, z, w]`.
     pub fn quat(&mut self, field: u32, q: [f64; 4]) {
-        self.message(field, |m| {
-            for (k, x) in q.iter().enumerate() {
-                m.double(k as u32 + 1, *x);
-            }
-        });
+        self.doubles(field, &q);
     }
 
     /// `foxglove.Color` {r, g, b, a}.
@@ -109,5 +127,20 @@ mod tests {
         let mut pb = Pb::default();
         pb.message(3, |m| m.string(1, "ab"));
         assert_eq!(pb.buf, [0x1A, 4, 0x0A, 2, b'a', b'b']);
+        // A body of 200 bytes needs a two-byte length.
+        let mut pb = Pb::default();
+        pb.message(1, |m| m.string(2, &"x".repeat(197)));
+        assert_eq!(&pb.buf[..5], &[0x0A, 0xC8, 0x01, 0x12, 197]);
+        assert_eq!(pb.buf.len(), 3 + 200);
+        // Fixed-size messages give the same bytes as the general path.
+        let mut fast = Pb::default();
+        fast.vec3(4, [1.0, -2.0, 0.5]);
+        let mut general = Pb::default();
+        general.message(4, |m| {
+            m.double(1, 1.0);
+            m.double(2, -2.0);
+            m.double(3, 0.5);
+        });
+        assert_eq!(fast.buf, general.buf);
     }
 }
