@@ -21,7 +21,7 @@ enum Command {
     Info(cmd::info::Args),
     /// Check MMM files; one line per problem, exit 1 if any file is invalid.
     Validate(cmd::validate::Args),
-    /// Convert: MMM legacy ⇄ 2.0, motions to CSV or C3D, captures to CSV or MMM markers.
+    /// Convert: MMM legacy ⇄ 2.0; motions to CSV, C3D, BVH, MCAP, TRC; captures and BVH to CSV, TRC, C3D, MCAP or MMM markers.
     Convert(cmd::convert::Args),
     /// The handover motion database: build it, synthesise a receiver, evaluate against baselines.
     Handover(cmd::handover::Args),

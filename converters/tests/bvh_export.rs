@@ -49,7 +49,7 @@ fn round_trip_error_mm(motion: &Motion, tree: &KinematicTree, options: ExportOpt
     let mut text = Vec::new();
     bvh::write(&export.bvh, &mut text).unwrap();
     let back = bvh::parse(std::str::from_utf8(&text).unwrap()).unwrap();
-    assert_eq!(back.joints.len(), export.nodes.len());
+    assert_eq!(back.joints.len(), export.sources.len());
     let (markers, warnings) = back.to_marker_motion(bvh::ImportOptions {
         unit: Some(options.unit),
         up: options.up,
@@ -70,9 +70,9 @@ fn round_trip_error_mm(motion: &Motion, tree: &KinematicTree, options: ExportOpt
             t.root_rotation_rpy_rad.as_ref().unwrap()[f],
         );
         tree.forward(&pose, &q, &mut ws);
-        for (j, &node) in export.nodes.iter().enumerate() {
+        for (j, source) in export.sources.iter().enumerate() {
             let got = Vector3::from(markers.position_mm(f, j).unwrap());
-            worst = worst.max((got - ws.node_origin_mm(node).coords).norm());
+            worst = worst.max((got - source.world_mm(&ws)).norm());
         }
     }
     worst

@@ -45,11 +45,30 @@ impl Default for ExportOptions {
 #[derive(Debug, Clone, PartialEq)]
 pub struct BvhExport {
     pub bvh: Bvh,
-    /// Per BVH joint: the tree node whose origin it sits at (an end site: the node farthest from
-    /// its parent joint in the rigid part it closes).
-    pub nodes: Vec<usize>,
+    /// Per BVH joint: the tree node or attached point (virtual marker) it sits at. An end site is
+    /// the node or point farthest from its joint in the rigid part that the joint closes.
+    pub sources: Vec<Source>,
     /// Things guessed or filled in (missing samples, non-uniform timesteps).
     pub warnings: Vec<String>,
+}
+
+/// What a BVH joint of an export stands for in the kinematic tree.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Source {
+    /// A node's origin (a joint centre, or a segment end).
+    Node(usize),
+    /// An attached point (e.g. the `LTOE` marker closing the foot).
+    Point(usize),
+}
+
+impl Source {
+    /// Its world position (mm) in a workspace that FK of the same tree has filled.
+    pub fn world_mm(self, ws: &mmm::FkWorkspace) -> Vector3<f64> {
+        match self {
+            Source::Node(i) => ws.node_origin_mm(i).coords,
+            Source::Point(p) => ws.point_world_mm(p).coords,
+        }
+    }
 }
 
 /// One BVH joint of the skeleton (not an end site).
@@ -65,11 +84,12 @@ struct Chain {
 /// The skeleton of a tree: chains, their rest frames and end sites.
 struct Skeleton {
     chains: Vec<Chain>,
-    /// Depth-first order of BVH joints: `Ok(chain)` or `Err(end-site node)` after its chain.
+    /// Depth-first order of BVH joints: `Ok(chain)` or `Err((chain, place))` for the end site
+    /// closing a chain.
     order: Vec<Result<usize, (usize, usize)>>,
     /// Rest world rotation of each chain's frame (MMM axes).
     rest_rotation: Vec<Matrix3<f64>>,
-    /// Rest world position of each tree node, mm.
+    /// Rest world position of each place: the tree's nodes, then its attached points; mm.
     rest_origin_mm: Vec<Vector3<f64>>,
 }
 
@@ -136,7 +156,18 @@ pub fn from_motion(motion: &Motion, tree: &KinematicTree, options: ExportOptions
         ));
     }
     let frame_time_s = frame_time(&trajectory.timesteps_s, &motion.name, &mut warnings);
-    let (joints, nodes) = skeleton.joints(tree, &c, mm_per_unit);
+    let (joints, places) = skeleton.joints(tree, &c, mm_per_unit);
+    let n = tree.node_count();
+    let sources = places
+        .into_iter()
+        .map(|p| {
+            if p < n {
+                Source::Node(p)
+            } else {
+                Source::Point(p - n)
+            }
+        })
+        .collect();
     BvhExport {
         bvh: Bvh {
             joints,
@@ -144,7 +175,7 @@ pub fn from_motion(motion: &Motion, tree: &KinematicTree, options: ExportOptions
             frames,
             values,
         },
-        nodes,
+        sources,
         warnings,
     }
 }
@@ -251,7 +282,10 @@ impl Skeleton {
             });
             ch.order = chain_order(axes.map(Option::flatten));
         }
-        let rest_origin_mm = (0..n).map(|i| rest.node_origin_mm(i).coords).collect();
+        let rest_origin_mm = (0..n)
+            .map(|i| rest.node_origin_mm(i).coords)
+            .chain(rest.points_world_mm().iter().map(|p| p.coords))
+            .collect();
         let mut skeleton = Skeleton {
             chains,
             order: Vec::new(),
@@ -267,8 +301,8 @@ impl Skeleton {
         *self.chains[k].nodes.last().unwrap_or(&0)
     }
 
-    /// Chains depth-first, each leaf chain followed by its end site (the rigidly attached node
-    /// farthest from the chain's origin), when it has one at a distance.
+    /// Chains depth-first, each leaf chain followed by its end site (the rigidly attached node or
+    /// point farthest from the chain's origin), when it has one at a distance.
     fn depth_first(
         &self,
         tree: &KinematicTree,
@@ -282,14 +316,25 @@ impl Skeleton {
             }
         }
         let mut end: Vec<Option<(usize, f64)>> = vec![None; self.chains.len()];
-        for i in 0..tree.node_count() {
+        let n = tree.node_count();
+        // A node closes its chain if rigidly attached and not one of the chain's joints; a point
+        // if its node is the chain's last joint or such a node.
+        let nodes = (0..n).filter(|&i| !self.chains[chain_of[i]].nodes.contains(&i));
+        let points = tree.points().iter().enumerate().filter_map(|(p, point)| {
+            let i = point.node;
+            let on_chain_end = self.frame_node(chain_of[i]) == i;
+            let fixed = !self.chains[chain_of[i]].nodes.contains(&i);
+            (on_chain_end || fixed).then_some((n + p, i))
+        });
+        for (place, i) in nodes.map(|i| (i, i)).chain(points) {
             let k = chain_of[i];
-            if !rigid[i] || self.chains[k].nodes.contains(&i) {
+            if !rigid[i] {
                 continue;
             }
-            let d = (self.rest_origin_mm[i] - self.rest_origin_mm[self.chains[k].nodes[0]]).norm();
+            let d =
+                (self.rest_origin_mm[place] - self.rest_origin_mm[self.chains[k].nodes[0]]).norm();
             if d > 1e-9 && end[k].is_none_or(|(_, best)| d > best) {
-                end[k] = Some((i, d));
+                end[k] = Some((place, d));
             }
         }
         let mut order = Vec::new();

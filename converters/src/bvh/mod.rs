@@ -37,7 +37,7 @@ mod write;
 
 use nalgebra::{Matrix3, Rotation3, Vector3};
 
-pub use from_model::{from_motion, BvhExport, ExportOptions};
+pub use from_model::{from_motion, BvhExport, ExportOptions, Source};
 pub use read::{parse, read, sniff};
 pub use write::write;
 
