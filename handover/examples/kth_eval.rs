@@ -14,6 +14,12 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         .filter(|n| n.ends_with(".csv"))
         .collect();
     names.sort();
+    // HO_STEP=k keeps every k-th trial (parameter studies on databases of another size).
+    let step = std::env::var("HO_STEP")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(1);
+    let names: Vec<String> = names.into_iter().step_by(step).collect();
     let mut clips = Vec::new();
     for n in names {
         let file = mmm_converters::text::kth::read(&dir.join(&n))?;
@@ -43,10 +49,37 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     if let Some(v) = env("HO_MAX_PER_FRAME") {
         p.synth.search.max_per_frame = v as usize;
     }
+    if let Some(v) = env("HO_SUM_TO_ONE") {
+        p.synth.sum_to_one = v;
+    }
+    if let Some(v) = env("HO_M") {
+        p.synth.search.m = v as usize;
+        p.synth.search.beam = p.synth.search.beam.max(v as usize);
+    }
+    if let Some(v) = env("HO_WC") {
+        p.synth.search.wc = v;
+    }
+    if let Some(v) = env("HO_MIN_FRAMES") {
+        p.build.tree.min_frames = v as usize;
+    }
+    if let Some(v) = env("HO_DELTA") {
+        p.synth.search.delta = v;
+    }
+    if let Some(v) = env("HO_BEAM") {
+        p.synth.search.beam = v as usize;
+    }
+    if let Some(v) = env("HO_LAYER") {
+        p.synth.search.layer = Some(v as usize);
+    }
+    if std::env::var("HO_QUIET").is_ok() {
+        p.timing_widths = vec![];
+    }
     let start = std::time::Instant::now();
     let e = evaluate(&clips, "giver", "taker", &p)?;
     println!("{e}");
-    println!("{}", serde_json::to_string(&e)?);
+    if std::env::var("HO_QUIET").is_err() {
+        println!("{}", serde_json::to_string(&e)?);
+    }
     eprintln!("evaluated in {:.1} s", start.elapsed().as_secs_f64());
     Ok(())
 }

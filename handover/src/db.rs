@@ -46,13 +46,24 @@ pub struct BuildParams {
     pub cov_reg: f64,
 }
 
+/// Default minimum frames per node of a handover database. [Y09] used 16 on whole-body locomotion;
+/// on the KTH hand trajectories nodes of 16 frames hold one or two clips and generalise poorly to
+/// another pair, and 64 was best on leave-one-pair-out folds of `learning_data` (BENCHMARKS.md).
+pub const DEFAULT_MIN_FRAMES: usize = 64;
+
 impl Default for BuildParams {
+    /// Defaults chosen on leave-one-pair-out folds of the KTH `learning_data` only (full and
+    /// every-4th-trial subsets, the latter of the size of the `validation_data` folds); the
+    /// `validation_data` figures in BENCHMARKS.md were measured once with these fixed values.
     fn default() -> Self {
         BuildParams {
             markers: MarkerSelection::All,
-            tree: TreeParams::default(),
+            tree: TreeParams {
+                min_frames: DEFAULT_MIN_FRAMES,
+                ..TreeParams::default()
+            },
             velocity_weight_s: 0.05,
-            cov_reg: 1e-2,
+            cov_reg: 0.3,
         }
     }
 }
@@ -112,7 +123,7 @@ fn choices(p: &BuildParams, norm: Normalisation) -> Vec<(String, String)> {
         c("cost_offset", "emission costs shifted by the minimum log-normaliser so Eq. 1 >= 0".into()),
         c("pruning", "per frame keep children within delta of the best, at most max_per_frame; K-best list Viterbi; zero-probability transitions dropped unless no sequence survives".into()),
         c("overlap", "consistency compares the frames shared by successive windows (r - 1)".into()),
-        c("sum_to_one", "no (Eq. 4 as published)".into()),
+        c("sum_to_one", "chosen at synthesis: a soft sum-to-one row of weight SynthParams::sum_to_one (default 3; 0 = Eq. 4 as published)".into()),
     ]
 }
 

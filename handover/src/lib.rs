@@ -31,7 +31,6 @@ pub mod error;
 pub mod evaluate;
 pub mod graph;
 mod linalg;
-mod nnls;
 pub mod recognize;
 pub mod search;
 pub mod state;

@@ -40,27 +40,6 @@ pub(crate) fn mahalanobis_sq(l: &[f64], r: &[f64], tmp: &mut [f64]) -> f64 {
     sum
 }
 
-/// Solves `A x = b` for SPD `A` (k × k) given its Cholesky factor.
-pub(crate) fn cholesky_solve(l: &[f64], b: &[f64]) -> Vec<f64> {
-    let k = b.len();
-    let mut y = vec![0.0; k];
-    for i in 0..k {
-        let mut s = b[i];
-        for j in 0..i {
-            s -= l[i * k + j] * y[j];
-        }
-        y[i] = s / l[i * k + i];
-    }
-    for i in (0..k).rev() {
-        let mut s = y[i];
-        for j in i + 1..k {
-            s -= l[j * k + i] * y[j];
-        }
-        y[i] = s / l[i * k + i];
-    }
-    y
-}
-
 /// Leading eigenvector of a symmetric PSD `d × d` matrix by power iteration, with its eigenvalue.
 /// Starts from the column of the largest diagonal entry, which is never orthogonal to the leading
 /// eigenvector unless that column is zero (then the matrix is zero, and the caller makes a leaf).
@@ -108,12 +87,14 @@ mod tests {
     use super::*;
 
     #[test]
-    fn cholesky_and_solve() {
+    fn cholesky_and_mahalanobis() {
         let a = [4.0, 2.0, 2.0, 3.0];
         let l = cholesky(&a, 2).expect("spd");
-        let x = cholesky_solve(&l, &[2.0, 1.0]);
-        assert!((4.0 * x[0] + 2.0 * x[1] - 2.0).abs() < 1e-12);
-        assert!((2.0 * x[0] + 3.0 * x[1] - 1.0).abs() < 1e-12);
+        // L Lᵀ = A.
+        assert!((l[0] * l[0] - 4.0).abs() < 1e-12 && (l[2] * l[0] - 2.0).abs() < 1e-12);
+        assert!((l[2] * l[2] + l[3] * l[3] - 3.0).abs() < 1e-12);
+        // A⁻¹ (2, 1) by hand: det 8, A⁻¹ = [3 −2; −2 4] / 8.
+        let x = [(3.0 * 2.0 - 2.0) / 8.0, (-2.0 * 2.0 + 4.0) / 8.0];
         let mut tmp = [0.0; 2];
         // rᵀA⁻¹r for r = (2, 1): x = A⁻¹ r, so r·x.
         let m = mahalanobis_sq(&l, &[2.0, 1.0], &mut tmp);

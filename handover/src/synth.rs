@@ -5,7 +5,6 @@
 
 use crate::db::Database;
 use crate::error::{Error, Result};
-use crate::nnls::nnls;
 use crate::search::{SearchParams, SlidingSearch};
 use crate::state::{self, Normalisation, RootFrames, StateEncoder};
 use mmm::{Format, MotionFile};
@@ -20,6 +19,12 @@ pub struct SynthParams {
     pub window_s: f64,
     /// Search parameters, including m and w_c.
     pub search: SearchParams,
+    /// Weight of a soft Σw = 1 row appended to Eq. 4 (relative to the mean squared norm of the node
+    /// means); 0 gives Eq. 4 as published. An open variant of [Y13] (handover-database.md A.9): without
+    /// it the weights also rescale the receiver means, which pulls the synthesised hand towards the
+    /// data frame's origin whenever the passer means do not span the observed state.
+    #[serde(default)]
+    pub sum_to_one: f64,
 }
 
 impl Default for SynthParams {
@@ -27,6 +32,7 @@ impl Default for SynthParams {
         SynthParams {
             window_s: 0.1,
             search: SearchParams::default(),
+            sum_to_one: 3.0,
         }
     }
 }
@@ -76,6 +82,7 @@ pub struct Synthesizer<'a> {
     search: SlidingSearch,
     root: Option<([f64; 2], f64)>,
     flat: Vec<f64>,
+    weights: WeightSolver,
 }
 
 impl<'a> Synthesizer<'a> {
@@ -92,6 +99,7 @@ impl<'a> Synthesizer<'a> {
             search: SlidingSearch::new(),
             root: None,
             flat: Vec::new(),
+            weights: WeightSolver::default(),
         }
     }
 
@@ -153,7 +161,13 @@ impl<'a> Synthesizer<'a> {
             }
         }
         let current = self.states.back().map(Vec::as_slice).unwrap_or(&[]);
-        let (weights, positions_m) = receiver_from_nodes(self.db, layer, &nodes, current);
+        let (weights, positions_m) = self.weights.receiver_from_nodes(
+            self.db,
+            layer,
+            &nodes,
+            current,
+            self.params.sum_to_one,
+        );
         let positions_mm = positions_m
             .iter()
             .map(|&p| frame.to_world(0, p).map(|c| c * 1e3))
@@ -175,30 +189,67 @@ impl<'a> Synthesizer<'a> {
     }
 }
 
-/// Eq. 4 weights over the passer means of `nodes`, and the weighted receiver marker positions (m).
-fn receiver_from_nodes(
-    db: &Database,
-    layer: usize,
-    nodes: &[u32],
-    x: &[f64],
-) -> (Vec<f64>, Vec<[f64; 3]>) {
-    let markers = db.meta.receiver_labels.len();
-    let clusters: Vec<_> = nodes.iter().map(|&n| db.cluster(layer, n)).collect();
-    let cols: Vec<&[f64]> = clusters.iter().map(|c| c.passer.mean.as_slice()).collect();
-    let weights = if cols.is_empty() {
-        Vec::new()
-    } else {
-        nnls(&cols, x)
-    };
-    let mut out = vec![[0.0; 3]; markers];
-    for (c, &w) in clusters.iter().zip(&weights) {
-        for (j, o) in out.iter_mut().enumerate() {
-            for (a, oa) in o.iter_mut().enumerate() {
-                *oa += w * c.receiver.mean.get(6 * j + a).copied().unwrap_or(0.0);
+/// Eq. 4 solver: the Gram matrix of the node means and its workspace, reused across frames.
+#[derive(Debug, Default)]
+struct WeightSolver {
+    nnls: mmm::solve::Nnls,
+    gram: Vec<f64>,
+    atb: Vec<f64>,
+}
+
+impl WeightSolver {
+    /// Eq. 4 weights over the passer means of `nodes`, and the weighted receiver marker positions (m).
+    /// With `sum_to_one` > 0 the problem gets the row √λ·(w₁ + … + w_k − 1), λ = `sum_to_one` times the
+    /// mean squared norm of the means, so the weights interpolate rather than rescale.
+    fn receiver_from_nodes(
+        &mut self,
+        db: &Database,
+        layer: usize,
+        nodes: &[u32],
+        x: &[f64],
+        sum_to_one: f64,
+    ) -> (Vec<f64>, Vec<[f64; 3]>) {
+        let markers = db.meta.receiver_labels.len();
+        let clusters: Vec<_> = nodes.iter().map(|&n| db.cluster(layer, n)).collect();
+        let k = clusters.len();
+        let dot = |a: &[f64], b: &[f64]| a.iter().zip(b).map(|(p, q)| p * q).sum::<f64>();
+        self.gram.clear();
+        self.gram.resize(k * k, 0.0);
+        self.atb.clear();
+        for (i, ci) in clusters.iter().enumerate() {
+            self.atb.push(dot(&ci.passer.mean, x));
+            for (j, cj) in clusters.iter().enumerate().take(i + 1) {
+                let g = dot(&ci.passer.mean, &cj.passer.mean);
+                self.gram[i * k + j] = g;
+                self.gram[j * k + i] = g;
             }
         }
+        if sum_to_one > 0.0 && k > 0 {
+            let lambda = sum_to_one * (0..k).map(|i| self.gram[i * k + i]).sum::<f64>() / k as f64;
+            self.gram.iter_mut().for_each(|g| *g += lambda);
+            self.atb.iter_mut().for_each(|c| *c += lambda);
+        }
+        let mut weights = vec![0.0; k];
+        if k > 0
+            && self
+                .nnls
+                .solve_gram(&self.gram, &self.atb, &mut weights)
+                .is_err()
+        {
+            // Non-finite input or no convergence: fall back to the best candidate's node alone.
+            weights.fill(0.0);
+            weights[0] = 1.0;
+        }
+        let mut out = vec![[0.0; 3]; markers];
+        for (c, &w) in clusters.iter().zip(&weights) {
+            for (j, o) in out.iter_mut().enumerate() {
+                for (a, oa) in o.iter_mut().enumerate() {
+                    *oa += w * c.receiver.mean.get(6 * j + a).copied().unwrap_or(0.0);
+                }
+            }
+        }
+        (weights, out)
     }
-    (weights, out)
 }
 
 /// What `mmm handover synthesize --report` writes.
