@@ -648,12 +648,7 @@ fn checked_graph(n: usize, row_ptr: Vec<u32>, to: Vec<u32>, count: Vec<u32>) -> 
         }
         row_total[m] = count[row].iter().try_fold(0u32, |a, &c| a.checked_add(c))?;
     }
-    Some(Graph {
-        row_ptr,
-        to,
-        count,
-        row_total,
-    })
+    Some(Graph::from_parts(row_ptr, to, count, row_total))
 }
 
 fn checked_edges(n: usize, flat: &[u32]) -> Option<ClipEdges> {

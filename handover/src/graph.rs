@@ -14,6 +14,8 @@ pub struct Graph {
     pub count: Vec<u32>,
     /// Σ counts of each row (0 for a node without successors).
     pub row_total: Vec<u32>,
+    /// −ln p of each edge (derived from the counts; the search adds these, so they are computed once).
+    pub cost: Vec<f64>,
 }
 
 impl Graph {
@@ -28,12 +30,42 @@ impl Graph {
         for m in 0..nodes {
             row_ptr[m + 1] += row_ptr[m];
         }
+        Graph::from_parts(
+            row_ptr,
+            edges.iter().map(|e| e.1).collect(),
+            edges.iter().map(|e| e.2).collect(),
+            row_total,
+        )
+    }
+
+    /// A graph from its CSR arrays (already validated), deriving the edge costs.
+    pub(crate) fn from_parts(
+        row_ptr: Vec<u32>,
+        to: Vec<u32>,
+        count: Vec<u32>,
+        row_total: Vec<u32>,
+    ) -> Graph {
+        let mut cost = Vec::with_capacity(to.len());
+        for m in 0..row_total.len() {
+            let total = f64::from(row_total[m].max(1)).ln();
+            for &c in &count[row_ptr[m] as usize..row_ptr[m + 1] as usize] {
+                cost.push(total - f64::from(c).ln());
+            }
+        }
         Graph {
             row_ptr,
-            to: edges.iter().map(|e| e.1).collect(),
-            count: edges.iter().map(|e| e.2).collect(),
+            to,
+            count,
             row_total,
+            cost,
         }
+    }
+
+    /// Transition cost −ln p(m → n), `None` when there is no edge.
+    pub fn cost(&self, m: u32, n: u32) -> Option<f64> {
+        let row = self.row(m)?;
+        let k = self.to[row.clone()].binary_search(&n).ok()?;
+        self.cost.get(row.start + k).copied()
     }
 
     /// Number of nodes.

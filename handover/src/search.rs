@@ -93,20 +93,68 @@ fn agrees(nodes: &[u32], first: u64, p: &Candidate) -> bool {
 }
 
 /// Partial path in the list Viterbi: cost so far and back-pointer (candidate index, rank).
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug, Clone, Copy, Default)]
 struct Entry {
     cost: f64,
     from: u16,
     rank: u16,
 }
 
+/// Per-frame emission costs by cluster, for the layer being expanded and the one above it: a copied
+/// leaf is the same cluster as its parent, so its cost is found among the parent layer's entries.
+#[derive(Debug, Default)]
+struct EmissionCache {
+    above: Vec<Vec<(u32, f64)>>,
+    current: Vec<Vec<(u32, f64)>>,
+    tmp: Vec<f64>,
+    resid: Vec<f64>,
+}
+
+impl EmissionCache {
+    fn start(&mut self, frames: usize, d: usize) {
+        for v in [&mut self.above, &mut self.current] {
+            v.iter_mut().for_each(Vec::clear);
+            v.resize(frames, Vec::new());
+        }
+        self.tmp.resize(d, 0.0);
+        self.resid.resize(d, 0.0);
+    }
+
+    /// Moves on to the next layer: the current entries become the layer above.
+    fn next_layer(&mut self) {
+        std::mem::swap(&mut self.above, &mut self.current);
+        self.current.iter_mut().for_each(Vec::clear);
+    }
+
+    /// Emission cost of node `k` of layer `l` for window frame `t`.
+    fn cost(&mut self, db: &Database, l: usize, k: u32, states: &[f64], t: usize) -> f64 {
+        let c = db.tree.layers[l].cluster[k as usize];
+        let found = self.current[t]
+            .iter()
+            .chain(&self.above[t])
+            .find(|e| e.0 == c)
+            .map(|e| e.1);
+        let e = found.unwrap_or_else(|| {
+            let d = db.passer_dim();
+            let x = &states[t * d..(t + 1) * d];
+            emission_cost(db, c, x, &mut self.resid, &mut self.tmp)
+        });
+        if !self.current[t].iter().any(|e| e.0 == c) {
+            self.current[t].push((c, e));
+        }
+        e
+    }
+}
+
 /// Reusable buffers and an emission cache, so a search allocates little.
 #[derive(Debug, Default)]
 pub struct Searcher {
-    /// Per frame: (cluster, cost) already evaluated in this window.
-    cache: Vec<Vec<(u32, f64)>>,
-    tmp: Vec<f64>,
-    resid: Vec<f64>,
+    cache: EmissionCache,
+    /// Per frame, the pruned candidates (node, emission cost) of the layer being searched.
+    cands: Vec<Vec<(u32, f64)>>,
+    kbest: KBest,
+    seqs: Vec<Candidate>,
+    next: Vec<Candidate>,
 }
 
 impl Searcher {
@@ -128,57 +176,53 @@ impl Searcher {
         if r == 0 || d == 0 {
             return Vec::new();
         }
-        self.cache.iter_mut().for_each(Vec::clear);
-        self.cache.resize(r, Vec::new());
-        self.tmp.resize(d, 0.0);
-        self.resid.resize(d, 0.0);
+        self.cache.start(r, d);
         let target = params.layer.unwrap_or(db.bottom()).min(db.bottom());
         let beam = params.beam.max(params.m).max(1);
-        let mut seqs = vec![Candidate {
+        self.seqs.clear();
+        self.seqs.push(Candidate {
             nodes: vec![0; r],
             cost: 0.0,
             total: 0.0,
             first_frame: 0,
-        }];
+        });
         for l in 1..=target {
-            let cands = self.children(db, l, states, &seqs, params);
+            self.children(db, l, states, params);
             let k = if l == target {
                 beam
             } else {
                 params.beam_mid.max(1)
             };
-            let mut next = kbest(db, l, &cands, k, false);
-            if next.is_empty() {
-                next = kbest(db, l, &cands, k, true);
+            let graph = &db.graphs[l].global;
+            self.kbest.run(graph, &self.cands, k, false, &mut self.next);
+            if self.next.is_empty() {
+                self.kbest.run(graph, &self.cands, k, true, &mut self.next);
             }
-            seqs = next;
+            std::mem::swap(&mut self.seqs, &mut self.next);
+            self.cache.next_layer();
         }
         if target == 0 {
-            let cost = (0..r).map(|t| self.cost(db, 0, 0, states, t)).sum::<f64>();
-            seqs[0].cost = cost;
-            seqs[0].total = cost;
+            let cost = (0..r)
+                .map(|t| self.cache.cost(db, 0, 0, states, t))
+                .sum::<f64>();
+            self.seqs[0].cost = cost;
+            self.seqs[0].total = cost;
         }
-        seqs
+        self.seqs.clone()
     }
 
-    /// Per frame, the pruned children (node, emission cost) in layer `l` of the sequences' nodes.
-    fn children(
-        &mut self,
-        db: &Database,
-        l: usize,
-        states: &[f64],
-        seqs: &[Candidate],
-        p: &SearchParams,
-    ) -> Vec<Vec<(u32, f64)>> {
+    /// Per frame, the pruned children (node, emission cost) in layer `l` of the sequences' nodes,
+    /// into `self.cands`.
+    fn children(&mut self, db: &Database, l: usize, states: &[f64], p: &SearchParams) {
         let up = &db.tree.layers[l - 1];
-        let r = seqs[0].nodes.len();
-        let mut out = Vec::with_capacity(r);
-        for t in 0..r {
-            let mut set: Vec<(u32, f64)> = Vec::new();
-            for s in seqs {
+        let r = self.seqs[0].nodes.len();
+        self.cands.resize(r, Vec::new());
+        for (t, set) in self.cands.iter_mut().enumerate() {
+            set.clear();
+            for s in &self.seqs {
                 for child in up.children(s.nodes[t]) {
                     if !set.iter().any(|c| c.0 == child) {
-                        let e = self.cost(db, l, child, states, t);
+                        let e = self.cache.cost(db, l, child, states, t);
                         set.push((child, e));
                     }
                 }
@@ -187,22 +231,7 @@ impl Searcher {
             let best = set.first().map_or(0.0, |c| c.1);
             set.retain(|c| c.1 <= best + p.delta);
             set.truncate(p.max_per_frame.max(1));
-            out.push(set);
         }
-        out
-    }
-
-    /// Emission cost of node `k` of layer `l` for window frame `t`, cached per cluster.
-    fn cost(&mut self, db: &Database, l: usize, k: u32, states: &[f64], t: usize) -> f64 {
-        let c = db.tree.layers[l].cluster[k as usize];
-        if let Some(&(_, e)) = self.cache[t].iter().find(|e| e.0 == c) {
-            return e;
-        }
-        let d = db.passer_dim();
-        let x = &states[t * d..(t + 1) * d];
-        let e = emission_cost(db, c, x, &mut self.resid, &mut self.tmp);
-        self.cache[t].push((c, e));
-        e
     }
 }
 
@@ -223,18 +252,6 @@ pub(crate) fn emission_cost(
     db.emission.log_norm[c as usize] + 0.5 * m
 }
 
-/// K-best list Viterbi over per-frame candidate sets in layer `l`. With `soft`, transitions absent
-/// from the graph cost [`JUMP_COST`] instead of being dropped.
-fn kbest(
-    db: &Database,
-    l: usize,
-    cands: &[Vec<(u32, f64)>],
-    k: usize,
-    soft: bool,
-) -> Vec<Candidate> {
-    kbest_on(&db.graphs[l].global, cands, k, soft)
-}
-
 /// K-best list Viterbi on any graph of the layer (global or a clip's).
 pub(crate) fn kbest_on(
     graph: &Graph,
@@ -242,52 +259,115 @@ pub(crate) fn kbest_on(
     k: usize,
     soft: bool,
 ) -> Vec<Candidate> {
-    let k = k.max(1);
-    if cands.iter().any(Vec::is_empty) {
-        return Vec::new();
-    }
-    let r = cands.len();
-    let mut lists: Vec<Vec<Vec<Entry>>> = Vec::with_capacity(r);
-    lists.push(
-        cands[0]
-            .iter()
-            .map(|c| {
-                vec![Entry {
-                    cost: c.1,
-                    from: 0,
-                    rank: 0,
-                }]
-            })
-            .collect(),
-    );
-    for t in 1..r {
-        let prev = &lists[t - 1];
-        let mut cur = Vec::with_capacity(cands[t].len());
-        for &(node, e) in &cands[t] {
-            let mut pool: Vec<Entry> = Vec::new();
-            for (i, &(from, _)) in cands[t - 1].iter().enumerate() {
-                let p = graph.prob(from, node);
-                let tc = if p > 0.0 {
-                    -p.ln()
-                } else if soft {
-                    JUMP_COST
-                } else {
-                    continue;
-                };
-                for (rank, en) in prev[i].iter().enumerate() {
-                    pool.push(Entry {
-                        cost: en.cost + tc + e,
-                        from: i as u16,
-                        rank: rank as u16,
-                    });
-                }
-            }
-            keep_best(&mut pool, k);
-            cur.push(pool);
+    let mut out = Vec::new();
+    KBest::default().run(graph, cands, k, soft, &mut out);
+    out
+}
+
+/// Buffers of the K-best list Viterbi over per-frame candidate sets: entry lists of at most k paths
+/// per (frame, candidate), stored flat at stride k.
+#[derive(Debug, Default)]
+struct KBest {
+    entries: Vec<Entry>,
+    counts: Vec<u16>,
+    /// First (frame, candidate) slot of each frame.
+    offsets: Vec<usize>,
+    pool: Vec<Entry>,
+    ends: Vec<(f64, usize, usize)>,
+}
+
+impl KBest {
+    /// The k best sequences through `cands` into `out`, best first; none when a frame has no
+    /// candidate or no sequence avoids a missing transition. With `soft`, transitions absent from
+    /// the graph cost [`JUMP_COST`] instead of being dropped.
+    fn run(
+        &mut self,
+        graph: &Graph,
+        cands: &[Vec<(u32, f64)>],
+        k: usize,
+        soft: bool,
+        out: &mut Vec<Candidate>,
+    ) {
+        let k = k.clamp(1, usize::from(u16::MAX));
+        out.clear();
+        if cands.is_empty() || cands.iter().any(Vec::is_empty) {
+            return;
         }
-        lists.push(cur);
+        self.offsets.clear();
+        let mut slots = 0;
+        for c in cands {
+            self.offsets.push(slots);
+            slots += c.len();
+        }
+        self.entries.clear();
+        self.entries.resize(slots * k, Entry::default());
+        self.counts.clear();
+        self.counts.resize(slots, 0);
+        for (j, c) in cands[0].iter().enumerate() {
+            self.entries[j * k] = Entry {
+                cost: c.1,
+                from: 0,
+                rank: 0,
+            };
+            self.counts[j] = 1;
+        }
+        for t in 1..cands.len() {
+            let (prev_at, at) = (self.offsets[t - 1], self.offsets[t]);
+            for (j, &(node, e)) in cands[t].iter().enumerate() {
+                self.pool.clear();
+                for (i, &(from, _)) in cands[t - 1].iter().enumerate() {
+                    let tc = match graph.cost(from, node) {
+                        Some(c) => c,
+                        None if soft => JUMP_COST,
+                        None => continue,
+                    };
+                    let slot = prev_at + i;
+                    let list = &self.entries[slot * k..slot * k + usize::from(self.counts[slot])];
+                    self.pool
+                        .extend(list.iter().enumerate().map(|(rank, en)| Entry {
+                            cost: en.cost + tc + e,
+                            from: i as u16,
+                            rank: rank as u16,
+                        }));
+                }
+                keep_best(&mut self.pool, k);
+                let slot = at + j;
+                self.entries[slot * k..slot * k + self.pool.len()].copy_from_slice(&self.pool);
+                self.counts[slot] = self.pool.len() as u16;
+            }
+        }
+        self.backtrack(cands, k, out);
     }
-    backtrack(cands, &lists, k)
+
+    fn backtrack(&mut self, cands: &[Vec<(u32, f64)>], k: usize, out: &mut Vec<Candidate>) {
+        let r = cands.len();
+        let last_at = self.offsets[r - 1];
+        self.ends.clear();
+        for j in 0..cands[r - 1].len() {
+            let slot = last_at + j;
+            for rank in 0..usize::from(self.counts[slot]) {
+                self.ends
+                    .push((self.entries[slot * k + rank].cost, j, rank));
+            }
+        }
+        self.ends.sort_unstable_by(|a, b| a.0.total_cmp(&b.0));
+        self.ends.truncate(k);
+        for &(cost, mut j, mut rank) in &self.ends {
+            let mut nodes = vec![0u32; r];
+            for t in (0..r).rev() {
+                nodes[t] = cands[t][j].0;
+                let e = self.entries[(self.offsets[t] + j) * k + rank];
+                j = usize::from(e.from);
+                rank = usize::from(e.rank);
+            }
+            out.push(Candidate {
+                nodes,
+                cost,
+                total: cost,
+                first_frame: 0,
+            });
+        }
+    }
 }
 
 fn keep_best(pool: &mut Vec<Entry>, k: usize) {
@@ -296,41 +376,6 @@ fn keep_best(pool: &mut Vec<Entry>, k: usize) {
         pool.truncate(k);
     }
     pool.sort_unstable_by(|a, b| a.cost.total_cmp(&b.cost));
-}
-
-fn backtrack(cands: &[Vec<(u32, f64)>], lists: &[Vec<Vec<Entry>>], k: usize) -> Vec<Candidate> {
-    let r = cands.len();
-    let Some(last) = lists.last() else {
-        return Vec::new();
-    };
-    let mut ends: Vec<(f64, usize, usize)> = last
-        .iter()
-        .enumerate()
-        .flat_map(|(j, list)| {
-            list.iter()
-                .enumerate()
-                .map(move |(rank, e)| (e.cost, j, rank))
-        })
-        .collect();
-    ends.sort_unstable_by(|a, b| a.0.total_cmp(&b.0));
-    ends.truncate(k);
-    ends.into_iter()
-        .map(|(cost, mut j, mut rank)| {
-            let mut nodes = vec![0u32; r];
-            for t in (0..r).rev() {
-                nodes[t] = cands[t][j].0;
-                let e = lists[t][j][rank];
-                j = e.from as usize;
-                rank = e.rank as usize;
-            }
-            Candidate {
-                nodes,
-                cost,
-                total: cost,
-                first_frame: 0,
-            }
-        })
-        .collect()
 }
 
 /// Sliding-window search state: the m candidates of the previous window ([Y13] §V-B).
