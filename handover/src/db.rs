@@ -1,6 +1,6 @@
 //! The database: clips, tree, graphs, metadata; building it from MMM motions and its file format.
 //!
-//! # File format (`.mmmdb`, version 1, little-endian)
+//! # File format (`.mmmdb`, version 2, little-endian)
 //!
 //! | bytes | content |
 //! |---|---|
@@ -11,7 +11,8 @@
 //! | … | payload |
 //!
 //! The payload holds the metadata as JSON (every open choice of the papers is recorded there), the
-//! clips, the frame permutation, per-cluster passer/receiver means and covariances as raw f64 arrays,
+//! clips, the frame permutation, per-cluster passer/receiver means and covariances and receiver
+//! joint-angle means (version 2; none when the receiver has no joint data) as raw f64 arrays,
 //! and per layer the node→cluster map, tree links, global transition counts (CSR) and per-clip
 //! transition counts. Arrays are read in bulk, so loading costs about as much as reading the file;
 //! Cholesky factors for the search are recomputed on load rather than trusted from disk. Every read
@@ -22,14 +23,14 @@ use crate::error::{Error, Result};
 use crate::graph::{layer_graphs, ClipEdges, Graph, LayerGraphs};
 use crate::linalg::cholesky;
 use crate::state::{self, MarkerSelection, Normalisation, RootFrames};
-use crate::tree::{self, Cluster, Gaussian, Layer, Tree, TreeParams, NONE};
+use crate::tree::{self, Cluster, Gaussian, Layer, ReceiverData, Tree, TreeParams, NONE};
 use mmm::MotionFile;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
 const MAGIC: &[u8; 8] = b"MMMHODB\0";
 /// Version of the file format written by [`Database::save`].
-pub const FORMAT_VERSION: u32 = 1;
+pub const FORMAT_VERSION: u32 = 2;
 const HEADER_LEN: usize = 24;
 
 /// Parameters of [`build`].
@@ -37,6 +38,9 @@ const HEADER_LEN: usize = 24;
 pub struct BuildParams {
     /// Passer markers that form the clustered state.
     pub markers: MarkerSelection,
+    /// Receiver markers stored per node and synthesised (all by default).
+    #[serde(default)]
+    pub receiver_markers: MarkerSelection,
     /// Tree thresholds (minimum frames per node etc.).
     pub tree: TreeParams,
     /// Seconds multiplying velocities in the state, so position (m) and velocity (m/s · s) compare.
@@ -58,6 +62,7 @@ impl Default for BuildParams {
     fn default() -> Self {
         BuildParams {
             markers: MarkerSelection::All,
+            receiver_markers: MarkerSelection::All,
             tree: TreeParams {
                 min_frames: DEFAULT_MIN_FRAMES,
                 ..TreeParams::default()
@@ -75,6 +80,9 @@ pub struct Meta {
     pub receiver: String,
     pub passer_labels: Vec<String>,
     pub receiver_labels: Vec<String>,
+    /// Receiver joints whose node means are stored (empty when the receiver has no joint data).
+    #[serde(default)]
+    pub receiver_joints: Vec<String>,
     /// Median frame rate of the clips.
     pub fps: f64,
     pub normalisation: Normalisation,
@@ -149,17 +157,18 @@ pub fn build(
         .ok_or_else(|| Error::param("motions", "no clip given"))?;
     let p0 = state::motion(&first.1, passer, &first.0)?;
     let r0 = state::motion(&first.1, receiver, &first.0)?;
-    let passer_labels = state::select_labels(p0, &params.markers)?;
-    let receiver_labels = state::select_labels(r0, &MarkerSelection::All)?;
-    let rooted = RootFrames::of(r0).is_some();
+    let passer_labels = state::select_labels(&p0, &params.markers)?;
+    let receiver_labels = state::select_labels(&r0, &params.receiver_markers)?;
+    let rooted = RootFrames::of(&r0).is_some();
+    let frames0 = state::track(&r0, &receiver_labels)?.frames();
+    let receiver_joints = state::joint_track(&r0, frames0).map_or_else(Vec::new, |j| j.0);
     let mut samples = Samples::default();
     for (name, file) in clips {
         samples.add_clip(
             name,
             file,
-            passer,
-            receiver,
-            (&passer_labels, &receiver_labels),
+            (passer, receiver),
+            (&passer_labels, &receiver_labels, &receiver_joints),
             rooted,
             params,
         )?;
@@ -174,6 +183,7 @@ pub fn build(
         receiver: receiver.to_string(),
         passer_labels,
         receiver_labels,
+        receiver_joints,
         fps: median(&mut samples.fps),
         normalisation,
         params: params.clone(),
@@ -209,25 +219,25 @@ struct Samples {
     clips: Vec<ClipInfo>,
     passer: Vec<f64>,
     receiver: Vec<f64>,
+    /// Receiver joint angles, frames × joints of the first clip (empty without joint data).
+    joints: Vec<f64>,
     fps: Vec<f64>,
 }
 
 impl Samples {
-    #[allow(clippy::too_many_arguments)]
     fn add_clip(
         &mut self,
         name: &str,
         file: &MotionFile,
-        passer: &str,
-        receiver: &str,
-        labels: (&[String], &[String]),
+        (passer, receiver): (&str, &str),
+        labels: (&[String], &[String], &[String]),
         rooted: bool,
         params: &BuildParams,
     ) -> Result<()> {
         let p = state::motion(file, passer, name)?;
         let r = state::motion(file, receiver, name)?;
-        let pt = state::track(p, labels.0)?;
-        let rt = state::track(r, labels.1)?;
+        let pt = state::track(&p, labels.0)?;
+        let rt = state::track(&r, labels.1)?;
         if pt.frames() != rt.frames() || pt.frames() < 2 {
             return Err(Error::BadClip {
                 clip: name.to_string(),
@@ -238,7 +248,10 @@ impl Samples {
                 ),
             });
         }
-        let root = RootFrames::of(r);
+        if !labels.2.is_empty() {
+            self.add_joints(name, &r, rt.frames(), labels.2)?;
+        }
+        let root = RootFrames::of(&r);
         if root.is_some() != rooted {
             return Err(Error::BadClip {
                 clip: name.to_string(),
@@ -264,11 +277,49 @@ impl Samples {
     }
 }
 
+impl Samples {
+    /// Appends the receiver's joint values in the order of `joints` (the first clip's joints).
+    fn add_joints(
+        &mut self,
+        name: &str,
+        receiver: &mmm::Motion,
+        frames: usize,
+        joints: &[String],
+    ) -> Result<()> {
+        let bad = |reason: String| Error::BadClip {
+            clip: name.to_string(),
+            reason,
+        };
+        let (names, values) = state::joint_track(receiver, frames).ok_or_else(|| {
+            bad("receiver has no joint data on its marker frames, unlike the first clip".into())
+        })?;
+        let columns = joints
+            .iter()
+            .map(|j| {
+                names
+                    .iter()
+                    .position(|n| n == j)
+                    .ok_or_else(|| bad(format!("receiver has no joint `{j}`")))
+            })
+            .collect::<Result<Vec<usize>>>()?;
+        for row in values.chunks_exact(names.len()) {
+            self.joints.extend(columns.iter().map(|&c| row[c]));
+        }
+        Ok(())
+    }
+}
+
 impl Database {
     fn from_samples(meta: Meta, s: Samples) -> Database {
         let d = 6 * meta.passer_labels.len();
         let e = 6 * meta.receiver_labels.len();
-        let tree = tree::build(&s.passer, d, &s.receiver, e, &meta.params.tree);
+        let receiver = ReceiverData {
+            states: &s.receiver,
+            e,
+            joints: &s.joints,
+            j: meta.receiver_joints.len(),
+        };
+        let tree = tree::build(&s.passer, d, receiver, &meta.params.tree);
         let graphs = all_graphs(&tree, &s.clips);
         let emission = emission(&tree, d, meta.params.cov_reg);
         Database {
@@ -397,6 +448,7 @@ impl Database {
                 w.f64s(&g.mean);
                 w.f64s(&g.cov);
             }
+            w.f64s(&c.receiver_joints);
         }
         w.u32(self.tree.layers.len() as u32);
         for (layer, g) in self.tree.layers.iter().zip(&self.graphs) {
@@ -443,7 +495,7 @@ impl Database {
         let (d, e) = (6 * meta.passer_labels.len(), 6 * meta.receiver_labels.len());
         let clips = read_clips(&mut r)?;
         let perm = r.u32s()?;
-        let clusters = read_clusters(&mut r, d, e, perm.len())?;
+        let clusters = read_clusters(&mut r, (d, e, meta.receiver_joints.len()), perm.len())?;
         let n_layers = r.count(1)?;
         let mut layers = Vec::with_capacity(n_layers);
         let mut graphs = Vec::with_capacity(n_layers);
@@ -538,7 +590,11 @@ fn read_clips(r: &mut Reader) -> Result<Vec<ClipInfo>> {
     Ok(clips)
 }
 
-fn read_clusters(r: &mut Reader, d: usize, e: usize, frames: usize) -> Result<Vec<Cluster>> {
+fn read_clusters(
+    r: &mut Reader,
+    (d, e, j): (usize, usize, usize),
+    frames: usize,
+) -> Result<Vec<Cluster>> {
     let n = r.count(8)?;
     let mut out = Vec::with_capacity(n);
     for _ in 0..n {
@@ -552,11 +608,20 @@ fn read_clusters(r: &mut Reader, d: usize, e: usize, frames: usize) -> Result<Ve
         }
         let passer = read_gaussian(r, d)?;
         let receiver = read_gaussian(r, e)?;
+        let joints_at = r.offset();
+        let receiver_joints = r.f64s()?;
+        if receiver_joints.len() != j {
+            return Err(Error::corrupt(
+                joints_at,
+                format!("{} joint means, expected {j}", receiver_joints.len()),
+            ));
+        }
         out.push(Cluster {
             lo,
             hi,
             passer,
             receiver,
+            receiver_joints,
         });
     }
     if out.is_empty() {

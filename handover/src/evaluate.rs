@@ -248,8 +248,8 @@ fn tracks(db: &Database, name: &str, file: &MotionFile) -> Result<(Track, Track)
     let p = state::motion(file, &db.meta.passer, name)?;
     let r = state::motion(file, &db.meta.receiver, name)?;
     Ok((
-        state::track(p, &db.meta.passer_labels)?,
-        state::track(r, &db.meta.receiver_labels)?,
+        state::track(&p, &db.meta.passer_labels)?,
+        state::track(&r, &db.meta.receiver_labels)?,
     ))
 }
 

@@ -11,7 +11,7 @@ use mmm::MotionFile;
 /// Passer states (frames × passer dim) of an observed motion file, encoded as the database was.
 pub fn passer_states(db: &Database, observed: &MotionFile) -> Result<Vec<f64>> {
     let passer = state::motion(observed, &db.meta.passer, "observed")?;
-    let track = state::track(passer, &db.meta.passer_labels)?;
+    let track = state::track(&passer, &db.meta.passer_labels)?;
     let root = observed.motion(&db.meta.receiver).and_then(RootFrames::of);
     Ok(state::encode_track(
         &track,

@@ -12,13 +12,15 @@
 //! data frame is used as it is; [`Normalisation`] records which, in the database metadata.
 
 use crate::error::{Error, Result};
-use mmm::{MarkerSensor, Motion, MotionFile};
+use mmm::{MarkerSensor, Motion, MotionFile, MotionKind, Sensor};
 use serde::{Deserialize, Serialize};
+use std::borrow::Cow;
 
-/// Which markers of the passer are clustered.
-#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+/// Which markers of the passer are clustered (or of the receiver are synthesised).
+#[derive(Debug, Clone, Default, PartialEq, Eq, Serialize, Deserialize)]
 pub enum MarkerSelection {
     /// Every marker label of the motion.
+    #[default]
     All,
     /// Arm and hand markers, recognised by name (see [`is_arm_label`]).
     Arm,
@@ -103,12 +105,59 @@ pub fn markers(motion: &Motion) -> Result<&MarkerSensor> {
     })
 }
 
-/// The motion named `name` in `file`, `clip` naming the file in errors.
-pub fn motion<'a>(file: &'a MotionFile, name: &str, clip: &str) -> Result<&'a Motion> {
-    file.motion(name).ok_or_else(|| Error::MissingMotion {
+/// The motion named `name` in `file`, `clip` naming the file in errors; a motion given only as
+/// joint angles comes with its virtual markers (see [`with_virtual_markers`]).
+pub fn motion<'a>(file: &'a MotionFile, name: &str, clip: &str) -> Result<Cow<'a, Motion>> {
+    let m = file.motion(name).ok_or_else(|| Error::MissingMotion {
         clip: clip.to_string(),
         name: name.to_string(),
-    })
+    })?;
+    Ok(with_virtual_markers(m))
+}
+
+/// A human motion given only as joint angles (`Kinematic` + `ModelPose`, no `MoCapMarker`) gets the
+/// virtual markers of the MMM reference model scaled to its subject (height from the
+/// `ModelProcessorConfig`, 1 m when it names none, as MMMTools does), computed by FK: the virtual
+/// markers of [Y09] §III-A, so clips with joint data and clips with recorded markers share a
+/// database when they share labels. Any other motion is returned as it is.
+pub fn with_virtual_markers(m: &Motion) -> Cow<'_, Motion> {
+    let joint_only = m.markers().is_none()
+        && m.kinematic_sensors().next().is_some()
+        && m.model_pose().is_some()
+        && m.kind() == MotionKind::Human;
+    if !joint_only {
+        return Cow::Borrowed(m);
+    }
+    let tree = mmm::scaled_reference_model(m.height_m().unwrap_or(1.0), m.mass_kg().unwrap_or(1.0));
+    let mut owned = m.clone();
+    owned
+        .sensors
+        .push(Sensor::MoCapMarker(mmm::convert::virtual_marker_sensor(
+            m, &tree,
+        )));
+    Cow::Owned(owned)
+}
+
+/// The motion's joint values on `frames` frames (frames × joints, radians; a missing value holds the
+/// joint's last known one, 0 before the first), when it has joint data on exactly that many frames.
+pub fn joint_track(m: &Motion, frames: usize) -> Option<(Vec<String>, Vec<f64>)> {
+    m.kinematic_sensors().next()?;
+    let t = m.joint_trajectory();
+    let n = t.joints.len();
+    if t.frames() != frames || n == 0 {
+        return None;
+    }
+    let mut last = vec![0.0; n];
+    let mut values = Vec::with_capacity(frames * n);
+    for i in 0..frames {
+        for (&v, l) in t.frame(i).iter().zip(last.iter_mut()) {
+            if v.is_finite() {
+                *l = v;
+            }
+            values.push(*l);
+        }
+    }
+    Some((t.joints, values))
 }
 
 /// Marker positions of some labels over all frames, metres, gaps filled.

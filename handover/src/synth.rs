@@ -54,6 +54,9 @@ impl SynthParams {
 pub struct ReceiverPose {
     /// Receiver marker positions (database receiver labels), mm, in the observation's frame.
     pub positions_mm: Vec<[f64; 3]>,
+    /// Receiver joint angles (the database's `receiver_joints`, radians): the same weights applied to
+    /// the nodes' mean joint angles; empty when the database holds no receiver joint data.
+    pub joint_angles_rad: Vec<f64>,
     /// Distinct last nodes of the m candidates (bottom layer, or the searched layer) and their weights.
     pub nodes: Vec<u32>,
     pub weights: Vec<f64>,
@@ -161,7 +164,7 @@ impl<'a> Synthesizer<'a> {
             }
         }
         let current = self.states.back().map(Vec::as_slice).unwrap_or(&[]);
-        let (weights, positions_m) = self.weights.receiver_from_nodes(
+        let (weights, positions_m, joint_angles_rad) = self.weights.receiver_from_nodes(
             self.db,
             layer,
             &nodes,
@@ -174,6 +177,7 @@ impl<'a> Synthesizer<'a> {
             .collect();
         ReceiverPose {
             positions_mm,
+            joint_angles_rad,
             nodes,
             weights,
             search_us: start.elapsed().as_secs_f64() * 1e6,
@@ -198,7 +202,8 @@ struct WeightSolver {
 }
 
 impl WeightSolver {
-    /// Eq. 4 weights over the passer means of `nodes`, and the weighted receiver marker positions (m).
+    /// Eq. 4 weights over the passer means of `nodes`, the weighted receiver marker positions (m) and
+    /// the weighted receiver joint angles (rad).
     /// With `sum_to_one` > 0 the problem gets the row √λ·(w₁ + … + w_k − 1), λ = `sum_to_one` times the
     /// mean squared norm of the means, so the weights interpolate rather than rescale.
     fn receiver_from_nodes(
@@ -208,7 +213,7 @@ impl WeightSolver {
         nodes: &[u32],
         x: &[f64],
         sum_to_one: f64,
-    ) -> (Vec<f64>, Vec<[f64; 3]>) {
+    ) -> (Vec<f64>, Vec<[f64; 3]>, Vec<f64>) {
         let markers = db.meta.receiver_labels.len();
         let clusters: Vec<_> = nodes.iter().map(|&n| db.cluster(layer, n)).collect();
         let k = clusters.len();
@@ -241,14 +246,19 @@ impl WeightSolver {
             weights[0] = 1.0;
         }
         let mut out = vec![[0.0; 3]; markers];
+        let mut joints = vec![0.0; db.meta.receiver_joints.len()];
         for (c, &w) in clusters.iter().zip(&weights) {
             for (j, o) in out.iter_mut().enumerate() {
                 for (a, oa) in o.iter_mut().enumerate() {
                     *oa += w * c.receiver.mean.get(6 * j + a).copied().unwrap_or(0.0);
                 }
             }
+            joints
+                .iter_mut()
+                .zip(&c.receiver_joints)
+                .for_each(|(q, m)| *q += w * m);
         }
-        (weights, out)
+        (weights, out, joints)
     }
 }
 
@@ -274,9 +284,11 @@ pub fn synthesize(
     params: &SynthParams,
 ) -> Result<(MotionFile, Report)> {
     let passer = state::motion(observed, &db.meta.passer, "observed")?;
-    let track = state::track(passer, &db.meta.passer_labels)?;
-    let receiver = observed.motion(&db.meta.receiver);
-    let root = receiver.and_then(RootFrames::of);
+    let track = state::track(&passer, &db.meta.passer_labels)?;
+    let receiver = observed
+        .motion(&db.meta.receiver)
+        .map(state::with_virtual_markers);
+    let root = receiver.as_deref().and_then(RootFrames::of);
     if db.meta.normalisation == Normalisation::ReceiverRoot && root.is_none() {
         return Err(Error::BadClip {
             clip: "observed".into(),
@@ -301,7 +313,7 @@ pub fn synthesize(
         poses.push(synth.push(track.times_s[i], &mm));
         times.push(track.times_s[i]);
     }
-    let truth = match receiver {
+    let truth = match receiver.as_deref() {
         Some(r) => state::track(r, &db.meta.receiver_labels).ok(),
         None => None,
     };
@@ -315,18 +327,58 @@ pub fn synthesize(
         .iter()
         .flat_map(|p| p.positions_mm.iter().copied())
         .collect();
-    let motion = state::marker_motion(
+    let mut motion = state::marker_motion(
         &db.meta.receiver,
         &db.meta.receiver_labels,
-        times,
+        times.clone(),
         positions,
     );
+    if !db.meta.receiver_joints.is_empty() {
+        add_joint_sensors(&mut motion, db, &poses, times, receiver.as_deref());
+    }
     let file = MotionFile {
         format: Format::V2,
         motions: vec![motion],
         ..MotionFile::default()
     };
     Ok((file, report))
+}
+
+/// Adds the synthesised joint angles as a `Kinematic` sensor, with the observed receiver's root pose
+/// (`ModelPose`) and model reference, so that the output is a complete MMM motion of the receiver.
+fn add_joint_sensors(
+    motion: &mut mmm::Motion,
+    db: &Database,
+    poses: &[ReceiverPose],
+    times: Vec<f64>,
+    observed: Option<&mmm::Motion>,
+) {
+    let positions = poses
+        .iter()
+        .flat_map(|p| p.joint_angles_rad.iter().copied())
+        .collect();
+    let sensor_info = || mmm::SensorInfo {
+        version: Some("1.0".into()),
+        ..mmm::SensorInfo::default()
+    };
+    if let Some(pose) = observed.and_then(mmm::Motion::model_pose) {
+        motion
+            .sensors
+            .push(mmm::Sensor::ModelPose(mmm::ModelPoseSensor {
+                info: sensor_info(),
+                ..pose.clone()
+            }));
+    }
+    motion
+        .sensors
+        .push(mmm::Sensor::Kinematic(mmm::KinematicSensor {
+            info: sensor_info(),
+            joints: db.meta.receiver_joints.clone(),
+            timesteps_s: times,
+            positions,
+            ..mmm::KinematicSensor::default()
+        }));
+    motion.model = observed.and_then(|o| o.model.clone());
 }
 
 fn report(

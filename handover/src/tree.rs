@@ -84,6 +84,21 @@ impl Gaussian {
     }
 }
 
+/// Mean of the rows `idx` of the `n × d` matrix `x` (empty for d = 0).
+fn mean_of_rows(x: &[f64], d: usize, idx: &[u32]) -> Vec<f64> {
+    let mut mean = vec![0.0; d];
+    if d == 0 {
+        return mean;
+    }
+    for &i in idx {
+        let row = &x[i as usize * d..(i as usize + 1) * d];
+        mean.iter_mut().zip(row).for_each(|(m, v)| *m += v);
+    }
+    let n = idx.len().max(1) as f64;
+    mean.iter_mut().for_each(|m| *m /= n);
+    mean
+}
+
 /// One node's frames and statistics (shared by a leaf and its copies).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Cluster {
@@ -94,6 +109,8 @@ pub struct Cluster {
     pub passer: Gaussian,
     /// Receiver state distribution over the same frames.
     pub receiver: Gaussian,
+    /// Mean receiver joint angles over the same frames (empty when the receiver has no joint data).
+    pub receiver_joints: Vec<f64>,
 }
 
 impl Cluster {
@@ -212,15 +229,24 @@ fn ki_j(p1: &[f64], p2: &[f64], i: usize, n: usize, floor: f64) -> Option<f64> {
     Some(1.0 + q1 * v1.ln() + q2 * v2.ln() - 2.0 * q1 * q1.ln() - 2.0 * q2 * q2.ln())
 }
 
-/// Builds the tree over `n` passer states (`n × d`) with their receiver states (`n × e`).
-pub fn build(passer: &[f64], d: usize, receiver: &[f64], e: usize, params: &TreeParams) -> Tree {
+/// Receiver data stored per node but not clustered: states (`n × e`) and joint angles (`n × j`,
+/// `j` = 0 when there are none).
+#[derive(Debug, Clone, Copy)]
+pub struct ReceiverData<'a> {
+    pub states: &'a [f64],
+    pub e: usize,
+    pub joints: &'a [f64],
+    pub j: usize,
+}
+
+/// Builds the tree over `n` passer states (`n × d`), storing the receiver's statistics per node.
+pub fn build(passer: &[f64], d: usize, receiver: ReceiverData<'_>, params: &TreeParams) -> Tree {
     let n = passer.len().checked_div(d).unwrap_or(0);
     let perm: Vec<u32> = (0..n as u32).collect();
     let mut b = Builder {
         passer,
         d,
         receiver,
-        e,
         params,
         tree: Tree {
             clusters: Vec::new(),
@@ -243,8 +269,7 @@ pub fn build(passer: &[f64], d: usize, receiver: &[f64], e: usize, params: &Tree
 struct Builder<'a> {
     passer: &'a [f64],
     d: usize,
-    receiver: &'a [f64],
-    e: usize,
+    receiver: ReceiverData<'a>,
     params: &'a TreeParams,
     tree: Tree,
     /// Clusters known not to split (so copies are not re-examined every layer).
@@ -255,12 +280,15 @@ impl Builder<'_> {
     fn push_cluster(&mut self, lo: u32, hi: u32) -> u32 {
         let idx = &self.tree.perm[lo as usize..hi as usize];
         let passer = Gaussian::of_rows(self.passer, self.d, idx);
-        let receiver = Gaussian::of_rows(self.receiver, self.e, idx);
+        let r = self.receiver;
+        let receiver = Gaussian::of_rows(r.states, r.e, idx);
+        let receiver_joints = mean_of_rows(r.joints, r.j, idx);
         self.tree.clusters.push(Cluster {
             lo,
             hi,
             passer,
             receiver,
+            receiver_joints,
         });
         self.terminal.push(false);
         (self.tree.clusters.len() - 1) as u32
@@ -385,6 +413,15 @@ impl Tree {
 mod tests {
     use super::*;
 
+    fn receiver(x: &[f64], e: usize) -> ReceiverData<'_> {
+        ReceiverData {
+            states: x,
+            e,
+            joints: &[],
+            j: 0,
+        }
+    }
+
     /// Direct J(i) from the class samples, no prefix sums.
     fn brute_force(s: &[f64], min_class: usize) -> Option<usize> {
         let n = s.len();
@@ -486,7 +523,7 @@ mod tests {
                 x.push(c + 0.3 * rng.normal());
             }
         }
-        let tree = build(&x, d, &x, d, &TreeParams::default());
+        let tree = build(&x, d, receiver(&x, d), &TreeParams::default());
         assert!(tree.layers.len() >= 2);
         let layer1 = &tree.layers[1];
         assert_eq!(layer1.len(), 2);
@@ -507,7 +544,7 @@ mod tests {
             min_frames: 8,
             ..TreeParams::default()
         };
-        let tree = build(&x, 2, &x, 2, &p);
+        let tree = build(&x, 2, receiver(&x, 2), &p);
         for l in 0..tree.layers.len() {
             let total: usize = tree.layers[l]
                 .cluster

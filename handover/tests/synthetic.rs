@@ -3,8 +3,8 @@
 use mmm_handover::recognize::{estimate_state, passer_states, predict, recognize};
 use mmm_handover::search::{DenseViterbi, SearchParams, Searcher};
 use mmm_handover::{
-    build, evaluate, synthesize, synthetic, BuildParams, Database, Error, EvalParams, SynthParams,
-    Synthesizer,
+    build, evaluate, synthesize, synthetic, BuildParams, Database, Error, EvalParams,
+    MarkerSelection, SynthParams, Synthesizer,
 };
 
 fn fixture() -> (Vec<(String, mmm::MotionFile)>, Database) {
@@ -148,4 +148,40 @@ fn bad_inputs_are_errors() {
         evaluate(&clips, "passer", "receiver", &p),
         Err(Error::Regex(_))
     ));
+}
+
+/// Passer and receiver given only as joint angles: both get the reference model's virtual markers
+/// by FK, the database stores the receiver's mean joint angles per node, and the synthesised
+/// receiver comes out with markers and joint angles (and the observed receiver root), as MMM.
+#[test]
+fn joint_angle_motions_in_and_out() {
+    let clips = synthetic::joint_clips(31, 40, 4);
+    let arm = MarkerSelection::List(vec!["RWPS".into(), "RFRA".into(), "RUPA".into()]);
+    let mut params = BuildParams {
+        markers: arm.clone(),
+        receiver_markers: arm,
+        ..BuildParams::default()
+    };
+    params.tree.min_frames = 16;
+    let db = build(&clips[1..], "passer", "receiver", &params).expect("build");
+    assert_eq!(db.meta.receiver_joints, synthetic::ARM_JOINTS);
+    assert_eq!(db.meta.receiver_labels, ["RWPS", "RFRA", "RUPA"]);
+    let db = Database::from_bytes(&db.to_bytes()).expect("round trip");
+    let (out, report) = synthesize(&db, &clips[0].1, &SynthParams::default()).expect("synth");
+    let mut xml = Vec::new();
+    mmm::xml::write(&out, &mut xml, mmm::Format::V2).expect("write");
+    let out = mmm::xml::read_bytes(&xml).expect("read back");
+    let motion = &out.motions[0];
+    let kinematic = motion.kinematic_sensors().next().expect("joint angles");
+    assert_eq!(kinematic.joints, synthetic::ARM_JOINTS);
+    let truth = clips[0].1.motion("receiver").expect("receiver");
+    let truth = truth.kinematic_sensors().next().expect("truth joints");
+    assert_eq!(kinematic.frames(), truth.frames());
+    assert!(motion.model_pose().is_some(), "receiver root pose");
+    // At the handover the synthesised arm posture is close to the true one.
+    let last = truth.frames() - 1;
+    for (q, t) in kinematic.frame(last).iter().zip(truth.frame(last)) {
+        assert!((q - t).abs() < 0.2, "joint {q:.3} vs {t:.3} rad");
+    }
+    assert!(report.rmse_mm.expect("truth given") < 150.0, "{report:?}");
 }
