@@ -2,29 +2,21 @@
 //! `cargo run --release -p mmm-handover --example kth_eval -- DIR [GROUP_REGEX]`
 //! (DIR = the corpus's `kth_stl_handovers/learning_data`; default grouping: by pair, `^(P\d+)_`).
 
-use mmm_handover::{evaluate, EvalParams};
-use std::path::PathBuf;
+use mmm_handover::{evaluate, evaluate_held_out, EvalParams};
+use std::path::{Path, PathBuf};
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut args = std::env::args().skip(1);
     let dir = PathBuf::from(args.next().ok_or("usage: kth_eval DIR [GROUP_REGEX]")?);
     let group = args.next().unwrap_or_else(|| r"^(P\d+)_".to_string());
-    let mut names: Vec<_> = std::fs::read_dir(&dir)?
-        .filter_map(|e| e.ok()?.file_name().into_string().ok())
-        .filter(|n| n.ends_with(".csv"))
-        .collect();
-    names.sort();
+    let names = csv_names(&dir)?;
     // HO_STEP=k keeps every k-th trial (parameter studies on databases of another size).
     let step = std::env::var("HO_STEP")
         .ok()
         .and_then(|v| v.parse().ok())
         .unwrap_or(1);
     let names: Vec<String> = names.into_iter().step_by(step).collect();
-    let mut clips = Vec::new();
-    for n in names {
-        let file = mmm_converters::text::kth::read(&dir.join(&n))?;
-        clips.push((n.trim_end_matches(".csv").to_string(), file));
-    }
+    let clips = load(&dir, &names)?;
     let mut p = EvalParams {
         group_by: Some(group),
         ..EvalParams::default()
@@ -75,11 +67,40 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         p.timing_widths = vec![];
     }
     let start = std::time::Instant::now();
-    let e = evaluate(&clips, "giver", "taker", &p)?;
+    // HO_TEST_DIR=DIR2: build from DIR (other pairs), test on DIR2 (held-out protocol).
+    let e = match std::env::var("HO_TEST_DIR") {
+        Ok(test_dir) => {
+            let test_dir = PathBuf::from(test_dir);
+            let test = load(&test_dir, &csv_names(&test_dir)?)?;
+            evaluate_held_out(&clips, &test, "giver", "taker", &p)?
+        }
+        Err(_) => evaluate(&clips, "giver", "taker", &p)?,
+    };
     println!("{e}");
     if std::env::var("HO_QUIET").is_err() {
         println!("{}", serde_json::to_string(&e)?);
     }
     eprintln!("evaluated in {:.1} s", start.elapsed().as_secs_f64());
     Ok(())
+}
+
+fn csv_names(dir: &Path) -> std::io::Result<Vec<String>> {
+    let mut names: Vec<String> = std::fs::read_dir(dir)?
+        .filter_map(|e| e.ok()?.file_name().into_string().ok())
+        .filter(|n| n.ends_with(".csv"))
+        .collect();
+    names.sort();
+    Ok(names)
+}
+
+fn load(
+    dir: &Path,
+    names: &[String],
+) -> Result<Vec<(String, mmm::MotionFile)>, Box<dyn std::error::Error>> {
+    let mut clips = Vec::new();
+    for n in names {
+        let file = mmm_converters::text::kth::read(&dir.join(n))?;
+        clips.push((n.trim_end_matches(".csv").to_string(), file));
+    }
+    Ok(clips)
 }

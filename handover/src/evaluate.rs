@@ -95,40 +95,86 @@ pub fn evaluate(
     receiver: &str,
     p: &EvalParams,
 ) -> Result<Evaluation> {
-    let folds = folds(clips, p.group_by.as_deref())?;
+    let groups = groups(clips, p.group_by.as_deref())?;
+    let folds: Vec<Fold> = groups
+        .iter()
+        .map(|(_, test)| Fold {
+            train: (0..clips.len())
+                .filter(|i| !test.contains(i))
+                .map(|i| &clips[i])
+                .collect(),
+            test: test.iter().map(|&i| &clips[i]).collect(),
+        })
+        .collect();
+    run_folds(&folds, clips.len(), (passer, receiver), p)
+}
+
+/// Held-out evaluation across two clip sets: for each group (`p.group_by`, required) of `test`, the
+/// database is built from the clips of `train` in **other** groups and tested on that group's clips
+/// of `test`. With the KTH `learning_data` as `train`, `validation_data` as `test` and groups =
+/// pairs, no test trial and no test pair is ever in the database.
+pub fn evaluate_held_out(
+    train: &[(String, MotionFile)],
+    test: &[(String, MotionFile)],
+    passer: &str,
+    receiver: &str,
+    p: &EvalParams,
+) -> Result<Evaluation> {
+    if p.group_by.is_none() {
+        return Err(Error::param("group_by", "held-out evaluation needs groups"));
+    }
+    let train_groups = groups(train, p.group_by.as_deref())?;
+    let folds: Vec<Fold> = groups(test, p.group_by.as_deref())?
+        .into_iter()
+        .map(|(key, idx)| Fold {
+            train: train_groups
+                .iter()
+                .filter(|g| g.0 != key)
+                .flat_map(|g| g.1.iter().map(|&i| &train[i]))
+                .collect(),
+            test: idx.iter().map(|&i| &test[i]).collect(),
+        })
+        .collect();
+    run_folds(&folds, test.len(), (passer, receiver), p)
+}
+
+/// One fold: the clips the database is built from and the clips it is tested on.
+struct Fold<'a> {
+    train: Vec<&'a (String, MotionFile)>,
+    test: Vec<&'a (String, MotionFile)>,
+}
+
+fn run_folds(
+    folds: &[Fold],
+    clips: usize,
+    (passer, receiver): (&str, &str),
+    p: &EvalParams,
+) -> Result<Evaluation> {
     if folds.len() < 2 {
         return Err(Error::param("group_by", "need at least two folds"));
     }
     let mut acc = Accumulator::default();
     let mut timing = Vec::new();
     let mut stats = [0.0; 3];
-    for (f, test) in folds.iter().enumerate() {
-        let train: Vec<(String, MotionFile)> = clips
-            .iter()
-            .enumerate()
-            .filter(|(i, _)| !test.contains(i))
-            .map(|(_, c)| c.clone())
-            .collect();
+    for (f, fold) in folds.iter().enumerate() {
+        let train: Vec<(String, MotionFile)> = fold.train.iter().map(|&c| c.clone()).collect();
         let db = build(&train, passer, receiver, &p.build)?;
         stats[0] += db.frames() as f64;
         stats[1] += db.tree.layers.len() as f64;
         stats[2] += db.tree.layers[db.bottom()].len() as f64;
         let base = Baselines::fit(&db, &train, p)?;
-        for &i in test {
-            evaluate_clip(&db, &base, &clips[i], p, &mut acc)?;
+        for &clip in &fold.test {
+            evaluate_clip(&db, &base, clip, p, &mut acc)?;
         }
         if f == 0 {
-            let sample: Vec<&(String, MotionFile)> = test
-                .iter()
-                .take(p.timing_clips)
-                .map(|&i| &clips[i])
-                .collect();
+            let sample: Vec<&(String, MotionFile)> =
+                fold.test.iter().take(p.timing_clips).copied().collect();
             timing = time_widths(&db, &sample, p)?;
         }
     }
     let nf = folds.len() as f64;
     Ok(Evaluation {
-        clips: clips.len(),
+        clips,
         folds: folds.len(),
         test_frames: acc.frames,
         window_frames: p.synth.window_frames(acc.fps),
@@ -141,10 +187,18 @@ pub fn evaluate(
     })
 }
 
-/// Test-clip index sets, one per fold.
-fn folds(clips: &[(String, MotionFile)], group_by: Option<&str>) -> Result<Vec<Vec<usize>>> {
+/// Clip index sets by group key (first capture group of `group_by`, else the whole match; the clip
+/// name when it does not match), in order of first appearance; one clip per group without a pattern.
+fn groups(
+    clips: &[(String, MotionFile)],
+    group_by: Option<&str>,
+) -> Result<Vec<(String, Vec<usize>)>> {
     let Some(pattern) = group_by else {
-        return Ok((0..clips.len()).map(|i| vec![i]).collect());
+        return Ok(clips
+            .iter()
+            .enumerate()
+            .map(|(i, c)| (c.0.clone(), vec![i]))
+            .collect());
     };
     let re = Regex::new(pattern)?;
     let mut keys: Vec<(String, Vec<usize>)> = Vec::new();
@@ -161,7 +215,7 @@ fn folds(clips: &[(String, MotionFile)], group_by: Option<&str>) -> Result<Vec<V
             None => keys.push((key, vec![i])),
         }
     }
-    Ok(keys.into_iter().map(|k| k.1).collect())
+    Ok(keys)
 }
 
 /// Samples of the normalised-time mean receiver trajectory.

@@ -121,8 +121,9 @@ pub fn layer_graphs(
     let mut self_count = vec![0u32; nodes];
     let mut changes: Vec<u64> = Vec::new();
     let mut per_clip = Vec::with_capacity(clips.len());
+    let mut pairs = Vec::new();
     for r in clips {
-        per_clip.push(clip_edges(&node_of[r.clone()]));
+        per_clip.push(clip_edges(&node_of[r.clone()], &mut pairs));
         for w in node_of[r.clone()].windows(2) {
             if w[0] == w[1] {
                 self_count[w[0] as usize] += 1;
@@ -135,9 +136,9 @@ pub fn layer_graphs(
     let mut edges: Vec<(u32, u32, u32)> = Vec::with_capacity(changes.len() + nodes);
     let mut k = 0;
     for m in 0..nodes as u32 {
-        let mut row: Vec<(u32, u32, u32)> = Vec::new();
+        let row_start = edges.len();
         if self_count[m as usize] > 0 {
-            row.push((m, m, self_count[m as usize]));
+            edges.push((m, m, self_count[m as usize]));
         }
         while k < changes.len() && (changes[k] >> 32) as u32 == m {
             let to = changes[k] as u32;
@@ -145,10 +146,9 @@ pub fn layer_graphs(
             while k < changes.len() && changes[k] == changes[start] {
                 k += 1;
             }
-            row.push((m, to, (k - start) as u32));
+            edges.push((m, to, (k - start) as u32));
         }
-        row.sort_unstable_by_key(|e| e.1);
-        edges.extend(row);
+        edges[row_start..].sort_unstable_by_key(|e| e.1);
     }
     LayerGraphs {
         global: Graph::from_sorted(nodes, &edges),
@@ -156,11 +156,15 @@ pub fn layer_graphs(
     }
 }
 
-fn clip_edges(nodes: &[u32]) -> ClipEdges {
-    let mut pairs: Vec<(u32, u32)> = nodes.windows(2).map(|w| (w[0], w[1])).collect();
+/// The edge list of one clip, `pairs` being a reused buffer (a clip is short, the build makes one
+/// list per clip and layer).
+fn clip_edges(nodes: &[u32], pairs: &mut Vec<(u32, u32)>) -> ClipEdges {
+    pairs.clear();
+    pairs.extend(nodes.windows(2).map(|w| (w[0], w[1])));
     pairs.sort_unstable();
-    let mut out: ClipEdges = Vec::new();
-    for (f, t) in pairs {
+    let distinct = 1 + pairs.windows(2).filter(|w| w[0] != w[1]).count();
+    let mut out: ClipEdges = Vec::with_capacity(distinct.min(pairs.len()));
+    for &(f, t) in pairs.iter() {
         match out.last_mut() {
             Some(last) if last.0 == f && last.1 == t => last.2 += 1,
             _ => out.push((f, t, 1)),

@@ -40,7 +40,7 @@ pub mod tree;
 
 pub use db::{build, BuildParams, ClipInfo, Database, Meta};
 pub use error::{Error, Result};
-pub use evaluate::{evaluate, EvalParams, Evaluation};
+pub use evaluate::{evaluate, evaluate_held_out, EvalParams, Evaluation};
 pub use search::{Candidate, SearchParams, SlidingSearch};
 pub use state::MarkerSelection;
 pub use synth::{synthesize, ReceiverPose, Report, SynthParams, Synthesizer};

@@ -49,19 +49,17 @@ pub struct Gaussian {
 }
 
 impl Gaussian {
-    /// Sample mean and (biased, 1/n) covariance of the rows `idx` of the `n × d` matrix `x`.
-    pub fn of_rows(x: &[f64], d: usize, idx: &[u32]) -> Gaussian {
-        let n = idx.len().max(1) as f64;
-        let mut mean = vec![0.0; d];
-        for &i in idx {
-            let row = &x[i as usize * d..(i as usize + 1) * d];
-            mean.iter_mut().zip(row).for_each(|(m, v)| *m += v);
-        }
-        mean.iter_mut().for_each(|m| *m /= n);
+    /// Sample mean and (biased, 1/n) covariance of `rows` (each of length `d`).
+    pub fn of_rows<'a, I>(rows: I, d: usize) -> Gaussian
+    where
+        I: Iterator<Item = &'a [f64]> + Clone,
+    {
+        let mean = mean_of(rows.clone(), d);
+        let mut n = 0usize;
         let mut cov = vec![0.0; d * d];
         let mut r = vec![0.0; d];
-        for &i in idx {
-            let row = &x[i as usize * d..(i as usize + 1) * d];
+        for row in rows {
+            n += 1;
             r.iter_mut()
                 .zip(row.iter().zip(&mean))
                 .for_each(|(ri, (v, m))| *ri = v - m);
@@ -73,6 +71,7 @@ impl Gaussian {
                     .for_each(|(c, rb)| *c += ra * rb);
             }
         }
+        let n = n.max(1) as f64;
         for a in 0..d {
             for b in 0..=a {
                 let v = cov[a * d + b] / n;
@@ -84,19 +83,32 @@ impl Gaussian {
     }
 }
 
-/// Mean of the rows `idx` of the `n × d` matrix `x` (empty for d = 0).
-fn mean_of_rows(x: &[f64], d: usize, idx: &[u32]) -> Vec<f64> {
+/// Mean of `rows` (each of length `d`).
+fn mean_of<'a>(rows: impl Iterator<Item = &'a [f64]>, d: usize) -> Vec<f64> {
     let mut mean = vec![0.0; d];
-    if d == 0 {
-        return mean;
-    }
-    for &i in idx {
-        let row = &x[i as usize * d..(i as usize + 1) * d];
+    let mut n = 0usize;
+    for row in rows {
+        n += 1;
         mean.iter_mut().zip(row).for_each(|(m, v)| *m += v);
     }
-    let n = idx.len().max(1) as f64;
+    let n = n.max(1) as f64;
     mean.iter_mut().for_each(|m| *m /= n);
     mean
+}
+
+/// Rows `lo..hi` of a row-major matrix of width `w` (none for w = 0).
+fn block(x: &[f64], w: usize, lo: usize, hi: usize) -> std::slice::ChunksExact<'_, f64> {
+    x[lo * w..hi * w].chunks_exact(w.max(1))
+}
+
+/// Puts rows `lo + order[k]` of `x` (width `w`) at `lo + k`, through `scratch`.
+fn reorder_rows(x: &mut [f64], w: usize, lo: usize, order: &[u32], scratch: &mut Vec<f64>) {
+    scratch.clear();
+    for &k in order {
+        let r = lo + k as usize;
+        scratch.extend_from_slice(&x[r * w..(r + 1) * w]);
+    }
+    x[lo * w..lo * w + scratch.len()].copy_from_slice(scratch);
 }
 
 /// One node's frames and statistics (shared by a leaf and its copies).
@@ -244,9 +256,13 @@ pub fn build(passer: &[f64], d: usize, receiver: ReceiverData<'_>, params: &Tree
     let n = passer.len().checked_div(d).unwrap_or(0);
     let perm: Vec<u32> = (0..n as u32).collect();
     let mut b = Builder {
-        passer,
+        passer: passer.to_vec(),
         d,
-        receiver,
+        receiver: receiver.states.to_vec(),
+        e: receiver.e,
+        joints: receiver.joints.to_vec(),
+        j: receiver.j,
+        scratch: Vec::new(),
         params,
         tree: Tree {
             clusters: Vec::new(),
@@ -266,10 +282,17 @@ pub fn build(passer: &[f64], d: usize, receiver: ReceiverData<'_>, params: &Tree
     b.tree
 }
 
+/// The tree under construction. The sample rows are copied and kept in `perm` order, so every node
+/// reads its frames as one contiguous block: gathering rows through the permutation instead made
+/// the build memory-bound at a million frames.
 struct Builder<'a> {
-    passer: &'a [f64],
+    passer: Vec<f64>,
     d: usize,
-    receiver: ReceiverData<'a>,
+    receiver: Vec<f64>,
+    e: usize,
+    joints: Vec<f64>,
+    j: usize,
+    scratch: Vec<f64>,
     params: &'a TreeParams,
     tree: Tree,
     /// Clusters known not to split (so copies are not re-examined every layer).
@@ -278,11 +301,14 @@ struct Builder<'a> {
 
 impl Builder<'_> {
     fn push_cluster(&mut self, lo: u32, hi: u32) -> u32 {
-        let idx = &self.tree.perm[lo as usize..hi as usize];
-        let passer = Gaussian::of_rows(self.passer, self.d, idx);
-        let r = self.receiver;
-        let receiver = Gaussian::of_rows(r.states, r.e, idx);
-        let receiver_joints = mean_of_rows(r.joints, r.j, idx);
+        let (lo_, hi_) = (lo as usize, hi as usize);
+        let passer = Gaussian::of_rows(block(&self.passer, self.d, lo_, hi_), self.d);
+        let receiver = Gaussian::of_rows(block(&self.receiver, self.e, lo_, hi_), self.e);
+        let receiver_joints = if self.j == 0 {
+            Vec::new()
+        } else {
+            mean_of(block(&self.joints, self.j, lo_, hi_), self.j)
+        };
         self.tree.clusters.push(Cluster {
             lo,
             hi,
@@ -366,10 +392,12 @@ impl Builder<'_> {
             return None;
         }
         let (lo, hi) = (cl.lo as usize, cl.hi as usize);
-        let mean = cl.passer.mean.clone();
-        let mut keyed: Vec<(f64, u32)> = self.tree.perm[lo..hi]
-            .iter()
-            .map(|&i| (self.project(i, &mean, &axis), i))
+        let mean = &cl.passer.mean;
+        // (projection, frame, row in the block); ties broken by frame index, for determinism.
+        let mut keyed: Vec<(f64, u32, u32)> = block(&self.passer, self.d, lo, hi)
+            .zip(&self.tree.perm[lo..hi])
+            .enumerate()
+            .map(|(k, (row, &i))| (project(row, mean, &axis), i, k as u32))
             .collect();
         keyed.sort_unstable_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
         let s: Vec<f64> = keyed.iter().map(|k| k.0).collect();
@@ -379,20 +407,30 @@ impl Builder<'_> {
                 return None;
             }
         }
-        for (slot, (_, i)) in self.tree.perm[lo..hi].iter_mut().zip(keyed) {
-            *slot = i;
+        for (slot, k) in self.tree.perm[lo..hi].iter_mut().zip(&keyed) {
+            *slot = k.1;
+        }
+        let order: Vec<u32> = keyed.iter().map(|k| k.2).collect();
+        for (x, w) in [
+            (&mut self.passer, self.d),
+            (&mut self.receiver, self.e),
+            (&mut self.joints, self.j),
+        ] {
+            if w > 0 {
+                reorder_rows(x, w, lo, &order, &mut self.scratch);
+            }
         }
         Some(split.index)
     }
+}
 
-    fn project(&self, i: u32, mean: &[f64], axis: &[f64]) -> f64 {
-        let row = &self.passer[i as usize * self.d..(i as usize + 1) * self.d];
-        row.iter()
-            .zip(mean)
-            .zip(axis)
-            .map(|((x, m), a)| (x - m) * a)
-            .sum()
-    }
+/// Projection of `row − mean` on `axis`.
+fn project(row: &[f64], mean: &[f64], axis: &[f64]) -> f64 {
+    row.iter()
+        .zip(mean)
+        .zip(axis)
+        .map(|((x, m), a)| (x - m) * a)
+        .sum()
 }
 
 impl Tree {

@@ -87,6 +87,10 @@ pub struct EvalArgs {
     /// Leave out together the clips whose names give the same key (first capture group), e.g. `^(P\d+)_`.
     #[arg(long)]
     pub group_by: Option<String>,
+    /// Held-out protocol: test on these motions (files or folders), each group against a database
+    /// of the MOTIONS of the other groups (needs --group-by).
+    #[arg(long, num_args = 1..)]
+    pub test: Vec<PathBuf>,
     /// Print the evaluation as JSON.
     #[arg(long)]
     pub json: bool,
@@ -154,8 +158,13 @@ fn evaluate(args: EvalArgs) -> exit::Result {
         group_by: args.group_by,
         ..EvalParams::default()
     };
-    let evaluation =
-        mmm_handover::evaluate(&clips, &args.roles.passer, &args.roles.receiver, &params)?;
+    let (passer, receiver) = (&args.roles.passer, &args.roles.receiver);
+    let evaluation = if args.test.is_empty() {
+        mmm_handover::evaluate(&clips, passer, receiver, &params)?
+    } else {
+        let test = load_clips(&args.test)?;
+        mmm_handover::evaluate_held_out(&clips, &test, passer, receiver, &params)?
+    };
     if args.json {
         exit::print(&format!("{}\n", serde_json::to_string_pretty(&evaluation)?));
     } else {
