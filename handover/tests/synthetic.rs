@@ -3,8 +3,8 @@
 use mmm_handover::recognize::{estimate_state, passer_states, predict, recognize};
 use mmm_handover::search::{DenseViterbi, SearchParams, Searcher};
 use mmm_handover::{
-    build, evaluate, synthesize, synthetic, BuildParams, Database, Error, EvalParams,
-    MarkerSelection, SynthParams, Synthesizer,
+    build, evaluate, evaluate_held_out, synthesize, synthetic, BuildParams, Database, Error,
+    EvalParams, MarkerSelection, SynthParams, Synthesizer,
 };
 
 fn fixture() -> (Vec<(String, mmm::MotionFile)>, Database) {
@@ -119,6 +119,30 @@ fn leave_one_out_evaluation_runs_and_prints() {
     assert!(text.contains("kNN-5"));
     let json = serde_json::to_value(&e).expect("json");
     assert!(json["methods"][0]["rmse_mm"].as_f64().is_some());
+}
+
+/// Held-out protocol: each group of the test set against a database of the other groups of the
+/// training set, never its own.
+#[test]
+fn held_out_evaluation_excludes_the_test_group() {
+    let train = synthetic::clips(12, 30, 5);
+    let test = synthetic::clips(6, 30, 6);
+    // Groups by the last digit of the clip name: clip_0 … clip_5 in test, 0 … 9 (and 10, 11) in train.
+    let p = EvalParams {
+        group_by: Some(r"(\d)$".into()),
+        timing_widths: vec![2],
+        timing_clips: 1,
+        ..EvalParams::default()
+    };
+    let e = evaluate_held_out(&train, &test, "passer", "receiver", &p).expect("evaluate");
+    assert_eq!((e.folds, e.clips), (6, 6));
+    // Every fold leaves out one or two of the 12 training clips (digits 0 and 1 occur twice).
+    assert!(e.db_frames < 12.0 * 30.0 * 1.2 && e.db_frames > 10.0 * 30.0 * 0.8);
+    let no_groups = EvalParams {
+        group_by: None,
+        ..p
+    };
+    assert!(evaluate_held_out(&train, &test, "passer", "receiver", &no_groups).is_err());
 }
 
 #[test]
