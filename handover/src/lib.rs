@@ -3,13 +3,15 @@
 //! Implements the binary-tree / node-transition-graph motion database of Yamane, Yamaguchi and
 //! Nakamura ([Y09], RSS 2009) and its handover extension by Yamane, Revfi and Asfour ([Y13], ICRA
 //! 2013): observe the passer, synthesise the receiver in real time. Motions come in and go out as
-//! MMM [`mmm::MotionFile`]s with `MoCapMarker` sensors.
+//! MMM [`mmm::MotionFile`]s with `MoCapMarker` sensors; motions given only as joint angles get the
+//! reference model's virtual markers by FK, and a receiver with joint data is synthesised with joint
+//! angles too (`Kinematic` sensor).
 //!
 //! - [`state`]: passer/receiver states (marker positions + velocities), normalisation, marker sets.
 //! - [`tree`]: PCA split with the Kittler–Illingworth minimum-error threshold, equal-depth layers.
 //! - [`graph`]: global and per-clip transition graphs per layer.
 //! - [`search`]: top-down DP search (Eq. 1), sliding window with m candidates (Eq. 2–3).
-//! - [`synth`]: Eq. 4 non-negative weights → receiver pose; streaming and batch.
+//! - [`synth`]: Eq. 4 non-negative weights (`mmm::solve::Nnls`) → receiver pose; streaming and batch.
 //! - [`db`]: building, the versioned checksummed file, `describe()` for `mmm info`.
 //! - [`recognize`]: motion recognition, state estimation and prediction of [Y09].
 //! - [`evaluate`]: leave-one-out / grouped evaluation against two baselines.
