@@ -367,6 +367,7 @@ impl Database {
             "receiver": self.meta.receiver,
             "passer_markers": self.meta.passer_labels,
             "receiver_markers": self.meta.receiver_labels,
+            "receiver_joints": self.meta.receiver_joints,
             "clips": self.clips.len(),
             "frames": self.frames(),
             "fps": self.meta.fps,
