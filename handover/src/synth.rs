@@ -5,7 +5,6 @@
 
 use crate::db::Database;
 use crate::error::{Error, Result};
-use crate::nnls::nnls;
 use crate::search::{SearchParams, SlidingSearch};
 use crate::state::{self, Normalisation, RootFrames, StateEncoder};
 use mmm::{Format, MotionFile};
@@ -20,6 +19,12 @@ pub struct SynthParams {
     pub window_s: f64,
     /// Search parameters, including m and w_c.
     pub search: SearchParams,
+    /// Weight of a soft Σw = 1 row appended to Eq. 4 (relative to the mean squared norm of the node
+    /// means); 0 gives Eq. 4 as published. An open variant of [Y13] (handover-database.md A.9): without
+    /// it the weights also rescale the receiver means, which pulls the synthesised hand towards the
+    /// data frame's origin whenever the passer means do not span the observed state.
+    #[serde(default)]
+    pub sum_to_one: f64,
 }
 
 impl Default for SynthParams {
@@ -27,6 +32,7 @@ impl Default for SynthParams {
         SynthParams {
             window_s: 0.1,
             search: SearchParams::default(),
+            sum_to_one: 3.0,
         }
     }
 }
@@ -48,6 +54,9 @@ impl SynthParams {
 pub struct ReceiverPose {
     /// Receiver marker positions (database receiver labels), mm, in the observation's frame.
     pub positions_mm: Vec<[f64; 3]>,
+    /// Receiver joint angles (the database's `receiver_joints`, radians): the same weights applied to
+    /// the nodes' mean joint angles; empty when the database holds no receiver joint data.
+    pub joint_angles_rad: Vec<f64>,
     /// Distinct last nodes of the m candidates (bottom layer, or the searched layer) and their weights.
     pub nodes: Vec<u32>,
     pub weights: Vec<f64>,
@@ -76,6 +85,7 @@ pub struct Synthesizer<'a> {
     search: SlidingSearch,
     root: Option<([f64; 2], f64)>,
     flat: Vec<f64>,
+    weights: WeightSolver,
 }
 
 impl<'a> Synthesizer<'a> {
@@ -92,6 +102,7 @@ impl<'a> Synthesizer<'a> {
             search: SlidingSearch::new(),
             root: None,
             flat: Vec::new(),
+            weights: WeightSolver::default(),
         }
     }
 
@@ -153,13 +164,20 @@ impl<'a> Synthesizer<'a> {
             }
         }
         let current = self.states.back().map(Vec::as_slice).unwrap_or(&[]);
-        let (weights, positions_m) = receiver_from_nodes(self.db, layer, &nodes, current);
+        let (weights, positions_m, joint_angles_rad) = self.weights.receiver_from_nodes(
+            self.db,
+            layer,
+            &nodes,
+            current,
+            self.params.sum_to_one,
+        );
         let positions_mm = positions_m
             .iter()
             .map(|&p| frame.to_world(0, p).map(|c| c * 1e3))
             .collect();
         ReceiverPose {
             positions_mm,
+            joint_angles_rad,
             nodes,
             weights,
             search_us: start.elapsed().as_secs_f64() * 1e6,
@@ -175,30 +193,73 @@ impl<'a> Synthesizer<'a> {
     }
 }
 
-/// Eq. 4 weights over the passer means of `nodes`, and the weighted receiver marker positions (m).
-fn receiver_from_nodes(
-    db: &Database,
-    layer: usize,
-    nodes: &[u32],
-    x: &[f64],
-) -> (Vec<f64>, Vec<[f64; 3]>) {
-    let markers = db.meta.receiver_labels.len();
-    let clusters: Vec<_> = nodes.iter().map(|&n| db.cluster(layer, n)).collect();
-    let cols: Vec<&[f64]> = clusters.iter().map(|c| c.passer.mean.as_slice()).collect();
-    let weights = if cols.is_empty() {
-        Vec::new()
-    } else {
-        nnls(&cols, x)
-    };
-    let mut out = vec![[0.0; 3]; markers];
-    for (c, &w) in clusters.iter().zip(&weights) {
-        for (j, o) in out.iter_mut().enumerate() {
-            for (a, oa) in o.iter_mut().enumerate() {
-                *oa += w * c.receiver.mean.get(6 * j + a).copied().unwrap_or(0.0);
+/// Eq. 4 solver: the Gram matrix of the node means and its workspace, reused across frames.
+#[derive(Debug, Default)]
+struct WeightSolver {
+    nnls: mmm::solve::Nnls,
+    gram: Vec<f64>,
+    atb: Vec<f64>,
+}
+
+impl WeightSolver {
+    /// Eq. 4 weights over the passer means of `nodes`, the weighted receiver marker positions (m) and
+    /// the weighted receiver joint angles (rad).
+    /// With `sum_to_one` > 0 the problem gets the row √λ·(w₁ + … + w_k − 1), λ = `sum_to_one` times the
+    /// mean squared norm of the means, so the weights interpolate rather than rescale.
+    fn receiver_from_nodes(
+        &mut self,
+        db: &Database,
+        layer: usize,
+        nodes: &[u32],
+        x: &[f64],
+        sum_to_one: f64,
+    ) -> (Vec<f64>, Vec<[f64; 3]>, Vec<f64>) {
+        let markers = db.meta.receiver_labels.len();
+        let clusters: Vec<_> = nodes.iter().map(|&n| db.cluster(layer, n)).collect();
+        let k = clusters.len();
+        let dot = |a: &[f64], b: &[f64]| a.iter().zip(b).map(|(p, q)| p * q).sum::<f64>();
+        self.gram.clear();
+        self.gram.resize(k * k, 0.0);
+        self.atb.clear();
+        for (i, ci) in clusters.iter().enumerate() {
+            self.atb.push(dot(&ci.passer.mean, x));
+            for (j, cj) in clusters.iter().enumerate().take(i + 1) {
+                let g = dot(&ci.passer.mean, &cj.passer.mean);
+                self.gram[i * k + j] = g;
+                self.gram[j * k + i] = g;
             }
         }
+        if sum_to_one > 0.0 && k > 0 {
+            let lambda = sum_to_one * (0..k).map(|i| self.gram[i * k + i]).sum::<f64>() / k as f64;
+            self.gram.iter_mut().for_each(|g| *g += lambda);
+            self.atb.iter_mut().for_each(|c| *c += lambda);
+        }
+        let mut weights = vec![0.0; k];
+        if k > 0
+            && self
+                .nnls
+                .solve_gram(&self.gram, &self.atb, &mut weights)
+                .is_err()
+        {
+            // Non-finite input or no convergence: fall back to the best candidate's node alone.
+            weights.fill(0.0);
+            weights[0] = 1.0;
+        }
+        let mut out = vec![[0.0; 3]; markers];
+        let mut joints = vec![0.0; db.meta.receiver_joints.len()];
+        for (c, &w) in clusters.iter().zip(&weights) {
+            for (j, o) in out.iter_mut().enumerate() {
+                for (a, oa) in o.iter_mut().enumerate() {
+                    *oa += w * c.receiver.mean.get(6 * j + a).copied().unwrap_or(0.0);
+                }
+            }
+            joints
+                .iter_mut()
+                .zip(&c.receiver_joints)
+                .for_each(|(q, m)| *q += w * m);
+        }
+        (weights, out, joints)
     }
-    (weights, out)
 }
 
 /// What `mmm handover synthesize --report` writes.
@@ -223,9 +284,11 @@ pub fn synthesize(
     params: &SynthParams,
 ) -> Result<(MotionFile, Report)> {
     let passer = state::motion(observed, &db.meta.passer, "observed")?;
-    let track = state::track(passer, &db.meta.passer_labels)?;
-    let receiver = observed.motion(&db.meta.receiver);
-    let root = receiver.and_then(RootFrames::of);
+    let track = state::track(&passer, &db.meta.passer_labels)?;
+    let receiver = observed
+        .motion(&db.meta.receiver)
+        .map(state::with_virtual_markers);
+    let root = receiver.as_deref().and_then(RootFrames::of);
     if db.meta.normalisation == Normalisation::ReceiverRoot && root.is_none() {
         return Err(Error::BadClip {
             clip: "observed".into(),
@@ -250,7 +313,7 @@ pub fn synthesize(
         poses.push(synth.push(track.times_s[i], &mm));
         times.push(track.times_s[i]);
     }
-    let truth = match receiver {
+    let truth = match receiver.as_deref() {
         Some(r) => state::track(r, &db.meta.receiver_labels).ok(),
         None => None,
     };
@@ -264,18 +327,58 @@ pub fn synthesize(
         .iter()
         .flat_map(|p| p.positions_mm.iter().copied())
         .collect();
-    let motion = state::marker_motion(
+    let mut motion = state::marker_motion(
         &db.meta.receiver,
         &db.meta.receiver_labels,
-        times,
+        times.clone(),
         positions,
     );
+    if !db.meta.receiver_joints.is_empty() {
+        add_joint_sensors(&mut motion, db, &poses, times, receiver.as_deref());
+    }
     let file = MotionFile {
         format: Format::V2,
         motions: vec![motion],
         ..MotionFile::default()
     };
     Ok((file, report))
+}
+
+/// Adds the synthesised joint angles as a `Kinematic` sensor, with the observed receiver's root pose
+/// (`ModelPose`) and model reference, so that the output is a complete MMM motion of the receiver.
+fn add_joint_sensors(
+    motion: &mut mmm::Motion,
+    db: &Database,
+    poses: &[ReceiverPose],
+    times: Vec<f64>,
+    observed: Option<&mmm::Motion>,
+) {
+    let positions = poses
+        .iter()
+        .flat_map(|p| p.joint_angles_rad.iter().copied())
+        .collect();
+    let sensor_info = || mmm::SensorInfo {
+        version: Some("1.0".into()),
+        ..mmm::SensorInfo::default()
+    };
+    if let Some(pose) = observed.and_then(mmm::Motion::model_pose) {
+        motion
+            .sensors
+            .push(mmm::Sensor::ModelPose(mmm::ModelPoseSensor {
+                info: sensor_info(),
+                ..pose.clone()
+            }));
+    }
+    motion
+        .sensors
+        .push(mmm::Sensor::Kinematic(mmm::KinematicSensor {
+            info: sensor_info(),
+            joints: db.meta.receiver_joints.clone(),
+            timesteps_s: times,
+            positions,
+            ..mmm::KinematicSensor::default()
+        }));
+    motion.model = observed.and_then(|o| o.model.clone());
 }
 
 fn report(

@@ -3,8 +3,8 @@
 use mmm_handover::recognize::{estimate_state, passer_states, predict, recognize};
 use mmm_handover::search::{DenseViterbi, SearchParams, Searcher};
 use mmm_handover::{
-    build, evaluate, synthesize, synthetic, BuildParams, Database, Error, EvalParams, SynthParams,
-    Synthesizer,
+    build, evaluate, evaluate_held_out, synthesize, synthetic, BuildParams, Database, Error,
+    EvalParams, MarkerSelection, SynthParams, Synthesizer,
 };
 
 fn fixture() -> (Vec<(String, mmm::MotionFile)>, Database) {
@@ -121,6 +121,30 @@ fn leave_one_out_evaluation_runs_and_prints() {
     assert!(json["methods"][0]["rmse_mm"].as_f64().is_some());
 }
 
+/// Held-out protocol: each group of the test set against a database of the other groups of the
+/// training set, never its own.
+#[test]
+fn held_out_evaluation_excludes_the_test_group() {
+    let train = synthetic::clips(12, 30, 5);
+    let test = synthetic::clips(6, 30, 6);
+    // Groups by the last digit of the clip name: clip_0 … clip_5 in test, 0 … 9 (and 10, 11) in train.
+    let p = EvalParams {
+        group_by: Some(r"(\d)$".into()),
+        timing_widths: vec![2],
+        timing_clips: 1,
+        ..EvalParams::default()
+    };
+    let e = evaluate_held_out(&train, &test, "passer", "receiver", &p).expect("evaluate");
+    assert_eq!((e.folds, e.clips), (6, 6));
+    // Every fold leaves out one or two of the 12 training clips (digits 0 and 1 occur twice).
+    assert!(e.db_frames < 12.0 * 30.0 * 1.2 && e.db_frames > 10.0 * 30.0 * 0.8);
+    let no_groups = EvalParams {
+        group_by: None,
+        ..p
+    };
+    assert!(evaluate_held_out(&train, &test, "passer", "receiver", &no_groups).is_err());
+}
+
 #[test]
 fn bad_inputs_are_errors() {
     let clips = synthetic::clips(3, 20, 1);
@@ -148,4 +172,40 @@ fn bad_inputs_are_errors() {
         evaluate(&clips, "passer", "receiver", &p),
         Err(Error::Regex(_))
     ));
+}
+
+/// Passer and receiver given only as joint angles: both get the reference model's virtual markers
+/// by FK, the database stores the receiver's mean joint angles per node, and the synthesised
+/// receiver comes out with markers and joint angles (and the observed receiver root), as MMM.
+#[test]
+fn joint_angle_motions_in_and_out() {
+    let clips = synthetic::joint_clips(31, 40, 4);
+    let arm = MarkerSelection::List(vec!["RWPS".into(), "RFRA".into(), "RUPA".into()]);
+    let mut params = BuildParams {
+        markers: arm.clone(),
+        receiver_markers: arm,
+        ..BuildParams::default()
+    };
+    params.tree.min_frames = 16;
+    let db = build(&clips[1..], "passer", "receiver", &params).expect("build");
+    assert_eq!(db.meta.receiver_joints, synthetic::ARM_JOINTS);
+    assert_eq!(db.meta.receiver_labels, ["RWPS", "RFRA", "RUPA"]);
+    let db = Database::from_bytes(&db.to_bytes()).expect("round trip");
+    let (out, report) = synthesize(&db, &clips[0].1, &SynthParams::default()).expect("synth");
+    let mut xml = Vec::new();
+    mmm::xml::write(&out, &mut xml, mmm::Format::V2).expect("write");
+    let out = mmm::xml::read_bytes(&xml).expect("read back");
+    let motion = &out.motions[0];
+    let kinematic = motion.kinematic_sensors().next().expect("joint angles");
+    assert_eq!(kinematic.joints, synthetic::ARM_JOINTS);
+    let truth = clips[0].1.motion("receiver").expect("receiver");
+    let truth = truth.kinematic_sensors().next().expect("truth joints");
+    assert_eq!(kinematic.frames(), truth.frames());
+    assert!(motion.model_pose().is_some(), "receiver root pose");
+    // At the handover the synthesised arm posture is close to the true one.
+    let last = truth.frames() - 1;
+    for (q, t) in kinematic.frame(last).iter().zip(truth.frame(last)) {
+        assert!((q - t).abs() < 0.2, "joint {q:.3} vs {t:.3} rad");
+    }
+    assert!(report.rmse_mm.expect("truth given") < 150.0, "{report:?}");
 }
