@@ -21,7 +21,7 @@ enum Command {
     Info(cmd::info::Args),
     /// Check MMM files; one line per problem, exit 1 if any file is invalid.
     Validate(cmd::validate::Args),
-    /// Convert: MMM legacy ⇄ 2.0, motions to CSV or C3D, captures to CSV or MMM markers.
+    /// Convert: MMM legacy ⇄ 2.0, motions to CSV or C3D, captures to CSV, MMM markers or fitted MMM motions.
     Convert(cmd::convert::Args),
     /// The handover motion database: build it, synthesise a receiver, evaluate against baselines.
     Handover(cmd::handover::Args),

@@ -22,6 +22,7 @@
 pub mod c3d;
 pub mod capture;
 pub mod error;
+pub mod fit;
 #[doc(hidden)]
 pub mod fuzz;
 pub mod marker;

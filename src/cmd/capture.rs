@@ -21,12 +21,14 @@ pub fn info_json(path: &Path, mapping: Option<&Path>) -> anyhow::Result<Value> {
     Ok(read(path, mapping)?.info_json())
 }
 
-/// `mmm convert CAPTURE -o OUT.csv --csv markers` and `-o OUT.xml --markers-only`.
+/// `mmm convert CAPTURE -o OUT.csv --csv markers`, `-o OUT.xml --markers-only`, and `-o OUT.xml`
+/// (fitted; `fit` = the motion/subject, height and fitting flags).
 pub fn convert(
     input: &Path,
     output: &Path,
     mapping: Option<&Path>,
     markers_only: bool,
+    fit: (Option<&str>, Option<f64>, &super::fit::FitArgs),
 ) -> exit::Result {
     let capture = read(input, mapping)?;
     let extension = output
@@ -39,7 +41,10 @@ pub fn convert(
             let file = capture.to_motion_file();
             write_atomically(output, |w| Ok(mmm::xml::write(&file, w, mmm::Format::V2)?))?;
         }
-        "xml" => bail!("fitting the model to markers is not available yet; use --markers-only for a MoCapMarker motion"),
+        "xml" => {
+            let (motion, height, args) = fit;
+            return super::fit::from_capture(&capture, input, output, motion, height, args);
+        }
         other => bail!("cannot write .{other} from a capture file (known: .csv, .xml)"),
     }
     Ok(Outcome::Ok)

@@ -1,4 +1,5 @@
-//! `mmm convert IN -o OUT`: MMM legacy ⇄ 2.0, and MMM → CSV tables.
+//! `mmm convert IN -o OUT`: MMM legacy ⇄ 2.0, MMM → CSV tables, and markers → a fitted MMM
+//! motion (`super::fit`).
 
 use std::path::{Path, PathBuf};
 
@@ -14,6 +15,11 @@ use crate::output::{check_distinct, write_atomically};
 #[derive(clap::Args)]
 pub struct Args {
     /// Input: an MMM motion file (legacy or 2.0), or a capture file (C3D, TRC, CSV/TSV exports).
+    ///
+    /// A capture converted to .xml is fitted: the reference model (root pose + joint angles per
+    /// frame) is fitted to its markers and written as MMM 2.0 with the markers kept alongside
+    /// (--markers-only writes the markers alone). An MMM file with a MoCapMarker sensor is fitted
+    /// when one of --marker-set, --mass, --calibrate or --report is given.
     pub input: PathBuf,
     /// Output file; its extension chooses the format (.xml, .csv, .c3d).
     #[arg(short, long)]
@@ -24,10 +30,12 @@ pub struct Args {
     /// Which table to write to a CSV output.
     #[arg(long, value_enum)]
     pub csv: Option<CsvArg>,
-    /// The motion to use in a file with several motions (default: the only one, else the first human).
+    /// The motion to use in a file with several motions (default: the only one, else the first
+    /// human); for a capture with `Subject:` prefixes, the subject to fit.
     #[arg(long)]
     pub motion: Option<String>,
-    /// Subject height in metres for FK, overriding the file's ModelProcessorConfig.
+    /// Subject height in metres for FK or fitting, overriding the file's ModelProcessorConfig
+    /// (fitting without any: estimated from the markers).
     #[arg(long)]
     pub height: Option<f64>,
     /// From a capture file: write the markers as an MMM MoCapMarker motion, without fitting.
@@ -36,6 +44,8 @@ pub struct Args {
     /// For a CSV export no preset recognises: a TOML column map (see the README).
     #[arg(long, value_name = "MAP.toml")]
     pub mapping: Option<PathBuf>,
+    #[command(flatten)]
+    pub fit: super::fit::FitArgs,
 }
 
 #[derive(Clone, Copy, clap::ValueEnum)]
@@ -72,9 +82,21 @@ pub fn run(args: Args) -> exit::Result {
             &args.output,
             args.mapping.as_deref(),
             args.markers_only,
+            (args.motion.as_deref(), args.height, &args.fit),
         );
     }
     let file = input::read_motions(&args.input)?;
+    if args.fit.requested() && extension(&args.output) == "xml" {
+        let (motion, height) = (args.motion.as_deref(), args.height);
+        return super::fit::from_motion_file(
+            &file,
+            &args.input,
+            &args.output,
+            motion,
+            height,
+            &args.fit,
+        );
+    }
     match (extension(&args.output).as_str(), args.csv) {
         ("csv", kind) => write_csv(&args, &file, kind.map_or(CsvKind::Angles, CsvKind::from)),
         (_, Some(_)) => bail!("--csv needs a .csv output, not {}", args.output.display()),

@@ -3,6 +3,7 @@
 pub mod capture;
 pub mod convert;
 pub mod demo;
+pub mod fit;
 pub mod handover;
 pub mod info;
 pub mod input;

@@ -1,0 +1,500 @@
+//! Marker sets: which capture label stands for which point of the MMM reference model.
+//!
+//! Built in: `kit` (the 53 markers of the model, labels equal the model's), `plug-in-gait` (Vicon
+//! Plug-in Gait full body, 35 markers), `plug-in-gait-lower` (its 16 lower-body markers) and `cmu`
+//! (the 41 markers of the CMU motion-capture database). Anything else is described in a TOML file:
+//!
+//! ```toml
+//! name = "my lab"            # optional, defaults to the file name
+//!
+//! [[marker]]
+//! label = "R.ASIS"           # the capture label (matched without `Subject:` prefix, any case)
+//! model = "RASI"             # ... is the model's marker RASI
+//! weight = 2.0               # optional, default 1
+//!
+//! [[marker]]
+//! label = "L.MT2"
+//! between = ["LMT1", "LMT5"] # ... midway between two model markers (in the zero pose)
+//!
+//! [[marker]]
+//! label = "R.Thigh.Lat"
+//! segment = "RKsegment_joint"  # ... a point on a model node,
+//! offset_mm = [40.0, 0.0, 120.0] # in that node's frame, normalised mm (1 m body height)
+//! ```
+//!
+//! Offsets are normalised like the model (1000 mm = body height) and are scaled with the subject.
+//! Plug-in Gait and CMU markers that have no KIT counterpart are placed between KIT markers (the
+//! 2nd-metatarsal `TOE`) or on the nearest KIT marker of the same landmark (`ELB` = lateral
+//! epicondyle `AEL`, `WRA`/`WRB` = wrist thumb/pinkie side, `FIN` = 2nd knuckle `HTS`, `TIB` =
+//! `TIP`, CMU `FWT`/`BWT` = `ASI`/`PSI`); `--calibrate` then adapts every offset to the subject.
+
+use std::path::Path;
+
+use mmm::kinematics::{AttachedPoint, KinematicTree, ModelPose};
+use nalgebra::{Point3, Vector3};
+use serde::Deserialize;
+
+use super::FitError;
+
+/// Where on the model a capture marker sits.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Target {
+    /// A virtual marker of the reference model, by label (`"LASI"`).
+    ModelMarker(String),
+    /// Midway between two model markers in the zero pose, attached to the first one's node.
+    Between(String, String),
+    /// A point on a model node at an offset in that node's frame, normalised mm (1 m body height).
+    Segment { node: String, offset_mm: [f64; 3] },
+}
+
+/// One marker of a set.
+#[derive(Debug, Clone, PartialEq)]
+pub struct MarkerDef {
+    /// The capture label, without subject prefix.
+    pub label: String,
+    pub target: Target,
+    /// Weight of the marker's squared error (≥ 0).
+    pub weight: f64,
+}
+
+/// A named list of marker definitions.
+#[derive(Debug, Clone, PartialEq)]
+pub struct MarkerSet {
+    pub name: String,
+    pub markers: Vec<MarkerDef>,
+}
+
+/// Names accepted by [`MarkerSet::builtin`].
+pub const BUILTIN_SETS: [&str; 4] = ["kit", "plug-in-gait", "plug-in-gait-lower", "cmu"];
+
+/// Plug-in Gait lower body: label → model target (`A+B` = midway between A and B).
+const PIG_LOWER: [(&str, &str); 16] = [
+    ("LASI", "LASI"),
+    ("RASI", "RASI"),
+    ("LPSI", "LPSI"),
+    ("RPSI", "RPSI"),
+    ("LTHI", "@LKsegment_joint:-45,0,80"),
+    ("LKNE", "LKNE"),
+    ("LTIB", "@LAsegment_joint:-40,0,80"),
+    ("LANK", "LANK"),
+    ("LHEE", "LHEE"),
+    ("LTOE", "LMT1+LMT5"),
+    ("RTHI", "@RKsegment_joint:45,0,80"),
+    ("RKNE", "RKNE"),
+    ("RTIB", "@RAsegment_joint:40,0,80"),
+    ("RANK", "RANK"),
+    ("RHEE", "RHEE"),
+    ("RTOE", "RMT1+RMT5"),
+];
+
+/// Plug-in Gait upper body (with [`PIG_LOWER`]: the 35-marker full-body set incl. SACR alternative).
+const PIG_UPPER: [(&str, &str); 20] = [
+    ("LFHD", "LFHD"),
+    ("RFHD", "RFHD"),
+    ("LBHD", "LBHD"),
+    ("RBHD", "RBHD"),
+    ("C7", "C7"),
+    ("T10", "T10"),
+    ("CLAV", "CLAV"),
+    ("STRN", "STRN"),
+    ("RBAK", "RBAK"),
+    ("LSHO", "LSHO"),
+    ("LELB", "LAEL"),
+    ("LWRA", "LWTS"),
+    ("LWRB", "LWPS"),
+    ("LFIN", "LHTS"),
+    ("RSHO", "RSHO"),
+    ("RELB", "RAEL"),
+    ("RWRA", "RWTS"),
+    ("RWRB", "RWPS"),
+    ("RFIN", "RHTS"),
+    ("SACR", "LPSI+RPSI"),
+];
+
+/// Optional Plug-in Gait upper-arm and forearm markers (some labs use them).
+const PIG_OPTIONAL: [(&str, &str); 4] = [
+    ("LUPA", "LUPA"),
+    ("RUPA", "RUPA"),
+    ("LFRM", "LFRA"),
+    ("RFRM", "RFRA"),
+];
+
+/// The CMU database's 41 markers.
+const CMU: [(&str, &str); 41] = [
+    ("LFHD", "LFHD"),
+    ("RFHD", "RFHD"),
+    ("LBHD", "LBHD"),
+    ("RBHD", "RBHD"),
+    ("C7", "C7"),
+    ("T10", "T10"),
+    ("CLAV", "CLAV"),
+    ("STRN", "STRN"),
+    ("RBAC", "RBAK"),
+    ("LSHO", "LSHO"),
+    ("LUPA", "LUPA"),
+    ("LELB", "LAEL"),
+    ("LFRM", "LFRA"),
+    ("LWRA", "LWTS"),
+    ("LWRB", "LWPS"),
+    ("LFIN", "LHTS"),
+    ("RSHO", "RSHO"),
+    ("RUPA", "RUPA"),
+    ("RELB", "RAEL"),
+    ("RFRM", "RFRA"),
+    ("RWRA", "RWTS"),
+    ("RWRB", "RWPS"),
+    ("RFIN", "RHTS"),
+    ("LFWT", "LASI"),
+    ("RFWT", "RASI"),
+    ("LBWT", "LPSI"),
+    ("RBWT", "RPSI"),
+    ("LTHI", "LTHI"),
+    ("LKNE", "LKNE"),
+    ("LSHN", "LTIP"),
+    ("LANK", "LANK"),
+    ("LHEE", "LHEE"),
+    ("LTOE", "LMT1+LMT5"),
+    ("LMT5", "LMT5"),
+    ("RTHI", "RTHI"),
+    ("RKNE", "RKNE"),
+    ("RSHN", "RTIP"),
+    ("RANK", "RANK"),
+    ("RHEE", "RHEE"),
+    ("RTOE", "RMT1+RMT5"),
+    ("RMT5", "RMT5"),
+];
+
+impl MarkerSet {
+    /// A built-in set by name (see [`BUILTIN_SETS`]).
+    ///
+    /// ```
+    /// use mmm_converters::fit::MarkerSet;
+    /// assert_eq!(MarkerSet::builtin("kit").expect("kit").markers.len(), 53);
+    /// assert_eq!(MarkerSet::builtin("cmu").expect("cmu").markers.len(), 41);
+    /// assert!(MarkerSet::builtin("unknown").is_none());
+    /// ```
+    pub fn builtin(name: &str) -> Option<MarkerSet> {
+        let table: Vec<(&str, &str)> = match name {
+            "kit" => {
+                let labels = mmm::model::reference_marker_labels();
+                return Some(MarkerSet {
+                    name: "kit".into(),
+                    markers: labels
+                        .map(|l| MarkerDef {
+                            label: l.to_owned(),
+                            target: Target::ModelMarker(l.to_owned()),
+                            weight: 1.0,
+                        })
+                        .collect(),
+                });
+            }
+            "plug-in-gait" => PIG_UPPER
+                .iter()
+                .chain(&PIG_LOWER)
+                .chain(&PIG_OPTIONAL)
+                .copied()
+                .collect(),
+            "plug-in-gait-lower" => PIG_LOWER.iter().chain(&PIG_UPPER[19..]).copied().collect(),
+            "cmu" => CMU.to_vec(),
+            _ => return None,
+        };
+        Some(MarkerSet {
+            name: name.to_owned(),
+            markers: table
+                .into_iter()
+                .map(|(label, target)| MarkerDef {
+                    label: label.to_owned(),
+                    target: parse_target(target),
+                    weight: 1.0,
+                })
+                .collect(),
+        })
+    }
+
+    /// `--marker-set ARG`: a built-in name, else a TOML file.
+    pub fn from_arg(arg: &str) -> Result<MarkerSet, FitError> {
+        if let Some(set) = MarkerSet::builtin(arg) {
+            return Ok(set);
+        }
+        let path = Path::new(arg);
+        if path
+            .extension()
+            .is_some_and(|e| e.eq_ignore_ascii_case("toml"))
+            || path.is_file()
+        {
+            return MarkerSet::from_file(path);
+        }
+        Err(FitError::UnknownMarkerSet(arg.to_owned()))
+    }
+
+    /// Read a TOML marker-set file (format in the module docs).
+    pub fn from_file(path: &Path) -> Result<MarkerSet, FitError> {
+        let text = std::fs::read_to_string(path).map_err(|e| FitError::MarkerSetFile {
+            path: path.to_path_buf(),
+            what: e.to_string(),
+        })?;
+        let stem = path
+            .file_stem()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_default();
+        MarkerSet::from_toml(&text, &stem).map_err(|what| FitError::MarkerSetFile {
+            path: path.to_path_buf(),
+            what,
+        })
+    }
+
+    /// Parse the TOML text of a marker set; `default_name` when it names none. Errors name the
+    /// line (TOML syntax) or the marker.
+    ///
+    /// ```
+    /// use mmm_converters::fit::{MarkerSet, Target};
+    /// let set = MarkerSet::from_toml("[[marker]]\nlabel = 'R.ASIS'\nmodel = 'RASI'\n", "lab")?;
+    /// assert_eq!(set.name, "lab");
+    /// assert_eq!(set.markers[0].target, Target::ModelMarker("RASI".into()));
+    /// # Ok::<(), String>(())
+    /// ```
+    pub fn from_toml(text: &str, default_name: &str) -> Result<MarkerSet, String> {
+        let file: TomlSet = toml::from_str(text).map_err(|e| e.to_string())?;
+        let mut markers = Vec::with_capacity(file.marker.len());
+        for (i, m) in file.marker.into_iter().enumerate() {
+            let place = format!("marker {} (`{}`)", i + 1, m.label);
+            let target = match (m.model, m.between, m.segment, m.offset_mm) {
+                (Some(model), None, None, None) => Target::ModelMarker(model),
+                (None, Some([a, b]), None, None) => Target::Between(a, b),
+                (None, None, Some(node), offset) => Target::Segment {
+                    node,
+                    offset_mm: offset.unwrap_or([0.0; 3]),
+                },
+                _ => {
+                    return Err(format!(
+                    "{place}: give exactly one of `model`, `between` or `segment` (+ `offset_mm`)"
+                ))
+                }
+            };
+            let weight = m.weight.unwrap_or(1.0);
+            if !(weight.is_finite() && weight >= 0.0) {
+                return Err(format!("{place}: weight {weight} must be finite and ≥ 0"));
+            }
+            if markers
+                .iter()
+                .any(|d: &MarkerDef| same_label(&d.label, &m.label))
+            {
+                return Err(format!("{place}: label defined twice"));
+            }
+            markers.push(MarkerDef {
+                label: m.label,
+                target,
+                weight,
+            });
+        }
+        if markers.is_empty() {
+            return Err("no [[marker]] entries".into());
+        }
+        Ok(MarkerSet {
+            name: file.name.unwrap_or_else(|| default_name.to_owned()),
+            markers,
+        })
+    }
+
+    /// Index of the definition whose label matches a capture label (prefix stripped, any case).
+    pub fn find(&self, capture_label: &str) -> Option<usize> {
+        let label = crate::MarkerMotion::strip_prefix(capture_label).trim();
+        self.markers
+            .iter()
+            .position(|m| same_label(&m.label, label))
+    }
+
+    /// How many of `labels` this set knows.
+    pub fn matches<'a>(&self, labels: impl IntoIterator<Item = &'a str>) -> usize {
+        labels
+            .into_iter()
+            .filter(|l| self.find(l).is_some())
+            .count()
+    }
+
+    /// The built-in set that knows most of `labels` (ties: the order of [`BUILTIN_SETS`]).
+    pub fn best_builtin<'a>(labels: impl IntoIterator<Item = &'a str> + Clone) -> MarkerSet {
+        let mut best: Option<(usize, MarkerSet)> = None;
+        for name in BUILTIN_SETS {
+            let Some(set) = MarkerSet::builtin(name) else {
+                continue;
+            };
+            let n = set.matches(labels.clone());
+            if best.as_ref().is_none_or(|(b, _)| n > *b) {
+                best = Some((n, set));
+            }
+        }
+        best.map(|(_, s)| s).unwrap_or_else(|| MarkerSet {
+            name: "empty".into(),
+            markers: Vec::new(),
+        })
+    }
+
+    /// The model point of definition `index` on the *normalised* reference model `model` (the
+    /// point's name is the definition's label).
+    pub fn attach(&self, index: usize, model: &KinematicTree) -> Result<AttachedPoint, FitError> {
+        let def = &self.markers[index];
+        let unknown = |what: &str| FitError::UnknownTarget {
+            set: self.name.clone(),
+            label: def.label.clone(),
+            target: what.to_owned(),
+        };
+        let (node, offset_mm) = match &def.target {
+            Target::ModelMarker(name) => {
+                let p = model.point_index(name).ok_or_else(|| unknown(name))?;
+                (model.point(p).node, model.point(p).offset_mm)
+            }
+            Target::Between(a, b) => {
+                let ia = model.point_index(a).ok_or_else(|| unknown(a))?;
+                let ib = model.point_index(b).ok_or_else(|| unknown(b))?;
+                let ws = zero_pose(model);
+                let mid = Point3::from(
+                    (ws.point_world_mm(ia).coords + ws.point_world_mm(ib).coords) / 2.0,
+                );
+                let node = model.point(ia).node;
+                (node, local_offset(&ws, node, &mid))
+            }
+            Target::Segment { node, offset_mm } => {
+                let n = model.node_index(node).ok_or_else(|| unknown(node))?;
+                (n, Vector3::from(*offset_mm))
+            }
+        };
+        Ok(AttachedPoint {
+            name: def.label.clone(),
+            node,
+            offset_mm,
+        })
+    }
+}
+
+/// Labels are compared trimmed and ignoring ASCII case.
+fn same_label(a: &str, b: &str) -> bool {
+    a.trim().eq_ignore_ascii_case(b.trim())
+}
+
+/// `"A+B"` is midway between A and B, `"@NODE:x,y,z"` a point on a node (normalised mm),
+/// anything else a model marker.
+fn parse_target(s: &str) -> Target {
+    if let Some((node, offset)) = s.strip_prefix('@').and_then(|r| r.split_once(':')) {
+        let mut v = offset.split(',').map(|c| c.parse::<f64>().unwrap_or(0.0));
+        let mut next = || v.next().unwrap_or(0.0);
+        return Target::Segment {
+            node: node.to_owned(),
+            offset_mm: [next(), next(), next()],
+        };
+    }
+    match s.split_once('+') {
+        Some((a, b)) => Target::Between(a.to_owned(), b.to_owned()),
+        None => Target::ModelMarker(s.to_owned()),
+    }
+}
+
+/// FK of the model at the zero pose (root at the origin, all joints 0).
+fn zero_pose(model: &KinematicTree) -> mmm::FkWorkspace {
+    let mut ws = model.workspace();
+    let q = vec![0.0; model.dof_count()];
+    model.forward(&ModelPose::new([0.0; 3], [0.0; 3]), &q, &mut ws);
+    ws
+}
+
+/// A world point in the frame of `node`.
+fn local_offset(ws: &mmm::FkWorkspace, node: usize, world: &Point3<f64>) -> Vector3<f64> {
+    let tf = ws.node_world(node);
+    tf.rotation.matrix().transpose() * (world.coords - tf.translation.vector)
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct TomlSet {
+    name: Option<String>,
+    #[serde(default)]
+    marker: Vec<TomlMarker>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct TomlMarker {
+    label: String,
+    model: Option<String>,
+    between: Option<[String; 2]>,
+    segment: Option<String>,
+    offset_mm: Option<[f64; 3]>,
+    weight: Option<f64>,
+}
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::unwrap_used)]
+    use super::*;
+
+    #[test]
+    fn builtin_sets_resolve_on_the_reference_model() {
+        let model = mmm::model::reference_model();
+        for name in BUILTIN_SETS {
+            let set = MarkerSet::builtin(name).unwrap();
+            for i in 0..set.markers.len() {
+                set.attach(i, &model).unwrap();
+            }
+        }
+        assert_eq!(
+            MarkerSet::builtin("plug-in-gait-lower")
+                .unwrap()
+                .markers
+                .len(),
+            17
+        );
+    }
+
+    #[test]
+    fn between_is_the_midpoint_in_the_zero_pose() {
+        let model = mmm::model::reference_model();
+        let set = MarkerSet::builtin("plug-in-gait").unwrap();
+        let toe = set.attach(set.find("LTOE").unwrap(), &model).unwrap();
+        let mut points = model.points().to_vec();
+        points.push(AttachedPoint {
+            name: "X".into(),
+            ..toe
+        });
+        let tree = KinematicTree::new(model.nodes().to_vec(), points).unwrap();
+        let ws = zero_pose(&tree);
+        let p = |n: &str| ws.point_world_mm(tree.point_index(n).unwrap());
+        let mid = (p("LMT1").coords + p("LMT5").coords) / 2.0;
+        assert!((p("X").coords - mid).norm() < 1e-9);
+    }
+
+    #[test]
+    fn labels_match_without_prefix_and_case() {
+        let set = MarkerSet::builtin("kit").unwrap();
+        assert!(set.find("Subject01:lasi").is_some());
+        assert!(set.find("LTIB").is_none());
+        let pig = ["LASI", "RASI", "LTIB", "RTIB", "LELB", "SACR"];
+        assert_eq!(MarkerSet::best_builtin(pig).name, "plug-in-gait");
+    }
+
+    #[test]
+    fn toml_errors_say_what_is_wrong() {
+        let e = MarkerSet::from_toml("[[marker]]\nlabel = 'A'\n", "x").unwrap_err();
+        assert!(e.contains("exactly one"), "{e}");
+        let e = MarkerSet::from_toml("[[marker]]\nlabel = 'A'\nmodel = 'B'\nweight = -1\n", "x")
+            .unwrap_err();
+        assert!(e.contains("weight"), "{e}");
+        let e = MarkerSet::from_toml("[[marker]\n", "x").unwrap_err();
+        assert!(e.contains("line 1"), "{e}");
+        assert!(MarkerSet::from_toml("name = 'x'\n", "x").is_err());
+        let set = MarkerSet::from_toml(
+            "[[marker]]\nlabel='T'\nsegment='LKsegment_joint'\noffset_mm=[1,2,3]\n",
+            "x",
+        )
+        .unwrap();
+        let model = mmm::model::reference_model();
+        assert_eq!(
+            set.attach(0, &model).unwrap().offset_mm,
+            Vector3::new(1.0, 2.0, 3.0)
+        );
+        let bad = MarkerSet::from_toml("[[marker]]\nlabel='T'\nmodel='NOPE'\n", "x").unwrap();
+        assert!(matches!(
+            bad.attach(0, &model),
+            Err(FitError::UnknownTarget { .. })
+        ));
+    }
+}

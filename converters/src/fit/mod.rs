@@ -1,0 +1,532 @@
+//! Marker fitting: marker trajectories → an MMM motion of the reference model (root pose + joint
+//! angles per frame), the job of MMMTools' motion converter.
+//!
+//! Pipeline of [`fit`]:
+//! 1. **Marker set** ([`marker_set`]): capture labels (without `Subject:` prefix) are matched to a
+//!    built-in set (KIT 53, Plug-in Gait full/lower, CMU 41) or a TOML file; unknown labels are
+//!    listed, not fatal.
+//! 2. **Subject scaling** ([`scaling`]): the given height (`--height`, or the input MMM file's
+//!    `ModelProcessorConfig`), else one estimated from the markers by fitting a few frames at
+//!    candidate heights.
+//! 3. **Calibration** ([`calibrate`], optional): marker offsets on their segments re-estimated from
+//!    the data, alternating with pose fits.
+//! 4. **Per-frame fit** ([`solver`]): weighted least squares over the root pose (6) and the 44 body
+//!    joints plus the clavicles (48; fingers held at 0), joint limits as hard bounds, by the
+//!    projected, active-set Levenberg–Marquardt of [`mmm::solve::BoundedLm`] with the analytic
+//!    Jacobians of [`mmm::kinematics`]; warm start from the previous frame, restart from a rigidly
+//!    aligned zero pose when there is none or the error jumps. Frames with fewer than
+//!    [`solver::MIN_MARKERS`] visible markers are interpolated between fitted neighbours and
+//!    reported (`fitted_frames` < `frames`, and a warning).
+//! 5. **Output**: [`Fit::to_motion`] gives the MMM 2.0 motion (ModelPose + Kinematic + the recorded
+//!    markers, `ModelProcessorConfig` Winter with the height and mass used); [`FitReport`] the RMS
+//!    figures.
+//!
+//! ```no_run
+//! use mmm_converters::fit::{fit, FitOptions, MarkerSet};
+//! let capture = mmm_converters::capture::read("walk.c3d".as_ref())?;
+//! let options = FitOptions {
+//!     marker_set: Some(MarkerSet::builtin("plug-in-gait").expect("built in")),
+//!     ..FitOptions::default()
+//! };
+//! let result = fit(&capture.markers, &options)?;
+//! println!("height {:.3} m, mean RMS {:.1} mm", result.height_m, result.report.rms_mm_mean);
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
+
+pub mod calibrate;
+pub mod marker_set;
+pub mod report;
+pub mod scaling;
+pub mod solver;
+
+use std::path::PathBuf;
+use std::time::Instant;
+
+use mmm::kinematics::{AttachedPoint, KinematicTree, ROOT_COLUMNS};
+use mmm::{
+    KinematicSensor, MarkerSensor, ModelPoseSensor, ModelProcessorConfig, ModelRef, Motion, Sensor,
+    SensorInfo,
+};
+
+pub use marker_set::{MarkerDef, MarkerSet, Target, BUILTIN_SETS};
+pub use report::FitReport;
+use solver::{FrameFit, FrameSolver, MIN_MARKERS};
+
+use crate::MarkerMotion;
+
+/// Mass written when none is given (kinematics does not depend on it), kg.
+pub const DEFAULT_MASS_KG: f64 = 70.0;
+
+/// Why a fit cannot run.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum FitError {
+    #[error("unknown marker set `{0}` (built in: kit, plug-in-gait, plug-in-gait-lower, cmu; or a .toml file)")]
+    UnknownMarkerSet(String),
+    #[error("{}: marker set: {what}", path.display())]
+    MarkerSetFile { path: PathBuf, what: String },
+    #[error("marker set `{set}`: marker `{label}` refers to `{target}`, which the MMM model does not have")]
+    UnknownTarget {
+        set: String,
+        label: String,
+        target: String,
+    },
+    #[error("no usable markers: {matched} label(s) of the capture match marker set `{set}` and are ever visible, at least {needed} are needed (capture labels: {labels}); choose the set with --marker-set")]
+    NoUsableMarkers {
+        set: String,
+        matched: usize,
+        needed: usize,
+        labels: String,
+    },
+    #[error("no frame has {needed} or more visible markers of the set: nothing to fit")]
+    NoFittableFrames { needed: usize },
+    #[error("the capture has no frames")]
+    NoFrames,
+    #[error("{name} must be a positive finite number, got {value}")]
+    InvalidOption { name: &'static str, value: f64 },
+}
+
+/// How to fit.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FitOptions {
+    /// `None`: the built-in set matching most labels.
+    pub marker_set: Option<MarkerSet>,
+    /// Subject height, m; `None`: estimated from the markers.
+    pub height_m: Option<f64>,
+    /// Subject mass, kg; `None`: [`DEFAULT_MASS_KG`].
+    pub mass_kg: Option<f64>,
+    /// Re-estimate marker offsets on their segments from the data.
+    pub calibrate: bool,
+    /// Joint-velocity penalty weight (mm² of marker error per rad² of joint change between frames);
+    /// 0 turns it off. Useful for noisy markerless data.
+    pub smoothness: f64,
+    /// Worker threads (chunks of frames, warm start within a chunk); 0 = all cores.
+    pub threads: usize,
+}
+
+impl Default for FitOptions {
+    fn default() -> Self {
+        FitOptions {
+            marker_set: None,
+            height_m: None,
+            mass_kg: None,
+            calibrate: false,
+            smoothness: 0.0,
+            threads: 1,
+        }
+    }
+}
+
+/// How the height was obtained.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum HeightSource {
+    Given,
+    Estimated,
+}
+
+/// A fitted motion.
+#[derive(Debug, Clone)]
+pub struct Fit {
+    /// The subject model used: scaled, fingers fixed, points = the used markers (calibrated
+    /// offsets with `calibrate`).
+    pub tree: KinematicTree,
+    pub height_m: f64,
+    pub height_source: HeightSource,
+    pub mass_kg: f64,
+    /// Per frame `[root position mm, rpy rad, q]` (DoF order of `tree`); interpolated where not
+    /// `fitted`.
+    pub x: Vec<Vec<f64>>,
+    pub fitted: Vec<bool>,
+    /// Seconds of each frame.
+    pub times_s: Vec<f64>,
+    pub report: FitReport,
+    /// Things the caller should hear about (exit code 3 in the CLI).
+    pub warnings: Vec<String>,
+}
+
+/// The used markers of a capture: capture point index and set definition index, in set order.
+struct Matched {
+    capture_points: Vec<usize>,
+    defs: Vec<usize>,
+    unknown: Vec<String>,
+    never_seen: Vec<String>,
+}
+
+/// Fit the reference model to `markers` (one subject; `Subject:` prefixes are ignored).
+pub fn fit(markers: &MarkerMotion, options: &FitOptions) -> Result<Fit, FitError> {
+    let started = Instant::now();
+    check_positive("height", options.height_m)?;
+    check_positive("mass", options.mass_kg)?;
+    if markers.frames == 0 {
+        return Err(FitError::NoFrames);
+    }
+    let set = match &options.marker_set {
+        Some(s) => s.clone(),
+        None => MarkerSet::best_builtin(markers.labels.iter().map(String::as_str)),
+    };
+    let matched = match_labels(markers, &set)?;
+    let mut warnings = Vec::new();
+    let found = matched.defs.len() + matched.never_seen.len();
+    if 2 * found < set.markers.len() {
+        warnings.push(format!(
+            "only {found} of the {} markers of set `{}` are in the capture: is it the right set (--marker-set)?",
+            set.markers.len(),
+            set.name
+        ));
+    }
+    if !matched.never_seen.is_empty() {
+        warnings.push(format!(
+            "markers never visible: {}",
+            matched.never_seen.join(", ")
+        ));
+    }
+    let normalised = fitting_model(&set, &matched.defs)?;
+    let weights: Vec<f64> = matched
+        .defs
+        .iter()
+        .map(|&d| set.markers[d].weight)
+        .collect();
+    let observed = observations(markers, &matched.capture_points);
+    let points = matched.defs.len();
+    let needed = MIN_MARKERS.max(points.div_ceil(3));
+    let usable: Vec<usize> = (0..markers.frames)
+        .filter(|&f| {
+            observed[f * points..(f + 1) * points]
+                .iter()
+                .flatten()
+                .count()
+                >= needed
+        })
+        .collect();
+    if usable.is_empty() {
+        return Err(FitError::NoFittableFrames { needed });
+    }
+    let (height_m, height_source) = match options.height_m {
+        Some(h) => (h, HeightSource::Given),
+        None => (
+            scaling::estimate_height(&normalised, &weights, &observed, &usable),
+            HeightSource::Estimated,
+        ),
+    };
+    let mass_kg = options.mass_kg.unwrap_or(DEFAULT_MASS_KG);
+    let mut tree = normalised.scaled(height_m, mass_kg);
+    if options.calibrate {
+        tree = calibrate::calibrate(&tree, &weights, &observed, &usable);
+    }
+    let solve_started = Instant::now();
+    let mask: Vec<bool> = {
+        let mut m = vec![false; markers.frames];
+        usable.iter().for_each(|&f| m[f] = true);
+        m
+    };
+    let frames = fit_frames(&tree, &weights, options, &observed, &mask);
+    let solve_s = solve_started.elapsed().as_secs_f64();
+    let fitted: Vec<bool> = frames.iter().map(Option::is_some).collect();
+    let skipped = fitted.iter().filter(|f| !**f).count();
+    if skipped > 0 {
+        warnings.push(format!(
+            "{skipped} frame(s) with fewer than {needed} visible markers were not fitted but interpolated from their neighbours"
+        ));
+    }
+    let x = fill_gaps(&frames);
+    let labels: Vec<String> = matched
+        .defs
+        .iter()
+        .map(|&d| set.markers[d].label.clone())
+        .collect();
+    let mut report = report::build(&frames, &labels, points, &tree, &x);
+    report.height_m = height_m;
+    report.height_source = match height_source {
+        HeightSource::Given => "given",
+        HeightSource::Estimated => "estimated",
+    };
+    report.mass_kg = mass_kg;
+    report.marker_set = set.name.clone();
+    report.unknown_labels = matched.unknown;
+    report.calibrated = options.calibrate;
+    report.seconds_solve = solve_s;
+    report.seconds_total = started.elapsed().as_secs_f64();
+    report.frames_per_second = report.fitted_frames as f64 / report.seconds_total.max(1e-9);
+    if report.limit_violations > 0 {
+        warnings.push(format!(
+            "{} joint values outside their limits",
+            report.limit_violations
+        ));
+    }
+    Ok(Fit {
+        tree,
+        height_m,
+        height_source,
+        mass_kg,
+        x,
+        fitted,
+        times_s: (0..markers.frames).map(|f| markers.time_s(f)).collect(),
+        report,
+        warnings,
+    })
+}
+
+fn check_positive(name: &'static str, value: Option<f64>) -> Result<(), FitError> {
+    match value {
+        Some(v) if !(v.is_finite() && v > 0.0) => Err(FitError::InvalidOption { name, value: v }),
+        _ => Ok(()),
+    }
+}
+
+/// Match capture labels to the set; markers (not model outputs) no set entry knows are `unknown`.
+fn match_labels(markers: &MarkerMotion, set: &MarkerSet) -> Result<Matched, FitError> {
+    let mut by_def: Vec<Option<usize>> = vec![None; set.markers.len()];
+    let mut unknown = Vec::new();
+    for (p, label) in markers.labels.iter().enumerate() {
+        if !markers
+            .kinds
+            .get(p)
+            .copied()
+            .unwrap_or_default()
+            .is_marker()
+        {
+            continue;
+        }
+        match set.find(label) {
+            Some(d) if by_def[d].is_none() => by_def[d] = Some(p),
+            Some(_) => {} // a repeated label: the first one wins
+            None => unknown.push(MarkerMotion::strip_prefix(label).to_owned()),
+        }
+    }
+    let mut matched = Matched {
+        capture_points: Vec::new(),
+        defs: Vec::new(),
+        unknown,
+        never_seen: Vec::new(),
+    };
+    for (d, p) in by_def.iter().enumerate() {
+        let Some(p) = *p else { continue };
+        let seen = (0..markers.frames).any(|f| visible(markers, f, p).is_some());
+        if seen {
+            matched.capture_points.push(p);
+            matched.defs.push(d);
+        } else {
+            matched.never_seen.push(set.markers[d].label.clone());
+        }
+    }
+    if matched.defs.len() < MIN_MARKERS {
+        let mut labels: Vec<&str> = markers.labels.iter().map(String::as_str).take(12).collect();
+        if markers.labels.len() > 12 {
+            labels.push("…");
+        }
+        return Err(FitError::NoUsableMarkers {
+            set: set.name.clone(),
+            matched: matched.defs.len(),
+            needed: MIN_MARKERS,
+            labels: labels.join(", "),
+        });
+    }
+    Ok(matched)
+}
+
+/// A sample in mm if present and finite.
+fn visible(markers: &MarkerMotion, f: usize, p: usize) -> Option<[f64; 3]> {
+    markers
+        .position_mm(f, p)
+        .filter(|v| v.iter().all(|c| c.is_finite()))
+}
+
+/// Observations frames × used points, mm.
+fn observations(markers: &MarkerMotion, points: &[usize]) -> Vec<Option<[f64; 3]>> {
+    let mut out = Vec::with_capacity(markers.frames * points.len());
+    for f in 0..markers.frames {
+        out.extend(points.iter().map(|&p| visible(markers, f, p)));
+    }
+    out
+}
+
+/// The normalised reference model with the fingers and locked joints fixed at 0 and the used
+/// markers as its points (in `defs` order).
+fn fitting_model(set: &MarkerSet, defs: &[usize]) -> Result<KinematicTree, FitError> {
+    let reference = mmm::model::reference_model();
+    let body = reference
+        .with_fixed_joints(
+            |n| n.name.contains("Finger") || n.limits.lo == n.limits.hi,
+            |_| 0.0,
+        )
+        .map_err(|e| FitError::UnknownTarget {
+            set: set.name.clone(),
+            label: String::new(),
+            target: e.to_string(),
+        })?;
+    let points: Vec<AttachedPoint> = defs
+        .iter()
+        .map(|&d| set.attach(d, &reference))
+        .collect::<Result<_, _>>()?;
+    KinematicTree::new(body.nodes().to_vec(), points).map_err(|e| FitError::UnknownTarget {
+        set: set.name.clone(),
+        label: String::new(),
+        target: e.to_string(),
+    })
+}
+
+/// A fitted frame with its per-marker errors (mm, `None` = not seen).
+pub(crate) type FrameResult = Option<(FrameFit, Vec<Option<f64>>)>;
+
+/// Fit every frame marked in `mask`, in contiguous chunks on `options.threads` threads.
+fn fit_frames(
+    tree: &KinematicTree,
+    weights: &[f64],
+    options: &FitOptions,
+    observed: &[Option<[f64; 3]>],
+    mask: &[bool],
+) -> Vec<FrameResult> {
+    let frames = mask.len();
+    let threads = match options.threads {
+        0 => std::thread::available_parallelism().map_or(1, |n| n.get()),
+        n => n,
+    }
+    .clamp(1, frames.max(1));
+    let chunk = frames.div_ceil(threads);
+    let run = |range: std::ops::Range<usize>| {
+        fit_range(tree, weights, options.smoothness, observed, mask, range)
+    };
+    if threads == 1 {
+        return run(0..frames);
+    }
+    std::thread::scope(|scope| {
+        let handles: Vec<_> = (0..frames)
+            .step_by(chunk)
+            .map(|start| {
+                let range = start..(start + chunk).min(frames);
+                scope.spawn(move || run(range))
+            })
+            .collect();
+        handles
+            .into_iter()
+            .flat_map(|h| h.join().unwrap_or_default())
+            .collect()
+    })
+}
+
+/// Fit `range` frame after frame, warm-starting from the last fitted frame.
+pub(crate) fn fit_range(
+    tree: &KinematicTree,
+    weights: &[f64],
+    smoothness: f64,
+    observed: &[Option<[f64; 3]>],
+    mask: &[bool],
+    range: std::ops::Range<usize>,
+) -> Vec<FrameResult> {
+    let points = tree.point_count();
+    let mut solver = FrameSolver::new(tree, weights, smoothness);
+    let mut previous: Option<FrameFit> = None;
+    range
+        .map(|f| {
+            if !mask[f] {
+                previous = None;
+                return None;
+            }
+            let fit = solver.fit(&observed[f * points..(f + 1) * points], previous.as_ref())?;
+            let errors = solver.errors_mm(&fit);
+            previous = Some(fit.clone());
+            Some((fit, errors))
+        })
+        .collect()
+}
+
+/// Parameters of every frame: fitted ones as they are, the others linearly interpolated between
+/// the nearest fitted frames (held constant before the first and after the last). Angles are
+/// interpolated along the shorter way round.
+fn fill_gaps(frames: &[FrameResult]) -> Vec<Vec<f64>> {
+    let fitted: Vec<usize> = (0..frames.len()).filter(|&f| frames[f].is_some()).collect();
+    let x_of = |f: usize| {
+        frames[f]
+            .as_ref()
+            .map(|(fit, _)| fit.x.clone())
+            .unwrap_or_default()
+    };
+    let mut out = Vec::with_capacity(frames.len());
+    let mut next = 0; // index into `fitted` of the first fitted frame ≥ f
+    for f in 0..frames.len() {
+        while next < fitted.len() && fitted[next] < f {
+            next += 1;
+        }
+        let after = fitted.get(next).copied();
+        let before = next.checked_sub(1).map(|i| fitted[i]);
+        out.push(match (before, after) {
+            (_, Some(a)) if a == f => x_of(f),
+            (Some(b), Some(a)) => {
+                let t = (f - b) as f64 / (a - b) as f64;
+                let (xb, xa) = (x_of(b), x_of(a));
+                xb.iter()
+                    .zip(&xa)
+                    .enumerate()
+                    .map(|(i, (u, v))| {
+                        let d = if (3..ROOT_COLUMNS).contains(&i) {
+                            wrap_angle(v - u)
+                        } else {
+                            v - u
+                        };
+                        u + t * d
+                    })
+                    .collect()
+            }
+            (Some(b), None) => x_of(b),
+            (None, Some(a)) => x_of(a),
+            (None, None) => Vec::new(),
+        });
+    }
+    out
+}
+
+fn wrap_angle(a: f64) -> f64 {
+    let two_pi = std::f64::consts::TAU;
+    a - two_pi * (a / two_pi).round()
+}
+
+impl Fit {
+    /// The MMM 2.0 motion: ModelPose, Kinematic (the fitted joints), the given recorded markers,
+    /// and the reference model scaled by `ModelProcessorConfig` Winter with the height and mass.
+    pub fn to_motion(&self, name: &str, markers: Option<MarkerSensor>) -> Motion {
+        let info = || SensorInfo {
+            version: Some("1.0".into()),
+            ..SensorInfo::default()
+        };
+        let pose = ModelPoseSensor {
+            info: info(),
+            timesteps_s: self.times_s.clone(),
+            root_position_mm: self.x.iter().map(|x| [x[0], x[1], x[2]]).collect(),
+            root_rotation_rpy_rad: self.x.iter().map(|x| [x[3], x[4], x[5]]).collect(),
+            ..ModelPoseSensor::default()
+        };
+        let kinematic = KinematicSensor {
+            info: info(),
+            joints: self.tree.joint_names().map(str::to_owned).collect(),
+            timesteps_s: self.times_s.clone(),
+            positions: self
+                .x
+                .iter()
+                .flat_map(|x| x[ROOT_COLUMNS..].iter().copied())
+                .collect(),
+            ..KinematicSensor::default()
+        };
+        let mut sensors = vec![Sensor::ModelPose(pose), Sensor::Kinematic(kinematic)];
+        if let Some(m) = markers {
+            sensors.push(Sensor::MoCapMarker(m));
+        }
+        Motion {
+            name: name.to_owned(),
+            model: Some(ModelRef {
+                path: "mmm.xml".into(),
+                processor: Some(ModelProcessorConfig {
+                    kind: "Winter".into(),
+                    height_m: Some(self.height_m),
+                    mass_kg: Some(self.mass_kg),
+                    ..ModelProcessorConfig::default()
+                }),
+                ..ModelRef::default()
+            }),
+            sensors,
+            ..Motion::default()
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests;

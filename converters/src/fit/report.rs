@@ -1,0 +1,117 @@
+//! The fit report (`--report REPORT.json`): RMS over the used markers per frame, then mean,
+//! median and 95th percentile over the fitted frames; per-marker RMS over the frames each marker
+//! was seen in; joint-limit violations of the written motion.
+
+use std::collections::BTreeMap;
+
+use mmm::kinematics::{KinematicTree, ROOT_COLUMNS};
+use serde::Serialize;
+
+use super::FrameResult;
+
+/// What `--report` writes (field names are the JSON keys).
+#[derive(Debug, Clone, PartialEq, Serialize, Default)]
+pub struct FitReport {
+    pub frames: usize,
+    /// Frames solved (the others were interpolated).
+    pub fitted_frames: usize,
+    /// Labels of the markers fitted, in marker-set order.
+    pub markers_used: Vec<String>,
+    pub height_m: f64,
+    /// `given` or `estimated`.
+    pub height_source: &'static str,
+    pub mass_kg: f64,
+    pub marker_set: String,
+    pub calibrated: bool,
+    pub rms_mm_mean: f64,
+    pub rms_mm_median: f64,
+    pub rms_mm_p95: f64,
+    pub per_marker_rms_mm: BTreeMap<String, f64>,
+    /// Fitted frames per second of wall-clock time of the whole fit (incl. height estimation and
+    /// calibration).
+    pub frames_per_second: f64,
+    /// Joint values outside the model's limits, over all frames and joints.
+    pub limit_violations: usize,
+    /// Capture labels no marker-set entry knows.
+    pub unknown_labels: Vec<String>,
+    pub seconds_solve: f64,
+    pub seconds_total: f64,
+}
+
+/// Statistics of the fitted frames; `x` = every frame's parameters (after gap filling).
+pub(crate) fn build(
+    frames: &[FrameResult],
+    labels: &[String],
+    points: usize,
+    tree: &KinematicTree,
+    x: &[Vec<f64>],
+) -> FitReport {
+    let mut rms: Vec<f64> = frames.iter().flatten().map(|(f, _)| f.rms_mm).collect();
+    let mut sum_sq = vec![0.0; points];
+    let mut seen = vec![0usize; points];
+    for (_, errors) in frames.iter().flatten() {
+        for (k, e) in errors.iter().enumerate().take(points) {
+            if let Some(e) = e {
+                sum_sq[k] += e * e;
+                seen[k] += 1;
+            }
+        }
+    }
+    let per_marker_rms_mm = labels
+        .iter()
+        .enumerate()
+        .filter(|(k, _)| seen[*k] > 0)
+        .map(|(k, l)| (l.clone(), (sum_sq[k] / seen[k] as f64).sqrt()))
+        .collect();
+    rms.sort_by(f64::total_cmp);
+    let (lo, hi) = (tree.lower_limits(), tree.upper_limits());
+    let limit_violations = x
+        .iter()
+        .flat_map(|x| x.iter().skip(ROOT_COLUMNS).enumerate())
+        .filter(|(j, v)| !(lo[*j] - 1e-9 <= **v && **v <= hi[*j] + 1e-9))
+        .count();
+    FitReport {
+        frames: frames.len(),
+        fitted_frames: rms.len(),
+        markers_used: labels.to_vec(),
+        rms_mm_mean: mean(&rms),
+        rms_mm_median: quantile(&rms, 0.5),
+        rms_mm_p95: quantile(&rms, 0.95),
+        per_marker_rms_mm,
+        limit_violations,
+        ..FitReport::default()
+    }
+}
+
+fn mean(v: &[f64]) -> f64 {
+    if v.is_empty() {
+        return f64::NAN;
+    }
+    v.iter().sum::<f64>() / v.len() as f64
+}
+
+/// Linear-interpolated quantile of sorted values.
+pub fn quantile(sorted: &[f64], q: f64) -> f64 {
+    match sorted.len() {
+        0 => f64::NAN,
+        n => {
+            let pos = q.clamp(0.0, 1.0) * (n - 1) as f64;
+            let (i, t) = (pos.floor() as usize, pos.fract());
+            let j = (i + 1).min(n - 1);
+            sorted[i] * (1.0 - t) + sorted[j] * t
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn quantiles_interpolate() {
+        let v = [1.0, 2.0, 3.0, 4.0];
+        assert_eq!(quantile(&v, 0.5), 2.5);
+        assert_eq!(quantile(&v, 1.0), 4.0);
+        assert!(quantile(&[], 0.5).is_nan());
+    }
+}

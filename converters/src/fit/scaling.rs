@@ -1,0 +1,96 @@
+//! Subject height from the markers.
+//!
+//! The height is the one at which the Winter-scaled model fits a few frames best: a coarse scan
+//! over 1.2–2.3 m in 0.1 m steps, then a golden-section search in the best step's neighbourhood,
+//! each candidate scored by the mean marker RMS of up to [`FRAMES`] frames spread over the first
+//! [`EARLY_FRAMES`] usable frames. Because the long chains (ankle–knee–hip, shoulder–elbow–wrist,
+//! pelvis–head) dominate that error, this is an estimate from segment distances in effect, but one
+//! that needs no per-set list of landmark pairs and works for any marker set.
+
+use mmm::kinematics::KinematicTree;
+
+use super::fit_range;
+
+/// Frames scored per candidate height.
+pub const FRAMES: usize = 8;
+/// The frames are taken from this many usable frames at the start of the capture.
+pub const EARLY_FRAMES: usize = 200;
+
+/// Height search range, m.
+const RANGE_M: (f64, f64) = (1.2, 2.3);
+
+/// Estimate the subject height (m) for the normalised fitting model `normalised`.
+pub fn estimate_height(
+    normalised: &KinematicTree,
+    weights: &[f64],
+    observed: &[Option<[f64; 3]>],
+    usable: &[usize],
+) -> f64 {
+    let early = &usable[..usable.len().min(EARLY_FRAMES)];
+    let picked: Vec<usize> = (0..FRAMES.min(early.len()))
+        .map(|i| early[i * early.len() / FRAMES.min(early.len())])
+        .collect();
+    let frames = usable.last().map_or(0, |l| l + 1);
+    let mut mask = vec![false; frames];
+    picked.iter().for_each(|&f| mask[f] = true);
+    let cost = |h: f64| mean_rms(&normalised.scaled(h, 1.0), weights, observed, &mask);
+    let steps = ((RANGE_M.1 - RANGE_M.0) / 0.1).round() as usize;
+    let (mut best_h, mut best_cost) = (RANGE_M.0, f64::INFINITY);
+    for i in 0..=steps {
+        let h = RANGE_M.0 + 0.1 * i as f64;
+        let c = cost(h);
+        if c < best_cost {
+            (best_h, best_cost) = (h, c);
+        }
+    }
+    golden_section(cost, best_h - 0.1, best_h + 0.1, 0.002)
+}
+
+/// Mean RMS (mm) of the frames in `mask`; infinite when none could be fitted.
+fn mean_rms(
+    tree: &KinematicTree,
+    weights: &[f64],
+    observed: &[Option<[f64; 3]>],
+    mask: &[bool],
+) -> f64 {
+    let fits = fit_range(tree, weights, 0.0, observed, mask, 0..mask.len());
+    let rms: Vec<f64> = fits.iter().flatten().map(|(f, _)| f.rms_mm).collect();
+    if rms.is_empty() {
+        f64::INFINITY
+    } else {
+        rms.iter().sum::<f64>() / rms.len() as f64
+    }
+}
+
+/// Minimum of a unimodal `f` on `[a, b]` to within `tol`.
+fn golden_section(f: impl Fn(f64) -> f64, mut a: f64, mut b: f64, tol: f64) -> f64 {
+    let r = (5f64.sqrt() - 1.0) / 2.0;
+    let mut c = b - r * (b - a);
+    let mut d = a + r * (b - a);
+    let (mut fc, mut fd) = (f(c), f(d));
+    while b - a > tol {
+        if fc < fd {
+            b = d;
+            (d, fd) = (c, fc);
+            c = b - r * (b - a);
+            fc = f(c);
+        } else {
+            a = c;
+            (c, fc) = (d, fd);
+            d = a + r * (b - a);
+            fd = f(d);
+        }
+    }
+    (a + b) / 2.0
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn golden_section_finds_a_parabola_minimum() {
+        let m = golden_section(|x| (x - 1.73).powi(2), 1.6, 1.8, 1e-4);
+        assert!((m - 1.73).abs() < 1e-4);
+    }
+}

@@ -1,0 +1,404 @@
+//! The per-frame fit: weighted marker least squares over the root pose and the joints, bounded by
+//! the joint limits, solved by [`BoundedLm`] with analytic Jacobians.
+//!
+//! Parameters `x = [root x, y, z (mm), roll, pitch, yaw (rad), q (DoF order of the tree)]`;
+//! residuals `√wₖ·(FK(x)ₖ − observedₖ)` in mm, three per marker, zero for markers missing in the
+//! frame. A frame starts from the previous frame's solution (warm start); without one, or when the
+//! error jumps, it also starts from a cold candidate (the zero pose rigidly aligned to the visible
+//! markers by Kabsch) and keeps the better of the two.
+
+use mmm::kinematics::{KinematicTree, ModelPose, ROOT_COLUMNS};
+use mmm::solve::{BoundedLm, Bounds, LeastSquares, LmOptions, Prior};
+use mmm::FkWorkspace;
+use nalgebra::{DMatrixViewMut, Matrix3, Point3, Vector3};
+
+/// Observed positions of the tree's points in one frame, mm (`None` = not seen).
+pub type Observation = [Option<[f64; 3]>];
+
+/// The least-squares problem of one frame.
+struct FrameProblem<'t> {
+    tree: &'t KinematicTree,
+    ws: FkWorkspace,
+    /// √weight per point.
+    sqrt_weight: Vec<f64>,
+    target_mm: Vec<[f64; 3]>,
+    /// Points seen in this frame.
+    seen: Vec<usize>,
+    /// Column-major scratch of `3·seen × n` for the Jacobian of the seen points.
+    scratch: Vec<f64>,
+}
+
+impl FrameProblem<'_> {
+    fn params(&self) -> usize {
+        ROOT_COLUMNS + self.tree.dof_count()
+    }
+
+    fn pose(x: &[f64]) -> ModelPose {
+        ModelPose::new([x[0], x[1], x[2]], [x[3], x[4], x[5]])
+    }
+}
+
+impl LeastSquares for FrameProblem<'_> {
+    fn dims(&self) -> (usize, usize) {
+        (3 * self.tree.point_count(), self.params())
+    }
+
+    fn residuals(&mut self, x: &[f64], r: &mut [f64]) {
+        self.tree
+            .forward_points(&Self::pose(x), &x[ROOT_COLUMNS..], &mut self.ws);
+        r.fill(0.0);
+        for &k in &self.seen {
+            let p = self.ws.point_world_mm(k);
+            let t = self.target_mm[k];
+            let w = self.sqrt_weight[k];
+            r[3 * k] = w * (p.x - t[0]);
+            r[3 * k + 1] = w * (p.y - t[1]);
+            r[3 * k + 2] = w * (p.z - t[2]);
+        }
+    }
+
+    fn jacobian(&mut self, x: &[f64], j: &mut [f64]) {
+        let n = self.params();
+        let rows = 3 * self.seen.len();
+        let view = DMatrixViewMut::from_slice(&mut self.scratch[..rows * n], rows, n);
+        self.tree
+            .points_jacobian(&Self::pose(x), &self.ws, &self.seen, view);
+        // Scatter the column-major block into the solver's row-major rows of the seen points.
+        for (s, &k) in self.seen.iter().enumerate() {
+            let w = self.sqrt_weight[k];
+            for axis in 0..3 {
+                let out = &mut j[(3 * k + axis) * n..(3 * k + axis + 1) * n];
+                let row = 3 * s + axis;
+                for (c, v) in out.iter_mut().enumerate() {
+                    *v = w * self.scratch[c * rows + row];
+                }
+            }
+        }
+    }
+}
+
+/// The fitted state of one frame.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FrameFit {
+    /// `[root position mm, root rpy rad, q]`.
+    pub x: Vec<f64>,
+    /// RMS over the seen markers of the distance model − observed, mm (unweighted).
+    pub rms_mm: f64,
+}
+
+/// Fits frames one after another, warm-starting each from the last.
+pub struct FrameSolver<'t> {
+    problem: FrameProblem<'t>,
+    bounds: Bounds,
+    warm: BoundedLm,
+    cold: BoundedLm,
+    /// Zero-pose point positions (root at the origin), mm: the rigid template of the cold start.
+    template_mm: Vec<Point3<f64>>,
+    prior_weights: Vec<f64>,
+    center: Vec<f64>,
+    /// Points carried by each node's subtree.
+    subtree_points: Vec<usize>,
+}
+
+/// Weight (mm² per rad²) of the pull of every joint towards its start value.
+pub const REGULARISATION: f64 = 0.01;
+/// A cold start restarts a limb when its worst marker is off by more than this (and 3× the median).
+const RESTART_ERROR_MM: f64 = 15.0;
+/// Limb restarts per cold start.
+const RESTART_ROUNDS: usize = 3;
+
+/// Fewest markers with which a frame is fitted.
+pub const MIN_MARKERS: usize = 4;
+
+impl<'t> FrameSolver<'t> {
+    /// A solver for `tree` (its points are the markers), point weights `weights` (≥ 0), joint
+    /// velocity penalty `smoothness` (0 = none).
+    pub fn new(tree: &'t KinematicTree, weights: &[f64], smoothness: f64) -> Self {
+        let n = ROOT_COLUMNS + tree.dof_count();
+        let mut lo = vec![f64::NEG_INFINITY; ROOT_COLUMNS];
+        let mut hi = vec![f64::INFINITY; ROOT_COLUMNS];
+        lo.extend_from_slice(tree.lower_limits());
+        hi.extend_from_slice(tree.upper_limits());
+        // The tree's limits are valid (lo ≤ hi, checked when it was built); fall back to no bounds
+        // rather than fail if a caller hands in a tree with a NaN limit.
+        let bounds = Bounds::new(lo, hi).unwrap_or_else(|_| Bounds::unbounded(n));
+        let mut ws = tree.workspace();
+        let zero = vec![0.0; tree.dof_count()];
+        tree.forward_points(&ModelPose::new([0.0; 3], [0.0; 3]), &zero, &mut ws);
+        let template_mm = ws.points_world_mm().to_vec();
+        let options = |max_iterations| LmOptions {
+            max_iterations,
+            gtol: 1e-4,
+            xtol: 1e-9,
+            ftol: 1e-7,
+            ..LmOptions::default()
+        };
+        let mut prior_weights = vec![0.0; n];
+        prior_weights[ROOT_COLUMNS..].fill(smoothness.max(0.0) + REGULARISATION);
+        let mut subtree_points = vec![0; tree.node_count()];
+        for p in tree.points() {
+            let mut node = Some(p.node);
+            while let Some(i) = node {
+                subtree_points[i] += 1;
+                node = tree.node(i).parent;
+            }
+        }
+        FrameSolver {
+            problem: FrameProblem {
+                tree,
+                ws,
+                sqrt_weight: weights.iter().map(|w| w.max(0.0).sqrt()).collect(),
+                target_mm: vec![[0.0; 3]; tree.point_count()],
+                seen: Vec::with_capacity(tree.point_count()),
+                scratch: vec![0.0; 3 * tree.point_count() * n],
+            },
+            bounds,
+            warm: BoundedLm::new(options(30)).unwrap_or_default(),
+            cold: BoundedLm::new(options(200)).unwrap_or_default(),
+            template_mm,
+            prior_weights,
+            center: vec![0.0; n],
+            subtree_points,
+        }
+    }
+
+    /// Fit one frame. `previous` is the last frame's fit (warm start); `None` after a gap.
+    /// Returns `None` when fewer than [`MIN_MARKERS`] markers are seen.
+    pub fn fit(&mut self, observed: &Observation, previous: Option<&FrameFit>) -> Option<FrameFit> {
+        self.set_targets(observed)?;
+        let warm = previous.map(|p| self.solve(p.x.clone(), true));
+        let jumped = match (&warm, previous) {
+            (Some(w), Some(p)) => w.rms_mm > (1.5 * p.rms_mm).max(p.rms_mm + 10.0),
+            _ => true,
+        };
+        if !jumped {
+            return warm;
+        }
+        let cold = self.cold_solve();
+        match warm {
+            Some(w) if w.rms_mm <= cold.rms_mm => Some(w),
+            _ => Some(cold),
+        }
+    }
+
+    /// Solve from the aligned zero pose; while one marker is far worse than the rest (a limb in the
+    /// wrong basin, e.g. the arm twisted the other way), restart that marker's limb from a few
+    /// spread joint values and keep the best.
+    fn cold_solve(&mut self) -> FrameFit {
+        let start = self.cold_start();
+        let mut best = self.solve(start, false);
+        for _ in 0..RESTART_ROUNDS {
+            let errors = self.errors_mm(&best);
+            let mut seen: Vec<(f64, usize)> = errors
+                .iter()
+                .enumerate()
+                .filter_map(|(k, e)| e.map(|e| (e, k)))
+                .collect();
+            seen.sort_by(|a, b| a.0.total_cmp(&b.0));
+            let (Some(&(worst, point)), Some(&(median, _))) =
+                (seen.last(), seen.get(seen.len() / 2))
+            else {
+                break;
+            };
+            if worst <= (3.0 * median).max(RESTART_ERROR_MM) {
+                break;
+            }
+            let chain = self.limb_dofs(point);
+            let mut improved = false;
+            for fraction in [0.2, 0.5, 0.8] {
+                let mut x = best.x.clone();
+                for &d in &chain {
+                    let (lo, hi) = (self.bounds.lo()[d], self.bounds.hi()[d]);
+                    if lo.is_finite() && hi.is_finite() {
+                        x[d] = lo + fraction * (hi - lo);
+                    }
+                }
+                let trial = self.solve(x, false);
+                if trial.rms_mm < best.rms_mm - 1e-6 {
+                    best = trial;
+                    improved = true;
+                }
+            }
+            if !improved {
+                break;
+            }
+        }
+        best
+    }
+
+    /// Parameter indices of the joints between point `k` and the trunk: its movable ancestors
+    /// whose subtree carries at most a third of the points.
+    fn limb_dofs(&self, k: usize) -> Vec<usize> {
+        let tree = self.problem.tree;
+        let limit = tree.point_count() / 3;
+        let mut out = Vec::new();
+        let mut node = Some(tree.point(k).node);
+        while let Some(i) = node {
+            if self.subtree_points[i] > limit {
+                break;
+            }
+            if let Some(d) = tree.node_dof(i) {
+                out.push(ROOT_COLUMNS + d);
+            }
+            node = tree.node(i).parent;
+        }
+        out
+    }
+
+    /// Load the frame's observations; `None` when too few markers are seen.
+    fn set_targets(&mut self, observed: &Observation) -> Option<()> {
+        let p = &mut self.problem;
+        p.seen.clear();
+        for (k, o) in observed.iter().enumerate().take(p.tree.point_count()) {
+            if let Some(v) = o {
+                if v.iter().all(|c| c.is_finite()) && p.sqrt_weight[k] > 0.0 {
+                    p.target_mm[k] = *v;
+                    p.seen.push(k);
+                }
+            }
+        }
+        (p.seen.len() >= MIN_MARKERS).then_some(())
+    }
+
+    /// Solve from `x`. The prior pulls the joints towards the start (the previous frame when
+    /// warm): with weight `smoothness` as a velocity penalty, and always with [`REGULARISATION`],
+    /// which fixes the directions no marker sees (a twist split between pelvis and torso joints
+    /// with no marker between them) without measurably moving the others.
+    fn solve(&mut self, mut x: Vec<f64>, warm: bool) -> FrameFit {
+        let lm = if warm { &mut self.warm } else { &mut self.cold };
+        self.bounds.project(&mut x);
+        self.center.clone_from(&x);
+        let prior = Prior::per_parameter(&self.center, &self.prior_weights);
+        if lm
+            .solve_with_prior(&mut self.problem, &self.bounds, &prior, &mut x)
+            .is_err()
+        {
+            // Only a non-finite start can fail here; report it as an unusable fit.
+            return FrameFit {
+                x,
+                rms_mm: f64::INFINITY,
+            };
+        }
+        let rms_mm = self.rms_at(&x);
+        FrameFit { x, rms_mm }
+    }
+
+    /// RMS (mm, unweighted) of the seen markers at `x`; leaves FK of `x` in the workspace.
+    fn rms_at(&mut self, x: &[f64]) -> f64 {
+        let p = &mut self.problem;
+        p.tree
+            .forward_points(&FrameProblem::pose(x), &x[ROOT_COLUMNS..], &mut p.ws);
+        let sum: f64 = p
+            .seen
+            .iter()
+            .map(|&k| {
+                let d = p.ws.point_world_mm(k) - Point3::from(p.target_mm[k]);
+                d.norm_squared()
+            })
+            .sum();
+        (sum / p.seen.len().max(1) as f64).sqrt()
+    }
+
+    /// The zero pose, rigidly aligned to the seen markers (weighted Kabsch).
+    fn cold_start(&self) -> Vec<f64> {
+        let p = &self.problem;
+        let mut x = vec![0.0; ROOT_COLUMNS + p.tree.dof_count()];
+        let pairs: Vec<(Point3<f64>, Point3<f64>, f64)> = p
+            .seen
+            .iter()
+            .map(|&k| {
+                let w = p.sqrt_weight[k] * p.sqrt_weight[k];
+                (self.template_mm[k], Point3::from(p.target_mm[k]), w)
+            })
+            .collect();
+        let (rotation, translation) = kabsch(&pairs);
+        x[..3].copy_from_slice(translation.as_slice());
+        x[3..6].copy_from_slice(&rpy_from_matrix(&rotation));
+        // Start inside the box: the zero pose is within every body joint's limits, but be safe.
+        self.bounds.project(&mut x);
+        x
+    }
+
+    /// Per-point errors (model − observed, mm) at the last fitted `x`, `None` for unseen points.
+    pub fn errors_mm(&mut self, fit: &FrameFit) -> Vec<Option<f64>> {
+        self.rms_at(&fit.x);
+        let p = &self.problem;
+        let mut out = vec![None; p.tree.point_count()];
+        for &k in &p.seen {
+            out[k] = Some((p.ws.point_world_mm(k) - Point3::from(p.target_mm[k])).norm());
+        }
+        out
+    }
+
+    /// The workspace after [`errors_mm`](Self::errors_mm) or a fit: FK of the last solution.
+    pub fn workspace(&self) -> &FkWorkspace {
+        &self.problem.ws
+    }
+}
+
+/// Weighted Kabsch: the rotation R and translation t minimising Σ w‖R·a + t − b‖².
+pub fn kabsch(pairs: &[(Point3<f64>, Point3<f64>, f64)]) -> (Matrix3<f64>, Vector3<f64>) {
+    let total: f64 = pairs.iter().map(|p| p.2).sum();
+    if pairs.is_empty() || total <= 0.0 {
+        return (Matrix3::identity(), Vector3::zeros());
+    }
+    let ca = pairs.iter().map(|p| p.0.coords * p.2).sum::<Vector3<f64>>() / total;
+    let cb = pairs.iter().map(|p| p.1.coords * p.2).sum::<Vector3<f64>>() / total;
+    let mut h = Matrix3::zeros();
+    for (a, b, w) in pairs {
+        h += (a.coords - ca) * (b.coords - cb).transpose() * *w;
+    }
+    let svd = h.svd(true, true);
+    let (Some(u), Some(v_t)) = (svd.u, svd.v_t) else {
+        return (Matrix3::identity(), cb - ca);
+    };
+    let v = v_t.transpose();
+    let d = (v * u.transpose()).determinant().signum();
+    let fix = Matrix3::from_diagonal(&Vector3::new(1.0, 1.0, d));
+    let r = v * fix * u.transpose();
+    (r, cb - r * ca)
+}
+
+/// Roll, pitch, yaw (rad) with `R = Rz(yaw)·Ry(pitch)·Rx(roll)`.
+pub fn rpy_from_matrix(r: &Matrix3<f64>) -> [f64; 3] {
+    let roll = r[(2, 1)].atan2(r[(2, 2)]);
+    let pitch = (-r[(2, 0)]).clamp(-1.0, 1.0).asin();
+    let yaw = r[(1, 0)].atan2(r[(0, 0)]);
+    [roll, pitch, yaw]
+}
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::unwrap_used)]
+    use super::*;
+
+    #[test]
+    fn rpy_round_trip() {
+        let rpy = [0.3, -0.4, 2.5];
+        let back = rpy_from_matrix(&mmm::kinematics::rpy_matrix(rpy));
+        for (a, b) in rpy.iter().zip(back) {
+            assert!((a - b).abs() < 1e-12);
+        }
+    }
+
+    #[test]
+    fn kabsch_recovers_a_rigid_motion() {
+        let r = mmm::kinematics::rpy_matrix([0.1, 0.2, -1.3]);
+        let t = Vector3::new(10.0, -20.0, 900.0);
+        let pts = [
+            [0.0, 0.0, 0.0],
+            [100.0, 0.0, 0.0],
+            [0.0, 50.0, 0.0],
+            [0.0, 0.0, 70.0],
+        ];
+        let pairs: Vec<_> = pts
+            .iter()
+            .map(|p| {
+                let a = Point3::from(*p);
+                (a, Point3::from(r * a.coords + t), 1.0)
+            })
+            .collect();
+        let (r2, t2) = kabsch(&pairs);
+        assert!((r2 - r).norm() < 1e-9 && (t2 - t).norm() < 1e-9);
+    }
+}

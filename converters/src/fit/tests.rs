@@ -1,0 +1,275 @@
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
+use super::*;
+use crate::marker::{LengthUnit, PointKind, Positions};
+use mmm::kinematics::ModelPose;
+
+/// Small deterministic generator (xorshift64*), uniform in [0, 1).
+struct Rng(u64);
+impl Rng {
+    fn uniform(&mut self) -> f64 {
+        self.0 ^= self.0 >> 12;
+        self.0 ^= self.0 << 25;
+        self.0 ^= self.0 >> 27;
+        (self.0.wrapping_mul(0x2545_F491_4F6C_DD1D) >> 11) as f64 / (1u64 << 53) as f64
+    }
+    fn normal(&mut self) -> f64 {
+        let (u, v) = (self.uniform().max(1e-300), self.uniform());
+        (-2.0 * u.ln()).sqrt() * (std::f64::consts::TAU * v).cos()
+    }
+}
+
+/// A made-up whole-body motion of the fitting model (every body joint swinging inside its
+/// limits, the root walking forward and turning) and its KIT markers at `height_m`.
+pub(super) struct Synthetic {
+    pub markers: MarkerMotion,
+    pub truth: Vec<Vec<f64>>,
+    pub tree: KinematicTree,
+}
+
+pub(super) fn synthetic(frames: usize, height_m: f64, noise_mm: f64, drop: f64) -> Synthetic {
+    let set = MarkerSet::builtin("kit").unwrap();
+    let defs: Vec<usize> = (0..set.markers.len()).collect();
+    let tree = fitting_model(&set, &defs).unwrap().scaled(height_m, 70.0);
+    let (lo, hi) = (tree.lower_limits().to_vec(), tree.upper_limits().to_vec());
+    let mut rng = Rng(0x9E37_79B9_7F4A_7C15);
+    let mut ws = tree.workspace();
+    let n = tree.point_count();
+    let (mut positions, mut present, mut truth) = (Vec::new(), Vec::new(), Vec::new());
+    for f in 0..frames {
+        let t = f as f64 / 100.0;
+        let q: Vec<f64> = (0..tree.dof_count())
+            .map(|j| {
+                let (a, b) = (lo[j], hi[j]);
+                let mid = 0.5 * (a + b);
+                mid + 0.35 * (b - a) * (2.0 * t + j as f64).sin()
+            })
+            .collect();
+        let root = [
+            1000.0 * t,
+            100.0 * (t * 3.0).sin(),
+            0.53 * height_m * 1000.0 - 30.0,
+            0.05 * (t * 5.0).sin(),
+            0.08 * (t * 4.0).cos(),
+            0.6 * t,
+        ];
+        let pose = ModelPose::new([root[0], root[1], root[2]], [root[3], root[4], root[5]]);
+        tree.forward(&pose, &q, &mut ws);
+        for k in 0..n {
+            let p = ws.point_world_mm(k);
+            let noisy = [p.x, p.y, p.z].map(|c| c + noise_mm * rng.normal());
+            positions.push(noisy);
+            present.push(rng.uniform() >= drop);
+        }
+        truth.push(root.iter().chain(&q).copied().collect());
+    }
+    let markers = MarkerMotion {
+        labels: tree
+            .points()
+            .iter()
+            .map(|p| format!("Sub:{}", p.name))
+            .collect(),
+        kinds: vec![PointKind::Marker; n],
+        rate_hz: 100.0,
+        units: LengthUnit::Mm,
+        frames,
+        positions: Positions::F64(positions),
+        present,
+        ..MarkerMotion::default()
+    };
+    Synthetic {
+        markers,
+        truth,
+        tree,
+    }
+}
+
+/// Joints with markers on both neighbouring segments and a lever arm of at least a segment
+/// length: hips, knees, ankle flexion and abduction, elbow flexion. The others are observed through
+/// short lever arms (wrist, toe, shoulder twist, clavicle) or only as a sum (the twist of pelvis and
+/// torso joints, or of the two neck joints, which have no marker between them).
+const WELL_OBSERVED: [&str; 14] = [
+    "LHx_joint",
+    "LHy_joint",
+    "LHz_joint",
+    "RHx_joint",
+    "RHy_joint",
+    "RHz_joint",
+    "LKx_joint",
+    "RKx_joint",
+    "LAx_joint",
+    "LAz_joint",
+    "RAx_joint",
+    "RAz_joint",
+    "LEx_joint",
+    "REx_joint",
+];
+
+fn joint_rms_deg(fit: &Fit, truth: &[Vec<f64>], joint: &str) -> f64 {
+    let j = ROOT_COLUMNS + fit.tree.joint_index(joint).unwrap();
+    let sum: f64 = fit
+        .x
+        .iter()
+        .zip(truth)
+        .map(|(a, b)| (a[j] - b[j]).powi(2))
+        .sum();
+    (sum / truth.len() as f64).sqrt().to_degrees()
+}
+
+#[test]
+fn synthetic_ground_truth_is_recovered_to_a_degree() {
+    let s = synthetic(120, 1.75, 2.0, 0.10);
+    let options = FitOptions {
+        marker_set: Some(MarkerSet::builtin("kit").unwrap()),
+        height_m: Some(1.75),
+        ..FitOptions::default()
+    };
+    let fit = fit(&s.markers, &options).unwrap();
+    assert_eq!(fit.report.fitted_frames, 120);
+    assert_eq!(fit.report.limit_violations, 0);
+    let mut worst = (0.0, "");
+    for joint in s.tree.joint_names() {
+        let e = joint_rms_deg(&fit, &s.truth, joint);
+        eprintln!("{joint}: {e:.3}°");
+        if WELL_OBSERVED.contains(&joint) && e > worst.0 {
+            worst = (e, joint);
+        }
+    }
+    eprintln!("rms {:.2} mm", fit.report.rms_mm_mean);
+    assert!(worst.0 <= 1.0, "{} off by {:.2}° RMS", worst.1, worst.0);
+    // Noise of σ = 2 mm per coordinate gives about √3·2 ≈ 3.5 mm per marker at best.
+    assert!(fit.report.rms_mm_mean < 4.0, "{}", fit.report.rms_mm_mean);
+}
+
+#[test]
+fn height_is_estimated_from_clean_markers() {
+    let s = synthetic(40, 1.62, 1.0, 0.0);
+    let fit = fit(&s.markers, &FitOptions::default()).unwrap();
+    assert_eq!(fit.report.marker_set, "kit");
+    assert_eq!(fit.height_source, HeightSource::Estimated);
+    assert!((fit.height_m - 1.62).abs() < 0.02, "{}", fit.height_m);
+}
+
+#[test]
+fn parallel_chunks_fit_as_well_as_one_thread() {
+    let s = synthetic(60, 1.75, 2.0, 0.1);
+    let mut options = FitOptions {
+        height_m: Some(1.75),
+        ..FitOptions::default()
+    };
+    let one = fit(&s.markers, &options).unwrap();
+    options.threads = 3;
+    let three = fit(&s.markers, &options).unwrap();
+    assert_eq!(three.report.fitted_frames, 60);
+    assert!((one.report.rms_mm_mean - three.report.rms_mm_mean).abs() < 0.2);
+}
+
+#[test]
+fn calibration_recovers_displaced_markers() {
+    let mut s = synthetic(80, 1.75, 0.5, 0.0);
+    // Displace the torso markers by 40 mm in the data (as a real placement would).
+    let torso = ["STRN", "T10", "CLAV", "C7", "RBAK", "LBAK"];
+    let n = s.markers.points();
+    if let Positions::F64(p) = &mut s.markers.positions {
+        for (k, l) in s.tree.points().iter().enumerate() {
+            if torso.contains(&l.name.as_str()) {
+                for f in 0..80 {
+                    p[f * n + k][1] += 40.0;
+                }
+            }
+        }
+    }
+    let mut options = FitOptions {
+        height_m: Some(1.75),
+        ..FitOptions::default()
+    };
+    let nominal = fit(&s.markers, &options).unwrap();
+    options.calibrate = true;
+    let calibrated = fit(&s.markers, &options).unwrap();
+    eprintln!(
+        "nominal {:.2} mm, calibrated {:.2} mm",
+        nominal.report.rms_mm_mean, calibrated.report.rms_mm_mean
+    );
+    assert!(calibrated.report.rms_mm_mean < 0.5 * nominal.report.rms_mm_mean);
+}
+
+#[test]
+fn missing_frames_are_interpolated_and_reported() {
+    let mut s = synthetic(30, 1.75, 1.0, 0.0);
+    let n = s.markers.points();
+    for k in 0..n {
+        s.markers.present[10 * n + k] = false; // a frame with no markers
+        if let Positions::F64(p) = &mut s.markers.positions {
+            p[11 * n + k] = [f64::NAN; 3]; // a frame of NaN
+        }
+    }
+    // A marker that is never visible.
+    for f in 0..30 {
+        s.markers.present[f * n + 3] = false;
+    }
+    let options = FitOptions {
+        height_m: Some(1.75),
+        ..FitOptions::default()
+    };
+    let fit = fit(&s.markers, &options).unwrap();
+    assert_eq!(fit.report.frames, 30);
+    assert_eq!(fit.report.fitted_frames, 28);
+    assert!(!fit.fitted[10] && !fit.fitted[11]);
+    assert_eq!(fit.report.markers_used.len(), n - 1);
+    assert!(
+        fit.warnings.iter().any(|w| w.contains("never visible")),
+        "{:?}",
+        fit.warnings
+    );
+    assert!(
+        fit.warnings.iter().any(|w| w.contains("interpolated")),
+        "{:?}",
+        fit.warnings
+    );
+    let motion = fit.to_motion("subject", None);
+    assert_eq!(motion.height_m(), Some(1.75));
+    let k = motion.kinematic_sensors().next().unwrap();
+    assert!(k.positions.iter().all(|v| v.is_finite()));
+    assert_eq!(k.frames(), 30);
+}
+
+#[test]
+fn unusable_inputs_are_errors_not_panics() {
+    let s = synthetic(5, 1.75, 1.0, 0.0);
+    // Wrong marker set: CMU names on KIT data share only a few labels.
+    let mut wrong = s.markers.clone();
+    wrong.labels = (0..wrong.points()).map(|i| format!("M{i}")).collect();
+    let e = fit(&wrong, &FitOptions::default()).unwrap_err();
+    assert!(matches!(e, FitError::NoUsableMarkers { .. }), "{e}");
+    assert!(e.to_string().contains("--marker-set"));
+    // Everything missing.
+    let mut empty = s.markers.clone();
+    empty.present.fill(false);
+    assert!(fit(&empty, &FitOptions::default()).is_err());
+    // No frames.
+    let none = MarkerMotion {
+        frames: 0,
+        ..s.markers.clone()
+    };
+    assert_eq!(
+        fit(&none, &FitOptions::default()).unwrap_err(),
+        FitError::NoFrames
+    );
+    // Bad options.
+    let bad = FitOptions {
+        height_m: Some(-1.0),
+        ..FitOptions::default()
+    };
+    assert!(matches!(
+        fit(&s.markers, &bad),
+        Err(FitError::InvalidOption { .. })
+    ));
+    // A set that matches only part of the labels warns.
+    let cmu = FitOptions {
+        marker_set: Some(MarkerSet::builtin("cmu").unwrap()),
+        height_m: Some(1.75),
+        ..FitOptions::default()
+    };
+    let partial = fit(&s.markers, &cmu).unwrap();
+    assert!(!partial.report.unknown_labels.is_empty());
+}

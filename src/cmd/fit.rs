@@ -1,0 +1,190 @@
+//! `mmm convert CAPTURE|MARKERS.xml -o OUT.xml`: fit the reference model to recorded markers
+//! (`mmm_converters::fit`), writing an MMM 2.0 motion and optionally a JSON report.
+
+use std::path::{Path, PathBuf};
+
+use anyhow::Context;
+use mmm::{MarkerSensor, Motion, MotionFile};
+use mmm_converters::fit::{self, FitOptions, MarkerSet};
+use mmm_converters::MarkerMotion;
+
+use crate::exit::{self, Outcome};
+use crate::output::write_atomically;
+
+/// The fitting flags of `mmm convert`.
+#[derive(clap::Args, Debug, Clone, Default)]
+pub struct FitArgs {
+    /// Fitting: the capture's marker set (kit, plug-in-gait, plug-in-gait-lower, cmu) or a TOML
+    /// mapping file (see the README). Default: the built-in set matching most labels.
+    #[arg(long, value_name = "SET|FILE.toml")]
+    pub marker_set: Option<String>,
+    /// Fitting: subject mass in kg, written to ModelProcessorConfig (default: the input MMM file's,
+    /// else 70).
+    #[arg(long, value_name = "KG")]
+    pub mass: Option<f64>,
+    /// Fitting: calibrate the marker offsets on their segments from the data before fitting.
+    #[arg(long)]
+    pub calibrate: bool,
+    /// Fitting: write the fit statistics (RMS per frame: mean, median, p95; per marker; frames/s;
+    /// limit violations) as JSON to this file.
+    #[arg(long, value_name = "REPORT.json")]
+    pub report: Option<PathBuf>,
+}
+
+impl FitArgs {
+    /// Whether any fitting flag was given (an MMM input is then fitted instead of converted).
+    pub fn requested(&self) -> bool {
+        self.marker_set.is_some() || self.mass.is_some() || self.calibrate || self.report.is_some()
+    }
+}
+
+/// What the fit is told about the subject besides the flags.
+struct Subject<'a> {
+    name: String,
+    markers: MarkerMotion,
+    height_m: Option<f64>,
+    mass_kg: Option<f64>,
+    /// The recorded markers to pass through into the output.
+    sensor: Option<&'a MarkerSensor>,
+}
+
+/// Fit the markers of a capture (one subject: `--motion` picks a `Subject:` prefix).
+pub fn from_capture(
+    capture: &mmm_converters::Capture,
+    input: &Path,
+    output: &Path,
+    motion: Option<&str>,
+    height_m: Option<f64>,
+    args: &FitArgs,
+) -> exit::Result {
+    let file = capture.markers.to_motion_file();
+    let source = crate::cmd::input::select(&file, motion, input)?;
+    let Some(sensor) = source.markers() else {
+        anyhow::bail!("{}: no markers to fit", input.display());
+    };
+    let name = match source.name.as_str() {
+        "markers" => input
+            .file_stem()
+            .map_or("subject".into(), |s| s.to_string_lossy().into_owned()),
+        n => n.to_owned(),
+    };
+    let subject = Subject {
+        name,
+        markers: MarkerMotion::from_marker_sensor(sensor, None),
+        height_m,
+        mass_kg: None,
+        sensor: Some(sensor),
+    };
+    let (fitted, report, warnings) = run(&subject, input, args)?;
+    let out = MotionFile {
+        motions: vec![fitted],
+        ..MotionFile::default()
+    };
+    write_outputs(output, &out, args, &report)?;
+    Ok(Outcome::Warnings(warnings))
+}
+
+/// Fit the MoCapMarker sensor of a motion in an MMM file; the other motions are kept and the
+/// fitted motion replaces the input one (its joint and pose sensors, its model's scaling).
+pub fn from_motion_file(
+    file: &MotionFile,
+    input: &Path,
+    output: &Path,
+    motion: Option<&str>,
+    height_m: Option<f64>,
+    args: &FitArgs,
+) -> exit::Result {
+    let source: &Motion = crate::cmd::input::select(file, motion, input)?;
+    let sensor = source
+        .markers()
+        .filter(|m| m.frames() > 0)
+        .with_context(|| {
+            format!(
+                "{}: motion '{}' has no MoCapMarker data to fit",
+                input.display(),
+                source.name
+            )
+        })?;
+    let subject = Subject {
+        name: source.name.clone(),
+        markers: MarkerMotion::from_marker_sensor(sensor, None),
+        height_m: height_m.or(source.height_m()),
+        mass_kg: source.mass_kg(),
+        sensor: Some(sensor),
+    };
+    let (fitted, report, warnings) = run(&subject, input, args)?;
+    let mut out = mmm::convert::to_v2(file);
+    for m in &mut out.motions {
+        if m.name == source.name {
+            *m = fitted.clone();
+        }
+    }
+    write_outputs(output, &out, args, &report)?;
+    Ok(Outcome::Warnings(warnings))
+}
+
+/// Fit and print a summary line and notes: the fitted motion, the report, the warnings.
+fn run(
+    subject: &Subject<'_>,
+    input: &Path,
+    args: &FitArgs,
+) -> anyhow::Result<(Motion, fit::FitReport, Vec<String>)> {
+    let marker_set = args
+        .marker_set
+        .as_deref()
+        .map(MarkerSet::from_arg)
+        .transpose()?;
+    let options = FitOptions {
+        marker_set,
+        height_m: subject.height_m,
+        mass_kg: args.mass.or(subject.mass_kg),
+        calibrate: args.calibrate,
+        threads: 0,
+        ..FitOptions::default()
+    };
+    let result = fit::fit(&subject.markers, &options)
+        .with_context(|| format!("{}: fitting motion '{}'", input.display(), subject.name))?;
+    let r = &result.report;
+    eprintln!(
+        "fitted '{}': {} of {} frames, {} markers of set {}, height {:.3} m ({}), RMS mean {:.1} mm, median {:.1} mm, p95 {:.1} mm, {:.0} frames/s",
+        subject.name,
+        r.fitted_frames,
+        r.frames,
+        r.markers_used.len(),
+        r.marker_set,
+        r.height_m,
+        r.height_source,
+        r.rms_mm_mean,
+        r.rms_mm_median,
+        r.rms_mm_p95,
+        r.frames_per_second
+    );
+    if !r.unknown_labels.is_empty() {
+        eprintln!(
+            "note: {} label(s) not in marker set {}, not fitted: {}",
+            r.unknown_labels.len(),
+            r.marker_set,
+            r.unknown_labels.join(", ")
+        );
+    }
+    let motion = result.to_motion(&subject.name, subject.sensor.cloned());
+    Ok((motion, result.report, result.warnings))
+}
+
+/// The motion file, then the report (so a failed motion write leaves neither).
+fn write_outputs(
+    output: &Path,
+    file: &MotionFile,
+    args: &FitArgs,
+    report: &fit::FitReport,
+) -> anyhow::Result<()> {
+    write_atomically(output, |w| Ok(mmm::xml::write(file, w, mmm::Format::V2)?))?;
+    if let Some(path) = &args.report {
+        let json = serde_json::to_vec_pretty(report)?;
+        write_atomically(path, |w| {
+            w.write_all(&json)?;
+            Ok(())
+        })?;
+    }
+    Ok(())
+}
