@@ -446,6 +446,36 @@ mod tests {
     }
 
     #[test]
+    fn odd_toml_does_not_panic() {
+        for text in [
+            "[[marker]]\nlabel='A'\nbetween=['LASI','NOPE']\n",
+            "[[marker]]\nlabel='A'\nsegment='root_joint'\noffset_mm=[1e308,-1e308,nan]\n",
+            "[[marker]]\nlabel=''\nmodel=''\n",
+            "\u{0}\u{ff}[[",
+        ] {
+            crate::fuzz::marker_set_target(text.as_bytes());
+        }
+    }
+
+    #[test]
+    fn shipped_marker_set_files_resolve() {
+        let model = mmm::model::reference_model();
+        for (text, count) in [
+            (include_str!("../../marker_sets/opensim-rajagopal.toml"), 41),
+            (
+                include_str!("../../marker_sets/opensim-gait10dof18musc.toml"),
+                31,
+            ),
+        ] {
+            let set = MarkerSet::from_toml(text, "x").unwrap();
+            assert_eq!(set.markers.len(), count);
+            for i in 0..count {
+                set.attach(i, &model).unwrap();
+            }
+        }
+    }
+
+    #[test]
     fn between_is_the_midpoint_in_the_zero_pose() {
         let model = mmm::model::reference_model();
         let set = MarkerSet::builtin("plug-in-gait").unwrap();

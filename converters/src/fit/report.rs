@@ -34,6 +34,8 @@ pub struct FitReport {
     pub limit_violations: usize,
     /// Capture labels no marker-set entry knows.
     pub unknown_labels: Vec<String>,
+    /// Mean LM trial steps per fitted frame (of the start that was kept).
+    pub lm_iterations_mean: f64,
     pub seconds_solve: f64,
     pub seconds_total: f64,
 }
@@ -79,6 +81,13 @@ pub(crate) fn build(
         rms_mm_p95: quantile(&rms, 0.95),
         per_marker_rms_mm,
         limit_violations,
+        lm_iterations_mean: mean(
+            &frames
+                .iter()
+                .flatten()
+                .map(|(f, _)| f.iterations as f64)
+                .collect::<Vec<_>>(),
+        ),
         ..FitReport::default()
     }
 }

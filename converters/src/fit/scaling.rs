@@ -9,7 +9,7 @@
 
 use mmm::kinematics::KinematicTree;
 
-use super::fit_range;
+use super::solver::FrameSolver;
 
 /// Frames scored per candidate height.
 pub const FRAMES: usize = 8;
@@ -30,10 +30,28 @@ pub fn estimate_height(
     let picked: Vec<usize> = (0..FRAMES.min(early.len()))
         .map(|i| early[i * early.len() / FRAMES.min(early.len())])
         .collect();
-    let frames = usable.last().map_or(0, |l| l + 1);
-    let mut mask = vec![false; frames];
-    picked.iter().for_each(|&f| mask[f] = true);
-    let cost = |h: f64| mean_rms(&normalised.scaled(h, 1.0), weights, observed, &mask);
+    // Each frame's fit at the last candidate height seeds its fit at the next: neighbouring
+    // heights have neighbouring poses, so most candidates cost a few warm LM steps per frame.
+    let seeds = std::cell::RefCell::new(vec![None; picked.len()]);
+    let cost = |h: f64| {
+        let tree = normalised.scaled(h, 1.0);
+        let mut solver = FrameSolver::new(&tree, weights, 0.0);
+        let n = tree.point_count();
+        let mut seeds = seeds.borrow_mut();
+        let mut rms = Vec::with_capacity(picked.len());
+        for (&f, seed) in picked.iter().zip(seeds.iter_mut()) {
+            let fit = solver.fit(&observed[f * n..(f + 1) * n], seed.as_ref());
+            if let Some(fit) = fit {
+                rms.push(fit.rms_mm);
+                *seed = Some(fit);
+            }
+        }
+        if rms.is_empty() {
+            f64::INFINITY
+        } else {
+            rms.iter().sum::<f64>() / rms.len() as f64
+        }
+    };
     let steps = ((RANGE_M.1 - RANGE_M.0) / 0.1).round() as usize;
     let (mut best_h, mut best_cost) = (RANGE_M.0, f64::INFINITY);
     for i in 0..=steps {
@@ -44,22 +62,6 @@ pub fn estimate_height(
         }
     }
     golden_section(cost, best_h - 0.1, best_h + 0.1, 0.002)
-}
-
-/// Mean RMS (mm) of the frames in `mask`; infinite when none could be fitted.
-fn mean_rms(
-    tree: &KinematicTree,
-    weights: &[f64],
-    observed: &[Option<[f64; 3]>],
-    mask: &[bool],
-) -> f64 {
-    let fits = fit_range(tree, weights, 0.0, observed, mask, 0..mask.len());
-    let rms: Vec<f64> = fits.iter().flatten().map(|(f, _)| f.rms_mm).collect();
-    if rms.is_empty() {
-        f64::INFINITY
-    } else {
-        rms.iter().sum::<f64>() / rms.len() as f64
-    }
 }
 
 /// Minimum of a unimodal `f` on `[a, b]` to within `tol`.

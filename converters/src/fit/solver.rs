@@ -84,6 +84,8 @@ pub struct FrameFit {
     pub x: Vec<f64>,
     /// RMS over the seen markers of the distance model − observed, mm (unweighted).
     pub rms_mm: f64,
+    /// LM trial steps spent on this frame (all starts).
+    pub iterations: usize,
 }
 
 /// Fits frames one after another, warm-starting each from the last.
@@ -128,9 +130,10 @@ impl<'t> FrameSolver<'t> {
         let template_mm = ws.points_world_mm().to_vec();
         let options = |max_iterations| LmOptions {
             max_iterations,
-            gtol: 1e-4,
-            xtol: 1e-9,
-            ftol: 1e-7,
+            // Costs are in mm²: a relative decrease of 1e-5 is far below marker noise.
+            gtol: 1e-3,
+            xtol: 1e-7,
+            ftol: 1e-5,
             ..LmOptions::default()
         };
         let mut prior_weights = vec![0.0; n];
@@ -269,18 +272,21 @@ impl<'t> FrameSolver<'t> {
         self.bounds.project(&mut x);
         self.center.clone_from(&x);
         let prior = Prior::per_parameter(&self.center, &self.prior_weights);
-        if lm
-            .solve_with_prior(&mut self.problem, &self.bounds, &prior, &mut x)
-            .is_err()
-        {
+        let Ok(report) = lm.solve_with_prior(&mut self.problem, &self.bounds, &prior, &mut x)
+        else {
             // Only a non-finite start can fail here; report it as an unusable fit.
             return FrameFit {
                 x,
                 rms_mm: f64::INFINITY,
+                iterations: 0,
             };
-        }
+        };
         let rms_mm = self.rms_at(&x);
-        FrameFit { x, rms_mm }
+        FrameFit {
+            x,
+            rms_mm,
+            iterations: report.iterations,
+        }
     }
 
     /// RMS (mm, unweighted) of the seen markers at `x`; leaves FK of `x` in the workspace.
