@@ -13,7 +13,7 @@ use nalgebra::Vector3;
 use super::solver::{FrameFit, FrameSolver};
 
 /// Frames used for calibration.
-pub const FRAMES: usize = 300;
+pub const FRAMES: usize = 120;
 /// Alternations of pose fit and offset update.
 pub const ROUNDS: usize = 4;
 /// The nominal offset counts as this many observations.
