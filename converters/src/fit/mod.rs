@@ -394,12 +394,13 @@ fn fit_frames(
             .step_by(chunk)
             .map(|start| {
                 let range = start..(start + chunk).min(frames);
-                scope.spawn(move || run(range))
+                (range.len(), scope.spawn(move || run(range)))
             })
             .collect();
+        // A chunk whose thread panicked (a bug) counts as not fitted rather than shifting frames.
         handles
             .into_iter()
-            .flat_map(|h| h.join().unwrap_or_default())
+            .flat_map(|(len, h)| h.join().unwrap_or_else(|_| vec![None; len]))
             .collect()
     })
 }

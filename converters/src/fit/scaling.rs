@@ -6,6 +6,12 @@
 //! [`EARLY_FRAMES`] usable frames. Because the long chains (ankle–knee–hip, shoulder–elbow–wrist,
 //! pelvis–head) dominate that error, this is an estimate from segment distances in effect, but one
 //! that needs no per-set list of landmark pairs and works for any marker set.
+//!
+//! Checked (`tests/fit_corpus.rs`) against the height a Plug-in Gait capture's markers imply: the
+//! 95th percentile over frames of the mean height of the four head markers above the floor,
+//! divided by 0.9497, the height of those markers in the model's zero pose as a fraction of body
+//! height ((530 + 419.7) / 1000): 1.529 m estimated vs 1.525 m implied (Vicon's own
+//! `PROCESSING:Height` says 1.505 m); and against KIT's recorded height (1.720 vs 1.68 m).
 
 use mmm::kinematics::KinematicTree;
 
