@@ -12,6 +12,10 @@
 //! | KTH handover CSV | [`text::kth`] | `time,x_<subject>_<marker>,…` |
 //! | generic wide CSV + TOML column map | [`text::generic_csv`] | explicit only |
 //!
+//! [`fit`] turns marker trajectories into an MMM motion of the reference model (root pose and
+//! joint angles per frame, within the joint limits), with built-in KIT, Plug-in Gait and CMU marker
+//! sets, TOML marker sets, height estimation and marker-offset calibration.
+//!
 //! Every reader yields a [`MarkerMotion`] (labels as stored, file units, presence mask, point kinds,
 //! analog channels, events); [`capture::read`] detects the format and wraps it in a [`Capture`].
 //! Errors are [`CaptureError`]s naming the file, the place and the problem; no input makes a reader

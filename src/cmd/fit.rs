@@ -59,6 +59,13 @@ pub fn from_capture(
 ) -> exit::Result {
     let file = capture.markers.to_motion_file();
     let source = crate::cmd::input::select(&file, motion, input)?;
+    if motion.is_none() && file.motions.len() > 1 {
+        eprintln!(
+            "note: fitting subject '{}' of {} (choose with --motion)",
+            source.name,
+            file.motions.len()
+        );
+    }
     let Some(sensor) = source.markers() else {
         anyhow::bail!("{}: no markers to fit", input.display());
     };
