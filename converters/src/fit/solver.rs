@@ -7,10 +7,10 @@
 //! error jumps, it also starts from a cold candidate (the zero pose rigidly aligned to the visible
 //! markers by Kabsch) and keeps the better of the two.
 
-use mmm::kinematics::{KinematicTree, ModelPose, ROOT_COLUMNS};
+use mmm::kinematics::{JointKind, KinematicTree, ModelPose, ROOT_COLUMNS};
 use mmm::solve::{BoundedLm, Bounds, LeastSquares, LmOptions, Prior};
 use mmm::FkWorkspace;
-use nalgebra::{DMatrixViewMut, Matrix3, Point3, Vector3};
+use nalgebra::{Matrix3, Point3, Vector3};
 
 /// Observed positions of the tree's points in one frame, mm (`None` = not seen).
 pub type Observation = [Option<[f64; 3]>];
@@ -24,8 +24,49 @@ struct FrameProblem<'t> {
     target_mm: Vec<[f64; 3]>,
     /// Points seen in this frame.
     seen: Vec<usize>,
-    /// Column-major scratch of `3·seen × n` for the Jacobian of the seen points.
-    scratch: Vec<f64>,
+    /// Per point: the joints that move it, leaf to root.
+    chains: Vec<Vec<Link>>,
+}
+
+/// A joint on a point's chain: its node, its parameter column and how the column is formed.
+#[derive(Debug, Clone, Copy)]
+struct Link {
+    node: usize,
+    column: usize,
+    /// The mimic multiplier (1 for a DoF of its own).
+    factor: f64,
+    axis: Vector3<f64>,
+    prismatic: bool,
+}
+
+/// The chains of every point of `tree` (same columns as [`KinematicTree::points_jacobian`]).
+fn point_chains(tree: &KinematicTree) -> Vec<Vec<Link>> {
+    tree.points()
+        .iter()
+        .map(|p| {
+            let mut links = Vec::new();
+            let mut node = Some(p.node);
+            while let Some(i) = node {
+                let n = tree.node(i);
+                let dof = match (tree.node_dof(i), n.mimic) {
+                    (Some(d), _) => Some((d, 1.0)),
+                    (None, Some(m)) => tree.node_dof(m.source).map(|d| (d, m.multiplier)),
+                    (None, None) => None,
+                };
+                if let (Some((d, factor)), Some(axis)) = (dof, n.joint.axis()) {
+                    links.push(Link {
+                        node: i,
+                        column: ROOT_COLUMNS + d,
+                        factor,
+                        axis: axis.into_inner(),
+                        prismatic: matches!(n.joint, JointKind::Prismatic { .. }),
+                    });
+                }
+                node = n.parent;
+            }
+            links
+        })
+        .collect()
 }
 
 impl FrameProblem<'_> {
@@ -57,21 +98,38 @@ impl LeastSquares for FrameProblem<'_> {
         }
     }
 
+    /// The analytic position Jacobian of [`KinematicTree::points_jacobian`], written straight
+    /// into the solver's row-major rows of the seen points (same columns; a test checks the two
+    /// agree): the copy out of a column-major matrix cost a fifth of the solve.
     fn jacobian(&mut self, x: &[f64], j: &mut [f64]) {
         let n = self.params();
-        let rows = 3 * self.seen.len();
-        let view = DMatrixViewMut::from_slice(&mut self.scratch[..rows * n], rows, n);
-        self.tree
-            .points_jacobian(&Self::pose(x), &self.ws, &self.seen, view);
-        // Scatter the column-major block into the solver's row-major rows of the seen points.
-        for (s, &k) in self.seen.iter().enumerate() {
+        let pose = Self::pose(x);
+        let root = Vector3::from(pose.root_position_mm);
+        let rpy_axes = pose.rpy_derivative_axes();
+        for &k in &self.seen {
             let w = self.sqrt_weight[k];
-            for axis in 0..3 {
-                let out = &mut j[(3 * k + axis) * n..(3 * k + axis + 1) * n];
-                let row = 3 * s + axis;
-                for (c, v) in out.iter_mut().enumerate() {
-                    *v = w * self.scratch[c * rows + row];
+            let p = self.ws.point_world_mm(k).coords;
+            let rows = &mut j[3 * k * n..(3 * k + 3) * n];
+            let mut add = |column: usize, v: Vector3<f64>| {
+                for axis in 0..3 {
+                    rows[axis * n + column] += w * v[axis];
                 }
+            };
+            for axis in 0..3 {
+                add(axis, Vector3::ith(axis, 1.0));
+            }
+            for (c, a) in rpy_axes.iter().enumerate() {
+                add(3 + c, a.cross(&(p - root)));
+            }
+            for link in &self.chains[k] {
+                let tf = self.ws.node_world(link.node);
+                let world_axis = tf.rotation.matrix() * link.axis;
+                let v = if link.prismatic {
+                    world_axis
+                } else {
+                    world_axis.cross(&(p - tf.translation.vector))
+                };
+                add(link.column, v * link.factor);
             }
         }
     }
@@ -153,7 +211,7 @@ impl<'t> FrameSolver<'t> {
                 sqrt_weight: weights.iter().map(|w| w.max(0.0).sqrt()).collect(),
                 target_mm: vec![[0.0; 3]; tree.point_count()],
                 seen: Vec::with_capacity(tree.point_count()),
-                scratch: vec![0.0; 3 * tree.point_count() * n],
+                chains: point_chains(tree),
             },
             bounds,
             warm: BoundedLm::new(options(30)).unwrap_or_default(),
@@ -377,6 +435,34 @@ pub fn rpy_from_matrix(r: &Matrix3<f64>) -> [f64; 3] {
 mod tests {
     #![allow(clippy::unwrap_used)]
     use super::*;
+
+    #[test]
+    fn jacobian_equals_the_kinematics_one() {
+        let tree = mmm::model::scaled_reference_model(1.7, 70.0);
+        let weights = vec![1.0; tree.point_count()];
+        let mut solver = FrameSolver::new(&tree, &weights, 0.0);
+        let observed: Vec<Option<[f64; 3]>> = vec![Some([0.0; 3]); tree.point_count()];
+        solver.set_targets(&observed).unwrap();
+        let n = ROOT_COLUMNS + tree.dof_count();
+        let mut x: Vec<f64> = (0..n).map(|i| 0.1 * ((i * 7) % 11) as f64 - 0.5).collect();
+        x[..3].copy_from_slice(&[100.0, -50.0, 900.0]);
+        solver.bounds.project(&mut x);
+        let m = 3 * tree.point_count();
+        let (mut r, mut j) = (vec![0.0; m], vec![0.0; m * n]);
+        solver.problem.residuals(&x, &mut r);
+        solver.problem.jacobian(&x, &mut j);
+        let mut reference = nalgebra::DMatrix::zeros(m, n);
+        let all: Vec<usize> = (0..tree.point_count()).collect();
+        let pose = FrameProblem::pose(&x);
+        tree.forward(&pose, &x[ROOT_COLUMNS..], &mut solver.problem.ws);
+        tree.points_jacobian(&pose, &solver.problem.ws, &all, &mut reference);
+        for row in 0..m {
+            for col in 0..n {
+                let d = (j[row * n + col] - reference[(row, col)]).abs();
+                assert!(d < 1e-9, "({row}, {col}): {d}");
+            }
+        }
+    }
 
     #[test]
     fn rpy_round_trip() {
