@@ -31,8 +31,10 @@ pub fn calibrate(
         .collect();
     let nominal: Vec<Vector3<f64>> = tree.points().iter().map(|p| p.offset_mm).collect();
     let mut current = tree.clone();
+    // Each frame's pose of the last round starts its fit in the next (offsets move little).
+    let mut seeds: Vec<Option<FrameFit>> = vec![None; picked.len()];
     for _ in 0..ROUNDS {
-        let (sums, counts) = local_sums(&current, weights, observed, &picked);
+        let (sums, counts) = local_sums(&current, weights, observed, &picked, &mut seeds);
         let points: Vec<AttachedPoint> = current
             .points()
             .iter()
@@ -50,23 +52,26 @@ pub fn calibrate(
     current
 }
 
-/// Fit `frames` and sum each marker's observed position in its node's frame.
+/// Fit `frames` (starting from `seeds`, else the previous frame's fit; the fits are left in
+/// `seeds`) and sum each marker's observed position in its node's frame.
 fn local_sums(
     tree: &KinematicTree,
     weights: &[f64],
     observed: &[Option<[f64; 3]>],
     frames: &[usize],
+    seeds: &mut [Option<FrameFit>],
 ) -> (Vec<Vector3<f64>>, Vec<f64>) {
     let n = tree.point_count();
     let mut sums = vec![Vector3::zeros(); n];
     let mut counts = vec![0.0; n];
     let mut solver = FrameSolver::new(tree, weights, 0.0);
     let mut previous: Option<FrameFit> = None;
-    for &f in frames {
+    for (&f, seed) in frames.iter().zip(seeds.iter_mut()) {
         let obs = &observed[f * n..(f + 1) * n];
-        let Some(fit) = solver.fit(obs, previous.as_ref()) else {
+        let Some(fit) = solver.fit(obs, seed.as_ref().or(previous.as_ref())) else {
             continue;
         };
+        *seed = Some(fit.clone());
         solver.errors_mm(&fit); // leaves FK of the fit in the workspace
         let ws = solver.workspace();
         for (k, o) in obs.iter().enumerate() {
