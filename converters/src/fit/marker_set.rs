@@ -23,8 +23,10 @@
 //! ```
 //!
 //! Offsets are normalised like the model (1000 mm = body height) and are scaled with the subject.
-//! Plug-in Gait and CMU markers that have no KIT counterpart are placed between KIT markers (the
-//! 2nd-metatarsal `TOE`) or on the nearest KIT marker of the same landmark (`ELB` = lateral
+//! Plug-in Gait's lower-body markers sit at offsets calibrated on another lab's Plug-in Gait
+//! subject (see [`PIG_LOWER`]'s notes). CMU markers that have no KIT counterpart are placed between
+//! KIT markers (the 2nd-metatarsal `TOE`), and upper-body Plug-in Gait and CMU ones on the nearest
+//! KIT marker of the same landmark (`ELB` = lateral
 //! epicondyle `AEL`, `WRA`/`WRB` = wrist thumb/pinkie side, `FIN` = 2nd knuckle `HTS`, `TIB` =
 //! `TIP`, CMU `FWT`/`BWT` = `ASI`/`PSI`); `--calibrate` then adapts every offset to the subject.
 
@@ -67,27 +69,40 @@ pub struct MarkerSet {
 /// Names accepted by [`MarkerSet::builtin`].
 pub const BUILTIN_SETS: [&str; 4] = ["kit", "plug-in-gait", "plug-in-gait-lower", "cmu"];
 
-/// Plug-in Gait lower body: label → model target (`A+B` = midway between A and B).
+/// Plug-in Gait lower body: label → model target (`A+B` = midway between A and B, `@NODE:x,y,z` a
+/// point on a node, normalised mm).
+///
+/// How the offsets were derived: ASI, THI, KNE, TIB, ANK, TOE and SACR (in [`PIG_UPPER`]) are the
+/// means of calibrated offsets (`--calibrate`) on another lab's Plug-in Gait subject, the two
+/// c3d.org sample_03 trials `gait-pig.c3d` and `gait-pig-nz.c3d` (Vicon 370, lower-body markers
+/// only), left and mirrored right sides pooled, rounded to 1 mm of a 1 m body; reproduce with
+/// `cargo run --release -p mmm-converters --example pig_offsets -- gait-pig.c3d`. They are never
+/// taken from the Plug-in Gait walk the tests check (`PiG_Motion-FlatFoot-Full.c3d`). PSI and HEE
+/// (not in those trials) are the KIT model's markers of the same landmarks. The wand markers (THI,
+/// TIB) differ most between subjects: wand length and height on the segment are not standardised.
 const PIG_LOWER: [(&str, &str); 16] = [
-    ("LASI", "LASI"),
-    ("RASI", "RASI"),
+    ("LASI", "@LHsegment_joint:-15,46,39"),
+    ("RASI", "@RHsegment_joint:15,46,39"),
     ("LPSI", "LPSI"),
     ("RPSI", "RPSI"),
-    ("LTHI", "@LKsegment_joint:-45,0,80"),
-    ("LKNE", "LKNE"),
-    ("LTIB", "@LAsegment_joint:-40,0,80"),
-    ("LANK", "LANK"),
+    ("LTHI", "@LKsegment_joint:-64,12,70"),
+    ("LKNE", "@LKsegment_joint:-18,-16,-8"),
+    ("LTIB", "@LAsegment_joint:-54,-10,83"),
+    ("LANK", "@LAy_joint:-14,10,-6"),
     ("LHEE", "LHEE"),
-    ("LTOE", "LMT1+LMT5"),
-    ("RTHI", "@RKsegment_joint:45,0,80"),
-    ("RKNE", "RKNE"),
-    ("RTIB", "@RAsegment_joint:40,0,80"),
-    ("RANK", "RANK"),
+    ("LTOE", "@LMrot_joint:-14,54,-16"),
+    ("RTHI", "@RKsegment_joint:64,12,70"),
+    ("RKNE", "@RKsegment_joint:18,-16,-8"),
+    ("RTIB", "@RAsegment_joint:54,-10,83"),
+    ("RANK", "@RAy_joint:14,10,-6"),
     ("RHEE", "RHEE"),
-    ("RTOE", "RMT1+RMT5"),
+    ("RTOE", "@RMrot_joint:14,54,-16"),
 ];
 
 /// Plug-in Gait upper body (with [`PIG_LOWER`]: the 35-marker full-body set incl. SACR alternative).
+/// No other subject's full-body Plug-in Gait data is at hand, so these are the KIT model's markers
+/// on the same anatomical landmarks (head band, C7, T10, clavicular notch, xiphoid, acromion,
+/// lateral epicondyle, wrist styloids, 2nd knuckle); SACR is derived like [`PIG_LOWER`].
 const PIG_UPPER: [(&str, &str); 20] = [
     ("LFHD", "LFHD"),
     ("RFHD", "RFHD"),
@@ -108,7 +123,7 @@ const PIG_UPPER: [(&str, &str); 20] = [
     ("RWRA", "RWTS"),
     ("RWRB", "RWPS"),
     ("RFIN", "RHTS"),
-    ("SACR", "LPSI+RPSI"),
+    ("SACR", "@LHsegment_joint:53,-69,42"),
 ];
 
 /// Optional Plug-in Gait upper-arm and forearm markers (some labs use them).
@@ -478,7 +493,7 @@ mod tests {
     #[test]
     fn between_is_the_midpoint_in_the_zero_pose() {
         let model = mmm::model::reference_model();
-        let set = MarkerSet::builtin("plug-in-gait").unwrap();
+        let set = MarkerSet::builtin("cmu").unwrap();
         let toe = set.attach(set.find("LTOE").unwrap(), &model).unwrap();
         let mut points = model.points().to_vec();
         points.push(AttachedPoint {

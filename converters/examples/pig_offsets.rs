@@ -1,0 +1,48 @@
+//! Derive Plug-in Gait marker offsets from a calibration: fit the built-in `plug-in-gait` set to a
+//! capture with `--calibrate`, then print every used marker's calibrated offset on its model node,
+//! normalised to a 1 m body (the form of the built-in tables in `fit/marker_set.rs`), with the
+//! nominal and calibrated RMS.
+//!
+//! ```text
+//! cargo run --release -p mmm-converters --example pig_offsets -- CAPTURE.c3d [SET]
+//! ```
+
+use std::path::Path;
+
+use mmm_converters::fit::{fit, FitOptions, MarkerSet};
+
+fn main() {
+    let args: Vec<String> = std::env::args().collect();
+    let Some(path) = args.get(1) else {
+        eprintln!("usage: pig_offsets CAPTURE [SET]");
+        std::process::exit(2);
+    };
+    let set_name = args.get(2).map_or("plug-in-gait", String::as_str);
+    let capture = mmm_converters::capture::read(Path::new(path)).expect("read capture");
+    let labels: Vec<&str> = capture.markers.labels.iter().map(String::as_str).collect();
+    println!("labels: {labels:?}");
+    let mut options = FitOptions {
+        marker_set: Some(MarkerSet::from_arg(set_name).expect("marker set")),
+        ..FitOptions::default()
+    };
+    let nominal = fit(&capture.markers, &options).expect("fit");
+    options.height_m = Some(nominal.height_m);
+    options.calibrate = true;
+    let calibrated = fit(&capture.markers, &options).expect("fit");
+    println!(
+        "height {:.3} m; RMS nominal {:.1} mm, calibrated {:.1} mm",
+        nominal.height_m, nominal.report.rms_mm_mean, calibrated.report.rms_mm_mean
+    );
+    for (name, rms) in &nominal.report.per_marker_rms_mm {
+        println!("nominal {name}: {rms:.1} mm");
+    }
+    let tree = &calibrated.tree;
+    for p in tree.points() {
+        let o = p.offset_mm / calibrated.height_m;
+        let node = &tree.nodes()[p.node].name;
+        println!(
+            "(\"{}\", \"@{node}:{:.0},{:.0},{:.0}\"),",
+            p.name, o.x, o.y, o.z
+        );
+    }
+}
