@@ -318,3 +318,31 @@ fn plug_in_gait_walk_is_fitted_and_the_height_estimated() {
     assert!((h / 1.525 - 1.0).abs() <= 0.05, "{h}");
     assert!(r["unknown_labels"].as_array().is_some_and(|u| u.len() > 10));
 }
+
+#[test]
+fn plug_in_gait_walk_is_fitted_with_offsets_from_its_static_trial() {
+    let (Some(path), Some(stat)) = (
+        mmm_testdata::corpus(PIG),
+        mmm_testdata::corpus("c3d/pig/PiG_Calibration-FlatFoot-Full.c3d"),
+    ) else {
+        return;
+    };
+    let dir = tempfile::tempdir().expect("tmp");
+    let flags = ["--marker-set", "plug-in-gait", "--calibrate", s(&stat)];
+    let (_, r) = fit_ok(dir.path(), &path, &flags);
+    eprintln!("static-calibrated walk: RMS mean {} mm", r["rms_mm_mean"]);
+    assert!(r["rms_mm_mean"].as_f64().expect("rms") <= 20.0, "{r}");
+    assert_eq!(r["calibrated"], true);
+    assert_eq!(r["limit_violations"], 0);
+    let missing = dir.path().join("missing.c3d");
+    let out = mmm(&[
+        "convert",
+        s(&path),
+        "-o",
+        s(&dir.path().join("x.xml")),
+        "--calibrate",
+        s(&missing),
+    ]);
+    assert!(!out.status.success());
+    assert!(stderr(&out).contains("missing.c3d"), "{}", stderr(&out));
+}

@@ -3,7 +3,7 @@
 
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
-use mmm_converters::fit::{fit, Fit, FitOptions, MarkerSet};
+use mmm_converters::fit::{calibrate_on, fit, Fit, FitOptions, MarkerSet};
 use mmm_converters::MarkerMotion;
 
 const KIT_FILES: [&str; 2] = [
@@ -160,4 +160,33 @@ fn plug_in_gait_walk_fits_within_20_mm_and_estimates_the_height() {
     );
     assert_eq!(calibrated.report.limit_violations, 0);
     assert!(calibrated.report.rms_mm_mean <= 20.0);
+}
+
+/// The walk fitted with offsets calibrated on the same subject's static trial (`--calibrate
+/// STATIC`): the usual lab workflow, and the honest way under the 20 mm.
+#[test]
+fn plug_in_gait_walk_calibrated_on_its_static_trial_fits_within_20_mm() {
+    let (Some(walk), Some(stat)) = (
+        mmm_testdata::corpus("c3d/pig/PiG_Motion-FlatFoot-Full.c3d"),
+        mmm_testdata::corpus("c3d/pig/PiG_Calibration-FlatFoot-Full.c3d"),
+    ) else {
+        return;
+    };
+    let read = |p: &std::path::Path| mmm_converters::c3d::read(p).expect("read").markers;
+    let options = FitOptions {
+        marker_set: Some(MarkerSet::builtin("plug-in-gait").unwrap()),
+        ..FitOptions::default()
+    };
+    let calibration = calibrate_on(&read(&stat), &options).expect("calibrate");
+    let walk = fit(&read(&walk), &calibration.options(&options)).expect("fit");
+    let r = &walk.report;
+    eprintln!(
+        "PiG walk calibrated on its static trial ({} frames, {:.2} mm, height {:.3} m): RMS mean {:.2} median {:.2} p95 {:.2} mm",
+        calibration.report.fitted_frames, calibration.report.rms_mm_mean, calibration.height_m, r.rms_mm_mean, r.rms_mm_median, r.rms_mm_p95
+    );
+    eprintln!("{:?}", r.per_marker_rms_mm);
+    assert_eq!(r.markers_used.len(), 35);
+    assert_eq!(r.limit_violations, 0);
+    assert_eq!(walk.height_m, calibration.height_m);
+    assert!(r.rms_mm_mean <= 20.0, "{}", r.rms_mm_mean);
 }

@@ -22,9 +22,11 @@ pub struct FitArgs {
     /// else 70).
     #[arg(long, value_name = "KG")]
     pub mass: Option<f64>,
-    /// Fitting: calibrate the marker offsets on their segments from the data before fitting.
-    #[arg(long)]
-    pub calibrate: bool,
+    /// Fitting: calibrate the marker offsets on their segments before fitting: on the static trial
+    /// STATIC (a capture or MMM file of the same subject) if given, else on the fitted data itself.
+    /// Put it after the input (or give STATIC) so the input is not taken for STATIC.
+    #[arg(long, value_name = "STATIC", num_args = 0..=1)]
+    pub calibrate: Option<Option<PathBuf>>,
     /// Fitting: write the fit statistics (RMS per frame: mean, median, p95; per marker; frames/s;
     /// limit violations) as JSON to this file.
     #[arg(long, value_name = "REPORT.json")]
@@ -34,7 +36,10 @@ pub struct FitArgs {
 impl FitArgs {
     /// Whether any fitting flag was given (an MMM input is then fitted instead of converted).
     pub fn requested(&self) -> bool {
-        self.marker_set.is_some() || self.mass.is_some() || self.calibrate || self.report.is_some()
+        self.marker_set.is_some()
+            || self.mass.is_some()
+            || self.calibrate.is_some()
+            || self.report.is_some()
     }
 }
 
@@ -141,16 +146,20 @@ fn run(
         .as_deref()
         .map(MarkerSet::from_arg)
         .transpose()?;
-    let options = FitOptions {
+    let mut options = FitOptions {
         marker_set,
         height_m: subject.height_m,
         mass_kg: args.mass.or(subject.mass_kg),
-        calibrate: args.calibrate,
+        calibrate: args.calibrate.is_some(),
         threads: 0,
         ..FitOptions::default()
     };
-    let result = fit::fit(&subject.markers, &options)
+    if let Some(Some(path)) = &args.calibrate {
+        options = calibrate_on_static(path, &options)?;
+    }
+    let mut result = fit::fit(&subject.markers, &options)
         .with_context(|| format!("{}: fitting motion '{}'", input.display(), subject.name))?;
+    result.report.calibrated = args.calibrate.is_some();
     let r = &result.report;
     eprintln!(
         "fitted '{}': {} of {} frames, {} markers of set {}, height {:.3} m ({}), RMS mean {:.1} mm, median {:.1} mm, p95 {:.1} mm, {:.0} frames/s",
@@ -176,6 +185,36 @@ fn run(
     }
     let motion = result.to_motion(&subject.name, subject.sensor.cloned());
     Ok((motion, result.report, result.warnings))
+}
+
+/// Calibrate on the static trial at `path` (a capture, or an MMM file's first motion with markers)
+/// and return the options to fit the motion trial with.
+fn calibrate_on_static(path: &Path, options: &FitOptions) -> anyhow::Result<FitOptions> {
+    let is_mmm = path
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("xml"));
+    let markers = if is_mmm {
+        let file = mmm::xml::read_file(path)?;
+        let sensor = file
+            .motions
+            .iter()
+            .find_map(|m| m.markers().filter(|s| s.frames() > 0))
+            .with_context(|| format!("{}: no MoCapMarker data to calibrate on", path.display()))?;
+        MarkerMotion::from_marker_sensor(sensor, None)
+    } else {
+        mmm_converters::capture::read(path)?.markers
+    };
+    let calibration = fit::calibrate_on(&markers, options)
+        .with_context(|| format!("{}: calibrating on the static trial", path.display()))?;
+    eprintln!(
+        "calibrated {} markers on static trial {} ({} frames, height {:.3} m, RMS {:.1} mm)",
+        calibration.report.markers_used.len(),
+        path.display(),
+        calibration.report.fitted_frames,
+        calibration.height_m,
+        calibration.report.rms_mm_mean
+    );
+    Ok(calibration.options(options))
 }
 
 /// The motion file, then the report (so a failed motion write leaves neither).

@@ -266,6 +266,92 @@ pub fn fit(markers: &MarkerMotion, options: &FitOptions) -> Result<Fit, FitError
     })
 }
 
+/// Marker offsets calibrated on a static trial (or any capture of the subject), to fit other trials
+/// of the same subject with: [`calibrate_on`].
+#[derive(Debug, Clone)]
+pub struct Calibration {
+    /// The set with every marker seen in the static trial moved to its calibrated place on its
+    /// segment (a [`Target::Segment`], normalised mm); the others as they were.
+    pub marker_set: MarkerSet,
+    /// The height used for the static trial (given or estimated), m.
+    pub height_m: f64,
+    /// The static trial's fit with the calibrated offsets.
+    pub report: FitReport,
+}
+
+/// Calibrate the marker offsets on a static trial: fit `static_markers` with `calibrate` on (the
+/// other options as given; `None` marker set: the best built-in one), then return the set with the
+/// calibrated offsets. Fit the motion trial with [`Calibration::options`] (or its marker set and
+/// height in your own [`FitOptions`], `calibrate` off).
+///
+/// ```no_run
+/// use mmm_converters::fit::{calibrate_on, fit, FitOptions, MarkerSet};
+/// let read = |p: &str| mmm_converters::capture::read(p.as_ref()).map(|c| c.markers);
+/// let options = FitOptions {
+///     marker_set: Some(MarkerSet::builtin("plug-in-gait").expect("built in")),
+///     ..FitOptions::default()
+/// };
+/// let calibration = calibrate_on(&read("static.c3d")?, &options)?;
+/// let walk = fit(&read("walk.c3d")?, &calibration.options(&options))?;
+/// println!("mean RMS {:.1} mm", walk.report.rms_mm_mean);
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
+pub fn calibrate_on(
+    static_markers: &MarkerMotion,
+    options: &FitOptions,
+) -> Result<Calibration, FitError> {
+    let static_fit = fit(
+        static_markers,
+        &FitOptions {
+            calibrate: true,
+            ..options.clone()
+        },
+    )?;
+    let set = match &options.marker_set {
+        Some(s) => s.clone(),
+        None => MarkerSet::best_builtin(static_markers.labels.iter().map(String::as_str)),
+    };
+    let tree = &static_fit.tree;
+    let markers = set
+        .markers
+        .iter()
+        .map(|def| {
+            let Some(p) = tree.point_index(&def.label) else {
+                return def.clone();
+            };
+            let point = tree.point(p);
+            MarkerDef {
+                target: Target::Segment {
+                    node: tree.nodes()[point.node].name.clone(),
+                    offset_mm: (point.offset_mm / static_fit.height_m).into(),
+                },
+                ..def.clone()
+            }
+        })
+        .collect();
+    Ok(Calibration {
+        marker_set: MarkerSet {
+            name: format!("{} (calibrated)", set.name),
+            markers,
+        },
+        height_m: static_fit.height_m,
+        report: static_fit.report,
+    })
+}
+
+impl Calibration {
+    /// `options` for fitting a trial of the calibrated subject: this marker set, `calibrate` off,
+    /// and the static trial's height unless `options` gives one.
+    pub fn options(&self, options: &FitOptions) -> FitOptions {
+        FitOptions {
+            marker_set: Some(self.marker_set.clone()),
+            height_m: options.height_m.or(Some(self.height_m)),
+            calibrate: false,
+            ..options.clone()
+        }
+    }
+}
+
 fn check_positive(name: &'static str, value: Option<f64>) -> Result<(), FitError> {
     match value {
         Some(v) if !(v.is_finite() && v > 0.0) => Err(FitError::InvalidOption { name, value: v }),
