@@ -3,6 +3,8 @@
 
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
+use mmm::kinematics::{KinematicTree, Limits, ROOT_COLUMNS};
+use mmm_converters::fit::solver::{FrameFit, FrameSolver};
 use mmm_converters::fit::{calibrate_on, fit, Fit, FitOptions, MarkerSet};
 use mmm_converters::MarkerMotion;
 
@@ -11,15 +13,20 @@ const KIT_FILES: [&str; 2] = [
     "mmm/mmm2_bimanual/Pour_files_motions_2967_Pour1_cs_ms_0_20l_04__0000000000.xml",
 ];
 
-/// The `true_*` human of a KIT file: its markers, height and mass.
-fn kit_subject(rel: &str) -> Option<(MarkerMotion, f64, f64)> {
+/// The `true_*` human motion of a KIT file.
+fn kit_human(rel: &str) -> Option<mmm::Motion> {
     let path = mmm_testdata::corpus(rel)?;
     let file = mmm::xml::read_file(&path).expect("read");
-    let motion = file
+    let human = file
         .motions
-        .iter()
-        .find(|m| m.name.starts_with("true_") && m.kind() == mmm::MotionKind::Human)
-        .expect("true_ human");
+        .into_iter()
+        .find(|m| m.name.starts_with("true_") && m.kind() == mmm::MotionKind::Human);
+    Some(human.expect("true_ human"))
+}
+
+/// The `true_*` human of a KIT file: its markers, height and mass.
+fn kit_subject(rel: &str) -> Option<(MarkerMotion, f64, f64)> {
+    let motion = kit_human(rel)?;
     let sensor = motion.markers().expect("MoCapMarker");
     Some((
         MarkerMotion::from_marker_sensor(sensor, None),
@@ -50,10 +57,11 @@ fn kit_fit(rel: &str, calibrate: bool) -> Option<Fit> {
     Some(fit)
 }
 
-/// With the model's nominal marker offsets the least-squares floor on these files is about 37 mm
-/// (36.8 mm on the Cut file even with every joint limit removed), the level of KIT's own fit
-/// (37–39 mm): torso, head and elbow markers sit 30–75 mm from where the reference model puts
-/// them. The 20 mm target is not reachable without calibration; this guards the floor.
+/// With the model's nominal marker offsets the least-squares floor on these files is 34–36 mm RMS
+/// even with every joint limit removed and the height free
+/// ([`kit_nominal_offset_floor_is_the_model_not_the_solver`]); KIT's own fit is 44 mm RMS (37–39 mm
+/// mean marker distance): torso, head and elbow markers sit 50–75 mm from where the reference model
+/// puts them. The 20 mm target is not reachable without calibration; this guards the floor.
 #[test]
 fn kit_markers_fit_at_the_nominal_offset_floor() {
     for rel in KIT_FILES {
@@ -122,7 +130,7 @@ fn implied_height_m(markers: &MarkerMotion) -> f64 {
 }
 
 #[test]
-fn plug_in_gait_walk_fits_within_20_mm_and_estimates_the_height() {
+fn plug_in_gait_walk_fits_nominal_and_calibrated_and_estimates_the_height() {
     let Some(path) = mmm_testdata::corpus("c3d/pig/PiG_Motion-FlatFoot-Full.c3d") else {
         return;
     };
@@ -189,4 +197,164 @@ fn plug_in_gait_walk_calibrated_on_its_static_trial_fits_within_20_mm() {
     assert_eq!(r.limit_violations, 0);
     assert_eq!(walk.height_m, calibration.height_m);
     assert!(r.rms_mm_mean <= 20.0, "{}", r.rms_mm_mean);
+}
+
+/// The reference model at `height_m` with its 53 KIT markers at their nominal offsets, the fingers
+/// held at 0 and every other joint (the locked ones too) free of limits.
+fn unbounded_model(height_m: f64, mass_kg: f64) -> KinematicTree {
+    let tree = mmm::model::scaled_reference_model(height_m, mass_kg)
+        .with_fixed_joints(|n| n.name.contains("Finger"), |_| 0.0)
+        .unwrap();
+    let mut nodes = tree.nodes().to_vec();
+    for n in nodes.iter_mut().filter(|n| n.joint.is_movable()) {
+        n.limits = Limits {
+            lo: f64::NEG_INFINITY,
+            hi: f64::INFINITY,
+        };
+    }
+    KinematicTree::new(nodes, tree.points().to_vec()).unwrap()
+}
+
+/// KIT's own fit of a frame (ModelPose + Kinematic sensors of the file) as parameters of `tree`.
+fn kit_parameters(motion: &mmm::Motion, tree: &KinematicTree, f: usize) -> Vec<f64> {
+    let pose = motion.model_pose().expect("ModelPose");
+    let mut x = vec![0.0; ROOT_COLUMNS + tree.dof_count()];
+    x[..3].copy_from_slice(&pose.root_position_mm[f]);
+    x[3..6].copy_from_slice(&pose.root_rotation_rpy_rad[f]);
+    for k in motion.kinematic_sensors() {
+        for (j, name) in k.joints.iter().enumerate() {
+            if let Some(i) = tree.joint_index(name) {
+                x[ROOT_COLUMNS + i] = k.positions[f * k.joints.len() + j];
+            }
+        }
+    }
+    x
+}
+
+/// Per-frame observations of the 53 model markers of `tree`, in its point order.
+fn kit_observations(markers: &MarkerMotion, tree: &KinematicTree) -> Vec<Vec<Option<[f64; 3]>>> {
+    let columns: Vec<Option<usize>> = tree
+        .points()
+        .iter()
+        .map(|p| {
+            markers
+                .labels
+                .iter()
+                .position(|l| MarkerMotion::strip_prefix(l) == p.name)
+        })
+        .collect();
+    (0..markers.frames)
+        .map(|f| {
+            columns
+                .iter()
+                .map(|c| c.and_then(|c| markers.position_mm(f, c)))
+                .collect()
+        })
+        .collect()
+}
+
+/// Evidence that the "≤ 20 mm with nominal offsets" on the KIT files is a property of the
+/// model's nominal marker offsets against this 2021 data, not of our solver: (a) with every joint
+/// limit removed, the height free (a scan of 0.9–1.1 × the recorded height) and several starts per
+/// frame (KIT's own joint angles, our bounded fit, a cold start), the best pose stays above 30 mm;
+/// (b) our bounded fit is tighter than KIT's own fit through the same model. Every 8th frame.
+#[test]
+fn kit_nominal_offset_floor_is_the_model_not_the_solver() {
+    for rel in KIT_FILES {
+        let Some(motion) = kit_human(rel) else {
+            return;
+        };
+        let motion = &motion;
+        let (markers, height_m, mass_kg) = kit_subject(rel).expect("subject");
+        let bounded = kit_fit(rel, false).expect("fit");
+        let frames: Vec<usize> = (0..markers.frames).step_by(8).collect();
+        let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len() as f64;
+
+        // KIT's own fit through the same model at the recorded height.
+        let kit_tree = unbounded_model(height_m, mass_kg);
+        let observed = kit_observations(&markers, &kit_tree);
+        let weights = vec![1.0; kit_tree.point_count()];
+        let mut solver = FrameSolver::new(&kit_tree, &weights, 0.0);
+        let mut kit_distance = (0.0, 0.0);
+        let kit_rms: Vec<f64> = (0..markers.frames)
+            .map(|f| {
+                let x = kit_parameters(motion, &kit_tree, f);
+                solver.fit(&observed[f], None).expect("frame"); // sets the targets
+                let errors = solver.errors_mm(&FrameFit {
+                    x,
+                    rms_mm: 0.0,
+                    iterations: 0,
+                });
+                let seen: Vec<f64> = errors.into_iter().flatten().collect();
+                kit_distance.0 += seen.iter().sum::<f64>();
+                kit_distance.1 += seen.len() as f64;
+                (seen.iter().map(|e| e * e).sum::<f64>() / seen.len() as f64).sqrt()
+            })
+            .collect();
+
+        // The unbounded, height-free best over starts.
+        let mut best: Vec<(f64, f64, Vec<Option<f64>>)> =
+            vec![(f64::INFINITY, 0.0, Vec::new()); frames.len()];
+        for factor in [0.9, 0.95, 1.0, 1.05, 1.1] {
+            let h = height_m * factor;
+            let tree = unbounded_model(h, mass_kg);
+            let mut solver = FrameSolver::new(&tree, &weights, 0.0);
+            for (i, &f) in frames.iter().enumerate() {
+                let starts = [kit_parameters(motion, &tree, f), bounded.x[f].clone()];
+                let mut fits = vec![solver.fit(&observed[f], None).expect("cold")];
+                for x in starts {
+                    // Warm solves of up to 30 LM steps each, continued until they stop improving.
+                    let mut fit = FrameFit {
+                        x,
+                        rms_mm: f64::INFINITY,
+                        iterations: 0,
+                    };
+                    for _ in 0..8 {
+                        let next = solver.fit(&observed[f], Some(&fit)).expect("warm");
+                        let done = next.rms_mm > fit.rms_mm - 0.01;
+                        fit = next;
+                        if done {
+                            break;
+                        }
+                    }
+                    fits.push(fit);
+                }
+                for fit in fits {
+                    if fit.rms_mm < best[i].0 {
+                        best[i] = (fit.rms_mm, h, solver.errors_mm(&fit));
+                    }
+                }
+            }
+        }
+        let floor = mean(&best.iter().map(|b| b.0).collect::<Vec<_>>());
+        let kit_mean = mean(&kit_rms);
+        let ours = bounded.report.rms_mm_mean;
+        let mut per_marker: Vec<(f64, &str)> = kit_tree
+            .points()
+            .iter()
+            .enumerate()
+            .map(|(k, p)| {
+                let e: Vec<f64> = best.iter().filter_map(|b| b.2[k]).collect();
+                (
+                    (e.iter().map(|e| e * e).sum::<f64>() / e.len() as f64).sqrt(),
+                    p.name.as_str(),
+                )
+            })
+            .collect();
+        per_marker.sort_by(|a, b| b.0.total_cmp(&a.0));
+        let heights: Vec<f64> = best.iter().map(|b| b.1).collect();
+        eprintln!(
+            "{rel}: unbounded height-free floor {floor:.2} mm over {} frames (heights {:.3}–{:.3} m, recorded {height_m}); KIT's own fit RMS {kit_mean:.2} mm (mean marker distance {:.2} mm, reference-model.md §10: 37–39); ours bounded RMS {ours:.2} mm",
+            frames.len(),
+            heights.iter().copied().fold(f64::INFINITY, f64::min),
+            heights.iter().copied().fold(0.0, f64::max),
+            kit_distance.0 / kit_distance.1,
+        );
+        eprintln!(
+            "worst markers at the floor (RMS mm): {:?}",
+            &per_marker[..10]
+        );
+        assert!(floor > 30.0, "{rel}: {floor}");
+        assert!(ours <= kit_mean, "{rel}: ours {ours} vs KIT {kit_mean}");
+    }
 }
