@@ -9,7 +9,8 @@
 //!    `ModelProcessorConfig`), else one estimated from the markers by fitting a few frames at
 //!    candidate heights.
 //! 3. **Calibration** ([`calibrate`], optional): marker offsets on their segments re-estimated from
-//!    the data, alternating with pose fits.
+//!    the data, alternating with pose fits; or, with [`calibrate_on`], on a static trial of the
+//!    subject, giving a calibrated [`MarkerSet`] to fit its other trials with.
 //! 4. **Per-frame fit** ([`solver`]): weighted least squares over the root pose (6) and the 44 body
 //!    joints plus the clavicles (48; fingers held at 0), joint limits as hard bounds, by the
 //!    projected, active-set Levenberg–Marquardt of [`mmm::solve::BoundedLm`] with the analytic

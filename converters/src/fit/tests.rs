@@ -164,21 +164,47 @@ fn parallel_chunks_fit_as_well_as_one_thread() {
     assert!((one.report.rms_mm_mean - three.report.rms_mm_mean).abs() < 0.2);
 }
 
-#[test]
-fn calibration_recovers_displaced_markers() {
-    let mut s = synthetic(80, 1.75, 0.5, 0.0);
-    // Displace the torso markers by 40 mm in the data (as a real placement would).
+/// `synthetic` with the torso markers displaced by 40 mm in the data (as a real placement would).
+fn displaced_torso(frames: usize, drop: f64) -> Synthetic {
+    let mut s = synthetic(frames, 1.75, 0.5, drop);
     let torso = ["STRN", "T10", "CLAV", "C7", "RBAK", "LBAK"];
     let n = s.markers.points();
     if let Positions::F64(p) = &mut s.markers.positions {
         for (k, l) in s.tree.points().iter().enumerate() {
             if torso.contains(&l.name.as_str()) {
-                for f in 0..80 {
+                for f in 0..frames {
                     p[f * n + k][1] += 40.0;
                 }
             }
         }
     }
+    s
+}
+
+#[test]
+fn static_trial_calibration_carries_over_to_another_trial() {
+    let stat = displaced_torso(60, 0.0);
+    let walk = displaced_torso(40, 0.1);
+    let options = FitOptions::default();
+    let calibration = calibrate_on(&stat.markers, &options).unwrap();
+    assert_eq!(calibration.marker_set.name, "kit (calibrated)");
+    assert!((calibration.height_m / 1.75 - 1.0).abs() < 0.03);
+    let walk_options = calibration.options(&options);
+    assert_eq!(walk_options.height_m, Some(calibration.height_m));
+    assert!(!walk_options.calibrate);
+    let nominal = fit(&walk.markers, &options).unwrap();
+    let calibrated = fit(&walk.markers, &walk_options).unwrap();
+    eprintln!(
+        "other trial: nominal {:.2} mm, static-calibrated {:.2} mm",
+        nominal.report.rms_mm_mean, calibrated.report.rms_mm_mean
+    );
+    assert!(calibrated.report.rms_mm_mean < 0.5 * nominal.report.rms_mm_mean);
+    assert_eq!(calibrated.report.limit_violations, 0);
+}
+
+#[test]
+fn calibration_recovers_displaced_markers() {
+    let s = displaced_torso(80, 0.0);
     let mut options = FitOptions {
         height_m: Some(1.75),
         ..FitOptions::default()
