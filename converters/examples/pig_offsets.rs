@@ -5,30 +5,35 @@
 //!
 //! ```text
 //! cargo run --release -p mmm-converters --example pig_offsets -- CAPTURE.c3d [SET]
+//! cargo run --release -p mmm-converters --example pig_offsets -- KIT_MOTION.xml kit
 //! ```
+//!
+//! An MMM file's first human motion with markers is used, at its recorded height.
 
 use std::path::Path;
 
 use mmm_converters::fit::{fit, FitOptions, MarkerSet};
+use mmm_converters::MarkerMotion;
 
 fn main() {
     let args: Vec<String> = std::env::args().collect();
     let Some(path) = args.get(1) else {
-        eprintln!("usage: pig_offsets CAPTURE [SET]");
+        eprintln!("usage: pig_offsets CAPTURE|MOTION.xml [SET]");
         std::process::exit(2);
     };
     let set_name = args.get(2).map_or("plug-in-gait", String::as_str);
-    let capture = mmm_converters::capture::read(Path::new(path)).expect("read capture");
-    let labels: Vec<&str> = capture.markers.labels.iter().map(String::as_str).collect();
+    let (markers, height_m) = read(Path::new(path));
+    let labels: Vec<&str> = markers.labels.iter().map(String::as_str).collect();
     println!("labels: {labels:?}");
     let mut options = FitOptions {
         marker_set: Some(MarkerSet::from_arg(set_name).expect("marker set")),
+        height_m,
         ..FitOptions::default()
     };
-    let nominal = fit(&capture.markers, &options).expect("fit");
+    let nominal = fit(&markers, &options).expect("fit");
     options.height_m = Some(nominal.height_m);
     options.calibrate = true;
-    let calibrated = fit(&capture.markers, &options).expect("fit");
+    let calibrated = fit(&markers, &options).expect("fit");
     println!(
         "height {:.3} m; RMS nominal {:.1} mm, calibrated {:.1} mm",
         nominal.height_m, nominal.report.rms_mm_mean, calibrated.report.rms_mm_mean
@@ -45,4 +50,24 @@ fn main() {
             p.name, o.x, o.y, o.z
         );
     }
+}
+
+/// The markers of a capture, or of the first human motion with markers in an MMM file (with its
+/// height).
+fn read(path: &Path) -> (MarkerMotion, Option<f64>) {
+    if path.extension().is_some_and(|e| e == "xml") {
+        let file = mmm::xml::read_file(path).expect("read MMM");
+        let motion = file
+            .motions
+            .iter()
+            .find(|m| m.kind() == mmm::MotionKind::Human && m.markers().is_some())
+            .expect("a human motion with markers");
+        let sensor = motion.markers().expect("markers");
+        return (
+            MarkerMotion::from_marker_sensor(sensor, None),
+            motion.height_m(),
+        );
+    }
+    let capture = mmm_converters::capture::read(path).expect("read capture");
+    (capture.markers, None)
 }

@@ -154,11 +154,12 @@ fn plug_in_gait_walk_fits_nominal_and_calibrated_and_estimates_the_height() {
     eprintln!("{:?}", r.per_marker_rms_mm);
     assert_eq!(r.markers_used.len(), 35);
     assert_eq!(r.limit_violations, 0);
-    // Nominal offsets (lower body calibrated on another lab's subject, upper body the KIT model's
-    // markers) give 36.3 mm: the 20 mm is not reached. The worst markers are the thigh and
-    // tibia wands (56–83 mm; wand length and height are not standardised), RSHO, RBAK and T10
-    // (40–54 mm); calibration on the subject's static trial or the trial brings it under 20 mm.
-    assert!(r.rms_mm_mean <= 38.0, "{}", r.rms_mm_mean);
+    // Nominal offsets (lower body calibrated on another lab's Plug-in Gait subject, head and torso
+    // on KIT's subjects) give 34.1 mm: the 20 mm is not reached. The worst markers are the
+    // thigh and tibia wands (55–81 mm; wand length and height are not standardised), RBAK, T10,
+    // the pelvis and heels (34–53 mm). Calibration on the subject's static trial or on the trial
+    // brings it under 20 mm.
+    assert!(r.rms_mm_mean <= 36.0, "{}", r.rms_mm_mean);
     assert!((nominal.height_m / implied - 1.0).abs() <= 0.05);
     options.calibrate = true;
     let calibrated = fit(markers, &options).expect("fit");

@@ -24,11 +24,12 @@
 //!
 //! Offsets are normalised like the model (1000 mm = body height) and are scaled with the subject.
 //! Plug-in Gait's lower-body markers sit at offsets calibrated on another lab's Plug-in Gait
-//! subject (see [`PIG_LOWER`]'s notes). CMU markers that have no KIT counterpart are placed between
-//! KIT markers (the 2nd-metatarsal `TOE`), and upper-body Plug-in Gait and CMU ones on the nearest
-//! KIT marker of the same landmark (`ELB` = lateral
-//! epicondyle `AEL`, `WRA`/`WRB` = wrist thumb/pinkie side, `FIN` = 2nd knuckle `HTS`, `TIB` =
-//! `TIP`, CMU `FWT`/`BWT` = `ASI`/`PSI`); `--calibrate` then adapts every offset to the subject.
+//! subject, its head and torso ones at KIT markers of the same landmarks calibrated on KIT
+//! subjects (see the notes on `PIG_LOWER` and `PIG_UPPER`). CMU markers that have no KIT counterpart are
+//! placed between KIT markers (the 2nd-metatarsal `TOE`) or on the nearest KIT marker of the same
+//! landmark (`ELB` = lateral epicondyle `AEL`, `WRA`/`WRB` = wrist thumb/pinkie side, `FIN` = 2nd
+//! knuckle `HTS`, `SHN` = `TIP`, `FWT`/`BWT` = `ASI`/`PSI`); `--calibrate` then adapts every
+//! offset to the subject.
 
 use std::path::Path;
 
@@ -100,25 +101,34 @@ const PIG_LOWER: [(&str, &str); 16] = [
 ];
 
 /// Plug-in Gait upper body (with [`PIG_LOWER`]: the 35-marker full-body set incl. SACR alternative).
-/// No other subject's full-body Plug-in Gait data is at hand, so these are the KIT model's markers
-/// on the same anatomical landmarks (head band, C7, T10, clavicular notch, xiphoid, acromion,
-/// lateral epicondyle, wrist styloids, 2nd knuckle); SACR is derived like [`PIG_LOWER`].
+/// No other subject's full-body Plug-in Gait data is at hand, but the KIT marker protocol puts its
+/// head and torso markers on the same anatomical landmarks (head band front/back, C7, T10,
+/// clavicular notch, sternum, acromion). So those are the means of calibrated KIT offsets
+/// (`--calibrate` with set `kit`) of the two `true_*` subjects of
+/// ../shared/corpus/mmm/mmm2_bimanual (1.68 m and 1.79 m; left and mirrored right pooled, midline
+/// markers at x = 0), reproduced with `cargo run --release -p mmm-converters --example pig_offsets
+/// -- FILE.xml kit`; the KIT model's own nominal offsets of these markers are 30–75 mm off on
+/// those subjects. The arm markers stay the KIT model's (`ELB` = `AEL`, `WRA`/`WRB` = `WTS`/`WPS`,
+/// `FIN` = `HTS`, `UPA`, `FRM` = `FRA`): Plug-in Gait's ELB is on the lateral epicondyle, i.e. on
+/// the flexion axis, where the nominal `AEL` is, while KIT's subjects wear theirs about 20 mm
+/// distal of it (calibrated), which does not carry over. RBAK, the asymmetric scapula marker with
+/// no standard place, is the KIT model's too; SACR is derived like [`PIG_LOWER`].
 const PIG_UPPER: [(&str, &str); 20] = [
-    ("LFHD", "LFHD"),
-    ("RFHD", "RFHD"),
-    ("LBHD", "LBHD"),
-    ("RBHD", "RBHD"),
-    ("C7", "C7"),
-    ("T10", "T10"),
-    ("CLAV", "CLAV"),
-    ("STRN", "STRN"),
+    ("LFHD", "@HeadSegment_joint:-37,44,-14"),
+    ("RFHD", "@HeadSegment_joint:37,44,-14"),
+    ("LBHD", "@HeadSegment_joint:-41,-36,-37"),
+    ("RBHD", "@HeadSegment_joint:41,-36,-37"),
+    ("C7", "@BLNsegment_joint:0,-48,-4"),
+    ("T10", "@collarSegment_joint:0,-72,-130"),
+    ("CLAV", "@BLNsegment_joint:0,50,-32"),
+    ("STRN", "@collarSegment_joint:0,80,-106"),
     ("RBAK", "RBAK"),
-    ("LSHO", "LSHO"),
+    ("LSHO", "@LSsegment_joint:14,1,12"),
     ("LELB", "LAEL"),
     ("LWRA", "LWTS"),
     ("LWRB", "LWPS"),
     ("LFIN", "LHTS"),
-    ("RSHO", "RSHO"),
+    ("RSHO", "@RSsegment_joint:-14,1,12"),
     ("RELB", "RAEL"),
     ("RWRA", "RWTS"),
     ("RWRB", "RWPS"),
