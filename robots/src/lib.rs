@@ -1,1 +1,84 @@
-//! Placeholder: filled by its own issue.
+//! # mmm-robots — robots for the Master Motor Map suite
+//!
+//! - [`urdf`]: tolerant URDF loading (urdf-rs behind a pre-pass that drops visuals, materials,
+//!   `<gazebo>`, `<transmission>`, `<mujoco>`); revolute, continuous, prismatic, fixed and mimic
+//!   joints; other joint types are an error naming the joint.
+//! - [`simox`]: Simox robot XML (ARMAR-III) through `mmm::model::simox`, with velocity limits.
+//! - [`Robot`]: a kinematic tree (the `mmm` type, lengths in mm) with link names, joint and
+//!   velocity limits; FK of every link in metres ([`Robot::link_poses`]).
+//! - [`models`]: the shipped robots (G1, H1, Atlas v4, JVRC-1, ARMAR-III), embedded in the binary,
+//!   each with its licence notice and a [`profile::Profile`].
+//! - [`retarget`]: MMM motion → robot joint trajectory by maximising the MMM similarity (joint
+//!   angles and TCP positions) within the joint limits, frame by frame, with `mmm::solve::BoundedLm`.
+//! - [`smooth`]: an optional trajectory QP (clarabel) enforcing velocity limits and removing jitter.
+//!
+//! ```
+//! use mmm_robots::{load_robot, MimicMode};
+//! use mmm::ModelPose;
+//!
+//! let g1 = load_robot("g1", MimicMode::Enforce)?;
+//! assert_eq!(g1.dof_count(), 29);
+//! let mut ws = g1.tree().workspace();
+//! let q = vec![0.0; g1.dof_count()];
+//! let poses = g1.link_poses(&ModelPose::IDENTITY, &q, &mut ws);
+//! let (_, hand) = poses.iter().find(|(name, _)| name == "left_wrist_yaw_link").expect("link");
+//! assert!(hand.position_m.y > 0.1); // the left hand is on the robot's left (+y)
+//! # Ok::<(), mmm_robots::LoadError>(())
+//! ```
+
+pub mod models;
+pub mod profile;
+pub mod retarget;
+mod robot;
+pub mod simox;
+pub mod smooth;
+pub mod urdf;
+
+use std::path::Path;
+
+pub use robot::{LinkPose, Robot, RobotSource};
+pub use urdf::{MimicMode, UrdfError};
+
+/// Why a robot (or its profile) could not be loaded.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum LoadError {
+    #[error(transparent)]
+    Urdf(#[from] UrdfError),
+    #[error(transparent)]
+    Simox(#[from] simox::SimoxRobotError),
+    #[error(transparent)]
+    Profile(#[from] profile::ProfileError),
+    #[error("{file}: cannot read: {source}")]
+    Io {
+        file: String,
+        source: std::io::Error,
+    },
+    #[error("`{0}` is neither a shipped robot ({names}) nor a .urdf or Simox .xml file", names = shipped_names())]
+    Unknown(String),
+}
+
+fn shipped_names() -> String {
+    models::SHIPPED
+        .iter()
+        .map(|m| m.name)
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
+/// A robot by shipped name (`g1`), or from a `.urdf` or Simox `.xml` file.
+pub fn load_robot(spec: &str, mimic: MimicMode) -> Result<Robot, LoadError> {
+    if let Some(model) = models::shipped(spec) {
+        return model.load(mimic);
+    }
+    let path = Path::new(spec);
+    let ext = path
+        .extension()
+        .map(|e| e.to_string_lossy().to_ascii_lowercase());
+    match ext.as_deref() {
+        Some("urdf") => Ok(urdf::load_file(path, mimic)?),
+        Some("xml") => Ok(simox::load_file(path)?),
+        _ if path.exists() => Ok(urdf::load_file(path, mimic)?),
+        _ => Err(LoadError::Unknown(spec.to_owned())),
+    }
+}

@@ -116,6 +116,15 @@ pub fn load_file(path: impl AsRef<Path>) -> Result<KinematicTree, SimoxError> {
     read_file(path)?.to_tree()
 }
 
+/// Like [`load_file`], reading the file and its `ChildFromRobot` includes through `read` instead of
+/// the file system: e.g. models embedded in a binary, addressed by their relative paths.
+pub fn load_file_with(
+    path: impl AsRef<Path>,
+    read: &dyn Fn(&Path) -> std::io::Result<String>,
+) -> Result<KinematicTree, SimoxError> {
+    read_with(path.as_ref(), read)?.to_tree()
+}
+
 /// Loads a Simox model from a string; `ChildFromRobot` includes are an error (there is no file to
 /// resolve them against).
 pub fn load_str(xml: &str) -> Result<KinematicTree, SimoxError> {

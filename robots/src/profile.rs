@@ -1,0 +1,196 @@
+//! Robot profiles (TOML): how an MMM motion maps onto one robot.
+//!
+//! ```toml
+//! robot = "g1"                 # shipped name or a path (informational when given on the CLI)
+//! root = "floating"            # "floating": write a ModelPose for the base; "fixed": base at the origin
+//! base_height_m = 0.79         # height of the robot base above the floor when standing
+//! joint_weight = 1.0           # weight of the joint-angle term
+//! tcp_weight = 1.0             # weight of the TCP term
+//! position_scale = "auto"      # robot/human size ratio for positions, or a number
+//!
+//! [[joint]]                    # robot = sign · scale · mmm + offset (rad)
+//! mmm = "LSx_joint"
+//! robot = "left_shoulder_pitch_joint"
+//! sign = -1.0
+//!
+//! [[tcp]]                      # a hand, foot or other point matched in position
+//! name = "left_hand"
+//! mmm = "LWy_joint"            # MMM node or marker; offset in its frame, mm
+//! robot = "left_wrist_yaw_link"
+//! offset_m = [0.0, 0.0, 0.0]   # in the robot link frame (for robots without a hand link)
+//! mmm_anchor = "LSx_joint"     # optional: compare positions relative to these points
+//! robot_anchor = "left_shoulder_pitch_link"
+//! arm = true                   # this pair defines the arm length (normalisation, auto scale)
+//! ```
+//!
+//! MMM joints a profile does not list have no counterpart; robot joints no entry drives are moved
+//! only by the TCP term, or stay at 0 when nothing depends on them.
+
+use serde::Deserialize;
+
+/// Why a profile is not usable.
+#[derive(Debug, thiserror::Error)]
+#[error("{file}: {message}")]
+pub struct ProfileError {
+    pub file: String,
+    pub message: String,
+}
+
+/// How the robot base moves.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Default)]
+#[serde(rename_all = "lowercase")]
+pub enum RootMode {
+    /// The base follows the human root (scaled position, aligned heading): a `ModelPose` is written.
+    #[default]
+    Floating,
+    /// The base stays at the origin; the human root is mapped onto it.
+    Fixed,
+}
+
+/// A number or `"auto"`.
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
+#[serde(untagged)]
+pub enum Scale {
+    Value(f64),
+    Auto(AutoTag),
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum AutoTag {
+    Auto,
+}
+
+impl Default for Scale {
+    fn default() -> Self {
+        Scale::Auto(AutoTag::Auto)
+    }
+}
+
+/// One MMM → robot joint pair: `robot = sign · scale · mmm + offset`.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct JointMap {
+    pub mmm: String,
+    pub robot: String,
+    #[serde(default = "one")]
+    pub sign: f64,
+    /// rad (or mm for prismatic robot joints).
+    #[serde(default)]
+    pub offset: f64,
+    #[serde(default = "one")]
+    pub scale: f64,
+    #[serde(default = "one")]
+    pub weight: f64,
+}
+
+/// One TCP pair.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TcpPair {
+    pub name: String,
+    /// MMM node or marker name.
+    pub mmm: String,
+    #[serde(default)]
+    pub mmm_offset_mm: [f64; 3],
+    /// Robot link.
+    pub robot: String,
+    #[serde(default)]
+    pub offset_m: [f64; 3],
+    pub mmm_anchor: Option<String>,
+    pub robot_anchor: Option<String>,
+    #[serde(default = "one")]
+    pub weight: f64,
+    /// Whether this pair's anchor→TCP distance is an arm length.
+    #[serde(default)]
+    pub arm: bool,
+}
+
+/// A robot profile.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Profile {
+    pub robot: Option<String>,
+    #[serde(default)]
+    pub root: RootMode,
+    /// Base height above the floor when standing, m; used to place a floating base.
+    pub base_height_m: Option<f64>,
+    #[serde(default = "one")]
+    pub joint_weight: f64,
+    #[serde(default = "one")]
+    pub tcp_weight: f64,
+    /// Weight of the pull towards the previous frame (regularises joints the terms do not see).
+    #[serde(default = "default_temporal")]
+    pub temporal_weight: f64,
+    #[serde(default)]
+    pub position_scale: Scale,
+    #[serde(default, rename = "joint")]
+    pub joints: Vec<JointMap>,
+    #[serde(default, rename = "tcp")]
+    pub tcps: Vec<TcpPair>,
+}
+
+fn one() -> f64 {
+    1.0
+}
+
+fn default_temporal() -> f64 {
+    1e-4
+}
+
+impl Profile {
+    /// Parses and checks a profile; `file` names it in errors.
+    pub fn from_toml(text: &str, file: &str) -> Result<Profile, ProfileError> {
+        let err = |message: String| ProfileError {
+            file: file.to_owned(),
+            message,
+        };
+        let profile: Profile = toml::from_str(text).map_err(|e| err(e.to_string()))?;
+        let numbers = [
+            ("joint_weight", profile.joint_weight),
+            ("tcp_weight", profile.tcp_weight),
+            ("temporal_weight", profile.temporal_weight),
+        ];
+        for (name, v) in numbers {
+            if !(v.is_finite() && v >= 0.0) {
+                return Err(err(format!("{name} = {v} must be finite and ≥ 0")));
+            }
+        }
+        for j in &profile.joints {
+            let ok = [j.sign, j.offset, j.scale, j.weight]
+                .iter()
+                .all(|v| v.is_finite())
+                && j.weight >= 0.0;
+            if !ok {
+                return Err(err(format!(
+                    "joint {} → {}: sign, offset, scale and weight must be finite (weight ≥ 0)",
+                    j.mmm, j.robot
+                )));
+            }
+        }
+        for t in &profile.tcps {
+            if t.mmm_anchor.is_some() != t.robot_anchor.is_some() {
+                return Err(err(format!(
+                    "tcp {}: give both mmm_anchor and robot_anchor, or neither",
+                    t.name
+                )));
+            }
+        }
+        if let Scale::Value(v) = profile.position_scale {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(err(format!("position_scale = {v} must be > 0")));
+            }
+        }
+        Ok(profile)
+    }
+
+    /// Reads a profile file.
+    pub fn from_file(path: &std::path::Path) -> Result<Profile, ProfileError> {
+        let file = path.display().to_string();
+        let text = std::fs::read_to_string(path).map_err(|e| ProfileError {
+            file: file.clone(),
+            message: e.to_string(),
+        })?;
+        Profile::from_toml(&text, &file)
+    }
+}

@@ -1,0 +1,170 @@
+//! A robot: its kinematic tree (mm, rad), link names, joint and velocity limits, and where it
+//! came from.
+
+use std::path::PathBuf;
+
+use nalgebra::{Matrix3, Vector3};
+
+use mmm::kinematics::{AttachedPoint, FkWorkspace, KinematicTree, ModelPose, TreeError};
+
+/// Where a robot model was loaded from.
+#[derive(Debug, Clone, PartialEq)]
+pub enum RobotSource {
+    /// A file on disk.
+    File(PathBuf),
+    /// A model shipped in the binary, by its path inside `robots/models/`.
+    Embedded(PathBuf),
+    /// Built in code (the MMM reference model as a robot).
+    BuiltIn(String),
+}
+
+impl RobotSource {
+    /// The path to write as the `Model` of a robot motion.
+    pub fn model_path(&self) -> String {
+        match self {
+            RobotSource::File(p) | RobotSource::Embedded(p) => p.display().to_string(),
+            RobotSource::BuiltIn(name) => name.clone(),
+        }
+    }
+}
+
+/// A robot ready for kinematics. Lengths are mm inside (the `mmm` kinematics convention); the
+/// FK report converts to metres.
+///
+/// The root link is fixed in the tree; a floating base is the [`ModelPose`] passed to FK.
+#[derive(Debug, Clone)]
+pub struct Robot {
+    name: String,
+    source: RobotSource,
+    tree: KinematicTree,
+    /// (link name, node index) in file order.
+    links: Vec<(String, usize)>,
+    /// Per DoF: rad/s (revolute) or mm/s (prismatic); infinite when the file gives none.
+    velocity_limits: Vec<f64>,
+}
+
+/// A link's world pose: position in metres and rotation matrix.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LinkPose {
+    pub position_m: Vector3<f64>,
+    pub rotation: Matrix3<f64>,
+}
+
+impl Robot {
+    pub(crate) fn new(
+        name: String,
+        source: RobotSource,
+        tree: KinematicTree,
+        links: Vec<(String, usize)>,
+        velocity_limits: Vec<f64>,
+    ) -> Self {
+        Robot {
+            name,
+            source,
+            tree,
+            links,
+            velocity_limits,
+        }
+    }
+
+    /// A robot from any kinematic tree (every node is a link), e.g. the MMM reference model.
+    pub fn from_tree(name: impl Into<String>, source: RobotSource, tree: KinematicTree) -> Self {
+        let links = tree
+            .nodes()
+            .iter()
+            .enumerate()
+            .map(|(i, n)| (n.name.clone(), i))
+            .collect();
+        let velocity_limits = vec![f64::INFINITY; tree.dof_count()];
+        Robot::new(name.into(), source, tree, links, velocity_limits)
+    }
+
+    /// The robot's name (URDF `<robot name>`, Simox `Type`).
+    pub fn name(&self) -> &str {
+        &self.name
+    }
+
+    pub fn source(&self) -> &RobotSource {
+        &self.source
+    }
+
+    pub fn tree(&self) -> &KinematicTree {
+        &self.tree
+    }
+
+    /// Degrees of freedom (movable joints that are not mimics).
+    pub fn dof_count(&self) -> usize {
+        self.tree.dof_count()
+    }
+
+    /// Joint names in DoF order.
+    pub fn joint_names(&self) -> impl ExactSizeIterator<Item = &str> + '_ {
+        self.tree.joint_names()
+    }
+
+    /// Velocity limits per DoF (rad/s or mm/s; infinite when not given).
+    pub fn velocity_limits(&self) -> &[f64] {
+        &self.velocity_limits
+    }
+
+    /// Link names and their node indices, in file order.
+    pub fn links(&self) -> &[(String, usize)] {
+        &self.links
+    }
+
+    /// The node index of a link (URDF link name, Simox node name).
+    pub fn link_node(&self, name: &str) -> Option<usize> {
+        self.links
+            .iter()
+            .find(|(n, _)| n == name)
+            .map(|&(_, i)| i)
+            .or_else(|| self.tree.node_index(name))
+    }
+
+    /// The same robot with `points` attached (TCPs for retargeting).
+    pub fn with_points(&self, points: Vec<AttachedPoint>) -> Result<Robot, TreeError> {
+        let tree = KinematicTree::new(self.tree.nodes().to_vec(), points)?;
+        Ok(Robot {
+            tree,
+            ..self.clone()
+        })
+    }
+
+    /// World poses of every link at base pose `base` and joint values `q` (DoF order).
+    ///
+    /// # Panics
+    /// When `q.len() != self.dof_count()`.
+    pub fn link_poses(
+        &self,
+        base: &ModelPose,
+        q: &[f64],
+        ws: &mut FkWorkspace,
+    ) -> Vec<(String, LinkPose)> {
+        self.tree.forward(base, q, ws);
+        self.links
+            .iter()
+            .map(|(name, node)| {
+                let tf = ws.node_world(*node);
+                let pose = LinkPose {
+                    position_m: tf.translation.vector / 1000.0,
+                    rotation: *tf.rotation.matrix(),
+                };
+                (name.clone(), pose)
+            })
+            .collect()
+    }
+}
+
+impl Robot {
+    pub(crate) fn set_velocity_limits(&mut self, limits: Vec<f64>) {
+        self.velocity_limits = limits;
+    }
+}
+
+impl Robot {
+    /// The same robot under another name.
+    pub fn renamed(mut self, name: &str) -> Robot {
+        self.name = name.to_owned();
+        self
+    }
+}

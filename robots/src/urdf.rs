@@ -1,0 +1,431 @@
+//! Tolerant URDF loading: a pre-pass removes what kinematics never needs, urdf-rs parses the rest,
+//! and the joints become a [`KinematicTree`] in mm.
+//!
+//! Real URDFs carry `<material>` without a name, `<texture/>` without a file name, `<gazebo>`,
+//! `<transmission>` and `<mujoco>` blocks and references to meshes that are not shipped. urdf-rs
+//! rejects some of these, and none of them matters for kinematics, so [`strip_for_kinematics`] drops
+//! `<visual>`, `<collision>`, `<material>`, `<gazebo>`, `<transmission>` and `<mujoco>` elements (with
+//! everything inside) before parsing; trailing NUL bytes (bullet's humanoid) are removed too. Meshes
+//! are therefore never looked at.
+//!
+//! Joint types: `revolute` (limits in rad), `continuous` (unbounded), `prismatic` (limits in m,
+//! converted to mm), `fixed`. `floating`, `planar` and `spherical` are an error naming the joint:
+//! silently fixing them (as the k crate does) would give wrong kinematics. A floating base is not a
+//! joint of the file: the retargeter places the root link with a [`mmm::ModelPose`].
+//!
+//! Mimic joints (`<mimic joint multiplier offset>`): with [`MimicMode::Enforce`] a mimic joint follows
+//! its source (`value = multiplier · source + offset`, chains of mimics composed), as the robot's
+//! hardware does; with [`MimicMode::Independent`] every mimic joint is a DoF of its own, which is
+//! pinocchio's default.
+
+use std::collections::HashMap;
+use std::path::{Path, PathBuf};
+
+use nalgebra::{Rotation3, Translation3, Unit, Vector3};
+use quick_xml::events::Event;
+
+use mmm::kinematics::{JointKind, KinematicTree, Limits, Mimic, Node, RigidTransform};
+
+use crate::robot::{Robot, RobotSource};
+
+/// How mimic joints of a URDF are treated.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum MimicMode {
+    /// A mimic joint follows its source joint: it is not a DoF.
+    #[default]
+    Enforce,
+    /// Every mimic joint is an independent DoF (pinocchio's default).
+    Independent,
+}
+
+/// Why a URDF could not be loaded. Every variant names the file (or `<string>`).
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum UrdfError {
+    #[error("{file}: cannot read: {source}")]
+    Io {
+        file: String,
+        source: std::io::Error,
+    },
+    #[error("{file}: not well-formed XML at byte {offset}: {message}")]
+    Xml {
+        file: String,
+        offset: u64,
+        message: String,
+    },
+    #[error("{file}: not a valid URDF: {message}")]
+    Parse { file: String, message: String },
+    #[error("{file}: joint `{joint}` has type `{kind}`, which is not a standard 1-DoF URDF joint (revolute, continuous, prismatic, fixed); refusing to guess")]
+    UnsupportedJoint {
+        file: String,
+        joint: String,
+        kind: String,
+    },
+    #[error("{file}: joint `{joint}`: {problem}")]
+    Joint {
+        file: String,
+        joint: String,
+        problem: String,
+    },
+    #[error("{file}: {problem}")]
+    Structure { file: String, problem: String },
+}
+
+/// Elements that kinematics never needs (removed with their content before parsing).
+const IGNORED_ELEMENTS: [&str; 6] = [
+    "visual",
+    "collision",
+    "material",
+    "gazebo",
+    "transmission",
+    "mujoco",
+];
+
+/// Loads a URDF file.
+pub fn load_file(path: impl AsRef<Path>, mimic: MimicMode) -> Result<Robot, UrdfError> {
+    let path = path.as_ref();
+    let file = path.display().to_string();
+    let bytes = std::fs::read(path).map_err(|source| UrdfError::Io {
+        file: file.clone(),
+        source,
+    })?;
+    let text = String::from_utf8_lossy(&bytes);
+    load_str_named(&text, &file, mimic, RobotSource::File(path.to_path_buf()))
+}
+
+/// Loads a URDF from a string; errors name `<string>`.
+pub fn load_str(xml: &str, mimic: MimicMode) -> Result<Robot, UrdfError> {
+    load_str_named(
+        xml,
+        "<string>",
+        mimic,
+        RobotSource::Embedded(PathBuf::new()),
+    )
+}
+
+/// Loads a URDF from a string; errors name `file`.
+pub(crate) fn load_str_named(
+    xml: &str,
+    file: &str,
+    mimic: MimicMode,
+    source: RobotSource,
+) -> Result<Robot, UrdfError> {
+    let stripped = strip_for_kinematics(xml, file)?;
+    let parsed = urdf_rs::read_from_string(&stripped).map_err(|e| UrdfError::Parse {
+        file: file.to_owned(),
+        message: e.to_string(),
+    })?;
+    build(&parsed, file, mimic, source)
+}
+
+/// The URDF without the elements kinematics does not need (see the module docs) and without
+/// trailing NUL bytes; comments and processing instructions are dropped too.
+pub fn strip_for_kinematics(xml: &str, file: &str) -> Result<String, UrdfError> {
+    let xml = xml.trim_end_matches(['\0', '\r', '\n', ' ', '\t']);
+    let mut reader = quick_xml::Reader::from_str(xml);
+    let mut writer = quick_xml::Writer::new(Vec::with_capacity(xml.len()));
+    let mut skip_depth = 0usize;
+    let xml_error = |offset: u64, message: String| UrdfError::Xml {
+        file: file.to_owned(),
+        offset,
+        message,
+    };
+    loop {
+        let event = reader
+            .read_event()
+            .map_err(|e| xml_error(reader.error_position(), e.to_string()))?;
+        let keep = match &event {
+            Event::Eof => break,
+            Event::Start(e) => {
+                if skip_depth > 0 || IGNORED_ELEMENTS.contains(&e.local_name().as_ref()) {
+                    skip_depth += 1;
+                }
+                skip_depth == 0
+            }
+            Event::End(_) => {
+                let keep = skip_depth == 0;
+                skip_depth = skip_depth.saturating_sub(1);
+                keep
+            }
+            Event::Empty(e) => {
+                skip_depth == 0 && !IGNORED_ELEMENTS.contains(&e.local_name().as_ref())
+            }
+            Event::Comment(_) | Event::PI(_) | Event::DocType(_) => false,
+            _ => skip_depth == 0,
+        };
+        if keep {
+            writer
+                .write_event(event)
+                .map_err(|e| xml_error(reader.buffer_position(), e.to_string()))?;
+        }
+    }
+    String::from_utf8(writer.into_inner()).map_err(|e| xml_error(0, e.to_string()))
+}
+
+/// One URDF joint turned into a node (still indexed by URDF joint order).
+struct JointNode {
+    node: Node,
+    velocity: f64,
+    mimic: Option<(String, f64, f64)>,
+}
+
+fn build(
+    robot: &urdf_rs::Robot,
+    file: &str,
+    mode: MimicMode,
+    source: RobotSource,
+) -> Result<Robot, UrdfError> {
+    let structure = |problem: String| UrdfError::Structure {
+        file: file.to_owned(),
+        problem,
+    };
+    let root_link = root_link(robot).map_err(structure)?;
+    // Node 0 is the root link; node k + 1 is joint k (carrying its child link).
+    let mut link_node: HashMap<&str, usize> = HashMap::new();
+    link_node.insert(root_link, 0);
+    for (k, joint) in robot.joints.iter().enumerate() {
+        if link_node.insert(&joint.child.link, k + 1).is_some() {
+            return Err(structure(format!(
+                "link `{}` is the child of two joints",
+                joint.child.link
+            )));
+        }
+    }
+    let joint_names: HashMap<&str, usize> = robot
+        .joints
+        .iter()
+        .enumerate()
+        .map(|(k, j)| (j.name.as_str(), k + 1))
+        .collect();
+    let root_name = if joint_names.contains_key(root_link) {
+        format!("link:{root_link}")
+    } else {
+        root_link.to_owned()
+    };
+    let mut nodes = vec![Node::fixed(root_name, None)];
+    let mut velocity = vec![f64::INFINITY];
+    let mut mimics = vec![None];
+    for joint in &robot.joints {
+        let parent = *link_node.get(joint.parent.link.as_str()).ok_or_else(|| {
+            joint_error(
+                file,
+                &joint.name,
+                format!("parent link `{}` is not defined", joint.parent.link),
+            )
+        })?;
+        let jn = joint_node(joint, parent, file)?;
+        nodes.push(jn.node);
+        velocity.push(jn.velocity);
+        mimics.push(jn.mimic);
+    }
+    if mode == MimicMode::Enforce {
+        resolve_mimics(&mut nodes, &mimics, &joint_names, file)?;
+    }
+    let order_names: Vec<String> = nodes.iter().map(|n| n.name.clone()).collect();
+    let tree =
+        KinematicTree::from_unordered(nodes, Vec::new()).map_err(|e| structure(e.to_string()))?;
+    let velocity_by_name: HashMap<&str, f64> = order_names
+        .iter()
+        .map(String::as_str)
+        .zip(velocity.iter().copied())
+        .collect();
+    let velocity_limits = tree
+        .joint_names()
+        .map(|n| velocity_by_name.get(n).copied().unwrap_or(f64::INFINITY))
+        .collect();
+    let mut links: Vec<(String, usize)> = Vec::with_capacity(link_node.len());
+    for link in &robot.links {
+        if let Some(&k) = link_node.get(link.name.as_str()) {
+            if let Some(node) = tree.node_index(&order_names[k]) {
+                links.push((link.name.clone(), node));
+            }
+        }
+    }
+    Ok(Robot::new(
+        robot.name.clone(),
+        source,
+        tree,
+        links,
+        velocity_limits,
+    ))
+}
+
+fn joint_error(file: &str, joint: &str, problem: String) -> UrdfError {
+    UrdfError::Joint {
+        file: file.to_owned(),
+        joint: joint.to_owned(),
+        problem,
+    }
+}
+
+/// The one link that is no joint's child.
+fn root_link(robot: &urdf_rs::Robot) -> Result<&str, String> {
+    let children: std::collections::HashSet<&str> =
+        robot.joints.iter().map(|j| j.child.link.as_str()).collect();
+    let roots: Vec<&str> = robot
+        .links
+        .iter()
+        .map(|l| l.name.as_str())
+        .filter(|l| !children.contains(l))
+        .collect();
+    match roots.as_slice() {
+        [one] => Ok(one),
+        [] if robot.links.is_empty() => Err("the robot has no links".into()),
+        [] => Err("every link is a joint's child: the joints form a cycle".into()),
+        many => Err(format!(
+            "{} links are no joint's child (a URDF has one root): {}",
+            many.len(),
+            many.iter().take(5).copied().collect::<Vec<_>>().join(", ")
+        )),
+    }
+}
+
+fn joint_node(joint: &urdf_rs::Joint, parent: usize, file: &str) -> Result<JointNode, UrdfError> {
+    use urdf_rs::JointType as T;
+    let err = |problem: String| joint_error(file, &joint.name, problem);
+    let [x, y, z] = joint.origin.xyz.0;
+    let [roll, pitch, yaw] = joint.origin.rpy.0;
+    let numbers = [x, y, z, roll, pitch, yaw];
+    if numbers.iter().any(|v| !v.is_finite()) {
+        return Err(err(format!("origin has a non-finite number: {numbers:?}")));
+    }
+    // URDF rpy is fixed-axis roll-pitch-yaw: R = Rz(yaw)·Ry(pitch)·Rx(roll).
+    let pre_transform_mm = RigidTransform::from_parts(
+        Translation3::new(x * 1000.0, y * 1000.0, z * 1000.0),
+        Rotation3::from_matrix_unchecked(mmm::kinematics::rpy_matrix([roll, pitch, yaw])),
+    );
+    let axis = || {
+        let a = Vector3::from(joint.axis.xyz.0);
+        if a.iter().all(|v| v.is_finite()) && a.norm() > 1e-12 {
+            Ok(Unit::new_normalize(a))
+        } else {
+            Err(err(format!(
+                "axis {:?} is not a direction",
+                joint.axis.xyz.0
+            )))
+        }
+    };
+    let limit = &joint.limit;
+    let ordered = |lo: f64, hi: f64| {
+        if lo <= hi {
+            Ok(Limits { lo, hi })
+        } else {
+            Err(err(format!("lower limit {lo} is above upper limit {hi}")))
+        }
+    };
+    let (kind, limits, velocity) = match joint.joint_type {
+        T::Fixed => (JointKind::Fixed, Limits::LOCKED, f64::INFINITY),
+        T::Revolute => (
+            JointKind::Revolute { axis: axis()? },
+            ordered(limit.lower, limit.upper)?,
+            velocity_limit(limit.velocity),
+        ),
+        T::Continuous => (
+            JointKind::Revolute { axis: axis()? },
+            Limits::UNBOUNDED,
+            velocity_limit(limit.velocity),
+        ),
+        T::Prismatic => (
+            JointKind::Prismatic { axis: axis()? },
+            ordered(limit.lower * 1000.0, limit.upper * 1000.0)?,
+            velocity_limit(limit.velocity) * 1000.0,
+        ),
+        ref other => {
+            return Err(UrdfError::UnsupportedJoint {
+                file: file.to_owned(),
+                joint: joint.name.clone(),
+                kind: format!("{other:?}").to_lowercase(),
+            })
+        }
+    };
+    let mimic = joint.mimic.as_ref().map(|m| {
+        let scale = if matches!(kind, JointKind::Prismatic { .. }) {
+            1000.0
+        } else {
+            1.0
+        };
+        (
+            m.joint.clone(),
+            m.multiplier.unwrap_or(1.0),
+            m.offset.unwrap_or(0.0) * scale,
+        )
+    });
+    let mut node = Node::fixed(joint.name.clone(), Some(parent));
+    node.pre_transform_mm = pre_transform_mm;
+    node.joint = kind;
+    node.limits = limits;
+    Ok(JointNode {
+        node,
+        velocity,
+        mimic,
+    })
+}
+
+/// URDF `velocity` (rad/s or m/s); 0 or missing means "not given".
+fn velocity_limit(v: f64) -> f64 {
+    if v.is_finite() && v > 0.0 {
+        v
+    } else {
+        f64::INFINITY
+    }
+}
+
+/// Turns the mimic tags into [`Mimic`] relations onto a non-mimic source, composing chains.
+fn resolve_mimics(
+    nodes: &mut [Node],
+    mimics: &[Option<(String, f64, f64)>],
+    joint_names: &HashMap<&str, usize>,
+    file: &str,
+) -> Result<(), UrdfError> {
+    for i in 0..nodes.len() {
+        let Some((source, multiplier, offset)) = &mimics[i] else {
+            continue;
+        };
+        let name = nodes[i].name.clone();
+        if !nodes[i].joint.is_movable() {
+            continue; // a mimic tag on a fixed joint has nothing to drive
+        }
+        let (mut multiplier, mut offset) = (*multiplier, *offset);
+        let mut current = source.clone();
+        let mut steps = 0;
+        let source_node = loop {
+            let &k = joint_names.get(current.as_str()).ok_or_else(|| {
+                joint_error(
+                    file,
+                    &name,
+                    format!("mimics `{current}`, which is not a joint"),
+                )
+            })?;
+            match &mimics[k] {
+                Some((next, m, o)) if nodes[k].joint.is_movable() => {
+                    // value = multiplier · (m · next + o) + offset
+                    offset += multiplier * o;
+                    multiplier *= m;
+                    current = next.clone();
+                }
+                _ => break k,
+            }
+            steps += 1;
+            if steps > mimics.len() {
+                return Err(joint_error(
+                    file,
+                    &name,
+                    "its mimic chain is a cycle".into(),
+                ));
+            }
+        };
+        if source_node == i || !nodes[source_node].joint.is_movable() {
+            return Err(joint_error(
+                file,
+                &name,
+                format!("mimics `{}`, which does not move", nodes[source_node].name),
+            ));
+        }
+        nodes[i].mimic = Some(Mimic {
+            source: source_node,
+            multiplier,
+            offset,
+        });
+    }
+    Ok(())
+}
