@@ -11,7 +11,7 @@
 //! [[joint]]                    # robot = sign · scale · mmm + offset (rad)
 //! mmm = "LSx_joint"
 //! robot = "left_shoulder_pitch_joint"
-//! sign = -1.0
+//! sign = -1.0                  # optional: inferred from the joint axes when absent
 //!
 //! [[tcp]]                      # a hand, foot or other point matched in position
 //! name = "left_hand"
@@ -73,8 +73,9 @@ impl Default for Scale {
 pub struct JointMap {
     pub mmm: String,
     pub robot: String,
-    #[serde(default = "one")]
-    pub sign: f64,
+    /// +1 or −1; when absent, inferred from the joint axes in the reference pose (the robot at
+    /// zero, the MMM model at the angles that explicit-sign pairs with offsets map to zero).
+    pub sign: Option<f64>,
     /// rad (or mm for prismatic robot joints).
     #[serde(default)]
     pub offset: f64,
@@ -113,6 +114,12 @@ pub struct Profile {
     pub robot: Option<String>,
     #[serde(default)]
     pub root: RootMode,
+    /// The robot's axes: `"x_forward"` (URDF: +x forward, +y left; default) or `"mmm"` (+x right,
+    /// +y forward, as Simox robots).
+    pub robot_frame: Option<String>,
+    /// Weight of the acceleration (jitter) term of `--smooth`, relative to tracking.
+    #[serde(default = "default_smooth")]
+    pub smooth_weight: f64,
     /// Base height above the floor when standing, m; used to place a floating base.
     pub base_height_m: Option<f64>,
     #[serde(default = "one")]
@@ -134,6 +141,10 @@ fn one() -> f64 {
     1.0
 }
 
+fn default_smooth() -> f64 {
+    10.0
+}
+
 fn default_temporal() -> f64 {
     1e-4
 }
@@ -150,6 +161,7 @@ impl Profile {
             ("joint_weight", profile.joint_weight),
             ("tcp_weight", profile.tcp_weight),
             ("temporal_weight", profile.temporal_weight),
+            ("smooth_weight", profile.smooth_weight),
         ];
         for (name, v) in numbers {
             if !(v.is_finite() && v >= 0.0) {
@@ -157,7 +169,7 @@ impl Profile {
             }
         }
         for j in &profile.joints {
-            let ok = [j.sign, j.offset, j.scale, j.weight]
+            let ok = [j.sign.unwrap_or(1.0), j.offset, j.scale, j.weight]
                 .iter()
                 .all(|v| v.is_finite())
                 && j.weight >= 0.0;

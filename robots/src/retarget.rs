@@ -1,1 +1,815 @@
-//! placeholder
+//! Retargeting an MMM human motion to a robot by maximising the MMM similarity, frame by frame.
+//!
+//! The objective of the MMM framework's robot transfer, per frame:
+//!
+//! ```text
+//! J(q) = w_joint · (1/N) Σ_i w_i (q[robot_i] − (sign_i · scale_i · q_h[mmm_i] + offset_i))² / π²
+//!      + w_tcp   · (1/M) Σ_k w_k ‖tcp_k(q) − target_k‖² / (2 · arm length)²
+//! ```
+//!
+//! with `target_k` the human TCP (hand, foot) in the human root frame, relative to its anchor
+//! (shoulder, hip) when the pair has one, rotated into the robot's axes and scaled to the robot
+//! (`position_scale`, by default robot arm length / human arm length). J is minimised subject to
+//! the robot's joint limits by [`mmm::solve::BoundedLm`] (projected LM with active-set freezing),
+//! warm-started from the previous frame, keeping the best of three starts: the previous solution,
+//! the mapped human angles (clamped) and the zero pose (clamped). A small pull towards the previous
+//! frame (`temporal_weight`) regularises joints that neither term sees. Robot joints that no term
+//! depends on are locked at 0 (clamped into their limits).
+//!
+//! Frames: MMM is z up, +y forward, +x right; URDF robots are z up, +x forward, +y left
+//! (`robot_frame = "x_forward"`, the default); Simox robots such as ARMAR-III use MMM's axes
+//! (`robot_frame = "mmm"`).
+
+use std::time::Instant;
+
+use nalgebra::{DMatrix, Matrix3, Vector3};
+
+use mmm::convert::JointTrajectory;
+use mmm::kinematics::{AttachedPoint, FkWorkspace, KinematicTree, ModelPose};
+use mmm::solve::{BoundedLm, Bounds, LeastSquares, LmOptions, Prior, SolveError};
+
+use crate::profile::{Profile, RootMode, Scale};
+use crate::robot::Robot;
+
+/// Why a retargeting could not run.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum RetargetError {
+    #[error("profile: {0}")]
+    Profile(String),
+    #[error("the motion has no frames")]
+    NoFrames,
+    #[error("solver: {0}")]
+    Solve(#[from] SolveError),
+    #[error("attaching TCP points: {0}")]
+    Tree(#[from] mmm::kinematics::TreeError),
+}
+
+/// A retargeted motion and its quality figures.
+#[derive(Debug, Clone)]
+pub struct RobotMotion {
+    /// Robot joint names, DoF order.
+    pub joints: Vec<String>,
+    pub timesteps_s: Vec<f64>,
+    /// frames × joints, rad (mm for prismatic joints).
+    pub positions: Vec<f64>,
+    /// The floating base per frame (mm, rpy rad) in the robot's world axes; `None` for a fixed root.
+    pub base: Option<Vec<ModelPose>>,
+    /// frames × TCP pairs: distance between robot TCP and scaled human target, mm.
+    pub tcp_error_mm: Vec<f64>,
+    pub tcp_names: Vec<String>,
+    /// Per frame: the joint term (mean squared joint difference / π², unweighted).
+    pub joint_term: Vec<f64>,
+    /// Wall time of the per-frame optimisation, s.
+    pub solve_time_s: f64,
+}
+
+impl RobotMotion {
+    pub fn frames(&self) -> usize {
+        self.timesteps_s.len()
+    }
+
+    pub fn frame(&self, i: usize) -> &[f64] {
+        let n = self.joints.len();
+        &self.positions[i * n..(i + 1) * n]
+    }
+}
+
+/// Tolerance of the limit check (rounding of values written with 6–9 digits is not a violation).
+pub const LIMIT_TOLERANCE: f64 = 1e-9;
+
+/// Frame·joint pairs outside the joint limits.
+pub fn count_limit_violations(robot: &Robot, motion: &RobotMotion) -> usize {
+    let (lo, hi) = (robot.tree().lower_limits(), robot.tree().upper_limits());
+    (0..motion.frames())
+        .map(|f| {
+            motion
+                .frame(f)
+                .iter()
+                .enumerate()
+                .filter(|(d, v)| **v < lo[*d] - LIMIT_TOLERANCE || **v > hi[*d] + LIMIT_TOLERANCE)
+                .count()
+        })
+        .sum()
+}
+
+/// Frame·joint pairs (between consecutive frames) whose speed exceeds the joint's velocity limit.
+pub fn count_velocity_violations(robot: &Robot, motion: &RobotMotion) -> usize {
+    let v = robot.velocity_limits();
+    let mut count = 0;
+    for f in 1..motion.frames() {
+        let dt = motion.timesteps_s[f] - motion.timesteps_s[f - 1];
+        if dt <= 0.0 {
+            continue;
+        }
+        let (a, b) = (motion.frame(f - 1), motion.frame(f));
+        for d in 0..a.len() {
+            if ((b[d] - a[d]) / dt).abs() > v[d] * (1.0 + 1e-9) {
+                count += 1;
+            }
+        }
+    }
+    count
+}
+
+/// A resolved joint pair.
+#[derive(Debug, Clone, Copy)]
+struct JointPair {
+    /// Human DoF index.
+    human: usize,
+    /// Robot DoF index.
+    robot: usize,
+    sign: f64,
+    scale: f64,
+    offset: f64,
+    weight: f64,
+}
+
+/// A resolved TCP pair: point indices in the human and robot trees.
+#[derive(Debug, Clone)]
+struct TcpPoints {
+    name: String,
+    human: usize,
+    human_anchor: Option<usize>,
+    robot: usize,
+    robot_anchor: Option<usize>,
+    weight: f64,
+}
+
+/// The MMM human as the source of a retargeting: the scaled reference model with the TCP points.
+#[derive(Debug, Clone)]
+pub struct Human {
+    pub tree: KinematicTree,
+    pub height_m: f64,
+}
+
+impl Human {
+    /// The reference model scaled to a subject of `height_m` (mass is irrelevant here).
+    pub fn reference(height_m: f64) -> Human {
+        Human {
+            tree: mmm::model::scaled_reference_model(height_m, 1.0),
+            height_m,
+        }
+    }
+}
+
+/// A prepared retargeting of one human model onto one robot with one profile.
+#[derive(Debug)]
+pub struct Retargeter {
+    robot: Robot,
+    human: KinematicTree,
+    pairs: Vec<JointPair>,
+    tcps: Vec<TcpPoints>,
+    /// MMM axes → robot axes.
+    align: Matrix3<f64>,
+    position_scale: f64,
+    arm_length_mm: f64,
+    bounds: Bounds,
+    profile: Profile,
+    human_hip_height_mm: f64,
+    /// Robot DoFs that some term depends on.
+    free: Vec<bool>,
+}
+
+fn profile_error(message: String) -> RetargetError {
+    RetargetError::Profile(message)
+}
+
+/// `x_forward` (URDF: +x forward, +y left) or `mmm` (+x right, +y forward).
+fn alignment(robot_frame: &str) -> Result<Matrix3<f64>, RetargetError> {
+    match robot_frame {
+        // robot x = MMM y (forward), robot y = −MMM x (left), z up in both.
+        "x_forward" => Ok(Matrix3::new(0.0, 1.0, 0.0, -1.0, 0.0, 0.0, 0.0, 0.0, 1.0)),
+        "mmm" => Ok(Matrix3::identity()),
+        other => Err(profile_error(format!(
+            "robot_frame = {other:?}: expected \"x_forward\" or \"mmm\""
+        ))),
+    }
+}
+
+/// A point on a named node or marker of `tree`, with an extra offset (mm, node frame).
+fn point_on(
+    tree: &KinematicTree,
+    name: &str,
+    offset_mm: Vector3<f64>,
+    label: &str,
+) -> Option<AttachedPoint> {
+    if let Some(node) = tree.node_index(name) {
+        return Some(AttachedPoint {
+            name: label.to_owned(),
+            node,
+            offset_mm,
+        });
+    }
+    let marker = tree.point(tree.point_index(name)?);
+    Some(AttachedPoint {
+        name: label.to_owned(),
+        node: marker.node,
+        offset_mm: marker.offset_mm + offset_mm,
+    })
+}
+
+impl Retargeter {
+    /// Resolves the profile's names against the human model and the robot.
+    pub fn new(
+        robot: &Robot,
+        human: &Human,
+        profile: &Profile,
+    ) -> Result<Retargeter, RetargetError> {
+        let align = alignment(profile.robot_frame.as_deref().unwrap_or("x_forward"))?;
+        let (robot_tree, human_tree, tcps) = attach_tcps(robot, &human.tree, profile)?;
+        let robot = Robot::with_points(robot, robot_tree.points().to_vec())?;
+        let pairs = resolve_joints(&robot, &human_tree, profile, &align)?;
+        let arm = arm_lengths(&robot, &human_tree, &tcps, profile);
+        let position_scale = match profile.position_scale {
+            Scale::Value(v) => v,
+            Scale::Auto(_) => match arm {
+                Some((r, h)) if h > 0.0 => r / h,
+                _ => robot_height_ratio(profile, human.height_m),
+            },
+        };
+        let arm_length_mm = arm.map_or(0.35 * human.height_m * 1000.0 * position_scale, |(r, _)| r);
+        let free = free_dofs(&robot, &pairs, &tcps);
+        let tree = robot.tree();
+        let mut lo = tree.lower_limits().to_vec();
+        let mut hi = tree.upper_limits().to_vec();
+        for d in 0..tree.dof_count() {
+            if !free[d] {
+                let rest = 0.0f64.clamp(lo[d], hi[d]);
+                lo[d] = rest;
+                hi[d] = rest;
+            }
+        }
+        let bounds = Bounds::new(lo, hi)?;
+        Ok(Retargeter {
+            robot,
+            human: human_tree,
+            pairs,
+            tcps,
+            align,
+            position_scale,
+            arm_length_mm,
+            bounds,
+            profile: profile.clone(),
+            human_hip_height_mm: mmm::model::NORMALISED_HIP_HEIGHT_MM * human.height_m,
+            free,
+        })
+    }
+
+    /// The robot with the TCP points attached.
+    pub fn robot(&self) -> &Robot {
+        &self.robot
+    }
+
+    /// Robot/human size ratio applied to positions.
+    pub fn position_scale(&self) -> f64 {
+        self.position_scale
+    }
+
+    /// The robot arm length used to normalise the TCP term, mm.
+    pub fn arm_length_mm(&self) -> f64 {
+        self.arm_length_mm
+    }
+
+    /// Number of robot DoFs the optimisation moves (the others stay locked).
+    pub fn free_dof_count(&self) -> usize {
+        self.free.iter().filter(|f| **f).count()
+    }
+
+    /// Retargets a joint trajectory of the human model (names as in the MMM model; missing or NaN
+    /// values count as 0).
+    pub fn run(&self, motion: &JointTrajectory) -> Result<RobotMotion, RetargetError> {
+        let frames = motion.frames();
+        if frames == 0 {
+            return Err(RetargetError::NoFrames);
+        }
+        let columns: Vec<Option<usize>> = motion
+            .joints
+            .iter()
+            .map(|j| self.human.joint_index(j))
+            .collect();
+        let n = self.robot.dof_count();
+        let mut problem = FrameProblem::new(self);
+        let mut lm = BoundedLm::new(LmOptions {
+            max_iterations: 60,
+            gtol: 1e-9,
+            xtol: 1e-9,
+            ftol: 1e-12,
+            ..LmOptions::default()
+        })?;
+        let mut human_q = vec![0.0; self.human.dof_count()];
+        let mut previous = vec![0.0; n];
+        self.bounds.project(&mut previous);
+        let mut out = RobotMotion {
+            joints: self.robot.joint_names().map(str::to_owned).collect(),
+            timesteps_s: motion.timesteps_s.clone(),
+            positions: Vec::with_capacity(frames * n),
+            base: (self.profile.root == RootMode::Floating).then(|| Vec::with_capacity(frames)),
+            tcp_error_mm: Vec::with_capacity(frames * self.tcps.len()),
+            tcp_names: self.tcps.iter().map(|t| t.name.clone()).collect(),
+            joint_term: Vec::with_capacity(frames),
+            solve_time_s: 0.0,
+        };
+        let mut candidate = vec![0.0; n];
+        let mut best = vec![0.0; n];
+        let start = Instant::now();
+        for f in 0..frames {
+            human_q.iter_mut().for_each(|v| *v = 0.0);
+            for (c, value) in columns.iter().zip(motion.frame(f)) {
+                if let (Some(d), true) = (c, value.is_finite()) {
+                    human_q[*d] = *value;
+                }
+            }
+            problem.set_targets(self, &human_q);
+            let starts = [Start::Previous, Start::Mapped, Start::Zero];
+            let mut best_cost = f64::INFINITY;
+            for (k, s) in starts.iter().enumerate() {
+                if f > 0 && k == 2 && best_cost < 1e-3 {
+                    break; // a good warm start: the zero pose cannot do better in practice
+                }
+                self.start_point(*s, &previous, &problem.joint_targets, &mut candidate);
+                let prior = Prior::uniform(&previous, self.profile.temporal_weight);
+                let report =
+                    lm.solve_with_prior(&mut problem, &self.bounds, &prior, &mut candidate)?;
+                if report.cost < best_cost {
+                    best_cost = report.cost;
+                    best.copy_from_slice(&candidate);
+                }
+            }
+            previous.copy_from_slice(&best);
+            out.positions.extend_from_slice(&best);
+            problem.record(self, &best, &mut out);
+            if let Some(base) = out.base.as_mut() {
+                base.push(self.base_pose(motion, f));
+            }
+        }
+        out.solve_time_s = start.elapsed().as_secs_f64();
+        Ok(out)
+    }
+
+    fn start_point(&self, start: Start, previous: &[f64], targets: &[f64], x: &mut [f64]) {
+        match start {
+            Start::Previous => x.copy_from_slice(previous),
+            Start::Zero => x.iter_mut().for_each(|v| *v = 0.0),
+            Start::Mapped => {
+                x.copy_from_slice(previous);
+                for (pair, t) in self.pairs.iter().zip(targets) {
+                    x[pair.robot] = *t;
+                }
+            }
+        }
+        self.bounds.project(x);
+    }
+
+    /// The floating base at frame `f`: human root position scaled (height by base height / hip
+    /// height when the profile gives `base_height_m`), orientation in the robot's axes.
+    fn base_pose(&self, motion: &JointTrajectory, f: usize) -> ModelPose {
+        let position = motion
+            .root_position_mm
+            .as_ref()
+            .map(|p| p[f])
+            .filter(|p| p.iter().all(|v| v.is_finite()))
+            .unwrap_or([0.0; 3]);
+        let rpy = motion
+            .root_rotation_rpy_rad
+            .as_ref()
+            .map(|r| r[f])
+            .filter(|r| r.iter().all(|v| v.is_finite()))
+            .unwrap_or([0.0; 3]);
+        let mut p = self.align * Vector3::from(position) * self.position_scale;
+        if let Some(h) = self.profile.base_height_m {
+            p.z = position[2] * h * 1000.0 / self.human_hip_height_mm;
+        }
+        let r = self.align * mmm::kinematics::rpy_matrix(rpy) * self.align.transpose();
+        ModelPose::new([p.x, p.y, p.z], matrix_rpy(&r))
+    }
+}
+
+/// Roll, pitch, yaw of `R = Rz·Ry·Rx`.
+pub fn matrix_rpy(r: &Matrix3<f64>) -> [f64; 3] {
+    let pitch = (-r[(2, 0)]).clamp(-1.0, 1.0).asin();
+    let roll = r[(2, 1)].atan2(r[(2, 2)]);
+    let yaw = r[(1, 0)].atan2(r[(0, 0)]);
+    [roll, pitch, yaw]
+}
+
+#[derive(Debug, Clone, Copy)]
+enum Start {
+    Previous,
+    Mapped,
+    Zero,
+}
+
+fn robot_height_ratio(profile: &Profile, human_height_m: f64) -> f64 {
+    profile.base_height_m.map_or(1.0, |h| {
+        h / (mmm::model::NORMALISED_HIP_HEIGHT_MM / 1000.0 * human_height_m)
+    })
+}
+
+type Attached = (KinematicTree, KinematicTree, Vec<TcpPoints>);
+
+/// Adds every TCP and anchor point to copies of both trees.
+fn attach_tcps(
+    robot: &Robot,
+    human: &KinematicTree,
+    profile: &Profile,
+) -> Result<Attached, RetargetError> {
+    let mut human_points = Vec::new();
+    let mut robot_points = Vec::new();
+    let mut tcps = Vec::new();
+    for t in &profile.tcps {
+        let mut add_human = |name: &str, offset: Vector3<f64>, label: String| {
+            let p = point_on(human, name, offset, &label).ok_or_else(|| {
+                profile_error(format!(
+                    "tcp {}: `{name}` is no node or marker of the MMM model",
+                    t.name
+                ))
+            })?;
+            human_points.push(p);
+            Ok::<usize, RetargetError>(human_points.len() - 1)
+        };
+        let h = add_human(
+            &t.mmm,
+            Vector3::from(t.mmm_offset_mm),
+            format!("{}:human", t.name),
+        )?;
+        let ha = match &t.mmm_anchor {
+            Some(a) => Some(add_human(
+                a,
+                Vector3::zeros(),
+                format!("{}:human_anchor", t.name),
+            )?),
+            None => None,
+        };
+        let mut add_robot = |name: &str, offset_m: [f64; 3], label: String| {
+            let node = robot.link_node(name).ok_or_else(|| {
+                profile_error(format!(
+                    "tcp {}: `{name}` is no link of robot {}",
+                    t.name,
+                    robot.name()
+                ))
+            })?;
+            robot_points.push(AttachedPoint {
+                name: label,
+                node,
+                offset_mm: Vector3::from(offset_m) * 1000.0,
+            });
+            Ok::<usize, RetargetError>(robot_points.len() - 1)
+        };
+        let r = add_robot(&t.robot, t.offset_m, format!("{}:robot", t.name))?;
+        let ra = match &t.robot_anchor {
+            Some(a) => Some(add_robot(a, [0.0; 3], format!("{}:robot_anchor", t.name))?),
+            None => None,
+        };
+        tcps.push(TcpPoints {
+            name: t.name.clone(),
+            human: h,
+            human_anchor: ha,
+            robot: r,
+            robot_anchor: ra,
+            weight: t.weight,
+        });
+    }
+    let robot_tree = KinematicTree::new(robot.tree().nodes().to_vec(), robot_points)?;
+    let human_tree = KinematicTree::new(human.nodes().to_vec(), human_points)?;
+    Ok((robot_tree, human_tree, tcps))
+}
+
+/// Joint pairs with names resolved; a missing sign is inferred from the joint axes.
+fn resolve_joints(
+    robot: &Robot,
+    human: &KinematicTree,
+    profile: &Profile,
+    align: &Matrix3<f64>,
+) -> Result<Vec<JointPair>, RetargetError> {
+    let axes = ReferenceAxes::new(robot, human, profile, align)?;
+    let mut pairs = Vec::new();
+    for j in &profile.joints {
+        let human_dof = human.joint_index(&j.mmm).ok_or_else(|| {
+            profile_error(format!("joint {}: not a joint of the MMM model", j.mmm))
+        })?;
+        let robot_dof = robot.tree().joint_index(&j.robot).ok_or_else(|| {
+            profile_error(format!(
+                "joint {} → {}: not a (non-mimic) joint of robot {}",
+                j.mmm,
+                j.robot,
+                robot.name()
+            ))
+        })?;
+        let sign = match j.sign {
+            Some(s) => s,
+            None => axes.sign(human_dof, robot_dof).ok_or_else(|| {
+                profile_error(format!(
+                    "joint {} → {}: the axes are not parallel in the reference pose; give `sign`",
+                    j.mmm, j.robot
+                ))
+            })?,
+        };
+        pairs.push(JointPair {
+            human: human_dof,
+            robot: robot_dof,
+            sign,
+            scale: j.scale,
+            offset: j.offset,
+            weight: j.weight,
+        });
+    }
+    Ok(pairs)
+}
+
+/// World joint axes of both models in the reference pose: the robot at zero, the human at the
+/// angles that map to robot zero for the pairs with an explicit sign and an offset (e.g. robots
+/// whose zero pose has the elbows bent).
+struct ReferenceAxes {
+    human: Vec<Vector3<f64>>,
+    robot: Vec<Vector3<f64>>,
+}
+
+impl ReferenceAxes {
+    fn new(
+        robot: &Robot,
+        human: &KinematicTree,
+        profile: &Profile,
+        align: &Matrix3<f64>,
+    ) -> Result<Self, RetargetError> {
+        let mut qh = vec![0.0; human.dof_count()];
+        for j in &profile.joints {
+            if let (Some(sign), Some(d)) = (j.sign, human.joint_index(&j.mmm)) {
+                if j.offset != 0.0 && j.scale != 0.0 {
+                    qh[d] = -j.offset / (sign * j.scale);
+                }
+            }
+        }
+        let human_axes = world_axes(human, &qh)
+            .into_iter()
+            .map(|a| align * a)
+            .collect();
+        let robot_axes = world_axes(robot.tree(), &vec![0.0; robot.dof_count()]);
+        Ok(ReferenceAxes {
+            human: human_axes,
+            robot: robot_axes,
+        })
+    }
+
+    fn sign(&self, human: usize, robot: usize) -> Option<f64> {
+        let dot = self.human[human].dot(&self.robot[robot]);
+        (dot.abs() > 0.7).then_some(dot.signum())
+    }
+}
+
+fn world_axes(tree: &KinematicTree, q: &[f64]) -> Vec<Vector3<f64>> {
+    let mut ws = tree.workspace();
+    tree.forward(&ModelPose::IDENTITY, q, &mut ws);
+    tree.dof_nodes()
+        .iter()
+        .map(|&n| {
+            let axis = tree
+                .node(n)
+                .joint
+                .axis()
+                .map_or(Vector3::zeros(), |a| a.into_inner());
+            ws.node_world(n).rotation.matrix() * axis
+        })
+        .collect()
+}
+
+/// (robot, human) arm length in mm at the zero pose: the mean anchor→TCP distance of the pairs
+/// marked `arm` (or of all anchored pairs when none is marked).
+fn arm_lengths(
+    robot: &Robot,
+    human: &KinematicTree,
+    tcps: &[TcpPoints],
+    profile: &Profile,
+) -> Option<(f64, f64)> {
+    let marked: Vec<bool> = profile.tcps.iter().map(|t| t.arm).collect();
+    let any_marked = marked.iter().any(|m| *m);
+    let chosen: Vec<&TcpPoints> = tcps
+        .iter()
+        .zip(&marked)
+        .filter(|(t, m)| t.robot_anchor.is_some() && (**m || !any_marked))
+        .map(|(t, _)| t)
+        .collect();
+    if chosen.is_empty() {
+        return None;
+    }
+    let rt = robot.tree();
+    let mut rws = rt.workspace();
+    rt.forward(&ModelPose::IDENTITY, &vec![0.0; rt.dof_count()], &mut rws);
+    let mut hws = human.workspace();
+    human.forward(
+        &ModelPose::IDENTITY,
+        &vec![0.0; human.dof_count()],
+        &mut hws,
+    );
+    let mut sum = (0.0, 0.0);
+    for t in &chosen {
+        let (ra, ha) = (t.robot_anchor?, t.human_anchor?);
+        sum.0 += (rws.point_world_mm(t.robot) - rws.point_world_mm(ra)).norm();
+        sum.1 += (hws.point_world_mm(t.human) - hws.point_world_mm(ha)).norm();
+    }
+    let k = chosen.len() as f64;
+    Some((sum.0 / k, sum.1 / k))
+}
+
+/// Robot DoFs that a joint pair or a TCP point depends on.
+fn free_dofs(robot: &Robot, pairs: &[JointPair], tcps: &[TcpPoints]) -> Vec<bool> {
+    let tree = robot.tree();
+    let mut free = vec![false; tree.dof_count()];
+    for p in pairs {
+        free[p.robot] = true;
+    }
+    for t in tcps {
+        for point in std::iter::once(t.robot).chain(t.robot_anchor) {
+            let mut node = Some(tree.point(point).node);
+            while let Some(i) = node {
+                if let Some(d) = tree.node_dof(i) {
+                    free[d] = true;
+                }
+                if let Some(m) = tree.node(i).mimic {
+                    if let Some(d) = tree.node_dof(m.source) {
+                        free[d] = true;
+                    }
+                }
+                node = tree.node(i).parent;
+            }
+        }
+    }
+    free
+}
+
+/// The least-squares problem of one frame.
+struct FrameProblem<'r> {
+    tree: &'r KinematicTree,
+    human: &'r KinematicTree,
+    pairs: &'r [JointPair],
+    tcps: &'r [TcpPoints],
+    ws: FkWorkspace,
+    human_ws: FkWorkspace,
+    /// Per pair: the target angle.
+    joint_targets: Vec<f64>,
+    /// Per TCP: the target vector (robot base frame, mm), anchor-relative when anchored.
+    tcp_targets: Vec<Vector3<f64>>,
+    joint_factor: Vec<f64>,
+    tcp_factor: Vec<f64>,
+    /// The points whose Jacobians are needed, and the full Jacobian buffer.
+    jac_points: Vec<usize>,
+    jac: DMatrix<f64>,
+    align: Matrix3<f64>,
+    scale: f64,
+}
+
+impl<'r> FrameProblem<'r> {
+    fn new(rt: &'r Retargeter) -> Self {
+        let tree = rt.robot.tree();
+        let npairs = rt.pairs.len().max(1) as f64;
+        let ntcp = rt.tcps.len().max(1) as f64;
+        let pi2 = std::f64::consts::PI * std::f64::consts::PI;
+        let two_l = 2.0 * rt.arm_length_mm;
+        // Residuals r with ½‖r‖² equal to the weighted objective terms.
+        let joint_factor = rt
+            .pairs
+            .iter()
+            .map(|p| (2.0 * rt.profile.joint_weight * p.weight / (npairs * pi2)).sqrt())
+            .collect();
+        let tcp_factor = rt
+            .tcps
+            .iter()
+            .map(|t| (2.0 * rt.profile.tcp_weight * t.weight / (ntcp * two_l * two_l)).sqrt())
+            .collect();
+        let jac_points: Vec<usize> = (0..tree.point_count()).collect();
+        FrameProblem {
+            tree,
+            human: &rt.human,
+            pairs: &rt.pairs,
+            tcps: &rt.tcps,
+            ws: tree.workspace(),
+            human_ws: rt.human.workspace(),
+            joint_targets: vec![0.0; rt.pairs.len()],
+            tcp_targets: vec![Vector3::zeros(); rt.tcps.len()],
+            joint_factor,
+            tcp_factor,
+            jac: DMatrix::zeros(
+                3 * jac_points.len(),
+                mmm::kinematics::ROOT_COLUMNS + tree.dof_count(),
+            ),
+            jac_points,
+            align: rt.align,
+            scale: rt.position_scale,
+        }
+    }
+
+    fn set_targets(&mut self, _rt: &Retargeter, human_q: &[f64]) {
+        for (t, p) in self.joint_targets.iter_mut().zip(self.pairs) {
+            *t = p.sign * p.scale * human_q[p.human] + p.offset;
+        }
+        // Human points in the human root frame: FK with the root at the identity.
+        self.human
+            .forward_points(&ModelPose::IDENTITY, human_q, &mut self.human_ws);
+        for (target, t) in self.tcp_targets.iter_mut().zip(self.tcps) {
+            let mut v = self.human_ws.point_world_mm(t.human).coords;
+            if let Some(a) = t.human_anchor {
+                v -= self.human_ws.point_world_mm(a).coords;
+            }
+            *target = self.align * v * self.scale;
+        }
+    }
+
+    /// Robot TCP vector k (anchor-relative when anchored), from the last FK.
+    fn tcp_vector(&self, k: usize) -> Vector3<f64> {
+        let t = &self.tcps[k];
+        let mut v = self.ws.point_world_mm(t.robot).coords;
+        if let Some(a) = t.robot_anchor {
+            v -= self.ws.point_world_mm(a).coords;
+        }
+        v
+    }
+
+    /// Appends the frame's TCP errors and joint term to `out`.
+    fn record(&mut self, rt: &Retargeter, q: &[f64], out: &mut RobotMotion) {
+        self.tree
+            .forward_points(&ModelPose::IDENTITY, q, &mut self.ws);
+        for k in 0..self.tcps.len() {
+            out.tcp_error_mm
+                .push((self.tcp_vector(k) - self.tcp_targets[k]).norm());
+        }
+        let pi2 = std::f64::consts::PI * std::f64::consts::PI;
+        let sum: f64 = rt
+            .pairs
+            .iter()
+            .zip(&self.joint_targets)
+            .map(|(p, t)| (q[p.robot] - t).powi(2) / pi2)
+            .sum();
+        out.joint_term.push(sum / rt.pairs.len().max(1) as f64);
+    }
+}
+
+impl LeastSquares for FrameProblem<'_> {
+    fn dims(&self) -> (usize, usize) {
+        (
+            self.pairs.len() + 3 * self.tcps.len(),
+            self.tree.dof_count(),
+        )
+    }
+
+    fn residuals(&mut self, x: &[f64], r: &mut [f64]) {
+        for (k, p) in self.pairs.iter().enumerate() {
+            r[k] = self.joint_factor[k] * (x[p.robot] - self.joint_targets[k]);
+        }
+        self.tree
+            .forward_points(&ModelPose::IDENTITY, x, &mut self.ws);
+        let base = self.pairs.len();
+        for k in 0..self.tcps.len() {
+            let d = (self.tcp_vector(k) - self.tcp_targets[k]) * self.tcp_factor[k];
+            r[base + 3 * k..base + 3 * k + 3].copy_from_slice(d.as_slice());
+        }
+    }
+
+    fn jacobian(&mut self, _x: &[f64], j: &mut [f64]) {
+        let n = self.tree.dof_count();
+        for (k, p) in self.pairs.iter().enumerate() {
+            j[k * n + p.robot] = self.joint_factor[k];
+        }
+        // The FK of the preceding residuals call is in the workspace (the solver guarantees it).
+        self.tree.points_jacobian(
+            &ModelPose::IDENTITY,
+            &self.ws,
+            &self.jac_points,
+            &mut self.jac,
+        );
+        let base = self.pairs.len();
+        let root = mmm::kinematics::ROOT_COLUMNS;
+        for (k, t) in self.tcps.iter().enumerate() {
+            for axis in 0..3 {
+                let row = base + 3 * k + axis;
+                let f = self.tcp_factor[k];
+                for d in 0..n {
+                    let mut v = self.jac[(3 * t.robot + axis, root + d)];
+                    if let Some(a) = t.robot_anchor {
+                        v -= self.jac[(3 * a + axis, root + d)];
+                    }
+                    j[row * n + d] = f * v;
+                }
+            }
+        }
+    }
+}
+
+/// Body height assumed when a motion does not give one (the mean KIT subject is about 1.75 m).
+pub const DEFAULT_HEIGHT_M: f64 = 1.75;
+
+impl Human {
+    /// The scaled reference model for a motion: its `ModelProcessorConfig` height, or
+    /// [`DEFAULT_HEIGHT_M`] (second value `false`) when it has none.
+    pub fn for_motion(motion: &mmm::Motion) -> (Human, bool) {
+        let height = motion
+            .model
+            .as_ref()
+            .and_then(|m| m.processor.as_ref())
+            .and_then(|p| p.height_m)
+            .filter(|h| h.is_finite() && *h > 0.0);
+        (
+            Human::reference(height.unwrap_or(DEFAULT_HEIGHT_M)),
+            height.is_some(),
+        )
+    }
+}

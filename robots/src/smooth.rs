@@ -1,1 +1,208 @@
-//! placeholder
+//! Trajectory post-processing: a sparse QP over the whole motion that enforces joint and velocity
+//! limits and removes frame-to-frame jitter, solved with clarabel.
+//!
+//! Per robot DoF with trajectory y (the per-frame retargeting result), over all T frames:
+//!
+//! ```text
+//! minimise   Σ_t (x_t − y_t)² + w · Σ_t (x_{t+1} − 2 x_t + x_{t−1})²          (tracking + jitter)
+//! subject to lo ≤ x_t ≤ hi,  |x_{t+1} − x_t| ≤ v_max · Δt_t · (1 − margin)   (URDF limits)
+//! ```
+//!
+//! The DoFs do not interact in this objective, so the QP splits into one banded QP per DoF
+//! (T variables, about 4T inequality rows): the same optimum as one block-diagonal QP, with
+//! smaller factorisations. The result is clamped into the joint box afterwards (interior-point
+//! solutions can sit 1e-9 outside it); the velocity rows keep a margin so that this rounding never
+//! turns into a velocity-limit violation.
+
+use clarabel::algebra::CscMatrix;
+use clarabel::solver::{
+    DefaultSettingsBuilder, DefaultSolver, IPSolver, NonnegativeConeT, SolverStatus,
+};
+
+use crate::retarget::RobotMotion;
+use crate::robot::Robot;
+
+/// Fraction of each velocity limit kept free, so the solver's tolerance cannot exceed it.
+pub const VELOCITY_MARGIN: f64 = 0.01;
+
+/// Why smoothing failed.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum SmoothError {
+    #[error("joint `{joint}`: the trajectory QP was not solved ({status})")]
+    NotSolved { joint: String, status: String },
+    #[error("joint `{joint}`: cannot set up the trajectory QP: {message}")]
+    Setup { joint: String, message: String },
+}
+
+/// The motion after the trajectory QP (`weight`: the jitter term's weight; 0 only enforces limits).
+pub fn smooth(
+    robot: &Robot,
+    motion: &RobotMotion,
+    weight: f64,
+) -> Result<RobotMotion, SmoothError> {
+    let mut out = motion.clone();
+    let n = motion.joints.len();
+    let frames = motion.frames();
+    if frames < 2 {
+        return Ok(out);
+    }
+    let (lo, hi) = (robot.tree().lower_limits(), robot.tree().upper_limits());
+    let dt: Vec<f64> = motion.timesteps_s.windows(2).map(|w| w[1] - w[0]).collect();
+    for d in 0..n {
+        let y: Vec<f64> = (0..frames).map(|f| motion.positions[f * n + d]).collect();
+        if lo[d] == hi[d] || y.windows(2).all(|w| w[0] == w[1]) {
+            continue; // locked or constant: nothing to smooth
+        }
+        let limits = JointLimits {
+            lo: lo[d],
+            hi: hi[d],
+            velocity: robot.velocity_limits()[d],
+        };
+        let mut x = solve_joint(&y, &dt, limits, weight, &motion.joints[d])?;
+        repair(&mut x, &dt, limits);
+        for (f, v) in x.into_iter().enumerate() {
+            out.positions[f * n + d] = v;
+        }
+    }
+    Ok(out)
+}
+
+/// Clamps into the box, then walks forward limiting each step to the velocity limit: a no-op for
+/// an exact QP solution, and a guarantee of zero violations whatever the solver's tolerance. Each
+/// step's interval around the (in-box) previous value meets the box, so both limits hold.
+fn repair(x: &mut [f64], dt: &[f64], limits: JointLimits) {
+    for v in x.iter_mut() {
+        *v = v.clamp(limits.lo, limits.hi);
+    }
+    if !limits.velocity.is_finite() {
+        return;
+    }
+    for k in 1..x.len() {
+        let max_step = limits.velocity * dt[k - 1].max(0.0);
+        let (a, b) = (x[k - 1] - max_step, x[k - 1] + max_step);
+        x[k] = x[k].clamp(a.max(limits.lo), b.min(limits.hi));
+    }
+}
+
+#[derive(Debug, Clone, Copy)]
+struct JointLimits {
+    lo: f64,
+    hi: f64,
+    velocity: f64,
+}
+
+/// Inequality rows `A x ≤ b` as triplets.
+#[derive(Default)]
+struct Rows {
+    i: Vec<usize>,
+    j: Vec<usize>,
+    v: Vec<f64>,
+    b: Vec<f64>,
+}
+
+impl Rows {
+    fn add(&mut self, entries: &[(usize, f64)], bound: f64) {
+        let row = self.b.len();
+        for &(col, v) in entries {
+            self.i.push(row);
+            self.j.push(col);
+            self.v.push(v);
+        }
+        self.b.push(bound);
+    }
+}
+
+/// One DoF's QP.
+fn solve_joint(
+    y: &[f64],
+    dt: &[f64],
+    limits: JointLimits,
+    weight: f64,
+    joint: &str,
+) -> Result<Vec<f64>, SmoothError> {
+    let t = y.len();
+    // P = 2 (I + w DᵀD), D the second-difference operator; upper triangle, as triplets.
+    let mut diag = vec![2.0; t];
+    let mut off1 = vec![0.0; t];
+    let mut off2 = vec![0.0; t];
+    for k in 1..t.saturating_sub(1) {
+        // Row (x_{k−1} − 2x_k + x_{k+1}): outer product [1, −2, 1].
+        let c = [1.0, -2.0, 1.0];
+        for a in 0..3 {
+            for b in a..3 {
+                let v = 2.0 * weight * c[a] * c[b];
+                let (i, j) = (k - 1 + a, k - 1 + b);
+                match j - i {
+                    0 => diag[i] += v,
+                    1 => off1[i] += v,
+                    _ => off2[i] += v,
+                }
+            }
+        }
+    }
+    let (mut pi, mut pj, mut pv) = (Vec::new(), Vec::new(), Vec::new());
+    for i in 0..t {
+        pi.push(i);
+        pj.push(i);
+        pv.push(diag[i]);
+        if i + 1 < t && off1[i] != 0.0 {
+            pi.push(i);
+            pj.push(i + 1);
+            pv.push(off1[i]);
+        }
+        if i + 2 < t && off2[i] != 0.0 {
+            pi.push(i);
+            pj.push(i + 2);
+            pv.push(off2[i]);
+        }
+    }
+    let p = CscMatrix::new_from_triplets(t, t, pi, pj, pv);
+    let q: Vec<f64> = y.iter().map(|v| -2.0 * v).collect();
+    // A x + s = b, s ≥ 0.
+    let mut rows = Rows::default();
+    for k in 0..t {
+        if limits.hi.is_finite() {
+            rows.add(&[(k, 1.0)], limits.hi);
+        }
+        if limits.lo.is_finite() {
+            rows.add(&[(k, -1.0)], -limits.lo);
+        }
+    }
+    if limits.velocity.is_finite() {
+        for (k, step) in dt.iter().enumerate() {
+            let max_step = limits.velocity * step.max(0.0) * (1.0 - VELOCITY_MARGIN);
+            rows.add(&[(k + 1, 1.0), (k, -1.0)], max_step);
+            rows.add(&[(k + 1, -1.0), (k, 1.0)], max_step);
+        }
+    }
+    if rows.b.is_empty() {
+        // Unbounded, no velocity limit: give clarabel one harmless row.
+        rows.add(&[(0, 0.0)], 1.0);
+    }
+    let row = rows.b.len();
+    let b = rows.b;
+    let a = CscMatrix::new_from_triplets(row, t, rows.i, rows.j, rows.v);
+    let settings = DefaultSettingsBuilder::default()
+        .verbose(false)
+        .max_iter(200)
+        .build()
+        .map_err(|e| SmoothError::Setup {
+            joint: joint.to_owned(),
+            message: format!("{e:?}"),
+        })?;
+    let cones = [NonnegativeConeT(row)];
+    let mut solver =
+        DefaultSolver::new(&p, &q, &a, &b, &cones, settings).map_err(|e| SmoothError::Setup {
+            joint: joint.to_owned(),
+            message: format!("{e:?}"),
+        })?;
+    solver.solve();
+    match solver.solution.status {
+        SolverStatus::Solved | SolverStatus::AlmostSolved => Ok(solver.solution.x.clone()),
+        status => Err(SmoothError::NotSolved {
+            joint: joint.to_owned(),
+            status: format!("{status:?}"),
+        }),
+    }
+}
