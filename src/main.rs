@@ -25,6 +25,10 @@ enum Command {
     Convert(cmd::convert::Args),
     /// The handover motion database: build it, synthesise a receiver, evaluate against baselines.
     Handover(cmd::handover::Args),
+    /// Retarget an MMM human motion to a robot (shipped name, URDF or Simox file).
+    Retarget(cmd::retarget::Args),
+    /// The shipped robots; `robots fk` prints the world pose of every link.
+    Robots(cmd::robots::Args),
     /// Write the embedded example motion and what the suite makes of it into a folder.
     Demo(cmd::demo::Args),
 }
@@ -37,6 +41,8 @@ fn main() {
         Command::Convert(args) => cmd::convert::run(args),
         Command::Handover(args) => cmd::handover::run(args),
         Command::Demo(args) => cmd::demo::run(args),
+        Command::Retarget(args) => cmd::retarget::run(args),
+        Command::Robots(args) => cmd::robots::run(args),
     };
     std::process::exit(exit::report(outcome));
 }

@@ -27,6 +27,7 @@
 //! ```
 
 pub mod models;
+mod output;
 pub mod profile;
 pub mod retarget;
 mod robot;

@@ -146,7 +146,7 @@ fn default_smooth() -> f64 {
 }
 
 fn default_temporal() -> f64 {
-    1e-4
+    1e-6
 }
 
 impl Profile {

@@ -22,7 +22,8 @@ impl RobotSource {
     /// The path to write as the `Model` of a robot motion.
     pub fn model_path(&self) -> String {
         match self {
-            RobotSource::File(p) | RobotSource::Embedded(p) => p.display().to_string(),
+            RobotSource::File(p) => p.display().to_string(),
+            RobotSource::Embedded(p) => format!("robots/models/{}", p.display()),
             RobotSource::BuiltIn(name) => name.clone(),
         }
     }

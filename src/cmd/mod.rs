@@ -6,4 +6,6 @@ pub mod demo;
 pub mod handover;
 pub mod info;
 pub mod input;
+pub mod retarget;
+pub mod robots;
 pub mod validate;

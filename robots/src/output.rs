@@ -1,0 +1,99 @@
+//! A retargeted [`RobotMotion`] as an MMM 2.0 robot motion and as CSV.
+
+use std::io::Write;
+
+use mmm::{KinematicSensor, ModelPoseSensor, ModelRef, Motion, MotionFile, Sensor, SensorInfo};
+
+use crate::retarget::RobotMotion;
+
+fn sensor_info(name: &str, description: &str) -> SensorInfo {
+    SensorInfo {
+        name: Some(name.to_owned()),
+        version: Some("1.0".to_owned()),
+        description: Some(description.to_owned()),
+        ..SensorInfo::default()
+    }
+}
+
+impl RobotMotion {
+    /// An MMM 2.0 file with one robot motion named `name`: `Model path` = `model_path` (the robot
+    /// file), a `ModelPose` sensor when the base floats, and a `Kinematic` sensor with the robot's
+    /// joint names.
+    pub fn to_motion_file(&self, name: &str, model_path: &str) -> MotionFile {
+        let mut sensors = Vec::new();
+        if let Some(base) = &self.base {
+            sensors.push(Sensor::ModelPose(ModelPoseSensor {
+                info: sensor_info("ModelPose", "robot base (retargeted)"),
+                timesteps_s: self.timesteps_s.clone(),
+                root_position_mm: base.iter().map(|p| p.root_position_mm).collect(),
+                root_rotation_rpy_rad: base.iter().map(|p| p.root_rotation_rpy_rad).collect(),
+                ..Default::default()
+            }));
+        }
+        sensors.push(Sensor::Kinematic(KinematicSensor {
+            info: sensor_info("Kinematic", "robot joints (retargeted)"),
+            joints: self.joints.clone(),
+            timesteps_s: self.timesteps_s.clone(),
+            positions: self.positions.clone(),
+            ..Default::default()
+        }));
+        MotionFile {
+            format: mmm::Format::V2,
+            motions: vec![Motion {
+                name: name.to_owned(),
+                type_attr: Some("robot".to_owned()),
+                model: Some(ModelRef {
+                    path: model_path.to_owned(),
+                    ..ModelRef::default()
+                }),
+                sensors,
+                ..Motion::default()
+            }],
+            ..MotionFile::default()
+        }
+    }
+
+    /// CSV: `timestep_s`, then one column per robot joint (rad, or mm for prismatic joints).
+    pub fn write_joint_csv(&self, out: &mut dyn Write) -> std::io::Result<()> {
+        write!(out, "timestep_s")?;
+        for j in &self.joints {
+            write!(out, ",{}", csv_field(j))?;
+        }
+        writeln!(out)?;
+        for f in 0..self.frames() {
+            write!(out, "{}", self.timesteps_s[f])?;
+            for v in self.frame(f) {
+                write!(out, ",{v}")?;
+            }
+            writeln!(out)?;
+        }
+        Ok(())
+    }
+
+    /// CSV: `timestep_s`, then one column per TCP pair with its error in mm.
+    pub fn write_tcp_csv(&self, out: &mut dyn Write) -> std::io::Result<()> {
+        write!(out, "timestep_s")?;
+        for t in &self.tcp_names {
+            write!(out, ",{}_error_mm", csv_field(t))?;
+        }
+        writeln!(out)?;
+        let k = self.tcp_names.len();
+        for f in 0..self.frames() {
+            write!(out, "{}", self.timesteps_s[f])?;
+            for v in &self.tcp_error_mm[f * k..(f + 1) * k] {
+                write!(out, ",{v}")?;
+            }
+            writeln!(out)?;
+        }
+        Ok(())
+    }
+}
+
+/// Quotes a name holding a comma or quote (ARMAR-III joint names hold spaces, which CSV allows).
+fn csv_field(name: &str) -> String {
+    if name.contains([',', '"', '\n']) {
+        format!("\"{}\"", name.replace('"', "\"\""))
+    } else {
+        name.to_owned()
+    }
+}

@@ -1,0 +1,145 @@
+//! `mmm retarget MOTION.xml --robot NAME|FILE -o OUT.xml|OUT.csv`: an MMM human motion onto a robot.
+
+use std::path::{Path, PathBuf};
+
+use anyhow::{bail, Context};
+use serde_json::json;
+
+use super::input;
+use crate::exit::{self, Outcome};
+use crate::output::{check_distinct, write_atomically};
+use mmm_robots::profile::Profile;
+use mmm_robots::retarget::{
+    count_limit_violations, count_velocity_violations, Human, Retargeter, RobotMotion,
+};
+use mmm_robots::{load_robot, MimicMode};
+
+#[derive(clap::Args)]
+pub struct Args {
+    /// The MMM motion file (legacy or 2.0).
+    input: PathBuf,
+    /// A shipped robot (`mmm robots` lists them), a .urdf file or a Simox .xml file.
+    #[arg(long)]
+    robot: String,
+    /// The robot profile (TOML); shipped robots have one built in.
+    #[arg(long)]
+    profile: Option<PathBuf>,
+    /// Which motion of the file to retarget (default: the human motion).
+    #[arg(long)]
+    motion: Option<String>,
+    /// Post-process with the trajectory QP: velocity limits from the robot file, less jitter.
+    #[arg(long)]
+    smooth: bool,
+    /// The robot motion: .xml (MMM 2.0) or .csv (joint angles).
+    #[arg(short = 'o', long = "output")]
+    output: PathBuf,
+    /// A JSON report: limit violations, TCP errors, speed.
+    #[arg(long)]
+    report: Option<PathBuf>,
+    /// A CSV of the TCP errors per frame (mm).
+    #[arg(long)]
+    tcp_errors: Option<PathBuf>,
+}
+
+pub fn run(args: Args) -> exit::Result {
+    check_distinct(&args.input, &args.output)?;
+    let robot = load_robot(&args.robot, MimicMode::Enforce)?;
+    let profile = profile_for(&args)?;
+    let file = input::read_motions(&args.input)?;
+    let motion = input::select(&file, args.motion.as_deref(), &args.input)?;
+    let mut warnings = Vec::new();
+    let (human, height_given) = Human::for_motion(motion);
+    if !height_given {
+        warnings.push(format!(
+            "{}: motion `{}` gives no subject height; assuming {} m",
+            args.input.display(),
+            motion.name,
+            human.height_m
+        ));
+    }
+    let retargeter = Retargeter::new(&robot, &human, &profile)
+        .with_context(|| format!("robot {} with its profile", robot.name()))?;
+    let mut result = retargeter.run(&motion.joint_trajectory())?;
+    if args.smooth {
+        result = mmm_robots::smooth::smooth(retargeter.robot(), &result, profile.smooth_weight)?;
+    }
+    let robot = retargeter.robot();
+    write_output(
+        &args.output,
+        &result,
+        robot.name(),
+        &robot.source().model_path(),
+    )?;
+    if let Some(path) = &args.tcp_errors {
+        write_atomically(path, |w| Ok(result.write_tcp_csv(w)?))?;
+    }
+    if let Some(path) = &args.report {
+        let report = report_json(robot, &result);
+        write_atomically(path, |w| {
+            serde_json::to_writer_pretty(&mut *w, &report)?;
+            Ok(writeln!(w)?)
+        })?;
+    }
+    Ok(Outcome::Warnings(warnings))
+}
+
+fn profile_for(args: &Args) -> anyhow::Result<Profile> {
+    if let Some(path) = &args.profile {
+        return Ok(Profile::from_file(path)?);
+    }
+    match mmm_robots::models::shipped(&args.robot) {
+        Some(model) => Ok(model.load_profile()?),
+        None => bail!(
+            "robot file {} has no built-in profile: give --profile FILE.toml",
+            args.robot
+        ),
+    }
+}
+
+fn write_output(path: &Path, result: &RobotMotion, name: &str, model: &str) -> anyhow::Result<()> {
+    let extension = path
+        .extension()
+        .map(|e| e.to_string_lossy().to_ascii_lowercase())
+        .unwrap_or_default();
+    match extension.as_str() {
+        "xml" => {
+            let file = result.to_motion_file(name, model);
+            write_atomically(path, |w| Ok(mmm::xml::write(&file, w, mmm::Format::V2)?))
+        }
+        "csv" => write_atomically(path, |w| Ok(result.write_joint_csv(w)?)),
+        other => bail!("cannot write .{other} robot motions (known: .xml, .csv)"),
+    }
+}
+
+/// 95th percentile (nearest rank) of `values`.
+fn p95(values: &[f64]) -> f64 {
+    if values.is_empty() {
+        return 0.0;
+    }
+    let mut sorted = values.to_vec();
+    sorted.sort_by(f64::total_cmp);
+    let rank = ((0.95 * sorted.len() as f64).ceil() as usize).clamp(1, sorted.len());
+    sorted[rank - 1]
+}
+
+fn mean(values: &[f64]) -> f64 {
+    if values.is_empty() {
+        0.0
+    } else {
+        values.iter().sum::<f64>() / values.len() as f64
+    }
+}
+
+fn report_json(robot: &mmm_robots::Robot, result: &RobotMotion) -> serde_json::Value {
+    json!({
+        "robot": robot.name(),
+        "frames": result.frames(),
+        "dofs": robot.dof_count(),
+        "limit_violations": count_limit_violations(robot, result),
+        "velocity_limit_violations": count_velocity_violations(robot, result),
+        "tcp_error_mm_mean": mean(&result.tcp_error_mm),
+        "tcp_error_mm_p95": p95(&result.tcp_error_mm),
+        "joint_term_mean": mean(&result.joint_term),
+        "frames_per_second": result.frames() as f64 / result.solve_time_s.max(1e-9),
+    })
+}

@@ -1,0 +1,125 @@
+//! `mmm robots`: the shipped robots; `mmm robots fk ROBOT --config Q.json`: world pose of every link.
+
+use std::path::PathBuf;
+
+use anyhow::{bail, Context};
+use clap::{Subcommand, ValueEnum};
+use serde_json::{json, Map, Value};
+
+use crate::exit::{self, print, Outcome};
+use mmm_robots::{load_robot, MimicMode};
+
+#[derive(clap::Args)]
+pub struct Args {
+    #[command(subcommand)]
+    command: Option<RobotsCommand>,
+}
+
+#[derive(Subcommand)]
+enum RobotsCommand {
+    /// Print the world pose (m, rotation rows) of every link for the joint values in Q.json.
+    Fk(FkArgs),
+}
+
+#[derive(clap::Args)]
+struct FkArgs {
+    /// A shipped robot name (see `mmm robots`), a .urdf file or a Simox .xml file.
+    robot: String,
+    /// JSON object `{"joint": value}` (rad, m for prismatic joints); missing joints are 0.
+    #[arg(long)]
+    config: PathBuf,
+    /// `enforce`: mimic joints follow their source (values given for them are ignored);
+    /// `independent`: every mimic joint is a joint of its own.
+    #[arg(long, value_enum, default_value_t = MimicArg::Enforce)]
+    mimic: MimicArg,
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+enum MimicArg {
+    Enforce,
+    Independent,
+}
+
+pub fn run(args: Args) -> exit::Result {
+    match args.command {
+        None => list(),
+        Some(RobotsCommand::Fk(fk)) => forward(&fk),
+    }
+}
+
+fn list() -> exit::Result {
+    let mut text = format!("{:10} {:>4}  {:13} {}\n", "name", "DoF", "licence", "model");
+    for model in mmm_robots::models::SHIPPED {
+        let robot = model.load(MimicMode::Enforce)?;
+        text.push_str(&format!(
+            "{:10} {:>4}  {:13} {} ({})\n",
+            model.name,
+            robot.dof_count(),
+            model.licence,
+            model.description,
+            model.path
+        ));
+    }
+    print(&text);
+    Ok(Outcome::Ok)
+}
+
+fn forward(args: &FkArgs) -> exit::Result {
+    let mode = match args.mimic {
+        MimicArg::Enforce => MimicMode::Enforce,
+        MimicArg::Independent => MimicMode::Independent,
+    };
+    let robot = load_robot(&args.robot, mode)?;
+    let text = std::fs::read_to_string(&args.config)
+        .with_context(|| format!("cannot read {}", args.config.display()))?;
+    let config: Map<String, Value> = serde_json::from_str(&text).with_context(|| {
+        format!(
+            "{}: expected a JSON object {{\"joint\": value}}",
+            args.config.display()
+        )
+    })?;
+    let tree = robot.tree();
+    let mut q = vec![0.0; robot.dof_count()];
+    let mut warnings = Vec::new();
+    for (name, value) in &config {
+        let Some(v) = value.as_f64() else {
+            bail!(
+                "{}: joint `{name}`: {value} is not a number",
+                args.config.display()
+            );
+        };
+        match tree.joint_index(name) {
+            Some(d) => {
+                let prismatic = matches!(
+                    tree.node(tree.dof_nodes()[d]).joint,
+                    mmm::kinematics::JointKind::Prismatic { .. }
+                );
+                q[d] = if prismatic { v * 1000.0 } else { v };
+            }
+            None if tree
+                .node_index(name)
+                .is_some_and(|n| tree.node(n).mimic.is_some()) =>
+            {
+                warnings.push(format!("joint `{name}` is a mimic joint: its value follows its source and {v} is ignored"));
+            }
+            None => bail!(
+                "{}: `{name}` is not a joint of robot {}",
+                args.config.display(),
+                robot.name()
+            ),
+        }
+    }
+    let mut ws = tree.workspace();
+    let mut frames = Map::new();
+    for (name, pose) in robot.link_poses(&mmm::ModelPose::IDENTITY, &q, &mut ws) {
+        let p = pose.position_m;
+        let r = pose.rotation;
+        let rows: Vec<Value> = (0..3)
+            .map(|i| json!([r[(i, 0)], r[(i, 1)], r[(i, 2)]]))
+            .collect();
+        frames.insert(name, json!({"p": [p.x, p.y, p.z], "R": rows}));
+    }
+    let doc = json!({ "frames": frames });
+    print(&format!("{}\n", serde_json::to_string_pretty(&doc)?));
+    Ok(Outcome::Warnings(warnings))
+}
