@@ -1,0 +1,269 @@
+//! End-to-end tests of `mmm robots`, `mmm robots fk` and `mmm retarget`.
+
+use std::path::Path;
+
+mod common;
+use common::{json, mmm, s};
+
+const REPORT_FIELDS: [&str; 9] = [
+    "robot",
+    "frames",
+    "dofs",
+    "limit_violations",
+    "velocity_limit_violations",
+    "tcp_error_mm_mean",
+    "tcp_error_mm_p95",
+    "joint_term_mean",
+    "frames_per_second",
+];
+
+fn fixture_motion() -> std::path::PathBuf {
+    mmm_testdata::fixture("wave.xml")
+}
+
+#[test]
+fn robots_lists_the_shipped_models_with_dof_and_licence() {
+    let out = mmm(&["robots"]);
+    assert!(out.status.success());
+    let text = String::from_utf8_lossy(&out.stdout);
+    for (name, dof, licence) in [
+        ("g1", "29", "BSD-3-Clause"),
+        ("h1", "19", "BSD-3-Clause"),
+        ("atlas_v4", "30", "MIT"),
+        ("jvrc1", "34", "Apache-2.0"),
+        ("armar3", "53", "LGPL-2.1"),
+    ] {
+        let line = text
+            .lines()
+            .find(|l| l.starts_with(name))
+            .unwrap_or_else(|| panic!("{name} missing:\n{text}"));
+        assert!(line.contains(dof) && line.contains(licence), "{line}");
+    }
+}
+
+/// `mmm robots fk` on the first configuration of a pinocchio reference file.
+fn fk_matches_oracle(oracle: &str, robot: &Path, mimic: &str) {
+    let Some(path) = mmm_testdata::oracle(&format!("urdf/{oracle}")) else {
+        return;
+    };
+    let doc: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(path).expect("oracle")).expect("json");
+    let first = &doc["results"][0];
+    let dir = tempfile::tempdir().expect("tmp");
+    let q = dir.path().join("q.json");
+    std::fs::write(&q, first["q"].to_string()).expect("write q");
+    let out = mmm(&[
+        "robots",
+        "fk",
+        s(robot),
+        "--config",
+        s(&q),
+        "--mimic",
+        mimic,
+    ]);
+    // Enforced mimics ignore the values the reference gives for mimic joints (exit 3 warns).
+    assert!(
+        matches!(out.status.code(), Some(0 | 3)),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let fk: serde_json::Value = serde_json::from_slice(&out.stdout).expect("fk json");
+    for (frame, pose) in first["frames"].as_object().expect("frames") {
+        let ours = &fk["frames"][frame];
+        for k in 0..3 {
+            let d = (ours["p"][k].as_f64().expect("p") - pose["p"][k].as_f64().expect("p")).abs();
+            assert!(d < 1e-9, "{oracle} {frame}: |Δp| = {d}");
+            for c in 0..3 {
+                let d = (ours["R"][k][c].as_f64().expect("R")
+                    - pose["R"][k][c].as_f64().expect("R"))
+                .abs();
+                assert!(d < 1e-9, "{oracle} {frame}: |ΔR| = {d}");
+            }
+        }
+    }
+}
+
+#[test]
+fn fk_of_the_cli_matches_pinocchio_for_g1_and_nao() {
+    if let Some(g1) = mmm_testdata::corpus("urdf/g1_29dof_rev_1_0.urdf") {
+        fk_matches_oracle("g1_29dof_rev_1_0.json", &g1, "independent");
+    }
+    if let Some(nao) = mmm_testdata::corpus("urdf/nao_V33.urdf") {
+        fk_matches_oracle("nao_V33_mimic.json", &nao, "enforce");
+    }
+}
+
+#[test]
+fn fk_of_a_shipped_robot_by_name_gives_every_link() {
+    let dir = tempfile::tempdir().expect("tmp");
+    let q = dir.path().join("q.json");
+    std::fs::write(&q, r#"{"left_elbow_joint": 0.5}"#).expect("write");
+    let doc = json(&mmm(&["robots", "fk", "g1", "--config", s(&q)]));
+    let frames = doc["frames"].as_object().expect("frames");
+    assert!(frames.contains_key("pelvis") && frames.contains_key("left_wrist_yaw_link"));
+    assert_eq!(frames["pelvis"]["p"], serde_json::json!([0.0, 0.0, 0.0]));
+    std::fs::write(&q, r#"{"no_such_joint": 0.5}"#).expect("write");
+    let out = mmm(&["robots", "fk", "g1", "--config", s(&q)]);
+    assert_eq!(out.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("no_such_joint"));
+}
+
+#[test]
+fn malformed_urdf_is_a_clear_error() {
+    let Some(bad) = mmm_testdata::corpus("urdf/pybullet_humanoid_malformed.urdf") else {
+        return;
+    };
+    let dir = tempfile::tempdir().expect("tmp");
+    let q = dir.path().join("q.json");
+    std::fs::write(&q, "{}").expect("write");
+    let out = mmm(&["robots", "fk", s(&bad), "--config", s(&q)]);
+    assert_eq!(out.status.code(), Some(1));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("pybullet_humanoid_malformed.urdf")
+            && err.contains("`chest`")
+            && err.contains("spherical"),
+        "{err}"
+    );
+    let output = dir.path().join("out.xml");
+    let out = mmm(&[
+        "retarget",
+        s(&fixture_motion()),
+        "--robot",
+        s(&bad),
+        "-o",
+        s(&output),
+    ]);
+    assert_eq!(out.status.code(), Some(1));
+    assert!(!output.exists());
+}
+
+#[test]
+fn retarget_the_fixture_to_every_shipped_robot() {
+    let dir = tempfile::tempdir().expect("tmp");
+    for robot in ["g1", "h1", "atlas_v4", "jvrc1", "armar3"] {
+        let output = dir.path().join(format!("{robot}.xml"));
+        let report = dir.path().join(format!("{robot}.json"));
+        let out = mmm(&[
+            "retarget",
+            s(&fixture_motion()),
+            "--robot",
+            robot,
+            "--smooth",
+            "-o",
+            s(&output),
+            "--report",
+            s(&report),
+        ]);
+        assert!(
+            matches!(out.status.code(), Some(0 | 3)),
+            "{robot}: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let doc: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(&report).expect("report")).expect("json");
+        let keys: Vec<&str> = doc
+            .as_object()
+            .expect("object")
+            .keys()
+            .map(String::as_str)
+            .collect();
+        assert_eq!(keys, REPORT_FIELDS, "{robot}");
+        assert_eq!(doc["robot"], robot);
+        assert_eq!(doc["limit_violations"], 0, "{robot}");
+        assert_eq!(doc["velocity_limit_violations"], 0, "{robot}");
+        let written = mmm::xml::read_file(&output).expect("robot motion reads back");
+        let motion = &written.motions[0];
+        assert_eq!(motion.kind(), mmm::MotionKind::Robot);
+        assert!(motion
+            .model
+            .as_ref()
+            .expect("model")
+            .path
+            .starts_with("robots/models/"));
+        assert!(motion.model_pose().is_some(), "{robot}: floating base");
+        let kinematic = motion.kinematic_sensors().next().expect("kinematic");
+        assert_eq!(
+            kinematic.joints.len() as u64,
+            doc["dofs"].as_u64().expect("dofs")
+        );
+    }
+}
+
+#[test]
+fn retarget_the_corpus_walk_to_g1_as_csv() {
+    let Some(walk) = mmm_testdata::corpus("mmm/legacy_kitml/00001_mmm.xml") else {
+        return;
+    };
+    let dir = tempfile::tempdir().expect("tmp");
+    let csv = dir.path().join("g1.csv");
+    let tcp = dir.path().join("tcp.csv");
+    let report = dir.path().join("r.json");
+    let out = mmm(&[
+        "retarget",
+        s(&walk),
+        "--robot",
+        "g1",
+        "-o",
+        s(&csv),
+        "--report",
+        s(&report),
+        "--tcp-errors",
+        s(&tcp),
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = std::fs::read_to_string(&csv).expect("csv");
+    let header = text.lines().next().expect("header");
+    assert!(
+        header.starts_with("timestep_s,left_hip_pitch_joint"),
+        "{header}"
+    );
+    assert_eq!(text.lines().count(), 379);
+    let tcp_header = std::fs::read_to_string(&tcp).expect("tcp csv");
+    assert!(tcp_header.starts_with("timestep_s,left_hand_error_mm,right_hand_error_mm"));
+    let doc: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&report).expect("report")).expect("json");
+    assert_eq!(doc["frames"], 378);
+    assert_eq!(doc["limit_violations"], 0);
+    let tcp_mean = doc["tcp_error_mm_mean"].as_f64().expect("mean");
+    assert!(tcp_mean > 0.0 && tcp_mean < 100.0, "{tcp_mean}");
+}
+
+#[test]
+fn a_bad_profile_fails_without_output() {
+    let dir = tempfile::tempdir().expect("tmp");
+    let profile = dir.path().join("p.toml");
+    std::fs::write(
+        &profile,
+        "[[joint]]\nmmm = \"LSx_joint\"\nrobot = \"not_a_joint\"\n",
+    )
+    .expect("write");
+    let output = dir.path().join("out.xml");
+    let out = mmm(&[
+        "retarget",
+        s(&fixture_motion()),
+        "--robot",
+        "g1",
+        "--profile",
+        s(&profile),
+        "-o",
+        s(&output),
+    ]);
+    assert_eq!(out.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("not_a_joint"));
+    assert!(!output.exists());
+    let out = mmm(&[
+        "retarget",
+        s(&fixture_motion()),
+        "--robot",
+        "no_such_robot",
+        "-o",
+        s(&output),
+    ]);
+    assert_eq!(out.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("g1"));
+}
