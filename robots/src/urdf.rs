@@ -111,9 +111,19 @@ pub(crate) fn load_str_named(
     source: RobotSource,
 ) -> Result<Robot, UrdfError> {
     let stripped = strip_for_kinematics(xml, file)?;
-    let parsed = urdf_rs::read_from_string(&stripped).map_err(|e| UrdfError::Parse {
-        file: file.to_owned(),
-        message: e.to_string(),
+    let parsed = urdf_rs::read_from_string(&stripped).map_err(|e| {
+        // urdf-rs does not say where; find the element ourselves for a useful message.
+        match locate_bad_number(&stripped) {
+            Some((owner, problem)) => UrdfError::Joint {
+                file: file.to_owned(),
+                joint: owner,
+                problem,
+            },
+            None => UrdfError::Parse {
+                file: file.to_owned(),
+                message: e.to_string(),
+            },
+        }
     })?;
     build(&parsed, file, mimic, source)
 }
@@ -160,6 +170,54 @@ pub fn strip_for_kinematics(xml: &str, file: &str) -> Result<String, UrdfError> 
         }
     }
     String::from_utf8(writer.into_inner()).map_err(|e| xml_error(0, e.to_string()))
+}
+
+/// The joint or link holding an attribute that is not the number(s) it should be, and what is
+/// wrong with it.
+fn locate_bad_number(xml: &str) -> Option<(String, String)> {
+    const VECTORS: [&str; 2] = ["xyz", "rpy"];
+    const SCALARS: [&str; 6] = [
+        "lower",
+        "upper",
+        "velocity",
+        "effort",
+        "multiplier",
+        "offset",
+    ];
+    let mut reader = quick_xml::Reader::from_str(xml);
+    let mut owner = String::new();
+    loop {
+        let (Event::Start(e) | Event::Empty(e)) = (match reader.read_event() {
+            Ok(Event::Eof) | Err(_) => return None,
+            Ok(ev) => ev,
+        }) else {
+            continue;
+        };
+        let tag = e.local_name().as_ref().to_owned();
+        for attr in e.attributes().flatten() {
+            let key = attr.key.local_name().as_ref().to_owned();
+            let value = attr.value.as_ref().to_owned();
+            if (tag == "joint" || tag == "link") && key == "name" {
+                owner = value.clone();
+            }
+            let expected = if VECTORS.contains(&key.as_str()) {
+                3
+            } else if SCALARS.contains(&key.as_str()) {
+                1
+            } else {
+                continue;
+            };
+            let parts: Vec<&str> = value.split_whitespace().collect();
+            if parts.len() != expected || parts.iter().any(|p| p.parse::<f64>().is_err()) {
+                let noun = if expected == 3 {
+                    "3 numbers"
+                } else {
+                    "a number"
+                };
+                return Some((owner, format!("<{tag} {key}=\"{value}\">: expected {noun}")));
+            }
+        }
+    }
 }
 
 /// One URDF joint turned into a node (still indexed by URDF joint order).
@@ -428,4 +486,159 @@ fn resolve_mimics(
         });
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::unwrap_used, clippy::expect_used)]
+    use super::*;
+    use mmm::ModelPose;
+
+    /// A two-link arm carrying every element real URDFs have and kinematics ignores.
+    const ARM: &str = r#"<?xml version="1.0"?>
+<robot name="arm">
+  <material name=""><color rgba="1 1 1 1"/></material>
+  <mujoco><compiler meshdir="meshes"/></mujoco>
+  <link name="base">
+    <visual><geometry><mesh filename="package://missing/base.stl"/></geometry>
+      <material><texture/></material></visual>
+    <collision><geometry><mesh filename="../meshes/base.dae"/></geometry></collision>
+  </link>
+  <link name="upper"/>
+  <link name="lower"/>
+  <link name="slider"/>
+  <link name="finger_a"/>
+  <link name="finger_b"/>
+  <link name="finger_c"/>
+  <joint
+      name="shoulder" type="revolute">
+    <origin xyz="0 0 1" rpy="0 0 0"/>
+    <parent link="base"/><child link="upper"/>
+    <axis xyz="0 1 0"/>
+    <limit lower="-1" upper="1" effort="1" velocity="2"/>
+  </joint>
+  <joint name="elbow" type="continuous">
+    <origin xyz="0 0 -0.5"/>
+    <parent link="upper"/><child link="lower"/>
+    <axis xyz="0 1 0"/>
+  </joint>
+  <joint name="slide" type="prismatic">
+    <origin xyz="0 0 -0.5"/>
+    <parent link="lower"/><child link="slider"/>
+    <axis xyz="0 0 -1"/>
+    <limit lower="0" upper="0.1" effort="1" velocity="0.5"/>
+  </joint>
+  <joint name="fa" type="revolute">
+    <parent link="slider"/><child link="finger_a"/>
+    <limit lower="0" upper="1" velocity="1"/>
+  </joint>
+  <joint name="fb" type="revolute">
+    <parent link="slider"/><child link="finger_b"/>
+    <limit lower="0" upper="2" velocity="1"/>
+    <mimic joint="fa" multiplier="2" offset="0.1"/>
+  </joint>
+  <joint name="fc" type="revolute">
+    <parent link="slider"/><child link="finger_c"/>
+    <limit lower="-3" upper="3" velocity="1"/>
+    <mimic joint="fb" multiplier="-1"/>
+  </joint>
+  <gazebo reference="upper"><material>Gazebo/Grey</material></gazebo>
+  <transmission name="t"><joint name="shoulder"/></transmission>
+</robot>
+"#;
+
+    #[test]
+    fn ignored_elements_nameless_materials_and_missing_meshes_do_not_matter() {
+        let robot = load_str(ARM, MimicMode::Enforce).unwrap();
+        assert_eq!(robot.name(), "arm");
+        let names: Vec<&str> = robot.joint_names().collect();
+        assert_eq!(names, ["shoulder", "elbow", "slide", "fa"]);
+        assert_eq!(robot.links().len(), 7);
+    }
+
+    #[test]
+    fn joint_kinds_limits_and_units() {
+        let robot = load_str(ARM, MimicMode::Enforce).unwrap();
+        let tree = robot.tree();
+        assert_eq!(tree.lower_limits(), [-1.0, f64::NEG_INFINITY, 0.0, 0.0]);
+        assert_eq!(tree.upper_limits(), [1.0, f64::INFINITY, 100.0, 1.0]); // prismatic in mm
+        assert_eq!(robot.velocity_limits(), [2.0, f64::INFINITY, 500.0, 1.0]);
+        let mut ws = tree.workspace();
+        // Shoulder +90° about y swings the arm (pointing down) to −x; the slider extends 0.1 m.
+        let q = [std::f64::consts::FRAC_PI_2, 0.0, 100.0, 0.0];
+        let poses = robot.link_poses(&ModelPose::IDENTITY, &q, &mut ws);
+        let slider = poses.iter().find(|(n, _)| n == "slider").unwrap().1;
+        assert!((slider.position_m - nalgebra::Vector3::new(-1.1, 0.0, 1.0)).norm() < 1e-12);
+    }
+
+    #[test]
+    fn mimic_chains_are_composed_or_left_independent() {
+        let robot = load_str(ARM, MimicMode::Enforce).unwrap();
+        let tree = robot.tree();
+        let fc = tree.node(tree.node_index("fc").unwrap()).mimic.unwrap();
+        // fc = −1 · fb = −1 · (2 · fa + 0.1)
+        assert_eq!((fc.multiplier, fc.offset), (-2.0, -0.1));
+        assert_eq!(tree.node(fc.source).name, "fa");
+        let independent = load_str(ARM, MimicMode::Independent).unwrap();
+        assert_eq!(independent.dof_count(), 6);
+    }
+
+    #[test]
+    fn crlf_and_trailing_nul_are_accepted() {
+        let text = ARM.replace('\n', "\r\n") + "\0";
+        assert_eq!(load_str(&text, MimicMode::Enforce).unwrap().dof_count(), 4);
+    }
+
+    #[test]
+    fn non_standard_joints_are_an_error_naming_the_joint() {
+        for kind in ["spherical", "floating", "planar"] {
+            let text = ARM.replace(
+                r#"name="elbow" type="continuous""#,
+                &format!(r#"name="elbow" type="{kind}""#),
+            );
+            let err = load_str(&text, MimicMode::Enforce).unwrap_err().to_string();
+            assert!(
+                err.contains("`elbow`") && err.contains(kind) && err.contains("<string>"),
+                "{err}"
+            );
+        }
+    }
+
+    #[test]
+    fn structural_problems_are_errors_with_context() {
+        let cases = [
+            (
+                ARM.replace(r#"<mimic joint="fa""#, r#"<mimic joint="nope""#),
+                "`fb`",
+            ),
+            (
+                ARM.replace(r#"<parent link="upper"/>"#, r#"<parent link="ghost"/>"#),
+                "ghost",
+            ),
+            (
+                ARM.replace(r#"lower="-1" upper="1""#, r#"lower="1" upper="-1""#),
+                "`shoulder`",
+            ),
+            (
+                ARM.replace(r#"<axis xyz="0 1 0"/>"#, r#"<axis xyz="0 0 0"/>"#),
+                "axis",
+            ),
+            (
+                ARM.replace(
+                    r#"<origin xyz="0 0 1" rpy="0 0 0"/>"#,
+                    r#"<origin xyz="0 0 1" rpy="1.57, 0 0"/>"#,
+                ),
+                "joint `shoulder`: <origin rpy",
+            ),
+            (
+                "<robot name='x'><link name='a'/><link name='b'/></robot>".to_owned(),
+                "2 links",
+            ),
+            ("<robot name='x'><link name='a'>".to_owned(), "<string>"),
+        ];
+        for (text, needle) in cases {
+            let err = load_str(&text, MimicMode::Enforce).unwrap_err().to_string();
+            assert!(err.contains(needle), "expected {needle:?} in: {err}");
+        }
+    }
 }
