@@ -641,4 +641,19 @@ mod tests {
             assert!(err.contains(needle), "expected {needle:?} in: {err}");
         }
     }
+
+    #[test]
+    fn every_truncation_and_byte_flip_is_an_error_or_a_robot_never_a_panic() {
+        let bytes = ARM.as_bytes();
+        for cut in 0..bytes.len() {
+            let text = String::from_utf8_lossy(&bytes[..cut]);
+            let _ = load_str(&text, MimicMode::Enforce);
+        }
+        for at in (0..bytes.len()).step_by(7) {
+            let mut flipped = bytes.to_vec();
+            const NASTY: [u8; 9] = [b'<', b'>', b'"', b'/', b' ', b'0', b'-', b'e', b'.'];
+            flipped[at] = NASTY[at % NASTY.len()];
+            let _ = load_str(&String::from_utf8_lossy(&flipped), MimicMode::Independent);
+        }
+    }
 }
