@@ -119,6 +119,8 @@ struct JointPair {
     human: usize,
     /// Robot DoF index.
     robot: usize,
+    /// Index among the optimised parameters (the free DoFs).
+    param: usize,
     sign: f64,
     scale: f64,
     offset: f64,
@@ -164,11 +166,14 @@ pub struct Retargeter {
     align: Matrix3<f64>,
     position_scale: f64,
     arm_length_mm: f64,
+    /// Bounds of the optimised parameters (the free DoFs, in order).
     bounds: Bounds,
     profile: Profile,
     human_hip_height_mm: f64,
-    /// Robot DoFs that some term depends on.
-    free: Vec<bool>,
+    /// Robot DoFs that some term depends on: the optimised parameters, ascending.
+    free: Vec<usize>,
+    /// A full joint vector with every locked DoF at its rest value (0 clamped into its limits).
+    rest_q: Vec<f64>,
 }
 
 fn profile_error(message: String) -> RetargetError {
@@ -229,18 +234,21 @@ impl Retargeter {
             },
         };
         let arm_length_mm = arm.map_or(0.35 * human.height_m * 1000.0 * position_scale, |(r, _)| r);
-        let free = free_dofs(&robot, &pairs, &tcps);
-        let tree = robot.tree();
-        let mut lo = tree.lower_limits().to_vec();
-        let mut hi = tree.upper_limits().to_vec();
-        for d in 0..tree.dof_count() {
-            if !free[d] {
-                let rest = 0.0f64.clamp(lo[d], hi[d]);
-                lo[d] = rest;
-                hi[d] = rest;
-            }
+        let is_free = free_dofs(&robot, &pairs, &tcps);
+        let free: Vec<usize> = (0..is_free.len()).filter(|&d| is_free[d]).collect();
+        let mut pairs = pairs;
+        for p in &mut pairs {
+            p.param = free.iter().position(|&d| d == p.robot).unwrap_or(0);
         }
-        let bounds = Bounds::new(lo, hi)?;
+        let tree = robot.tree();
+        let (lo, hi) = (tree.lower_limits(), tree.upper_limits());
+        let rest_q = (0..tree.dof_count())
+            .map(|d| 0.0f64.clamp(lo[d], hi[d]))
+            .collect();
+        let bounds = Bounds::new(
+            free.iter().map(|&d| lo[d]).collect(),
+            free.iter().map(|&d| hi[d]).collect(),
+        )?;
         Ok(Retargeter {
             robot,
             human: human_tree,
@@ -253,6 +261,7 @@ impl Retargeter {
             profile: profile.clone(),
             human_hip_height_mm: mmm::model::NORMALISED_HIP_HEIGHT_MM * human.height_m,
             free,
+            rest_q,
         })
     }
 
@@ -273,7 +282,7 @@ impl Retargeter {
 
     /// Number of robot DoFs the optimisation moves (the others stay locked).
     pub fn free_dof_count(&self) -> usize {
-        self.free.iter().filter(|f| **f).count()
+        self.free.len()
     }
 
     /// Retargets a joint trajectory of the human model (names as in the MMM model; missing or NaN
@@ -289,16 +298,17 @@ impl Retargeter {
             .map(|j| self.human.joint_index(j))
             .collect();
         let n = self.robot.dof_count();
+        let params = self.free.len();
         let mut problem = FrameProblem::new(self);
         let mut lm = BoundedLm::new(LmOptions {
             max_iterations: 60,
             gtol: 1e-9,
             xtol: 1e-9,
-            ftol: 1e-12,
+            ftol: 1e-10,
             ..LmOptions::default()
         })?;
         let mut human_q = vec![0.0; self.human.dof_count()];
-        let mut previous = vec![0.0; n];
+        let mut previous = vec![0.0; params];
         self.bounds.project(&mut previous);
         let mut out = RobotMotion {
             joints: self.robot.joint_names().map(str::to_owned).collect(),
@@ -310,8 +320,8 @@ impl Retargeter {
             joint_term: Vec::with_capacity(frames),
             solve_time_s: 0.0,
         };
-        let mut candidate = vec![0.0; n];
-        let mut best = vec![0.0; n];
+        let mut candidate = vec![0.0; params];
+        let mut best = vec![0.0; params];
         let start = Instant::now();
         for f in 0..frames {
             human_q.iter_mut().for_each(|v| *v = 0.0);
@@ -321,14 +331,19 @@ impl Retargeter {
                 }
             }
             problem.set_targets(self, &human_q);
-            let starts = [Start::Previous, Start::Mapped, Start::Zero];
+            let prior = Prior::uniform(&previous, self.profile.temporal_weight);
             let mut best_cost = f64::INFINITY;
-            for (k, s) in starts.iter().enumerate() {
-                if f > 0 && k == 2 && best_cost < 1e-3 {
-                    break; // a good warm start: the zero pose cannot do better in practice
+            let full_restart = f % RESTART_EVERY == 0;
+            for s in [Start::Previous, Start::Mapped, Start::Zero] {
+                self.start_point(s, &previous, &problem.joint_targets, &mut candidate);
+                // Between full restarts, another start is solved only if it already begins below
+                // the warm start's optimum (cheap: one FK); otherwise it cannot be expected to win.
+                let screened_out = !full_restart
+                    && best_cost.is_finite()
+                    && problem.cost(&candidate, &prior) >= best_cost;
+                if screened_out {
+                    continue;
                 }
-                self.start_point(*s, &previous, &problem.joint_targets, &mut candidate);
-                let prior = Prior::uniform(&previous, self.profile.temporal_weight);
                 let report =
                     lm.solve_with_prior(&mut problem, &self.bounds, &prior, &mut candidate)?;
                 if report.cost < best_cost {
@@ -337,8 +352,9 @@ impl Retargeter {
                 }
             }
             previous.copy_from_slice(&best);
-            out.positions.extend_from_slice(&best);
-            problem.record(self, &best, &mut out);
+            let q = problem.full_q(&best).to_vec();
+            out.positions.extend_from_slice(&q);
+            problem.record(self, &q, &mut out);
             if let Some(base) = out.base.as_mut() {
                 base.push(self.base_pose(motion, f));
             }
@@ -354,7 +370,7 @@ impl Retargeter {
             Start::Mapped => {
                 x.copy_from_slice(previous);
                 for (pair, t) in self.pairs.iter().zip(targets) {
-                    x[pair.robot] = *t;
+                    x[pair.param] = *t;
                 }
             }
         }
@@ -392,6 +408,9 @@ pub fn matrix_rpy(r: &Matrix3<f64>) -> [f64; 3] {
     let yaw = r[(1, 0)].atan2(r[(0, 0)]);
     [roll, pitch, yaw]
 }
+
+/// Every this many frames all three starts are solved, whatever the screening says.
+pub const RESTART_EVERY: usize = 10;
 
 #[derive(Debug, Clone, Copy)]
 enum Start {
@@ -508,6 +527,7 @@ fn resolve_joints(
         pairs.push(JointPair {
             human: human_dof,
             robot: robot_dof,
+            param: 0, // set once the free DoFs are known
             sign,
             scale: j.scale,
             offset: j.offset,
@@ -656,6 +676,10 @@ struct FrameProblem<'r> {
     jac: DMatrix<f64>,
     align: Matrix3<f64>,
     scale: f64,
+    /// The robot DoF of each parameter, and the full joint vector the parameters are written into.
+    free: &'r [usize],
+    q: Vec<f64>,
+    r: Vec<f64>,
 }
 
 impl<'r> FrameProblem<'r> {
@@ -695,7 +719,44 @@ impl<'r> FrameProblem<'r> {
             jac_points,
             align: rt.align,
             scale: rt.position_scale,
+            free: &rt.free,
+            q: rt.rest_q.clone(),
+            r: vec![0.0; rt.pairs.len() + 3 * rt.tcps.len()],
         }
+    }
+
+    /// The full joint vector for parameters `x`.
+    fn full_q(&mut self, x: &[f64]) -> &[f64] {
+        for (&d, v) in self.free.iter().zip(x) {
+            self.q[d] = *v;
+        }
+        &self.q
+    }
+
+    /// ½‖r(x)‖² plus the prior: the solver's cost at `x`.
+    fn cost(&mut self, x: &[f64], prior: &Prior<'_>) -> f64 {
+        let mut r = std::mem::take(&mut self.r);
+        self.residuals(x, &mut r);
+        let residual: f64 = 0.5 * r.iter().map(|v| v * v).sum::<f64>();
+        self.r = r;
+        let pull = match prior.weights {
+            mmm::solve::PriorWeights::Uniform(w) => {
+                0.5 * w
+                    * x.iter()
+                        .zip(prior.center)
+                        .map(|(a, b)| (a - b).powi(2))
+                        .sum::<f64>()
+            }
+            mmm::solve::PriorWeights::PerParameter(w) => {
+                0.5 * x
+                    .iter()
+                    .zip(prior.center)
+                    .zip(w)
+                    .map(|((a, b), w)| w * (a - b).powi(2))
+                    .sum::<f64>()
+            }
+        };
+        residual + pull
     }
 
     fn set_targets(&mut self, _rt: &Retargeter, human_q: &[f64]) {
@@ -745,18 +806,16 @@ impl<'r> FrameProblem<'r> {
 
 impl LeastSquares for FrameProblem<'_> {
     fn dims(&self) -> (usize, usize) {
-        (
-            self.pairs.len() + 3 * self.tcps.len(),
-            self.tree.dof_count(),
-        )
+        (self.pairs.len() + 3 * self.tcps.len(), self.free.len())
     }
 
     fn residuals(&mut self, x: &[f64], r: &mut [f64]) {
         for (k, p) in self.pairs.iter().enumerate() {
-            r[k] = self.joint_factor[k] * (x[p.robot] - self.joint_targets[k]);
+            r[k] = self.joint_factor[k] * (x[p.param] - self.joint_targets[k]);
         }
+        self.full_q(x);
         self.tree
-            .forward_points(&ModelPose::IDENTITY, x, &mut self.ws);
+            .forward_points(&ModelPose::IDENTITY, &self.q, &mut self.ws);
         let base = self.pairs.len();
         for k in 0..self.tcps.len() {
             let d = (self.tcp_vector(k) - self.tcp_targets[k]) * self.tcp_factor[k];
@@ -765,9 +824,9 @@ impl LeastSquares for FrameProblem<'_> {
     }
 
     fn jacobian(&mut self, _x: &[f64], j: &mut [f64]) {
-        let n = self.tree.dof_count();
+        let n = self.free.len();
         for (k, p) in self.pairs.iter().enumerate() {
-            j[k * n + p.robot] = self.joint_factor[k];
+            j[k * n + p.param] = self.joint_factor[k];
         }
         // The FK of the preceding residuals call is in the workspace (the solver guarantees it).
         self.tree.points_jacobian(
@@ -782,12 +841,12 @@ impl LeastSquares for FrameProblem<'_> {
             for axis in 0..3 {
                 let row = base + 3 * k + axis;
                 let f = self.tcp_factor[k];
-                for d in 0..n {
+                for (col, &d) in self.free.iter().enumerate() {
                     let mut v = self.jac[(3 * t.robot + axis, root + d)];
                     if let Some(a) = t.robot_anchor {
                         v -= self.jac[(3 * a + axis, root + d)];
                     }
-                    j[row * n + d] = f * v;
+                    j[row * n + col] = f * v;
                 }
             }
         }

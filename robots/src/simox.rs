@@ -101,10 +101,8 @@ fn scan_velocities(text: &str, out: &mut HashMap<String, f64>) -> Vec<String> {
                     includes.push(file);
                 }
             }
-            Ok(Event::End(e)) => {
-                if e.local_name().as_ref().eq_ignore_ascii_case("file") {
-                    in_include_file = false;
-                }
+            Ok(Event::End(e)) if e.local_name().as_ref().eq_ignore_ascii_case("file") => {
+                in_include_file = false;
             }
             Ok(Event::Eof) | Err(_) => break,
             _ => {}

@@ -51,8 +51,8 @@ fn check(oracle_name: &str) -> f64 {
                 .iter()
                 .map(|v| v.as_f64().unwrap())
                 .collect();
-            for k in 0..3 {
-                worst = worst.max((tf.translation.vector[k] / 1000.0 - p[k]).abs());
+            for (ours_mm, theirs_m) in tf.translation.vector.iter().zip(&p) {
+                worst = worst.max((ours_mm / 1000.0 - theirs_m).abs());
             }
             let r = pose["R"].as_array().unwrap();
             for (i, row) in r.iter().enumerate() {

@@ -1,0 +1,67 @@
+//! Robot FK and retargeting speed: `cargo bench -p mmm-robots --bench robots`.
+//!
+//! - `fk/<robot>`: forward kinematics of every link (one call), zero-free random configuration.
+//! - `retarget/<robot>`: the whole legacy 00001 walk (378 frames; the in-repo wave fixture when
+//!   ../shared is absent), single thread; frames/s = frames ÷ time.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
+use criterion::{criterion_group, criterion_main, Criterion};
+use mmm_robots::models::shipped;
+use mmm_robots::retarget::{Human, Retargeter};
+use mmm_robots::MimicMode;
+
+fn fk(c: &mut Criterion) {
+    let mut group = c.benchmark_group("fk");
+    for name in ["g1", "h1", "atlas_v4", "jvrc1", "armar3"] {
+        let robot = shipped(name).unwrap().load(MimicMode::Enforce).unwrap();
+        let tree = robot.tree();
+        let q: Vec<f64> = (0..tree.dof_count())
+            .map(|d| {
+                let (lo, hi) = (
+                    tree.lower_limits()[d].max(-1.0),
+                    tree.upper_limits()[d].min(1.0),
+                );
+                lo + (hi - lo) * ((d as f64 * 0.618).fract())
+            })
+            .collect();
+        let mut ws = tree.workspace();
+        group.bench_function(name, |b| {
+            b.iter(|| {
+                tree.forward(&mmm::ModelPose::IDENTITY, std::hint::black_box(&q), &mut ws);
+                ws.node_world(tree.node_count() - 1).translation.x
+            })
+        });
+    }
+    group.finish();
+}
+
+fn retarget(c: &mut Criterion) {
+    let path = mmm_testdata::corpus("mmm/legacy_kitml/00001_mmm.xml")
+        .unwrap_or_else(|| mmm_testdata::fixture("wave.xml"));
+    let file = mmm::xml::read_file(&path).unwrap();
+    let motion = file
+        .motions
+        .iter()
+        .find(|m| m.kind() == mmm::MotionKind::Human)
+        .unwrap();
+    let (human, _) = Human::for_motion(motion);
+    let trajectory = motion.joint_trajectory();
+    let mut group = c.benchmark_group("retarget");
+    group.sample_size(10);
+    for name in ["g1", "armar3", "h1", "atlas_v4", "jvrc1"] {
+        let model = shipped(name).unwrap();
+        let robot = model.load(MimicMode::Enforce).unwrap();
+        let rt = Retargeter::new(&robot, &human, &model.load_profile().unwrap()).unwrap();
+        let out = rt.run(&trajectory).unwrap();
+        eprintln!(
+            "retarget/{name}: {} frames, {:.0} frames/s in one run",
+            out.frames(),
+            out.frames() as f64 / out.solve_time_s
+        );
+        group.bench_function(name, |b| b.iter(|| rt.run(&trajectory).unwrap().frames()));
+    }
+    group.finish();
+}
+
+criterion_group!(benches, fk, retarget);
+criterion_main!(benches);
