@@ -302,9 +302,9 @@ impl Retargeter {
         let mut problem = FrameProblem::new(self);
         let mut lm = BoundedLm::new(LmOptions {
             max_iterations: 60,
-            gtol: 1e-9,
-            xtol: 1e-9,
-            ftol: 1e-10,
+            gtol: 1e-8,
+            xtol: 1e-8,
+            ftol: 1e-9,
             ..LmOptions::default()
         })?;
         let mut human_q = vec![0.0; self.human.dof_count()];

@@ -63,6 +63,7 @@ fn check(oracle_name: &str) -> f64 {
             }
         }
     }
+    eprintln!("{oracle_name}: max |Δp| = {worst:.1e} m over 20 configurations");
     assert!(worst < TOLERANCE_M, "{oracle_name}: max |Δp| {worst:e} m");
     worst
 }
