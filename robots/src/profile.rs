@@ -7,6 +7,7 @@
 //! joint_weight = 1.0           # weight of the joint-angle term
 //! tcp_weight = 1.0             # weight of the TCP term
 //! position_scale = "auto"      # robot/human size ratio for positions, or a number
+//! limb_scaling = true          # scale each anchored pair by its own limb ratio
 //!
 //! [[joint]]                    # robot = sign · scale · mmm + offset (rad)
 //! mmm = "LSx_joint"
@@ -131,10 +132,19 @@ pub struct Profile {
     pub temporal_weight: f64,
     #[serde(default)]
     pub position_scale: Scale,
+    /// Scale each anchored TCP pair by its own limb ratio (robot anchor→TCP over human, in the
+    /// reference pose) instead of the global `position_scale`: arms by arm length, legs by leg
+    /// length (GMR's non-uniform scaling).
+    #[serde(default = "yes")]
+    pub limb_scaling: bool,
     #[serde(default, rename = "joint")]
     pub joints: Vec<JointMap>,
     #[serde(default, rename = "tcp")]
     pub tcps: Vec<TcpPair>,
+}
+
+fn yes() -> bool {
+    true
 }
 
 fn one() -> f64 {

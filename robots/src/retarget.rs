@@ -136,6 +136,8 @@ struct TcpPoints {
     robot: usize,
     robot_anchor: Option<usize>,
     weight: f64,
+    /// Robot/human scale of this pair's vector (per limb, or the global position scale).
+    scale: f64,
 }
 
 /// The MMM human as the source of a retargeting: the scaled reference model with the TCP points.
@@ -225,7 +227,8 @@ impl Retargeter {
         let (robot_tree, human_tree, tcps) = attach_tcps(robot, &human.tree, profile)?;
         let robot = Robot::with_points(robot, robot_tree.points().to_vec())?;
         let pairs = resolve_joints(&robot, &human_tree, profile, &align)?;
-        let arm = arm_lengths(&robot, &human_tree, &tcps, profile);
+        let limbs = limb_lengths(&robot, &human_tree, &tcps, profile);
+        let arm = arm_lengths(&limbs, profile);
         let position_scale = match profile.position_scale {
             Scale::Value(v) => v,
             Scale::Auto(_) => match arm {
@@ -234,6 +237,13 @@ impl Retargeter {
             },
         };
         let arm_length_mm = arm.map_or(0.35 * human.height_m * 1000.0 * position_scale, |(r, _)| r);
+        let mut tcps = tcps;
+        for (t, limb) in tcps.iter_mut().zip(&limbs) {
+            t.scale = match (profile.limb_scaling, limb) {
+                (true, Some((r, h))) => r / h,
+                _ => position_scale,
+            };
+        }
         let is_free = free_dofs(&robot, &pairs, &tcps);
         let free: Vec<usize> = (0..is_free.len()).filter(|&d| is_free[d]).collect();
         let mut pairs = pairs;
@@ -278,6 +288,25 @@ impl Retargeter {
     /// The robot arm length used to normalise the TCP term, mm.
     pub fn arm_length_mm(&self) -> f64 {
         self.arm_length_mm
+    }
+
+    /// The resolved joint map: (MMM joint, robot joint, sign, scale, offset), signs inferred where
+    /// the profile gives none.
+    pub fn joint_map(&self) -> Vec<(String, String, f64, f64, f64)> {
+        let robot_names: Vec<&str> = self.robot.joint_names().collect();
+        let human_names: Vec<&str> = self.human.joint_names().collect();
+        self.pairs
+            .iter()
+            .map(|p| {
+                (
+                    human_names[p.human].to_owned(),
+                    robot_names[p.robot].to_owned(),
+                    p.sign,
+                    p.scale,
+                    p.offset,
+                )
+            })
+            .collect()
     }
 
     /// Number of robot DoFs the optimisation moves (the others stay locked).
@@ -487,6 +516,7 @@ fn attach_tcps(
             robot: r,
             robot_anchor: ra,
             weight: t.weight,
+            scale: 1.0, // set once the limb lengths are known
         });
     }
     let robot_tree = KinematicTree::new(robot.tree().nodes().to_vec(), robot_points)?;
@@ -552,14 +582,7 @@ impl ReferenceAxes {
         profile: &Profile,
         align: &Matrix3<f64>,
     ) -> Result<Self, RetargetError> {
-        let mut qh = vec![0.0; human.dof_count()];
-        for j in &profile.joints {
-            if let (Some(sign), Some(d)) = (j.sign, human.joint_index(&j.mmm)) {
-                if j.offset != 0.0 && j.scale != 0.0 {
-                    qh[d] = -j.offset / (sign * j.scale);
-                }
-            }
-        }
+        let qh = reference_human_pose(human, profile);
         let human_axes = world_axes(human, &qh)
             .into_iter()
             .map(|a| align * a)
@@ -593,42 +616,67 @@ fn world_axes(tree: &KinematicTree, q: &[f64]) -> Vec<Vector3<f64>> {
         .collect()
 }
 
-/// (robot, human) arm length in mm at the zero pose: the mean anchor→TCP distance of the pairs
-/// marked `arm` (or of all anchored pairs when none is marked).
-fn arm_lengths(
+/// The human pose matching the robot's zero pose: the angles that map to robot zero for the joint
+/// pairs with an explicit sign and an offset (robots whose zero pose has the elbows bent, or arms
+/// raised), 0 elsewhere.
+fn reference_human_pose(human: &KinematicTree, profile: &Profile) -> Vec<f64> {
+    let mut qh = vec![0.0; human.dof_count()];
+    for j in &profile.joints {
+        if let (Some(sign), Some(d)) = (j.sign, human.joint_index(&j.mmm)) {
+            if j.offset != 0.0 && j.scale != 0.0 {
+                qh[d] = -j.offset / (sign * j.scale);
+            }
+        }
+    }
+    qh
+}
+
+/// Per TCP pair with anchors: (robot, human) anchor→TCP distance in mm, the robot at zero and the
+/// human in the matching reference pose (so that a robot standing with bent elbows is not taken
+/// for a short-armed one).
+fn limb_lengths(
     robot: &Robot,
     human: &KinematicTree,
     tcps: &[TcpPoints],
     profile: &Profile,
-) -> Option<(f64, f64)> {
-    let marked: Vec<bool> = profile.tcps.iter().map(|t| t.arm).collect();
-    let any_marked = marked.iter().any(|m| *m);
-    let chosen: Vec<&TcpPoints> = tcps
-        .iter()
-        .zip(&marked)
-        .filter(|(t, m)| t.robot_anchor.is_some() && (**m || !any_marked))
-        .map(|(t, _)| t)
-        .collect();
-    if chosen.is_empty() {
-        return None;
-    }
+) -> Vec<Option<(f64, f64)>> {
     let rt = robot.tree();
     let mut rws = rt.workspace();
     rt.forward(&ModelPose::IDENTITY, &vec![0.0; rt.dof_count()], &mut rws);
     let mut hws = human.workspace();
     human.forward(
         &ModelPose::IDENTITY,
-        &vec![0.0; human.dof_count()],
+        &reference_human_pose(human, profile),
         &mut hws,
     );
-    let mut sum = (0.0, 0.0);
-    for t in &chosen {
-        let (ra, ha) = (t.robot_anchor?, t.human_anchor?);
-        sum.0 += (rws.point_world_mm(t.robot) - rws.point_world_mm(ra)).norm();
-        sum.1 += (hws.point_world_mm(t.human) - hws.point_world_mm(ha)).norm();
+    tcps.iter()
+        .map(|t| {
+            let (ra, ha) = (t.robot_anchor?, t.human_anchor?);
+            let r = (rws.point_world_mm(t.robot) - rws.point_world_mm(ra)).norm();
+            let h = (hws.point_world_mm(t.human) - hws.point_world_mm(ha)).norm();
+            (r > 0.0 && h > 0.0).then_some((r, h))
+        })
+        .collect()
+}
+
+/// (robot, human) arm length in mm: the mean limb length of the pairs marked `arm` (or of all
+/// anchored pairs when none is marked).
+fn arm_lengths(limbs: &[Option<(f64, f64)>], profile: &Profile) -> Option<(f64, f64)> {
+    let any_marked = profile.tcps.iter().any(|t| t.arm);
+    let chosen: Vec<(f64, f64)> = limbs
+        .iter()
+        .zip(&profile.tcps)
+        .filter(|(_, t)| t.arm || !any_marked)
+        .filter_map(|(l, _)| *l)
+        .collect();
+    if chosen.is_empty() {
+        return None;
     }
     let k = chosen.len() as f64;
-    Some((sum.0 / k, sum.1 / k))
+    Some((
+        chosen.iter().map(|c| c.0).sum::<f64>() / k,
+        chosen.iter().map(|c| c.1).sum::<f64>() / k,
+    ))
 }
 
 /// Robot DoFs that a joint pair or a TCP point depends on.
@@ -675,7 +723,6 @@ struct FrameProblem<'r> {
     jac_points: Vec<usize>,
     jac: DMatrix<f64>,
     align: Matrix3<f64>,
-    scale: f64,
     /// The robot DoF of each parameter, and the full joint vector the parameters are written into.
     free: &'r [usize],
     q: Vec<f64>,
@@ -718,7 +765,6 @@ impl<'r> FrameProblem<'r> {
             ),
             jac_points,
             align: rt.align,
-            scale: rt.position_scale,
             free: &rt.free,
             q: rt.rest_q.clone(),
             r: vec![0.0; rt.pairs.len() + 3 * rt.tcps.len()],
@@ -771,7 +817,7 @@ impl<'r> FrameProblem<'r> {
             if let Some(a) = t.human_anchor {
                 v -= self.human_ws.point_world_mm(a).coords;
             }
-            *target = self.align * v * self.scale;
+            *target = self.align * v * t.scale;
         }
     }
 
