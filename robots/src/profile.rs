@@ -216,3 +216,46 @@ impl Profile {
         Profile::from_toml(&text, &file)
     }
 }
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::unwrap_used, clippy::expect_used)]
+    use super::*;
+
+    #[test]
+    fn shipped_profiles_parse() {
+        for model in crate::models::SHIPPED {
+            let p = model.load_profile().unwrap();
+            assert!(!p.joints.is_empty() && !p.tcps.is_empty(), "{}", model.name);
+        }
+    }
+
+    #[test]
+    fn defaults_and_errors_name_the_file() {
+        let p = Profile::from_toml(
+            "[[tcp]]\nname = \"h\"\nmmm = \"LWy_joint\"\nrobot = \"hand\"\n",
+            "p.toml",
+        )
+        .unwrap();
+        assert_eq!(p.root, RootMode::Floating);
+        assert_eq!(p.position_scale, Scale::Auto(AutoTag::Auto));
+        assert!(p.limb_scaling);
+        for (text, needle) in [
+            ("joint_weight = -1.0", "joint_weight"),
+            ("position_scale = 0.0", "position_scale"),
+            ("position_scale = \"big\"", "p.toml"),
+            ("[[joint]]\nmmm = \"a\"\nrobot = \"b\"\nsigns = 1", "signs"),
+            (
+                "[[tcp]]\nname = \"h\"\nmmm = \"a\"\nrobot = \"b\"\nmmm_anchor = \"c\"",
+                "robot_anchor",
+            ),
+            ("root = \"hovering\"", "hovering"),
+        ] {
+            let err = Profile::from_toml(text, "p.toml").unwrap_err().to_string();
+            assert!(
+                err.starts_with("p.toml") && err.contains(needle),
+                "{text}: {err}"
+            );
+        }
+    }
+}

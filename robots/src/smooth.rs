@@ -206,3 +206,72 @@ fn solve_joint(
         }),
     }
 }
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::unwrap_used, clippy::expect_used)]
+    use super::*;
+    use crate::retarget::{count_limit_violations, count_velocity_violations};
+    use crate::urdf::{load_str, MimicMode};
+
+    const ONE_JOINT: &str = r#"<robot name="one"><link name="a"/><link name="b"/>
+      <joint name="j" type="revolute"><parent link="a"/><child link="b"/><axis xyz="0 0 1"/>
+        <limit lower="-1" upper="1" effort="1" velocity="2"/></joint></robot>"#;
+
+    fn jittery(frames: usize) -> RobotMotion {
+        let dt = 0.01;
+        RobotMotion {
+            joints: vec!["j".into()],
+            timesteps_s: (0..frames).map(|f| f as f64 * dt).collect(),
+            // A slow sine, ±0.05 rad of alternating jitter, and a jump of 0.6 rad (60 rad/s).
+            positions: (0..frames)
+                .map(|f| {
+                    let t = f as f64 * dt;
+                    let jump = if f >= frames / 2 { 0.6 } else { 0.0 };
+                    (0.3 * (2.0 * t).sin() + 0.05 * if f % 2 == 0 { 1.0 } else { -1.0 } + jump)
+                        .clamp(-1.0, 1.0)
+                })
+                .collect(),
+            base: None,
+            tcp_error_mm: Vec::new(),
+            tcp_names: Vec::new(),
+            joint_term: vec![0.0; frames],
+            solve_time_s: 0.0,
+        }
+    }
+
+    fn jitter(m: &RobotMotion) -> f64 {
+        m.positions
+            .windows(3)
+            .map(|w| (w[0] - 2.0 * w[1] + w[2]).powi(2))
+            .sum()
+    }
+
+    #[test]
+    fn enforces_velocity_and_joint_limits_and_removes_jitter() {
+        let robot = load_str(ONE_JOINT, MimicMode::Enforce).unwrap();
+        let raw = jittery(200);
+        assert!(count_velocity_violations(&robot, &raw) > 100);
+        let smoothed = smooth(&robot, &raw, 10.0).unwrap();
+        assert_eq!(count_velocity_violations(&robot, &smoothed), 0);
+        assert_eq!(count_limit_violations(&robot, &smoothed), 0);
+        assert!(jitter(&smoothed) < 0.01 * jitter(&raw));
+        // Still follows the motion: the mean stays put.
+        let mean = |m: &RobotMotion| m.positions.iter().sum::<f64>() / m.positions.len() as f64;
+        assert!((mean(&smoothed) - mean(&raw)).abs() < 0.02);
+    }
+
+    #[test]
+    fn weight_zero_only_enforces_the_limits() {
+        let robot = load_str(ONE_JOINT, MimicMode::Enforce).unwrap();
+        let mut slow = jittery(50);
+        slow.positions
+            .iter_mut()
+            .enumerate()
+            .for_each(|(f, v)| *v = 0.001 * f as f64);
+        let out = smooth(&robot, &slow, 0.0).unwrap();
+        for (a, b) in out.positions.iter().zip(&slow.positions) {
+            assert!((a - b).abs() < 1e-6);
+        }
+    }
+}
