@@ -321,11 +321,7 @@ impl Retargeter {
         if frames == 0 {
             return Err(RetargetError::NoFrames);
         }
-        let columns: Vec<Option<usize>> = motion
-            .joints
-            .iter()
-            .map(|j| self.human.joint_index(j))
-            .collect();
+        let columns = self.human_columns(motion);
         let n = self.robot.dof_count();
         let params = self.free.len();
         let mut problem = FrameProblem::new(self);
@@ -353,12 +349,7 @@ impl Retargeter {
         let mut best = vec![0.0; params];
         let start = Instant::now();
         for f in 0..frames {
-            human_q.iter_mut().for_each(|v| *v = 0.0);
-            for (c, value) in columns.iter().zip(motion.frame(f)) {
-                if let (Some(d), true) = (c, value.is_finite()) {
-                    human_q[*d] = *value;
-                }
-            }
+            human_frame(&columns, motion.frame(f), &mut human_q);
             problem.set_targets(self, &human_q);
             let prior = Prior::uniform(&previous, self.profile.temporal_weight);
             let mut best_cost = f64::INFINITY;
@@ -390,6 +381,31 @@ impl Retargeter {
         }
         out.solve_time_s = start.elapsed().as_secs_f64();
         Ok(out)
+    }
+
+    /// Recomputes the TCP errors and joint terms of `result` (e.g. after [`crate::smooth`]) against
+    /// the human motion it was retargeted from.
+    pub fn rescore(&self, motion: &JointTrajectory, result: &mut RobotMotion) {
+        let columns = self.human_columns(motion);
+        let mut problem = FrameProblem::new(self);
+        let mut human_q = vec![0.0; self.human.dof_count()];
+        result.tcp_error_mm.clear();
+        result.joint_term.clear();
+        let frames = result.frames().min(motion.frames());
+        for f in 0..frames {
+            human_frame(&columns, motion.frame(f), &mut human_q);
+            problem.set_targets(self, &human_q);
+            let q = result.frame(f).to_vec();
+            problem.record(self, &q, result);
+        }
+    }
+
+    fn human_columns(&self, motion: &JointTrajectory) -> Vec<Option<usize>> {
+        motion
+            .joints
+            .iter()
+            .map(|j| self.human.joint_index(j))
+            .collect()
     }
 
     fn start_point(&self, start: Start, previous: &[f64], targets: &[f64], x: &mut [f64]) {
@@ -427,6 +443,17 @@ impl Retargeter {
         }
         let r = self.align * mmm::kinematics::rpy_matrix(rpy) * self.align.transpose();
         ModelPose::new([p.x, p.y, p.z], matrix_rpy(&r))
+    }
+}
+
+/// The human joint vector of one motion frame (`columns`: the model DoF of each motion column);
+/// missing and NaN values are 0.
+fn human_frame(columns: &[Option<usize>], values: &[f64], human_q: &mut [f64]) {
+    human_q.iter_mut().for_each(|v| *v = 0.0);
+    for (c, value) in columns.iter().zip(values) {
+        if let (Some(d), true) = (c, value.is_finite()) {
+            human_q[*d] = *value;
+        }
     }
 }
 

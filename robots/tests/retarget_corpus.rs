@@ -41,7 +41,7 @@ fn corpus_motions_to_every_shipped_robot_stay_within_limits() {
             let velocity_after = count_velocity_violations(rt.robot(), &smoothed);
             let limits_after = count_limit_violations(rt.robot(), &smoothed);
             eprintln!(
-                "{rel} → {}: {} frames, {:.0} frames/s, TCP mean {mean_tcp:.1} mm, limit violations {limits}, velocity violations {} → {velocity_after}",
+                "{rel} → {}: {} frames, {:.0} frames/s, TCP mean {mean_tcp:.1} mm ({smoothed_tcp:.1} smoothed), limit violations {limits}, velocity violations {} → {velocity_after}",
                 model.name,
                 out.frames(),
                 out.frames() as f64 / out.solve_time_s,

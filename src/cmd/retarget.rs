@@ -59,9 +59,11 @@ pub fn run(args: Args) -> exit::Result {
     }
     let retargeter = Retargeter::new(&robot, &human, &profile)
         .with_context(|| format!("robot {} with its profile", robot.name()))?;
-    let mut result = retargeter.run(&motion.joint_trajectory())?;
+    let trajectory = motion.joint_trajectory();
+    let mut result = retargeter.run(&trajectory)?;
     if args.smooth {
         result = mmm_robots::smooth::smooth(retargeter.robot(), &result, profile.smooth_weight)?;
+        retargeter.rescore(&trajectory, &mut result);
     }
     let robot = retargeter.robot();
     write_output(
