@@ -36,8 +36,11 @@ fn corpus_motions_to_every_shipped_robot_stay_within_limits() {
             let out = rt.run(&trajectory).unwrap();
             let limits = count_limit_violations(rt.robot(), &out);
             let mean_tcp = out.tcp_error_mm.iter().sum::<f64>() / out.tcp_error_mm.len() as f64;
-            let smoothed =
+            let mut smoothed =
                 mmm_robots::smooth::smooth(rt.robot(), &out, profile.smooth_weight).unwrap();
+            rt.rescore(&trajectory, &mut smoothed);
+            let smoothed_tcp =
+                smoothed.tcp_error_mm.iter().sum::<f64>() / smoothed.tcp_error_mm.len() as f64;
             let velocity_after = count_velocity_violations(rt.robot(), &smoothed);
             let limits_after = count_limit_violations(rt.robot(), &smoothed);
             eprintln!(
