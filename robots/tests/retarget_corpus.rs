@@ -56,3 +56,21 @@ fn corpus_motions_to_every_shipped_robot_stay_within_limits() {
         }
     }
 }
+
+#[test]
+fn armar3_from_the_corpus_files_equals_the_shipped_model() {
+    let Some(path) = mmm_testdata::corpus("mmm/robot_armar3/ArmarIII.xml") else {
+        return;
+    };
+    let from_file = mmm_robots::load_robot(path.to_str().unwrap(), MimicMode::Enforce).unwrap();
+    let shipped = mmm_robots::load_robot("armar3", MimicMode::Enforce).unwrap();
+    assert_eq!(from_file.dof_count(), shipped.dof_count());
+    assert_eq!(from_file.velocity_limits(), shipped.velocity_limits());
+    // Joint names with spaces, from the ChildFromRobot includes.
+    assert!(from_file.joint_names().any(|j| j == "Shoulder 1 L"));
+    let q: Vec<f64> = (0..shipped.dof_count()).map(|d| 0.01 * d as f64).collect();
+    let (mut a, mut b) = (from_file.tree().workspace(), shipped.tree().workspace());
+    let pa = from_file.link_poses(&mmm::ModelPose::IDENTITY, &q, &mut a);
+    let pb = shipped.link_poses(&mmm::ModelPose::IDENTITY, &q, &mut b);
+    assert_eq!(pa, pb);
+}
