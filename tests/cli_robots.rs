@@ -256,6 +256,20 @@ fn a_bad_profile_fails_without_output() {
     assert_eq!(out.status.code(), Some(1));
     assert!(String::from_utf8_lossy(&out.stderr).contains("not_a_joint"));
     assert!(!output.exists());
+    std::fs::write(&profile, "").expect("write");
+    let out = mmm(&[
+        "retarget",
+        s(&fixture_motion()),
+        "--robot",
+        "g1",
+        "--profile",
+        s(&profile),
+        "-o",
+        s(&output),
+    ]);
+    assert_eq!(out.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("nothing to retarget"));
+    assert!(!output.exists());
     let out = mmm(&[
         "retarget",
         s(&fixture_motion()),

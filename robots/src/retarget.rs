@@ -223,6 +223,11 @@ impl Retargeter {
         human: &Human,
         profile: &Profile,
     ) -> Result<Retargeter, RetargetError> {
+        if profile.joints.is_empty() && profile.tcps.is_empty() {
+            return Err(profile_error(
+                "the profile maps no joint and no TCP: nothing to retarget".into(),
+            ));
+        }
         let align = alignment(profile.robot_frame.as_deref().unwrap_or("x_forward"))?;
         let (robot_tree, human_tree, tcps) = attach_tcps(robot, &human.tree, profile)?;
         let robot = Robot::with_points(robot, robot_tree.points().to_vec())?;
