@@ -121,6 +121,9 @@ pub struct Profile {
     /// Weight of the acceleration (jitter) term of `--smooth`, relative to tracking.
     #[serde(default = "default_smooth")]
     pub smooth_weight: f64,
+    /// Acceleration limit (rad/s², mm/s² for prismatic joints) that `--smooth` enforces on joints
+    /// whose robot file gives none.
+    pub acceleration_limit: Option<f64>,
     /// Base height above the floor when standing, m; used to place a floating base.
     pub base_height_m: Option<f64>,
     #[serde(default = "one")]
@@ -196,6 +199,11 @@ impl Profile {
                     "tcp {}: give both mmm_anchor and robot_anchor, or neither",
                     t.name
                 )));
+            }
+        }
+        if let Some(a) = profile.acceleration_limit {
+            if !(a.is_finite() && a > 0.0) {
+                return Err(err(format!("acceleration_limit = {a} must be > 0")));
             }
         }
         if let Scale::Value(v) = profile.position_scale {

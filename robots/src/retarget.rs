@@ -230,7 +230,15 @@ impl Retargeter {
         }
         let align = alignment(profile.robot_frame.as_deref().unwrap_or("x_forward"))?;
         let (robot_tree, human_tree, tcps) = attach_tcps(robot, &human.tree, profile)?;
-        let robot = Robot::with_points(robot, robot_tree.points().to_vec())?;
+        let mut robot = Robot::with_points(robot, robot_tree.points().to_vec())?;
+        if let Some(a) = profile.acceleration_limit {
+            let limits = robot
+                .acceleration_limits()
+                .iter()
+                .map(|&own| if own.is_finite() { own } else { a })
+                .collect();
+            robot.set_acceleration_limits(limits);
+        }
         let pairs = resolve_joints(&robot, &human_tree, profile, &align)?;
         let limbs = limb_lengths(&robot, &human_tree, &tcps, profile);
         let arm = arm_lengths(&limbs, profile);

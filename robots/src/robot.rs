@@ -42,6 +42,8 @@ pub struct Robot {
     links: Vec<(String, usize)>,
     /// Per DoF: rad/s (revolute) or mm/s (prismatic); infinite when the file gives none.
     velocity_limits: Vec<f64>,
+    /// Per DoF: rad/s² or mm/s²; infinite when not given (URDF 1.2 `acceleration`, profile default).
+    acceleration_limits: Vec<f64>,
 }
 
 /// A link's world pose: position in metres and rotation matrix.
@@ -59,12 +61,14 @@ impl Robot {
         links: Vec<(String, usize)>,
         velocity_limits: Vec<f64>,
     ) -> Self {
+        let acceleration_limits = vec![f64::INFINITY; velocity_limits.len()];
         Robot {
             name,
             source,
             tree,
             links,
             velocity_limits,
+            acceleration_limits,
         }
     }
 
@@ -159,6 +163,15 @@ impl Robot {
 impl Robot {
     pub(crate) fn set_velocity_limits(&mut self, limits: Vec<f64>) {
         self.velocity_limits = limits;
+    }
+
+    pub(crate) fn set_acceleration_limits(&mut self, limits: Vec<f64>) {
+        self.acceleration_limits = limits;
+    }
+
+    /// Acceleration limits per DoF (rad/s² or mm/s²; infinite when not given).
+    pub fn acceleration_limits(&self) -> &[f64] {
+        &self.acceleration_limits
     }
 }
 

@@ -6,7 +6,12 @@
 //! ```text
 //! minimise   Σ_t (x_t − y_t)² + w · Σ_t (x_{t+1} − 2 x_t + x_{t−1})²          (tracking + jitter)
 //! subject to lo ≤ x_t ≤ hi,  |x_{t+1} − x_t| ≤ v_max · Δt_t · (1 − margin)   (URDF limits)
+//!            |x_{t+1} − 2 x_t + x_{t−1}| ≤ a_max · Δt²                       (when known)
 //! ```
+//!
+//! Acceleration limits come from URDF 1.2 `acceleration` attributes or the profile's
+//! `acceleration_limit`; the repair pass below guarantees the joint and velocity limits exactly,
+//! the acceleration limit holds to the solver's tolerance.
 //!
 //! The DoFs do not interact in this objective, so the QP splits into one banded QP per DoF
 //! (T variables, about 4T inequality rows): the same optimum as one block-diagonal QP, with
@@ -58,6 +63,7 @@ pub fn smooth(
             lo: lo[d],
             hi: hi[d],
             velocity: robot.velocity_limits()[d],
+            acceleration: robot.acceleration_limits()[d],
         };
         let mut x = solve_joint(&y, &dt, limits, weight, &motion.joints[d])?;
         repair(&mut x, &dt, limits);
@@ -90,6 +96,7 @@ struct JointLimits {
     lo: f64,
     hi: f64,
     velocity: f64,
+    acceleration: f64,
 }
 
 /// Inequality rows `A x ≤ b` as triplets.
@@ -176,6 +183,16 @@ fn solve_joint(
             rows.add(&[(k + 1, -1.0), (k, 1.0)], max_step);
         }
     }
+    if limits.acceleration.is_finite() {
+        // |x_{k+1} − 2x_k + x_{k−1}| ≤ a · Δt², Δt the mean of the two steps.
+        for k in 1..t.saturating_sub(1) {
+            let step = 0.5 * (dt[k - 1] + dt[k]).max(0.0);
+            let max_second = limits.acceleration * step * step * (1.0 - VELOCITY_MARGIN);
+            let row = [(k + 1, 1.0), (k, -2.0), (k - 1, 1.0)];
+            rows.add(&row, max_second);
+            rows.add(&row.map(|(c, v)| (c, -v)), max_second);
+        }
+    }
     if rows.b.is_empty() {
         // Unbounded, no velocity limit: give clarabel one harmless row.
         rows.add(&[(0, 0.0)], 1.0);
@@ -259,6 +276,21 @@ mod tests {
         // Still follows the motion: the mean stays put.
         let mean = |m: &RobotMotion| m.positions.iter().sum::<f64>() / m.positions.len() as f64;
         assert!((mean(&smoothed) - mean(&raw)).abs() < 0.02);
+    }
+
+    #[test]
+    fn acceleration_limits_hold_when_given() {
+        let mut robot = load_str(ONE_JOINT, MimicMode::Enforce).unwrap();
+        robot.set_acceleration_limits(vec![20.0]);
+        let out = smooth(&robot, &jittery(200), 0.0).unwrap();
+        let dt: f64 = 0.01;
+        let worst = out
+            .positions
+            .windows(3)
+            .map(|w| (w[0] - 2.0 * w[1] + w[2]).abs() / (dt * dt))
+            .fold(0.0, f64::max);
+        assert!(worst <= 20.0 * (1.0 + 1e-6), "{worst} rad/s²");
+        assert_eq!(count_velocity_violations(&robot, &out), 0);
     }
 
     #[test]

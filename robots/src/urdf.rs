@@ -224,6 +224,8 @@ fn locate_bad_number(xml: &str) -> Option<(String, String)> {
 struct JointNode {
     node: Node,
     velocity: f64,
+    /// URDF 1.2 `acceleration` (rad/s² or mm/s²), infinite when not given.
+    acceleration: f64,
     mimic: Option<(String, f64, f64)>,
 }
 
@@ -262,6 +264,7 @@ fn build(
     };
     let mut nodes = vec![Node::fixed(root_name, None)];
     let mut velocity = vec![f64::INFINITY];
+    let mut acceleration = vec![f64::INFINITY];
     let mut mimics = vec![None];
     for joint in &robot.joints {
         let parent = *link_node.get(joint.parent.link.as_str()).ok_or_else(|| {
@@ -274,6 +277,7 @@ fn build(
         let jn = joint_node(joint, parent, file)?;
         nodes.push(jn.node);
         velocity.push(jn.velocity);
+        acceleration.push(jn.acceleration);
         mimics.push(jn.mimic);
     }
     if mode == MimicMode::Enforce {
@@ -282,15 +286,18 @@ fn build(
     let order_names: Vec<String> = nodes.iter().map(|n| n.name.clone()).collect();
     let tree =
         KinematicTree::from_unordered(nodes, Vec::new()).map_err(|e| structure(e.to_string()))?;
-    let velocity_by_name: HashMap<&str, f64> = order_names
-        .iter()
-        .map(String::as_str)
-        .zip(velocity.iter().copied())
-        .collect();
-    let velocity_limits = tree
-        .joint_names()
-        .map(|n| velocity_by_name.get(n).copied().unwrap_or(f64::INFINITY))
-        .collect();
+    let per_dof = |values: &[f64]| -> Vec<f64> {
+        let by_name: HashMap<&str, f64> = order_names
+            .iter()
+            .map(String::as_str)
+            .zip(values.iter().copied())
+            .collect();
+        tree.joint_names()
+            .map(|n| by_name.get(n).copied().unwrap_or(f64::INFINITY))
+            .collect()
+    };
+    let velocity_limits = per_dof(&velocity);
+    let acceleration_limits = per_dof(&acceleration);
     let mut links: Vec<(String, usize)> = Vec::with_capacity(link_node.len());
     for link in &robot.links {
         if let Some(&k) = link_node.get(link.name.as_str()) {
@@ -299,13 +306,9 @@ fn build(
             }
         }
     }
-    Ok(Robot::new(
-        robot.name.clone(),
-        source,
-        tree,
-        links,
-        velocity_limits,
-    ))
+    let mut robot = Robot::new(robot.name.clone(), source, tree, links, velocity_limits);
+    robot.set_acceleration_limits(acceleration_limits);
+    Ok(robot)
 }
 
 fn joint_error(file: &str, joint: &str, problem: String) -> UrdfError {
@@ -408,6 +411,16 @@ fn joint_node(joint: &urdf_rs::Joint, parent: usize, file: &str) -> Result<Joint
             m.offset.unwrap_or(0.0) * scale,
         )
     });
+    let length = if matches!(kind, JointKind::Prismatic { .. }) {
+        1000.0
+    } else {
+        1.0
+    };
+    let acceleration = if limit.acceleration.is_finite() && limit.acceleration > 0.0 {
+        limit.acceleration * length
+    } else {
+        f64::INFINITY
+    };
     let mut node = Node::fixed(joint.name.clone(), Some(parent));
     node.pre_transform_mm = pre_transform_mm;
     node.joint = kind;
@@ -415,6 +428,7 @@ fn joint_node(joint: &urdf_rs::Joint, parent: usize, file: &str) -> Result<Joint
     Ok(JointNode {
         node,
         velocity,
+        acceleration,
         mimic,
     })
 }
@@ -515,7 +529,7 @@ mod tests {
     <origin xyz="0 0 1" rpy="0 0 0"/>
     <parent link="base"/><child link="upper"/>
     <axis xyz="0 1 0"/>
-    <limit lower="-1" upper="1" effort="1" velocity="2"/>
+    <limit lower="-1" upper="1" effort="1" velocity="2" acceleration="5"/>
   </joint>
   <joint name="elbow" type="continuous">
     <origin xyz="0 0 -0.5"/>
@@ -563,6 +577,15 @@ mod tests {
         assert_eq!(tree.lower_limits(), [-1.0, f64::NEG_INFINITY, 0.0, 0.0]);
         assert_eq!(tree.upper_limits(), [1.0, f64::INFINITY, 100.0, 1.0]); // prismatic in mm
         assert_eq!(robot.velocity_limits(), [2.0, f64::INFINITY, 500.0, 1.0]);
+        // `acceleration` exists from URDF 1.2 on; older files ignore it, as urdfdom does.
+        let inf = f64::INFINITY;
+        assert_eq!(robot.acceleration_limits(), [inf; 4]);
+        let v12 = ARM.replace(
+            r#"<robot name="arm">"#,
+            r#"<robot name="arm" version="1.2">"#,
+        );
+        let robot = load_str(&v12, MimicMode::Enforce).unwrap();
+        assert_eq!(robot.acceleration_limits(), [5.0, inf, inf, inf]);
         let mut ws = tree.workspace();
         // Shoulder +90° about y swings the arm (pointing down) to −x; the slider extends 0.1 m.
         let q = [std::f64::consts::FRAC_PI_2, 0.0, 100.0, 0.0];
