@@ -237,47 +237,31 @@ fn retarget_the_corpus_walk_to_g1_as_csv() {
 fn a_bad_profile_fails_without_output() {
     let dir = tempfile::tempdir().expect("tmp");
     let profile = dir.path().join("p.toml");
-    std::fs::write(
-        &profile,
-        "[[joint]]\nmmm = \"LSx_joint\"\nrobot = \"not_a_joint\"\n",
-    )
-    .expect("write");
     let output = dir.path().join("out.xml");
-    let out = mmm(&[
-        "retarget",
-        s(&fixture_motion()),
-        "--robot",
-        "g1",
-        "--profile",
-        s(&profile),
-        "-o",
-        s(&output),
-    ]);
-    assert_eq!(out.status.code(), Some(1));
-    assert!(String::from_utf8_lossy(&out.stderr).contains("not_a_joint"));
-    assert!(!output.exists());
-    std::fs::write(&profile, "").expect("write");
-    let out = mmm(&[
-        "retarget",
-        s(&fixture_motion()),
-        "--robot",
-        "g1",
-        "--profile",
-        s(&profile),
-        "-o",
-        s(&output),
-    ]);
-    assert_eq!(out.status.code(), Some(1));
-    assert!(String::from_utf8_lossy(&out.stderr).contains("nothing to retarget"));
-    assert!(!output.exists());
-    let out = mmm(&[
-        "retarget",
-        s(&fixture_motion()),
-        "--robot",
-        "no_such_robot",
-        "-o",
-        s(&output),
-    ]);
-    assert_eq!(out.status.code(), Some(1));
-    assert!(String::from_utf8_lossy(&out.stderr).contains("g1"));
+    let cases = [
+        (
+            "[[joint]]\nmmm = \"LSx_joint\"\nrobot = \"not_a_joint\"\n",
+            "g1",
+            "not_a_joint",
+        ),
+        ("", "g1", "nothing to retarget"),
+        ("", "no_such_robot", "g1"),
+    ];
+    for (text, robot, needle) in cases {
+        std::fs::write(&profile, text).expect("write");
+        let out = mmm(&[
+            "retarget",
+            s(&fixture_motion()),
+            "--robot",
+            robot,
+            "--profile",
+            s(&profile),
+            "-o",
+            s(&output),
+        ]);
+        assert_eq!(out.status.code(), Some(1));
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(err.contains(needle), "{needle}: {err}");
+        assert!(!output.exists());
+    }
 }

@@ -7,7 +7,7 @@
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use mmm_robots::models::shipped;
-use mmm_robots::retarget::{Human, Retargeter};
+use mmm_robots::retarget::Human;
 use mmm_robots::MimicMode;
 
 fn fk(c: &mut Criterion) {
@@ -39,19 +39,13 @@ fn retarget(c: &mut Criterion) {
     let path = mmm_testdata::corpus("mmm/legacy_kitml/00001_mmm.xml")
         .unwrap_or_else(|| mmm_testdata::fixture("wave.xml"));
     let file = mmm::xml::read_file(&path).unwrap();
-    let motion = file
-        .motions
-        .iter()
-        .find(|m| m.kind() == mmm::MotionKind::Human)
-        .unwrap();
+    let motion = mmm_robots::retarget::human_motion(&file).unwrap();
     let (human, _) = Human::for_motion(motion);
     let trajectory = motion.joint_trajectory();
     let mut group = c.benchmark_group("retarget");
     group.sample_size(10);
     for name in ["g1", "armar3", "h1", "atlas_v4", "jvrc1"] {
-        let model = shipped(name).unwrap();
-        let robot = model.load(MimicMode::Enforce).unwrap();
-        let rt = Retargeter::new(&robot, &human, &model.load_profile().unwrap()).unwrap();
+        let rt = shipped(name).unwrap().retargeter(&human).unwrap();
         let out = rt.run(&trajectory).unwrap();
         eprintln!(
             "retarget/{name}: {} frames, {:.0} frames/s in one run",

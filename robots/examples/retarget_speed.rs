@@ -9,15 +9,11 @@ fn main() {
         .or_else(|| mmm_testdata::corpus("mmm/legacy_kitml/00001_mmm.xml"))
         .unwrap_or_else(|| mmm_testdata::fixture("wave.xml"));
     let file = mmm::xml::read_file(&path).unwrap();
-    let motion = file
-        .motions
-        .iter()
-        .find(|m| m.kind() == mmm::MotionKind::Human)
-        .unwrap();
+    let motion = mmm_robots::retarget::human_motion(&file).unwrap();
     let (human, _) = mmm_robots::retarget::Human::for_motion(motion);
-    let model = mmm_robots::models::shipped(&name).unwrap();
-    let robot = model.load(mmm_robots::MimicMode::Enforce).unwrap();
-    let rt = mmm_robots::retarget::Retargeter::new(&robot, &human, &model.load_profile().unwrap())
+    let rt = mmm_robots::models::shipped(&name)
+        .unwrap()
+        .retargeter(&human)
         .unwrap();
     let t = motion.joint_trajectory();
     let mut best = 0.0f64;

@@ -50,6 +50,9 @@ pub enum LoadError {
     Simox(#[from] simox::SimoxRobotError),
     #[error(transparent)]
     Profile(#[from] profile::ProfileError),
+    /// The profile does not fit the robot or the MMM model (names, signs).
+    #[error(transparent)]
+    Retarget(#[from] retarget::RetargetError),
     #[error("{file}: cannot read: {source}")]
     Io {
         file: String,

@@ -155,6 +155,16 @@ impl ShippedModel {
         }
     }
 
+    /// The model and its profile, prepared to retarget motions of `human`.
+    pub fn retargeter(
+        &self,
+        human: &crate::retarget::Human,
+    ) -> Result<crate::retarget::Retargeter, LoadError> {
+        let robot = self.load(MimicMode::Enforce)?;
+        let profile = self.load_profile()?;
+        Ok(crate::retarget::Retargeter::new(&robot, human, &profile)?)
+    }
+
     /// The parsed retargeting profile.
     pub fn load_profile(&self) -> Result<Profile, LoadError> {
         Profile::from_toml(self.profile, &format!("{}/profile.toml", self.name))

@@ -939,6 +939,14 @@ impl LeastSquares for FrameProblem<'_> {
     }
 }
 
+/// The human motion of a file: the first whose kind is human (the reference model or a scaled
+/// model), as the CLI picks it when no `--motion` is given.
+pub fn human_motion(file: &mmm::MotionFile) -> Option<&mmm::Motion> {
+    file.motions
+        .iter()
+        .find(|m| m.kind() == mmm::MotionKind::Human)
+}
+
 /// Body height assumed when a motion does not give one (the mean KIT subject is about 1.75 m).
 pub const DEFAULT_HEIGHT_M: f64 = 1.75;
 

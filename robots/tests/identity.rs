@@ -35,11 +35,7 @@ fn check(rel: &str) {
         return;
     };
     let file = mmm::xml::read_file(&path).unwrap();
-    let motion = file
-        .motions
-        .iter()
-        .find(|m| m.kind() == mmm::MotionKind::Human)
-        .unwrap();
+    let motion = mmm_robots::retarget::human_motion(&file).unwrap();
     let (human, _) = Human::for_motion(motion);
     let robot = Robot::from_tree(
         "mmm",

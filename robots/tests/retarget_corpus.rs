@@ -12,13 +12,6 @@ const MOTIONS: [&str; 3] = [
     "mmm/mmm2_bimanual/Pour_files_motions_2967_Pour1_cs_ms_0_20l_04__0000000000.xml",
 ];
 
-fn human_motion(file: &mmm::MotionFile) -> &mmm::Motion {
-    file.motions
-        .iter()
-        .find(|m| m.kind() == mmm::MotionKind::Human)
-        .expect("a human motion")
-}
-
 #[test]
 fn corpus_motions_to_every_shipped_robot_stay_within_limits() {
     for rel in MOTIONS {
@@ -26,7 +19,7 @@ fn corpus_motions_to_every_shipped_robot_stay_within_limits() {
             return;
         };
         let file = mmm::xml::read_file(&path).unwrap();
-        let motion = human_motion(&file);
+        let motion = mmm_robots::retarget::human_motion(&file).expect("a human motion");
         let (human, _) = Human::for_motion(motion);
         let trajectory = motion.joint_trajectory();
         for model in SHIPPED {
