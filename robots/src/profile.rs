@@ -8,6 +8,9 @@
 //! tcp_weight = 1.0             # weight of the TCP term
 //! position_scale = "auto"      # robot/human size ratio for positions, or a number
 //! limb_scaling = true          # scale each anchored pair by its own limb ratio
+//! robot_frame = "x_forward"    # robot axes: "x_forward" (URDF) or "mmm" (Simox robots)
+//! smooth_weight = 10.0         # --smooth: weight of the jitter (second-difference) term
+//! acceleration_limit = 20.0    # --smooth: rad/s² for joints whose file gives none (optional)
 //!
 //! [[joint]]                    # robot = sign · scale · mmm + offset (rad)
 //! mmm = "LSx_joint"
