@@ -8,4 +8,6 @@ pub mod fit;
 pub mod handover;
 pub mod info;
 pub mod input;
+pub mod retarget;
+pub mod robots;
 pub mod validate;
