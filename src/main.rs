@@ -2,8 +2,10 @@
 //!
 //! All printing and exit codes live here; the libraries return typed errors.
 
+mod batch;
 mod cmd;
 mod exit;
+mod log;
 mod output;
 
 use clap::{Parser, Subcommand};
@@ -25,6 +27,8 @@ enum Command {
     Convert(cmd::convert::Args),
     /// The handover motion database: build it, synthesise a receiver, evaluate against baselines.
     Handover(cmd::handover::Args),
+    /// Convert or export many files at once: parallel, resumable, shardable.
+    Batch(cmd::batch::Args),
     /// Write the embedded example motion and what the suite makes of it into a folder.
     Demo(cmd::demo::Args),
 }
@@ -37,6 +41,7 @@ fn main() {
         Command::Convert(args) => cmd::convert::run(args),
         Command::Handover(args) => cmd::handover::run(args),
         Command::Demo(args) => cmd::demo::run(args),
+        Command::Batch(args) => cmd::batch::run(args),
     };
     std::process::exit(exit::report(outcome));
 }

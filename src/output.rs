@@ -17,8 +17,8 @@ pub fn write_atomically<T>(
         _ => Path::new("."),
     };
     let mut temp = tempfile::Builder::new()
-        .prefix(".mmm-")
-        .suffix(".part")
+        .prefix(&temp_prefix(path))
+        .suffix(TEMP_SUFFIX)
         .tempfile_in(dir)
         .with_context(|| format!("cannot create a file in {}", dir.display()))?;
     let value = {
@@ -36,6 +36,29 @@ pub fn write_atomically<T>(
         let _ = std::fs::set_permissions(path, p);
     }
     Ok(value)
+}
+
+const TEMP_SUFFIX: &str = ".part";
+
+/// Temporary files are named after their target (`.NAME.mmm-XXXXXX.part`), so that a rerun can
+/// tell which output an interrupted run (kill -9) was writing: see [`temp_target`].
+fn temp_prefix(path: &Path) -> String {
+    let name = path.file_name().unwrap_or_default().to_string_lossy();
+    format!(".{name}.mmm-")
+}
+
+/// For one of our temporary files, the output it was to become; `None` for any other file.
+///
+/// ```ignore
+/// assert_eq!(temp_target(Path::new("out/.a.csv.mmm-x1Y2z3.part")), Some("out/a.csv".into()));
+/// ```
+pub fn temp_target(temp: &Path) -> Option<std::path::PathBuf> {
+    let name = temp.file_name()?.to_str()?;
+    let (target, _random) = name
+        .strip_prefix('.')?
+        .strip_suffix(TEMP_SUFFIX)?
+        .rsplit_once(".mmm-")?;
+    (!target.is_empty()).then(|| temp.with_file_name(target))
 }
 
 /// The mode an output should get: that of the file it replaces, else rw-r--r-- (temporary files
@@ -64,4 +87,24 @@ pub fn check_distinct(input: &Path, output: &Path) -> anyhow::Result<()> {
         bail!("output {} is the input file", output.display());
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::unwrap_used)]
+    use super::*;
+
+    #[test]
+    fn a_temporary_file_names_its_target() {
+        let dir = tempfile::tempdir().unwrap();
+        let out = dir.path().join("a.csv");
+        let temp = tempfile::Builder::new()
+            .prefix(&temp_prefix(&out))
+            .suffix(TEMP_SUFFIX)
+            .tempfile_in(dir.path())
+            .unwrap();
+        assert_eq!(temp_target(temp.path()), Some(out));
+        assert_eq!(temp_target(&dir.path().join("a.csv")), None);
+        assert_eq!(temp_target(&dir.path().join(".mmm-x.part")), None);
+    }
 }

@@ -5,7 +5,7 @@ use std::path::Path;
 use anyhow::bail;
 use serde_json::Value;
 
-use crate::exit::{self, Outcome};
+use crate::exit::Outcome;
 use crate::output::write_atomically;
 
 /// Read a capture file; a CSV no preset knows is read through a TOML column map (`--mapping`).
@@ -21,13 +21,14 @@ pub fn info_json(path: &Path, mapping: Option<&Path>) -> anyhow::Result<Value> {
     Ok(read(path, mapping)?.info_json())
 }
 
-/// `mmm convert CAPTURE -o OUT.csv --csv markers` and `-o OUT.xml --markers-only`.
+/// `mmm convert CAPTURE -o OUT.csv --csv markers` and `-o OUT.xml --markers-only`; also returns the
+/// capture's frame count (for `mmm batch`).
 pub fn convert(
     input: &Path,
     output: &Path,
     mapping: Option<&Path>,
     markers_only: bool,
-) -> exit::Result {
+) -> anyhow::Result<(Outcome, usize)> {
     let capture = read(input, mapping)?;
     let extension = output
         .extension()
@@ -42,5 +43,5 @@ pub fn convert(
         "xml" => bail!("fitting the model to markers is not available yet; use --markers-only for a MoCapMarker motion"),
         other => bail!("cannot write .{other} from a capture file (known: .csv, .xml)"),
     }
-    Ok(Outcome::Ok)
+    Ok((Outcome::Ok, capture.markers.frames))
 }

@@ -18,6 +18,13 @@ pub struct Args {
     /// Output file; its extension chooses the format (.xml, .csv, .c3d).
     #[arg(short, long)]
     pub output: PathBuf,
+    #[command(flatten)]
+    pub options: Options,
+}
+
+/// The options of a conversion besides input and output, shared with `mmm batch convert|export`.
+#[derive(clap::Args, Clone, Default)]
+pub struct Options {
     /// Write the legacy MMM dialect instead of 2.0.
     #[arg(long)]
     pub legacy: bool,
@@ -36,6 +43,14 @@ pub struct Args {
     /// For a CSV export no preset recognises: a TOML column map (see the README).
     #[arg(long, value_name = "MAP.toml")]
     pub mapping: Option<PathBuf>,
+}
+
+/// `args.legacy` etc. read the options directly, so the conversion code needs no `options.` prefix.
+impl std::ops::Deref for Args {
+    type Target = Options;
+    fn deref(&self) -> &Options {
+        &self.options
+    }
 }
 
 #[derive(Clone, Copy, clap::ValueEnum)]
@@ -62,26 +77,54 @@ impl From<CsvArg> for CsvKind {
 }
 
 pub fn run(args: Args) -> exit::Result {
+    Ok(convert_file(&args)?.outcome)
+}
+
+/// What one conversion did, for `mmm batch`.
+pub struct Converted {
+    pub outcome: Outcome,
+    /// Frames of the input (the longest motion or the capture), when known.
+    pub frames: Option<usize>,
+}
+
+/// Convert `args.input` to `args.output`: the work of `mmm convert`, callable per file.
+pub fn convert_file(args: &Args) -> anyhow::Result<Converted> {
     check_distinct(&args.input, &args.output)?;
     if input::kind(&args.input)? == InputKind::Capture {
         if !matches!(args.csv, None | Some(CsvArg::Markers)) {
             bail!("a capture file has only markers: use --csv markers");
         }
-        return super::capture::convert(
+        let (outcome, frames) = super::capture::convert(
             &args.input,
             &args.output,
             args.mapping.as_deref(),
             args.markers_only,
-        );
+        )?;
+        return Ok(Converted {
+            outcome,
+            frames: Some(frames),
+        });
     }
     let file = input::read_motions(&args.input)?;
-    match (extension(&args.output).as_str(), args.csv) {
-        ("csv", kind) => write_csv(&args, &file, kind.map_or(CsvKind::Angles, CsvKind::from)),
+    let frames = file.motions.iter().map(motion_frames).max();
+    let outcome = match (extension(&args.output).as_str(), args.csv) {
+        ("csv", kind) => write_csv(args, &file, kind.map_or(CsvKind::Angles, CsvKind::from)),
         (_, Some(_)) => bail!("--csv needs a .csv output, not {}", args.output.display()),
-        ("xml", None) => write_mmm(&args, &file),
-        ("c3d", None) => write_c3d(&args, &file),
+        ("xml", None) => write_mmm(args, &file),
+        ("c3d", None) => write_c3d(args, &file),
         (ext, None) => bail!("cannot write .{ext} files (known: .xml, .csv, .c3d)"),
-    }
+    }?;
+    Ok(Converted { outcome, frames })
+}
+
+/// The frames of a motion: those of its longest sensor.
+fn motion_frames(motion: &Motion) -> usize {
+    motion
+        .sensors
+        .iter()
+        .map(|s| s.frame_count())
+        .max()
+        .unwrap_or(0)
 }
 
 fn extension(path: &Path) -> String {
@@ -117,11 +160,11 @@ fn write_c3d(args: &Args, file: &mmm::MotionFile) -> exit::Result {
         _ => {
             let tree = model_for(motion, &args.input, args.height, &mut warnings)?;
             virtual_markers = mmm::convert::virtual_marker_sensor(motion, &tree);
-            eprintln!(
-                "note: motion '{}' has no recorded markers: writing its {} virtual markers",
+            crate::log::note(format!(
+                "motion '{}' has no recorded markers: writing its {} virtual markers",
                 motion.name,
                 virtual_markers.labels.len()
-            );
+            ));
             &virtual_markers
         }
     };
@@ -136,11 +179,11 @@ fn write_c3d(args: &Args, file: &mmm::MotionFile) -> exit::Result {
 fn select_motion<'f>(args: &Args, file: &'f mmm::MotionFile) -> anyhow::Result<&'f Motion> {
     let motion = input::select(file, args.motion.as_deref(), &args.input)?;
     if args.motion.is_none() && file.motions.len() > 1 {
-        eprintln!(
-            "note: using motion '{}' of {} (choose with --motion)",
+        crate::log::note(format!(
+            "using motion '{}' of {} (choose with --motion)",
             motion.name,
             file.motions.len()
-        );
+        ));
     }
     Ok(motion)
 }

@@ -1,0 +1,404 @@
+//! The batch engine: one job = one input file → one output file, run in parallel with a per-file
+//! function that returns a [`Done`] or an error.
+//!
+//! The engine knows nothing about formats: `mmm batch convert|export` (src/cmd/batch.rs) give it a
+//! closure. It plans the outputs (mirroring each input's path below the output folder), picks the
+//! shard, skips up-to-date outputs under `--resume`, runs the jobs on a rayon pool with a progress
+//! bar, records every failure without stopping (unless `--fail-fast`), and writes the summary.
+
+pub mod inputs;
+
+use std::collections::HashMap;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::{Instant, SystemTime};
+
+use anyhow::Context;
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+use rayon::prelude::*;
+use serde_json::{json, Value};
+
+pub use inputs::{Input, Shard};
+
+use crate::exit::Outcome;
+use crate::log;
+
+/// One input and the output it should become.
+#[derive(Debug, Clone)]
+pub struct Job {
+    pub input: PathBuf,
+    pub output: PathBuf,
+}
+
+/// What a job did.
+#[derive(Debug, Default)]
+pub struct Done {
+    /// Frames of the input, when the job knows them.
+    pub frames: Option<usize>,
+    /// Things dropped, clamped or guessed, one line each.
+    pub warnings: Vec<String>,
+}
+
+impl Done {
+    /// From the outcome of a single-file command.
+    pub fn from_outcome(outcome: Outcome, frames: Option<usize>) -> anyhow::Result<Done> {
+        match outcome {
+            Outcome::Ok => Ok(Done {
+                frames,
+                warnings: Vec::new(),
+            }),
+            Outcome::Warnings(warnings) => Ok(Done { frames, warnings }),
+            Outcome::Failed => anyhow::bail!("failed"),
+        }
+    }
+}
+
+/// How to run a batch (the flags every `mmm batch` subcommand shares).
+#[derive(Debug, Clone)]
+pub struct Settings {
+    pub jobs: usize,
+    pub shard: Option<Shard>,
+    pub resume: bool,
+    pub fail_fast: bool,
+    pub summary: Option<PathBuf>,
+    pub quiet: bool,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Status {
+    Ok,
+    Warnings,
+    Failed,
+    /// `--resume`: the output is newer than the input.
+    Skipped,
+    /// `--fail-fast`: not started after an earlier failure.
+    Cancelled,
+}
+
+impl Status {
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Status::Ok => "ok",
+            Status::Warnings => "warnings",
+            Status::Failed => "failed",
+            Status::Skipped => "skipped",
+            Status::Cancelled => "cancelled",
+        }
+    }
+}
+
+/// The result of one job.
+#[derive(Debug)]
+pub struct FileReport {
+    pub job: Job,
+    pub status: Status,
+    /// The error of a failed job; the warnings (one per line) of a job with warnings.
+    pub message: Option<String>,
+    pub frames: Option<usize>,
+    pub seconds: f64,
+}
+
+/// The results of a batch, in input order.
+#[derive(Debug)]
+pub struct Report {
+    pub files: Vec<FileReport>,
+    pub seconds: f64,
+}
+
+impl Report {
+    fn count(&self, status: &[Status]) -> usize {
+        self.files
+            .iter()
+            .filter(|f| status.contains(&f.status))
+            .count()
+    }
+
+    /// Outputs now in place and up to date: written, or skipped by `--resume`.
+    pub fn succeeded(&self) -> usize {
+        self.count(&[Status::Ok, Status::Warnings, Status::Skipped])
+    }
+
+    pub fn failed(&self) -> usize {
+        self.count(&[Status::Failed, Status::Cancelled])
+    }
+
+    pub fn with_warnings(&self) -> usize {
+        self.count(&[Status::Warnings])
+    }
+
+    /// `{"inputs", "succeeded", "failed", "warnings", "seconds", "files": [{"input", "output",
+    /// "status", "error", "frames", "seconds"}]}`; `warnings` counts files with warnings, whose
+    /// `error` holds them (one per line).
+    pub fn to_json(&self) -> Value {
+        let files: Vec<Value> = self
+            .files
+            .iter()
+            .map(|f| {
+                json!({
+                    "input": f.job.input.to_string_lossy(),
+                    "output": f.job.output.to_string_lossy(),
+                    "status": f.status.as_str(),
+                    "error": f.message,
+                    "frames": f.frames,
+                    "seconds": f.seconds,
+                })
+            })
+            .collect();
+        json!({
+            "inputs": self.files.len(),
+            "succeeded": self.succeeded(),
+            "failed": self.failed(),
+            "warnings": self.with_warnings(),
+            "seconds": self.seconds,
+            "files": files,
+        })
+    }
+
+    /// The exit outcome: failed if any file failed, warnings if any had warnings.
+    pub fn outcome(&self) -> Outcome {
+        let recap = format!(
+            "{} inputs: {} succeeded ({} skipped as up to date), {} with warnings, {} failed in {:.1} s",
+            self.files.len(),
+            self.succeeded(),
+            self.count(&[Status::Skipped]),
+            self.with_warnings(),
+            self.failed(),
+            self.seconds
+        );
+        if self.failed() > 0 {
+            log::error(format!("batch: {recap}"));
+            Outcome::Failed
+        } else if self.with_warnings() > 0 {
+            Outcome::Warnings(vec![format!("batch: {recap}")])
+        } else {
+            if !log::is_quiet() {
+                log::line(&format!("batch: {recap}"));
+            }
+            Outcome::Ok
+        }
+    }
+}
+
+/// The jobs for `inputs`: output = `out_dir` / relative path with `extension`. An input whose
+/// output another (earlier) input already takes gets an error instead of a job.
+pub fn plan(inputs: &[Input], out_dir: &Path, extension: &str) -> Vec<Result<Job, (Job, String)>> {
+    let mut taken: HashMap<PathBuf, &Path> = HashMap::new();
+    inputs
+        .iter()
+        .map(|input| {
+            let job = Job {
+                input: input.path.clone(),
+                output: out_dir.join(input.relative.with_extension(extension)),
+            };
+            match taken.get(&job.output) {
+                Some(first) => {
+                    let why = format!(
+                        "output {} is already that of {}; convert one of them separately",
+                        job.output.display(),
+                        first.display()
+                    );
+                    Err((job, why))
+                }
+                None => {
+                    taken.insert(job.output.clone(), &input.path);
+                    Ok(job)
+                }
+            }
+        })
+        .collect()
+}
+
+/// Run the jobs of this shard with `work`, one call per file.
+pub fn run<F>(
+    planned: Vec<Result<Job, (Job, String)>>,
+    settings: &Settings,
+    work: F,
+) -> anyhow::Result<Report>
+where
+    F: Fn(&Job) -> anyhow::Result<Done> + Sync,
+{
+    let start = Instant::now();
+    let mine: Vec<Result<Job, (Job, String)>> = planned
+        .into_iter()
+        .enumerate()
+        .filter(|(i, _)| settings.shard.is_none_or(|s| s.contains(*i)))
+        .map(|(_, job)| job)
+        .collect();
+    remove_stale_temps(&mine)?;
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(settings.jobs.max(1))
+        .build()
+        .context("cannot start the worker threads")?;
+    let bar = progress_bar(mine.len() as u64, settings.quiet);
+    log::set_quiet(settings.quiet);
+    log::set_bar(Some(bar.clone()));
+    let stop = AtomicBool::new(false);
+    let files: Vec<FileReport> = pool.install(|| {
+        mine.into_par_iter()
+            .map(|planned| {
+                let report = match planned {
+                    Ok(job) => run_one(job, settings, &stop, &work),
+                    Err((job, why)) => failed(job, why, 0.0),
+                };
+                if report.status == Status::Failed && settings.fail_fast {
+                    stop.store(true, Ordering::Relaxed);
+                }
+                say(&report);
+                bar.inc(1);
+                report
+            })
+            .collect()
+    });
+    bar.finish_and_clear();
+    log::set_bar(None);
+    let report = Report {
+        files,
+        seconds: start.elapsed().as_secs_f64(),
+    };
+    if let Some(path) = &settings.summary {
+        let text = serde_json::to_string_pretty(&report.to_json())?;
+        crate::output::write_atomically(path, |w| Ok(writeln!(w, "{text}")?))?;
+    }
+    Ok(report)
+}
+
+fn progress_bar(len: u64, quiet: bool) -> ProgressBar {
+    if quiet {
+        return ProgressBar::hidden();
+    }
+    // Drawn only when stderr is a terminal: indicatif hides the stderr target otherwise.
+    let bar = ProgressBar::with_draw_target(Some(len), ProgressDrawTarget::stderr());
+    if let Ok(style) = ProgressStyle::with_template(
+        "{bar:40.cyan/blue} {pos}/{len} files  {elapsed_precise} (eta {eta})  {wide_msg}",
+    ) {
+        bar.set_style(style);
+    }
+    bar
+}
+
+/// Print what went wrong with a file, above the bar.
+fn say(report: &FileReport) {
+    let input = report.job.input.display().to_string();
+    match (report.status, &report.message) {
+        // Most errors name their file already.
+        (Status::Failed, Some(why)) if why.contains(&input) => log::error(why),
+        (Status::Failed, Some(why)) => log::error(format!("{input}: {why}")),
+        (Status::Warnings, Some(warnings)) => {
+            for w in warnings.lines() {
+                log::warning(format!("{input}: {w}"));
+            }
+        }
+        _ => {}
+    }
+}
+
+fn failed(job: Job, why: String, seconds: f64) -> FileReport {
+    FileReport {
+        job,
+        status: Status::Failed,
+        message: Some(why),
+        frames: None,
+        seconds,
+    }
+}
+
+fn run_one<F>(job: Job, settings: &Settings, stop: &AtomicBool, work: &F) -> FileReport
+where
+    F: Fn(&Job) -> anyhow::Result<Done> + Sync,
+{
+    let report = |status, message| FileReport {
+        job: job.clone(),
+        status,
+        message,
+        frames: None,
+        seconds: 0.0,
+    };
+    if stop.load(Ordering::Relaxed) {
+        let why = "not run: --fail-fast after an earlier failure".to_string();
+        return report(Status::Cancelled, Some(why));
+    }
+    if settings.resume && is_up_to_date(&job) {
+        return report(Status::Skipped, None);
+    }
+    let start = Instant::now();
+    let result = prepare(&job).and_then(|()| guarded(&job, work));
+    let seconds = start.elapsed().as_secs_f64();
+    match result {
+        Ok(done) => FileReport {
+            status: if done.warnings.is_empty() {
+                Status::Ok
+            } else {
+                Status::Warnings
+            },
+            message: (!done.warnings.is_empty()).then(|| done.warnings.join("\n")),
+            frames: done.frames,
+            seconds,
+            job,
+        },
+        Err(e) => failed(job, format!("{e:#}"), seconds),
+    }
+}
+
+/// Create the output's folder.
+fn prepare(job: &Job) -> anyhow::Result<()> {
+    if let Some(dir) = job.output.parent() {
+        std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
+    }
+    Ok(())
+}
+
+/// `work` on one file, its notes prefixed with the file, a panic turned into this file's error so
+/// that one bad file cannot end the batch.
+fn guarded<F>(job: &Job, work: &F) -> anyhow::Result<Done>
+where
+    F: Fn(&Job) -> anyhow::Result<Done> + Sync,
+{
+    let call = std::panic::AssertUnwindSafe(|| log::in_file(&job.input, || work(job)));
+    match std::panic::catch_unwind(call) {
+        Ok(result) => result,
+        Err(panic) => {
+            let what = panic
+                .downcast_ref::<&str>()
+                .map(|s| s.to_string())
+                .or_else(|| panic.downcast_ref::<String>().cloned())
+                .unwrap_or_default();
+            anyhow::bail!("internal error (please report): {what}")
+        }
+    }
+}
+
+/// `--resume`: the output exists and is not older than its input.
+fn is_up_to_date(job: &Job) -> bool {
+    let modified = |p: &Path| -> Option<SystemTime> { std::fs::metadata(p).ok()?.modified().ok() };
+    match (modified(&job.input), modified(&job.output)) {
+        (Some(input), Some(output)) => output >= input,
+        _ => false,
+    }
+}
+
+/// Remove the temporary files an interrupted run of these jobs left beside their outputs (only
+/// ours: each output belongs to one input and one shard).
+fn remove_stale_temps(jobs: &[Result<Job, (Job, String)>]) -> anyhow::Result<()> {
+    let outputs: std::collections::HashSet<&Path> = jobs
+        .iter()
+        .filter_map(|j| j.as_ref().ok())
+        .map(|j| j.output.as_path())
+        .collect();
+    let dirs: std::collections::BTreeSet<&Path> =
+        outputs.iter().filter_map(|o| o.parent()).collect();
+    for dir in dirs {
+        let Ok(entries) = std::fs::read_dir(dir) else {
+            continue; // not created yet
+        };
+        for entry in entries.flatten() {
+            let path = entry.path();
+            let ours = crate::output::temp_target(&path)
+                .is_some_and(|target| outputs.contains(target.as_path()));
+            if ours {
+                std::fs::remove_file(&path)
+                    .with_context(|| format!("cannot remove {}", path.display()))?;
+            }
+        }
+    }
+    Ok(())
+}

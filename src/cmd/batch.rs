@@ -1,0 +1,162 @@
+//! `mmm batch convert|export INPUTS... -o OUTDIR`: a single-file command over many files, in
+//! parallel, resumable and shardable (the engine is `crate::batch`).
+//!
+//! Adding a subcommand is one function that turns its options into a per-file closure, like
+//! [`convert_job`]. For `mmm batch retarget` (TODO at merge, with the robots crate):
+//!
+//! ```ignore
+//! Command::Retarget(a) => run_batch(&a.common, "xml", |job| {
+//!     let args = retarget::Args { input: job.input.clone(), output: job.output.clone(), options: a.options.clone() };
+//!     let done = retarget::retarget_file(&args)?;
+//!     batch::Done::from_outcome(done.outcome, done.frames)
+//! }),
+//! ```
+
+use std::path::PathBuf;
+
+use anyhow::bail;
+use clap::builder::PossibleValuesParser;
+
+use super::convert;
+use crate::batch::{self, inputs, Done, Job, Settings, Shard};
+use crate::exit;
+
+/// Output formats of `mmm batch convert` (the extensions `mmm convert` writes).
+// TODO(merge): add the extensions `mmm convert` gains (bvh, mcap, trc).
+pub const CONVERT_FORMATS: &[&str] = &["xml", "csv", "c3d"];
+
+/// Output formats of `mmm batch export`.
+// TODO(merge): add bvh, mcap, trc with the exporters.
+pub const EXPORT_FORMATS: &[&str] = &["csv", "xml", "c3d"];
+
+/// Input extensions taken from folders and patterns unless `--ext` says otherwise.
+// TODO(merge): add "bvh" with the BVH reader.
+pub const INPUT_EXTENSIONS: &[&str] = &["xml", "c3d", "trc", "tsv", "csv"];
+
+#[derive(clap::Args)]
+pub struct Args {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(clap::Subcommand)]
+enum Command {
+    /// `mmm convert` over many files (default output: MMM 2.0 .xml).
+    Convert(ConvertArgs),
+    /// Export many files to the format of another tool, chosen by --format.
+    Export(ExportArgs),
+}
+
+/// The flags every batch subcommand shares.
+#[derive(clap::Args)]
+pub struct Common {
+    /// Input files, folders (searched recursively) and glob patterns (quote them: 'data/**/*.c3d').
+    #[arg(required = true)]
+    pub inputs: Vec<PathBuf>,
+    /// Output folder: each output mirrors its input's path below the folder or pattern given.
+    #[arg(short, long, value_name = "OUTDIR")]
+    pub output: PathBuf,
+    /// Files converted at the same time (default: the number of cores).
+    #[arg(short, long)]
+    pub jobs: Option<usize>,
+    /// Process only the I-th of N parts of the sorted inputs (I from 0), e.g. a Slurm array task.
+    #[arg(long, value_name = "I/N")]
+    pub shard: Option<Shard>,
+    /// Skip inputs whose output exists and is newer than the input (to finish an interrupted run).
+    #[arg(long)]
+    pub resume: bool,
+    /// Stop starting new files after the first failure.
+    #[arg(long)]
+    pub fail_fast: bool,
+    /// Write a JSON summary of every file here.
+    #[arg(long, value_name = "SUMMARY.json")]
+    pub summary: Option<PathBuf>,
+    /// No progress bar, notes or warnings; only errors.
+    #[arg(short, long)]
+    pub quiet: bool,
+    /// Extensions of the files taken from folders and patterns (comma-separated).
+    #[arg(long, value_delimiter = ',', value_name = "LIST", default_values_t = INPUT_EXTENSIONS.iter().map(|s| s.to_string()))]
+    pub ext: Vec<String>,
+}
+
+#[derive(clap::Args)]
+struct ConvertArgs {
+    #[command(flatten)]
+    common: Common,
+    /// Output format (extension).
+    #[arg(long, default_value = "xml", value_parser = PossibleValuesParser::new(CONVERT_FORMATS))]
+    format: String,
+    #[command(flatten)]
+    options: convert::Options,
+}
+
+#[derive(clap::Args)]
+struct ExportArgs {
+    #[command(flatten)]
+    common: Common,
+    /// Output format (extension).
+    #[arg(long, value_parser = PossibleValuesParser::new(EXPORT_FORMATS))]
+    format: String,
+    #[command(flatten)]
+    options: convert::Options,
+}
+
+pub fn run(args: Args) -> exit::Result {
+    match args.command {
+        Command::Convert(a) => run_batch(&a.common, &a.format, convert_job(&a.options)),
+        Command::Export(a) => run_batch(&a.common, &a.format, convert_job(&a.options)),
+    }
+}
+
+/// `mmm convert` of one job with these options.
+fn convert_job(options: &convert::Options) -> impl Fn(&Job) -> anyhow::Result<Done> + Sync + '_ {
+    move |job| {
+        let args = convert::Args {
+            input: job.input.clone(),
+            output: job.output.clone(),
+            options: options.clone(),
+        };
+        let converted = convert::convert_file(&args)?;
+        Done::from_outcome(converted.outcome, converted.frames)
+    }
+}
+
+/// List, plan and run a batch whose outputs get `extension`.
+fn run_batch<F>(common: &Common, extension: &str, work: F) -> exit::Result
+where
+    F: Fn(&Job) -> anyhow::Result<Done> + Sync,
+{
+    let extensions: Vec<String> = common
+        .ext
+        .iter()
+        .map(|e| e.trim_start_matches('.').to_ascii_lowercase())
+        .collect();
+    let selection = inputs::Selection {
+        extensions: &extensions,
+        exclude: Some(&common.output),
+    };
+    let inputs = inputs::list(&common.inputs, &selection)?;
+    if inputs.is_empty() {
+        bail!(
+            "no input files (extensions taken from folders: {})",
+            extensions.join(", ")
+        );
+    }
+    std::fs::create_dir_all(&common.output)
+        .map_err(|e| anyhow::anyhow!("cannot create {}: {e}", common.output.display()))?;
+    let planned = batch::plan(&inputs, &common.output, extension);
+    let settings = Settings {
+        jobs: common.jobs.unwrap_or_else(default_jobs),
+        shard: common.shard,
+        resume: common.resume,
+        fail_fast: common.fail_fast,
+        summary: common.summary.clone(),
+        quiet: common.quiet,
+    };
+    let report = batch::run(planned, &settings, work)?;
+    Ok(report.outcome())
+}
+
+fn default_jobs() -> usize {
+    std::thread::available_parallelism().map_or(1, |n| n.get())
+}

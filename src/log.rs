@@ -1,0 +1,80 @@
+//! Diagnostics on stderr that do not break a progress bar.
+//!
+//! While `mmm batch` shows a bar, lines are printed above it through the bar; otherwise they go
+//! straight to stderr. Per-file work running on a batch thread gets its file named in front of its
+//! notes ([`in_file`]), since lines of parallel jobs interleave.
+
+use std::cell::RefCell;
+use std::fmt::Display;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Mutex;
+
+use indicatif::ProgressBar;
+
+static BAR: Mutex<Option<ProgressBar>> = Mutex::new(None);
+static QUIET: AtomicBool = AtomicBool::new(false);
+
+thread_local! {
+    static FILE: RefCell<Option<PathBuf>> = const { RefCell::new(None) };
+}
+
+/// Route lines through `bar` (or back to plain stderr with `None`).
+pub fn set_bar(bar: Option<ProgressBar>) {
+    if let Ok(mut slot) = BAR.lock() {
+        *slot = bar;
+    }
+}
+
+/// With `quiet`, notes and warnings are dropped; errors are still printed.
+pub fn set_quiet(quiet: bool) {
+    QUIET.store(quiet, Ordering::Relaxed);
+}
+
+pub fn is_quiet() -> bool {
+    QUIET.load(Ordering::Relaxed)
+}
+
+/// Run `f` with notes of this thread prefixed by `path`.
+pub fn in_file<T>(path: &Path, f: impl FnOnce() -> T) -> T {
+    let previous = FILE.with(|c| c.replace(Some(path.to_path_buf())));
+    let value = f();
+    FILE.with(|c| *c.borrow_mut() = previous);
+    value
+}
+
+/// An informative line: `note: …`.
+pub fn note(message: impl Display) {
+    if !is_quiet() {
+        line(&format!("note: {}{message}", file_prefix()));
+    }
+}
+
+/// Something dropped or guessed: `warning: …`.
+pub fn warning(message: impl Display) {
+    if !is_quiet() {
+        line(&format!("warning: {}{message}", file_prefix()));
+    }
+}
+
+/// A failure: `error: …`, printed even when quiet.
+pub fn error(message: impl Display) {
+    line(&format!("error: {}{message}", file_prefix()));
+}
+
+fn file_prefix() -> String {
+    FILE.with(|c| match &*c.borrow() {
+        Some(p) => format!("{}: ", p.display()),
+        None => String::new(),
+    })
+}
+
+/// One line on stderr, above the bar when one is drawn.
+pub fn line(text: &str) {
+    let bar = BAR.lock().ok().and_then(|slot| slot.clone());
+    match bar {
+        // A hidden bar drops printed lines: print those ourselves.
+        Some(bar) if !bar.is_hidden() => bar.println(text),
+        _ => eprintln!("{text}"),
+    }
+}

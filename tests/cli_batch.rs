@@ -1,0 +1,368 @@
+//! `mmm batch`: over the whole shared corpus (broken files included), killed and resumed, sharded;
+//! exit codes, `--fail-fast` and patterns on the repo's own fixture.
+
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use std::process::Command;
+use std::time::{Duration, Instant};
+
+use serde_json::Value;
+
+mod common;
+use common::{mmm, s};
+
+/// Every regular file below `dir` with its bytes, by path relative to `dir`.
+fn tree(dir: &Path) -> BTreeMap<PathBuf, Vec<u8>> {
+    fn walk(root: &Path, dir: &Path, out: &mut BTreeMap<PathBuf, Vec<u8>>) {
+        let Ok(entries) = std::fs::read_dir(dir) else {
+            return;
+        };
+        for entry in entries {
+            let path = entry.unwrap().path();
+            if path.is_dir() {
+                walk(root, &path, out);
+            } else {
+                let rel = path.strip_prefix(root).unwrap().to_path_buf();
+                out.insert(rel, std::fs::read(&path).unwrap());
+            }
+        }
+    }
+    let mut out = BTreeMap::new();
+    walk(dir, dir, &mut out);
+    out
+}
+
+fn is_temp(path: &Path) -> bool {
+    let name = path.file_name().unwrap().to_string_lossy();
+    name.starts_with('.') && name.ends_with(".part")
+}
+
+fn summary(path: &Path) -> Value {
+    serde_json::from_slice(&std::fs::read(path).expect("summary written")).expect("summary JSON")
+}
+
+fn files(summary: &Value) -> &Vec<Value> {
+    summary["files"].as_array().expect("files")
+}
+
+fn status_of<'a>(summary: &'a Value, input_suffix: &str) -> &'a str {
+    files(summary)
+        .iter()
+        .find(|f| f["input"].as_str().unwrap().ends_with(input_suffix))
+        .unwrap_or_else(|| panic!("{input_suffix} not among the inputs"))["status"]
+        .as_str()
+        .unwrap()
+}
+
+fn batch_csv(inputs: &Path, out: &Path, extra: &[&str]) -> std::process::Output {
+    let mut args = vec![
+        "batch",
+        "convert",
+        s(inputs),
+        "-o",
+        s(out),
+        "--format",
+        "csv",
+    ];
+    args.extend_from_slice(extra);
+    mmm(&args)
+}
+
+#[test]
+fn batch_over_the_corpus_records_broken_files_and_converts_the_rest() {
+    let Some(corpus) = mmm_testdata::corpus("") else {
+        return;
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out");
+    let summary_path = dir.path().join("summary.json");
+    let run = batch_csv(&corpus, &out, &["--summary", s(&summary_path), "-j", "2"]);
+    assert_eq!(run.status.code(), Some(1), "some corpus files are broken");
+    let summary = summary(&summary_path);
+    let keys: Vec<&str> = summary
+        .as_object()
+        .unwrap()
+        .keys()
+        .map(|k| k.as_str())
+        .collect();
+    assert_eq!(
+        keys,
+        [
+            "inputs",
+            "succeeded",
+            "failed",
+            "warnings",
+            "seconds",
+            "files"
+        ]
+    );
+    let files = files(&summary);
+    assert_eq!(summary["inputs"].as_u64(), Some(files.len() as u64));
+    assert!(files.len() > 800, "{} inputs", files.len());
+    for broken in [
+        "text/btkdata/Input/TRCSamples/Truncated.trc",
+        "c3d/c3d.org/sample_18/bad_parameter_section.c3d",
+        "mmm/model_original/mmm.xml",
+    ] {
+        assert_eq!(status_of(&summary, broken), "failed", "{broken}");
+    }
+    for good in [
+        "mmm/legacy_kitml/00001_mmm.xml",
+        "c3d/generated/pyc3d_70000frames_int.c3d",
+        "text/opensim-models/Pipelines/Gait10dof18musc/ExperimentalData/subject01_walk.trc",
+        "text/reiv27-biomechanics/data/Measurement1.tsv",
+    ] {
+        assert_eq!(status_of(&summary, good), "ok", "{good}");
+    }
+    let outputs = tree(&out);
+    for f in files {
+        let output = PathBuf::from(f["output"].as_str().unwrap());
+        let written = output.is_file();
+        match f["status"].as_str().unwrap() {
+            "ok" => {
+                assert!(written, "{output:?}");
+                assert!(
+                    f["error"].is_null() && f["frames"].as_u64().is_some(),
+                    "{f}"
+                );
+            }
+            "failed" => {
+                assert!(!written, "failed file has an output: {output:?}");
+                assert!(!f["error"].as_str().unwrap().is_empty());
+            }
+            other => panic!("unexpected status {other}: {f}"),
+        }
+    }
+    let ok = files.iter().filter(|f| f["status"] == "ok").count();
+    assert_eq!(
+        outputs.len(),
+        ok,
+        "one output per converted file, no temp files"
+    );
+    assert_eq!(summary["succeeded"].as_u64(), Some(ok as u64));
+    // The batch writes what `mmm convert` writes.
+    let single = dir.path().join("single.csv");
+    let input = corpus.join("mmm/legacy_kitml/00001_mmm.xml");
+    assert!(mmm(&["convert", s(&input), "-o", s(&single)])
+        .status
+        .success());
+    assert_eq!(
+        std::fs::read(&single).unwrap(),
+        outputs[Path::new("mmm/legacy_kitml/00001_mmm.csv")]
+    );
+}
+
+#[test]
+fn killed_batch_resumed_gives_the_outputs_of_one_clean_run() {
+    let Some(corpus) = mmm_testdata::corpus("") else {
+        return;
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let clean = dir.path().join("clean");
+    batch_csv(&corpus, &clean, &["-q"]);
+    let clean_tree = tree(&clean);
+
+    let resumed = dir.path().join("resumed");
+    let mut child = Command::new(env!("CARGO_BIN_EXE_mmm"))
+        .args(["batch", "convert", s(&corpus), "-o", s(&resumed)])
+        .args(["--format", "csv", "-j", "1", "-q"])
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .expect("spawn mmm batch");
+    let deadline = Instant::now() + Duration::from_secs(120);
+    while tree(&resumed).len() < 40 && Instant::now() < deadline {
+        std::thread::sleep(Duration::from_millis(2));
+    }
+    child.kill().expect("kill -9"); // SIGKILL on Unix
+    let status = child.wait().unwrap();
+    assert!(!status.success(), "the batch finished before it was killed");
+    let partial = tree(&resumed);
+    assert!(partial.len() < clean_tree.len(), "killed midway");
+    for (rel, bytes) in &partial {
+        if !is_temp(rel) {
+            assert_eq!(Some(bytes), clean_tree.get(rel), "partial output {rel:?}");
+        }
+    }
+
+    let summary_path = dir.path().join("resume.json");
+    batch_csv(
+        &corpus,
+        &resumed,
+        &["--resume", "-q", "--summary", s(&summary_path)],
+    );
+    let after = tree(&resumed);
+    assert_eq!(
+        after.keys().collect::<Vec<_>>(),
+        clean_tree.keys().collect::<Vec<_>>(),
+        "same files, temporary files of the killed run removed"
+    );
+    assert!(
+        after == clean_tree,
+        "resumed outputs differ from a clean run"
+    );
+    let skipped = files(&summary(&summary_path))
+        .iter()
+        .filter(|f| f["status"] == "skipped")
+        .count();
+    assert!(skipped >= 40, "{skipped} outputs kept from the killed run");
+}
+
+#[test]
+fn shards_cover_every_input_exactly_once() {
+    let Some(text) = mmm_testdata::corpus("text") else {
+        return;
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let inputs_of = |shard: &str| -> Vec<String> {
+        let summary_path = dir.path().join(format!("{}.json", shard.replace('/', "-")));
+        let out = dir.path().join(shard.replace('/', "-"));
+        batch_csv(
+            &text,
+            &out,
+            &["--shard", shard, "-q", "--summary", s(&summary_path)],
+        );
+        files(&summary(&summary_path))
+            .iter()
+            .map(|f| f["input"].as_str().unwrap().to_string())
+            .collect()
+    };
+    let all = inputs_of("0/1");
+    assert!(all.len() >= 20, "{all:?}");
+    let mut union: Vec<String> = (0..3).flat_map(|i| inputs_of(&format!("{i}/3"))).collect();
+    let sizes: Vec<usize> = (0..3).map(|i| inputs_of(&format!("{i}/3")).len()).collect();
+    assert!(sizes.iter().max().unwrap() - sizes.iter().min().unwrap() <= 1);
+    union.sort();
+    assert_eq!(union, all, "each input in exactly one shard");
+    let bad = mmm(&["batch", "convert", s(&text), "-o", "x", "--shard", "3/3"]);
+    assert_eq!(bad.status.code(), Some(2));
+}
+
+/// A folder with two copies of the fixture and a broken file.
+fn small_batch() -> (tempfile::TempDir, PathBuf) {
+    let dir = tempfile::tempdir().unwrap();
+    let inputs = dir.path().join("in");
+    std::fs::create_dir_all(inputs.join("sub")).unwrap();
+    let wave = mmm_testdata::fixture("wave.xml");
+    std::fs::copy(&wave, inputs.join("a.xml")).unwrap();
+    std::fs::copy(&wave, inputs.join("sub/b.xml")).unwrap();
+    (dir, inputs)
+}
+
+#[test]
+fn exit_codes_say_ok_warnings_or_failed() {
+    let (dir, inputs) = small_batch();
+    let out = dir.path().join("out");
+    let ok = mmm(&["batch", "convert", s(&inputs), "-o", s(&out), "-q"]);
+    assert_eq!(
+        ok.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&ok.stderr)
+    );
+    assert!(out.join("a.xml").is_file() && out.join("sub/b.xml").is_file());
+
+    // Legacy files cannot hold markers: dropped with a warning.
+    let legacy = dir.path().join("legacy");
+    let warned = mmm(&[
+        "batch",
+        "export",
+        s(&inputs),
+        "-o",
+        s(&legacy),
+        "--format",
+        "xml",
+        "--legacy",
+    ]);
+    assert_eq!(warned.status.code(), Some(3));
+    assert!(String::from_utf8_lossy(&warned.stderr).contains("MoCapMarker"));
+
+    std::fs::write(inputs.join("broken.xml"), "<MMM><Motion").unwrap();
+    let summary_path = dir.path().join("s.json");
+    let failed = mmm(&[
+        "batch",
+        "convert",
+        s(&inputs),
+        "-o",
+        s(&out),
+        "-q",
+        "--summary",
+        s(&summary_path),
+    ]);
+    assert_eq!(failed.status.code(), Some(1));
+    let summary = summary(&summary_path);
+    assert_eq!(summary["failed"], 1);
+    assert_eq!(summary["succeeded"], 2);
+    assert!(String::from_utf8_lossy(&failed.stderr).contains("broken.xml"));
+}
+
+#[test]
+fn fail_fast_stops_after_the_first_failure() {
+    let (dir, inputs) = small_batch();
+    std::fs::write(inputs.join("0-broken.xml"), "not xml").unwrap();
+    let summary_path = dir.path().join("s.json");
+    let out = dir.path().join("out");
+    let run = mmm(&[
+        "batch",
+        "convert",
+        s(&inputs),
+        "-o",
+        s(&out),
+        "-q",
+        "-j",
+        "1",
+        "--fail-fast",
+        "--summary",
+        s(&summary_path),
+    ]);
+    assert_eq!(run.status.code(), Some(1));
+    let statuses: Vec<String> = files(&summary(&summary_path))
+        .iter()
+        .map(|f| f["status"].as_str().unwrap().to_string())
+        .collect();
+    assert_eq!(statuses, ["failed", "cancelled", "cancelled"]);
+    assert!(tree(&out).is_empty());
+}
+
+#[test]
+fn patterns_mirror_below_their_literal_prefix() {
+    let (dir, inputs) = small_batch();
+    let out = dir.path().join("out");
+    let pattern = format!("{}/**/*.xml", s(&inputs));
+    let run = mmm(&[
+        "batch",
+        "export",
+        &pattern,
+        "-o",
+        s(&out),
+        "--format",
+        "csv",
+        "-q",
+    ]);
+    assert_eq!(
+        run.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+    let written: Vec<PathBuf> = tree(&out).into_keys().collect();
+    assert_eq!(written, [PathBuf::from("a.csv"), "sub/b.csv".into()]);
+    // Rerun with --resume: nothing to do, same outputs; what a killed writer of a.csv left goes.
+    let stale = out.join(".a.csv.mmm-AbC123.part");
+    std::fs::write(&stale, "half").unwrap();
+    std::fs::write(out.join("notes.part"), "mine").unwrap();
+    let again = mmm(&[
+        "batch",
+        "export",
+        &pattern,
+        "-o",
+        s(&out),
+        "--format",
+        "csv",
+        "-q",
+        "--resume",
+    ]);
+    assert_eq!(again.status.code(), Some(0));
+    assert!(!stale.exists() && out.join("notes.part").exists());
+}
