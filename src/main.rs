@@ -7,6 +7,8 @@ mod cmd;
 mod exit;
 mod log;
 mod output;
+mod plot;
+mod view;
 
 use clap::{Parser, Subcommand};
 
@@ -29,6 +31,10 @@ enum Command {
     Handover(cmd::handover::Args),
     /// Convert or export many files at once: parallel, resumable, shardable.
     Batch(cmd::batch::Args),
+    /// Write a self-contained HTML page that plays a motion or capture (skeleton, markers).
+    View(cmd::view::Args),
+    /// Plot joint angles over time, or the per-frame errors of a report, as SVG or PNG.
+    Plot(cmd::plot::Args),
     /// Write the embedded example motion and what the suite makes of it into a folder.
     Demo(cmd::demo::Args),
 }
@@ -42,6 +48,8 @@ fn main() {
         Command::Handover(args) => cmd::handover::run(args),
         Command::Demo(args) => cmd::demo::run(args),
         Command::Batch(args) => cmd::batch::run(args),
+        Command::View(args) => cmd::view::run(args),
+        Command::Plot(args) => cmd::plot::run(args),
     };
     std::process::exit(exit::report(outcome));
 }

@@ -224,7 +224,7 @@ fn write_csv(args: &Args, file: &mmm::MotionFile, kind: CsvKind) -> exit::Result
 /// The kinematic model of a motion: the built-in reference model scaled to the subject for human
 /// motions, else the Simox model file the motion names (looked up beside the motion file too,
 /// since real files carry foreign absolute paths).
-fn model_for(
+pub(crate) fn model_for(
     motion: &Motion,
     motion_path: &Path,
     height: Option<f64>,

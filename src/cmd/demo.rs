@@ -69,6 +69,16 @@ pub fn run(args: Args) -> exit::Result {
             Ok(())
         },
     )?;
+    let page = dir.join("wave.html");
+    super::view::write_motion_page(&file, "wave (mmm demo)", &page)?;
+    written.push(format!(
+        "  {:<40} the motion playing in a browser (skeleton and markers; no network needed)",
+        page.display()
+    ));
+    // TODO(merge, fitting): fit the model to a short capture compiled in, write wave_fitted.xml.
+    // TODO(merge, retarget): retarget to a shipped robot, write wave_<robot>.xml and add its links
+    //   to the page (view::Scene::robots).
+    // TODO(merge, exports): write wave.bvh (Blender) and wave.mcap (Foxglove).
     exit::print(&summary(dir, &file, &written));
     Ok(Outcome::Ok)
 }

@@ -7,4 +7,6 @@ pub mod demo;
 pub mod handover;
 pub mod info;
 pub mod input;
+pub mod plot;
 pub mod validate;
+pub mod view;

@@ -1,0 +1,111 @@
+//! `mmm view MOTION.xml|CAPTURE -o motion.html`: one self-contained page that plays the motion.
+
+use std::path::PathBuf;
+
+use anyhow::{bail, Context};
+
+use super::input::{self, InputKind};
+use crate::exit::{self, Outcome};
+use crate::output::{check_distinct, write_atomically};
+use crate::view::{self, Scene};
+
+#[derive(clap::Args)]
+pub struct Args {
+    /// An MMM motion file, or a capture file (C3D, TRC, CSV/TSV exports).
+    pub input: PathBuf,
+    /// The HTML file to write.
+    #[arg(short, long)]
+    pub output: PathBuf,
+    /// Show only this motion of the file (default: all).
+    #[arg(long)]
+    pub motion: Option<String>,
+    /// Subject height in metres for FK, overriding the file's ModelProcessorConfig.
+    #[arg(long)]
+    pub height: Option<f64>,
+    /// For a CSV export no preset recognises: a TOML column map (see the README).
+    #[arg(long, value_name = "MAP.toml")]
+    pub mapping: Option<PathBuf>,
+}
+
+pub fn run(args: Args) -> exit::Result {
+    check_distinct(&args.input, &args.output)?;
+    let mut warnings = Vec::new();
+    let scene = scene(&args, &mut warnings)?;
+    if scene.skeletons.is_empty() && scene.markers.is_empty() && scene.robots.is_empty() {
+        bail!(
+            "{}: nothing to show (no joint data and no markers)",
+            args.input.display()
+        );
+    }
+    let html = scene.to_html();
+    write_atomically(&args.output, |w| Ok(w.write_all(html.as_bytes())?))?;
+    Ok(Outcome::Warnings(warnings))
+}
+
+/// The skeletons (motions with joint data, after FK) and markers of the input.
+pub fn scene(args: &Args, warnings: &mut Vec<String>) -> anyhow::Result<Scene> {
+    let title = args
+        .input
+        .file_name()
+        .map_or_else(String::new, |n| n.to_string_lossy().into_owned());
+    let file = if input::kind(&args.input)? == InputKind::Capture {
+        let capture = match &args.mapping {
+            Some(map) => mmm_converters::capture::read_with_mapping(&args.input, map)?,
+            None => mmm_converters::capture::read(&args.input)?,
+        };
+        capture.to_motion_file()
+    } else {
+        input::read_motions(&args.input)?
+    };
+    let motions: Vec<&mmm::Motion> = match &args.motion {
+        Some(_) => vec![input::select(&file, args.motion.as_deref(), &args.input)?],
+        None => file.motions.iter().collect(),
+    };
+    let mut scene = Scene {
+        title,
+        ..Default::default()
+    };
+    for motion in motions {
+        if motion.kinematic_sensors().next().is_some() {
+            match super::convert::model_for(motion, &args.input, args.height, warnings) {
+                Ok(tree) => scene.skeletons.push(view::skeleton_track(motion, &tree)),
+                Err(e) => warnings.push(format!("motion '{}': no skeleton: {e:#}", motion.name)),
+            }
+        }
+        if let Some(markers) = motion.markers() {
+            scene
+                .markers
+                .push(view::marker_track(&motion.name, markers));
+        }
+    }
+    // TODO(merge, robots): for a robot motion, push its links from the robots crate:
+    // scene.robots.push(view::Track { name, points: link names, parents, times_s, positions_mm }).
+    Ok(scene)
+}
+
+/// The page of a motion file already in memory (for `mmm demo`).
+pub fn write_motion_page(
+    file: &mmm::MotionFile,
+    title: &str,
+    output: &std::path::Path,
+) -> anyhow::Result<()> {
+    let mut scene = Scene {
+        title: title.to_string(),
+        ..Default::default()
+    };
+    for motion in &file.motions {
+        let tree = mmm::model::scaled_reference_model(
+            motion.height_m().unwrap_or(1.0),
+            motion.mass_kg().unwrap_or(1.0),
+        );
+        scene.skeletons.push(view::skeleton_track(motion, &tree));
+        if let Some(markers) = motion.markers() {
+            scene
+                .markers
+                .push(view::marker_track(&motion.name, markers));
+        }
+    }
+    let html = scene.to_html();
+    write_atomically(output, |w| Ok(w.write_all(html.as_bytes())?))
+        .with_context(|| format!("writing {}", output.display()))
+}
