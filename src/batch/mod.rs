@@ -244,6 +244,8 @@ where
                     stop.store(true, Ordering::Relaxed);
                 }
                 say(&report);
+                let name = report.job.input.file_name().unwrap_or_default();
+                bar.set_message(name.to_string_lossy().into_owned());
                 bar.inc(1);
                 report
             })
