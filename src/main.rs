@@ -2,9 +2,13 @@
 //!
 //! All printing and exit codes live here; the libraries return typed errors.
 
+mod batch;
 mod cmd;
 mod exit;
+mod log;
 mod output;
+mod plot;
+mod view;
 
 use clap::{Parser, Subcommand};
 
@@ -29,6 +33,12 @@ enum Command {
     Retarget(cmd::retarget::Args),
     /// The shipped robots; `robots fk` prints the world pose of every link.
     Robots(cmd::robots::Args),
+    /// Convert or export many files at once: parallel, resumable, shardable.
+    Batch(cmd::batch::Args),
+    /// Write a self-contained HTML page that plays a motion or capture (skeleton, markers).
+    View(cmd::view::Args),
+    /// Plot joint angles over time, or the per-frame errors of a report, as SVG or PNG.
+    Plot(cmd::plot::Args),
     /// Write the embedded example motion and what the suite makes of it into a folder.
     Demo(cmd::demo::Args),
 }
@@ -43,6 +53,9 @@ fn main() {
         Command::Demo(args) => cmd::demo::run(args),
         Command::Retarget(args) => cmd::retarget::run(args),
         Command::Robots(args) => cmd::robots::run(args),
+        Command::Batch(args) => cmd::batch::run(args),
+        Command::View(args) => cmd::view::run(args),
+        Command::Plot(args) => cmd::plot::run(args),
     };
     std::process::exit(exit::report(outcome));
 }

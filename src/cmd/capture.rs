@@ -5,7 +5,7 @@ use std::path::Path;
 use anyhow::bail;
 use serde_json::Value;
 
-use crate::exit::{self, Outcome};
+use crate::exit::Outcome;
 use crate::output::write_atomically;
 
 /// Read a capture file; a CSV no preset knows is read through a TOML column map (`--mapping`).
@@ -22,14 +22,15 @@ pub fn info_json(path: &Path, mapping: Option<&Path>) -> anyhow::Result<Value> {
 }
 
 /// `mmm convert CAPTURE -o OUT.csv --csv markers`, `-o OUT.xml --markers-only`, and `-o OUT.xml`
-/// (fitted; `fit` = the motion/subject, height and fitting flags).
+/// (fitted; `fit` = the motion/subject, height and fitting flags); also returns the capture's frame
+/// count (for `mmm batch`).
 pub fn convert(
     input: &Path,
     output: &Path,
     mapping: Option<&Path>,
     markers_only: bool,
     fit: (Option<&str>, Option<f64>, &super::fit::FitArgs),
-) -> exit::Result {
+) -> anyhow::Result<(Outcome, usize)> {
     let capture = read(input, mapping)?;
     let extension = output
         .extension()
@@ -43,9 +44,10 @@ pub fn convert(
         }
         "xml" => {
             let (motion, height, args) = fit;
-            return super::fit::from_capture(&capture, input, output, motion, height, args);
+            let outcome = super::fit::from_capture(&capture, input, output, motion, height, args)?;
+            return Ok((outcome, capture.markers.frames));
         }
         other => bail!("cannot write .{other} from a capture file (known: .csv, .xml)"),
     }
-    Ok(Outcome::Ok)
+    Ok((Outcome::Ok, capture.markers.frames))
 }

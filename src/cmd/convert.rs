@@ -24,6 +24,13 @@ pub struct Args {
     /// Output file; its extension chooses the format (.xml, .csv, .c3d, .bvh, .mcap, .trc).
     #[arg(short, long)]
     pub output: PathBuf,
+    #[command(flatten)]
+    pub options: Options,
+}
+
+/// The options of a conversion besides input and output, shared with `mmm batch convert|export`.
+#[derive(clap::Args, Clone, Default)]
+pub struct Options {
     /// Write the legacy MMM dialect instead of 2.0.
     #[arg(long)]
     pub legacy: bool,
@@ -50,6 +57,14 @@ pub struct Args {
     pub fit: super::fit::FitArgs,
 }
 
+/// `args.legacy` etc. read the options directly, so the conversion code needs no `options.` prefix.
+impl std::ops::Deref for Args {
+    type Target = Options;
+    fn deref(&self) -> &Options {
+        &self.options
+    }
+}
+
 #[derive(Clone, Copy, clap::ValueEnum)]
 pub enum CsvArg {
     /// time, root pose (mm, rad) and joint angles (rad).
@@ -74,41 +89,70 @@ impl From<CsvArg> for CsvKind {
 }
 
 pub fn run(args: Args) -> exit::Result {
+    Ok(convert_file(&args)?.outcome)
+}
+
+/// What one conversion did, for `mmm batch`.
+pub struct Converted {
+    pub outcome: Outcome,
+    /// Frames of the input (the longest motion or the capture), when known.
+    pub frames: Option<usize>,
+}
+
+/// Convert `args.input` to `args.output`: the work of `mmm convert`, callable per file.
+pub fn convert_file(args: &Args) -> anyhow::Result<Converted> {
     check_distinct(&args.input, &args.output)?;
-    if let Some(result) = super::export::convert(&args) {
+    if let Some(result) = super::export::convert(args) {
         return result;
     }
     if input::kind(&args.input)? == InputKind::Capture {
         if !matches!(args.csv, None | Some(CsvArg::Markers)) {
             bail!("a capture file has only markers: use --csv markers");
         }
-        return super::capture::convert(
+        let (outcome, frames) = super::capture::convert(
             &args.input,
             &args.output,
             args.mapping.as_deref(),
             args.markers_only,
             (args.motion.as_deref(), args.height, &args.fit),
-        );
+        )?;
+        return Ok(Converted {
+            outcome,
+            frames: Some(frames),
+        });
     }
     let file = input::read_motions(&args.input)?;
+    let frames = file.motions.iter().map(motion_frames).max();
     if args.fit.requested() && extension(&args.output) == "xml" {
         let (motion, height) = (args.motion.as_deref(), args.height);
-        return super::fit::from_motion_file(
+        let outcome = super::fit::from_motion_file(
             &file,
             &args.input,
             &args.output,
             motion,
             height,
             &args.fit,
-        );
+        )?;
+        return Ok(Converted { outcome, frames });
     }
-    match (extension(&args.output).as_str(), args.csv) {
-        ("csv", kind) => write_csv(&args, &file, kind.map_or(CsvKind::Angles, CsvKind::from)),
+    let outcome = match (extension(&args.output).as_str(), args.csv) {
+        ("csv", kind) => write_csv(args, &file, kind.map_or(CsvKind::Angles, CsvKind::from)),
         (_, Some(_)) => bail!("--csv needs a .csv output, not {}", args.output.display()),
-        ("xml", None) => write_mmm(&args, &file),
-        ("c3d", None) => write_c3d(&args, &file),
+        ("xml", None) => write_mmm(args, &file),
+        ("c3d", None) => write_c3d(args, &file),
         (ext, None) => bail!("cannot write .{ext} files (known: .xml, .csv, .c3d)"),
-    }
+    }?;
+    Ok(Converted { outcome, frames })
+}
+
+/// The frames of a motion: those of its longest sensor.
+fn motion_frames(motion: &Motion) -> usize {
+    motion
+        .sensors
+        .iter()
+        .map(|s| s.frame_count())
+        .max()
+        .unwrap_or(0)
 }
 
 fn extension(path: &Path) -> String {
@@ -144,11 +188,11 @@ fn write_c3d(args: &Args, file: &mmm::MotionFile) -> exit::Result {
         _ => {
             let tree = model_for(motion, &args.input, args.height, &mut warnings)?;
             virtual_markers = mmm::convert::virtual_marker_sensor(motion, &tree);
-            eprintln!(
-                "note: motion '{}' has no recorded markers: writing its {} virtual markers",
+            crate::log::note(format!(
+                "motion '{}' has no recorded markers: writing its {} virtual markers",
                 motion.name,
                 virtual_markers.labels.len()
-            );
+            ));
             &virtual_markers
         }
     };
@@ -163,11 +207,11 @@ fn write_c3d(args: &Args, file: &mmm::MotionFile) -> exit::Result {
 fn select_motion<'f>(args: &Args, file: &'f mmm::MotionFile) -> anyhow::Result<&'f Motion> {
     let motion = input::select(file, args.motion.as_deref(), &args.input)?;
     if args.motion.is_none() && file.motions.len() > 1 {
-        eprintln!(
-            "note: using motion '{}' of {} (choose with --motion)",
+        crate::log::note(format!(
+            "using motion '{}' of {} (choose with --motion)",
             motion.name,
             file.motions.len()
-        );
+        ));
     }
     Ok(motion)
 }

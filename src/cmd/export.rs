@@ -14,7 +14,7 @@ use mmm_converters::mcap::{self as mcap_export, Scene};
 use mmm_converters::{trc, LengthUnit, MarkerMotion};
 
 use super::input::{self, InputKind};
-use crate::exit::{self, Outcome};
+use crate::exit::Outcome;
 use crate::output::write_atomically;
 
 /// Export options of `mmm convert` (flattened into its arguments).
@@ -151,7 +151,7 @@ pub fn export_file(
 }
 
 /// `mmm convert`'s hook: `Some` when this module handled the conversion.
-pub fn convert(args: &super::convert::Args) -> Option<exit::Result> {
+pub fn convert(args: &super::convert::Args) -> Option<anyhow::Result<super::convert::Converted>> {
     let options = ExportOptions {
         motion: args.motion.clone(),
         height_m: args.height,
@@ -163,9 +163,12 @@ pub fn convert(args: &super::convert::Args) -> Option<exit::Result> {
         Ok(true) => Some(
             export_file(&args.input, &args.output, &options).map(|summary| {
                 for note in &summary.notes {
-                    eprintln!("note: {note}");
+                    crate::log::note(note);
                 }
-                Outcome::Warnings(summary.warnings)
+                super::convert::Converted {
+                    outcome: Outcome::Warnings(summary.warnings),
+                    frames: Some(summary.frames),
+                }
             }),
         ),
         Err(e) => Some(Err(e)),

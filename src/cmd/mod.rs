@@ -1,5 +1,6 @@
 //! One module per subcommand.
 
+pub mod batch;
 pub mod capture;
 pub mod convert;
 pub mod demo;
@@ -8,6 +9,8 @@ pub mod fit;
 pub mod handover;
 pub mod info;
 pub mod input;
+pub mod plot;
 pub mod retarget;
 pub mod robots;
 pub mod validate;
+pub mod view;
