@@ -128,6 +128,11 @@ fn batch_over_the_corpus_records_broken_files_and_converts_the_rest() {
                     "{f}"
                 );
             }
+            // A guess the file left open (the unit of a BVH file) is a warning; its output is written.
+            "warnings" => {
+                assert!(written, "{output:?}");
+                assert!(!f["error"].as_str().unwrap().is_empty(), "{f}");
+            }
             "failed" => {
                 assert!(!written, "failed file has an output: {output:?}");
                 assert!(!f["error"].as_str().unwrap().is_empty());
@@ -135,7 +140,10 @@ fn batch_over_the_corpus_records_broken_files_and_converts_the_rest() {
             other => panic!("unexpected status {other}: {f}"),
         }
     }
-    let ok = files.iter().filter(|f| f["status"] == "ok").count();
+    let ok = files
+        .iter()
+        .filter(|f| f["status"] == "ok" || f["status"] == "warnings")
+        .count();
     assert_eq!(
         outputs.len(),
         ok,
@@ -206,7 +214,11 @@ fn killed_batch_resumed_gives_the_outputs_of_one_clean_run() {
         .iter()
         .filter(|f| f["status"] == "skipped")
         .count();
-    assert!(skipped >= 40, "{skipped} outputs kept from the killed run");
+    let kept = partial.keys().filter(|rel| !is_temp(rel)).count();
+    assert!(
+        skipped >= kept && kept > 0,
+        "{skipped} outputs skipped, {kept} kept from the killed run"
+    );
 }
 
 #[test]
@@ -365,4 +377,59 @@ fn patterns_mirror_below_their_literal_prefix() {
     ]);
     assert_eq!(again.status.code(), Some(0));
     assert!(!stale.exists() && out.join("notes.part").exists());
+}
+
+#[test]
+fn retarget_and_export_run_per_file_and_refuse_a_shared_report() {
+    let dir = tempfile::tempdir().unwrap();
+    let input = dir.path().join("in");
+    std::fs::create_dir_all(&input).unwrap();
+    let wave = mmm_testdata::fixture("wave.xml");
+    std::fs::copy(&wave, input.join("a.xml")).unwrap();
+    std::fs::copy(&wave, input.join("b.xml")).unwrap();
+    let robots = dir.path().join("g1");
+    let out = mmm(&[
+        "batch",
+        "retarget",
+        s(&input),
+        "-o",
+        s(&robots),
+        "--robot",
+        "g1",
+        "-q",
+    ]);
+    assert!(out.status.success(), "{out:?}");
+    for name in ["a.xml", "b.xml"] {
+        let text = std::fs::read_to_string(robots.join(name)).unwrap();
+        assert!(text.contains("g1"), "{name} is a G1 motion");
+    }
+    let bvh = dir.path().join("bvh");
+    let out = mmm(&[
+        "batch",
+        "export",
+        s(&input),
+        "-o",
+        s(&bvh),
+        "--format",
+        "bvh",
+        "-q",
+    ]);
+    assert!(out.status.success(), "{out:?}");
+    assert!(std::fs::read_to_string(bvh.join("a.bvh"))
+        .unwrap()
+        .starts_with("HIERARCHY"));
+    let report = dir.path().join("r.json");
+    let out = mmm(&[
+        "batch",
+        "retarget",
+        s(&input),
+        "-o",
+        s(&robots),
+        "--robot",
+        "g1",
+        "--report",
+        s(&report),
+    ]);
+    assert_eq!(out.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("--summary"));
 }

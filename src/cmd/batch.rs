@@ -1,37 +1,28 @@
 //! `mmm batch convert|export INPUTS... -o OUTDIR`: a single-file command over many files, in
 //! parallel, resumable and shardable (the engine is `crate::batch`).
 //!
-//! Adding a subcommand is one function that turns its options into a per-file closure, like
-//! [`convert_job`]. For `mmm batch retarget` (TODO at merge, with the robots crate):
-//!
-//! ```ignore
-//! Command::Retarget(a) => run_batch(&a.common, "xml", |job| {
-//!     let args = retarget::Args { input: job.input.clone(), output: job.output.clone(), options: a.options.clone() };
-//!     let done = retarget::retarget_file(&args)?;
-//!     batch::Done::from_outcome(done.outcome, done.frames)
-//! }),
-//! ```
+//! Each subcommand turns its options into a per-file closure ([`convert_job`], [`retarget_job`]).
 
 use std::path::PathBuf;
 
 use anyhow::bail;
 use clap::builder::PossibleValuesParser;
 
-use super::convert;
+use super::{convert, retarget};
 use crate::batch::{self, inputs, Done, Job, Settings, Shard};
 use crate::exit;
 
 /// Output formats of `mmm batch convert` (the extensions `mmm convert` writes).
-// TODO(merge): add the extensions `mmm convert` gains (bvh, mcap, trc).
-pub const CONVERT_FORMATS: &[&str] = &["xml", "csv", "c3d"];
+pub const CONVERT_FORMATS: &[&str] = &["xml", "csv", "c3d", "bvh", "mcap", "trc"];
 
-/// Output formats of `mmm batch export`.
-// TODO(merge): add bvh, mcap, trc with the exporters.
-pub const EXPORT_FORMATS: &[&str] = &["csv", "xml", "c3d"];
+/// Output formats of `mmm batch export`: the formats of other tools.
+pub const EXPORT_FORMATS: &[&str] = &["bvh", "mcap", "trc", "c3d", "csv", "xml"];
+
+/// Output formats of `mmm batch retarget`.
+pub const RETARGET_FORMATS: &[&str] = &["xml", "csv"];
 
 /// Input extensions taken from folders and patterns unless `--ext` says otherwise.
-// TODO(merge): add "bvh" with the BVH reader.
-pub const INPUT_EXTENSIONS: &[&str] = &["xml", "c3d", "trc", "tsv", "csv"];
+pub const INPUT_EXTENSIONS: &[&str] = &["xml", "c3d", "trc", "tsv", "csv", "bvh"];
 
 #[derive(clap::Args)]
 pub struct Args {
@@ -42,9 +33,11 @@ pub struct Args {
 #[derive(clap::Subcommand)]
 enum Command {
     /// `mmm convert` over many files (default output: MMM 2.0 .xml).
-    Convert(ConvertArgs),
+    Convert(ConvertBatchArgs),
     /// Export many files to the format of another tool, chosen by --format.
-    Export(ExportArgs),
+    Export(ExportBatchArgs),
+    /// `mmm retarget` over many MMM motions (default output: MMM 2.0 .xml robot motions).
+    Retarget(RetargetBatchArgs),
 }
 
 /// The flags every batch subcommand shares.
@@ -80,7 +73,7 @@ pub struct Common {
 }
 
 #[derive(clap::Args)]
-struct ConvertArgs {
+struct ConvertBatchArgs {
     #[command(flatten)]
     common: Common,
     /// Output format (extension).
@@ -91,7 +84,7 @@ struct ConvertArgs {
 }
 
 #[derive(clap::Args)]
-struct ExportArgs {
+struct ExportBatchArgs {
     #[command(flatten)]
     common: Common,
     /// Output format (extension).
@@ -101,10 +94,52 @@ struct ExportArgs {
     options: convert::Options,
 }
 
+#[derive(clap::Args)]
+struct RetargetBatchArgs {
+    #[command(flatten)]
+    common: Common,
+    /// Output format (extension).
+    #[arg(long, default_value = "xml", value_parser = PossibleValuesParser::new(RETARGET_FORMATS))]
+    format: String,
+    #[command(flatten)]
+    options: retarget::Options,
+}
+
 pub fn run(args: Args) -> exit::Result {
     match args.command {
-        Command::Convert(a) => run_batch(&a.common, &a.format, convert_job(&a.options)),
-        Command::Export(a) => run_batch(&a.common, &a.format, convert_job(&a.options)),
+        Command::Convert(a) => {
+            no_shared_report(a.options.fit.report.is_some())?;
+            run_batch(&a.common, &a.format, convert_job(&a.options))
+        }
+        Command::Export(a) => {
+            no_shared_report(a.options.fit.report.is_some())?;
+            run_batch(&a.common, &a.format, convert_job(&a.options))
+        }
+        Command::Retarget(a) => {
+            no_shared_report(a.options.report.is_some() || a.options.tcp_errors.is_some())?;
+            run_batch(&a.common, &a.format, retarget_job(&a.options))
+        }
+    }
+}
+
+/// One report path for every file would be overwritten by each in turn: refuse it.
+fn no_shared_report(given: bool) -> anyhow::Result<()> {
+    if given {
+        bail!("a batch writes no per-file reports; use --summary SUMMARY.json");
+    }
+    Ok(())
+}
+
+/// `mmm retarget` of one job with these options.
+fn retarget_job(options: &retarget::Options) -> impl Fn(&Job) -> anyhow::Result<Done> + Sync + '_ {
+    move |job| {
+        let args = retarget::Args {
+            input: job.input.clone(),
+            output: job.output.clone(),
+            options: options.clone(),
+        };
+        let (outcome, frames) = retarget::retarget_file(&args)?;
+        Done::from_outcome(outcome, Some(frames))
     }
 }
 

@@ -75,12 +75,52 @@ pub fn run(args: Args) -> exit::Result {
         "  {:<40} the motion playing in a browser (skeleton and markers; no network needed)",
         page.display()
     ));
-    // TODO(merge, fitting): fit the model to a short capture compiled in, write wave_fitted.xml.
-    // TODO(merge, retarget): retarget to a shipped robot, write wave_<robot>.xml and add its links
-    //   to the page (view::Scene::robots).
-    // TODO(merge, exports): write wave.bvh (Blender) and wave.mcap (Foxglove).
+    written.extend(pipeline(dir)?);
     exit::print(&summary(dir, &file, &written));
     Ok(Outcome::Ok)
+}
+
+/// The rest of the suite on the example: its markers fitted back to the model, the motion
+/// retargeted to the Unitree G1, and exports for Blender and Foxglove.
+fn pipeline(dir: &Path) -> anyhow::Result<Vec<String>> {
+    let wave = dir.join("wave.xml");
+    let mut written = Vec::new();
+    let mut done = |path: PathBuf, what: &str| {
+        written.push(format!("  {:<40} {what}", path.display()));
+    };
+    let fitted = dir.join("wave_fitted.xml");
+    let mut options = super::convert::Options::default();
+    options.fit.marker_set = Some("kit".into());
+    super::convert::convert_file(&super::convert::Args {
+        input: wave.clone(),
+        output: fitted.clone(),
+        options,
+    })?;
+    done(fitted, "the model fitted to the example's 53 markers");
+    let robot = dir.join("wave_g1.xml");
+    super::retarget::retarget_file(&super::retarget::Args {
+        input: wave.clone(),
+        output: robot.clone(),
+        options: super::retarget::Options {
+            robot: "g1".into(),
+            profile: None,
+            motion: None,
+            smooth: true,
+            report: None,
+            tcp_errors: None,
+        },
+    })?;
+    done(robot, "retargeted to the Unitree G1 (MMM 2.0 robot motion)");
+    for (name, what) in [
+        ("wave.bvh", "the skeleton for Blender (File > Import > BVH)"),
+        ("wave.mcap", "skeleton, markers and transforms for Foxglove"),
+        ("wave.trc", "the markers for OpenSim"),
+    ] {
+        let path = dir.join(name);
+        super::export::export_file(&wave, &path, &super::export::ExportOptions::default())?;
+        done(path, what);
+    }
+    Ok(written)
 }
 
 fn summary(dir: &Path, file: &mmm::MotionFile, written: &[String]) -> String {

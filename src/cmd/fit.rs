@@ -65,11 +65,11 @@ pub fn from_capture(
     let file = capture.markers.to_motion_file();
     let source = crate::cmd::input::select(&file, motion, input)?;
     if motion.is_none() && file.motions.len() > 1 {
-        eprintln!(
-            "note: fitting subject '{}' of {} (choose with --motion)",
+        crate::log::note(format!(
+            "fitting subject '{}' of {} (choose with --motion)",
             source.name,
             file.motions.len()
-        );
+        ));
     }
     let Some(sensor) = source.markers() else {
         anyhow::bail!("{}: no markers to fit", input.display());
@@ -161,7 +161,7 @@ fn run(
         .with_context(|| format!("{}: fitting motion '{}'", input.display(), subject.name))?;
     result.report.calibrated = args.calibrate.is_some();
     let r = &result.report;
-    eprintln!(
+    crate::log::note(format!(
         "fitted '{}': {} of {} frames, {} markers of set {}, height {:.3} m ({}), RMS mean {:.1} mm, median {:.1} mm, p95 {:.1} mm, {:.0} frames/s",
         subject.name,
         r.fitted_frames,
@@ -174,14 +174,14 @@ fn run(
         r.rms_mm_median,
         r.rms_mm_p95,
         r.frames_per_second
-    );
+    ));
     if !r.unknown_labels.is_empty() {
-        eprintln!(
-            "note: {} label(s) not in marker set {}, not fitted: {}",
+        crate::log::note(format!(
+            "{} label(s) not in marker set {}, not fitted: {}",
             r.unknown_labels.len(),
             r.marker_set,
             r.unknown_labels.join(", ")
-        );
+        ));
     }
     let motion = result.to_motion(&subject.name, subject.sensor.cloned());
     Ok((motion, result.report, result.warnings))
@@ -206,14 +206,14 @@ fn calibrate_on_static(path: &Path, options: &FitOptions) -> anyhow::Result<FitO
     };
     let calibration = fit::calibrate_on(&markers, options)
         .with_context(|| format!("{}: calibrating on the static trial", path.display()))?;
-    eprintln!(
+    crate::log::note(format!(
         "calibrated {} markers on static trial {} ({} frames, height {:.3} m, RMS {:.1} mm)",
         calibration.report.markers_used.len(),
         path.display(),
         calibration.report.fitted_frames,
         calibration.height_m,
         calibration.report.rms_mm_mean
-    );
+    ));
     Ok(calibration.options(options))
 }
 

@@ -17,42 +17,56 @@ use mmm_robots::{load_robot, MimicMode};
 #[derive(clap::Args)]
 pub struct Args {
     /// The MMM motion file (legacy or 2.0).
-    input: PathBuf,
-    /// A shipped robot (`mmm robots` lists them), a .urdf file or a Simox .xml file.
-    #[arg(long)]
-    robot: String,
-    /// The robot profile (TOML); shipped robots have one built in.
-    #[arg(long)]
-    profile: Option<PathBuf>,
-    /// Which motion of the file to retarget (default: the human motion).
-    #[arg(long)]
-    motion: Option<String>,
-    /// Post-process with the trajectory QP: velocity limits from the robot file, less jitter.
-    #[arg(long)]
-    smooth: bool,
+    pub input: PathBuf,
     /// The robot motion: .xml (MMM 2.0) or .csv (joint angles).
     #[arg(short = 'o', long = "output")]
-    output: PathBuf,
+    pub output: PathBuf,
+    #[command(flatten)]
+    pub options: Options,
+}
+
+/// The options of a retargeting besides input and output, shared with `mmm batch retarget`.
+#[derive(clap::Args, Clone)]
+pub struct Options {
+    /// A shipped robot (`mmm robots` lists them), a .urdf file or a Simox .xml file.
+    #[arg(long)]
+    pub robot: String,
+    /// The robot profile (TOML); shipped robots have one built in.
+    #[arg(long)]
+    pub profile: Option<PathBuf>,
+    /// Which motion of the file to retarget (default: the human motion).
+    #[arg(long)]
+    pub motion: Option<String>,
+    /// Post-process with the trajectory QP: velocity limits from the robot file, less jitter.
+    #[arg(long)]
+    pub smooth: bool,
     /// A JSON report: limit violations, TCP errors, speed.
     #[arg(long)]
-    report: Option<PathBuf>,
+    pub report: Option<PathBuf>,
     /// A CSV of the TCP errors per frame (mm).
     #[arg(long)]
-    tcp_errors: Option<PathBuf>,
+    pub tcp_errors: Option<PathBuf>,
 }
 
 pub fn run(args: Args) -> exit::Result {
-    check_distinct(&args.input, &args.output)?;
+    Ok(retarget_file(&args)?.0)
+}
+
+/// Retarget `args.input` to `args.output`: the work of `mmm retarget`, callable per file; also
+/// returns the frame count (for `mmm batch`).
+pub fn retarget_file(args: &Args) -> anyhow::Result<(Outcome, usize)> {
+    let (input, output, args) = (&args.input, &args.output, &args.options);
+    check_distinct(input, output)?;
     let robot = load_robot(&args.robot, MimicMode::Enforce)?;
-    let profile = profile_for(&args)?;
-    let file = input::read_motions(&args.input)?;
-    let motion = input::select(&file, args.motion.as_deref(), &args.input)?;
+    let profile = profile_for(args)?;
+    let file = input::read_motions(input)?;
+    let motion = input::select(&file, args.motion.as_deref(), input)?;
     let mut warnings = Vec::new();
     let (human, height_given) = Human::for_motion(motion);
     if !height_given {
         warnings.push(format!(
             "{}: motion `{}` gives no subject height; assuming {} m",
-            args.input.display(),
+            input.display(),
             motion.name,
             human.height_m
         ));
@@ -66,12 +80,7 @@ pub fn run(args: Args) -> exit::Result {
         retargeter.rescore(&trajectory, &mut result);
     }
     let robot = retargeter.robot();
-    write_output(
-        &args.output,
-        &result,
-        robot.name(),
-        &robot.source().model_path(),
-    )?;
+    write_output(output, &result, robot.name(), &robot.source().model_path())?;
     if let Some(path) = &args.tcp_errors {
         write_atomically(path, |w| Ok(result.write_tcp_csv(w)?))?;
     }
@@ -82,10 +91,10 @@ pub fn run(args: Args) -> exit::Result {
             Ok(writeln!(w)?)
         })?;
     }
-    Ok(Outcome::Warnings(warnings))
+    Ok((Outcome::Warnings(warnings), result.frames()))
 }
 
-fn profile_for(args: &Args) -> anyhow::Result<Profile> {
+fn profile_for(args: &Options) -> anyhow::Result<Profile> {
     if let Some(path) = &args.profile {
         return Ok(Profile::from_file(path)?);
     }
