@@ -114,7 +114,27 @@ pub fn shipped(name: &str) -> Option<&'static ShippedModel> {
     })
 }
 
+/// The shipped model whose main file has the file name of `model_path` (the `Model path` a
+/// retargeted robot motion carries, e.g. `robots/models/g1/g1_29dof_rev_1_0.urdf`).
+pub fn shipped_by_file_name(model_path: &str) -> Option<&'static ShippedModel> {
+    let wanted = Path::new(model_path.rsplit(['/', '\\']).next().unwrap_or(model_path));
+    SHIPPED
+        .iter()
+        .find(|m| Path::new(m.path).file_name() == Some(wanted.as_os_str()))
+}
+
 impl ShippedModel {
+    /// The URDF text of a URDF model (`None` for Simox models).
+    pub fn urdf_text(&self) -> Option<&'static str> {
+        if self.format != ModelFormat::Urdf {
+            return None;
+        }
+        self.files
+            .iter()
+            .find(|(p, _)| *p == self.path)
+            .map(|(_, text)| *text)
+    }
+
     /// The text of a model file by its path inside `robots/models/`.
     fn file(&self, path: &Path) -> std::io::Result<String> {
         let wanted = normalise(path);

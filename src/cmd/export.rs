@@ -322,6 +322,11 @@ fn from_motion(
             file.motions.len()
         ));
     }
+    if out == Out::Mcap {
+        if let Some(robot) = super::robot_motion::robot_model(motion, input)? {
+            return robot_to_mcap(&robot, motion, output, warnings, notes);
+        }
+    }
     let tree = super::convert::model_for(motion, input, options.height_m, &mut warnings)?;
     let recorded = motion
         .markers()
@@ -370,6 +375,36 @@ fn from_motion(
     Ok(ExportSummary {
         format,
         frames,
+        warnings,
+        notes,
+    })
+}
+
+/// A robot motion to MCAP: the robot's URDF, link transforms and joint states.
+fn robot_to_mcap(
+    robot: &super::robot_motion::RobotModel,
+    motion: &mmm::Motion,
+    output: &Path,
+    mut warnings: Vec<String>,
+    mut notes: Vec<String>,
+) -> anyhow::Result<ExportSummary> {
+    use super::robot_motion::{mcap_scene, LinkFrames};
+    let frames = LinkFrames::of(&robot.robot, motion, &mut warnings);
+    let mut scene = mcap_scene(robot, motion, &frames);
+    if robot.urdf.is_none() {
+        notes.push(format!(
+            "robot {} is a Simox model: no URDF for /robot_description",
+            robot.robot.name()
+        ));
+    }
+    if let Some(sensor) = motion.markers().filter(|m| m.frames() > 0) {
+        let markers = MarkerMotion::from_marker_sensor(sensor, None);
+        scene.markers = Some(Scene::markers_track(&markers));
+    }
+    write_mcap(&scene, output)?;
+    Ok(ExportSummary {
+        format: "mcap",
+        frames: frames.times_s.len(),
         warnings,
         notes,
     })

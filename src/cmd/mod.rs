@@ -11,6 +11,7 @@ pub mod info;
 pub mod input;
 pub mod plot;
 pub mod retarget;
+pub mod robot_motion;
 pub mod robots;
 pub mod validate;
 pub mod view;

@@ -42,7 +42,8 @@ pub fn run(args: Args) -> exit::Result {
     Ok(Outcome::Warnings(warnings))
 }
 
-/// The skeletons (motions with joint data, after FK) and markers of the input.
+/// The skeletons (motions with joint data, after FK), robots (robot motions: their links after
+/// FK) and markers of the input.
 pub fn scene(args: &Args, warnings: &mut Vec<String>) -> anyhow::Result<Scene> {
     let title = args
         .input
@@ -66,7 +67,12 @@ pub fn scene(args: &Args, warnings: &mut Vec<String>) -> anyhow::Result<Scene> {
         ..Default::default()
     };
     for motion in motions {
-        if motion.kinematic_sensors().next().is_some() {
+        if let Some(robot) = super::robot_motion::robot_model(motion, &args.input)? {
+            let frames = super::robot_motion::LinkFrames::of(&robot.robot, motion, warnings);
+            scene
+                .robots
+                .push(super::robot_motion::view_track(motion, &frames));
+        } else if motion.kinematic_sensors().next().is_some() {
             match super::convert::model_for(motion, &args.input, args.height, warnings) {
                 Ok(tree) => scene.skeletons.push(view::skeleton_track(motion, &tree)),
                 Err(e) => warnings.push(format!("motion '{}': no skeleton: {e:#}", motion.name)),
@@ -78,8 +84,6 @@ pub fn scene(args: &Args, warnings: &mut Vec<String>) -> anyhow::Result<Scene> {
                 .push(view::marker_track(&motion.name, markers));
         }
     }
-    // TODO(merge, robots): for a robot motion, push its links from the robots crate:
-    // scene.robots.push(view::Track { name, points: link names, parents, times_s, positions_mm }).
     Ok(scene)
 }
 

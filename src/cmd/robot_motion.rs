@@ -1,0 +1,258 @@
+//! Robot motions — a `Model` naming a robot file, as `mmm retarget` writes them — for
+//! `mmm convert … -o .mcap` and `mmm view`: the robot loaded with mmm-robots (a shipped robot by
+//! the model's file name, else a `.urdf` or Simox `.xml` file beside the motion) and its links
+//! after forward kinematics per frame (floating base from `ModelPose`, joints by name from the
+//! `Kinematic` sensor).
+
+use std::path::{Path, PathBuf};
+
+use anyhow::Context;
+use mmm::kinematics::{ModelPose, RigidTransform};
+use mmm::{Motion, MotionKind};
+use mmm_converters::mcap;
+use mmm_robots::{MimicMode, Robot};
+
+/// The robot a motion names, with its URDF text (`None` for Simox robots, which have none).
+pub struct RobotModel {
+    pub robot: Robot,
+    pub urdf: Option<String>,
+}
+
+/// The robot of a robot motion, `None` when the motion is no robot motion or names no robot file
+/// mmm-robots reads (a Simox `.xml` it cannot read falls back to the plain Simox skeleton).
+pub fn robot_model(motion: &Motion, motion_path: &Path) -> anyhow::Result<Option<RobotModel>> {
+    if motion.kind() == MotionKind::Human {
+        return Ok(None);
+    }
+    let Some(model) = &motion.model else {
+        return Ok(None);
+    };
+    if let Some(shipped) = mmm_robots::models::shipped_by_file_name(&model.path) {
+        let robot = shipped.load(MimicMode::Enforce)?;
+        let urdf = shipped.urdf_text().map(str::to_owned);
+        return Ok(Some(RobotModel { robot, urdf }));
+    }
+    let dir = motion_path.parent().unwrap_or(Path::new("."));
+    let candidates = [
+        PathBuf::from(&model.path),
+        dir.join(&model.path),
+        dir.join(model.basename()),
+    ];
+    let Some(found) = candidates.iter().find(|p| p.is_file()) else {
+        return Ok(None);
+    };
+    let ext = found
+        .extension()
+        .map(|e| e.to_string_lossy().to_ascii_lowercase());
+    let spec = found.to_string_lossy();
+    match ext.as_deref() {
+        Some("urdf") => {
+            let robot = mmm_robots::load_robot(&spec, MimicMode::Enforce)?;
+            let urdf = std::fs::read_to_string(found)
+                .with_context(|| format!("cannot read {}", found.display()))?;
+            Ok(Some(RobotModel {
+                robot,
+                urdf: Some(urdf),
+            }))
+        }
+        Some("xml") => Ok(mmm_robots::load_robot(&spec, MimicMode::Enforce)
+            .ok()
+            .map(|robot| RobotModel { robot, urdf: None })),
+        _ => Ok(None),
+    }
+}
+
+/// A robot's links over a motion: world transforms (mm) after FK per frame.
+pub struct LinkFrames {
+    pub links: Vec<String>,
+    /// The parent link of each link; `None` for the root (under `world`).
+    pub parents: Vec<Option<usize>>,
+    pub times_s: Vec<f64>,
+    /// frames × links, world frame, mm.
+    pub world: Vec<RigidTransform>,
+    /// The robot's joints (DoF order) and their values per frame (frames × joints; rad, or mm
+    /// for prismatic joints).
+    pub joints: Vec<String>,
+    pub positions: Vec<f64>,
+}
+
+impl LinkFrames {
+    /// FK of `robot` over `motion`. A sample missing in a frame holds the previous value (with a
+    /// warning); joints of the motion the robot lacks are ignored (with a warning).
+    pub fn of(robot: &Robot, motion: &Motion, warnings: &mut Vec<String>) -> LinkFrames {
+        let tree = robot.tree();
+        let t = motion.joint_trajectory();
+        let columns: Vec<Option<usize>> = t.joints.iter().map(|j| tree.joint_index(j)).collect();
+        let unknown: Vec<&str> = t
+            .joints
+            .iter()
+            .zip(&columns)
+            .filter(|(_, c)| c.is_none())
+            .map(|(j, _)| j.as_str())
+            .collect();
+        if !unknown.is_empty() {
+            warnings.push(format!(
+                "motion '{}': joints not in robot {}, ignored: {}",
+                motion.name,
+                robot.name(),
+                unknown.join(", ")
+            ));
+        }
+        let mut ws = tree.workspace();
+        let mut q = vec![0.0; robot.dof_count()];
+        let mut base = [0.0; 6];
+        let mut held = 0usize;
+        let links = robot.links();
+        let mut world = Vec::with_capacity(t.frames() * links.len());
+        let mut positions = Vec::with_capacity(t.frames() * q.len());
+        for i in 0..t.frames() {
+            let mut complete = true;
+            let pose = [
+                t.root_position_mm.as_ref().map(|p| p[i]),
+                t.root_rotation_rpy_rad.as_ref().map(|r| r[i]),
+            ];
+            for (k, values) in pose.iter().enumerate() {
+                for (slot, &v) in base[3 * k..3 * k + 3]
+                    .iter_mut()
+                    .zip(values.iter().flatten())
+                {
+                    hold(slot, v, &mut complete);
+                }
+            }
+            for (&value, column) in t.frame(i).iter().zip(&columns) {
+                if let Some(dof) = column {
+                    hold(&mut q[*dof], value, &mut complete);
+                }
+            }
+            held += usize::from(!complete);
+            let pose = ModelPose::new([base[0], base[1], base[2]], [base[3], base[4], base[5]]);
+            tree.forward(&pose, &q, &mut ws);
+            world.extend(links.iter().map(|&(_, node)| *ws.node_world(node)));
+            positions.extend_from_slice(&q);
+        }
+        if held > 0 {
+            warnings.push(format!(
+                "motion '{}': {held} frames with missing samples held the previous values",
+                motion.name
+            ));
+        }
+        LinkFrames {
+            links: links.iter().map(|(name, _)| name.clone()).collect(),
+            parents: parent_links(robot),
+            times_s: t.timesteps_s,
+            world,
+            joints: robot.joint_names().map(str::to_owned).collect(),
+            positions,
+        }
+    }
+}
+
+/// Keeps `slot` when `value` is not finite (and marks the frame incomplete).
+fn hold(slot: &mut f64, value: f64, complete: &mut bool) {
+    if value.is_finite() {
+        *slot = value;
+    } else {
+        *complete = false;
+    }
+}
+
+/// The nearest ancestor of each link that is a link itself.
+fn parent_links(robot: &Robot) -> Vec<Option<usize>> {
+    let nodes = robot.tree().nodes();
+    let link_of_node = |node: usize| robot.links().iter().position(|&(_, n)| n == node);
+    robot
+        .links()
+        .iter()
+        .map(|&(_, node)| {
+            let mut up = nodes[node].parent;
+            while let Some(p) = up {
+                if let Some(link) = link_of_node(p) {
+                    return Some(link);
+                }
+                up = nodes[p].parent;
+            }
+            None
+        })
+        .collect()
+}
+
+/// The MCAP scene of a robot motion: the URDF on `/robot_description` (none for Simox robots),
+/// link transforms on `/tf` (frame ids = link names, the root link under `world`), the links as
+/// a `/skeleton`, the robot's joints on `/joint_states`.
+pub fn mcap_scene(model: &RobotModel, motion: &Motion, frames: &LinkFrames) -> mcap::Scene {
+    let n = frames.links.len();
+    let mut local = Vec::with_capacity(frames.world.len());
+    let mut positions_m = Vec::with_capacity(frames.world.len());
+    for frame in frames.world.chunks(n.max(1)) {
+        for (world, parent) in frame.iter().zip(&frames.parents) {
+            let relative = match parent {
+                Some(p) => frame[*p].inverse() * world,
+                None => *world,
+            };
+            let translation_m = relative.translation.vector / 1000.0;
+            local.push(mcap::LocalTransform::new(
+                translation_m,
+                relative.rotation.matrix(),
+            ));
+            let p = world.translation.vector / 1000.0;
+            positions_m.push([p.x, p.y, p.z]);
+        }
+    }
+    let bones = frames
+        .parents
+        .iter()
+        .enumerate()
+        .filter_map(|(link, parent)| parent.map(|p| (p, link)))
+        .collect();
+    let mut scene = mcap::Scene {
+        transforms: Some(mcap::TransformTrack {
+            frames: frames.links.clone(),
+            parents: frames.parents.clone(),
+            times_s: frames.times_s.clone(),
+            local,
+        }),
+        skeleton: Some(mcap::Skeleton3d {
+            joints: frames.links.clone(),
+            bones,
+            times_s: frames.times_s.clone(),
+            positions_m,
+        }),
+        joint_states: (!frames.joints.is_empty()).then(|| mcap::JointStates {
+            names: frames.joints.clone(),
+            times_s: frames.times_s.clone(),
+            positions: frames.positions.clone(),
+        }),
+        robot: model.urdf.as_ref().map(|urdf| mcap::RobotDescription {
+            name: model.robot.name().to_owned(),
+            urdf: urdf.clone(),
+        }),
+        ..mcap::Scene::default()
+    };
+    scene.metadata.insert("motion".into(), motion.name.clone());
+    scene
+        .metadata
+        .insert("robot".into(), model.robot.name().to_owned());
+    scene.metadata.insert(
+        "frame".into(),
+        "MMM world: z up, +y forward; metres, radians".into(),
+    );
+    scene
+}
+
+/// The robot's links as a page track (world, mm; lines to parent links).
+pub fn view_track(motion: &Motion, frames: &LinkFrames) -> crate::view::Track {
+    crate::view::Track {
+        name: motion.name.clone(),
+        points: frames.links.clone(),
+        parents: frames.parents.clone(),
+        times_s: frames.times_s.clone(),
+        positions_mm: frames
+            .world
+            .iter()
+            .map(|w| {
+                let p = w.translation.vector;
+                Some([p.x, p.y, p.z])
+            })
+            .collect(),
+    }
+}
