@@ -1,0 +1,127 @@
+//! End-to-end tests of robot motions in the exports: `mmm retarget wave.xml --robot g1`, then
+//! `mmm convert robot.xml -o robot.mcap` (checked by the independent Python reader when it is
+//! installed, required under `CI`) and `mmm view robot.xml -o robot.html`.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
+mod common;
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+use common::{mmm, s};
+
+fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+fn stderr(out: &std::process::Output) -> String {
+    String::from_utf8_lossy(&out.stderr).into_owned()
+}
+
+/// G1 links the exports must name.
+const G1_LINKS: &[&str] = &["pelvis", "left_wrist_yaw_link", "right_ankle_roll_link"];
+
+/// The fixture retargeted to G1 in `dir`.
+fn g1_motion(dir: &Path) -> PathBuf {
+    let robot = dir.join("robot.xml");
+    let wave = root().join("tests/fixtures/wave.xml");
+    let out = mmm(&["retarget", s(&wave), "--robot", "g1", "-o", s(&robot)]);
+    assert!(matches!(out.status.code(), Some(0 | 3)), "{}", stderr(&out));
+    robot
+}
+
+/// A Python with `mcap`, `mcap_protobuf` and `mcap_ros2`: `$MMM_PYTHON`, the CI venv, `python3`.
+fn python() -> Option<PathBuf> {
+    let candidates = [
+        std::env::var_os("MMM_PYTHON").map(PathBuf::from),
+        Some(root().join(".ci/venv/bin/python")),
+        Some(PathBuf::from("python3")),
+    ];
+    for python in candidates.into_iter().flatten() {
+        let ok = Command::new(&python)
+            .args(["-c", "import mcap, mcap_protobuf, mcap_ros2"])
+            .output()
+            .is_ok_and(|o| o.status.success());
+        if ok {
+            return Some(python);
+        }
+    }
+    if std::env::var_os("CI").is_some() {
+        panic!("CI is set but no Python with mcap, mcap-protobuf-support, mcap-ros2-support (.ci/run installs them)");
+    }
+    eprintln!("skipping the Python checks: no Python with the mcap packages");
+    None
+}
+
+/// Child frame ids and their parents on `/tf` of the first message, `child<parent` per line.
+const TF_FRAMES: &str = r#"
+import sys
+from mcap.reader import make_reader
+from mcap_protobuf.decoder import DecoderFactory
+with open(sys.argv[1], "rb") as f:
+    for _, channel, _, msg in make_reader(f, decoder_factories=[DecoderFactory()]).iter_decoded_messages(topics=["/tf"]):
+        for t in msg.transforms:
+            print(t.child_frame_id + "<" + t.parent_frame_id)
+        break
+"#;
+
+#[test]
+fn g1_motion_to_mcap_has_urdf_link_transforms_and_joint_states() {
+    let dir = tempfile::tempdir().unwrap();
+    let robot = g1_motion(dir.path());
+    let a = dir.path().join("a.mcap");
+    let b = dir.path().join("b.mcap");
+    for p in [&a, &b] {
+        let out = mmm(&["convert", s(&robot), "-o", s(p)]);
+        assert!(out.status.success(), "{}", stderr(&out));
+    }
+    let bytes = std::fs::read(&a).unwrap();
+    assert_eq!(&bytes[..8], b"\x89MCAP0\r\n");
+    assert_eq!(bytes, std::fs::read(&b).unwrap(), "MCAP not deterministic");
+    let Some(python) = python() else { return };
+    let out = Command::new(&python)
+        .arg(root().join("tools/check_mcap.py"))
+        .arg(&a)
+        .args(["--expect-topics", "/robot_description,/tf,/joint_states"])
+        .output()
+        .unwrap();
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(out.status.success(), "{text}{}", stderr(&out));
+    assert!(text.contains("g1.urdf"), "{text}");
+    let out = Command::new(&python)
+        .args(["-c", TF_FRAMES])
+        .arg(&a)
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", stderr(&out));
+    let frames = String::from_utf8_lossy(&out.stdout);
+    assert!(frames.lines().any(|l| l == "pelvis<world"), "{frames}");
+    assert!(
+        frames
+            .lines()
+            .any(|l| l == "left_wrist_yaw_link<left_wrist_pitch_link"),
+        "{frames}"
+    );
+    for link in G1_LINKS {
+        assert!(
+            frames.lines().any(|l| l.starts_with(&format!("{link}<"))),
+            "{link}: {frames}"
+        );
+    }
+}
+
+#[test]
+fn g1_motion_to_html_draws_the_robot_links() {
+    let dir = tempfile::tempdir().unwrap();
+    let robot = g1_motion(dir.path());
+    let html = dir.path().join("robot.html");
+    let out = mmm(&["view", s(&robot), "-o", s(&html)]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let page = std::fs::read_to_string(&html).unwrap();
+    for link in G1_LINKS {
+        assert!(
+            page.contains(&format!("\"{link}\"")),
+            "{link} not on the page"
+        );
+    }
+}
