@@ -205,3 +205,18 @@ fn normalise(path: &Path) -> PathBuf {
     }
     out
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn shipped_model_by_the_file_name_of_a_model_path() {
+        let g1 = shipped_by_file_name("robots/models/g1/g1_29dof_rev_1_0.urdf").expect("g1");
+        assert_eq!(g1.name, "g1");
+        assert!(g1.urdf_text().is_some_and(|t| t.contains("<robot")));
+        let armar = shipped_by_file_name("C:\\data\\ArmarIII.xml").expect("armar3");
+        assert!(armar.urdf_text().is_none());
+        assert!(shipped_by_file_name("robots/models/g1/other.urdf").is_none());
+    }
+}
