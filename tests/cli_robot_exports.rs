@@ -125,3 +125,46 @@ fn g1_motion_to_html_draws_the_robot_links() {
         );
     }
 }
+
+#[test]
+fn fitting_and_retargeting_reports_plot_per_frame_errors() {
+    let dir = tempfile::tempdir().unwrap();
+    let wave = mmm_testdata::fixture("wave.xml");
+    let (robot, robot_report) = (dir.path().join("g1.xml"), dir.path().join("g1.json"));
+    let out = common::mmm(&[
+        "retarget",
+        common::s(&wave),
+        "--robot",
+        "g1",
+        "-o",
+        common::s(&robot),
+        "--report",
+        common::s(&robot_report),
+    ]);
+    assert!(out.status.success(), "{out:?}");
+    let (fitted, fit_report) = (dir.path().join("fit.xml"), dir.path().join("fit.json"));
+    let out = common::mmm(&[
+        "convert",
+        common::s(&wave),
+        "-o",
+        common::s(&fitted),
+        "--marker-set",
+        "kit",
+        "--report",
+        common::s(&fit_report),
+    ]);
+    assert!(out.status.success(), "{out:?}");
+    for (report, curve) in [
+        (&robot_report, "left_hand_error_mm"),
+        (&fit_report, "rms_mm"),
+    ] {
+        let json: serde_json::Value =
+            serde_json::from_slice(&std::fs::read(report).unwrap()).unwrap();
+        let values = json["per_frame"][curve].as_array().expect(curve);
+        assert_eq!(values.len(), 101, "{curve}: one value per frame");
+        let svg = dir.path().join("errors.svg");
+        let out = common::mmm(&["plot", common::s(report), "-o", common::s(&svg)]);
+        assert!(out.status.success(), "{out:?}");
+        assert!(std::fs::read_to_string(&svg).unwrap().contains(curve));
+    }
+}

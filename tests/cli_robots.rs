@@ -168,7 +168,9 @@ fn retarget_the_fixture_to_every_shipped_robot() {
             .keys()
             .map(String::as_str)
             .collect();
-        assert_eq!(keys, REPORT_FIELDS, "{robot}");
+        // The fields in its order, then the per-frame curves for `mmm plot`.
+        assert_eq!(keys[..keys.len() - 1], REPORT_FIELDS, "{robot}");
+        assert_eq!(keys.last(), Some(&"per_frame"), "{robot}");
         assert_eq!(doc["robot"], robot);
         assert_eq!(doc["limit_violations"], 0, "{robot}");
         assert_eq!(doc["velocity_limit_violations"], 0, "{robot}");

@@ -152,5 +152,20 @@ fn report_json(robot: &mmm_robots::Robot, result: &RobotMotion) -> serde_json::V
         "tcp_error_mm_p95": p95(&result.tcp_error_mm),
         "joint_term_mean": mean(&result.joint_term),
         "frames_per_second": result.frames() as f64 / result.solve_time_s.max(1e-9),
+        "per_frame": per_frame_json(result),
     })
+}
+
+/// Curves over the frames for `mmm plot REPORT.json`: the time and each TCP's error.
+fn per_frame_json(result: &RobotMotion) -> serde_json::Value {
+    let mut curves = serde_json::Map::new();
+    curves.insert("time_s".into(), json!(result.timesteps_s));
+    let k = result.tcp_names.len();
+    for (i, name) in result.tcp_names.iter().enumerate() {
+        let errors: Vec<f64> = (0..result.frames())
+            .map(|f| result.tcp_error_mm[f * k + i])
+            .collect();
+        curves.insert(format!("{name}_error_mm"), json!(errors));
+    }
+    serde_json::Value::Object(curves)
 }

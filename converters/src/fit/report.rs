@@ -38,6 +38,15 @@ pub struct FitReport {
     pub lm_iterations_mean: f64,
     pub seconds_solve: f64,
     pub seconds_total: f64,
+    /// Curves over the frames, for `mmm plot REPORT.json`.
+    pub per_frame: PerFrame,
+}
+
+/// Per-frame figures of the fit (JSON `null` for a frame that was interpolated, not fitted).
+#[derive(Debug, Clone, PartialEq, Serialize, Default)]
+pub struct PerFrame {
+    /// RMS over the used markers of each frame.
+    pub rms_mm: Vec<Option<f64>>,
 }
 
 /// Statistics of the fitted frames; `x` = every frame's parameters (after gap filling).
@@ -48,7 +57,11 @@ pub(crate) fn build(
     tree: &KinematicTree,
     x: &[Vec<f64>],
 ) -> FitReport {
-    let mut rms: Vec<f64> = frames.iter().flatten().map(|(f, _)| f.rms_mm).collect();
+    let rms_per_frame: Vec<Option<f64>> = frames
+        .iter()
+        .map(|f| f.as_ref().map(|(f, _)| f.rms_mm))
+        .collect();
+    let mut rms: Vec<f64> = rms_per_frame.iter().flatten().copied().collect();
     let mut sum_sq = vec![0.0; points];
     let mut seen = vec![0usize; points];
     for (_, errors) in frames.iter().flatten() {
@@ -88,6 +101,9 @@ pub(crate) fn build(
                 .map(|(f, _)| f.iterations as f64)
                 .collect::<Vec<_>>(),
         ),
+        per_frame: PerFrame {
+            rms_mm: rms_per_frame,
+        },
         ..FitReport::default()
     }
 }
