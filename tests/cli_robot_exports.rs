@@ -30,29 +30,6 @@ fn g1_motion(dir: &Path) -> PathBuf {
     robot
 }
 
-/// A Python with `mcap`, `mcap_protobuf` and `mcap_ros2`: `$MMM_PYTHON`, the CI venv, `python3`.
-fn python() -> Option<PathBuf> {
-    let candidates = [
-        std::env::var_os("MMM_PYTHON").map(PathBuf::from),
-        Some(root().join(".ci/venv/bin/python")),
-        Some(PathBuf::from("python3")),
-    ];
-    for python in candidates.into_iter().flatten() {
-        let ok = Command::new(&python)
-            .args(["-c", "import mcap, mcap_protobuf, mcap_ros2"])
-            .output()
-            .is_ok_and(|o| o.status.success());
-        if ok {
-            return Some(python);
-        }
-    }
-    if std::env::var_os("CI").is_some() {
-        panic!("CI is set but no Python with mcap, mcap-protobuf-support, mcap-ros2-support (.ci/run installs them)");
-    }
-    eprintln!("skipping the Python checks: no Python with the mcap packages");
-    None
-}
-
 /// Child frame ids and their parents on `/tf` of the first message, `child<parent` per line.
 const TF_FRAMES: &str = r#"
 import sys
@@ -78,7 +55,9 @@ fn g1_motion_to_mcap_has_urdf_link_transforms_and_joint_states() {
     let bytes = std::fs::read(&a).unwrap();
     assert_eq!(&bytes[..8], b"\x89MCAP0\r\n");
     assert_eq!(bytes, std::fs::read(&b).unwrap(), "MCAP not deterministic");
-    let Some(python) = python() else { return };
+    let Some(python) = mmm_testdata::mcap_python() else {
+        return;
+    };
     let out = Command::new(&python)
         .arg(root().join("tools/check_mcap.py"))
         .arg(&a)

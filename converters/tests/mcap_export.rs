@@ -108,29 +108,6 @@ fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..")
 }
 
-fn python() -> Option<PathBuf> {
-    let root = root();
-    let candidates = [
-        std::env::var_os("MMM_PYTHON").map(PathBuf::from),
-        Some(root.join(".ci/venv/bin/python")),
-        Some(PathBuf::from("python3")),
-    ];
-    for python in candidates.into_iter().flatten() {
-        let ok = Command::new(&python)
-            .args(["-c", "import mcap, mcap_protobuf, mcap_ros2"])
-            .output()
-            .is_ok_and(|o| o.status.success());
-        if ok {
-            return Some(python);
-        }
-    }
-    if std::env::var_os("CI").is_some() {
-        panic!("CI is set but no Python with mcap, mcap-protobuf-support, mcap-ros2-support (.ci/run installs them)");
-    }
-    eprintln!("skipping: no Python with the mcap packages (pip install mcap mcap-protobuf-support mcap-ros2-support)");
-    None
-}
-
 fn check(python: &PathBuf, file: &std::path::Path, topics: &str) -> (bool, String) {
     let script = root().join("tools/check_mcap.py");
     let out = Command::new(python)
@@ -146,7 +123,9 @@ fn check(python: &PathBuf, file: &std::path::Path, topics: &str) -> (bool, Strin
 
 #[test]
 fn independent_python_reader_validates_human_and_robot_files() {
-    let Some(python) = python() else { return };
+    let Some(python) = mmm_testdata::mcap_python() else {
+        return;
+    };
     let dir = tempfile::tempdir().unwrap();
     let human = dir.path().join("wave.mcap");
     std::fs::write(&human, bytes(&wave_scene())).unwrap();

@@ -55,3 +55,28 @@ pub fn corpus(rel: &str) -> Option<PathBuf> {
 pub fn oracle(rel: &str) -> Option<PathBuf> {
     locate("oracle", rel)
 }
+
+/// A Python with the MCAP validator's packages (`mcap`, `mcap_protobuf`, `mcap_ros2`, used by
+/// `tools/check_mcap.py`): `$MMM_PYTHON`, the CI venv `.ci/venv`, or `python3`. `None` (the check is
+/// skipped) when there is none; under `CI` that is a failure, since `.ci/run` installs them.
+pub fn mcap_python() -> Option<PathBuf> {
+    let candidates = [
+        std::env::var_os("MMM_PYTHON").map(PathBuf::from),
+        Some(workspace_root().join(".ci/venv/bin/python")),
+        Some(PathBuf::from("python3")),
+    ];
+    for python in candidates.into_iter().flatten() {
+        let ok = std::process::Command::new(&python)
+            .args(["-c", "import mcap, mcap_protobuf, mcap_ros2"])
+            .output()
+            .is_ok_and(|o| o.status.success());
+        if ok {
+            return Some(python);
+        }
+    }
+    if std::env::var_os("CI").is_some() {
+        panic!("CI is set but no Python with mcap, mcap-protobuf-support, mcap-ros2-support (.ci/run installs them)");
+    }
+    eprintln!("skipping the Python checks: no Python with the mcap packages (pip install mcap mcap-protobuf-support mcap-ros2-support)");
+    None
+}
