@@ -235,25 +235,34 @@ pub fn to_v2(file: &MotionFile) -> MotionFile {
     out
 }
 
-/// The virtual markers of `tree` (already scaled to the subject) over the motion's frames, as a
-/// `MoCapMarker` sensor: what a capture of the model would record. Frames with a missing root or
-/// joint value have no marker samples. Joints of the motion that the tree lacks are ignored.
-pub fn virtual_marker_sensor(
-    motion: &Motion,
+/// What forward kinematics of a frame uses when the trajectory has no root pose at all.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum AbsentRoot {
+    /// The frame is incomplete (no FK).
+    Incomplete,
+    /// The root stays at the world origin, unrotated.
+    AtOrigin,
+}
+
+/// Forward kinematics of `tree` at every frame of `t`: `visit(frame, Some(workspace))` after FK,
+/// or `visit(frame, None)` when a root or joint value of the frame is missing or not finite.
+/// Joints of the trajectory that the tree lacks are ignored.
+pub fn forward_each_frame(
     tree: &crate::kinematics::KinematicTree,
-) -> MarkerSensor {
-    let t = motion.joint_trajectory();
+    t: &JointTrajectory,
+    absent_root: AbsentRoot,
+    mut visit: impl FnMut(usize, Option<&crate::kinematics::FkWorkspace>),
+) {
     let columns: Vec<Option<usize>> = t.joints.iter().map(|j| tree.joint_index(j)).collect();
-    let labels: Vec<String> = tree.points().iter().map(|p| p.name.clone()).collect();
-    let n = labels.len();
     let mut ws = tree.workspace();
     let mut q = vec![0.0; tree.dof_count()];
-    let mut positions_mm = Vec::with_capacity(t.frames() * n);
-    let mut present = Vec::with_capacity(t.frames() * n);
+    let absent = match absent_root {
+        AbsentRoot::Incomplete => [f64::NAN; 3],
+        AbsentRoot::AtOrigin => [0.0; 3],
+    };
     for i in 0..t.frames() {
-        let nan = [f64::NAN; 3];
-        let position = t.root_position_mm.as_ref().map_or(nan, |p| p[i]);
-        let rotation = t.root_rotation_rpy_rad.as_ref().map_or(nan, |r| r[i]);
+        let position = t.root_position_mm.as_ref().map_or(absent, |p| p[i]);
+        let rotation = t.root_rotation_rpy_rad.as_ref().map_or(absent, |r| r[i]);
         let mut complete = position.iter().chain(&rotation).all(|v| v.is_finite());
         for (&value, column) in t.frame(i).iter().zip(&columns) {
             if let Some(dof) = column {
@@ -267,12 +276,32 @@ pub fn virtual_marker_sensor(
                 &q,
                 &mut ws,
             );
-            positions_mm.extend(ws.points_world_mm().iter().map(|p| [p.x, p.y, p.z]));
+            visit(i, Some(&ws));
         } else {
-            positions_mm.extend(std::iter::repeat_n(nan, n));
+            visit(i, None);
         }
-        present.extend(std::iter::repeat_n(complete, n));
     }
+}
+
+/// The virtual markers of `tree` (already scaled to the subject) over the motion's frames, as a
+/// `MoCapMarker` sensor: what a capture of the model would record. Frames with a missing root or
+/// joint value have no marker samples. Joints of the motion that the tree lacks are ignored.
+pub fn virtual_marker_sensor(
+    motion: &Motion,
+    tree: &crate::kinematics::KinematicTree,
+) -> MarkerSensor {
+    let t = motion.joint_trajectory();
+    let labels: Vec<String> = tree.points().iter().map(|p| p.name.clone()).collect();
+    let n = labels.len();
+    let mut positions_mm = Vec::with_capacity(t.frames() * n);
+    let mut present = Vec::with_capacity(t.frames() * n);
+    forward_each_frame(tree, &t, AbsentRoot::Incomplete, |_, fk| {
+        match fk {
+            Some(ws) => positions_mm.extend(ws.points_world_mm().iter().map(|p| [p.x, p.y, p.z])),
+            None => positions_mm.extend(std::iter::repeat_n([f64::NAN; 3], n)),
+        }
+        present.extend(std::iter::repeat_n(fk.is_some(), n));
+    });
     let info = SensorInfo {
         version: Some("1.0".into()),
         ..Default::default()

@@ -5,7 +5,8 @@
 //! A robot is just another [`Track`] with parents: the robots crate fills one per robot from its
 //! link positions (see `Scene::robots`).
 
-use mmm::kinematics::{KinematicTree, ModelPose};
+use mmm::convert::{forward_each_frame, AbsentRoot};
+use mmm::kinematics::KinematicTree;
 use mmm::{MarkerSensor, Motion};
 use serde_json::{json, Value};
 
@@ -37,32 +38,15 @@ pub struct Scene {
 /// The skeleton of a motion: every node of `tree` after forward kinematics, lines to parents.
 pub fn skeleton_track(motion: &Motion, tree: &KinematicTree) -> Track {
     let t = motion.joint_trajectory();
-    let columns: Vec<Option<usize>> = t.joints.iter().map(|j| tree.joint_index(j)).collect();
     let nodes = tree.nodes();
-    let mut ws = tree.workspace();
-    let mut q = vec![0.0; tree.dof_count()];
     let mut positions_mm = Vec::with_capacity(t.frames() * nodes.len());
-    for i in 0..t.frames() {
-        let zero = [0.0; 3];
-        let position = t.root_position_mm.as_ref().map_or(zero, |p| p[i]);
-        let rotation = t.root_rotation_rpy_rad.as_ref().map_or(zero, |r| r[i]);
-        let mut complete = position.iter().chain(&rotation).all(|v| v.is_finite());
-        for (&value, column) in t.frame(i).iter().zip(&columns) {
-            if let Some(dof) = column {
-                q[*dof] = value;
-                complete &= value.is_finite();
-            }
-        }
-        if complete {
-            tree.forward(&ModelPose::new(position, rotation), &q, &mut ws);
-            positions_mm.extend((0..nodes.len()).map(|n| {
-                let p = ws.node_origin_mm(n);
-                Some([p.x, p.y, p.z])
-            }));
-        } else {
-            positions_mm.extend(std::iter::repeat_n(None, nodes.len()));
-        }
-    }
+    forward_each_frame(tree, &t, AbsentRoot::AtOrigin, |_, fk| match fk {
+        Some(ws) => positions_mm.extend((0..nodes.len()).map(|n| {
+            let p = ws.node_origin_mm(n);
+            Some([p.x, p.y, p.z])
+        })),
+        None => positions_mm.extend(std::iter::repeat_n(None, nodes.len())),
+    });
     Track {
         name: motion.name.clone(),
         points: nodes.iter().map(|n| n.name.clone()).collect(),
