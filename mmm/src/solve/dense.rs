@@ -11,35 +11,46 @@
 /// earlier ones, whose pivot is rounding noise of either sign.
 pub(crate) fn cholesky_in_place(a: &mut [f64], k: usize, rel_pivot: f64) -> bool {
     for j in 0..k {
-        let original = a[j * k + j];
-        let mut d = original;
-        for p in 0..j {
-            d -= a[j * k + p] * a[j * k + p];
-        }
+        let (done, rest) = a.split_at_mut((j + 1) * k);
+        let row_j = &mut done[j * k..];
+        let original = row_j[j];
+        let d = original - dot(&row_j[..j], &row_j[..j]);
         if !(d.is_finite() && d > rel_pivot * original.abs() && d > 0.0) {
             return false;
         }
         let ljj = d.sqrt();
-        a[j * k + j] = ljj;
-        for i in j + 1..k {
-            let mut s = a[i * k + j];
-            for p in 0..j {
-                s -= a[i * k + p] * a[j * k + p];
-            }
-            a[i * k + j] = s / ljj;
+        row_j[j] = ljj;
+        let row_j = &row_j[..j];
+        for row_i in rest.chunks_exact_mut(k) {
+            row_i[j] = (row_i[j] - dot(&row_i[..j], row_j)) / ljj;
         }
     }
     true
 }
 
+/// Σ aᵢbᵢ with four running sums: the factorisations' inner loop, which a single sum would hold
+/// to one add per floating-point latency.
+fn dot(a: &[f64], b: &[f64]) -> f64 {
+    let (a4, b4) = (a.chunks_exact(4), b.chunks_exact(4));
+    let tail: f64 = a4
+        .remainder()
+        .iter()
+        .zip(b4.remainder())
+        .map(|(x, y)| x * y)
+        .sum();
+    let mut s = [0.0; 4];
+    for (x, y) in a4.zip(b4) {
+        for l in 0..4 {
+            s[l] += x[l] * y[l];
+        }
+    }
+    (s[0] + s[1]) + (s[2] + s[3]) + tail
+}
+
 /// Solves L Lᵀ y = b in place (`b` becomes y) with the factor from [`cholesky_in_place`].
 pub(crate) fn cholesky_solve(l: &[f64], k: usize, b: &mut [f64]) {
     for i in 0..k {
-        let mut s = b[i];
-        for p in 0..i {
-            s -= l[i * k + p] * b[p];
-        }
-        b[i] = s / l[i * k + i];
+        b[i] = (b[i] - dot(&l[i * k..i * k + i], &b[..i])) / l[i * k + i];
     }
     for i in (0..k).rev() {
         let mut s = b[i];

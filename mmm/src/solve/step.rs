@@ -32,6 +32,8 @@ pub(super) struct Workspace {
     hess: Vec<f64>,
     /// One Jacobian row gathered at the block's columns (nb).
     row: Vec<f64>,
+    /// Positions in that row holding a non-zero (first entries).
+    nonzero: Vec<usize>,
     /// The damped system of the current trial and its Cholesky factor (≤ nb × nb).
     factor: Vec<f64>,
     /// Positions in the block that are still free in the current trial (first nf entries).
@@ -64,6 +66,7 @@ impl Workspace {
             && ensure_len(&mut self.diag, n)
             && ensure_len(&mut self.block, n)
             && ensure_len(&mut self.row, n)
+            && ensure_len(&mut self.nonzero, n)
             && ensure_len(&mut self.free, n)
             && ensure_len(&mut self.delta, n)
             && ensure_len(&mut self.step, n)
@@ -110,23 +113,37 @@ impl Workspace {
         }
     }
 
-    /// H_BB = (JᵀJ + W) on the block, as rank-1 updates by gathered Jacobian rows; zero entries
-    /// (most of a kinematic tree's) are skipped.
+    /// H_BB = (JᵀJ + W) on the block, as rank-1 updates by gathered Jacobian rows. Zero entries
+    /// (most of a kinematic tree's: a marker moves with the joints of one chain only) are skipped,
+    /// and a sparse row only touches the products of its non-zeros.
     fn block_hessian(&mut self, prior: Option<&Prior<'_>>) {
         let (n, nb) = (self.n, self.nb);
         let hess = &mut self.hess[..nb * nb];
         hess.fill(0.0);
         for jrow in self.jac.chunks_exact(n.max(1)) {
-            for (g, &i) in self.row.iter_mut().zip(&self.block[..nb]) {
+            let mut nnz = 0;
+            for (a, (g, &i)) in self.row.iter_mut().zip(&self.block[..nb]).enumerate() {
                 *g = jrow[i];
+                if *g != 0.0 {
+                    self.nonzero[nnz] = a;
+                    nnz += 1;
+                }
             }
             let row = &self.row[..nb];
-            for (a, &va) in row.iter().enumerate() {
-                if va == 0.0 {
-                    continue;
+            let nonzero = &self.nonzero[..nnz];
+            if 2 * nnz < nb {
+                for (i, &a) in nonzero.iter().enumerate() {
+                    let (va, h) = (row[a], &mut hess[a * nb..(a + 1) * nb]);
+                    for &b in &nonzero[i..] {
+                        h[b] += va * row[b];
+                    }
                 }
-                for (h, &vb) in hess[a * nb + a..(a + 1) * nb].iter_mut().zip(&row[a..]) {
-                    *h += va * vb;
+            } else {
+                for &a in nonzero {
+                    let va = row[a];
+                    for (h, &vb) in hess[a * nb + a..(a + 1) * nb].iter_mut().zip(&row[a..]) {
+                        *h += va * vb;
+                    }
                 }
             }
         }
