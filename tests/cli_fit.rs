@@ -1,5 +1,5 @@
 //! End-to-end tests of marker fitting: `mmm convert CAPTURE|MARKERS.xml -o OUT.xml` with
-//! `--marker-set`, `--height`, `--mass`, `--calibrate`, `--motion`, `--report`.
+//! `--marker-set`, `--height`, `--mass`, `--calibrate`, `--smoothness`, `--motion`, `--report`.
 
 use std::path::Path;
 
@@ -134,6 +134,25 @@ fn trc_of_kit_markers_is_fitted_with_a_report() {
     // LKx = −0.5 − 0.4·cos(0) in frame 0.
     assert!((k.frame(0)[knee] + 0.9).abs() < 0.01);
     assert_eq!(motion.markers().expect("markers kept").labels.len(), 53);
+}
+
+#[test]
+fn smoothness_is_taken_reported_and_checked() {
+    let dir = tempfile::tempdir().expect("tmp");
+    let trc = dir.path().join("walk.trc");
+    synthetic_trc(&trc, 20, str::to_owned, |_, _| false);
+    let (_, r) = fit_ok(
+        dir.path(),
+        &trc,
+        &["--height", "1.75", "--smoothness", "1e3"],
+    );
+    assert_eq!(r["smoothness"], 1000.0);
+    assert!(r["rms_mm_mean"].as_f64().expect("rms") < 2.0, "{r}");
+    let xml = dir.path().join("bad.xml");
+    let out = mmm(&["convert", s(&trc), "-o", s(&xml), "--smoothness=-1"]);
+    assert!(!out.status.success());
+    assert!(stderr(&out).contains("smoothness"), "{}", stderr(&out));
+    assert!(!xml.exists());
 }
 
 #[test]

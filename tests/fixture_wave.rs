@@ -49,7 +49,10 @@ fn round_to(x: f64, step: f64) -> f64 {
 
 fn wave_motion() -> MotionFile {
     let tree = mmm::model::scaled_reference_model(HEIGHT_M, MASS_KG);
-    let joints: Vec<String> = KIT_ML_JOINTS.iter().map(|j| j.to_string()).collect();
+    let joints: Vec<String> = mmm::model::KIT_BODY_JOINTS
+        .iter()
+        .map(|j| j.to_string())
+        .collect();
     let times: Vec<f64> = (0..FRAMES).map(|i| i as f64 / RATE_HZ).collect();
     let hip_mm = 0.530 * HEIGHT_M * 1000.0;
     let mut pose = ModelPoseSensor {
@@ -130,54 +133,6 @@ fn version() -> SensorInfo {
     }
 }
 
-/// The 44 body joints of KIT-ML files, in their order.
-const KIT_ML_JOINTS: [&str; 44] = [
-    "BLNx_joint",
-    "BLNy_joint",
-    "BLNz_joint",
-    "BPx_joint",
-    "BPy_joint",
-    "BPz_joint",
-    "BTx_joint",
-    "BTy_joint",
-    "BTz_joint",
-    "BUNx_joint",
-    "BUNy_joint",
-    "BUNz_joint",
-    "LAx_joint",
-    "LAy_joint",
-    "LAz_joint",
-    "LEx_joint",
-    "LEz_joint",
-    "LHx_joint",
-    "LHy_joint",
-    "LHz_joint",
-    "LKx_joint",
-    "LSx_joint",
-    "LSy_joint",
-    "LSz_joint",
-    "LWx_joint",
-    "LWy_joint",
-    "LFx_joint",
-    "LMrot_joint",
-    "RAx_joint",
-    "RAy_joint",
-    "RAz_joint",
-    "REx_joint",
-    "REz_joint",
-    "RHx_joint",
-    "RHy_joint",
-    "RHz_joint",
-    "RKx_joint",
-    "RSx_joint",
-    "RSy_joint",
-    "RSz_joint",
-    "RWx_joint",
-    "RWy_joint",
-    "RFx_joint",
-    "RMrot_joint",
-];
-
 fn fixture_path() -> std::path::PathBuf {
     mmm_testdata::fixture("wave.xml")
 }
@@ -199,7 +154,7 @@ fn shipped_wave_fixture_is_what_the_generator_makes() {
 #[test]
 fn wave_fixture_is_inside_the_joint_limits() {
     let tree = mmm::model::reference_model();
-    for j in KIT_ML_JOINTS {
+    for j in mmm::model::KIT_BODY_JOINTS {
         let dof = tree.joint_index(j).expect("joint");
         for i in 0..FRAMES {
             let v = angle(j, i as f64 / RATE_HZ);

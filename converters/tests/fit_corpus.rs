@@ -216,6 +216,18 @@ fn unbounded_model(height_m: f64, mass_kg: f64) -> KinematicTree {
     KinematicTree::new(nodes, tree.points().to_vec()).unwrap()
 }
 
+/// Parameters `x` of `from` as parameters of `to`, joint by joint name (others 0).
+fn same_joints(x: &[f64], from: &KinematicTree, to: &KinematicTree) -> Vec<f64> {
+    let mut out = vec![0.0; ROOT_COLUMNS + to.dof_count()];
+    out[..ROOT_COLUMNS].copy_from_slice(&x[..ROOT_COLUMNS]);
+    for (d, name) in from.joint_names().enumerate() {
+        if let Some(i) = to.joint_index(name) {
+            out[ROOT_COLUMNS + i] = x[ROOT_COLUMNS + d];
+        }
+    }
+    out
+}
+
 /// KIT's own fit of a frame (ModelPose + Kinematic sensors of the file) as parameters of `tree`.
 fn kit_parameters(motion: &mmm::Motion, tree: &KinematicTree, f: usize) -> Vec<f64> {
     let pose = motion.model_pose().expect("ModelPose");
@@ -301,7 +313,10 @@ fn kit_nominal_offset_floor_is_the_model_not_the_solver() {
             let tree = unbounded_model(h, mass_kg);
             let mut solver = FrameSolver::new(&tree, &weights, 0.0);
             for (i, &f) in frames.iter().enumerate() {
-                let starts = [kit_parameters(motion, &tree, f), bounded.x[f].clone()];
+                let starts = [
+                    kit_parameters(motion, &tree, f),
+                    same_joints(&bounded.x[f], &bounded.tree, &tree),
+                ];
                 let mut fits = vec![solver.fit(&observed[f], None).expect("cold")];
                 for x in starts {
                     // Warm solves of up to 30 LM steps each, continued until they stop improving.

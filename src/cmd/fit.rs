@@ -27,6 +27,11 @@ pub struct FitArgs {
     /// Put it after the input (or give STATIC) so the input is not taken for STATIC.
     #[arg(long, value_name = "STATIC", num_args = 0..=1)]
     pub calibrate: Option<Option<PathBuf>>,
+    /// Fitting: joint-velocity penalty, in mm² of marker error per rad² of joint change between
+    /// frames (default 0, off). For noisy markers, e.g. markerless capture: 1e3–1e4 (with
+    /// σ = 10 mm marker noise, 1e4 halves the joint-angle jitter; much more makes the motion lag).
+    #[arg(long, value_name = "WEIGHT")]
+    pub smoothness: Option<f64>,
     /// Fitting: write the fit statistics (RMS per frame: mean, median, p95; per marker; frames/s;
     /// limit violations) as JSON to this file.
     #[arg(long, value_name = "REPORT.json")]
@@ -39,6 +44,7 @@ impl FitArgs {
         self.marker_set.is_some()
             || self.mass.is_some()
             || self.calibrate.is_some()
+            || self.smoothness.is_some()
             || self.report.is_some()
     }
 }
@@ -151,8 +157,8 @@ fn run(
         height_m: subject.height_m,
         mass_kg: args.mass.or(subject.mass_kg),
         calibrate: args.calibrate.is_some(),
+        smoothness: args.smoothness.unwrap_or(0.0),
         threads: 0,
-        ..FitOptions::default()
     };
     if let Some(Some(path)) = &args.calibrate {
         options = calibrate_on_static(path, &options)?;
@@ -175,6 +181,12 @@ fn run(
         r.rms_mm_p95,
         r.frames_per_second
     ));
+    if options.mass_kg.is_none() {
+        crate::log::note(format!(
+            "no mass given (--mass, or the input's ModelProcessorConfig): {} kg written; the fit does not depend on it",
+            r.mass_kg
+        ));
+    }
     if !r.unknown_labels.is_empty() {
         crate::log::note(format!(
             "{} label(s) not in marker set {}, not fitted: {}",

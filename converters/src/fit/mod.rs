@@ -85,6 +85,8 @@ pub enum FitError {
     NoFrames,
     #[error("{name} must be a positive finite number, got {value}")]
     InvalidOption { name: &'static str, value: f64 },
+    #[error("smoothness must be a finite number ≥ 0, got {0}")]
+    InvalidSmoothness(f64),
 }
 
 /// How to fit.
@@ -158,6 +160,9 @@ pub fn fit(markers: &MarkerMotion, options: &FitOptions) -> Result<Fit, FitError
     let started = Instant::now();
     check_positive("height", options.height_m)?;
     check_positive("mass", options.mass_kg)?;
+    if !(options.smoothness.is_finite() && options.smoothness >= 0.0) {
+        return Err(FitError::InvalidSmoothness(options.smoothness));
+    }
     if markers.frames == 0 {
         return Err(FitError::NoFrames);
     }
@@ -182,6 +187,7 @@ pub fn fit(markers: &MarkerMotion, options: &FitOptions) -> Result<Fit, FitError
         ));
     }
     let normalised = fitting_model(&set, &matched.defs)?;
+    let seen_joints = SeenJoints::of(&normalised).map_err(|e| model_error(&set, e))?;
     let weights: Vec<f64> = matched
         .defs
         .iter()
@@ -205,22 +211,31 @@ pub fn fit(markers: &MarkerMotion, options: &FitOptions) -> Result<Fit, FitError
     let (height_m, height_source) = match options.height_m {
         Some(h) => (h, HeightSource::Given),
         None => (
-            scaling::estimate_height(&normalised, &weights, &observed, &usable),
+            scaling::estimate_height(&seen_joints.tree, &weights, &observed, &usable),
             HeightSource::Estimated,
         ),
     };
     let mass_kg = options.mass_kg.unwrap_or(DEFAULT_MASS_KG);
-    let mut tree = normalised.scaled(height_m, mass_kg);
+    let mut fitted_tree = seen_joints.tree.scaled(height_m, mass_kg);
     if options.calibrate {
-        tree = calibrate::calibrate(&tree, &weights, &observed, &usable);
+        fitted_tree = calibrate::calibrate(&fitted_tree, &weights, &observed, &usable);
     }
+    // The written motion has every body joint; the calibrated offsets carry over (same points).
+    let tree = KinematicTree::new(
+        normalised.scaled(height_m, mass_kg).nodes().to_vec(),
+        fitted_tree.points().to_vec(),
+    )
+    .map_err(|e| model_error(&set, e))?;
     let solve_started = Instant::now();
     let mask: Vec<bool> = {
         let mut m = vec![false; markers.frames];
         usable.iter().for_each(|&f| m[f] = true);
         m
     };
-    let frames = fit_frames(&tree, &weights, options, &observed, &mask);
+    let mut frames = fit_frames(&fitted_tree, &weights, options, &observed, &mask);
+    for (fit, _) in frames.iter_mut().flatten() {
+        fit.x = seen_joints.expand(&fit.x, tree.dof_count());
+    }
     let solve_s = solve_started.elapsed().as_secs_f64();
     let fitted: Vec<bool> = frames.iter().map(Option::is_some).collect();
     let skipped = fitted.iter().filter(|f| !**f).count();
@@ -245,6 +260,8 @@ pub fn fit(markers: &MarkerMotion, options: &FitOptions) -> Result<Fit, FitError
     report.marker_set = set.name.clone();
     report.unknown_labels = matched.unknown;
     report.calibrated = options.calibrate;
+    report.locked_joints = seen_joints.locked;
+    report.smoothness = options.smoothness;
     report.seconds_solve = solve_s;
     report.seconds_total = started.elapsed().as_secs_f64();
     report.frames_per_second = report.fitted_frames as f64 / report.seconds_total.max(1e-9);
@@ -436,20 +453,129 @@ fn fitting_model(set: &MarkerSet, defs: &[usize]) -> Result<KinematicTree, FitEr
             |n| n.name.contains("Finger") || n.limits.lo == n.limits.hi,
             |_| 0.0,
         )
-        .map_err(|e| FitError::UnknownTarget {
-            set: set.name.clone(),
-            label: String::new(),
-            target: e.to_string(),
-        })?;
+        .map_err(|e| model_error(set, e))?;
     let points: Vec<AttachedPoint> = defs
         .iter()
         .map(|&d| set.attach(d, &reference))
         .collect::<Result<_, _>>()?;
-    KinematicTree::new(body.nodes().to_vec(), points).map_err(|e| FitError::UnknownTarget {
+    KinematicTree::new(body.nodes().to_vec(), points).map_err(|e| model_error(set, e))
+}
+
+/// A tree the built-in model and a checked marker set cannot fail to give; reported as a target
+/// error rather than a panic should that ever change.
+fn model_error(set: &MarkerSet, e: mmm::kinematics::TreeError) -> FitError {
+    FitError::UnknownTarget {
         set: set.name.clone(),
         label: String::new(),
         target: e.to_string(),
-    })
+    }
+}
+
+/// The fitting model without the joints the used markers cannot observe: those that move no
+/// marker (an arm without markers), and those that move fewer than three markers, all of them
+/// already moved the same way by earlier joints (the upper neck when the only head marker is on
+/// top of the head: with one point the neck chain has rank 3, not 6). Their directions would only
+/// be fixed by the regulariser, along which the solver crept for many steps at no gain. They are
+/// held at 0 and written as 0. A redundant joint carrying three or more markers (the thorax twist
+/// with no marker between pelvis and thorax) stays free: with its partner it has a larger range
+/// of motion than either alone.
+struct SeenJoints {
+    /// The tree with those joints fixed at 0 (same nodes and points).
+    tree: KinematicTree,
+    /// Per DoF of `tree`, its DoF index in the full tree.
+    full_dof: Vec<usize>,
+    /// Names of the fixed joints.
+    locked: Vec<String>,
+}
+
+/// A joint column counts as independent when its part orthogonal to the columns kept before it is
+/// above this fraction of its norm. Structural dependence leaves rounding noise (~1e-15).
+const INDEPENDENT_COLUMN: f64 = 1e-6;
+
+impl SeenJoints {
+    fn of(full: &KinematicTree) -> Result<Self, mmm::kinematics::TreeError> {
+        let observable = Self::observable_dofs(full);
+        let locked: Vec<String> = full
+            .joint_names()
+            .zip(&observable)
+            .filter(|(_, seen)| !**seen)
+            .map(|(name, _)| name.to_owned())
+            .collect();
+        let tree = full.with_fixed_joints(|n| locked.contains(&n.name), |_| 0.0)?;
+        let full_dof = (0..tree.node_count())
+            .filter_map(|i| tree.node_dof(i).and(full.node_dof(i)))
+            .collect();
+        Ok(SeenJoints {
+            tree,
+            full_dof,
+            locked,
+        })
+    }
+
+    /// Per DoF, whether its marker-Jacobian column is independent of the root's and those of the
+    /// DoFs before it (parents come first, so the proximal joint of a redundant chain is kept),
+    /// tested in a generic pose inside the limits, where only structural dependence remains.
+    fn observable_dofs(tree: &KinematicTree) -> Vec<bool> {
+        let (lo, hi) = (tree.lower_limits(), tree.upper_limits());
+        let q: Vec<f64> = (0..tree.dof_count())
+            .map(|j| {
+                // Spread over 0.3–0.7 of each range (golden-ratio sequence): no two joints alike.
+                let t = 0.3 + 0.4 * (j as f64 * 0.618_033_988_75).fract();
+                if lo[j].is_finite() && hi[j].is_finite() {
+                    lo[j] + t * (hi[j] - lo[j])
+                } else {
+                    t
+                }
+            })
+            .collect();
+        let pose = mmm::kinematics::ModelPose::new([0.0; 3], [0.1, -0.2, 0.3]);
+        let mut ws = tree.workspace();
+        tree.forward(&pose, &q, &mut ws);
+        let all: Vec<usize> = (0..tree.point_count()).collect();
+        let mut jacobian = nalgebra::DMatrix::zeros(3 * all.len(), ROOT_COLUMNS + tree.dof_count());
+        tree.points_jacobian(&pose, &ws, &all, &mut jacobian);
+        let mut basis: Vec<nalgebra::DVector<f64>> = Vec::new();
+        let mut independent = |column: nalgebra::DVector<f64>| {
+            let norm = column.norm();
+            let mut rest = column;
+            for b in &basis {
+                rest -= b * b.dot(&rest);
+            }
+            let kept = norm > 0.0 && rest.norm() > INDEPENDENT_COLUMN * norm;
+            if kept {
+                basis.push(rest.normalize());
+            }
+            kept
+        };
+        for c in 0..ROOT_COLUMNS {
+            independent(jacobian.column(c).into_owned());
+        }
+        let mut carried = vec![0usize; tree.node_count()];
+        for p in tree.points() {
+            let mut node = Some(p.node);
+            while let Some(i) = node {
+                carried[i] += 1;
+                node = tree.node(i).parent;
+            }
+        }
+        let dof_nodes = tree.dof_nodes().to_vec();
+        (0..tree.dof_count())
+            .map(|d| {
+                independent(jacobian.column(ROOT_COLUMNS + d).into_owned())
+                    || carried[dof_nodes[d]] >= 3
+            })
+            .collect()
+    }
+
+    /// Parameters of the reduced tree → parameters of the full tree (`dofs` joints), locked ones 0.
+    fn expand(&self, x: &[f64], dofs: usize) -> Vec<f64> {
+        let mut out = vec![0.0; ROOT_COLUMNS + dofs];
+        out[..ROOT_COLUMNS].copy_from_slice(&x[..ROOT_COLUMNS]);
+        for (&q, &d) in x[ROOT_COLUMNS..].iter().zip(&self.full_dof) {
+            out[ROOT_COLUMNS + d] = q;
+        }
+        out
+    }
 }
 
 /// A fitted frame with its per-marker errors (mm, `None` = not seen).
@@ -504,16 +630,23 @@ pub(crate) fn fit_range(
     let points = tree.point_count();
     let mut solver = FrameSolver::new(tree, weights, smoothness);
     let mut previous: Option<FrameFit> = None;
+    // Parameter change between the two last fitted frames, when they are consecutive.
+    let mut velocity: Option<Vec<f64>> = None;
     range
         .map(|f| {
-            if !mask[f] {
-                previous = None;
-                return None;
-            }
-            let fit = solver.fit(&observed[f * points..(f + 1) * points], previous.as_ref())?;
-            let errors = solver.errors_mm(&fit);
-            previous = Some(fit.clone());
-            Some((fit, errors))
+            let obs = &observed[f * points..(f + 1) * points];
+            let fit = mask[f]
+                .then(|| solver.fit_tracking(obs, previous.as_ref(), velocity.as_deref()))
+                .flatten();
+            velocity = match (&fit, &previous) {
+                (Some(now), Some(before)) => {
+                    Some(now.x.iter().zip(&before.x).map(|(a, b)| a - b).collect())
+                }
+                _ => None,
+            };
+            previous.clone_from(&fit);
+            let errors = solver.errors_mm(fit.as_ref()?);
+            Some((fit?, errors))
         })
         .collect()
 }
@@ -583,14 +716,16 @@ impl Fit {
             root_rotation_rpy_rad: self.x.iter().map(|x| [x[3], x[4], x[5]]).collect(),
             ..ModelPoseSensor::default()
         };
+        let dofs = self.output_joint_order();
+        let names: Vec<&str> = self.tree.joint_names().collect();
         let kinematic = KinematicSensor {
             info: info(),
-            joints: self.tree.joint_names().map(str::to_owned).collect(),
+            joints: dofs.iter().map(|&d| names[d].to_owned()).collect(),
             timesteps_s: self.times_s.clone(),
             positions: self
                 .x
                 .iter()
-                .flat_map(|x| x[ROOT_COLUMNS..].iter().copied())
+                .flat_map(|x| dofs.iter().map(|&d| x[ROOT_COLUMNS + d]))
                 .collect(),
             ..KinematicSensor::default()
         };
@@ -613,6 +748,23 @@ impl Fit {
             sensors,
             ..Motion::default()
         }
+    }
+}
+
+impl Fit {
+    /// DoF indices of `tree` in the order the motion lists them: KIT's 44 body joints in the KIT
+    /// database's order, then the others fitted (the clavicles) in model order.
+    fn output_joint_order(&self) -> Vec<usize> {
+        let kit = mmm::model::KIT_BODY_JOINTS
+            .iter()
+            .filter_map(|j| self.tree.joint_index(j));
+        let others = self
+            .tree
+            .joint_names()
+            .enumerate()
+            .filter(|(_, j)| !mmm::model::KIT_BODY_JOINTS.contains(j))
+            .map(|(d, _)| d);
+        kit.chain(others).collect()
     }
 }
 

@@ -23,6 +23,10 @@ pub struct FitReport {
     pub mass_kg: f64,
     pub marker_set: String,
     pub calibrated: bool,
+    /// Joints the used markers cannot observe: held at 0, not fitted.
+    pub locked_joints: Vec<String>,
+    /// The joint-velocity penalty used (0 = none).
+    pub smoothness: f64,
     pub rms_mm_mean: f64,
     pub rms_mm_median: f64,
     pub rms_mm_p95: f64,

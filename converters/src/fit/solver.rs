@@ -188,10 +188,12 @@ impl<'t> FrameSolver<'t> {
         let template_mm = ws.points_world_mm().to_vec();
         let options = |max_iterations| LmOptions {
             max_iterations,
-            // Costs are in mm²: a relative decrease of 1e-5 is far below marker noise.
+            // Costs are in mm². A step lowering the cost by 1e-4 of itself moves the RMS by 5e-5 of
+            // itself (0.003 mm at 55 mm): far below marker noise. Tighter, large-residual fits
+            // (nominal offsets on cluster markers) crept on for 20–30 steps at no visible gain.
             gtol: 1e-3,
             xtol: 1e-7,
-            ftol: 1e-5,
+            ftol: 1e-4,
             ..LmOptions::default()
         };
         let mut prior_weights = vec![0.0; n];
@@ -226,8 +228,27 @@ impl<'t> FrameSolver<'t> {
     /// Fit one frame. `previous` is the last frame's fit (warm start); `None` after a gap.
     /// Returns `None` when fewer than [`MIN_MARKERS`] markers are seen.
     pub fn fit(&mut self, observed: &Observation, previous: Option<&FrameFit>) -> Option<FrameFit> {
+        self.fit_tracking(observed, previous, None)
+    }
+
+    /// [`fit`](Self::fit) of the next frame of a sequence, the warm start moved on from `previous`
+    /// by `velocity` (parameter change per frame, e.g. between the two last fits): on a smooth
+    /// motion this lands closer and saves LM steps. The prior still pulls towards `previous`, so
+    /// `smoothness` stays a velocity penalty.
+    pub fn fit_tracking(
+        &mut self,
+        observed: &Observation,
+        previous: Option<&FrameFit>,
+        velocity: Option<&[f64]>,
+    ) -> Option<FrameFit> {
         self.set_targets(observed)?;
-        let warm = previous.map(|p| self.solve(p.x.clone(), true));
+        let warm = previous.map(|p| {
+            let mut start = p.x.clone();
+            if let Some(v) = velocity {
+                start.iter_mut().zip(v).for_each(|(x, v)| *x += v);
+            }
+            self.solve(start, &p.x, true)
+        });
         let jumped = match (&warm, previous) {
             (Some(w), Some(p)) => w.rms_mm > (1.5 * p.rms_mm).max(p.rms_mm + 10.0),
             _ => true,
@@ -247,7 +268,8 @@ impl<'t> FrameSolver<'t> {
     /// spread joint values and keep the best.
     fn cold_solve(&mut self) -> FrameFit {
         let start = self.cold_start();
-        let mut best = self.solve(start, false);
+        let center = start.clone();
+        let mut best = self.solve(start, &center, false);
         for _ in 0..RESTART_ROUNDS {
             let errors = self.errors_mm(&best);
             let mut seen: Vec<(f64, usize)> = errors
@@ -274,7 +296,7 @@ impl<'t> FrameSolver<'t> {
                         x[d] = lo + fraction * (hi - lo);
                     }
                 }
-                let trial = self.solve(x, false);
+                let trial = self.solve(x, &center, false);
                 if trial.rms_mm < best.rms_mm - 1e-6 {
                     best = trial;
                     improved = true;
@@ -321,14 +343,17 @@ impl<'t> FrameSolver<'t> {
         (p.seen.len() >= MIN_MARKERS).then_some(())
     }
 
-    /// Solve from `x`. The prior pulls the joints towards the start (the previous frame when
+    /// Solve from `x`. The prior pulls the joints towards `center` (the previous frame when
     /// warm): with weight `smoothness` as a velocity penalty, and always with [`REGULARISATION`],
     /// which fixes the directions no marker sees (a twist split between pelvis and torso joints
     /// with no marker between them) without measurably moving the others.
-    fn solve(&mut self, mut x: Vec<f64>, warm: bool) -> FrameFit {
+    fn solve(&mut self, mut x: Vec<f64>, center: &[f64], warm: bool) -> FrameFit {
         let lm = if warm { &mut self.warm } else { &mut self.cold };
         self.bounds.project(&mut x);
-        self.center.clone_from(&x);
+        // Lengths are the caller's to get right; a wrong one comes back from the solver as an
+        // unusable fit, not a panic.
+        self.center.clear();
+        self.center.extend_from_slice(center);
         let prior = Prior::per_parameter(&self.center, &self.prior_weights);
         let Ok(report) = lm.solve_with_prior(&mut self.problem, &self.bounds, &prior, &mut x)
         else {

@@ -257,6 +257,15 @@ fn missing_frames_are_interpolated_and_reported() {
     let k = motion.kinematic_sensors().next().unwrap();
     assert!(k.positions.iter().all(|v| v.is_finite()));
     assert_eq!(k.frames(), 30);
+    // KIT's 44 body joints first, in KIT's order, then the clavicles.
+    assert_eq!(
+        k.joints[..44],
+        mmm::model::KIT_BODY_JOINTS.map(String::from)
+    );
+    assert_eq!(k.joints.len(), fit.tree.dof_count());
+    let knee = fit.tree.joint_index("LKx_joint").unwrap();
+    let column = k.joints.iter().position(|j| j == "LKx_joint").unwrap();
+    assert_eq!(k.frame(3)[column], fit.x[3][ROOT_COLUMNS + knee]);
 }
 
 #[test]
@@ -298,4 +307,75 @@ fn unusable_inputs_are_errors_not_panics() {
     };
     let partial = fit(&s.markers, &cmu).unwrap();
     assert!(!partial.report.unknown_labels.is_empty());
+}
+
+#[test]
+fn joints_no_marker_observes_are_held_at_zero() {
+    let s = synthetic(20, 1.75, 0.0, 0.0);
+    let mut set = MarkerSet::builtin("kit").unwrap();
+    // No forearm or hand markers (the elbow markers sit on the upper arm), one head marker.
+    let dropped = [
+        "LFRA", "LWPS", "LWTS", "LHPS", "LHTS", "LIFD", "RFRA", "RWPS", "RWTS", "RHPS", "RHTS",
+        "RIFD", "LBHD", "LFHD", "RFHD",
+    ];
+    set.markers.retain(|m| !dropped.contains(&m.label.as_str()));
+    let options = FitOptions {
+        marker_set: Some(set),
+        height_m: Some(1.75),
+        ..FitOptions::default()
+    };
+    let fit = fit(&s.markers, &options).unwrap();
+    let locked = &fit.report.locked_joints;
+    eprintln!("locked: {locked:?}");
+    for joint in ["LEx_joint", "LEz_joint", "LWx_joint", "RWy_joint"] {
+        assert!(locked.iter().any(|j| j == joint), "{joint} not locked");
+    }
+    // One head marker fixes 3 of the neck's 6 DoF; the shoulders and the trunk stay free.
+    assert_eq!(
+        locked
+            .iter()
+            .filter(|j| j.starts_with("BUN") || j.starts_with("BLN"))
+            .count(),
+        3
+    );
+    assert!(!locked
+        .iter()
+        .any(|j| j.starts_with("LS") || j.starts_with("BT")));
+    for joint in locked {
+        let d = ROOT_COLUMNS + fit.tree.joint_index(joint).unwrap();
+        assert!(fit.x.iter().all(|x| x[d] == 0.0), "{joint}");
+    }
+    // The motion still lists every body joint.
+    let motion = fit.to_motion("subject", None);
+    assert_eq!(
+        motion.kinematic_sensors().next().unwrap().joints.len(),
+        fit.tree.dof_count()
+    );
+    assert!(fit.report.rms_mm_mean < 1.0, "{}", fit.report.rms_mm_mean);
+}
+
+#[test]
+fn smoothness_steadies_noisy_markers() {
+    let s = synthetic(60, 1.75, 10.0, 0.0);
+    let error = |smoothness: f64| {
+        let options = FitOptions {
+            marker_set: Some(MarkerSet::builtin("kit").unwrap()),
+            height_m: Some(1.75),
+            smoothness,
+            ..FitOptions::default()
+        };
+        let fit = fit(&s.markers, &options).unwrap();
+        let worst = WELL_OBSERVED
+            .iter()
+            .map(|j| joint_rms_deg(&fit, &s.truth, j))
+            .fold(0.0, f64::max);
+        eprintln!(
+            "smoothness {smoothness}: worst well-observed joint {worst:.2}° RMS, markers {:.2} mm",
+            fit.report.rms_mm_mean
+        );
+        worst
+    };
+    // σ = 10 mm (markerless-like): 5.2° → 3.2° on the worst well-observed joint; 1e5 over-smooths.
+    let (rough, smooth) = (error(0.0), error(1e4));
+    assert!(smooth < 0.75 * rough, "{smooth:.2}° vs {rough:.2}°");
 }

@@ -57,6 +57,56 @@ pub const NORMALISED_HIP_HEIGHT_MM: f64 = 530.0;
 /// Name of the root node of the reference model.
 pub const ROOT_NODE: &str = "root_joint";
 
+/// The 44 body joints of the KIT Whole-Body Human Motion Database, in the order of its files'
+/// body `Kinematic` sensor (`JointOrder`): what KIT's converter writes and tools reading KIT
+/// motions expect first.
+pub const KIT_BODY_JOINTS: [&str; 44] = [
+    "BLNx_joint",
+    "BLNy_joint",
+    "BLNz_joint",
+    "BPx_joint",
+    "BPy_joint",
+    "BPz_joint",
+    "BTx_joint",
+    "BTy_joint",
+    "BTz_joint",
+    "BUNx_joint",
+    "BUNy_joint",
+    "BUNz_joint",
+    "LAx_joint",
+    "LAy_joint",
+    "LAz_joint",
+    "LEx_joint",
+    "LEz_joint",
+    "LHx_joint",
+    "LHy_joint",
+    "LHz_joint",
+    "LKx_joint",
+    "LSx_joint",
+    "LSy_joint",
+    "LSz_joint",
+    "LWx_joint",
+    "LWy_joint",
+    "LFx_joint",
+    "LMrot_joint",
+    "RAx_joint",
+    "RAy_joint",
+    "RAz_joint",
+    "REx_joint",
+    "REz_joint",
+    "RHx_joint",
+    "RHy_joint",
+    "RHz_joint",
+    "RKx_joint",
+    "RSx_joint",
+    "RSy_joint",
+    "RSz_joint",
+    "RWx_joint",
+    "RWy_joint",
+    "RFx_joint",
+    "RMrot_joint",
+];
+
 /// A joint of the model file, as written there.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub(crate) enum TableJoint {

@@ -200,3 +200,13 @@ fn joint_limits_and_axes_follow_the_model() {
     let f = tree.node(tree.node_index("LeftFingerJoint11y_joint").expect("finger"));
     assert_eq!(f.joint.axis().map(|a| a.into_inner()), Some(Vector3::x()));
 }
+
+#[test]
+fn kit_body_joints_are_movable_joints_of_the_model() {
+    let tree = reference_model();
+    for joint in KIT_BODY_JOINTS {
+        assert!(tree.joint_index(joint).is_some(), "{joint}");
+    }
+    let unique: std::collections::BTreeSet<_> = KIT_BODY_JOINTS.iter().collect();
+    assert_eq!(unique.len(), 44);
+}
