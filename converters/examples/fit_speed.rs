@@ -7,8 +7,10 @@
 //!
 //! ```text
 //! cargo run --release -p mmm-converters --example fit_speed
-//! cargo run --release -p mmm-converters --example fit_speed -- WALK.trc MARKERSET.toml [HEIGHT_M]
+//! cargo run --release -p mmm-converters --example fit_speed -- WALK.trc MARKERSET.toml [HEIGHT_M] [--calibrate]
 //! ```
+//!
+//! Short captures are fitted repeatedly for at least a second; the figures are medians of the runs.
 
 use std::path::Path;
 
@@ -68,7 +70,8 @@ fn synthetic() -> MarkerMotion {
 }
 
 fn main() {
-    let args: Vec<String> = std::env::args().skip(1).collect();
+    let mut args: Vec<String> = std::env::args().skip(1).collect();
+    let calibrate = take_flag(&mut args, "--calibrate");
     let (markers, set, height) = match args.as_slice() {
         [capture, set, rest @ ..] => (
             mmm_converters::capture::read(Path::new(capture))
@@ -88,22 +91,37 @@ fn main() {
         let options = FitOptions {
             marker_set: Some(set.clone()),
             height_m: height,
+            calibrate,
             threads,
             ..FitOptions::default()
         };
+        // Repeat short captures until a second has passed (3 runs at least): medians of the runs.
+        let (mut runs, started) = (Vec::new(), std::time::Instant::now());
         let cpu_before = cpu_seconds();
-        let result = fit(&markers, &options).expect("fit");
-        let cpu = cpu_seconds() - cpu_before;
+        while runs.len() < 3 || started.elapsed().as_secs_f64() < 1.0 {
+            runs.push(fit(&markers, &options).expect("fit"));
+        }
+        let cpu = (cpu_seconds() - cpu_before) / runs.len() as f64;
+        let median = |f: &dyn Fn(&mmm_converters::fit::FitReport) -> f64| {
+            let mut v: Vec<f64> = runs.iter().map(|r| f(&r.report)).collect();
+            v.sort_by(f64::total_cmp);
+            v[v.len() / 2]
+        };
+        let solve_s = median(&|r| r.seconds_solve);
+        let total_s = median(&|r| r.seconds_total);
+        let result = &runs[0];
         let r = &result.report;
         println!(
-            "threads {threads}: {} frames, {} markers, {} DoF: {:.0} frames/s solving ({:.3} s wall), {:.0} frames/s overall ({:.3} s wall, {:.3} s CPU = {:.0} frames per CPU-second); {:.1} LM steps/frame; RMS mean {:.2} mm, median {:.2}, p95 {:.2}; height {:.3} m ({})",
+            "threads {threads}: {} frames, {} markers, {} free DoF{}, {} runs: {:.0} frames/s solving ({:.4} s), {:.0} frames/s overall ({:.4} s wall, {:.4} s CPU = {:.0} frames per CPU-second); {:.1} LM steps/frame; RMS mean {:.2} mm, median {:.2}, p95 {:.2}; height {:.3} m ({})",
             r.fitted_frames,
             r.markers_used.len(),
-            6 + result.tree.dof_count(),
-            r.fitted_frames as f64 / r.seconds_solve,
-            r.seconds_solve,
-            r.frames_per_second,
-            r.seconds_total,
+            6 + result.tree.dof_count() - r.locked_joints.len(),
+            if calibrate { ", calibrated" } else { "" },
+            runs.len(),
+            r.fitted_frames as f64 / solve_s,
+            solve_s,
+            r.fitted_frames as f64 / total_s,
+            total_s,
             cpu,
             r.fitted_frames as f64 / cpu,
             r.lm_iterations_mean,
@@ -114,6 +132,13 @@ fn main() {
             r.height_source,
         );
     }
+}
+
+/// Removes `flag` from `args`, saying whether it was there.
+fn take_flag(args: &mut Vec<String>, flag: &str) -> bool {
+    let before = args.len();
+    args.retain(|a| a != flag);
+    args.len() != before
 }
 
 /// User + system CPU time of this process, s (Linux `/proc/self/stat`, clock ticks of 10 ms).

@@ -1,5 +1,5 @@
 //! Marker fitting on real captures: KIT's bimanual MMM 2.0 files (53 KIT markers, with KIT's own
-//! fit to compare) and a Vicon Plug-in Gait walk.
+//! fit to compare), a Vicon Plug-in Gait walk, and OpenSim's Gait10dof18musc walk.
 
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
@@ -373,4 +373,36 @@ fn kit_nominal_offset_floor_is_the_model_not_the_solver() {
         assert!(floor > 30.0, "{rel}: {floor}");
         assert!(ours <= kit_mean, "{rel}: ours {ours} vs KIT {kit_mean}");
     }
+}
+
+/// OpenSim's Gait10dof18musc walk with the cluster markers where OpenSim's scaled model has them
+/// registered: below OpenSim's own IK RMS on the same markers (35.8 mm mean, ../shared/peers/opensim).
+#[test]
+fn opensim_gait_walk_fits_below_opensims_own_rms() {
+    let Some(path) = mmm_testdata::corpus(
+        "text/opensim-models/Pipelines/Gait10dof18musc/ExperimentalData/subject01_walk.trc",
+    ) else {
+        return;
+    };
+    let markers = mmm_converters::capture::read(&path).unwrap().markers;
+    let set = MarkerSet::from_toml(
+        include_str!("../marker_sets/opensim-gait10dof18musc.toml"),
+        "opensim-gait10dof18musc",
+    )
+    .unwrap();
+    let options = FitOptions {
+        marker_set: Some(set),
+        height_m: Some(1.794),
+        ..FitOptions::default()
+    };
+    let r = fit(&markers, &options).unwrap().report;
+    eprintln!(
+        "Gait10dof18musc walk: {} frames, RMS mean {:.2} mm, {:.1} LM steps/frame, locked {:?}",
+        r.fitted_frames, r.rms_mm_mean, r.lm_iterations_mean, r.locked_joints
+    );
+    assert_eq!((r.fitted_frames, r.markers_used.len()), (151, 31));
+    assert_eq!(r.limit_violations, 0);
+    assert!(r.rms_mm_mean < 25.0, "{}", r.rms_mm_mean);
+    // No arm markers: the arms are held, not fitted.
+    assert!(r.locked_joints.iter().any(|j| j == "LEx_joint"));
 }
