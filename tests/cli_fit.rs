@@ -309,7 +309,9 @@ fn plug_in_gait_walk_is_fitted_and_the_height_estimated() {
         &path,
         &["--marker-set", "plug-in-gait", "--calibrate"],
     );
-    assert_eq!(r["markers_used"].as_array().map(Vec::len), Some(35));
+    // 35 markers in the capture; RBAK (weight 0, an asymmetry marker only) is not fitted.
+    assert_eq!(r["markers_used"].as_array().map(Vec::len), Some(34));
+    assert_eq!(r["markers_not_fitted"], serde_json::json!(["RBAK"]));
     assert!(r["rms_mm_mean"].as_f64().expect("rms") <= 20.0, "{r}");
     assert_eq!(r["limit_violations"], 0);
     assert_eq!(r["height_source"], "estimated");

@@ -152,14 +152,17 @@ fn plug_in_gait_walk_fits_nominal_and_calibrated_and_estimates_the_height() {
         r.fitted_frames, r.frames, r.markers_used.len(), r.rms_mm_mean, r.rms_mm_median, r.rms_mm_p95, nominal.height_m, implied, vicon
     );
     eprintln!("{:?}", r.per_marker_rms_mm);
-    assert_eq!(r.markers_used.len(), 35);
+    // 35 markers in the capture; RBAK, weight 0 in the set (an asymmetry marker), is not fitted.
+    assert_eq!(r.markers_used.len(), 34);
+    assert_eq!(r.markers_not_fitted, ["RBAK"]);
     assert_eq!(r.limit_violations, 0);
-    // Nominal offsets (lower body calibrated on another lab's Plug-in Gait subject, head and torso
-    // on KIT's subjects) give 34.1 mm: the 20 mm is not reached. The worst markers are the
-    // thigh and tibia wands (55–81 mm; wand length and height are not standardised), RBAK, T10,
-    // the pelvis and heels (34–53 mm). Calibration on the subject's static trial or on the trial
-    // brings it under 20 mm.
-    assert!(r.rms_mm_mean <= 36.0, "{}", r.rms_mm_mean);
+    // Nominal offsets give 18.2 mm (the bar: 20 mm). It was 34.1 mm with the thigh and
+    // tibia wands as fixed points (55–81 mm on them, almost all along the segment: their height is
+    // not standardised), RBAK fitted, and the pelvis markers 35 mm too low on their segment (the
+    // HJC 39 instead of Davis's 60 below the ASIS of a 1 m body). Now the worst are the head, C7,
+    // T10 and STRN (25–32 mm: this subject's head band and chest differ from the KIT subjects the
+    // torso offsets come from).
+    assert!(r.rms_mm_mean <= 20.0, "{}", r.rms_mm_mean);
     assert!((nominal.height_m / implied - 1.0).abs() <= 0.05);
     options.calibrate = true;
     let calibrated = fit(markers, &options).expect("fit");
@@ -194,7 +197,7 @@ fn plug_in_gait_walk_calibrated_on_its_static_trial_fits_within_20_mm() {
         calibration.report.fitted_frames, calibration.report.rms_mm_mean, calibration.height_m, r.rms_mm_mean, r.rms_mm_median, r.rms_mm_p95
     );
     eprintln!("{:?}", r.per_marker_rms_mm);
-    assert_eq!(r.markers_used.len(), 35);
+    assert_eq!(r.markers_used.len(), 34);
     assert_eq!(r.limit_violations, 0);
     assert_eq!(walk.height_m, calibration.height_m);
     assert!(r.rms_mm_mean <= 20.0, "{}", r.rms_mm_mean);

@@ -183,6 +183,13 @@ fn run(
             r.unknown_labels.join(", ")
         ));
     }
+    if !r.markers_not_fitted.is_empty() {
+        crate::log::note(format!(
+            "marker(s) with weight 0 in set {}, not fitted: {}",
+            r.marker_set,
+            r.markers_not_fitted.join(", ")
+        ));
+    }
     let motion = result.to_motion(&subject.name, subject.sensor.cloned());
     Ok((motion, result.report, result.warnings))
 }

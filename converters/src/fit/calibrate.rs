@@ -6,6 +6,10 @@
 //! offsets, then set each marker's offset to the mean of its observed positions expressed in its
 //! segment's frame. A weak pull towards the nominal offset ([`NOMINAL_WEIGHT`] frames' worth) keeps
 //! rarely seen markers in place. [`ROUNDS`] rounds.
+//!
+//! A marker that slides along a line on its segment (`slide`) is fitted by its distance from the
+//! line; its offset update is the same mean, which moves the line perpendicular to itself and puts
+//! the point on it at the mean foot of the perpendicular (where the marker sits on average).
 
 use mmm::kinematics::{AttachedPoint, KinematicTree};
 use nalgebra::Vector3;
@@ -23,6 +27,7 @@ pub const NOMINAL_WEIGHT: f64 = 2.0;
 pub fn calibrate(
     tree: &KinematicTree,
     weights: &[f64],
+    lines: &[Option<Vector3<f64>>],
     observed: &[Option<[f64; 3]>],
     usable: &[usize],
 ) -> KinematicTree {
@@ -34,7 +39,7 @@ pub fn calibrate(
     // Each frame's pose of the last round starts its fit in the next (offsets move little).
     let mut seeds: Vec<Option<FrameFit>> = vec![None; picked.len()];
     for _ in 0..ROUNDS {
-        let (sums, counts) = local_sums(&current, weights, observed, &picked, &mut seeds);
+        let (sums, counts) = local_sums(&current, weights, lines, observed, &picked, &mut seeds);
         let points: Vec<AttachedPoint> = current
             .points()
             .iter()
@@ -57,6 +62,7 @@ pub fn calibrate(
 fn local_sums(
     tree: &KinematicTree,
     weights: &[f64],
+    lines: &[Option<Vector3<f64>>],
     observed: &[Option<[f64; 3]>],
     frames: &[usize],
     seeds: &mut [Option<FrameFit>],
@@ -64,7 +70,7 @@ fn local_sums(
     let n = tree.point_count();
     let mut sums = vec![Vector3::zeros(); n];
     let mut counts = vec![0.0; n];
-    let mut solver = FrameSolver::new(tree, weights, 0.0);
+    let mut solver = FrameSolver::new(tree, weights, 0.0).with_lines(lines);
     let mut previous: Option<FrameFit> = None;
     for (&f, seed) in frames.iter().zip(seeds.iter_mut()) {
         let obs = &observed[f * n..(f + 1) * n];

@@ -20,7 +20,18 @@
 //! label = "R.Thigh.Lat"
 //! segment = "RKsegment_joint"  # ... a point on a model node,
 //! offset_mm = [40.0, 0.0, 120.0] # in that node's frame, normalised mm (1 m body height)
+//! slide = "z"                # optional: anywhere on the line through that point along the
+//!                            # node's z axis (its height on the segment is unknown)
+//! weight = 0.0               # weight 0: known, but not fitted (listed as such in the report)
 //! ```
+//!
+//! A marker with `slide` (any target kind; `"x"`, `"y"` or `"z"`, an axis of the node's frame: z is
+//! the long axis of the limb segments) constrains only the two directions perpendicular to that
+//! line: its error, in the fit and in the report, is its observation's distance from the line.
+//! Plug-in Gait's thigh and tibia wand markers (THI, TIB) slide along z: Plug-in Gait uses them
+//! only to fix the segment's rotation about its long axis and does not standardise their height on
+//! the segment. Its RBAK has weight 0: an asymmetry marker (to tell left from right when
+//! labelling), in no segment definition.
 //!
 //! Offsets are normalised like the model (1000 mm = body height) and are scaled with the subject.
 //! Plug-in Gait's lower-body markers sit at offsets calibrated on another lab's Plug-in Gait
@@ -56,8 +67,39 @@ pub struct MarkerDef {
     /// The capture label, without subject prefix.
     pub label: String,
     pub target: Target,
-    /// Weight of the marker's squared error (≥ 0).
+    /// Weight of the marker's squared error (≥ 0; 0 = known but not fitted).
     pub weight: f64,
+    /// The axis of its node's frame along which the marker may slide (`None`: a fixed point).
+    pub slide: Option<SlideAxis>,
+}
+
+/// An axis of a node's frame (`slide = "x" | "y" | "z"`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum SlideAxis {
+    X,
+    Y,
+    Z,
+}
+
+impl SlideAxis {
+    /// The unit direction in the node's frame.
+    pub fn direction(self) -> Vector3<f64> {
+        match self {
+            SlideAxis::X => Vector3::x(),
+            SlideAxis::Y => Vector3::y(),
+            SlideAxis::Z => Vector3::z(),
+        }
+    }
+
+    /// `"x"`, `"y"` or `"z"` (any case).
+    pub fn parse(s: &str) -> Option<SlideAxis> {
+        match s.trim().to_ascii_lowercase().as_str() {
+            "x" => Some(SlideAxis::X),
+            "y" => Some(SlideAxis::Y),
+            "z" => Some(SlideAxis::Z),
+            _ => None,
+        }
+    }
 }
 
 /// A named list of marker definitions.
@@ -73,19 +115,33 @@ pub const BUILTIN_SETS: [&str; 4] = ["kit", "plug-in-gait", "plug-in-gait-lower"
 /// Plug-in Gait lower body: label → model target (`A+B` = midway between A and B, `@NODE:x,y,z` a
 /// point on a node, normalised mm).
 ///
-/// How the offsets were derived: ASI, THI, KNE, TIB, ANK, TOE and SACR (in [`PIG_UPPER`]) are the
+/// How the offsets were derived: THI, KNE, TIB, ANK, TOE and the ASI's lateral offset are the
 /// means of calibrated offsets (`--calibrate`) on another lab's Plug-in Gait subject, the two
 /// c3d.org sample_03 trials `gait-pig.c3d` and `gait-pig-nz.c3d` (Vicon 370, lower-body markers
 /// only), left and mirrored right sides pooled, rounded to 1 mm of a 1 m body; reproduce with
 /// `cargo run --release -p mmm-converters --example pig_offsets -- gait-pig.c3d`. They are never
-/// taken from the Plug-in Gait walk the tests check (`PiG_Motion-FlatFoot-Full.c3d`). PSI and HEE
-/// (not in those trials) are the KIT model's markers of the same landmarks. The wand markers (THI,
-/// TIB) differ most between subjects: wand length and height on the segment are not standardised.
+/// taken from the Plug-in Gait walk the tests check (`PiG_Motion-FlatFoot-Full.c3d`). HEE and the
+/// PSI's lateral offset are the KIT model's markers of the same landmarks.
+///
+/// The pelvis markers sit where Plug-in Gait's own hip-joint-centre model puts them relative to the
+/// hip joints (Davis et al. 1991, as in the Plug-in Gait reference guide: the HJC in the pelvis
+/// frame from leg length LL, C = 0.115·LL − 15.3, θ = 0.5 rad, β = 0.314 rad, ASIS–trochanter
+/// distance 0.1288·LL − 48.56, marker radius 7 mm), evaluated for a nominal 1.70 m adult whose leg
+/// length (ASIS to medial malleolus) is the model's own: hip height 0.530 + the HJC depth below
+/// the ASIS − ankle height 0.039 (a fixed point: LL = 936 mm). That puts the ASIS 29 forward and 60
+/// up from the HJC (normalised; the test `pig_pelvis_follows_the_davis_hip_centre` recomputes it).
+/// Plug-in Gait's pelvis plane holds both ASIS and the PSIS (or SACR, their midpoint), so the PSI
+/// and SACR are at the same height, 106 behind the ASIS (the depth of the ASI–PSI offsets above).
+/// The KIT-calibrated pelvis this replaces had the HJC 39 below the ASIS: 34 mm RMS on the four
+/// pelvis markers of the Plug-in Gait walk, 6–23 mm with these.
+///
+/// The wand markers (THI, TIB) slide along the segment's long axis (see the module docs): their
+/// height on the segment is not standardised.
 const PIG_LOWER: [(&str, &str); 16] = [
-    ("LASI", "@LHsegment_joint:-15,46,39"),
-    ("RASI", "@RHsegment_joint:15,46,39"),
-    ("LPSI", "LPSI"),
-    ("RPSI", "RPSI"),
+    ("LASI", "@LHsegment_joint:-15,29,60"),
+    ("RASI", "@RHsegment_joint:15,29,60"),
+    ("LPSI", "@LHsegment_joint:24.5,-77,60"),
+    ("RPSI", "@RHsegment_joint:-24.5,-77,60"),
     ("LTHI", "@LKsegment_joint:-64,12,70"),
     ("LKNE", "@LKsegment_joint:-18,-16,-8"),
     ("LTIB", "@LAsegment_joint:-54,-10,83"),
@@ -133,7 +189,7 @@ const PIG_UPPER: [(&str, &str); 20] = [
     ("RWRA", "RWTS"),
     ("RWRB", "RWPS"),
     ("RFIN", "RHTS"),
-    ("SACR", "@LHsegment_joint:53,-69,42"),
+    ("SACR", "@LHsegment_joint:52,-77,60"),
 ];
 
 /// Optional Plug-in Gait upper-arm and forearm markers (some labs use them).
@@ -209,6 +265,7 @@ impl MarkerSet {
                             label: l.to_owned(),
                             target: Target::ModelMarker(l.to_owned()),
                             weight: 1.0,
+                            slide: None,
                         })
                         .collect(),
                 });
@@ -223,14 +280,24 @@ impl MarkerSet {
             "cmu" => CMU.to_vec(),
             _ => return None,
         };
+        let plug_in_gait = name.starts_with("plug-in-gait");
         Some(MarkerSet {
             name: name.to_owned(),
             markers: table
                 .into_iter()
-                .map(|(label, target)| MarkerDef {
-                    label: label.to_owned(),
-                    target: parse_target(target),
-                    weight: 1.0,
+                .map(|(label, target)| {
+                    let (weight, slide) = match label {
+                        _ if !plug_in_gait => (1.0, None),
+                        "LTHI" | "RTHI" | "LTIB" | "RTIB" => (1.0, Some(SlideAxis::Z)),
+                        "RBAK" => (0.0, None),
+                        _ => (1.0, None),
+                    };
+                    MarkerDef {
+                        label: label.to_owned(),
+                        target: parse_target(target),
+                        weight,
+                        slide,
+                    }
                 })
                 .collect(),
         })
@@ -300,6 +367,12 @@ impl MarkerSet {
             if !(weight.is_finite() && weight >= 0.0) {
                 return Err(format!("{place}: weight {weight} must be finite and ≥ 0"));
             }
+            let slide = match m.slide.as_deref() {
+                None => None,
+                Some(axis) => Some(SlideAxis::parse(axis).ok_or_else(|| {
+                    format!("{place}: slide `{axis}` must be \"x\", \"y\" or \"z\"")
+                })?),
+            };
             if markers
                 .iter()
                 .any(|d: &MarkerDef| same_label(&d.label, &m.label))
@@ -310,6 +383,7 @@ impl MarkerSet {
                 label: m.label,
                 target,
                 weight,
+                slide,
             });
         }
         if markers.is_empty() {
@@ -445,6 +519,7 @@ struct TomlMarker {
     segment: Option<String>,
     offset_mm: Option<[f64; 3]>,
     weight: Option<f64>,
+    slide: Option<String>,
 }
 
 #[cfg(test)]
@@ -468,6 +543,51 @@ mod tests {
                 .len(),
             17
         );
+    }
+
+    /// The Plug-in Gait pelvis offsets are Davis's hip-joint centre at the nominal 1.70 m adult
+    /// (see [`PIG_LOWER`]), to within the table's rounding.
+    #[test]
+    fn pig_pelvis_follows_the_davis_hip_centre() {
+        let height_mm = 1700.0;
+        let (theta, beta, marker_radius_mm) = (0.5f64, 0.314f64, 7.0);
+        let davis = |leg_mm: f64| {
+            let c = 0.115 * leg_mm - 15.3;
+            let asis_trochanter = 0.1288 * leg_mm - 48.56 + marker_radius_mm;
+            let forward = asis_trochanter * beta.cos() - c * theta.cos() * beta.sin();
+            let up = c * theta.cos() * beta.cos() + asis_trochanter * beta.sin();
+            (forward, up)
+        };
+        let mut leg_mm = 900.0;
+        for _ in 0..60 {
+            leg_mm = (0.530 - 0.039) * height_mm + davis(leg_mm).1;
+        }
+        let (forward, up) = davis(leg_mm);
+        assert!((leg_mm - 936.0).abs() < 0.5, "{leg_mm}");
+        let set = MarkerSet::builtin("plug-in-gait").unwrap();
+        let offset = |label: &str| match &set.markers[set.find(label).unwrap()].target {
+            Target::Segment { offset_mm, .. } => *offset_mm,
+            other => panic!("{other:?}"),
+        };
+        for label in ["LASI", "RASI"] {
+            let o = offset(label);
+            assert!(
+                (o[1] - forward * 1000.0 / height_mm).abs() <= 0.5,
+                "{label} {o:?}"
+            );
+            assert!(
+                (o[2] - up * 1000.0 / height_mm).abs() <= 0.5,
+                "{label} {o:?}"
+            );
+        }
+        for label in ["LPSI", "RPSI", "SACR"] {
+            let o = offset(label);
+            assert_eq!(
+                (o[1], o[2]),
+                (offset("LASI")[1] - 106.0, offset("LASI")[2]),
+                "{label}"
+            );
+        }
     }
 
     #[test]

@@ -44,12 +44,14 @@ use std::path::PathBuf;
 use std::time::Instant;
 
 use mmm::kinematics::{AttachedPoint, KinematicTree, ROOT_COLUMNS};
+use nalgebra::Vector3;
+
 use mmm::{
     KinematicSensor, MarkerSensor, ModelPoseSensor, ModelProcessorConfig, ModelRef, Motion, Sensor,
     SensorInfo,
 };
 
-pub use marker_set::{MarkerDef, MarkerSet, Target, BUILTIN_SETS};
+pub use marker_set::{MarkerDef, MarkerSet, SlideAxis, Target, BUILTIN_SETS};
 pub use report::FitReport;
 use solver::{FrameFit, FrameSolver, MIN_MARKERS};
 
@@ -151,6 +153,8 @@ struct Matched {
     defs: Vec<usize>,
     unknown: Vec<String>,
     never_seen: Vec<String>,
+    /// In the capture, but weight 0 in the set.
+    not_fitted: Vec<String>,
 }
 
 /// Fit the reference model to `markers` (one subject; `Subject:` prefixes are ignored).
@@ -167,7 +171,7 @@ pub fn fit(markers: &MarkerMotion, options: &FitOptions) -> Result<Fit, FitError
     };
     let matched = match_labels(markers, &set)?;
     let mut warnings = Vec::new();
-    let found = matched.defs.len() + matched.never_seen.len();
+    let found = matched.defs.len() + matched.never_seen.len() + matched.not_fitted.len();
     if 2 * found < set.markers.len() {
         warnings.push(format!(
             "only {found} of the {} markers of set `{}` are in the capture: is it the right set (--marker-set)?",
@@ -187,6 +191,11 @@ pub fn fit(markers: &MarkerMotion, options: &FitOptions) -> Result<Fit, FitError
         .iter()
         .map(|&d| set.markers[d].weight)
         .collect();
+    let lines: Vec<Option<Vector3<f64>>> = matched
+        .defs
+        .iter()
+        .map(|&d| set.markers[d].slide.map(SlideAxis::direction))
+        .collect();
     let observed = observations(markers, &matched.capture_points);
     let points = matched.defs.len();
     let needed = MIN_MARKERS.max(points.div_ceil(3));
@@ -205,14 +214,14 @@ pub fn fit(markers: &MarkerMotion, options: &FitOptions) -> Result<Fit, FitError
     let (height_m, height_source) = match options.height_m {
         Some(h) => (h, HeightSource::Given),
         None => (
-            scaling::estimate_height(&normalised, &weights, &observed, &usable),
+            scaling::estimate_height(&normalised, &weights, &lines, &observed, &usable),
             HeightSource::Estimated,
         ),
     };
     let mass_kg = options.mass_kg.unwrap_or(DEFAULT_MASS_KG);
     let mut tree = normalised.scaled(height_m, mass_kg);
     if options.calibrate {
-        tree = calibrate::calibrate(&tree, &weights, &observed, &usable);
+        tree = calibrate::calibrate(&tree, &weights, &lines, &observed, &usable);
     }
     let solve_started = Instant::now();
     let mask: Vec<bool> = {
@@ -220,7 +229,7 @@ pub fn fit(markers: &MarkerMotion, options: &FitOptions) -> Result<Fit, FitError
         usable.iter().for_each(|&f| m[f] = true);
         m
     };
-    let frames = fit_frames(&tree, &weights, options, &observed, &mask);
+    let frames = fit_frames(&tree, &weights, &lines, options, &observed, &mask);
     let solve_s = solve_started.elapsed().as_secs_f64();
     let fitted: Vec<bool> = frames.iter().map(Option::is_some).collect();
     let skipped = fitted.iter().filter(|f| !**f).count();
@@ -244,6 +253,7 @@ pub fn fit(markers: &MarkerMotion, options: &FitOptions) -> Result<Fit, FitError
     report.mass_kg = mass_kg;
     report.marker_set = set.name.clone();
     report.unknown_labels = matched.unknown;
+    report.markers_not_fitted = matched.not_fitted;
     report.calibrated = options.calibrate;
     report.seconds_solve = solve_s;
     report.seconds_total = started.elapsed().as_secs_f64();
@@ -360,7 +370,8 @@ fn check_positive(name: &'static str, value: Option<f64>) -> Result<(), FitError
     }
 }
 
-/// Match capture labels to the set; markers (not model outputs) no set entry knows are `unknown`.
+/// Match capture labels to the set; markers (not model outputs) no set entry knows are `unknown`,
+/// those it gives weight 0 `not_fitted`.
 fn match_labels(markers: &MarkerMotion, set: &MarkerSet) -> Result<Matched, FitError> {
     let mut by_def: Vec<Option<usize>> = vec![None; set.markers.len()];
     let mut unknown = Vec::new();
@@ -385,9 +396,14 @@ fn match_labels(markers: &MarkerMotion, set: &MarkerSet) -> Result<Matched, FitE
         defs: Vec::new(),
         unknown,
         never_seen: Vec::new(),
+        not_fitted: Vec::new(),
     };
     for (d, p) in by_def.iter().enumerate() {
         let Some(p) = *p else { continue };
+        if set.markers[d].weight <= 0.0 {
+            matched.not_fitted.push(set.markers[d].label.clone());
+            continue;
+        }
         let seen = (0..markers.frames).any(|f| visible(markers, f, p).is_some());
         if seen {
             matched.capture_points.push(p);
@@ -459,6 +475,7 @@ pub(crate) type FrameResult = Option<(FrameFit, Vec<Option<f64>>)>;
 fn fit_frames(
     tree: &KinematicTree,
     weights: &[f64],
+    lines: &[Option<Vector3<f64>>],
     options: &FitOptions,
     observed: &[Option<[f64; 3]>],
     mask: &[bool],
@@ -471,7 +488,15 @@ fn fit_frames(
     .clamp(1, frames.max(1));
     let chunk = frames.div_ceil(threads);
     let run = |range: std::ops::Range<usize>| {
-        fit_range(tree, weights, options.smoothness, observed, mask, range)
+        fit_range(
+            tree,
+            weights,
+            lines,
+            options.smoothness,
+            observed,
+            mask,
+            range,
+        )
     };
     if threads == 1 {
         return run(0..frames);
@@ -496,13 +521,14 @@ fn fit_frames(
 pub(crate) fn fit_range(
     tree: &KinematicTree,
     weights: &[f64],
+    lines: &[Option<Vector3<f64>>],
     smoothness: f64,
     observed: &[Option<[f64; 3]>],
     mask: &[bool],
     range: std::ops::Range<usize>,
 ) -> Vec<FrameResult> {
     let points = tree.point_count();
-    let mut solver = FrameSolver::new(tree, weights, smoothness);
+    let mut solver = FrameSolver::new(tree, weights, smoothness).with_lines(lines);
     let mut previous: Option<FrameFit> = None;
     range
         .map(|f| {

@@ -1,6 +1,8 @@
 //! The fit report (`--report REPORT.json`): RMS over the used markers per frame, then mean,
 //! median and 95th percentile over the fitted frames; per-marker RMS over the frames each marker
-//! was seen in; joint-limit violations of the written motion.
+//! was seen in; joint-limit violations of the written motion. A marker's error is its distance from
+//! its model point, or for a marker that slides along a line on its segment (`slide`, e.g.
+//! Plug-in Gait's thigh and tibia wands) its distance from that line.
 
 use std::collections::BTreeMap;
 
@@ -34,6 +36,9 @@ pub struct FitReport {
     pub limit_violations: usize,
     /// Capture labels no marker-set entry knows.
     pub unknown_labels: Vec<String>,
+    /// Capture labels the marker set knows but gives weight 0 (e.g. Plug-in Gait's RBAK): not
+    /// fitted, not in `markers_used`.
+    pub markers_not_fitted: Vec<String>,
     /// Mean LM trial steps per fitted frame (of the start that was kept).
     pub lm_iterations_mean: f64,
     pub seconds_solve: f64,

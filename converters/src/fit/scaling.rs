@@ -14,6 +14,7 @@
 //! `PROCESSING:Height` says 1.505 m); and against KIT's recorded height (1.720 vs 1.68 m).
 
 use mmm::kinematics::KinematicTree;
+use nalgebra::Vector3;
 
 use super::solver::FrameSolver;
 
@@ -25,10 +26,12 @@ pub const EARLY_FRAMES: usize = 200;
 /// Height search range, m.
 const RANGE_M: (f64, f64) = (1.2, 2.3);
 
-/// Estimate the subject height (m) for the normalised fitting model `normalised`.
+/// Estimate the subject height (m) for the normalised fitting model `normalised` (its points'
+/// weights and slide lines as in [`FrameSolver::with_lines`]).
 pub fn estimate_height(
     normalised: &KinematicTree,
     weights: &[f64],
+    lines: &[Option<Vector3<f64>>],
     observed: &[Option<[f64; 3]>],
     usable: &[usize],
 ) -> f64 {
@@ -41,7 +44,7 @@ pub fn estimate_height(
     let seeds = std::cell::RefCell::new(vec![None; picked.len()]);
     let cost = |h: f64| {
         let tree = normalised.scaled(h, 1.0);
-        let mut solver = FrameSolver::new(&tree, weights, 0.0);
+        let mut solver = FrameSolver::new(&tree, weights, 0.0).with_lines(lines);
         let n = tree.point_count();
         let mut seeds = seeds.borrow_mut();
         let mut rms = Vec::with_capacity(picked.len());

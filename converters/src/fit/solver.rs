@@ -3,7 +3,12 @@
 //!
 //! Parameters `x = [root x, y, z (mm), roll, pitch, yaw (rad), q (DoF order of the tree)]`;
 //! residuals `√wₖ·(FK(x)ₖ − observedₖ)` in mm, three per marker, zero for markers missing in the
-//! frame. A frame starts from the previous frame's solution (warm start); without one, or when the
+//! frame. A marker with a slide line ([`FrameSolver::with_lines`]: somewhere on the line through
+//! its point along an axis of its node, e.g. a Plug-in Gait thigh wand at an unknown height on the
+//! thigh) has as residual the perpendicular from its observation to that line, `√wₖ·(I − a aᵀ)
+//! (FK(x)ₖ − observedₖ)` with `a` the line's world direction, and as Jacobian the point Jacobian of
+//! the foot of that perpendicular, projected the same way: the slide position is eliminated
+//! (variable projection), and by the envelope theorem the gradient is exact. A frame starts from the previous frame's solution (warm start); without one, or when the
 //! error jumps, it also starts from a cold candidate (the zero pose rigidly aligned to the visible
 //! markers by Kabsch) and keeps the better of the two.
 
@@ -26,6 +31,8 @@ struct FrameProblem<'t> {
     seen: Vec<usize>,
     /// Per point: the joints that move it, leaf to root.
     chains: Vec<Vec<Link>>,
+    /// Per point: the unit direction, in its node's frame, of the line it may slide along.
+    line_axis: Vec<Option<Vector3<f64>>>,
 }
 
 /// A joint on a point's chain: its node, its parameter column and how the column is formed.
@@ -77,6 +84,28 @@ impl FrameProblem<'_> {
     fn pose(x: &[f64]) -> ModelPose {
         ModelPose::new([x[0], x[1], x[2]], [x[3], x[4], x[5]])
     }
+
+    /// For seen point `k` at the FK in the workspace: the model point closest to the observation
+    /// (the point itself, or for a slide marker the foot of the perpendicular from the observation
+    /// onto its line), the error vector model − observed from there (mm, world) and the line's
+    /// world direction.
+    fn closest(&self, k: usize) -> (Vector3<f64>, Vector3<f64>, Option<Vector3<f64>>) {
+        let p = self.ws.point_world_mm(k).coords;
+        let e = p - Vector3::from(self.target_mm[k]);
+        match self.line_axis[k] {
+            None => (p, e, None),
+            Some(local) => {
+                let a = self
+                    .ws
+                    .node_world(self.tree.point(k).node)
+                    .rotation
+                    .matrix()
+                    * local;
+                let along = a.dot(&e);
+                (p - a * along, e - a * along, Some(a))
+            }
+        }
+    }
 }
 
 impl LeastSquares for FrameProblem<'_> {
@@ -89,18 +118,19 @@ impl LeastSquares for FrameProblem<'_> {
             .forward_points(&Self::pose(x), &x[ROOT_COLUMNS..], &mut self.ws);
         r.fill(0.0);
         for &k in &self.seen {
-            let p = self.ws.point_world_mm(k);
-            let t = self.target_mm[k];
+            let (_, e, _) = self.closest(k);
             let w = self.sqrt_weight[k];
-            r[3 * k] = w * (p.x - t[0]);
-            r[3 * k + 1] = w * (p.y - t[1]);
-            r[3 * k + 2] = w * (p.z - t[2]);
+            for axis in 0..3 {
+                r[3 * k + axis] = w * e[axis];
+            }
         }
     }
 
     /// The analytic position Jacobian of [`KinematicTree::points_jacobian`], written straight
     /// into the solver's row-major rows of the seen points (same columns; a test checks the two
-    /// agree): the copy out of a column-major matrix cost a fifth of the solve.
+    /// agree): the copy out of a column-major matrix cost a fifth of the solve. For a slide
+    /// marker, the Jacobian of the foot point on its line with each column projected
+    /// perpendicular to the line (see the module docs; a test checks it by finite differences).
     fn jacobian(&mut self, x: &[f64], j: &mut [f64]) {
         let n = self.params();
         let pose = Self::pose(x);
@@ -108,9 +138,10 @@ impl LeastSquares for FrameProblem<'_> {
         let rpy_axes = pose.rpy_derivative_axes();
         for &k in &self.seen {
             let w = self.sqrt_weight[k];
-            let p = self.ws.point_world_mm(k).coords;
+            let (p, _, line) = self.closest(k);
             let rows = &mut j[3 * k * n..(3 * k + 3) * n];
             let mut add = |column: usize, v: Vector3<f64>| {
+                let v = line.map_or(v, |a| v - a * a.dot(&v));
                 for axis in 0..3 {
                     rows[axis * n + column] += w * v[axis];
                 }
@@ -212,6 +243,7 @@ impl<'t> FrameSolver<'t> {
                 target_mm: vec![[0.0; 3]; tree.point_count()],
                 seen: Vec::with_capacity(tree.point_count()),
                 chains: point_chains(tree),
+                line_axis: vec![None; tree.point_count()],
             },
             bounds,
             warm: BoundedLm::new(options(30)).unwrap_or_default(),
@@ -221,6 +253,16 @@ impl<'t> FrameSolver<'t> {
             center: vec![0.0; n],
             subtree_points,
         }
+    }
+
+    /// Let the points with an axis in `lines` (a direction in their node's frame, normalised
+    /// here; same order as the tree's points) slide along the line through them in that direction:
+    /// their error is their observation's distance from that line.
+    pub fn with_lines(mut self, lines: &[Option<Vector3<f64>>]) -> Self {
+        for (slot, axis) in self.problem.line_axis.iter_mut().zip(lines) {
+            *slot = axis.and_then(|a| a.try_normalize(1e-12));
+        }
+        self
     }
 
     /// Fit one frame. `previous` is the last frame's fit (warm start); `None` after a gap.
@@ -352,14 +394,7 @@ impl<'t> FrameSolver<'t> {
         let p = &mut self.problem;
         p.tree
             .forward_points(&FrameProblem::pose(x), &x[ROOT_COLUMNS..], &mut p.ws);
-        let sum: f64 = p
-            .seen
-            .iter()
-            .map(|&k| {
-                let d = p.ws.point_world_mm(k) - Point3::from(p.target_mm[k]);
-                d.norm_squared()
-            })
-            .sum();
+        let sum: f64 = p.seen.iter().map(|&k| p.closest(k).1.norm_squared()).sum();
         (sum / p.seen.len().max(1) as f64).sqrt()
     }
 
@@ -383,13 +418,14 @@ impl<'t> FrameSolver<'t> {
         x
     }
 
-    /// Per-point errors (model − observed, mm) at the last fitted `x`, `None` for unseen points.
+    /// Per-point errors (model − observed distance, mm; for a slide marker the distance from its
+    /// line) at `fit`, `None` for unseen points.
     pub fn errors_mm(&mut self, fit: &FrameFit) -> Vec<Option<f64>> {
         self.rms_at(&fit.x);
         let p = &self.problem;
         let mut out = vec![None; p.tree.point_count()];
         for &k in &p.seen {
-            out[k] = Some((p.ws.point_world_mm(k) - Point3::from(p.target_mm[k])).norm());
+            out[k] = Some(p.closest(k).1.norm());
         }
         out
     }
@@ -460,6 +496,78 @@ mod tests {
             for col in 0..n {
                 let d = (j[row * n + col] - reference[(row, col)]).abs();
                 assert!(d < 1e-9, "({row}, {col}): {d}");
+            }
+        }
+    }
+
+    /// Slide markers: the residual is perpendicular to the line, the Jacobian is the finite-
+    /// difference one projected perpendicular to the line, and Jᵀr is the exact gradient of ½‖r‖².
+    #[test]
+    fn line_residual_and_jacobian_match_finite_differences() {
+        let tree = mmm::model::scaled_reference_model(1.7, 70.0);
+        let count = tree.point_count();
+        let lines: Vec<Option<Vector3<f64>>> = (0..count)
+            .map(|k| (k % 2 == 0).then(|| Vector3::new(0.3, -0.2, 1.0)))
+            .collect();
+        let weights: Vec<f64> = (0..count).map(|k| 1.0 + (k % 3) as f64).collect();
+        let mut solver = FrameSolver::new(&tree, &weights, 0.0).with_lines(&lines);
+        let n = ROOT_COLUMNS + tree.dof_count();
+        let mut x: Vec<f64> = (0..n).map(|i| 0.1 * ((i * 7) % 11) as f64 - 0.5).collect();
+        x[..3].copy_from_slice(&[100.0, -50.0, 900.0]);
+        solver.bounds.project(&mut x);
+        // Observations 20–60 mm off the model points, in varying directions.
+        let offset = |k: usize| Vector3::new((k as f64).sin(), (2.0 * k as f64).cos(), 0.5) * 40.0;
+        tree.forward_points(
+            &FrameProblem::pose(&x),
+            &x[ROOT_COLUMNS..],
+            &mut solver.problem.ws,
+        );
+        let observed: Vec<Option<[f64; 3]>> = (0..count)
+            .map(|k| {
+                let p = solver.problem.ws.point_world_mm(k);
+                Some((p.coords + offset(k)).into())
+            })
+            .collect();
+        solver.set_targets(&observed).unwrap();
+        let problem = &mut solver.problem;
+        let m = 3 * count;
+        let (mut r, mut j) = (vec![0.0; m], vec![0.0; m * n]);
+        problem.residuals(&x, &mut r);
+        problem.jacobian(&x, &mut j);
+        let directions: Vec<Option<Vector3<f64>>> =
+            (0..count).map(|k| problem.closest(k).2).collect();
+        let h = 1e-6;
+        let (mut rp, mut rm) = (vec![0.0; m], vec![0.0; m]);
+        let cost = |r: &[f64]| 0.5 * r.iter().map(|v| v * v).sum::<f64>();
+        for col in 0..n {
+            let mut xp = x.clone();
+            xp[col] += h;
+            let mut xm = x.clone();
+            xm[col] -= h;
+            problem.residuals(&xp, &mut rp);
+            problem.residuals(&xm, &mut rm);
+            let gradient_fd = (cost(&rp) - cost(&rm)) / (2.0 * h);
+            let gradient: f64 = (0..m).map(|row| j[row * n + col] * r[row]).sum();
+            assert!(
+                (gradient - gradient_fd).abs() <= 1e-5 * gradient_fd.abs().max(1.0),
+                "column {col}: gradient {gradient} vs {gradient_fd}"
+            );
+            for k in 0..count {
+                let fd = Vector3::from_fn(|a, _| (rp[3 * k + a] - rm[3 * k + a]) / (2.0 * h));
+                let analytic = Vector3::from_fn(|a, _| j[(3 * k + a) * n + col]);
+                let expected = directions[k].map_or(fd, |a| fd - a * a.dot(&fd));
+                assert!(
+                    (analytic - expected).norm() <= 1e-5 * expected.norm().max(1.0),
+                    "point {k}, column {col}: {analytic:?} vs {expected:?}"
+                );
+            }
+        }
+        for k in 0..count {
+            let residual = Vector3::new(r[3 * k], r[3 * k + 1], r[3 * k + 2]);
+            let full = weights[k].sqrt() * offset(k).norm();
+            match directions[k] {
+                Some(a) => assert!(residual.dot(&a).abs() < 1e-9 && residual.norm() < full),
+                None => assert!((residual.norm() - full).abs() < 1e-9),
             }
         }
     }
