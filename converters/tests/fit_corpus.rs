@@ -362,3 +362,32 @@ fn kit_nominal_offset_floor_is_the_model_not_the_solver() {
         assert!(ours <= kit_mean, "{rel}: ours {ours} vs KIT {kit_mean}");
     }
 }
+
+/// The lower-body set on the Plug-in Gait walk and on c3d.org's sample_03 subject (whose THI, KNE,
+/// TIB, ANK and TOE offsets the set's were calibrated on): nominal offsets, height estimated.
+/// Before the wands slid along their segments and the pelvis followed Davis's hip centre: 40.2,
+/// 21.7 and 22.8 mm.
+#[test]
+fn plug_in_gait_lower_body_set_fits_nominal() {
+    for (rel, bound_mm) in [
+        ("c3d/pig/PiG_Motion-FlatFoot-Full.c3d", 16.0),
+        ("c3d/c3d.org/sample_03/gait-pig.c3d", 18.0),
+        ("c3d/c3d.org/sample_03/gait-pig-nz.c3d", 18.0),
+    ] {
+        let Some(path) = mmm_testdata::corpus(rel) else {
+            return;
+        };
+        let markers = mmm_converters::c3d::read(&path).expect("read").markers;
+        let options = FitOptions {
+            marker_set: Some(MarkerSet::builtin("plug-in-gait-lower").unwrap()),
+            ..FitOptions::default()
+        };
+        let r = fit(&markers, &options).expect("fit").report;
+        eprintln!(
+            "{rel} plug-in-gait-lower: {} markers, RMS mean {:.2} median {:.2} p95 {:.2} mm, height {:.3} m",
+            r.markers_used.len(), r.rms_mm_mean, r.rms_mm_median, r.rms_mm_p95, r.height_m
+        );
+        assert_eq!(r.limit_violations, 0);
+        assert!(r.rms_mm_mean <= bound_mm, "{rel}: {}", r.rms_mm_mean);
+    }
+}

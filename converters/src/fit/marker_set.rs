@@ -666,6 +666,17 @@ mod tests {
             set.attach(0, &model).unwrap().offset_mm,
             Vector3::new(1.0, 2.0, 3.0)
         );
+        assert_eq!(set.markers[0].slide, None);
+        let e = MarkerSet::from_toml("[[marker]]\nlabel='T'\nmodel='LTHI'\nslide='w'\n", "x")
+            .unwrap_err();
+        assert!(e.contains("slide") && e.contains("`T`"), "{e}");
+        let set = MarkerSet::from_toml(
+            "[[marker]]\nlabel='T'\nmodel='LTHI'\nslide='Z'\nweight=0\n",
+            "x",
+        )
+        .unwrap();
+        assert_eq!(set.markers[0].slide, Some(SlideAxis::Z));
+        assert_eq!(set.markers[0].weight, 0.0);
         let bad = MarkerSet::from_toml("[[marker]]\nlabel='T'\nmodel='NOPE'\n", "x").unwrap();
         assert!(matches!(
             bad.attach(0, &model),
