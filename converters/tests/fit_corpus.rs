@@ -156,13 +156,14 @@ fn plug_in_gait_walk_fits_nominal_and_calibrated_and_estimates_the_height() {
     assert_eq!(r.markers_used.len(), 34);
     assert_eq!(r.markers_not_fitted, ["RBAK"]);
     assert_eq!(r.limit_violations, 0);
-    // Nominal offsets give 18.2 mm (the bar: 20 mm). It was 34.1 mm with the thigh and
+    // Nominal offsets give 17.8 mm (the bar: 20 mm). It was 34.1 mm with the thigh and
     // tibia wands as fixed points (55–81 mm on them, almost all along the segment: their height is
-    // not standardised), RBAK fitted, and the pelvis markers 35 mm too low on their segment (the
-    // HJC 39 instead of Davis's 60 below the ASIS of a 1 m body). Now the worst are the head, C7,
-    // T10 and STRN (25–32 mm: this subject's head band and chest differ from the KIT subjects the
-    // torso offsets come from).
-    assert!(r.rms_mm_mean <= 20.0, "{}", r.rms_mm_mean);
+    // not standardised), RBAK fitted, the pelvis markers 35 mm too low on their segment (the HJC
+    // 39 instead of Davis's 60 below the ASIS of a 1 m body) and the heels above the toe markers'
+    // height. Now the worst are the head, C7, T10 and STRN (24–32 mm: this subject's head band and
+    // chest differ from the KIT subjects the torso offsets come from).
+    // 19 mm: the figure with a margin, under the 20.
+    assert!(r.rms_mm_mean <= 19.0, "{}", r.rms_mm_mean);
     assert!((nominal.height_m / implied - 1.0).abs() <= 0.05);
     options.calibrate = true;
     let calibrated = fit(markers, &options).expect("fit");
@@ -370,9 +371,9 @@ fn kit_nominal_offset_floor_is_the_model_not_the_solver() {
 #[test]
 fn plug_in_gait_lower_body_set_fits_nominal() {
     for (rel, bound_mm) in [
-        ("c3d/pig/PiG_Motion-FlatFoot-Full.c3d", 16.0),
-        ("c3d/c3d.org/sample_03/gait-pig.c3d", 18.0),
-        ("c3d/c3d.org/sample_03/gait-pig-nz.c3d", 18.0),
+        ("c3d/pig/PiG_Motion-FlatFoot-Full.c3d", 15.0),
+        ("c3d/c3d.org/sample_03/gait-pig.c3d", 17.5),
+        ("c3d/c3d.org/sample_03/gait-pig-nz.c3d", 17.5),
     ] {
         let Some(path) = mmm_testdata::corpus(rel) else {
             return;

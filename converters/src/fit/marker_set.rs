@@ -120,8 +120,10 @@ pub const BUILTIN_SETS: [&str; 4] = ["kit", "plug-in-gait", "plug-in-gait-lower"
 /// c3d.org sample_03 trials `gait-pig.c3d` and `gait-pig-nz.c3d` (Vicon 370, lower-body markers
 /// only), left and mirrored right sides pooled, rounded to 1 mm of a 1 m body; reproduce with
 /// `cargo run --release -p mmm-converters --example pig_offsets -- gait-pig.c3d`. They are never
-/// taken from the Plug-in Gait walk the tests check (`PiG_Motion-FlatFoot-Full.c3d`). HEE and the
-/// PSI's lateral offset are the KIT model's markers of the same landmarks.
+/// taken from the Plug-in Gait walk the tests check (`PiG_Motion-FlatFoot-Full.c3d`). The PSI's
+/// lateral offset is the KIT model's PSI, the HEE the KIT model's heel marker lowered to the toe
+/// marker's height in the zero pose (z −20.2 instead of −15.5 on the ankle node): Plug-in Gait puts
+/// the heel marker "at the same height above the plantar surface of the foot as the toe marker".
 ///
 /// The pelvis markers sit where Plug-in Gait's own hip-joint-centre model puts them relative to the
 /// hip joints (Davis et al. 1991, as in the Plug-in Gait reference guide: the HJC in the pelvis
@@ -133,7 +135,7 @@ pub const BUILTIN_SETS: [&str; 4] = ["kit", "plug-in-gait", "plug-in-gait-lower"
 /// Plug-in Gait's pelvis plane holds both ASIS and the PSIS (or SACR, their midpoint), so the PSI
 /// and SACR are at the same height, 106 behind the ASIS (the depth of the ASI–PSI offsets above).
 /// The KIT-calibrated pelvis this replaces had the HJC 39 below the ASIS: 34 mm RMS on the four
-/// pelvis markers of the Plug-in Gait walk, 6–23 mm with these.
+/// pelvis markers of the Plug-in Gait walk, 7–17 mm with these.
 ///
 /// The wand markers (THI, TIB) slide along the segment's long axis (see the module docs): their
 /// height on the segment is not standardised.
@@ -146,13 +148,13 @@ const PIG_LOWER: [(&str, &str); 16] = [
     ("LKNE", "@LKsegment_joint:-18,-16,-8"),
     ("LTIB", "@LAsegment_joint:-54,-10,83"),
     ("LANK", "@LAy_joint:-14,10,-6"),
-    ("LHEE", "LHEE"),
+    ("LHEE", "@LAy_joint:0.46,-33.26,-20.2"),
     ("LTOE", "@LMrot_joint:-14,54,-16"),
     ("RTHI", "@RKsegment_joint:64,12,70"),
     ("RKNE", "@RKsegment_joint:18,-16,-8"),
     ("RTIB", "@RAsegment_joint:54,-10,83"),
     ("RANK", "@RAy_joint:14,10,-6"),
-    ("RHEE", "RHEE"),
+    ("RHEE", "@RAy_joint:-0.46,-33.26,-20.2"),
     ("RTOE", "@RMrot_joint:14,54,-16"),
 ];
 
