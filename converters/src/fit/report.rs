@@ -28,6 +28,7 @@ pub struct FitReport {
     pub rms_mm_mean: f64,
     pub rms_mm_median: f64,
     pub rms_mm_p95: f64,
+    /// Per marker: RMS of its error (the distance from its line for a `slide` marker).
     pub per_marker_rms_mm: BTreeMap<String, f64>,
     /// Fitted frames per second of wall-clock time of the whole fit (incl. height estimation and
     /// calibration).
