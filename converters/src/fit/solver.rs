@@ -8,8 +8,10 @@
 //! thigh) has as residual the perpendicular from its observation to that line, `√wₖ·(I − a aᵀ)
 //! (FK(x)ₖ − observedₖ)` with `a` the line's world direction, and as Jacobian the point Jacobian of
 //! the foot of that perpendicular, projected the same way: the slide position is eliminated
-//! (variable projection), and by the envelope theorem the gradient is exact. A frame starts from the previous frame's solution (warm start); without one, or when the
-//! error jumps, it also starts from a cold candidate (the zero pose rigidly aligned to the visible
+//! (variable projection), and by the envelope theorem the gradient is exact.
+//!
+//! A frame starts from the previous frame's solution (warm start); without one, or when the error
+//! jumps, it also starts from a cold candidate (the zero pose rigidly aligned to the visible
 //! markers by Kabsch) and keeps the better of the two.
 
 use mmm::kinematics::{JointKind, KinematicTree, ModelPose, ROOT_COLUMNS};
