@@ -14,8 +14,9 @@
 //! 4. **Per-frame fit** ([`solver`]): weighted least squares over the root pose (6) and the 44 body
 //!    joints plus the clavicles (48; fingers held at 0), joint limits as hard bounds, by the
 //!    projected, active-set Levenberg–Marquardt of [`mmm::solve::BoundedLm`] with the analytic
-//!    Jacobians of [`mmm::kinematics`]; warm start from the previous frame, restart from a rigidly
-//!    aligned zero pose when there is none or the error jumps. Frames with fewer than
+//!    Jacobians of [`mmm::kinematics`]; warm start from the previous frame (moved on by the last
+//!    frame-to-frame change), restart from a rigidly aligned zero pose when there is none or the
+//!    error jumps. Joints the used markers cannot observe are held at 0 (`locked_joints`). Frames with fewer than
 //!    [`solver::MIN_MARKERS`] visible markers are interpolated between fitted neighbours and
 //!    reported (`fitted_frames` < `frames`, and a warning).
 //! 5. **Output**: [`Fit::to_motion`] gives the MMM 2.0 motion (ModelPose + Kinematic + the recorded
