@@ -16,9 +16,10 @@
 //!    projected, active-set Levenberg–Marquardt of [`mmm::solve::BoundedLm`] with the analytic
 //!    Jacobians of [`mmm::kinematics`]; warm start from the previous frame (moved on by the last
 //!    frame-to-frame change), restart from a rigidly aligned zero pose when there is none or the
-//!    error jumps. Joints the used markers cannot observe are held at 0 (`locked_joints`). Frames with fewer than
-//!    [`solver::MIN_MARKERS`] visible markers are interpolated between fitted neighbours and
-//!    reported (`fitted_frames` < `frames`, and a warning).
+//!    error jumps. Joints the used markers cannot observe are held at 0 (the report's
+//!    `locked_joints`). Frames with fewer than [`solver::MIN_MARKERS`] visible markers are
+//!    interpolated between fitted neighbours and reported (`fitted_frames` < `frames`, and a
+//!    warning).
 //! 5. **Output**: [`Fit::to_motion`] gives the MMM 2.0 motion (ModelPose + Kinematic + the recorded
 //!    markers, `ModelProcessorConfig` Winter with the height and mass used); [`FitReport`] the RMS
 //!    figures.
@@ -37,6 +38,7 @@
 
 pub mod calibrate;
 pub mod marker_set;
+mod observed;
 pub mod report;
 pub mod scaling;
 pub mod solver;
@@ -53,6 +55,7 @@ use mmm::{
 };
 
 pub use marker_set::{MarkerDef, MarkerSet, SlideAxis, Target, BUILTIN_SETS};
+use observed::ObservedJoints;
 pub use report::FitReport;
 use solver::{FrameFit, FrameSolver, MIN_MARKERS};
 
@@ -192,7 +195,7 @@ pub fn fit(markers: &MarkerMotion, options: &FitOptions) -> Result<Fit, FitError
         ));
     }
     let normalised = fitting_model(&set, &matched.defs)?;
-    let seen_joints = SeenJoints::of(&normalised).map_err(|e| model_error(&set, e))?;
+    let observed_joints = ObservedJoints::of(&normalised).map_err(|e| model_error(&set, e))?;
     let weights: Vec<f64> = matched
         .defs
         .iter()
@@ -221,12 +224,12 @@ pub fn fit(markers: &MarkerMotion, options: &FitOptions) -> Result<Fit, FitError
     let (height_m, height_source) = match options.height_m {
         Some(h) => (h, HeightSource::Given),
         None => (
-            scaling::estimate_height(&seen_joints.tree, &weights, &lines, &observed, &usable),
+            scaling::estimate_height(&observed_joints.tree, &weights, &lines, &observed, &usable),
             HeightSource::Estimated,
         ),
     };
     let mass_kg = options.mass_kg.unwrap_or(DEFAULT_MASS_KG);
-    let mut fitted_tree = seen_joints.tree.scaled(height_m, mass_kg);
+    let mut fitted_tree = observed_joints.tree.scaled(height_m, mass_kg);
     if options.calibrate {
         fitted_tree = calibrate::calibrate(&fitted_tree, &weights, &lines, &observed, &usable);
     }
@@ -244,7 +247,7 @@ pub fn fit(markers: &MarkerMotion, options: &FitOptions) -> Result<Fit, FitError
     };
     let mut frames = fit_frames(&fitted_tree, &weights, &lines, options, &observed, &mask);
     for (fit, _) in frames.iter_mut().flatten() {
-        fit.x = seen_joints.expand(&fit.x, tree.dof_count());
+        fit.x = observed_joints.expand(&fit.x, tree.dof_count());
     }
     let solve_s = solve_started.elapsed().as_secs_f64();
     let fitted: Vec<bool> = frames.iter().map(Option::is_some).collect();
@@ -271,7 +274,7 @@ pub fn fit(markers: &MarkerMotion, options: &FitOptions) -> Result<Fit, FitError
     report.unknown_labels = matched.unknown;
     report.markers_not_fitted = matched.not_fitted;
     report.calibrated = options.calibrate;
-    report.locked_joints = seen_joints.locked;
+    report.locked_joints = observed_joints.locked;
     report.smoothness = options.smoothness;
     report.seconds_solve = solve_s;
     report.seconds_total = started.elapsed().as_secs_f64();
@@ -485,113 +488,6 @@ fn model_error(set: &MarkerSet, e: mmm::kinematics::TreeError) -> FitError {
         set: set.name.clone(),
         label: String::new(),
         target: e.to_string(),
-    }
-}
-
-/// The fitting model without the joints the used markers cannot observe: those that move no
-/// marker (an arm without markers), and those that move fewer than three markers, all of them
-/// already moved the same way by earlier joints (the upper neck when the only head marker is on
-/// top of the head: with one point the neck chain has rank 3, not 6). Their directions would only
-/// be fixed by the regulariser, along which the solver crept for many steps at no gain. They are
-/// held at 0 and written as 0. A redundant joint carrying three or more markers (the thorax twist
-/// with no marker between pelvis and thorax) stays free: with its partner it has a larger range
-/// of motion than either alone.
-struct SeenJoints {
-    /// The tree with those joints fixed at 0 (same nodes and points).
-    tree: KinematicTree,
-    /// Per DoF of `tree`, its DoF index in the full tree.
-    full_dof: Vec<usize>,
-    /// Names of the fixed joints.
-    locked: Vec<String>,
-}
-
-/// A joint column counts as independent when its part orthogonal to the columns kept before it is
-/// above this fraction of its norm. Structural dependence leaves rounding noise (~1e-15).
-const INDEPENDENT_COLUMN: f64 = 1e-6;
-
-impl SeenJoints {
-    fn of(full: &KinematicTree) -> Result<Self, mmm::kinematics::TreeError> {
-        let observable = Self::observable_dofs(full);
-        let locked: Vec<String> = full
-            .joint_names()
-            .zip(&observable)
-            .filter(|(_, seen)| !**seen)
-            .map(|(name, _)| name.to_owned())
-            .collect();
-        let tree = full.with_fixed_joints(|n| locked.contains(&n.name), |_| 0.0)?;
-        let full_dof = (0..tree.node_count())
-            .filter_map(|i| tree.node_dof(i).and(full.node_dof(i)))
-            .collect();
-        Ok(SeenJoints {
-            tree,
-            full_dof,
-            locked,
-        })
-    }
-
-    /// Per DoF, whether its marker-Jacobian column is independent of the root's and those of the
-    /// DoFs before it (parents come first, so the proximal joint of a redundant chain is kept),
-    /// tested in a generic pose inside the limits, where only structural dependence remains.
-    fn observable_dofs(tree: &KinematicTree) -> Vec<bool> {
-        let (lo, hi) = (tree.lower_limits(), tree.upper_limits());
-        let q: Vec<f64> = (0..tree.dof_count())
-            .map(|j| {
-                // Spread over 0.3–0.7 of each range (golden-ratio sequence): no two joints alike.
-                let t = 0.3 + 0.4 * (j as f64 * 0.618_033_988_75).fract();
-                if lo[j].is_finite() && hi[j].is_finite() {
-                    lo[j] + t * (hi[j] - lo[j])
-                } else {
-                    t
-                }
-            })
-            .collect();
-        let pose = mmm::kinematics::ModelPose::new([0.0; 3], [0.1, -0.2, 0.3]);
-        let mut ws = tree.workspace();
-        tree.forward(&pose, &q, &mut ws);
-        let all: Vec<usize> = (0..tree.point_count()).collect();
-        let mut jacobian = nalgebra::DMatrix::zeros(3 * all.len(), ROOT_COLUMNS + tree.dof_count());
-        tree.points_jacobian(&pose, &ws, &all, &mut jacobian);
-        let mut basis: Vec<nalgebra::DVector<f64>> = Vec::new();
-        let mut independent = |column: nalgebra::DVector<f64>| {
-            let norm = column.norm();
-            let mut rest = column;
-            for b in &basis {
-                rest -= b * b.dot(&rest);
-            }
-            let kept = norm > 0.0 && rest.norm() > INDEPENDENT_COLUMN * norm;
-            if kept {
-                basis.push(rest.normalize());
-            }
-            kept
-        };
-        for c in 0..ROOT_COLUMNS {
-            independent(jacobian.column(c).into_owned());
-        }
-        let mut carried = vec![0usize; tree.node_count()];
-        for p in tree.points() {
-            let mut node = Some(p.node);
-            while let Some(i) = node {
-                carried[i] += 1;
-                node = tree.node(i).parent;
-            }
-        }
-        let dof_nodes = tree.dof_nodes().to_vec();
-        (0..tree.dof_count())
-            .map(|d| {
-                independent(jacobian.column(ROOT_COLUMNS + d).into_owned())
-                    || carried[dof_nodes[d]] >= 3
-            })
-            .collect()
-    }
-
-    /// Parameters of the reduced tree → parameters of the full tree (`dofs` joints), locked ones 0.
-    fn expand(&self, x: &[f64], dofs: usize) -> Vec<f64> {
-        let mut out = vec![0.0; ROOT_COLUMNS + dofs];
-        out[..ROOT_COLUMNS].copy_from_slice(&x[..ROOT_COLUMNS]);
-        for (&q, &d) in x[ROOT_COLUMNS..].iter().zip(&self.full_dof) {
-            out[ROOT_COLUMNS + d] = q;
-        }
-        out
     }
 }
 
