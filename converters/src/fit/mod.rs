@@ -47,12 +47,11 @@ use std::path::PathBuf;
 use std::time::Instant;
 
 use mmm::kinematics::{AttachedPoint, KinematicTree, ROOT_COLUMNS};
-use nalgebra::Vector3;
-
 use mmm::{
     KinematicSensor, MarkerSensor, ModelPoseSensor, ModelProcessorConfig, ModelRef, Motion, Sensor,
     SensorInfo,
 };
+use nalgebra::Vector3;
 
 pub use marker_set::{MarkerDef, MarkerSet, SlideAxis, Target, BUILTIN_SETS};
 use observed::ObservedJoints;

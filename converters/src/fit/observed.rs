@@ -84,15 +84,8 @@ impl ObservedJoints {
         for c in 0..ROOT_COLUMNS {
             independent(jacobian.column(c).into_owned());
         }
-        let mut carried = vec![0usize; tree.node_count()];
-        for p in tree.points() {
-            let mut node = Some(p.node);
-            while let Some(i) = node {
-                carried[i] += 1;
-                node = tree.node(i).parent;
-            }
-        }
-        let dof_nodes = tree.dof_nodes().to_vec();
+        let carried = tree.subtree_point_counts();
+        let dof_nodes = tree.dof_nodes();
         (0..tree.dof_count())
             .map(|d| {
                 independent(jacobian.column(ROOT_COLUMNS + d).into_owned())

@@ -231,14 +231,6 @@ impl<'t> FrameSolver<'t> {
         };
         let mut prior_weights = vec![0.0; n];
         prior_weights[ROOT_COLUMNS..].fill(smoothness.max(0.0) + REGULARISATION);
-        let mut subtree_points = vec![0; tree.node_count()];
-        for p in tree.points() {
-            let mut node = Some(p.node);
-            while let Some(i) = node {
-                subtree_points[i] += 1;
-                node = tree.node(i).parent;
-            }
-        }
         FrameSolver {
             problem: FrameProblem {
                 tree,
@@ -255,7 +247,7 @@ impl<'t> FrameSolver<'t> {
             template_mm,
             prior_weights,
             center: vec![0.0; n],
-            subtree_points,
+            subtree_points: tree.subtree_point_counts(),
         }
     }
 
@@ -358,18 +350,10 @@ impl<'t> FrameSolver<'t> {
     fn limb_dofs(&self, k: usize) -> Vec<usize> {
         let tree = self.problem.tree;
         let limit = tree.point_count() / 3;
-        let mut out = Vec::new();
-        let mut node = Some(tree.point(k).node);
-        while let Some(i) = node {
-            if self.subtree_points[i] > limit {
-                break;
-            }
-            if let Some(d) = tree.node_dof(i) {
-                out.push(ROOT_COLUMNS + d);
-            }
-            node = tree.node(i).parent;
-        }
-        out
+        tree.ancestors(tree.point(k).node)
+            .take_while(|&i| self.subtree_points[i] <= limit)
+            .filter_map(|i| tree.node_dof(i).map(|d| ROOT_COLUMNS + d))
+            .collect()
     }
 
     /// Load the frame's observations; `None` when too few markers are seen.

@@ -275,6 +275,20 @@ impl KinematicTree {
         names.into_iter().map(|n| self.joint_index(n)).collect()
     }
 
+    /// `node` and then its ancestors up to the root.
+    pub fn ancestors(&self, node: usize) -> impl Iterator<Item = usize> + '_ {
+        std::iter::successors(Some(node), |&i| self.nodes[i].parent)
+    }
+
+    /// Per node, how many of the tree's points its subtree carries (its own included).
+    pub fn subtree_point_counts(&self) -> Vec<usize> {
+        let mut counts = vec![0; self.nodes.len()];
+        for p in &self.points {
+            self.ancestors(p.node).for_each(|i| counts[i] += 1);
+        }
+        counts
+    }
+
     /// Node index of each DoF, in DoF order.
     pub fn dof_nodes(&self) -> &[usize] {
         &self.dof_nodes

@@ -210,3 +210,14 @@ fn kit_body_joints_are_movable_joints_of_the_model() {
     let unique: std::collections::BTreeSet<_> = KIT_BODY_JOINTS.iter().collect();
     assert_eq!(unique.len(), 44);
 }
+
+#[test]
+fn every_marker_is_carried_by_the_root_and_by_its_own_node() {
+    let tree = reference_model();
+    let counts = tree.subtree_point_counts();
+    let head = tree.point(tree.point_index("LFHD").expect("LFHD")).node;
+    let root = tree.ancestors(head).last().expect("a root");
+    assert!(tree.node(root).parent.is_none());
+    assert_eq!(counts[root], tree.point_count());
+    assert_eq!(counts[head], 4); // LFHD, RFHD, LBHD, RBHD
+}
