@@ -11,6 +11,24 @@ pub enum Outcome {
 
 pub type Result = anyhow::Result<Outcome>;
 
+/// A command line that cannot work (an output format the command does not write): exit 2, like
+/// clap's own usage errors, before any input is read.
+#[derive(Debug)]
+pub struct UsageError(pub String);
+
+impl std::fmt::Display for UsageError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.0)
+    }
+}
+
+impl std::error::Error for UsageError {}
+
+/// A [`UsageError`] as an `anyhow::Error`.
+pub fn usage(message: String) -> anyhow::Error {
+    UsageError(message).into()
+}
+
 /// Print what remains to be said and return the exit code.
 pub fn report(outcome: Result) -> i32 {
     match outcome {
@@ -25,7 +43,11 @@ pub fn report(outcome: Result) -> i32 {
         Ok(Outcome::Failed) => 1,
         Err(e) => {
             eprintln!("error: {e:#}");
-            1
+            if e.downcast_ref::<UsageError>().is_some() {
+                2
+            } else {
+                1
+            }
         }
     }
 }

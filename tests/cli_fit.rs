@@ -31,8 +31,8 @@ fn stderr(out: &std::process::Output) -> String {
     String::from_utf8_lossy(&out.stderr).into_owned()
 }
 
-/// A TRC of the reference model's 53 markers (1.75 m subject) moving its legs and arms for
-/// `frames` frames; `label` renames markers, `cell` may blank a sample (frame, marker).
+/// A TRC (y up, as OpenSim writes it) of the reference model's 53 markers (1.75 m subject) moving
+/// its legs and arms for `frames` frames; `label` renames markers, `cell` may blank a sample (frame, marker).
 fn synthetic_trc(
     path: &Path,
     frames: usize,
@@ -76,7 +76,8 @@ fn synthetic_trc(
             if blank(f, k) {
                 text += "\t\t\t";
             } else {
-                text += &format!("\t{:.3}\t{:.3}\t{:.3}", p.x, p.y, p.z);
+                // OpenSim's y-up axes: MMM (x, y, z) is written (−x, z, y).
+                text += &format!("\t{:.3}\t{:.3}\t{:.3}", -p.x, p.z, p.y);
             }
         }
         text += "\n";

@@ -221,12 +221,14 @@ fn retarget_the_corpus_walk_to_g1_as_csv() {
     let text = std::fs::read_to_string(&csv).expect("csv");
     let header = text.lines().next().expect("header");
     assert!(
-        header.starts_with("timestep_s,left_hip_pitch_joint"),
+        header.starts_with(
+            "time,root_x,root_y,root_z,root_qw,root_qx,root_qy,root_qz,left_hip_pitch_joint"
+        ),
         "{header}"
     );
     assert_eq!(text.lines().count(), 379);
     let tcp_header = std::fs::read_to_string(&tcp).expect("tcp csv");
-    assert!(tcp_header.starts_with("timestep_s,left_hand_error_mm,right_hand_error_mm"));
+    assert!(tcp_header.starts_with("time,left_hand_error_mm,right_hand_error_mm"));
     let doc: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(&report).expect("report")).expect("json");
     assert_eq!(doc["frames"], 378);

@@ -6,6 +6,7 @@ use std::path::Path;
 
 use serde_json::{json, Map, Value};
 
+use crate::axes::{self, Up, UpChoice, UpSource};
 use crate::c3d::{self, Processor, Storage};
 use crate::error::CaptureError;
 use crate::marker::MarkerMotion;
@@ -43,17 +44,51 @@ impl Format {
     }
 }
 
-/// A capture file read into memory.
+impl Format {
+    /// The up axis the format's convention gives, `None` for C3D (no standard: detected from the
+    /// markers). OpenSim TRC and OptiTrack Motive are y up; Vicon, Qualisys and the KTH handover
+    /// recordings z up; BVH is turned into MMM axes by its own reader ([`crate::bvh`]).
+    pub fn conventional_up(self) -> Option<Up> {
+        match self {
+            Format::C3d => None,
+            Format::Trc | Format::MotiveCsv => Some(Up::Y),
+            Format::ViconCsv
+            | Format::QualisysTsv
+            | Format::KthCsv
+            | Format::GenericCsv
+            | Format::Bvh => Some(Up::Z),
+        }
+    }
+}
+
+/// A capture file read into memory, its points in the MMM world frame (z up).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Capture {
     pub format: Format,
+    /// The points, turned from the file's axes into MMM's (see [`Capture::up`]).
     pub markers: MarkerMotion,
     /// C3D only: processor type and point storage.
     pub c3d: Option<(Processor, Storage)>,
+    /// The file's up axis and how it was chosen.
+    pub up: UpChoice,
+    /// What the reader chose or changed that the user should know (the up axis, renamed
+    /// labels); no data was lost.
+    pub notes: Vec<String>,
+    /// Things the data contradicts (a given up axis the markers do not show).
+    pub warnings: Vec<String>,
+}
+
+/// How to read a capture.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct ReadOptions {
+    /// The file's up axis; `None`: the format's convention, or for C3D detected from the markers.
+    pub up: Option<Up>,
 }
 
 /// Read a capture file: C3D, TRC, Vicon Nexus CSV, Qualisys TSV, Motive CSV or KTH handover CSV,
-/// detected from the magic bytes and the first line (the extension only breaks ties).
+/// detected from the magic bytes and the first line (the extension only breaks ties). The points
+/// are turned into the MMM world (z up) by the format's up axis (TRC: OpenSim's y up) or, for
+/// C3D, the vertical found in the markers; [`read_with`] takes the axis as given.
 ///
 /// # Examples
 /// ```
@@ -66,50 +101,68 @@ pub struct Capture {
 /// assert_eq!(cap.info_json()["format"], "trc");
 /// let mut csv = Vec::new();
 /// cap.write_markers_csv(&mut csv).unwrap();
-/// assert_eq!(String::from_utf8(csv).unwrap(), "frame,time,LHEE_x,LHEE_y,LHEE_z\n0,0,1,2,3\n");
+/// // TRC is y up: (x, y, z) = (1, 2, 3) is MMM's (−1, 3, 2).
+/// assert_eq!(cap.up.up, mmm_converters::axes::Up::Y);
+/// assert_eq!(String::from_utf8(csv).unwrap(), "frame,time,LHEE_x,LHEE_y,LHEE_z\n0,0,-1,3,2\n");
 /// # std::fs::remove_dir_all(&dir).unwrap();
 /// ```
 pub fn read(path: &Path) -> Result<Capture, CaptureError> {
+    read_with(path, ReadOptions::default())
+}
+
+/// [`read`] with options: the file's up axis.
+pub fn read_with(path: &Path, options: ReadOptions) -> Result<Capture, CaptureError> {
     let head = head(path)?;
-    match detect(&head, path) {
-        Some(Format::C3d) => {
-            let c = c3d::read(path)?;
-            Ok(Capture {
-                format: Format::C3d,
-                c3d: Some((c.processor, c.storage)),
-                markers: c.markers,
-            })
-        }
-        Some(format) => {
-            let markers = match format {
-                Format::Trc => trc::read(path)?,
-                Format::ViconCsv => vicon_csv::read(path)?,
-                Format::QualisysTsv => qualisys_tsv::read(path)?,
-                Format::MotiveCsv => motive_csv::read(path)?,
-                Format::Bvh => crate::bvh::read_markers(path, Default::default())?.0,
-                _ => kth::read_markers(path)?,
-            };
-            Ok(Capture {
-                format,
-                markers,
-                c3d: None,
-            })
-        }
-        None => Err(CaptureError::UnknownFormat {
+    let Some(format) = detect(&head, path) else {
+        return Err(CaptureError::UnknownFormat {
             path: path.to_path_buf(),
             reason: unknown_reason(&head),
-        }),
+        });
+    };
+    let mut c3d_kind = None;
+    let mut reader_warnings = Vec::new();
+    let markers = match format {
+        Format::C3d => {
+            let c = c3d::read(path)?;
+            c3d_kind = Some((c.processor, c.storage));
+            c.markers
+        }
+        Format::Trc => trc::read(path)?,
+        Format::ViconCsv => vicon_csv::read(path)?,
+        Format::QualisysTsv => qualisys_tsv::read(path)?,
+        Format::MotiveCsv => motive_csv::read(path)?,
+        Format::Bvh => {
+            let import = crate::bvh::ImportOptions {
+                up: bvh_up(options.up),
+                ..Default::default()
+            };
+            let (markers, warnings) = crate::bvh::read_markers(path, import)?;
+            reader_warnings = warnings;
+            markers
+        }
+        _ => kth::read_markers(path)?,
+    };
+    let mut capture = Capture::new(format, markers, c3d_kind, options);
+    capture.warnings.splice(0..0, reader_warnings);
+    Ok(capture)
+}
+
+/// BVH files are turned into MMM axes by their own reader, which knows y and z up.
+fn bvh_up(up: Option<Up>) -> crate::bvh::UpAxis {
+    match up {
+        Some(Up::Z) => crate::bvh::UpAxis::Z,
+        _ => crate::bvh::UpAxis::Y,
     }
 }
 
 /// Read a generic wide CSV through a TOML column map (see [`crate::text::generic_csv`]).
-pub fn read_with_mapping(csv: &Path, mapping: &Path) -> Result<Capture, CaptureError> {
+pub fn read_with_mapping(
+    csv: &Path,
+    mapping: &Path,
+    options: ReadOptions,
+) -> Result<Capture, CaptureError> {
     let markers = crate::text::generic_csv::read(csv, mapping)?;
-    Ok(Capture {
-        format: Format::GenericCsv,
-        markers,
-        c3d: None,
-    })
+    Ok(Capture::new(Format::GenericCsv, markers, None, options))
 }
 
 /// Detect and parse a capture held in memory (C3D or any text format except the generic CSV);
@@ -122,11 +175,13 @@ pub fn from_bytes(bytes: &[u8], name: &Path) -> Result<Capture, crate::error::Pa
     };
     if format == Format::C3d {
         let c = c3d::from_bytes(bytes)?;
-        return Ok(Capture {
+        let kind = Some((c.processor, c.storage));
+        return Ok(Capture::new(
             format,
-            c3d: Some((c.processor, c.storage)),
-            markers: c.markers,
-        });
+            c.markers,
+            kind,
+            ReadOptions::default(),
+        ));
     }
     let text = String::from_utf8_lossy(bytes);
     let markers = match format {
@@ -141,11 +196,144 @@ pub fn from_bytes(bytes: &[u8], name: &Path) -> Result<Capture, crate::error::Pa
         }
         _ => kth::parse(&text)?,
     };
-    Ok(Capture {
-        format,
-        markers,
-        c3d: None,
-    })
+    Ok(Capture::new(format, markers, None, ReadOptions::default()))
+}
+
+impl Capture {
+    /// A capture of `markers` as the reader of `format` left them: turned into the MMM world by
+    /// the up axis the options, the format or the data give, labels made unique.
+    fn new(
+        format: Format,
+        mut markers: MarkerMotion,
+        c3d: Option<(Processor, Storage)>,
+        options: ReadOptions,
+    ) -> Capture {
+        let mut notes = Vec::new();
+        let mut warnings = Vec::new();
+        let up = choose_up(format, &markers, options.up, &mut notes, &mut warnings);
+        if format != Format::Bvh {
+            axes::orient(&mut markers, up.up);
+        }
+        notes.extend(unique_labels(&mut markers.labels));
+        Capture {
+            format,
+            markers,
+            c3d,
+            up,
+            notes,
+            warnings,
+        }
+    }
+}
+
+/// The up axis: given, else the format's, else detected, else z; a note says which, and a
+/// warning when the markers clearly show another vertical than the one given or conventional.
+fn choose_up(
+    format: Format,
+    markers: &MarkerMotion,
+    given: Option<Up>,
+    notes: &mut Vec<String>,
+    warnings: &mut Vec<String>,
+) -> UpChoice {
+    // BVH positions come out of the reader in MMM axes already.
+    let seen = if format == Format::Bvh {
+        None
+    } else {
+        axes::detect(markers)
+    };
+    let choice = match (given, format.conventional_up(), seen) {
+        (Some(up), _, _) => UpChoice {
+            up,
+            source: UpSource::Given,
+        },
+        (None, Some(up), _) => UpChoice {
+            up,
+            source: UpSource::Format,
+        },
+        (None, None, Some(up)) => UpChoice {
+            up,
+            source: UpSource::Detected,
+        },
+        (None, None, None) => UpChoice {
+            up: Up::Z,
+            source: UpSource::Assumed,
+        },
+    };
+    match (choice.source, seen) {
+        (UpSource::Given | UpSource::Format, Some(seen)) if seen != choice.up => {
+            warnings.push(format!(
+                "the markers stand along {seen}, not along the {} up axis {} ({}): the subject will \
+                 not be upright; give --up {seen} if the data is right",
+                choice.source.as_str(),
+                choice.up,
+                format.as_str()
+            ));
+        }
+        (UpSource::Detected, _) => notes.push(format!(
+            "up axis {} found in the markers (C3D has no standard; --up overrides)",
+            choice.up
+        )),
+        (UpSource::Assumed, _) => notes.push(
+            "up axis z assumed: the markers show no clear vertical (--up overrides)".to_string(),
+        ),
+        _ => {}
+    }
+    if !choice.up.is_mmm() && format != Format::Bvh && choice.source != UpSource::Detected {
+        notes.push(format!(
+            "coordinates turned from {} up ({}) into MMM's z up",
+            choice.up,
+            choice.source.as_str()
+        ));
+    }
+    choice
+}
+
+/// Labels made unique: an empty label becomes `M001`, `M002`, … by position, and the second
+/// and later points of the same label `LASI#2`, `LASI#3`, … Returns a note per change.
+pub fn unique_labels(labels: &mut [String]) -> Vec<String> {
+    let mut notes = Vec::new();
+    let mut seen = std::collections::HashMap::<String, usize>::new();
+    for l in labels.iter() {
+        seen.entry(l.clone()).or_insert(0);
+    }
+    let mut count = std::collections::HashMap::<String, usize>::new();
+    let mut renamed = Vec::new();
+    for (p, label) in labels.iter_mut().enumerate() {
+        if label.trim().is_empty() {
+            let name = unused(format!("M{:03}", p + 1), &seen);
+            renamed.push(format!("point {} (no label) -> {name}", p + 1));
+            seen.insert(name.clone(), 0);
+            *label = name;
+            continue;
+        }
+        let n = count.entry(label.clone()).or_insert(0);
+        *n += 1;
+        if *n > 1 {
+            let name = unused(format!("{label}#{n}"), &seen);
+            renamed.push(format!("point {} {label} -> {name}", p + 1));
+            seen.insert(name.clone(), 0);
+            *label = name;
+        }
+    }
+    if !renamed.is_empty() {
+        notes.push(format!(
+            "{} point(s) renamed to keep labels unique: {}",
+            renamed.len(),
+            renamed.join(", ")
+        ));
+    }
+    notes
+}
+
+/// `name`, or `name#2`, `name#3`, … until it is not taken.
+fn unused(name: String, taken: &std::collections::HashMap<String, usize>) -> String {
+    if !taken.contains_key(&name) {
+        return name;
+    }
+    (2..)
+        .map(|k| format!("{name}#{k}"))
+        .find(|n| !taken.contains_key(n))
+        .unwrap_or(name)
 }
 
 /// The first 4 KiB of the file.

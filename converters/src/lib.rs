@@ -23,6 +23,7 @@
 
 #![forbid(unsafe_code)]
 
+pub mod axes;
 pub mod bvh;
 pub mod c3d;
 pub mod capture;

@@ -8,6 +8,7 @@
 
 use std::path::Path;
 
+use crate::axes::Up;
 use crate::error::{CaptureError, ParseError, Place};
 use crate::marker::{LengthUnit, MarkerMotion, PointKind, Positions};
 use crate::text::{lines, number, push_triples, read_text};
@@ -166,11 +167,17 @@ fn data_rows(rows: &[(usize, &str)], m: &mut MarkerMotion) {
 }
 
 /// How [`write`] lays out coordinates.
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub struct WriteOptions {
-    /// `Y`: OpenSim's frame (y up): MMM `(x, y, z)` is written as `(−x, z, y)`, a proper rotation
-    /// ([`crate::bvh::UpAxis::bvh_to_mmm`]). `Z`: the motion's own axes.
-    pub up: crate::bvh::UpAxis,
+    /// The file's up axis. [`Up::Y`] (the default): OpenSim's frame, MMM `(x, y, z)` written as
+    /// `(−x, z, y)`; [`Up::Z`]: MMM's own axes. [`crate::capture::read`] turns it back exactly.
+    pub up: Up,
+}
+
+impl Default for WriteOptions {
+    fn default() -> Self {
+        WriteOptions { up: Up::Y }
+    }
 }
 
 /// Write markers as TRC (`PathFileType 4`, tab-separated, mm), as OpenSim reads it: header lines
@@ -187,7 +194,7 @@ pub struct WriteOptions {
 /// m.positions = Positions::F64(vec![[1.0, 2.0, 3.0], [0.0; 3]]);
 /// m.present = vec![true, false];
 /// let mut out = Vec::new();
-/// let z_up = trc::WriteOptions { up: mmm_converters::bvh::UpAxis::Z };
+/// let z_up = trc::WriteOptions { up: mmm_converters::axes::Up::Z };
 /// trc::write(&m, "walk.trc", z_up, &mut out).unwrap();
 /// let back = trc::parse(std::str::from_utf8(&out).unwrap()).unwrap();
 /// assert_eq!((back.frames, back.labels.clone()), (2, m.labels.clone()));
@@ -234,7 +241,7 @@ pub fn write(
     }
     text.push_str("\n\n");
     out.extend_from_slice(text.as_bytes());
-    let c = options.up.bvh_to_mmm();
+    let c = options.up.from_mmm();
     for f in 0..m.frames {
         out.extend_from_slice(format!("{}\t", f + 1).as_bytes());
         mmm::xml::format_f64(&mut out, m.time_s(f));

@@ -219,7 +219,7 @@ fn generic_csv_with_a_column_map() {
     .expect("write");
     std::fs::write(&map, "delimiter = \";\"\nskip_lines = 1\nunits = \"m\"\ntime_column = \"time\"\n[[marker]]\nlabel = \"Head\"\nx = \"hx\"\ny = \"hy\"\nz = 5\n")
         .expect("write");
-    let cap = capture::read_with_mapping(&csv, &map).expect("read");
+    let cap = capture::read_with_mapping(&csv, &map, Default::default()).expect("read");
     assert_eq!(cap.info_json()["format"], "csv");
     assert_eq!(
         cap.markers.position_mm(0, 0),
@@ -232,7 +232,7 @@ fn generic_csv_with_a_column_map() {
         "[[marker]]\nlabel = \"Head\"\nx = \"nope\"\ny = 2\nz = 3\n",
     )
     .expect("write");
-    let e = capture::read_with_mapping(&csv, &map).expect_err("unknown column");
+    let e = capture::read_with_mapping(&csv, &map, Default::default()).expect_err("unknown column");
     assert!(
         e.to_string().contains("\"nope\" is not in the header"),
         "{e}"

@@ -141,7 +141,10 @@ fn every_corpus_trc_and_tsv_matches_its_oracle() {
                         doc["format"]
                     ));
                 }
-                let bad = compare(&c.markers, &doc);
+                // The oracle holds the file's own axes; the reader turned them into MMM's.
+                let mut markers = c.markers.clone();
+                mmm_converters::axes::to_file_axes(&mut markers, c.up.up);
+                let bad = compare(&markers, &doc);
                 if !bad.is_empty() {
                     failures.push(format!(
                         "{}:\n    {}",

@@ -26,6 +26,7 @@
 //! # Ok::<(), mmm_robots::LoadError>(())
 //! ```
 
+mod ground;
 pub mod models;
 mod output;
 pub mod profile;

@@ -4,7 +4,10 @@ use std::io::Write;
 
 use mmm::{KinematicSensor, ModelPoseSensor, ModelRef, Motion, MotionFile, Sensor, SensorInfo};
 
+use mmm::kinematics::JointKind;
+
 use crate::retarget::RobotMotion;
+use crate::Robot;
 
 fn sensor_info(name: &str, description: &str) -> SensorInfo {
     SensorInfo {
@@ -53,16 +56,40 @@ impl RobotMotion {
         }
     }
 
-    /// CSV: `timestep_s`, then one column per robot joint (rad, or mm for prismatic joints).
-    pub fn write_joint_csv(&self, out: &mut dyn Write) -> std::io::Result<()> {
-        write!(out, "timestep_s")?;
+    /// CSV: `time` (s); for a floating base `root_x, root_y, root_z` (m, MMM world) and its
+    /// orientation as a unit quaternion `root_qw, root_qx, root_qy, root_qz` (MuJoCo's order);
+    /// then one column per robot joint in the robot's DoF order (rad, or m for prismatic joints).
+    pub fn write_joint_csv(&self, robot: &Robot, out: &mut dyn Write) -> std::io::Result<()> {
+        write!(out, "time")?;
+        if self.base.is_some() {
+            write!(out, ",root_x,root_y,root_z,root_qw,root_qx,root_qy,root_qz")?;
+        }
         for j in &self.joints {
             write!(out, ",{}", csv_field(j))?;
         }
         writeln!(out)?;
+        let tree = robot.tree();
+        let prismatic: Vec<bool> = tree
+            .dof_nodes()
+            .iter()
+            .map(|&n| matches!(tree.nodes()[n].joint, JointKind::Prismatic { .. }))
+            .collect();
         for f in 0..self.frames() {
             write!(out, "{}", self.timesteps_s[f])?;
-            for v in self.frame(f) {
+            if let Some(base) = &self.base {
+                let pose = &base[f];
+                let q = pose.transform().rotation;
+                let q = nalgebra::UnitQuaternion::from_rotation_matrix(&q);
+                let p = pose.root_position_mm.map(|v| v / 1000.0);
+                write!(out, ",{},{},{}", p[0], p[1], p[2])?;
+                write!(out, ",{},{},{},{}", q.w, q.i, q.j, q.k)?;
+            }
+            for (d, v) in self.frame(f).iter().enumerate() {
+                let v = if prismatic.get(d).copied().unwrap_or(false) {
+                    v / 1000.0
+                } else {
+                    *v
+                };
                 write!(out, ",{v}")?;
             }
             writeln!(out)?;
@@ -70,9 +97,9 @@ impl RobotMotion {
         Ok(())
     }
 
-    /// CSV: `timestep_s`, then one column per TCP pair with its error in mm.
+    /// CSV: `time` (s), then one column per TCP pair with its error in mm.
     pub fn write_tcp_csv(&self, out: &mut dyn Write) -> std::io::Result<()> {
-        write!(out, "timestep_s")?;
+        write!(out, "time")?;
         for t in &self.tcp_names {
             write!(out, ",{}_error_mm", csv_field(t))?;
         }

@@ -18,7 +18,11 @@
 //!
 //! Frames: MMM is z up, +y forward, +x right; URDF robots are z up, +x forward, +y left
 //! (`robot_frame = "x_forward"`, the default); Simox robots such as ARMAR-III use MMM's axes
-//! (`robot_frame = "mmm"`).
+//! (`robot_frame = "mmm"`). The robot moves in the human's world: its floating base follows the
+//! human root's path, scaled by `position_scale` about the world origin, with the same heading
+//! (the robot's forward axis where the human's +y points), and its base height is set per frame
+//! so that its lowest sole is as high above the floor z = 0 as the human's (scaled; see
+//! the sole points of `ground.rs`).
 
 use std::time::Instant;
 
@@ -28,6 +32,7 @@ use mmm::convert::JointTrajectory;
 use mmm::kinematics::{AttachedPoint, FkWorkspace, KinematicTree, ModelPose};
 use mmm::solve::{BoundedLm, Bounds, LeastSquares, LmOptions, Prior, SolveError};
 
+use crate::ground::{FootTcp, Grounding};
 use crate::profile::{Profile, RootMode, Scale};
 use crate::robot::Robot;
 
@@ -53,7 +58,8 @@ pub struct RobotMotion {
     pub timesteps_s: Vec<f64>,
     /// frames × joints, rad (mm for prismatic joints).
     pub positions: Vec<f64>,
-    /// The floating base per frame (mm, rpy rad) in the robot's world axes; `None` for a fixed root.
+    /// The floating base per frame (mm, rpy rad) in the MMM world (the human motion's); `None`
+    /// for a fixed root.
     pub base: Option<Vec<ModelPose>>,
     /// frames × TCP pairs: distance between robot TCP and scaled human target, mm.
     pub tcp_error_mm: Vec<f64>,
@@ -176,6 +182,8 @@ pub struct Retargeter {
     free: Vec<usize>,
     /// A full joint vector with every locked DoF at its rest value (0 clamped into its limits).
     rest_q: Vec<f64>,
+    /// Sole points of the feet, when the robot has a floating base and feet.
+    grounding: Option<Grounding>,
 }
 
 fn profile_error(message: String) -> RetargetError {
@@ -229,7 +237,26 @@ impl Retargeter {
             ));
         }
         let align = alignment(profile.robot_frame.as_deref().unwrap_or("x_forward"))?;
-        let (robot_tree, human_tree, tcps) = attach_tcps(robot, &human.tree, profile)?;
+        let (mut robot_tree, mut human_tree, tcps) = attach_tcps(robot, &human.tree, profile)?;
+        let grounding = match profile.root {
+            RootMode::Floating => {
+                let feet: Vec<FootTcp> = tcps
+                    .iter()
+                    .map(|t| FootTcp {
+                        human_point: t.human,
+                        robot_point: t.robot,
+                    })
+                    .collect();
+                Grounding::attach(
+                    &mut human_tree,
+                    human.height_m,
+                    &mut robot_tree,
+                    profile.base_height_m,
+                    &feet,
+                )?
+            }
+            _ => None,
+        };
         let mut robot = Robot::with_points(robot, robot_tree.points().to_vec())?;
         if let Some(a) = profile.acceleration_limit {
             let limits = robot
@@ -285,6 +312,7 @@ impl Retargeter {
             human_hip_height_mm: mmm::model::NORMALISED_HIP_HEIGHT_MM * human.height_m,
             free,
             rest_q,
+            grounding,
         })
     }
 
@@ -393,7 +421,36 @@ impl Retargeter {
             }
         }
         out.solve_time_s = start.elapsed().as_secs_f64();
+        self.ground(motion, &mut out);
         Ok(out)
+    }
+
+    /// Raises or lowers the floating base per frame so that the robot's lowest sole is as high
+    /// above the floor as the human's, scaled (the sole points of `ground.rs`).
+    fn ground(&self, motion: &JointTrajectory, out: &mut RobotMotion) {
+        let (Some(grounding), Some(base)) = (&self.grounding, out.base.as_mut()) else {
+            return;
+        };
+        let columns = self.human_columns(motion);
+        let robot = self.robot.tree();
+        let mut ws = (self.human.workspace(), robot.workspace());
+        let mut human_q = vec![0.0; self.human.dof_count()];
+        let n = self.robot.dof_count();
+        for (f, pose) in base.iter_mut().enumerate().take(motion.frames()) {
+            human_frame(&columns, motion.frame(f), &mut human_q);
+            let q = &out.positions[f * n..(f + 1) * n];
+            let lift = grounding.lift_mm(
+                &self.human,
+                &human_root(motion, f),
+                &human_q,
+                robot,
+                pose,
+                q,
+                self.position_scale,
+                &mut ws,
+            );
+            pose.root_position_mm[2] += lift;
+        }
     }
 
     /// Recomputes the TCP errors and joint terms of `result` (e.g. after [`crate::smooth`]) against
@@ -411,6 +468,7 @@ impl Retargeter {
             let q = result.frame(f).to_vec();
             problem.record(self, &q, result);
         }
+        self.ground(motion, result);
     }
 
     fn human_columns(&self, motion: &JointTrajectory) -> Vec<Option<usize>> {
@@ -435,28 +493,29 @@ impl Retargeter {
         self.bounds.project(x);
     }
 
-    /// The floating base at frame `f`: human root position scaled (height by base height / hip
-    /// height when the profile gives `base_height_m`), orientation in the robot's axes.
+    /// The floating base at frame `f` in the MMM world: the human root position scaled (height
+    /// by base height / hip height when the profile gives `base_height_m`; [`Self::ground`] then
+    /// puts the feet on the floor), the human root orientation turned so that the robot's forward
+    /// axis points where the human's does.
     fn base_pose(&self, motion: &JointTrajectory, f: usize) -> ModelPose {
-        let position = motion
-            .root_position_mm
-            .as_ref()
-            .map(|p| p[f])
-            .filter(|p| p.iter().all(|v| v.is_finite()))
-            .unwrap_or([0.0; 3]);
-        let rpy = motion
-            .root_rotation_rpy_rad
-            .as_ref()
-            .map(|r| r[f])
-            .filter(|r| r.iter().all(|v| v.is_finite()))
-            .unwrap_or([0.0; 3]);
-        let mut p = self.align * Vector3::from(position) * self.position_scale;
+        let human = human_root(motion, f);
+        let position = human.root_position_mm;
+        let mut p = Vector3::from(position) * self.position_scale;
         if let Some(h) = self.profile.base_height_m {
             p.z = position[2] * h * 1000.0 / self.human_hip_height_mm;
         }
-        let r = self.align * mmm::kinematics::rpy_matrix(rpy) * self.align.transpose();
+        // Robot axes → MMM axes, then the human root's orientation in the world.
+        let r = mmm::kinematics::rpy_matrix(human.root_rotation_rpy_rad) * self.align.transpose();
         ModelPose::new([p.x, p.y, p.z], matrix_rpy(&r))
     }
+}
+
+/// The human root pose at frame `f` (mm, rpy rad); missing or NaN values are 0.
+fn human_root(motion: &JointTrajectory, f: usize) -> ModelPose {
+    let finite = |v: Option<[f64; 3]>| v.filter(|v| v.iter().all(|c| c.is_finite()));
+    let position = finite(motion.root_position_mm.as_ref().map(|p| p[f]));
+    let rpy = finite(motion.root_rotation_rpy_rad.as_ref().map(|r| r[f]));
+    ModelPose::new(position.unwrap_or([0.0; 3]), rpy.unwrap_or([0.0; 3]))
 }
 
 /// The human joint vector of one motion frame (`columns`: the model DoF of each motion column);

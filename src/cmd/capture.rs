@@ -5,20 +5,35 @@ use std::path::Path;
 use anyhow::bail;
 use serde_json::Value;
 
+use mmm_converters::axes::Up;
+use mmm_converters::capture::ReadOptions;
+
 use crate::exit::Outcome;
 use crate::output::write_atomically;
 
-/// Read a capture file; a CSV no preset knows is read through a TOML column map (`--mapping`).
-fn read(path: &Path, mapping: Option<&Path>) -> anyhow::Result<mmm_converters::Capture> {
-    Ok(match mapping {
-        Some(map) => mmm_converters::capture::read_with_mapping(path, map)?,
-        None => mmm_converters::capture::read(path)?,
-    })
+/// Read a capture file into the MMM world (`up`: the file's up axis, default the format's or the
+/// data's); a CSV no preset knows is read through a TOML column map (`--mapping`). The reader's
+/// notes (up axis chosen, labels renamed) are printed; its warnings stay in the capture for the
+/// caller's outcome.
+pub fn read(
+    path: &Path,
+    mapping: Option<&Path>,
+    up: Option<Up>,
+) -> anyhow::Result<mmm_converters::Capture> {
+    let options = ReadOptions { up };
+    let capture = match mapping {
+        Some(map) => mmm_converters::capture::read_with_mapping(path, map, options)?,
+        None => mmm_converters::capture::read_with(path, options)?,
+    };
+    for note in &capture.notes {
+        crate::log::note(format!("{}: {note}", path.display()));
+    }
+    Ok(capture)
 }
 
 /// The `mmm info --json` document of a capture file.
 pub fn info_json(path: &Path, mapping: Option<&Path>) -> anyhow::Result<Value> {
-    Ok(read(path, mapping)?.info_json())
+    Ok(read(path, mapping, None)?.info_json())
 }
 
 /// `mmm convert CAPTURE -o OUT.csv --csv markers`, `-o OUT.xml --markers-only`, and `-o OUT.xml`
@@ -29,9 +44,10 @@ pub fn convert(
     output: &Path,
     mapping: Option<&Path>,
     markers_only: bool,
+    up: Option<Up>,
     fit: (Option<&str>, Option<f64>, &super::fit::FitArgs),
 ) -> anyhow::Result<(Outcome, usize)> {
-    let capture = read(input, mapping)?;
+    let capture = read(input, mapping, up)?;
     let extension = output
         .extension()
         .map(|e| e.to_string_lossy().to_ascii_lowercase())
@@ -45,9 +61,24 @@ pub fn convert(
         "xml" => {
             let (motion, height, args) = fit;
             let outcome = super::fit::from_capture(&capture, input, output, motion, height, args)?;
-            return Ok((outcome, capture.markers.frames));
+            return Ok((
+                with_warnings(outcome, capture.warnings),
+                capture.markers.frames,
+            ));
         }
         other => bail!("cannot write .{other} from a capture file (known: .csv, .xml)"),
     }
-    Ok((Outcome::Ok, capture.markers.frames))
+    Ok((Outcome::Warnings(capture.warnings), capture.markers.frames))
+}
+
+/// `outcome` with the reader's warnings before its own.
+fn with_warnings(outcome: Outcome, mut warnings: Vec<String>) -> Outcome {
+    match outcome {
+        Outcome::Warnings(more) => {
+            warnings.extend(more);
+            Outcome::Warnings(warnings)
+        }
+        Outcome::Ok => Outcome::Warnings(warnings),
+        failed => failed,
+    }
 }

@@ -114,6 +114,7 @@ pub fn convert_file(args: &Args) -> anyhow::Result<Converted> {
             &args.output,
             args.mapping.as_deref(),
             args.markers_only,
+            args.export.up,
             (args.motion.as_deref(), args.height, &args.fit),
         )?;
         return Ok(Converted {
@@ -250,8 +251,9 @@ fn write_csv(args: &Args, file: &mmm::MotionFile, kind: CsvKind) -> exit::Result
 }
 
 /// The kinematic model of a motion: the built-in reference model scaled to the subject for human
-/// motions, else the Simox model file the motion names (looked up beside the motion file too,
-/// since real files carry foreign absolute paths).
+/// motions; for a robot motion its robot (URDF or Simox, shipped or beside the motion) with a
+/// point at every link origin (its "virtual markers"); else the Simox model file the motion names
+/// (looked up beside the motion file too, since real files carry foreign absolute paths).
 pub(crate) fn model_for(
     motion: &Motion,
     motion_path: &Path,
@@ -271,6 +273,9 @@ pub(crate) fn model_for(
         };
         let mass_kg = motion.mass_kg().unwrap_or(1.0);
         return Ok(mmm::model::scaled_reference_model(height_m, mass_kg));
+    }
+    if let Some(robot) = super::robot_motion::robot_model(motion, motion_path)? {
+        return super::robot_motion::link_point_tree(&robot.robot);
     }
     let Some(model) = &motion.model else {
         bail!("motion '{}' names no model", motion.name);

@@ -9,6 +9,7 @@ use std::path::Path;
 
 use anyhow::{bail, Context};
 use mmm::MotionFile;
+use mmm_converters::axes::Up;
 use mmm_converters::bvh::{self, UpAxis};
 use mmm_converters::mcap::{self as mcap_export, Scene};
 use mmm_converters::{trc, LengthUnit, MarkerMotion};
@@ -23,10 +24,15 @@ pub struct ExportArgs {
     /// BVH input: its length unit (default: guessed from the skeleton's height, with a warning).
     #[arg(long, value_enum, value_name = "UNIT")]
     pub bvh_unit: Option<UnitArg>,
-    /// Up axis of BVH and TRC files written or read: y (Blender, OpenSim, most BVH; the default)
-    /// or z (MMM's own axes).
-    #[arg(long, value_enum)]
-    pub up: Option<UpArg>,
+    /// The up axis of the file that is not MMM: of a capture or BVH input (default: the
+    /// format's convention, y for TRC, Motive and BVH, z for Vicon and Qualisys; C3D: found in
+    /// the markers), else of a BVH or TRC output (default y). x, y or z, optionally signed (-y).
+    #[arg(long, value_name = "AXIS", allow_hyphen_values = true)]
+    pub up: Option<Up>,
+    /// The up axis of a TRC or BVH output when the input is a capture or BVH too (default y,
+    /// OpenSim's and Blender's).
+    #[arg(long, value_name = "AXIS", allow_hyphen_values = true)]
+    pub output_up: Option<Up>,
     /// .trc/.c3d/.mcap from an MMM motion: the model's virtual markers even when the motion has
     /// recorded markers.
     #[arg(long)]
@@ -52,12 +58,6 @@ impl From<UnitArg> for LengthUnit {
     }
 }
 
-#[derive(Clone, Copy, Debug, clap::ValueEnum)]
-pub enum UpArg {
-    Y,
-    Z,
-}
-
 /// Everything an export of one file needs.
 #[derive(Clone, Debug, Default)]
 pub struct ExportOptions {
@@ -71,11 +71,23 @@ pub struct ExportOptions {
 }
 
 impl ExportOptions {
-    fn up(&self) -> UpAxis {
-        match self.export.up {
-            Some(UpArg::Z) => UpAxis::Z,
-            _ => UpAxis::Y,
-        }
+    /// The up axis of a BVH or TRC output written from an MMM motion (`--up`, default y).
+    fn motion_output_up(&self) -> Up {
+        self.export.output_up.or(self.export.up).unwrap_or(Up::Y)
+    }
+
+    /// The up axis of a TRC or BVH output written from a capture or BVH (`--output-up`).
+    fn capture_output_up(&self) -> Up {
+        self.export.output_up.unwrap_or(Up::Y)
+    }
+}
+
+/// BVH files are written y or z up (the channel letters follow the axes).
+fn bvh_up(up: Up) -> anyhow::Result<UpAxis> {
+    match up {
+        Up::Y => Ok(UpAxis::Y),
+        Up::Z => Ok(UpAxis::Z),
+        other => bail!("BVH files are written y or z up, not {other}"),
     }
 }
 
@@ -198,7 +210,7 @@ fn write_markers(
     markers: &MarkerMotion,
     output: &Path,
     out: Out,
-    trc_up: UpAxis,
+    trc_up: Up,
 ) -> anyhow::Result<&'static str> {
     Ok(match out {
         Out::Trc => {
@@ -257,7 +269,7 @@ fn from_bvh(
     let b = bvh::read(input)?;
     let import = bvh::ImportOptions {
         unit: options.export.bvh_unit.map(LengthUnit::from),
-        up: options.up(),
+        up: bvh_up(options.export.up.unwrap_or(Up::Y))?,
     };
     let (markers, warnings) = b.to_marker_motion(import);
     let format = match out {
@@ -276,8 +288,8 @@ fn from_bvh(
             write_mcap(&scene, output)?;
             "mcap"
         }
-        // Joint positions are already in the MMM frame (`--up` was the input's axis): TRC keeps it.
-        _ => write_markers(&markers, output, out, UpAxis::Z)?,
+        // Joint positions are in the MMM frame (`--up` was the input's axis).
+        _ => write_markers(&markers, output, out, options.capture_output_up())?,
     };
     Ok(ExportSummary {
         format,
@@ -294,12 +306,13 @@ fn from_capture(
     out: Out,
     options: &ExportOptions,
 ) -> anyhow::Result<ExportSummary> {
-    let capture = mmm_converters::capture::read(input)?;
-    let format = write_markers(&capture.markers, output, out, options.up())?;
+    let capture = super::capture::read(input, None, options.export.up)?;
+    let format = write_markers(&capture.markers, output, out, options.capture_output_up())?;
     Ok(ExportSummary {
         format,
         frames: capture.markers.frames,
-        ..ExportSummary::default()
+        warnings: capture.warnings,
+        notes: capture.notes,
     })
 }
 
@@ -344,7 +357,7 @@ fn from_motion(
     let format = match out {
         Out::Bvh => {
             let export_options = bvh::ExportOptions {
-                up: options.up(),
+                up: bvh_up(options.motion_output_up())?,
                 unit: LengthUnit::M,
             };
             let export = bvh::from_motion(motion, &tree, export_options);
@@ -369,7 +382,7 @@ fn from_motion(
                 None => virtual_markers(),
             };
             frames = markers.frames;
-            write_markers(&markers, output, out, options.up())?
+            write_markers(&markers, output, out, options.motion_output_up())?
         }
     };
     Ok(ExportSummary {

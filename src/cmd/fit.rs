@@ -221,7 +221,7 @@ fn calibrate_on_static(path: &Path, options: &FitOptions) -> anyhow::Result<FitO
             .with_context(|| format!("{}: no MoCapMarker data to calibrate on", path.display()))?;
         MarkerMotion::from_marker_sensor(sensor, None)
     } else {
-        mmm_converters::capture::read(path)?.markers
+        super::capture::read(path, None, None)?.markers
     };
     let calibration = fit::calibrate_on(&markers, options)
         .with_context(|| format!("{}: calibrating on the static trial", path.display()))?;

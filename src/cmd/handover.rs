@@ -60,7 +60,7 @@ pub struct SynthArgs {
     pub db: PathBuf,
     /// The observed motion (holding the passer; the true receiver too, for the error figures).
     pub observed: PathBuf,
-    /// The synthesised receiver, MMM 2.0.
+    /// The synthesised receiver, MMM 2.0 (.xml).
     #[arg(short, long)]
     pub output: PathBuf,
     /// Sliding-window length, seconds.
@@ -132,6 +132,17 @@ fn build(args: BuildArgs) -> exit::Result {
 }
 
 fn synthesize(args: SynthArgs) -> exit::Result {
+    let is_xml = args
+        .output
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("xml"));
+    if !is_xml {
+        return Err(exit::usage(format!(
+            "{}: handover synthesize writes the receiver as an MMM motion (.xml); convert it on \
+             with `mmm convert RECEIVER.xml -o OUT.csv --csv markers`",
+            args.output.display()
+        )));
+    }
     let db = Database::load(&args.db)?;
     let observed = load_motion_file(&args.observed)?;
     let mut params = SynthParams {
@@ -216,7 +227,7 @@ fn collect(path: &Path, files: &mut Vec<PathBuf>) -> anyhow::Result<()> {
 /// An MMM file, or a capture file (e.g. a KTH handover CSV) as its marker motions.
 fn load_motion_file(path: &Path) -> anyhow::Result<MotionFile> {
     match input::kind(path)? {
-        InputKind::Capture => Ok(mmm_converters::capture::read(path)?.to_motion_file()),
+        InputKind::Capture => Ok(super::capture::read(path, None, None)?.to_motion_file()),
         _ => input::read_motions(path),
     }
 }

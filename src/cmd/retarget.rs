@@ -57,6 +57,7 @@ pub fn run(args: Args) -> exit::Result {
 pub fn retarget_file(args: &Args) -> anyhow::Result<(Outcome, usize)> {
     let (input, output, args) = (&args.input, &args.output, &args.options);
     check_distinct(input, output)?;
+    output_extension(output)?;
     let robot = load_robot(&args.robot, MimicMode::Enforce)?;
     let profile = profile_for(args)?;
     let file = input::read_motions(input)?;
@@ -80,7 +81,7 @@ pub fn retarget_file(args: &Args) -> anyhow::Result<(Outcome, usize)> {
         retargeter.rescore(&trajectory, &mut result);
     }
     let robot = retargeter.robot();
-    write_output(output, &result, robot.name(), &robot.source().model_path())?;
+    write_output(output, &result, robot)?;
     if let Some(path) = &args.tcp_errors {
         write_atomically(path, |w| Ok(result.write_tcp_csv(w)?))?;
     }
@@ -107,18 +108,37 @@ fn profile_for(args: &Options) -> anyhow::Result<Profile> {
     }
 }
 
-fn write_output(path: &Path, result: &RobotMotion, name: &str, model: &str) -> anyhow::Result<()> {
+fn write_output(
+    path: &Path,
+    result: &RobotMotion,
+    robot: &mmm_robots::Robot,
+) -> anyhow::Result<()> {
+    match output_extension(path)?.as_str() {
+        "xml" => {
+            let file = result.to_motion_file(robot.name(), &robot.source().model_path());
+            write_atomically(path, |w| Ok(mmm::xml::write(&file, w, mmm::Format::V2)?))
+        }
+        _ => write_atomically(path, |w| Ok(result.write_joint_csv(robot, w)?)),
+    }
+}
+
+/// The output's extension, `xml` or `csv`; anything else is a usage error, found before any work.
+fn output_extension(path: &Path) -> anyhow::Result<String> {
     let extension = path
         .extension()
         .map(|e| e.to_string_lossy().to_ascii_lowercase())
         .unwrap_or_default();
     match extension.as_str() {
-        "xml" => {
-            let file = result.to_motion_file(name, model);
-            write_atomically(path, |w| Ok(mmm::xml::write(&file, w, mmm::Format::V2)?))
-        }
-        "csv" => write_atomically(path, |w| Ok(result.write_joint_csv(w)?)),
-        other => bail!("cannot write .{other} robot motions (known: .xml, .csv)"),
+        "xml" | "csv" => Ok(extension),
+        _ => Err(crate::exit::usage(format!(
+            "{}: retarget writes .xml (an MMM robot motion) or .csv (joint angles), not {}",
+            path.display(),
+            if extension.is_empty() {
+                "a file without extension".to_string()
+            } else {
+                format!(".{extension}")
+            }
+        ))),
     }
 }
 

@@ -62,6 +62,21 @@ pub fn robot_model(motion: &Motion, motion_path: &Path) -> anyhow::Result<Option
     }
 }
 
+/// The robot's tree with a point at every link origin, named by the link: what the exports of
+/// virtual markers (TRC, C3D, CSV, MCAP markers) write for a robot motion.
+pub fn link_point_tree(robot: &Robot) -> anyhow::Result<mmm::kinematics::KinematicTree> {
+    let points = robot
+        .links()
+        .iter()
+        .map(|(name, node)| mmm::kinematics::AttachedPoint {
+            name: name.clone(),
+            node: *node,
+            offset_mm: nalgebra::Vector3::zeros(),
+        })
+        .collect();
+    Ok(robot.with_points(points)?.tree().clone())
+}
+
 /// A robot's links over a motion: world transforms (mm) after FK per frame.
 pub struct LinkFrames {
     pub links: Vec<String>,

@@ -25,6 +25,9 @@ pub struct Args {
     /// For a CSV export no preset recognises: a TOML column map (see the README).
     #[arg(long, value_name = "MAP.toml")]
     pub mapping: Option<PathBuf>,
+    /// A capture's up axis (default: the format's convention; C3D: found in the markers).
+    #[arg(long, value_name = "AXIS", allow_hyphen_values = true)]
+    pub up: Option<mmm_converters::axes::Up>,
 }
 
 pub fn run(args: Args) -> exit::Result {
@@ -50,10 +53,8 @@ pub fn scene(args: &Args, warnings: &mut Vec<String>) -> anyhow::Result<Scene> {
         .file_name()
         .map_or_else(String::new, |n| n.to_string_lossy().into_owned());
     let file = if input::kind(&args.input)? == InputKind::Capture {
-        let capture = match &args.mapping {
-            Some(map) => mmm_converters::capture::read_with_mapping(&args.input, map)?,
-            None => mmm_converters::capture::read(&args.input)?,
-        };
+        let capture = super::capture::read(&args.input, args.mapping.as_deref(), args.up)?;
+        warnings.extend(capture.warnings.iter().cloned());
         capture.to_motion_file()
     } else {
         input::read_motions(&args.input)?

@@ -1,0 +1,477 @@
+//! Journeys a user makes across the commands, on real files of `../shared/corpus`: capture → fit
+//! → retarget → exports, each output read back by our own reader and converted on. Every step is
+//! checked for physical sense, not only for its exit code: the subject upright (head above pelvis
+//! above ankles along z), the pelvis at a human height, feet on the floor z = 0; the robot's path
+//! along the human's, its feet on the same floor, no joint limit broken.
+
+use std::path::{Path, PathBuf};
+use std::process::Output;
+
+use mmm::kinematics::{KinematicTree, ModelPose};
+use mmm::{Motion, MotionFile, MotionKind};
+use mmm_robots::MimicMode;
+
+mod common;
+use common::{mmm, s};
+
+const PIG: &str = "c3d/pig/PiG_Motion-FlatFoot-Full.c3d";
+const OPENSIM_WALK: &str =
+    "text/opensim-models/Pipelines/Gait10dof18musc/ExperimentalData/subject01_walk.trc";
+const OPENSIM_SET: &str = "converters/marker_sets/opensim-gait10dof18musc.toml";
+const ROBOTS: [&str; 5] = ["g1", "h1", "atlas_v4", "jvrc1", "armar3"];
+/// Feet closer to the floor than this (mm) at contact.
+const FLOOR_MM: f64 = 30.0;
+
+fn stderr(out: &Output) -> String {
+    String::from_utf8_lossy(&out.stderr).into_owned()
+}
+
+/// Run `mmm`, which must end with one of `codes`.
+fn run(args: &[&str], codes: &[i32]) -> Output {
+    let out = mmm(args);
+    let code = out.status.code().unwrap_or(-1);
+    assert!(
+        codes.contains(&code),
+        "mmm {}: exit {code}, expected {codes:?}\n{}",
+        args.join(" "),
+        stderr(&out)
+    );
+    out
+}
+
+fn read(path: &Path) -> MotionFile {
+    mmm::xml::read_file(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()))
+}
+
+/// The only human motion of a file.
+fn human(file: &MotionFile) -> &Motion {
+    file.motions
+        .iter()
+        .find(|m| m.kind() == MotionKind::Human)
+        .expect("a human motion")
+}
+
+/// Node world positions (mm) per frame after FK of `tree` over `motion`.
+fn node_paths(tree: &KinematicTree, motion: &Motion, nodes: &[&str]) -> Vec<Vec<[f64; 3]>> {
+    let index: Vec<usize> = nodes
+        .iter()
+        .map(|n| tree.node_index(n).unwrap_or_else(|| panic!("node {n}")))
+        .collect();
+    let t = motion.joint_trajectory();
+    let mut out = vec![Vec::new(); nodes.len()];
+    mmm::convert::forward_each_frame(tree, &t, mmm::convert::AbsentRoot::AtOrigin, |_, ws| {
+        let ws = ws.expect("complete frame");
+        for (k, &n) in index.iter().enumerate() {
+            let p = ws.node_origin_mm(n);
+            out[k].push([p.x, p.y, p.z]);
+        }
+    });
+    out
+}
+
+/// The height (mm) of each node of `nodes` in `tree`'s standing pose: its root at `root_mm`,
+/// every joint at 0 clamped into its limits.
+fn standing_heights(tree: &KinematicTree, root_mm: f64, nodes: &[&str]) -> Vec<f64> {
+    let (lo, hi) = (tree.lower_limits(), tree.upper_limits());
+    let q: Vec<f64> = (0..tree.dof_count())
+        .map(|d| 0.0f64.clamp(lo[d], hi[d]))
+        .collect();
+    let mut ws = tree.workspace();
+    tree.forward(&ModelPose::new([0.0, 0.0, root_mm], [0.0; 3]), &q, &mut ws);
+    nodes
+        .iter()
+        .map(|n| ws.node_origin_mm(tree.node_index(n).expect("node")).z)
+        .collect()
+}
+
+fn median(mut v: Vec<f64>) -> f64 {
+    v.sort_by(f64::total_cmp);
+    v[v.len() / 2]
+}
+
+/// Per frame, the lower foot's sole height above the floor (mm): each ankle's height less its
+/// height when standing, so a flat foot on the floor is at 0.
+fn lower_sole_mm(ankles: &[Vec<[f64; 3]>], standing: &[f64]) -> Vec<f64> {
+    (0..ankles[0].len())
+        .map(|f| {
+            ankles
+                .iter()
+                .zip(standing)
+                .map(|(path, stand)| path[f][2] - stand)
+                .fold(f64::INFINITY, f64::min)
+        })
+        .collect()
+}
+
+/// What a fitted human motion must look like: upright in every frame, the pelvis at 0.45–0.65
+/// of the body height, a foot on the floor (median of the lower sole within 30 mm of z = 0).
+/// Returns the root's path (mm) for the robot checks.
+fn assert_upright_on_the_floor(xml: &Path) -> Vec<[f64; 3]> {
+    let file = read(xml);
+    let motion = human(&file);
+    let height_m = motion.height_m().expect("fitted height");
+    let tree = mmm::model::scaled_reference_model(height_m, 70.0);
+    let nodes = ["BUNx_joint", "BPx_joint", "LAx_joint", "RAx_joint"];
+    let paths = node_paths(&tree, motion, &nodes);
+    let name = xml.display();
+    for (f, head) in paths[0].iter().enumerate() {
+        let head = head[2];
+        let [pelvis, la, ra] = [1, 2, 3].map(|k| paths[k][f][2]);
+        assert!(
+            head > pelvis && pelvis > la.max(ra),
+            "{name} frame {f}: not upright (head {head:.0}, pelvis {pelvis:.0}, ankles {la:.0} {ra:.0} mm)"
+        );
+        let ratio = pelvis / (height_m * 1000.0);
+        assert!(
+            (0.45..=0.65).contains(&ratio),
+            "{name} frame {f}: pelvis at {ratio:.2} of the body height"
+        );
+    }
+    let hip_mm = mmm::model::NORMALISED_HIP_HEIGHT_MM * height_m;
+    let standing = standing_heights(&tree, hip_mm, &nodes[2..]);
+    let sole = median(lower_sole_mm(&paths[2..], &standing));
+    eprintln!("{name}: lower foot median {sole:.1} mm above the floor");
+    assert!(
+        sole.abs() <= FLOOR_MM,
+        "{name}: the lower foot is {sole:.0} mm above the floor"
+    );
+    paths[1].clone()
+}
+
+/// Heading (rad) of the horizontal displacement from the first to the last point.
+fn heading(path: &[[f64; 3]]) -> f64 {
+    let (a, b) = (path[0], path[path.len() - 1]);
+    (b[1] - a[1]).atan2(b[0] - a[0])
+}
+
+fn angle_between(a: f64, b: f64) -> f64 {
+    let d = (a - b).rem_euclid(std::f64::consts::TAU);
+    d.min(std::f64::consts::TAU - d)
+}
+
+/// A retargeted robot motion: its path along the human's (within 10°), its lower foot on the
+/// floor (median within 30 mm), no limit violation in the report.
+fn assert_robot_follows(robot_name: &str, xml: &Path, report: &Path, human_path: &[[f64; 3]]) {
+    let r: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(report).expect("report")).expect("json");
+    assert_eq!(r["limit_violations"], 0, "{robot_name}: {r}");
+    let shipped = mmm_robots::models::shipped(robot_name).expect("shipped");
+    let robot = shipped.load(MimicMode::Enforce).expect("robot");
+    let profile = shipped.load_profile().expect("profile");
+    let file = read(xml);
+    let motion = &file.motions[0];
+    let tree = robot.tree();
+    let root = tree.nodes()[0].name.clone();
+    let feet: Vec<String> = profile
+        .tcps
+        .iter()
+        .filter(|t| t.name.contains("foot"))
+        .map(|t| t.robot.clone())
+        .collect();
+    let mut nodes = vec![root.as_str()];
+    let foot_nodes: Vec<String> = feet
+        .iter()
+        .map(|l| {
+            let node = robot.link_node(l).expect("foot link");
+            tree.nodes()[node].name.clone()
+        })
+        .collect();
+    nodes.extend(foot_nodes.iter().map(String::as_str));
+    let paths = node_paths(tree, motion, &nodes);
+    let robot_path = &paths[0];
+    let turn = angle_between(heading(robot_path), heading(human_path)).to_degrees();
+    eprintln!("{robot_name}: path {turn:.2}° from the human's");
+    assert!(
+        turn <= 10.0,
+        "{robot_name}: its path turns {turn:.1}° from the human's"
+    );
+    if let (false, Some(base_m)) = (feet.is_empty(), profile.base_height_m) {
+        let standing = standing_heights(tree, base_m * 1000.0, &nodes[1..]);
+        let sole = median(lower_sole_mm(&paths[1..], &standing));
+        eprintln!("{robot_name}: lower foot median {sole:.1} mm above the floor");
+        assert!(
+            sole.abs() <= FLOOR_MM,
+            "{robot_name}: the lower foot is {sole:.0} mm above the floor"
+        );
+    } else {
+        // A wheeled base (ARMAR-III) stands on the floor.
+        assert!(robot_path.iter().all(|p| p[2].abs() < 1.0), "{robot_name}");
+    }
+}
+
+/// Every export a motion supports, each read back by our reader.
+fn assert_exports_read_back(xml: &Path, dir: &Path, tag: &str) {
+    for ext in ["bvh", "trc", "c3d", "mcap"] {
+        let out = dir.join(format!("{tag}.{ext}"));
+        run(&["convert", s(xml), "-o", s(&out)], &[0]);
+        if ext != "mcap" {
+            run(&["info", s(&out)], &[0]);
+        }
+    }
+    for csv in ["angles", "joint-positions", "virtual-markers"] {
+        let out = dir.join(format!("{tag}-{csv}.csv"));
+        run(&["convert", s(xml), "-o", s(&out), "--csv", csv], &[0]);
+        let text = std::fs::read_to_string(&out).expect("csv");
+        assert!(text.lines().count() > 10, "{tag} {csv}");
+    }
+}
+
+fn corpus(rel: &str) -> Option<PathBuf> {
+    mmm_testdata::corpus(rel)
+}
+
+#[test]
+fn a_vicon_walk_is_fitted_retargeted_to_every_robot_and_exported() {
+    let Some(pig) = corpus(PIG) else { return };
+    let dir = tempfile::tempdir().expect("tmp");
+    let walk = dir.path().join("walk.xml");
+    run(
+        &[
+            "convert",
+            s(&pig),
+            "-o",
+            s(&walk),
+            "--marker-set",
+            "plug-in-gait",
+        ],
+        &[0],
+    );
+    run(&["validate", s(&walk)], &[0]);
+    let path = assert_upright_on_the_floor(&walk);
+    // The subject walks about 3.5 m along +x.
+    assert!(path[path.len() - 1][0] - path[0][0] > 3000.0);
+    assert_exports_read_back(&walk, dir.path(), "walk");
+    for robot in ROBOTS {
+        let (xml, report) = (
+            dir.path().join(format!("{robot}.xml")),
+            dir.path().join(format!("{robot}.json")),
+        );
+        let args = ["retarget", s(&walk), "--robot", robot, "-o", s(&xml)];
+        run(&[&args[..], &["--report", s(&report)]].concat(), &[0]);
+        run(&["validate", s(&xml)], &[0]);
+        assert_robot_follows(robot, &xml, &report, &path);
+        assert_exports_read_back(&xml, dir.path(), robot);
+        let csv = dir.path().join(format!("{robot}.csv"));
+        run(
+            &["retarget", s(&walk), "--robot", robot, "-o", s(&csv)],
+            &[0],
+        );
+        let text = std::fs::read_to_string(&csv).expect("csv");
+        let header = text.lines().next().expect("header");
+        let floating = robot != "armar3" || header.contains("root_x");
+        assert!(header.starts_with("time,"), "{header}");
+        if floating {
+            assert!(
+                header.starts_with("time,root_x,root_y,root_z,root_qw,root_qx,root_qy,root_qz,"),
+                "{header}"
+            );
+        }
+    }
+}
+
+#[test]
+fn an_opensim_trc_is_read_y_up_and_its_export_reads_back() {
+    let Some(trc) = corpus(OPENSIM_WALK) else {
+        return;
+    };
+    let dir = tempfile::tempdir().expect("tmp");
+    let walk = dir.path().join("os.xml");
+    run(
+        &[
+            "convert",
+            s(&trc),
+            "-o",
+            s(&walk),
+            "--marker-set",
+            OPENSIM_SET,
+        ],
+        &[0],
+    );
+    assert_upright_on_the_floor(&walk);
+    // Our own TRC export (y up, OpenSim's frame) and C3D export read back and fit the same way.
+    for ext in ["trc", "c3d"] {
+        let exported = dir.path().join(format!("markers.{ext}"));
+        run(&["convert", s(&walk), "-o", s(&exported)], &[0]);
+        let again = dir.path().join(format!("again-{ext}.xml"));
+        run(
+            &[
+                "convert",
+                s(&exported),
+                "-o",
+                s(&again),
+                "--marker-set",
+                OPENSIM_SET,
+            ],
+            &[0],
+        );
+        assert_upright_on_the_floor(&again);
+        let (a, b) = (read(&walk), read(&again));
+        let (a, b) = (
+            human(&a).markers().expect("m"),
+            human(&b).markers().expect("m"),
+        );
+        for (p, q) in a.positions_mm.iter().zip(&b.positions_mm) {
+            for k in 0..3 {
+                assert!((p[k] - q[k]).abs() <= 1e-6 * p[k].abs().max(1.0), "{ext}");
+            }
+        }
+    }
+    let g1 = dir.path().join("g1.xml");
+    let report = dir.path().join("g1.json");
+    run(
+        &[
+            "retarget",
+            s(&walk),
+            "--robot",
+            "g1",
+            "-o",
+            s(&g1),
+            "--report",
+            s(&report),
+        ],
+        &[0],
+    );
+    let file = read(&g1);
+    let pose = file.motions[0].model_pose().expect("floating base");
+    assert!(
+        pose.root_position_mm.iter().all(|p| p[2] > 500.0),
+        "G1 under the floor"
+    );
+}
+
+#[test]
+fn a_wrong_up_axis_given_is_a_warning() {
+    let Some(trc) = corpus(OPENSIM_WALK) else {
+        return;
+    };
+    let dir = tempfile::tempdir().expect("tmp");
+    let out = dir.path().join("lying.xml");
+    let args = [
+        "convert",
+        s(&trc),
+        "-o",
+        s(&out),
+        "--marker-set",
+        OPENSIM_SET,
+    ];
+    let result = run(&[&args[..], &["--up", "z"]].concat(), &[3]);
+    assert!(stderr(&result).contains("warning:"), "{}", stderr(&result));
+    // Given rightly, no warning.
+    run(&[&args[..], &["--up", "y"]].concat(), &[0]);
+}
+
+#[test]
+fn qualisys_and_bvh_captures_come_out_z_up() {
+    let (Some(tsv), Some(bvh)) = (
+        corpus("text/reiv27-biomechanics/data/Measurement1.tsv"),
+        corpus("bvh/pybvh__cmu_12_01_walk.bvh"),
+    ) else {
+        return;
+    };
+    let dir = tempfile::tempdir().expect("tmp");
+    for input in [&tsv, &bvh] {
+        let xml = dir.path().join("markers.xml");
+        run(
+            &[
+                "convert",
+                s(input),
+                "-o",
+                s(&xml),
+                "--markers-only",
+                "--bvh-unit",
+                "in",
+            ],
+            &[0],
+        );
+        run(&["validate", s(&xml)], &[0]);
+        let file = read(&xml);
+        let m = file.motions[0].markers().expect("markers");
+        let up = mmm_converters::axes::detect(&mmm_converters::MarkerMotion::from_marker_sensor(
+            m, None,
+        ));
+        assert_eq!(up, Some(mmm_converters::axes::Up::Z), "{}", input.display());
+    }
+}
+
+#[test]
+fn duplicate_capture_labels_get_unique_names_and_valid_outputs() {
+    let files = [
+        "c3d/c3d.org/sample_00/Motion_Analysis_Corporation/Walk1.c3d",
+        "c3d/c3d.org/sample_00/Motion_Analysis_Corporation/Sample_Jump2.c3d",
+        "c3d/c3d.org/sample_06/MACsample.c3d",
+    ];
+    let dir = tempfile::tempdir().expect("tmp");
+    for rel in files {
+        let Some(c3d) = corpus(rel) else { return };
+        let xml = dir.path().join("dup.xml");
+        let out = run(&["convert", s(&c3d), "-o", s(&xml), "--markers-only"], &[0]);
+        assert!(stderr(&out).contains("renamed"), "{rel}: {}", stderr(&out));
+        run(&["validate", s(&xml)], &[0]);
+        let page = dir.path().join("dup.html");
+        run(&["view", s(&xml), "-o", s(&page)], &[0]);
+        let file = read(&xml);
+        let labels: Vec<&str> = file
+            .motions
+            .iter()
+            .flat_map(|m| m.markers().map(|s| s.labels.iter().map(String::as_str)))
+            .flatten()
+            .collect();
+        assert!(labels.iter().any(|l| l.contains('#')), "{rel}: {labels:?}");
+    }
+}
+
+#[test]
+fn a_robot_motion_whose_model_is_missing_is_a_clear_error() {
+    let Some(pig) = corpus(PIG) else { return };
+    let dir = tempfile::tempdir().expect("tmp");
+    let walk = dir.path().join("walk.xml");
+    run(
+        &[
+            "convert",
+            s(&pig),
+            "-o",
+            s(&walk),
+            "--marker-set",
+            "plug-in-gait",
+        ],
+        &[0],
+    );
+    let g1 = dir.path().join("g1.xml");
+    run(&["retarget", s(&walk), "--robot", "g1", "-o", s(&g1)], &[0]);
+    let text = std::fs::read_to_string(&g1).expect("xml");
+    let moved = dir.path().join("lost.xml");
+    let model = read(&g1).motions[0].model.clone().expect("model").path;
+    std::fs::write(&moved, text.replace(&model, "no_such_robot.urdf")).expect("write");
+    let out = run(
+        &["convert", s(&moved), "-o", s(&dir.path().join("lost.bvh"))],
+        &[1],
+    );
+    assert!(stderr(&out).contains("not found"), "{}", stderr(&out));
+    assert!(!dir.path().join("lost.bvh").exists());
+}
+
+#[test]
+fn output_extensions_a_command_cannot_write_are_usage_errors() {
+    let dir = tempfile::tempdir().expect("tmp");
+    let wave = Path::new("tests/fixtures/wave.xml");
+    let out = run(
+        &[
+            "retarget",
+            s(wave),
+            "--robot",
+            "g1",
+            "-o",
+            s(&dir.path().join("g1.bvh")),
+        ],
+        &[2],
+    );
+    assert!(stderr(&out).contains(".xml"), "{}", stderr(&out));
+    let db = dir.path().join("db.mmmdb");
+    let recv = dir.path().join("recv.csv");
+    let out = run(
+        &["handover", "synthesize", s(&db), s(wave), "-o", s(&recv)],
+        &[2],
+    );
+    assert!(stderr(&out).contains(".xml"), "{}", stderr(&out));
+    assert!(!recv.exists());
+}
