@@ -475,3 +475,57 @@ fn output_extensions_a_command_cannot_write_are_usage_errors() {
     assert!(stderr(&out).contains(".xml"), "{}", stderr(&out));
     assert!(!recv.exists());
 }
+
+#[test]
+fn every_corpus_capture_written_as_mmm_validates_and_converts_on() {
+    let (Some(c3d), Some(text)) = (corpus("c3d"), corpus("text")) else {
+        return;
+    };
+    let dir = tempfile::tempdir().expect("tmp");
+    let out = dir.path().join("out");
+    // Malformed corpus files fail (exit 1); every file that is written must be valid.
+    run(
+        &[
+            "batch",
+            "convert",
+            s(&c3d),
+            s(&text),
+            "-o",
+            s(&out),
+            "--markers-only",
+            "--quiet",
+        ],
+        &[0, 1, 3],
+    );
+    let mut written = Vec::new();
+    let mut stack = vec![out];
+    while let Some(d) = stack.pop() {
+        for entry in std::fs::read_dir(&d).expect("dir").flatten() {
+            let p = entry.path();
+            if p.is_dir() {
+                stack.push(p);
+            } else if p.extension().is_some_and(|e| e == "xml") {
+                written.push(p);
+            }
+        }
+    }
+    assert!(written.len() >= 60, "only {} outputs", written.len());
+    let args: Vec<&str> = std::iter::once("validate")
+        .chain(written.iter().map(|p| s(p)))
+        .collect();
+    run(&args, &[0]);
+    for xml in written.iter().step_by(7) {
+        let csv = xml.with_extension("csv");
+        let has_markers = read(xml).motions.iter().any(|m| m.markers().is_some());
+        if has_markers {
+            run(
+                &["convert", s(xml), "-o", s(&csv), "--csv", "markers"],
+                &[0],
+            );
+            run(
+                &["convert", s(xml), "-o", s(&xml.with_extension("trc"))],
+                &[0],
+            );
+        }
+    }
+}

@@ -340,10 +340,22 @@ fn from_motion(
             return robot_to_mcap(&robot, motion, output, warnings, notes);
         }
     }
-    let tree = super::convert::model_for(motion, input, options.height_m, &mut warnings)?;
     let recorded = motion
         .markers()
         .filter(|m| m.frames() > 0 && !options.export.virtual_markers);
+    // Recorded markers alone need no model (a markers-only motion has none).
+    let joint_data = motion.kinematic_sensors().next().is_some();
+    if let Some(sensor) = recorded.filter(|_| out != Out::Bvh && (out != Out::Mcap || !joint_data))
+    {
+        let markers = MarkerMotion::from_marker_sensor(sensor, None);
+        return Ok(ExportSummary {
+            format: write_markers(&markers, output, out, options.motion_output_up())?,
+            frames: markers.frames,
+            warnings,
+            notes,
+        });
+    }
+    let tree = super::convert::model_for(motion, input, options.height_m, &mut warnings)?;
     let mut virtual_markers = || {
         let sensor = mmm::convert::virtual_marker_sensor(motion, &tree);
         notes.push(format!(
