@@ -1,4 +1,5 @@
-//! Exit codes: 0 ok, 1 failure, 2 usage (clap), 3 finished with warnings.
+//! Exit codes: 0 ok, 1 failure, 2 usage (clap, and [`Usage`] errors: refused paths), 3 finished
+//! with warnings, 130 / 143 interrupted by SIGINT / SIGTERM ([`Interrupted`]).
 
 /// How a command ended.
 pub enum Outcome {
@@ -10,6 +11,34 @@ pub enum Outcome {
 }
 
 pub type Result = anyhow::Result<Outcome>;
+
+/// A command line that cannot be carried out as given (an output that is an input, a directory,
+/// an unknown extension…): exit 2, like clap's own usage errors, before any work.
+#[derive(Debug)]
+pub struct Usage(pub String);
+
+impl std::fmt::Display for Usage {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.0)
+    }
+}
+
+impl std::error::Error for Usage {}
+
+/// A run stopped by a signal after cleaning up: exit 128 + the signal's number.
+#[derive(Debug)]
+pub struct Interrupted {
+    pub message: String,
+    pub code: i32,
+}
+
+impl std::fmt::Display for Interrupted {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.message)
+    }
+}
+
+impl std::error::Error for Interrupted {}
 
 /// Print what remains to be said and return the exit code.
 pub fn report(outcome: Result) -> i32 {
@@ -24,10 +53,36 @@ pub fn report(outcome: Result) -> i32 {
         }
         Ok(Outcome::Failed) => 1,
         Err(e) => {
-            eprintln!("error: {e:#}");
-            1
+            if let Some(stop) = e.downcast_ref::<Interrupted>() {
+                eprintln!("{stop}");
+                return stop.code;
+            }
+            eprintln!("error: {}", message(&e));
+            if e.downcast_ref::<Usage>().is_some() {
+                2
+            } else {
+                1
+            }
         }
     }
+}
+
+/// The error and its causes, `a: b: c`, each cause said once: an I/O error wrapped by a library
+/// error that prints it too would otherwise read "Is a directory (os error 21): Is a directory
+/// (os error 21)".
+pub fn message(e: &anyhow::Error) -> String {
+    let mut text = String::new();
+    for cause in e.chain() {
+        let part = cause.to_string();
+        if part.is_empty() || text.contains(&part) {
+            continue;
+        }
+        if !text.is_empty() {
+            text.push_str(": ");
+        }
+        text.push_str(&part);
+    }
+    text
 }
 
 /// Print to stdout; a closed pipe (`mmm info … | head`) ends the program quietly instead of
@@ -41,5 +96,25 @@ pub fn print(text: &str) {
         }
         eprintln!("error: cannot write to stdout: {e}");
         std::process::exit(1);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_cause_already_said_is_not_repeated() {
+        let io = std::io::Error::from(std::io::ErrorKind::IsADirectory);
+        let e = anyhow::Error::new(io).context("cannot write out.csv");
+        let e = e.context("cannot write out.csv");
+        assert_eq!(message(&e), format!("cannot write out.csv: {}", std::io::Error::from(std::io::ErrorKind::IsADirectory)));
+    }
+
+    #[test]
+    fn usage_errors_exit_2() {
+        let e = anyhow::Error::new(Usage("no".into())).context("--report");
+        assert_eq!(report(Err(e)), 2);
+        assert_eq!(report(Err(anyhow::anyhow!("failed"))), 1);
     }
 }
