@@ -381,10 +381,10 @@ fn is_up_to_date(job: &Job) -> bool {
 /// Remove the temporary files an interrupted run of these jobs left beside their outputs (only
 /// ours: each output belongs to one input and one shard).
 fn remove_stale_temps(jobs: &[Result<Job, (Job, String)>]) -> anyhow::Result<()> {
-    let outputs: std::collections::HashSet<&Path> = jobs
+    let outputs: std::collections::HashSet<PathBuf> = jobs
         .iter()
         .filter_map(|j| j.as_ref().ok())
-        .map(|j| j.output.as_path())
+        .map(|j| crate::output::temp_key(&j.output))
         .collect();
     let dirs: std::collections::BTreeSet<&Path> =
         outputs.iter().filter_map(|o| o.parent()).collect();
