@@ -7,10 +7,11 @@ mod cmd;
 mod exit;
 mod log;
 mod output;
+mod paths;
 mod plot;
 mod view;
 
-use clap::{Parser, Subcommand};
+use clap::{CommandFactory, FromArgMatches, Parser, Subcommand};
 
 #[derive(Parser)]
 #[command(name = "mmm", version, about = "Master Motor Map motions: inspect, validate, convert", long_about = None)]
@@ -44,7 +45,13 @@ enum Command {
 }
 
 fn main() {
-    let cli = Cli::parse();
+    let command = Cli::command();
+    let matches = command.clone().get_matches();
+    // Every output against every input, config file and other output, before any work.
+    if let Err(e) = paths::check(&command, &matches) {
+        std::process::exit(exit::report(Err(e)));
+    }
+    let cli = Cli::from_arg_matches(&matches).unwrap_or_else(|e| e.exit());
     let outcome = match cli.command {
         Command::Info(args) => cmd::info::run(args),
         Command::Validate(args) => cmd::validate::run(args),

@@ -1,0 +1,542 @@
+//! Every file a command line names, checked before any work: outputs must not be an input, a
+//! config file or another output of the same run; outputs that choose their format by extension
+//! must have a known one; inputs must be regular files (a FIFO would block the reader forever).
+//!
+//! The paths are taken from clap's matches by [`role`], one table for every command: each
+//! `PathBuf` argument of the CLI has a role there (a unit test walks the command tree to make sure
+//! a new flag cannot be forgotten), so no command collects its own.
+
+use std::path::{Component, Path, PathBuf};
+
+use clap::{ArgMatches, Command};
+
+use crate::exit::Usage;
+use crate::output::is_stdout;
+
+/// What a path argument is to its command.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Role {
+    /// Read: a file, or with `folders` also a folder (walked for files with these extensions).
+    Input { folders: Option<&'static [&'static str]> },
+    /// Read: a config file (mapping, profile, static trial).
+    Config,
+    /// A name or a file (`--robot g1|FILE`, `--marker-set kit|FILE.toml`): a config file when it
+    /// names one.
+    NameOrConfig,
+    /// Written: `formats` = the extensions that choose its format (`None`: one format, any
+    /// name); `stdout`: `-` writes to standard output.
+    Output {
+        formats: Option<&'static [&'static str]>,
+        stdout: bool,
+    },
+    /// A folder written into.
+    OutputDir,
+}
+
+/// Formats of `mmm convert -o`.
+pub const CONVERT_FORMATS: &[&str] = &["xml", "csv", "c3d", "bvh", "mcap", "trc"];
+/// Formats of `mmm retarget -o`.
+pub const RETARGET_FORMATS: &[&str] = &["xml", "csv"];
+/// Formats of `mmm plot -o`.
+pub const PLOT_FORMATS: &[&str] = &["svg", "png"];
+/// What `mmm handover build|evaluate` take from folders.
+const HANDOVER_FOLDER_FILES: &[&str] = &["xml", "csv"];
+
+/// The role of argument `id` of `command` (`"convert"`, `"batch retarget"`, …); `None` for
+/// arguments that are no paths.
+pub fn role(command: &str, id: &str) -> Option<Role> {
+    let one = |formats| Role::Output {
+        formats: Some(formats),
+        stdout: false,
+    };
+    let any = |stdout| Role::Output {
+        formats: None,
+        stdout,
+    };
+    let batch = command.starts_with("batch ");
+    Some(match (command, id) {
+        (_, "input" | "file" | "files" | "db" | "observed" | "config") => {
+            Role::Input { folders: None }
+        }
+        ("handover build" | "handover evaluate", "motions" | "test") => Role::Input {
+            folders: Some(HANDOVER_FOLDER_FILES),
+        },
+        // Folders and patterns; the batch checks its outputs against the files it lists.
+        (_, "inputs") if batch => Role::Input { folders: Some(&[]) },
+        (_, "mapping" | "profile" | "calibrate") => Role::Config,
+        (_, "marker_set" | "robot") => Role::NameOrConfig,
+        ("convert", "output") => one(CONVERT_FORMATS),
+        ("retarget", "output") => one(RETARGET_FORMATS),
+        ("plot", "output") => one(PLOT_FORMATS),
+        ("view" | "handover synthesize", "output") => any(true),
+        // The build prints its summary on stdout.
+        ("handover build", "output") => any(false),
+        ("demo", "output") => Role::OutputDir,
+        (_, "output") if batch => Role::OutputDir,
+        (_, "report" | "tcp_errors" | "summary") => any(true),
+        _ => return None,
+    })
+}
+
+/// One path of the command line.
+#[derive(Debug)]
+struct Named {
+    /// How the user gave it: `-o`, `--report`, `input`.
+    flag: String,
+    path: PathBuf,
+    role: Role,
+}
+
+/// Check the paths of the subcommand `matches` holds (`cli` is the whole command tree).
+pub fn check(cli: &Command, matches: &ArgMatches) -> anyhow::Result<()> {
+    let (name, command, matches) = subcommand(cli, matches);
+    let named = collect(&name, command, matches);
+    check_named(&name, &named)
+}
+
+/// The innermost subcommand: its name path (`"handover build"`), definition and matches.
+fn subcommand<'a>(cli: &'a Command, matches: &'a ArgMatches) -> (String, &'a Command, &'a ArgMatches) {
+    let mut names = Vec::new();
+    let (mut command, mut matches) = (cli, matches);
+    while let Some((name, sub)) = matches.subcommand() {
+        let Some(def) = command.find_subcommand(name) else {
+            break;
+        };
+        names.push(name.to_owned());
+        command = def;
+        matches = sub;
+    }
+    (names.join(" "), command, matches)
+}
+
+fn collect(name: &str, command: &Command, matches: &ArgMatches) -> Vec<Named> {
+    let mut named = Vec::new();
+    for arg in command.get_arguments() {
+        let id = arg.get_id().as_str();
+        let Some(role) = role(name, id) else {
+            continue;
+        };
+        let Ok(Some(values)) = matches.try_get_raw(id) else {
+            continue;
+        };
+        let flag = match (arg.get_short(), arg.get_long()) {
+            (Some(s), _) => format!("-{s}"),
+            (None, Some(l)) => format!("--{l}"),
+            (None, None) => "input".to_owned(),
+        };
+        for value in values {
+            named.push(Named {
+                flag: flag.clone(),
+                path: PathBuf::from(value),
+                role,
+            });
+        }
+    }
+    named
+}
+
+fn usage(text: String) -> anyhow::Error {
+    anyhow::Error::new(Usage(text))
+}
+
+fn check_named(command: &str, named: &[Named]) -> anyhow::Result<()> {
+    let mut read: Vec<(&Named, PathBuf)> = Vec::new();
+    let mut folders: Vec<(&Named, PathBuf, &[&str])> = Vec::new();
+    for n in named {
+        let folder_files = match n.role {
+            Role::Input { folders } => folders,
+            Role::Config => None,
+            Role::NameOrConfig if n.path.exists() && !n.path.is_dir() => None,
+            _ => continue,
+        };
+        match std::fs::metadata(&n.path) {
+            Err(_) => continue, // the command says it is missing
+            Ok(m) if m.is_file() => {}
+            Ok(m) if m.is_dir() => match folder_files {
+                Some(exts) => {
+                    folders.push((n, resolve(&n.path), exts));
+                    continue;
+                }
+                None => anyhow::bail!("{}: is a directory, not a file", n.path.display()),
+            },
+            Ok(m) => anyhow::bail!(
+                "{}: not a regular file ({}); mmm reads only regular files",
+                n.path.display(),
+                kind_of(&m)
+            ),
+        }
+        read.push((n, resolve(&n.path)));
+    }
+    let mut written: Vec<(&Named, Option<PathBuf>)> = Vec::new();
+    for n in named {
+        match n.role {
+            Role::Output { formats, stdout } => {
+                check_output(n, formats, stdout)?;
+                let resolved = (!is_stdout(&n.path)).then(|| resolve(&n.path));
+                written.push((n, resolved));
+            }
+            Role::OutputDir => {
+                if std::fs::metadata(&n.path).is_ok_and(|m| !m.is_dir()) {
+                    return Err(usage(format!(
+                        "{} {}: exists and is not a directory",
+                        n.flag,
+                        n.path.display()
+                    )));
+                }
+            }
+            _ => {}
+        }
+    }
+    if command == "handover synthesize" {
+        let to_stdout = written.iter().any(|(n, p)| n.flag == "-o" && p.is_none());
+        if to_stdout && !written.iter().any(|(n, _)| n.flag == "--report") {
+            return Err(usage(
+                "-o -: the report goes to stdout too; give --report FILE (or --report /dev/null)"
+                    .into(),
+            ));
+        }
+    }
+    for (i, (out, target)) in written.iter().enumerate() {
+        for (input, source) in &read {
+            if target.as_ref() == Some(source) {
+                let what = match input.role {
+                    Role::Input { .. } if input.flag == "input" => "the input".to_owned(),
+                    _ => format!("the file given to {}", input.flag),
+                };
+                return Err(usage(format!(
+                    "{} {} is {what} {}: refusing to overwrite it",
+                    out.flag,
+                    out.path.display(),
+                    input.path.display()
+                )));
+            }
+        }
+        if let Some(target) = target {
+            for (input, folder, exts) in &folders {
+                let taken = target.starts_with(folder)
+                    && target.is_file()
+                    && extension(target).is_some_and(|e| exts.contains(&e.as_str()));
+                if taken {
+                    return Err(usage(format!(
+                        "{} {} is one of the inputs in folder {}: refusing to overwrite it",
+                        out.flag,
+                        out.path.display(),
+                        input.path.display()
+                    )));
+                }
+            }
+        }
+        for (other, other_target) in &written[..i] {
+            let same = match (target, other_target) {
+                (None, None) => true,
+                // Devices (/dev/null) may take several outputs.
+                (Some(a), Some(b)) => a == b && !std::fs::metadata(a).is_ok_and(|m| !m.is_file()),
+                _ => false,
+            };
+            if same {
+                let place = if target.is_none() {
+                    "stdout".to_owned()
+                } else {
+                    out.path.display().to_string()
+                };
+                return Err(usage(format!(
+                    "{} and {} both write {place}: give each output its own file",
+                    other.flag, out.flag
+                )));
+            }
+        }
+    }
+    Ok(())
+}
+
+/// An output path on its own: stdout where allowed, no directory, a known extension.
+fn check_output(
+    n: &Named,
+    formats: Option<&'static [&'static str]>,
+    stdout: bool,
+) -> anyhow::Result<()> {
+    let (flag, path) = (&n.flag, n.path.display());
+    let known = |formats: &[&str]| {
+        formats
+            .iter()
+            .map(|f| format!(".{f}"))
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
+    if is_stdout(&n.path) {
+        return match (stdout, formats) {
+            (true, _) => Ok(()),
+            (false, Some(f)) => Err(usage(format!(
+                "{flag} -: the output's extension chooses its format ({}), so it needs a file name",
+                known(f)
+            ))),
+            (false, None) => Err(usage(format!("{flag} -: this output cannot go to stdout"))),
+        };
+    }
+    let meta = std::fs::metadata(&n.path).ok();
+    if meta.as_ref().is_some_and(|m| m.is_dir()) || n.path.as_os_str().to_string_lossy().ends_with('/') {
+        return Err(usage(format!("{flag} {path}: is a directory")));
+    }
+    let parent = n.path.parent().filter(|p| !p.as_os_str().is_empty());
+    if let Some(dir) = parent {
+        match std::fs::metadata(dir) {
+            Ok(m) if !m.is_dir() => {
+                return Err(usage(format!(
+                    "{flag} {path}: {} is not a directory",
+                    dir.display()
+                )))
+            }
+            Err(_) => {
+                return Err(usage(format!(
+                    "{flag} {path}: folder {} does not exist",
+                    dir.display()
+                )))
+            }
+            Ok(_) => {}
+        }
+    }
+    let Some(formats) = formats else {
+        return Ok(());
+    };
+    let device = meta.filter(|m| !m.is_file()).map(|m| kind_of(&m));
+    match extension(&n.path) {
+        Some(ext) if formats.contains(&ext.as_str()) => Ok(()),
+        None if device.is_some() => Err(usage(format!(
+            "{flag} {path}: is a {}, and its name has no extension to choose the format by ({})",
+            device.unwrap_or_default(),
+            known(formats)
+        ))),
+        None => Err(usage(format!(
+            "{flag} {path}: no extension; the extension chooses the format ({})",
+            known(formats)
+        ))),
+        Some(ext) => Err(usage(format!(
+            "{flag} {path}: cannot write .{ext} files (known: {})",
+            known(formats)
+        ))),
+    }
+}
+
+fn extension(path: &Path) -> Option<String> {
+    path.extension()
+        .map(|e| e.to_string_lossy().to_ascii_lowercase())
+}
+
+/// "device", "FIFO", "socket".
+pub fn kind_of(meta: &std::fs::Metadata) -> &'static str {
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::FileTypeExt;
+        let t = meta.file_type();
+        if t.is_fifo() {
+            return "FIFO";
+        }
+        if t.is_socket() {
+            return "socket";
+        }
+        if t.is_char_device() || t.is_block_device() {
+            return "device";
+        }
+    }
+    if meta.is_dir() {
+        "directory"
+    } else {
+        "special file"
+    }
+}
+
+/// The real path of `path`, following symlinks; for a file that does not exist yet, its folder's
+/// real path and its name (and for a folder that does not exist either, the path made absolute
+/// with `.` and `..` taken out).
+pub fn resolve(path: &Path) -> PathBuf {
+    if let Ok(real) = path.canonicalize() {
+        return real;
+    }
+    let absolute = std::env::current_dir()
+        .map(|d| d.join(path))
+        .unwrap_or_else(|_| path.to_path_buf());
+    let mut clean = PathBuf::new();
+    for c in absolute.components() {
+        match c {
+            Component::ParentDir => {
+                clean.pop();
+            }
+            Component::CurDir => {}
+            other => clean.push(other),
+        }
+    }
+    match (clean.parent(), clean.file_name()) {
+        (Some(dir), Some(name)) => match dir.canonicalize() {
+            Ok(dir) => dir.join(name),
+            Err(_) => clean,
+        },
+        _ => clean,
+    }
+}
+
+/// Whether `path` can be read as a file: refuse FIFOs, devices and sockets (reading a FIFO blocks
+/// until a writer comes) and folders, with an error naming the file. A missing file passes (its
+/// reader says it is missing).
+pub fn require_regular(path: &Path) -> anyhow::Result<()> {
+    match std::fs::metadata(path) {
+        Ok(m) if m.is_file() => Ok(()),
+        Ok(m) if m.is_dir() => anyhow::bail!("{}: is a directory, not a file", path.display()),
+        Ok(m) => anyhow::bail!(
+            "{}: not a regular file ({}); mmm reads only regular files",
+            path.display(),
+            kind_of(&m)
+        ),
+        Err(_) => Ok(()),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::unwrap_used)]
+    use super::*;
+    use clap::CommandFactory;
+    use std::any::TypeId;
+
+    /// `(command, flag)` of every argument of the CLI, with its definition.
+    fn walk(command: &Command, name: &str, found: &mut Vec<(String, clap::Arg)>) {
+        for arg in command.get_arguments() {
+            found.push((name.to_owned(), arg.clone()));
+        }
+        for sub in command.get_subcommands() {
+            let path = if name.is_empty() {
+                sub.get_name().to_owned()
+            } else {
+                format!("{name} {}", sub.get_name())
+            };
+            walk(sub, &path, found);
+        }
+    }
+
+    fn all_args() -> Vec<(String, clap::Arg)> {
+        let mut found = Vec::new();
+        walk(&crate::Cli::command(), "", &mut found);
+        found
+    }
+
+    fn flag(arg: &clap::Arg) -> String {
+        match (arg.get_short(), arg.get_long()) {
+            (Some(s), _) => format!("-{s}"),
+            (None, Some(l)) => format!("--{l}"),
+            (None, None) => "input".to_owned(),
+        }
+    }
+
+    #[test]
+    fn every_path_argument_has_a_role() {
+        let mut paths = 0;
+        for (command, arg) in all_args() {
+            let is_path = arg.get_value_parser().type_id() == TypeId::of::<PathBuf>();
+            let id = arg.get_id().as_str();
+            if is_path {
+                paths += 1;
+                assert!(
+                    role(&command, id).is_some(),
+                    "`mmm {command}` {id}: a path argument without a role in paths::role"
+                );
+            }
+        }
+        assert!(paths > 30, "{paths} path arguments: is the type test still right?");
+    }
+
+    /// The table the end-to-end tests run every output flag from (tests/cli_outputs.rs) lists
+    /// exactly the output flags of the CLI.
+    #[test]
+    fn the_output_table_lists_every_output_flag() {
+        let mut from_cli: Vec<String> = all_args()
+            .into_iter()
+            .filter(|(command, arg)| {
+                matches!(
+                    role(command, arg.get_id().as_str()),
+                    Some(Role::Output { .. } | Role::OutputDir)
+                )
+            })
+            .map(|(command, arg)| format!("{command}\t{}", flag(&arg)))
+            .collect();
+        from_cli.sort();
+        let table = include_str!("../tests/fixtures/output_flags.tsv");
+        let mut listed: Vec<String> = table
+            .lines()
+            .filter(|l| !l.starts_with('#') && !l.trim().is_empty())
+            .map(|l| l.splitn(3, '\t').take(2).collect::<Vec<_>>().join("\t"))
+            .collect();
+        listed.sort();
+        listed.dedup();
+        assert_eq!(
+            from_cli, listed,
+            "tests/fixtures/output_flags.tsv must list every output flag (command<TAB>flag<TAB>arguments)"
+        );
+    }
+
+    fn check_args(args: &[&str]) -> anyhow::Result<()> {
+        let cli = crate::Cli::command();
+        let matches = cli.clone().try_get_matches_from(args).unwrap();
+        check(&cli, &matches)
+    }
+
+    fn is_usage(result: anyhow::Result<()>) -> String {
+        let e = result.unwrap_err();
+        assert!(e.downcast_ref::<Usage>().is_some(), "{e:#}");
+        format!("{e:#}")
+    }
+
+    #[test]
+    fn outputs_may_not_be_inputs_configs_or_each_other() {
+        let dir = tempfile::tempdir().unwrap();
+        let w = dir.path().join("w.xml");
+        std::fs::write(&w, "<MMM/>").unwrap();
+        let w = w.to_str().unwrap();
+        let f = dir.path().join("f.xml");
+        let f = f.to_str().unwrap();
+        let m = is_usage(check_args(&["mmm", "retarget", w, "--robot", "g1", "-o", f, "--report", w]));
+        assert!(m.contains("--report") && m.contains("is the input"), "{m}");
+        let m = is_usage(check_args(&["mmm", "convert", w, "-o", f, "--report", f]));
+        assert!(m.contains("both write"), "{m}");
+        let m = is_usage(check_args(&["mmm", "convert", f, "-o", w, "--calibrate", w]));
+        assert!(m.contains("--calibrate"), "{m}");
+        let m = is_usage(check_args(&["mmm", "convert", w, "-o", "-"]));
+        assert!(m.contains(".trc"), "{m}");
+        let m = is_usage(check_args(&["mmm", "retarget", w, "--robot", "g1", "-o", f, "--report", "-", "--tcp-errors", "-"]));
+        assert!(m.contains("stdout"), "{m}");
+        let m = is_usage(check_args(&["mmm", "convert", w, "-o", dir.path().to_str().unwrap()]));
+        assert!(m.contains("is a directory"), "{m}");
+        let m = is_usage(check_args(&["mmm", "convert", w, "-o", "out"]));
+        assert!(m.contains("no extension") && m.contains(".bvh, .mcap, .trc"), "{m}");
+        // Through a symlink and a `..`.
+        let link = dir.path().join("link.xml");
+        std::os::unix::fs::symlink(dir.path().join("w.xml"), &link).unwrap();
+        is_usage(check_args(&["mmm", "view", link.to_str().unwrap(), "-o", w]));
+        let dotted = format!("{}/../{}/w.xml", dir.path().display(), dir.path().file_name().unwrap().to_str().unwrap());
+        is_usage(check_args(&["mmm", "view", w, "-o", &dotted]));
+        assert!(check_args(&["mmm", "convert", w, "-o", f, "--report", "-"]).is_ok());
+        assert!(check_args(&["mmm", "retarget", w, "--robot", "g1", "-o", f, "--report", "/dev/null", "--tcp-errors", "/dev/null"]).is_ok());
+    }
+
+    #[test]
+    fn a_fifo_input_is_refused_before_it_is_opened() {
+        let dir = tempfile::tempdir().unwrap();
+        let fifo = dir.path().join("in.xml");
+        if !std::process::Command::new("mkfifo").arg(&fifo).status().is_ok_and(|s| s.success()) {
+            return;
+        }
+        let e = check_args(&["mmm", "info", fifo.to_str().unwrap()]).unwrap_err();
+        let m = format!("{e:#}");
+        assert!(m.contains("in.xml") && m.contains("not a regular file"), "{m}");
+        assert!(require_regular(&fifo).is_err());
+    }
+
+    #[test]
+    fn a_missing_output_resolves_through_its_folder() {
+        let dir = tempfile::tempdir().unwrap();
+        let real = dir.path().canonicalize().unwrap();
+        assert_eq!(resolve(&dir.path().join("new.csv")), real.join("new.csv"));
+        assert_eq!(
+            resolve(&dir.path().join("sub/../new.csv")),
+            real.join("new.csv")
+        );
+    }
+}
