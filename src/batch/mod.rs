@@ -208,6 +208,73 @@ pub fn plan(inputs: &[Input], out_dir: &Path, extension: &str) -> Vec<Result<Job
         .collect()
 }
 
+/// Refuse, before any work, a batch whose outputs would replace an input, and a `--summary` that is
+/// an input, an output, or a file a rerun would take as an input (in an input folder, with an input
+/// extension, outside the output folder).
+pub fn check_paths(
+    inputs: &[Input],
+    planned: &[Result<Job, (Job, String)>],
+    summary: Option<&Path>,
+    arguments: &[PathBuf],
+    extensions: &[String],
+    out_dir: &Path,
+) -> anyhow::Result<()> {
+    use crate::paths::resolve;
+    let usage = |text: String| anyhow::Error::new(crate::exit::Usage(text));
+    let sources: HashMap<PathBuf, &Path> = inputs
+        .iter()
+        .map(|i| (resolve(&i.path), i.path.as_path()))
+        .collect();
+    let mut outputs = std::collections::HashSet::new();
+    for job in planned {
+        let job = match job {
+            Ok(job) | Err((job, _)) => job,
+        };
+        let target = resolve(&job.output);
+        if let Some(input) = sources.get(&target) {
+            return Err(usage(format!(
+                "output {} of {} is the input {}: refusing to overwrite it (choose another output folder or --format)",
+                job.output.display(),
+                job.input.display(),
+                input.display()
+            )));
+        }
+        outputs.insert(target);
+    }
+    let Some(summary) = summary.filter(|s| !crate::output::is_stdout(s)) else {
+        return Ok(());
+    };
+    let target = resolve(summary);
+    if let Some(input) = sources.get(&target) {
+        return Err(usage(format!(
+            "--summary {} is the input {}: refusing to overwrite it",
+            summary.display(),
+            input.display()
+        )));
+    }
+    if outputs.contains(&target) {
+        return Err(usage(format!(
+            "--summary {} is also the output of an input: give the summary its own file",
+            summary.display()
+        )));
+    }
+    let input_extension = summary.extension().is_some_and(|e| {
+        extensions.contains(&e.to_string_lossy().to_ascii_lowercase())
+    });
+    let out_dir = resolve(out_dir);
+    for folder in arguments.iter().filter(|a| a.is_dir()) {
+        if input_extension && target.starts_with(resolve(folder)) && !target.starts_with(&out_dir)
+        {
+            return Err(usage(format!(
+                "--summary {} lies in the input folder {} with an input extension: a rerun would take it as an input",
+                summary.display(),
+                folder.display()
+            )));
+        }
+    }
+    Ok(())
+}
+
 /// Run the jobs of this shard with `work`, one call per file.
 pub fn run<F>(
     planned: Vec<Result<Job, (Job, String)>>,

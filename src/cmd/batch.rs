@@ -179,11 +179,19 @@ where
             extensions.join(", ")
         );
     }
+    let planned = batch::plan(&inputs, &common.output, extension);
+    batch::check_paths(
+        &inputs,
+        &planned,
+        common.summary.as_deref(),
+        &common.inputs,
+        &extensions,
+        &common.output,
+    )?;
     std::fs::create_dir_all(&common.output)
         .map_err(|e| anyhow::anyhow!("cannot create {}: {e}", common.output.display()))?;
-    let planned = batch::plan(&inputs, &common.output, extension);
     let settings = Settings {
-        jobs: common.jobs.unwrap_or_else(default_jobs),
+        jobs: jobs(common.jobs, common.quiet),
         shard: common.shard,
         resume: common.resume,
         fail_fast: common.fail_fast,
@@ -196,4 +204,25 @@ where
 
 fn default_jobs() -> usize {
     std::thread::available_parallelism().map_or(1, |n| n.get())
+}
+
+/// More threads than this many per core only cost memory: `--jobs` is capped here.
+const JOBS_PER_CORE: usize = 4;
+
+/// `--jobs`, or the cores; at most [`JOBS_PER_CORE`] × the cores (with a note).
+fn jobs(asked: Option<usize>, quiet: bool) -> usize {
+    let cores = default_jobs();
+    let most = JOBS_PER_CORE * cores;
+    match asked {
+        Some(n) if n > most => {
+            if !quiet {
+                crate::log::note(format!(
+                    "--jobs {n}: using {most} ({JOBS_PER_CORE} per core on {cores} cores)"
+                ));
+            }
+            most
+        }
+        Some(n) => n.max(1),
+        None => cores,
+    }
 }
