@@ -5,6 +5,7 @@
 mod batch;
 mod cmd;
 mod exit;
+mod interrupt;
 mod log;
 mod output;
 mod paths;
@@ -52,6 +53,7 @@ fn main() {
         std::process::exit(exit::report(Err(e)));
     }
     let cli = Cli::from_arg_matches(&matches).unwrap_or_else(|e| e.exit());
+    interrupt::install();
     let outcome = match cli.command {
         Command::Info(args) => cmd::info::run(args),
         Command::Validate(args) => cmd::validate::run(args),

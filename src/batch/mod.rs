@@ -71,7 +71,8 @@ pub enum Status {
     Failed,
     /// `--resume`: the output is newer than the input.
     Skipped,
-    /// `--fail-fast`: not started after an earlier failure.
+    /// `--fail-fast`: not started after an earlier failure; or not started when SIGINT / SIGTERM
+    /// stopped the batch.
     Cancelled,
 }
 
@@ -296,10 +297,13 @@ where
         .num_threads(settings.jobs.max(1))
         .build()
         .context("cannot start the worker threads")?;
-    let bar = progress_bar(mine.len() as u64, settings.quiet);
+    let total = mine.len();
+    let bar = progress_bar(total as u64, settings.quiet);
     log::set_quiet(settings.quiet);
     log::set_bar(Some(bar.clone()));
     let stop = AtomicBool::new(false);
+    // A first SIGINT / SIGTERM now stops starting files instead of ending the program.
+    crate::interrupt::graceful(true);
     let files: Vec<FileReport> = pool.install(|| {
         mine.into_par_iter()
             .map(|planned| {
@@ -327,6 +331,19 @@ where
     if let Some(path) = &settings.summary {
         let text = serde_json::to_string_pretty(&report.to_json())?;
         crate::output::write_atomically(path, |w| Ok(writeln!(w, "{text}")?))?;
+    }
+    if let Some(signal) = crate::interrupt::requested() {
+        let done = report
+            .files
+            .iter()
+            .filter(|f| f.status != Status::Cancelled)
+            .count();
+        return Err(anyhow::Error::new(crate::exit::Interrupted {
+            message: format!(
+                "interrupted after {done} of {total} files; rerun with --resume to do the rest"
+            ),
+            code: crate::interrupt::exit_code(signal),
+        }));
     }
     Ok(report)
 }
@@ -382,6 +399,10 @@ where
         frames: None,
         seconds: 0.0,
     };
+    if crate::interrupt::requested().is_some() {
+        let why = "not run: interrupted".to_string();
+        return report(Status::Cancelled, Some(why));
+    }
     if stop.load(Ordering::Relaxed) {
         let why = "not run: --fail-fast after an earlier failure".to_string();
         return report(Status::Cancelled, Some(why));
