@@ -437,6 +437,6 @@ fn retarget_and_export_run_per_file_and_refuse_a_shared_report() {
         "--report",
         s(&report),
     ]);
-    assert_eq!(out.status.code(), Some(1));
+    assert_eq!(out.status.code(), Some(2), "a usage error");
     assert!(String::from_utf8_lossy(&out.stderr).contains("--summary"));
 }
