@@ -43,7 +43,7 @@ pub struct Options {
     pub motion: Option<String>,
     /// Subject height in metres for FK or fitting, overriding the file's ModelProcessorConfig
     /// (fitting without any: estimated from the markers).
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub height: Option<f64>,
     /// From a capture file: write the markers as an MMM MoCapMarker motion, without fitting.
     #[arg(long)]
@@ -140,7 +140,10 @@ pub fn convert_file(args: &Args) -> anyhow::Result<Converted> {
         (_, Some(_)) => bail!("--csv needs a .csv output, not {}", args.output.display()),
         ("xml", None) => write_mmm(args, &file),
         ("c3d", None) => write_c3d(args, &file),
-        (ext, None) => bail!("cannot write .{ext} files (known: .xml, .csv, .c3d)"),
+        (ext, None) => bail!(
+            "cannot write .{ext} files (known: .{})",
+            crate::paths::CONVERT_FORMATS.join(", .")
+        ),
     }?;
     Ok(Converted { outcome, frames })
 }

@@ -20,7 +20,7 @@ pub struct FitArgs {
     pub marker_set: Option<String>,
     /// Fitting: subject mass in kg, written to ModelProcessorConfig (default: the input MMM file's,
     /// else 70).
-    #[arg(long, value_name = "KG")]
+    #[arg(long, value_name = "KG", allow_negative_numbers = true)]
     pub mass: Option<f64>,
     /// Fitting: calibrate the marker offsets on their segments before fitting: on the static trial
     /// STATIC (a capture or MMM file of the same subject) if given, else on the fitted data itself.
@@ -30,7 +30,7 @@ pub struct FitArgs {
     /// Fitting: joint-velocity penalty, in mm² of marker error per rad² of joint change between
     /// frames (default 0, off). For noisy markers, e.g. markerless capture: 1e3–1e4 (with
     /// σ = 10 mm marker noise, 1e4 halves the joint-angle jitter; much more makes the motion lag).
-    #[arg(long, value_name = "WEIGHT")]
+    #[arg(long, value_name = "WEIGHT", allow_negative_numbers = true)]
     pub smoothness: Option<f64>,
     /// Fitting: write the fit statistics (RMS per frame: mean, median, p95; per marker; frames/s;
     /// limit violations) as JSON to this file.

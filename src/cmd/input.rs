@@ -19,8 +19,10 @@ pub enum InputKind {
     Capture,
 }
 
-/// Sniff the root element of an XML file; non-XML files are captures.
+/// Sniff the root element of an XML file; non-XML files are captures. Only regular files are
+/// opened (a FIFO would block); an empty file and UTF-16 XML are errors that say so.
 pub fn kind(path: &Path) -> anyhow::Result<InputKind> {
+    crate::paths::require_regular(path)?;
     let mut head = vec![0u8; 4096];
     let mut f =
         std::fs::File::open(path).with_context(|| format!("cannot open {}", path.display()))?;
@@ -31,6 +33,15 @@ pub fn kind(path: &Path) -> anyhow::Result<InputKind> {
     if head.starts_with(b"MMMHODB\0") {
         return Ok(InputKind::HandoverDb);
     }
+    if n < 4096 && head.iter().all(u8::is_ascii_whitespace) {
+        bail!("{}: the file is empty", path.display());
+    }
+    if is_utf16_xml(&head) {
+        bail!(
+            "{}: UTF-16 text; MMM, Simox and URDF files are read as UTF-8 (convert it, e.g. iconv -f UTF-16 -t UTF-8)",
+            path.display()
+        );
+    }
     let text = String::from_utf8_lossy(&head);
     let text = text.trim_start_matches('\u{feff}').trim_start();
     if !text.starts_with('<') {
@@ -40,6 +51,24 @@ pub fn kind(path: &Path) -> anyhow::Result<InputKind> {
         Some("Robot") => InputKind::Model,
         _ => InputKind::Motion,
     })
+}
+
+/// UTF-16 (with or without a byte-order mark) whose first character is `<`.
+fn is_utf16_xml(head: &[u8]) -> bool {
+    let body = match head {
+        [0xFF, 0xFE, rest @ ..] | [0xFE, 0xFF, rest @ ..] => rest,
+        _ => head,
+    };
+    let units: Vec<[u8; 2]> = body.chunks_exact(2).map(|c| [c[0], c[1]]).collect();
+    let first = |le: bool| {
+        units
+            .iter()
+            .map(|&[a, b]| if le { u16::from_le_bytes([a, b]) } else { u16::from_be_bytes([a, b]) })
+            .find(|&u| !matches!(u, 0x20 | 0x09 | 0x0A | 0x0D | 0xFEFF))
+    };
+    let bom = body.len() != head.len();
+    let zeros = body.iter().filter(|&&b| b == 0).count();
+    (bom || zeros * 3 > body.len()) && (first(true) == Some(0x3C) || first(false) == Some(0x3C))
 }
 
 /// Name of the first element, skipping the declaration, comments and processing instructions.
@@ -62,8 +91,16 @@ fn first_element(mut text: &str) -> Option<&str> {
     }
 }
 
-/// Read an MMM motion file.
+/// Read an MMM motion file; a capture file (C3D, TRC, CSV) is refused with an error that says it
+/// is one.
 pub fn read_motions(path: &Path) -> anyhow::Result<MotionFile> {
+    if kind(path)? == InputKind::Capture {
+        bail!(
+            "{}: a capture file (C3D, TRC, CSV…), not an MMM motion; make one with mmm convert {} -o motion.xml",
+            path.display(),
+            path.display()
+        );
+    }
     Ok(mmm::xml::read_file(path)?)
 }
 

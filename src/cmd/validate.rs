@@ -15,6 +15,22 @@ pub struct Args {
 pub fn run(args: Args) -> exit::Result {
     let mut invalid = 0;
     for path in &args.files {
+        match super::input::kind(path) {
+            Ok(super::input::InputKind::Capture) => {
+                exit::print(&format!(
+                    "{}: a capture file (C3D, TRC, CSV…), not an MMM motion: validate reads MMM XML\n",
+                    path.display()
+                ));
+                invalid += 1;
+                continue;
+            }
+            Err(e) => {
+                exit::print(&format!("{}\n", exit::message(&e)));
+                invalid += 1;
+                continue;
+            }
+            Ok(_) => {}
+        }
         let bytes = match std::fs::read(path) {
             Ok(b) => b,
             Err(e) => {
