@@ -108,7 +108,13 @@ mod tests {
         let io = std::io::Error::from(std::io::ErrorKind::IsADirectory);
         let e = anyhow::Error::new(io).context("cannot write out.csv");
         let e = e.context("cannot write out.csv");
-        assert_eq!(message(&e), format!("cannot write out.csv: {}", std::io::Error::from(std::io::ErrorKind::IsADirectory)));
+        assert_eq!(
+            message(&e),
+            format!(
+                "cannot write out.csv: {}",
+                std::io::Error::from(std::io::ErrorKind::IsADirectory)
+            )
+        );
     }
 
     #[test]

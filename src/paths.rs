@@ -17,7 +17,9 @@ use crate::output::is_stdout;
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Role {
     /// Read: a file, or with `folders` also a folder (walked for files with these extensions).
-    Input { folders: Option<&'static [&'static str]> },
+    Input {
+        folders: Option<&'static [&'static str]>,
+    },
     /// Read: a config file (mapping, profile, static trial).
     Config,
     /// A name or a file (`--robot g1|FILE`, `--marker-set kit|FILE.toml`): a config file when it
@@ -95,7 +97,10 @@ pub fn check(cli: &Command, matches: &ArgMatches) -> anyhow::Result<()> {
 }
 
 /// The innermost subcommand: its name path (`"handover build"`), definition and matches.
-fn subcommand<'a>(cli: &'a Command, matches: &'a ArgMatches) -> (String, &'a Command, &'a ArgMatches) {
+fn subcommand<'a>(
+    cli: &'a Command,
+    matches: &'a ArgMatches,
+) -> (String, &'a Command, &'a ArgMatches) {
     let mut names = Vec::new();
     let (mut command, mut matches) = (cli, matches);
     while let Some((name, sub)) = matches.subcommand() {
@@ -175,14 +180,12 @@ fn check_named(command: &str, named: &[Named]) -> anyhow::Result<()> {
                 let resolved = (!is_stdout(&n.path)).then(|| resolve(&n.path));
                 written.push((n, resolved));
             }
-            Role::OutputDir => {
-                if std::fs::metadata(&n.path).is_ok_and(|m| !m.is_dir()) {
-                    return Err(usage(format!(
-                        "{} {}: exists and is not a directory",
-                        n.flag,
-                        n.path.display()
-                    )));
-                }
+            Role::OutputDir if std::fs::metadata(&n.path).is_ok_and(|m| !m.is_dir()) => {
+                return Err(usage(format!(
+                    "{} {}: exists and is not a directory",
+                    n.flag,
+                    n.path.display()
+                )));
             }
             _ => {}
         }
@@ -274,7 +277,9 @@ fn check_output(
         };
     }
     let meta = std::fs::metadata(&n.path).ok();
-    if meta.as_ref().is_some_and(|m| m.is_dir()) || n.path.as_os_str().to_string_lossy().ends_with('/') {
+    if meta.as_ref().is_some_and(|m| m.is_dir())
+        || n.path.as_os_str().to_string_lossy().ends_with('/')
+    {
         return Err(usage(format!("{flag} {path}: is a directory")));
     }
     let parent = n.path.parent().filter(|p| !p.as_os_str().is_empty());
@@ -440,7 +445,10 @@ mod tests {
                 );
             }
         }
-        assert!(paths > 30, "{paths} path arguments: is the type test still right?");
+        assert!(
+            paths > 30,
+            "{paths} path arguments: is the type test still right?"
+        );
     }
 
     /// The table the end-to-end tests run every output flag from (tests/cli_outputs.rs) lists
@@ -492,40 +500,101 @@ mod tests {
         let w = w.to_str().unwrap();
         let f = dir.path().join("f.xml");
         let f = f.to_str().unwrap();
-        let m = is_usage(check_args(&["mmm", "retarget", w, "--robot", "g1", "-o", f, "--report", w]));
+        let m = is_usage(check_args(&[
+            "mmm", "retarget", w, "--robot", "g1", "-o", f, "--report", w,
+        ]));
         assert!(m.contains("--report") && m.contains("is the input"), "{m}");
         let m = is_usage(check_args(&["mmm", "convert", w, "-o", f, "--report", f]));
         assert!(m.contains("both write"), "{m}");
-        let m = is_usage(check_args(&["mmm", "convert", f, "-o", w, "--calibrate", w]));
+        let m = is_usage(check_args(&[
+            "mmm",
+            "convert",
+            f,
+            "-o",
+            w,
+            "--calibrate",
+            w,
+        ]));
         assert!(m.contains("--calibrate"), "{m}");
         let m = is_usage(check_args(&["mmm", "convert", w, "-o", "-"]));
         assert!(m.contains(".trc"), "{m}");
-        let m = is_usage(check_args(&["mmm", "retarget", w, "--robot", "g1", "-o", f, "--report", "-", "--tcp-errors", "-"]));
+        let m = is_usage(check_args(&[
+            "mmm",
+            "retarget",
+            w,
+            "--robot",
+            "g1",
+            "-o",
+            f,
+            "--report",
+            "-",
+            "--tcp-errors",
+            "-",
+        ]));
         assert!(m.contains("stdout"), "{m}");
-        let m = is_usage(check_args(&["mmm", "convert", w, "-o", dir.path().to_str().unwrap()]));
+        let m = is_usage(check_args(&[
+            "mmm",
+            "convert",
+            w,
+            "-o",
+            dir.path().to_str().unwrap(),
+        ]));
         assert!(m.contains("is a directory"), "{m}");
         let m = is_usage(check_args(&["mmm", "convert", w, "-o", "out"]));
-        assert!(m.contains("no extension") && m.contains(".bvh, .mcap, .trc"), "{m}");
+        assert!(
+            m.contains("no extension") && m.contains(".bvh, .mcap, .trc"),
+            "{m}"
+        );
         // Through a symlink and a `..`.
         let link = dir.path().join("link.xml");
         std::os::unix::fs::symlink(dir.path().join("w.xml"), &link).unwrap();
-        is_usage(check_args(&["mmm", "view", link.to_str().unwrap(), "-o", w]));
-        let dotted = format!("{}/../{}/w.xml", dir.path().display(), dir.path().file_name().unwrap().to_str().unwrap());
+        is_usage(check_args(&[
+            "mmm",
+            "view",
+            link.to_str().unwrap(),
+            "-o",
+            w,
+        ]));
+        let dotted = format!(
+            "{}/../{}/w.xml",
+            dir.path().display(),
+            dir.path().file_name().unwrap().to_str().unwrap()
+        );
         is_usage(check_args(&["mmm", "view", w, "-o", &dotted]));
         assert!(check_args(&["mmm", "convert", w, "-o", f, "--report", "-"]).is_ok());
-        assert!(check_args(&["mmm", "retarget", w, "--robot", "g1", "-o", f, "--report", "/dev/null", "--tcp-errors", "/dev/null"]).is_ok());
+        assert!(check_args(&[
+            "mmm",
+            "retarget",
+            w,
+            "--robot",
+            "g1",
+            "-o",
+            f,
+            "--report",
+            "/dev/null",
+            "--tcp-errors",
+            "/dev/null"
+        ])
+        .is_ok());
     }
 
     #[test]
     fn a_fifo_input_is_refused_before_it_is_opened() {
         let dir = tempfile::tempdir().unwrap();
         let fifo = dir.path().join("in.xml");
-        if !std::process::Command::new("mkfifo").arg(&fifo).status().is_ok_and(|s| s.success()) {
+        if !std::process::Command::new("mkfifo")
+            .arg(&fifo)
+            .status()
+            .is_ok_and(|s| s.success())
+        {
             return;
         }
         let e = check_args(&["mmm", "info", fifo.to_str().unwrap()]).unwrap_err();
         let m = format!("{e:#}");
-        assert!(m.contains("in.xml") && m.contains("not a regular file"), "{m}");
+        assert!(
+            m.contains("in.xml") && m.contains("not a regular file"),
+            "{m}"
+        );
         assert!(require_regular(&fifo).is_err());
     }
 

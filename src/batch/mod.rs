@@ -259,13 +259,12 @@ pub fn check_paths(
             summary.display()
         )));
     }
-    let input_extension = summary.extension().is_some_and(|e| {
-        extensions.contains(&e.to_string_lossy().to_ascii_lowercase())
-    });
+    let input_extension = summary
+        .extension()
+        .is_some_and(|e| extensions.contains(&e.to_string_lossy().to_ascii_lowercase()));
     let out_dir = resolve(out_dir);
     for folder in arguments.iter().filter(|a| a.is_dir()) {
-        if input_extension && target.starts_with(resolve(folder)) && !target.starts_with(&out_dir)
-        {
+        if input_extension && target.starts_with(resolve(folder)) && !target.starts_with(&out_dir) {
             return Err(usage(format!(
                 "--summary {} lies in the input folder {} with an input extension: a rerun would take it as an input",
                 summary.display(),

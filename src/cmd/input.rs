@@ -63,7 +63,13 @@ fn is_utf16_xml(head: &[u8]) -> bool {
     let first = |le: bool| {
         units
             .iter()
-            .map(|&[a, b]| if le { u16::from_le_bytes([a, b]) } else { u16::from_be_bytes([a, b]) })
+            .map(|&[a, b]| {
+                if le {
+                    u16::from_le_bytes([a, b])
+                } else {
+                    u16::from_be_bytes([a, b])
+                }
+            })
             .find(|&u| !matches!(u, 0x20 | 0x09 | 0x0A | 0x0D | 0xFEFF))
     };
     let bom = body.len() != head.len();
