@@ -242,8 +242,8 @@ fn failed_conversion_leaves_no_output_and_keeps_the_input() {
     let same = mmm(&["convert", s(&wave()), "-o", s(&wave())]);
     assert_eq!(
         same.status.code(),
-        Some(1),
-        "refuses to overwrite its input"
+        Some(2),
+        "refuses to overwrite its input (a usage error, before any work)"
     );
 }
 
