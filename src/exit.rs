@@ -1,4 +1,4 @@
-//! Exit codes: 0 ok, 1 failure, 2 usage (clap, and [`Usage`] errors: refused paths), 3 finished
+//! Exit codes: 0 ok, 1 failure, 2 usage (clap, and [`UsageError`]s: refused paths), 3 finished
 //! with warnings, 130 / 143 interrupted by SIGINT / SIGTERM ([`Interrupted`]).
 
 /// How a command ended.
@@ -12,18 +12,23 @@ pub enum Outcome {
 
 pub type Result = anyhow::Result<Outcome>;
 
-/// A command line that cannot be carried out as given (an output that is an input, a directory,
-/// an unknown extension…): exit 2, like clap's own usage errors, before any work.
+/// A command line that cannot work (an output that is an input, a folder, an output format the
+/// command does not write…): exit 2, like clap's own usage errors, before any input is read.
 #[derive(Debug)]
-pub struct Usage(pub String);
+pub struct UsageError(pub String);
 
-impl std::fmt::Display for Usage {
+impl std::fmt::Display for UsageError {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.write_str(&self.0)
     }
 }
 
-impl std::error::Error for Usage {}
+impl std::error::Error for UsageError {}
+
+/// A [`UsageError`] as an `anyhow::Error`.
+pub fn usage(message: String) -> anyhow::Error {
+    UsageError(message).into()
+}
 
 /// A run stopped by a signal after cleaning up: exit 128 + the signal's number.
 #[derive(Debug)]
@@ -58,7 +63,7 @@ pub fn report(outcome: Result) -> i32 {
                 return stop.code;
             }
             eprintln!("error: {}", message(&e));
-            if e.downcast_ref::<Usage>().is_some() {
+            if e.downcast_ref::<UsageError>().is_some() {
                 2
             } else {
                 1
@@ -119,7 +124,7 @@ mod tests {
 
     #[test]
     fn usage_errors_exit_2() {
-        let e = anyhow::Error::new(Usage("no".into())).context("--report");
+        let e = usage("no".into()).context("--report");
         assert_eq!(report(Err(e)), 2);
         assert_eq!(report(Err(anyhow::anyhow!("failed"))), 1);
     }

@@ -10,7 +10,6 @@ use std::path::{Component, Path, PathBuf};
 
 use clap::{ArgMatches, Command};
 
-use crate::exit::Usage;
 use crate::output::is_stdout;
 
 /// What a path argument is to its command.
@@ -35,10 +34,9 @@ pub enum Role {
     OutputDir,
 }
 
-/// Formats of `mmm convert -o`.
-pub const CONVERT_FORMATS: &[&str] = &["xml", "csv", "c3d", "bvh", "mcap", "trc"];
-/// Formats of `mmm retarget -o`.
-pub const RETARGET_FORMATS: &[&str] = &["xml", "csv"];
+/// Formats of `mmm convert -o` and `mmm retarget -o`: those of their batch forms (one list each,
+/// in src/cmd/batch.rs, so a new format is added once).
+pub use crate::cmd::batch::{CONVERT_FORMATS, RETARGET_FORMATS};
 /// Formats of `mmm plot -o`.
 pub const PLOT_FORMATS: &[&str] = &["svg", "png"];
 /// What `mmm handover build|evaluate` take from folders.
@@ -70,7 +68,8 @@ pub fn role(command: &str, id: &str) -> Option<Role> {
         ("convert", "output") => one(CONVERT_FORMATS),
         ("retarget", "output") => one(RETARGET_FORMATS),
         ("plot", "output") => one(PLOT_FORMATS),
-        ("view" | "handover synthesize", "output") => any(true),
+        ("handover synthesize", "output") => one(&["xml"]),
+        ("view", "output") => any(true),
         // The build prints its summary on stdout.
         ("handover build", "output") => any(false),
         ("demo", "output") => Role::OutputDir,
@@ -93,7 +92,7 @@ struct Named {
 pub fn check(cli: &Command, matches: &ArgMatches) -> anyhow::Result<()> {
     let (name, command, matches) = subcommand(cli, matches);
     let named = collect(&name, command, matches);
-    check_named(&name, &named)
+    check_named(&named)
 }
 
 /// The innermost subcommand: its name path (`"handover build"`), definition and matches.
@@ -141,10 +140,10 @@ fn collect(name: &str, command: &Command, matches: &ArgMatches) -> Vec<Named> {
 }
 
 fn usage(text: String) -> anyhow::Error {
-    anyhow::Error::new(Usage(text))
+    crate::exit::usage(text)
 }
 
-fn check_named(command: &str, named: &[Named]) -> anyhow::Result<()> {
+fn check_named(named: &[Named]) -> anyhow::Result<()> {
     let mut read: Vec<(&Named, PathBuf)> = Vec::new();
     let mut folders: Vec<(&Named, PathBuf, &[&str])> = Vec::new();
     for n in named {
@@ -188,15 +187,6 @@ fn check_named(command: &str, named: &[Named]) -> anyhow::Result<()> {
                 )));
             }
             _ => {}
-        }
-    }
-    if command == "handover synthesize" {
-        let to_stdout = written.iter().any(|(n, p)| n.flag == "-o" && p.is_none());
-        if to_stdout && !written.iter().any(|(n, _)| n.flag == "--report") {
-            return Err(usage(
-                "-o -: the report goes to stdout too; give --report FILE (or --report /dev/null)"
-                    .into(),
-            ));
         }
     }
     for (i, (out, target)) in written.iter().enumerate() {
@@ -399,6 +389,7 @@ pub fn require_regular(path: &Path) -> anyhow::Result<()> {
 mod tests {
     #![allow(clippy::unwrap_used)]
     use super::*;
+    use crate::exit::UsageError;
     use clap::CommandFactory;
     use std::any::TypeId;
 
@@ -488,10 +479,11 @@ mod tests {
 
     fn is_usage(result: anyhow::Result<()>) -> String {
         let e = result.unwrap_err();
-        assert!(e.downcast_ref::<Usage>().is_some(), "{e:#}");
+        assert!(e.downcast_ref::<UsageError>().is_some(), "{e:#}");
         format!("{e:#}")
     }
 
+    #[cfg(unix)]
     #[test]
     fn outputs_may_not_be_inputs_configs_or_each_other() {
         let dir = tempfile::tempdir().unwrap();

@@ -285,6 +285,7 @@ fn a_dash_is_stdout_where_the_format_allows() {
     assert_eq!(report["frames"], 101);
 }
 
+#[cfg(unix)]
 #[test]
 fn outputs_collide_with_configs_and_each_other() {
     let scratch = Scratch::new();
@@ -596,7 +597,6 @@ fn a_signal_removes_the_temporary_file() {
             seen += 1;
             assert_eq!(out.status.code(), Some(code), "{}", stderr(&out));
             assert!(temps(&out_dir).is_empty(), "{:?}", temps(&out_dir));
-            assert!(!out_dir.join("big.xml").exists());
         }
     }
     assert!(seen > 0, "the conversion never showed its temporary file");

@@ -221,7 +221,7 @@ pub fn check_paths(
     out_dir: &Path,
 ) -> anyhow::Result<()> {
     use crate::paths::resolve;
-    let usage = |text: String| anyhow::Error::new(crate::exit::Usage(text));
+    let usage = |text: String| crate::exit::usage(text);
     let sources: HashMap<PathBuf, &Path> = inputs
         .iter()
         .map(|i| (resolve(&i.path), i.path.as_path()))

@@ -125,9 +125,9 @@ pub fn run(args: Args) -> exit::Result {
 /// One report path for every file would be overwritten by each in turn: refuse it.
 fn no_shared_report(given: bool) -> anyhow::Result<()> {
     if given {
-        return Err(anyhow::Error::new(crate::exit::Usage(
+        return Err(crate::exit::usage(
             "a batch writes no per-file reports; use --summary SUMMARY.json".into(),
-        )));
+        ));
     }
     Ok(())
 }

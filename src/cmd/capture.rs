@@ -47,9 +47,7 @@ pub fn convert(
             let outcome = super::fit::from_capture(&capture, input, output, motion, height, args)?;
             return Ok((outcome, capture.markers.frames));
         }
-        other => {
-            bail!("cannot write .{other} from a capture file (known: .csv, .xml, .trc, .mcap)")
-        }
+        other => bail!("cannot write .{other} from a capture file (known: .csv, .xml)"),
     }
     Ok((Outcome::Ok, capture.markers.frames))
 }
