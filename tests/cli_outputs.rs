@@ -490,6 +490,46 @@ fn a_fifo_is_not_read() {
     }
 }
 
+/// A FIFO as an output is written through, not replaced by a regular file.
+#[cfg(unix)]
+#[test]
+fn a_fifo_output_is_written_through() {
+    use std::os::unix::fs::FileTypeExt;
+    let dir = tempfile::tempdir().unwrap();
+    let fifo = dir.path().join("report.json");
+    if !Command::new("mkfifo")
+        .arg(&fifo)
+        .status()
+        .is_ok_and(|s| s.success())
+    {
+        return;
+    }
+    let reader = {
+        let fifo = fifo.clone();
+        std::thread::spawn(move || std::fs::read(fifo).unwrap())
+    };
+    let out = mmm(&[
+        "retarget",
+        s(&wave()),
+        "--robot",
+        "g1",
+        "-o",
+        s(&dir.path().join("r.csv")),
+        "--report",
+        s(&fifo),
+    ]);
+    std::thread::sleep(Duration::from_millis(200));
+    if !reader.is_finished() {
+        // mmm never opened the FIFO: let the reader go (it sees an empty file).
+        drop(std::fs::OpenOptions::new().write(true).open(&fifo));
+    }
+    assert!(out.status.success(), "{}", stderr(&out));
+    let report: serde_json::Value = serde_json::from_slice(&reader.join().unwrap()).unwrap();
+    assert_eq!(report["frames"], 101);
+    let meta = std::fs::symlink_metadata(&fifo).unwrap();
+    assert!(meta.file_type().is_fifo());
+}
+
 #[test]
 fn long_output_names_fit_their_temporary_file() {
     let dir = tempfile::tempdir().unwrap();

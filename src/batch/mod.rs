@@ -331,6 +331,7 @@ where
         let text = serde_json::to_string_pretty(&report.to_json())?;
         crate::output::write_atomically(path, |w| Ok(writeln!(w, "{text}")?))?;
     }
+    crate::interrupt::graceful(false);
     if let Some(signal) = crate::interrupt::requested() {
         let done = report
             .files
