@@ -190,8 +190,9 @@ fn check_named(named: &[Named]) -> anyhow::Result<()> {
         }
     }
     for (i, (out, target)) in written.iter().enumerate() {
+        let out_id = target.as_deref().and_then(file_id);
         for (input, source) in &read {
-            if target.as_ref() == Some(source) {
+            if target.as_ref() == Some(source) || (out_id.is_some() && out_id == file_id(source)) {
                 let what = match input.role {
                     Role::Input { .. } if input.flag == "input" => "the input".to_owned(),
                     _ => format!("the file given to {}", input.flag),
@@ -310,6 +311,19 @@ fn check_output(
             known(formats)
         ))),
     }
+}
+
+/// Device and inode of an existing file: a hard link to an input is the input.
+#[cfg(unix)]
+fn file_id(path: &Path) -> Option<(u64, u64)> {
+    use std::os::unix::fs::MetadataExt;
+    let m = std::fs::metadata(path).ok()?;
+    Some((m.dev(), m.ino()))
+}
+
+#[cfg(not(unix))]
+fn file_id(_path: &Path) -> Option<(u64, u64)> {
+    None
 }
 
 fn extension(path: &Path) -> Option<String> {
@@ -546,6 +560,15 @@ mod tests {
             link.to_str().unwrap(),
             "-o",
             w,
+        ]));
+        let hard = dir.path().join("hard.xml");
+        std::fs::hard_link(dir.path().join("w.xml"), &hard).unwrap();
+        is_usage(check_args(&[
+            "mmm",
+            "view",
+            w,
+            "-o",
+            hard.to_str().unwrap(),
         ]));
         let dotted = format!(
             "{}/../{}/w.xml",
