@@ -1,4 +1,5 @@
-//! Exit codes: 0 ok, 1 failure, 2 usage (clap), 3 finished with warnings.
+//! Exit codes: 0 ok, 1 failure, 2 usage (clap, and [`UsageError`]s: refused paths), 3 finished
+//! with warnings, 130 / 143 interrupted by SIGINT / SIGTERM ([`Interrupted`]).
 
 /// How a command ended.
 pub enum Outcome {
@@ -11,8 +12,8 @@ pub enum Outcome {
 
 pub type Result = anyhow::Result<Outcome>;
 
-/// A command line that cannot work (an output format the command does not write): exit 2, like
-/// clap's own usage errors, before any input is read.
+/// A command line that cannot work (an output that is an input, a folder, an output format the
+/// command does not write…): exit 2, like clap's own usage errors, before any input is read.
 #[derive(Debug)]
 pub struct UsageError(pub String);
 
@@ -29,6 +30,21 @@ pub fn usage(message: String) -> anyhow::Error {
     UsageError(message).into()
 }
 
+/// A run stopped by a signal after cleaning up: exit 128 + the signal's number.
+#[derive(Debug)]
+pub struct Interrupted {
+    pub message: String,
+    pub code: i32,
+}
+
+impl std::fmt::Display for Interrupted {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.message)
+    }
+}
+
+impl std::error::Error for Interrupted {}
+
 /// Print what remains to be said and return the exit code.
 pub fn report(outcome: Result) -> i32 {
     match outcome {
@@ -42,7 +58,11 @@ pub fn report(outcome: Result) -> i32 {
         }
         Ok(Outcome::Failed) => 1,
         Err(e) => {
-            eprintln!("error: {e:#}");
+            if let Some(stop) = e.downcast_ref::<Interrupted>() {
+                eprintln!("{stop}");
+                return stop.code;
+            }
+            eprintln!("error: {}", message(&e));
             if e.downcast_ref::<UsageError>().is_some() {
                 2
             } else {
@@ -50,6 +70,24 @@ pub fn report(outcome: Result) -> i32 {
             }
         }
     }
+}
+
+/// The error and its causes, `a: b: c`, each cause said once: an I/O error wrapped by a library
+/// error that prints it too would otherwise read "Is a directory (os error 21): Is a directory
+/// (os error 21)".
+pub fn message(e: &anyhow::Error) -> String {
+    let mut text = String::new();
+    for cause in e.chain() {
+        let part = cause.to_string();
+        if part.is_empty() || text.contains(&part) {
+            continue;
+        }
+        if !text.is_empty() {
+            text.push_str(": ");
+        }
+        text.push_str(&part);
+    }
+    text
 }
 
 /// Print to stdout; a closed pipe (`mmm info … | head`) ends the program quietly instead of
@@ -63,5 +101,31 @@ pub fn print(text: &str) {
         }
         eprintln!("error: cannot write to stdout: {e}");
         std::process::exit(1);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_cause_already_said_is_not_repeated() {
+        let io = std::io::Error::from(std::io::ErrorKind::IsADirectory);
+        let e = anyhow::Error::new(io).context("cannot write out.csv");
+        let e = e.context("cannot write out.csv");
+        assert_eq!(
+            message(&e),
+            format!(
+                "cannot write out.csv: {}",
+                std::io::Error::from(std::io::ErrorKind::IsADirectory)
+            )
+        );
+    }
+
+    #[test]
+    fn usage_errors_exit_2() {
+        let e = usage("no".into()).context("--report");
+        assert_eq!(report(Err(e)), 2);
+        assert_eq!(report(Err(anyhow::anyhow!("failed"))), 1);
     }
 }

@@ -71,7 +71,8 @@ pub enum Status {
     Failed,
     /// `--resume`: the output is newer than the input.
     Skipped,
-    /// `--fail-fast`: not started after an earlier failure.
+    /// `--fail-fast`: not started after an earlier failure; or not started when SIGINT / SIGTERM
+    /// stopped the batch.
     Cancelled,
 }
 
@@ -208,6 +209,72 @@ pub fn plan(inputs: &[Input], out_dir: &Path, extension: &str) -> Vec<Result<Job
         .collect()
 }
 
+/// Refuse, before any work, a batch whose outputs would replace an input, and a `--summary` that is
+/// an input, an output, or a file a rerun would take as an input (in an input folder, with an input
+/// extension, outside the output folder).
+pub fn check_paths(
+    inputs: &[Input],
+    planned: &[Result<Job, (Job, String)>],
+    summary: Option<&Path>,
+    arguments: &[PathBuf],
+    extensions: &[String],
+    out_dir: &Path,
+) -> anyhow::Result<()> {
+    use crate::paths::resolve;
+    let usage = |text: String| crate::exit::usage(text);
+    let sources: HashMap<PathBuf, &Path> = inputs
+        .iter()
+        .map(|i| (resolve(&i.path), i.path.as_path()))
+        .collect();
+    let mut outputs = std::collections::HashSet::new();
+    for job in planned {
+        let job = match job {
+            Ok(job) | Err((job, _)) => job,
+        };
+        let target = resolve(&job.output);
+        if let Some(input) = sources.get(&target) {
+            return Err(usage(format!(
+                "output {} of {} is the input {}: refusing to overwrite it (choose another output folder or --format)",
+                job.output.display(),
+                job.input.display(),
+                input.display()
+            )));
+        }
+        outputs.insert(target);
+    }
+    let Some(summary) = summary.filter(|s| !crate::output::is_stdout(s)) else {
+        return Ok(());
+    };
+    let target = resolve(summary);
+    if let Some(input) = sources.get(&target) {
+        return Err(usage(format!(
+            "--summary {} is the input {}: refusing to overwrite it",
+            summary.display(),
+            input.display()
+        )));
+    }
+    if outputs.contains(&target) {
+        return Err(usage(format!(
+            "--summary {} is also the output of an input: give the summary its own file",
+            summary.display()
+        )));
+    }
+    let input_extension = summary
+        .extension()
+        .is_some_and(|e| extensions.contains(&e.to_string_lossy().to_ascii_lowercase()));
+    let out_dir = resolve(out_dir);
+    for folder in arguments.iter().filter(|a| a.is_dir()) {
+        if input_extension && target.starts_with(resolve(folder)) && !target.starts_with(&out_dir) {
+            return Err(usage(format!(
+                "--summary {} lies in the input folder {} with an input extension: a rerun would take it as an input",
+                summary.display(),
+                folder.display()
+            )));
+        }
+    }
+    Ok(())
+}
+
 /// Run the jobs of this shard with `work`, one call per file.
 pub fn run<F>(
     planned: Vec<Result<Job, (Job, String)>>,
@@ -229,10 +296,13 @@ where
         .num_threads(settings.jobs.max(1))
         .build()
         .context("cannot start the worker threads")?;
-    let bar = progress_bar(mine.len() as u64, settings.quiet);
+    let total = mine.len();
+    let bar = progress_bar(total as u64, settings.quiet);
     log::set_quiet(settings.quiet);
     log::set_bar(Some(bar.clone()));
     let stop = AtomicBool::new(false);
+    // A first SIGINT / SIGTERM now stops starting files instead of ending the program.
+    crate::interrupt::graceful(true);
     let files: Vec<FileReport> = pool.install(|| {
         mine.into_par_iter()
             .map(|planned| {
@@ -260,6 +330,20 @@ where
     if let Some(path) = &settings.summary {
         let text = serde_json::to_string_pretty(&report.to_json())?;
         crate::output::write_atomically(path, |w| Ok(writeln!(w, "{text}")?))?;
+    }
+    crate::interrupt::graceful(false);
+    if let Some(signal) = crate::interrupt::requested() {
+        let done = report
+            .files
+            .iter()
+            .filter(|f| f.status != Status::Cancelled)
+            .count();
+        return Err(anyhow::Error::new(crate::exit::Interrupted {
+            message: format!(
+                "interrupted after {done} of {total} files; rerun with --resume to do the rest"
+            ),
+            code: crate::interrupt::exit_code(signal),
+        }));
     }
     Ok(report)
 }
@@ -315,6 +399,10 @@ where
         frames: None,
         seconds: 0.0,
     };
+    if crate::interrupt::requested().is_some() {
+        let why = "not run: interrupted".to_string();
+        return report(Status::Cancelled, Some(why));
+    }
     if stop.load(Ordering::Relaxed) {
         let why = "not run: --fail-fast after an earlier failure".to_string();
         return report(Status::Cancelled, Some(why));
@@ -381,10 +469,10 @@ fn is_up_to_date(job: &Job) -> bool {
 /// Remove the temporary files an interrupted run of these jobs left beside their outputs (only
 /// ours: each output belongs to one input and one shard).
 fn remove_stale_temps(jobs: &[Result<Job, (Job, String)>]) -> anyhow::Result<()> {
-    let outputs: std::collections::HashSet<&Path> = jobs
+    let outputs: std::collections::HashSet<PathBuf> = jobs
         .iter()
         .filter_map(|j| j.as_ref().ok())
-        .map(|j| j.output.as_path())
+        .map(|j| crate::output::temp_key(&j.output))
         .collect();
     let dirs: std::collections::BTreeSet<&Path> =
         outputs.iter().filter_map(|o| o.parent()).collect();

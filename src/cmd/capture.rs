@@ -26,7 +26,7 @@ pub fn read(
         None => mmm_converters::capture::read_with(path, options)?,
     };
     for note in &capture.notes {
-        crate::log::note(format!("{}: {note}", path.display()));
+        crate::log::note(note);
     }
     Ok(capture)
 }
