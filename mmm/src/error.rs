@@ -50,6 +50,8 @@ pub enum ProblemKind {
     TimeNotIncreasing { previous: f64, current: f64 },
     #[error("duplicate joint `{0}`")]
     DuplicateJoint(String),
+    #[error("MMM version `{0}` is not one this reader reads (legacy, written without a version attribute, and 2.0)")]
+    UnknownVersion(String),
     #[error("nesting deeper than {0} elements")]
     TooDeep(usize),
     #[error("{0}")]

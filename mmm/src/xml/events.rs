@@ -13,6 +13,9 @@ use crate::error::{Location, Problem, ProblemKind};
 /// Deepest element nesting accepted; deeper input is rejected rather than risking the stack.
 pub(crate) const MAX_DEPTH: usize = 256;
 
+/// The UTF-8 encoding of U+FEFF, which some editors put before the XML declaration.
+const UTF8_BOM: &[u8] = b"\xEF\xBB\xBF";
+
 /// Problems kept in full; further ones are counted but not stored.
 const MAX_PROBLEMS: usize = 10_000;
 
@@ -95,7 +98,14 @@ pub(crate) struct Events<'a> {
 
 impl<'a> Events<'a> {
     pub fn new(src: &'a [u8], file: Option<&Path>) -> Self {
-        let mut reader = Reader::from_reader(src);
+        // A UTF-8 byte order mark (editors on Windows write one) is not content: quick-xml would
+        // report it as text before the root. Start after it; `skipped` keeps offsets absolute.
+        let bom = if src.starts_with(UTF8_BOM) {
+            UTF8_BOM.len()
+        } else {
+            0
+        };
+        let mut reader = Reader::from_reader(&src[bom..]);
         let config = reader.config_mut();
         config.expand_empty_elements = true;
         // End names are checked against our own stack (see `next`), which lets `value_text` step
@@ -117,7 +127,7 @@ impl<'a> Events<'a> {
             problem_count: 0,
             stopped: false,
             seen_root: false,
-            skipped: 0,
+            skipped: bom,
             closed: None,
         }
     }
@@ -236,6 +246,12 @@ impl<'a> Events<'a> {
                 1
             }
         }
+    }
+
+    /// The input not yet read, for looking ahead without consuming it.
+    pub fn rest(&self) -> &'a [u8] {
+        let src: &'a [u8] = self.src;
+        &src[self.position().min(src.len())..]
     }
 
     /// Current nesting depth (number of open elements).

@@ -39,26 +39,24 @@ pub(crate) fn parse(events: &mut Events<'_>) -> MotionFile {
 }
 
 fn parse_root<'a>(events: &mut Events<'a>, start: &BytesStart<'a>, file: &mut MotionFile) {
+    let mut version = None;
     for (k, v) in events.attributes(start) {
         if k == "version" {
-            file.format = if v.trim() == "2.0" {
-                Format::V2
-            } else {
-                Format::Legacy
-            };
-            if file.format == Format::Legacy {
-                file.attributes.push((k, v));
-            }
+            version = Some(v);
         } else {
             file.attributes.push((k, v));
         }
     }
-    if !start
-        .attributes()
-        .any(|a| a.is_ok_and(|a| a.key.as_ref() == "version"))
-    {
-        file.format = Format::Legacy;
-    }
+    // The version attribute is not kept: the writer derives it from the dialect it writes.
+    file.format = match version.as_deref().map(str::trim) {
+        Some("2.0") => Format::V2,
+        Some(other) => {
+            events.problem(ProblemKind::UnknownVersion(truncate(other)));
+            sniff_dialect(events.rest())
+        }
+        // Files written by hand or by other tools often omit it: go by the content.
+        None => sniff_dialect(events.rest()),
+    };
     let format = file.format;
     for_each_child(events, |events, child| match child.name().as_ref() {
         "Motion" => {
@@ -70,6 +68,40 @@ fn parse_root<'a>(events: &mut Events<'a>, start: &BytesStart<'a>, file: &mut Mo
         }
         _ => file.extra.push(events.capture(&child)),
     });
+}
+
+/// The dialect of a document without a (known) version, from its structure: a `<Motion>` with
+/// `<Sensors>` is 2.0, one with `<JointOrder>` or `<MotionFrames>` is legacy. `rest` starts just
+/// after the root's start tag. Without either (no motion data) legacy loses nothing.
+fn sniff_dialect(rest: &[u8]) -> Format {
+    let mut reader = quick_xml::Reader::from_reader(rest);
+    reader.config_mut().check_end_names = false;
+    // Depth below the root: 1 inside a child of the root (`in_motion` when it is a Motion).
+    let mut depth = 0usize;
+    let mut in_motion = false;
+    loop {
+        let (name, opens) = match reader.read_event() {
+            Ok(quick_xml::events::Event::Start(e)) => (e.name().as_ref().to_owned(), true),
+            Ok(quick_xml::events::Event::Empty(e)) => (e.name().as_ref().to_owned(), false),
+            Ok(quick_xml::events::Event::End(_)) if depth == 0 => return Format::Legacy,
+            Ok(quick_xml::events::Event::End(_)) => {
+                depth -= 1;
+                continue;
+            }
+            Ok(quick_xml::events::Event::Eof) | Err(_) => return Format::Legacy,
+            Ok(_) => continue,
+        };
+        if depth == 0 {
+            in_motion = name == "Motion";
+        } else if depth == 1 && in_motion {
+            match name.as_str() {
+                "Sensors" => return Format::V2,
+                "JointOrder" | "MotionFrames" => return Format::Legacy,
+                _ => {}
+            }
+        }
+        depth += usize::from(opens);
+    }
 }
 
 /// Call `f` for every child element of the current element; `f` must consume the child.
@@ -197,17 +229,21 @@ fn parse_sensor<'a>(events: &mut Events<'a>, start: &BytesStart<'a>) -> Sensor {
         _ => Sensor::MoCapMarker(MarkerSensor::default()),
     };
     let mut scratch = Vec::new();
+    let mut markers = MarkerRows::default();
     for_each_child(events, |events, child| match child.name().as_ref() {
         "Configuration" => parse_configuration(events, &mut sensor, &mut info),
         "Data" => for_each_child(events, |events, m| {
             if m.name().as_ref() == "Measurement" {
-                parse_measurement(events, &m, &mut sensor, &mut scratch);
+                parse_measurement(events, &m, &mut sensor, &mut scratch, &mut markers);
             } else {
                 info.data_extra.push(events.capture(&m));
             }
         }),
         _ => info.extra.push(events.capture(&child)),
     });
+    if let Sensor::MoCapMarker(m) = &mut sensor {
+        markers.finish(m);
+    }
     finish_sensor(&mut sensor);
     match &mut sensor {
         Sensor::Kinematic(s) => s.info = info,
@@ -258,6 +294,7 @@ fn parse_measurement<'a>(
     start: &BytesStart<'a>,
     sensor: &mut Sensor,
     scratch: &mut Vec<f64>,
+    markers: &mut MarkerRows,
 ) {
     let index = sensor.timesteps_s().len();
     let (time, attrs) = measurement_attributes(events, start);
@@ -272,7 +309,7 @@ fn parse_measurement<'a>(
     match sensor {
         Sensor::Kinematic(k) => measure_kinematic(events, k, index, scratch),
         Sensor::ModelPose(p) => measure_pose(events, p, index, scratch),
-        Sensor::MoCapMarker(m) => measure_markers(events, m, index, scratch),
+        Sensor::MoCapMarker(m) => measure_markers(events, m, markers, index, scratch),
         Sensor::Other(_) => events.skip(),
     }
     let extra = match sensor {
@@ -560,12 +597,10 @@ fn measure_pose(
 fn measure_markers<'a>(
     events: &mut Events<'a>,
     m: &mut MarkerSensor,
+    rows: &mut MarkerRows,
     index: usize,
     scratch: &mut Vec<f64>,
 ) {
-    let width = m.labels.len();
-    m.positions_mm.resize((index + 1) * width, [f64::NAN; 3]);
-    m.present.resize((index + 1) * width, false);
     let mut slot = 0; // expected label index: files list markers in the same order every frame
                       // Hot path: `<MarkerPosition name="C7">x y z</MarkerPosition>` read straight from the bytes.
     while let Some(child) = events.simple_child(b"MarkerPosition", b"name") {
@@ -574,9 +609,7 @@ fn measure_markers<'a>(
         check_count(events, 3, found, scratch);
         let position = [scratch[0], scratch[1], scratch[2]];
         match child.attribute {
-            Some(name) => {
-                slot = store_marker(events, m, index, slot, Cow::Borrowed(name), position)
-            }
+            Some(name) => slot = rows.store(events, m, index, slot, Cow::Borrowed(name), position),
             None => m.unlabelled.push((index, position)),
         }
     }
@@ -594,7 +627,7 @@ fn measure_markers<'a>(
             keep_value_attributes(&mut m.measurement_extra, index, "MarkerPosition", others);
             return;
         };
-        slot = store_marker(events, m, index, slot, name, position);
+        slot = rows.store(events, m, index, slot, name, position);
         if !others.is_empty() {
             let element = format!("MarkerPosition:{}", m.labels[slot - 1]);
             keep_value_attributes(&mut m.measurement_extra, index, &element, others);
@@ -602,32 +635,68 @@ fn measure_markers<'a>(
     });
 }
 
-/// Put a labelled marker position into frame `index`; returns the next expected label slot.
-fn store_marker(
-    events: &mut Events<'_>,
-    m: &mut MarkerSensor,
-    index: usize,
-    slot: usize,
-    name: Cow<'_, str>,
-    position: [f64; 3],
-) -> usize {
-    let label = match m.labels.get(slot) {
-        Some(l) if *l == *name => slot,
-        _ => match m.label_index(&name) {
-            Some(i) => i,
-            None => add_label(m, name.into_owned(), index + 1),
-        },
-    };
-    let k = index * m.labels.len() + label;
-    if m.present[k] {
-        events.problem_in_closed(ProblemKind::Other(format!(
-            "marker `{}` repeated in one measurement",
-            m.labels[label]
-        )));
+/// The labelled samples of a marker sensor while it is read, made dense (frames × labels) once at
+/// its end: widening the matrix for every label first seen in a later frame would copy it once per
+/// label, quadratic for captures of many short marker fragments.
+#[derive(Default)]
+struct MarkerRows {
+    /// Label → index into `MarkerSensor::labels`.
+    index: std::collections::HashMap<String, usize>,
+    /// `(frame, label, position)` in reading order.
+    samples: Vec<(usize, usize, [f64; 3])>,
+    /// Per label, 1 + the last frame it was seen in (0: never), to find repeats in one frame.
+    seen_in: Vec<usize>,
+}
+
+impl MarkerRows {
+    /// Record a labelled marker position of frame `index`; returns the next expected label slot.
+    fn store(
+        &mut self,
+        events: &mut Events<'_>,
+        m: &mut MarkerSensor,
+        index: usize,
+        slot: usize,
+        name: Cow<'_, str>,
+        position: [f64; 3],
+    ) -> usize {
+        let label = match m.labels.get(slot) {
+            Some(l) if *l == *name => slot,
+            _ => match self.index.get(name.as_ref()) {
+                Some(&i) => i,
+                None => {
+                    let name = name.into_owned();
+                    self.index.insert(name.clone(), m.labels.len());
+                    m.labels.push(name);
+                    self.seen_in.push(0);
+                    m.labels.len() - 1
+                }
+            },
+        };
+        if self.seen_in[label] == index + 1 {
+            events.problem_in_closed(ProblemKind::Other(format!(
+                "marker `{}` repeated in one measurement",
+                m.labels[label]
+            )));
+        }
+        self.seen_in[label] = index + 1;
+        self.samples.push((index, label, position));
+        label + 1
     }
-    m.positions_mm[k] = position;
-    m.present[k] = true;
-    label + 1
+
+    /// Fill the dense `positions_mm` and `present` of `m` (the last sample of a repeat wins).
+    fn finish(self, m: &mut MarkerSensor) {
+        let width = m.labels.len();
+        let cells = m.timesteps_s.len() * width;
+        m.positions_mm = vec![[f64::NAN; 3]; cells];
+        m.present = vec![false; cells];
+        for (frame, label, position) in self.samples {
+            let k = frame * width + label;
+            if let (Some(p), Some(present)) = (m.positions_mm.get_mut(k), m.present.get_mut(k)) {
+                *p = position;
+                *present = true;
+            }
+        }
+    }
 }
 
 /// The `name` attribute of a `MarkerPosition` (borrowed: no allocation per marker) and any others.
@@ -694,23 +763,6 @@ fn keep_value_attributes(
             value,
         });
     }
-}
-
-/// Add a label first seen in a later frame: widen the `rows` rows read so far (absent there).
-fn add_label(m: &mut MarkerSensor, name: String, rows: usize) -> usize {
-    let old = m.labels.len();
-    let mut positions = Vec::with_capacity(rows * (old + 1));
-    let mut present = Vec::with_capacity(rows * (old + 1));
-    for r in 0..rows {
-        positions.extend_from_slice(&m.positions_mm[r * old..(r + 1) * old]);
-        present.extend_from_slice(&m.present[r * old..(r + 1) * old]);
-        positions.push([f64::NAN; 3]);
-        present.push(false);
-    }
-    m.positions_mm = positions;
-    m.present = present;
-    m.labels.push(name);
-    old
 }
 
 fn finish_sensor(sensor: &mut Sensor) {

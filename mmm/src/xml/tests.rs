@@ -410,3 +410,182 @@ fn attributes_of_value_elements_round_trip() {
     write(&file, &mut out, Format::Legacy).expect("write");
     assert_eq!(read_bytes(&out).expect("re-read"), file);
 }
+
+/// Issue 19.11: a UTF-8 byte order mark before the declaration is not content.
+#[test]
+fn a_utf8_bom_is_accepted() {
+    let with_bom = [b"\xEF\xBB\xBF".as_slice(), V2.as_bytes()].concat();
+    assert_eq!(
+        read_bytes(&with_bom).expect("BOM + 2.0"),
+        read_bytes(V2.as_bytes()).expect("2.0")
+    );
+    // Places stay byte offsets into the input as given, BOM included.
+    let bad = b"\xEF\xBB\xBF<MMM version=\"2.0\"><Motion/></MMM>";
+    let problem = validate_bytes(bad, None).1.remove(0);
+    assert_eq!(problem.kind, ProblemKind::MissingAttribute("name"));
+    assert_eq!(
+        problem.location.byte_offset,
+        3 + "<MMM version=\"2.0\">".len()
+    );
+}
+
+/// Issue 19.10: without a version attribute the dialect comes from the structure, so a 2.0 file
+/// keeps its sensors.
+#[test]
+fn a_missing_version_is_detected_by_structure() {
+    let unversioned = V2.replace(r#"<MMM version="2.0" name="seq">"#, r#"<MMM name="seq">"#);
+    let file = read_bytes(unversioned.as_bytes()).expect("2.0 without version");
+    assert_eq!(file.format, Format::V2);
+    assert_eq!(file, read_bytes(V2.as_bytes()).expect("2.0"));
+    let legacy =
+        "<MMM><Motion name=\"m\"><JointOrder><Joint name=\"a\"/></JointOrder><MotionFrames>\
+        <MotionFrame><Timestep>0</Timestep><JointPosition>1</JointPosition></MotionFrame>\
+        </MotionFrames></Motion></MMM>";
+    let file = read_bytes(legacy.as_bytes()).expect("legacy");
+    assert_eq!(file.format, Format::Legacy);
+    assert_eq!(file.motions[0].kinematic_sensors().count(), 1);
+    // A `Sensors` element outside a Motion decides nothing.
+    let odd = "<MMM><Note><Sensors/></Note><Motion name=\"m\"><MotionFrames/></Motion></MMM>";
+    assert_eq!(
+        read_bytes(odd.as_bytes()).expect("legacy").format,
+        Format::Legacy
+    );
+}
+
+/// Issue 19.10: an unknown version is an error naming it; reading goes on by structure.
+#[test]
+fn an_unknown_version_is_an_error() {
+    let v3 = V2.replace(r#"version="2.0" name="seq""#, r#"version="3.0" name="seq""#);
+    let (file, problems) = validate_bytes(v3.as_bytes(), None);
+    assert_eq!(problems.len(), 1, "{problems:?}");
+    assert_eq!(problems[0].kind, ProblemKind::UnknownVersion("3.0".into()));
+    assert!(problems[0].kind.to_string().contains("2.0"));
+    assert_eq!(file.format, Format::V2);
+    assert_eq!(file.motions[0].sensors.len(), 4);
+}
+
+/// Issue 19.9: an attribute is written once even when the model holds it twice.
+#[test]
+fn the_writer_never_duplicates_attributes() {
+    let mut file = read_bytes(V2.as_bytes()).expect("valid");
+    file.attributes.push(("version".into(), "3.0".into()));
+    file.attributes.push(("name".into(), "again".into()));
+    file.motions[0]
+        .attributes
+        .push(("name".into(), "twice".into()));
+    for format in [Format::V2, Format::Legacy] {
+        let mut out = Vec::new();
+        let mut shaped = file.clone();
+        if format == Format::Legacy {
+            shaped = crate::convert::to_legacy(&shaped).file;
+        }
+        write(&shaped, &mut out, format).expect("write");
+        let text = String::from_utf8(out).expect("utf-8");
+        let root = text.lines().nth(1).expect("root line");
+        assert_eq!(root.matches("name=").count(), 1, "{root}");
+        assert!(root.matches("version=").count() <= 1, "{root}");
+        let back = read_bytes(text.as_bytes()).expect("well-formed and valid");
+        assert_eq!(back.motions[0].name, "a");
+    }
+}
+
+/// A capture of 2,000 marker fragments (four new labels per frame): the reader is linear in the
+/// data (it used to widen the dense matrix once per new label, minutes for this input).
+fn fragment_markers(frames: usize, per_frame: usize) -> String {
+    let mut text = String::from(
+        "<MMM version=\"2.0\"><Motion name=\"m\"><Sensors><Sensor type=\"MoCapMarker\"><Data>",
+    );
+    for f in 0..frames {
+        text.push_str(&format!("<Measurement timestep=\"{}\">", f as f64 * 0.01));
+        for k in 0..per_frame {
+            let id = f * per_frame + k;
+            text.push_str(&format!(
+                "<MarkerPosition name=\"M{id}\">{id} 0 1</MarkerPosition>"
+            ));
+        }
+        text.push_str("</Measurement>");
+    }
+    text.push_str("</Data></Sensor></Sensors></Motion></MMM>");
+    text
+}
+
+#[test]
+fn many_distinct_markers_read_in_linear_time() {
+    let text = fragment_markers(500, 4);
+    let started = std::time::Instant::now();
+    let file = read_bytes(text.as_bytes()).expect("valid");
+    let elapsed = started.elapsed();
+    let m = file.motions[0].markers().expect("markers");
+    assert_eq!((m.frames(), m.labels.len()), (500, 2000));
+    assert_eq!(m.present.iter().filter(|&&p| p).count(), 2000);
+    assert_eq!(m.position_mm(499, 1999), Some([1999.0, 0.0, 1.0]));
+    assert_eq!(m.position_mm(0, 1999), None);
+    assert_eq!(m.label_index("M1234"), Some(1234));
+    assert!(elapsed.as_secs_f64() < 2.0, "took {elapsed:?}");
+}
+
+#[test]
+fn a_marker_repeated_in_one_measurement_is_reported() {
+    let text =
+        "<MMM version=\"2.0\"><Motion name=\"m\"><Sensors><Sensor type=\"MoCapMarker\"><Data>\
+        <Measurement timestep=\"0\"><MarkerPosition name=\"A\">1 2 3</MarkerPosition>\
+        <MarkerPosition name=\"A\">4 5 6</MarkerPosition></Measurement>\
+        <Measurement timestep=\"1\"><MarkerPosition name=\"A\">7 8 9</MarkerPosition></Measurement>\
+        </Data></Sensor></Sensors></Motion></MMM>";
+    let (file, problems) = validate_bytes(text.as_bytes(), None);
+    assert_eq!(problems.len(), 1, "{problems:?}");
+    assert!(matches!(problems[0].kind, ProblemKind::Other(_)));
+    let m = file.motions[0].markers().expect("markers");
+    assert_eq!(m.position_mm(0, 0), Some([4.0, 5.0, 6.0]));
+    assert_eq!(m.position_mm(1, 0), Some([7.0, 8.0, 9.0]));
+}
+
+/// Hostile inputs (issue 19): each finishes quickly with an error, never a panic or an abort.
+#[test]
+fn hostile_documents_fail_fast() {
+    let deep = |n: usize| {
+        format!(
+            "<MMM version=\"2.0\">{}{}</MMM>",
+            "<x>".repeat(n),
+            "</x>".repeat(n)
+        )
+    };
+    let nan_in = |field: &str| {
+        V2.replacen("1.79", field, 1)
+            .replacen("0.5 -0.25", field, 1)
+    };
+    let cases: Vec<(String, Vec<u8>)> = vec![
+        ("deep nesting".into(), deep(200_000).into_bytes()),
+        (
+            "deep nesting after a BOM".into(),
+            [b"\xEF\xBB\xBF".as_slice(), deep(50_000).as_bytes()].concat(),
+        ),
+        (
+            "a BOM twice".into(),
+            [b"\xEF\xBB\xBF\xEF\xBB\xBF".as_slice(), V2.as_bytes()].concat(),
+        ),
+        ("NaN".into(), nan_in("NaN").into_bytes()),
+        ("inf".into(), nan_in("inf").into_bytes()),
+        ("1e999".into(), nan_in("1e999").into_bytes()),
+        (
+            "NaN timestep".into(),
+            V2.replace("timestep=\"0.1\"", "timestep=\"NaN\"")
+                .into_bytes(),
+        ),
+        (
+            "unknown version".into(),
+            V2.replace("\"2.0\" name", "\"9\" name").into_bytes(),
+        ),
+        (
+            "UTF-16".into(),
+            V2.encode_utf16().flat_map(u16::to_le_bytes).collect(),
+        ),
+    ];
+    for (what, bytes) in cases {
+        let started = std::time::Instant::now();
+        let result = std::panic::catch_unwind(|| read_bytes(&bytes));
+        let elapsed = started.elapsed();
+        assert!(matches!(result, Ok(Err(_))), "{what}: expected an error");
+        assert!(elapsed.as_secs_f64() < 2.0, "{what}: took {elapsed:?}");
+    }
+}

@@ -28,6 +28,10 @@ pub fn format_f64(out: &mut Vec<u8>, x: f64) {
 struct Out<W: Write> {
     sink: W,
     buf: Vec<u8>,
+    /// Where in `buf` the attribute keys of the tag being written are: a key given twice (a
+    /// `version` kept among a file's attributes, say) is written once, or the output would not be
+    /// well-formed XML.
+    tag_keys: Vec<(usize, usize)>,
 }
 
 const FLUSH_AT: usize = 1 << 16;
@@ -37,6 +41,7 @@ impl<W: Write> Out<W> {
         Out {
             sink,
             buf: Vec::with_capacity(FLUSH_AT * 2),
+            tag_keys: Vec::new(),
         }
     }
 
@@ -44,6 +49,7 @@ impl<W: Write> Out<W> {
         if self.buf.len() >= FLUSH_AT {
             self.sink.write_all(&self.buf)?;
             self.buf.clear();
+            self.tag_keys.clear();
         }
         Ok(())
     }
@@ -66,14 +72,26 @@ impl<W: Write> Out<W> {
         self.indent(depth);
         self.buf.push(b'<');
         self.raw(name);
+        self.tag_keys.clear();
         for (k, v) in attrs {
             self.attr(k, v);
         }
     }
 
+    /// ` key="value"`, unless the open tag already has `key` (the first one given wins).
     fn attr(&mut self, key: &str, value: &str) {
+        let key = key.as_bytes();
+        if self
+            .tag_keys
+            .iter()
+            .any(|&(a, b)| self.buf.get(a..b) == Some(key))
+        {
+            return;
+        }
         self.buf.push(b' ');
-        self.raw(key);
+        let start = self.buf.len();
+        self.buf.extend_from_slice(key);
+        self.tag_keys.push((start, self.buf.len()));
         self.raw("=\"");
         escape(&mut self.buf, value, true);
         self.buf.push(b'"');
@@ -518,7 +536,10 @@ pub fn write_legacy<W: Write>(file: &MotionFile, sink: W) -> io::Result<()> {
     let mut out = Out::new(sink);
     out.close_line("<?xml version=\"1.0\" encoding=\"UTF-8\"?>");
     out.open_tag(0, "MMM", &[]);
-    out.attrs(&file.attributes);
+    // Legacy is the dialect without a version: a kept `version` would make it read as another.
+    for (k, v) in file.attributes.iter().filter(|(k, _)| k != "version") {
+        out.attr(k, v);
+    }
     out.close_line(">");
     for motion in &file.motions {
         write_motion_legacy(&mut out, motion)?;
