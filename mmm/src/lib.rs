@@ -11,6 +11,7 @@
 
 pub mod convert;
 pub mod error;
+pub mod file;
 pub mod kinematics;
 pub mod model;
 pub mod motion;

@@ -90,6 +90,12 @@ pub enum SimoxProblem {
     IncludeWithoutFile,
     #[error("ChildFromRobot includes {} recursively", .0.display())]
     IncludeCycle(PathBuf),
+    #[error("ChildFromRobot includes nest deeper than {0} files")]
+    IncludeTooDeep(usize),
+    #[error("{} is included twice (its RobotNodes would be defined twice)", .0.display())]
+    IncludedTwice(PathBuf),
+    #[error("more than {0} RobotNodes with the included files")]
+    TooManyNodes(usize),
     #[error("cannot read included file {}: {message}", path.display())]
     Include { path: PathBuf, message: String },
     #[error("{0}")]

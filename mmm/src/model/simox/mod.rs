@@ -20,7 +20,7 @@ mod dom;
 mod error;
 mod parse;
 
-use std::collections::HashMap;
+use std::collections::{HashMap, HashSet};
 use std::path::{Component, Path, PathBuf};
 
 use nalgebra::{Matrix4, Unit, Vector3};
@@ -39,6 +39,9 @@ const RIGID_TOLERANCE: f64 = 1e-4;
 
 /// How deep `ChildFromRobot` includes may nest.
 const MAX_INCLUDE_DEPTH: usize = 32;
+
+/// Most `RobotNode`s of a model with its includes (the MMM reference model has about 100).
+const MAX_NODES: usize = 100_000;
 
 /// The prefix of MMM marker sensor names.
 pub const MARKER_PREFIX: &str = "MARKER_";
@@ -132,8 +135,11 @@ pub fn load_str(xml: &str) -> Result<KinematicTree, SimoxError> {
 }
 
 /// Reads a Simox model file and its includes into a [`RobotDescription`].
+///
+/// Only regular files of at most [`crate::file::MAX_MODEL_BYTES`] are read (a path to a device or
+/// a pipe is an error, not an endless read).
 pub fn read_file(path: impl AsRef<Path>) -> Result<RobotDescription, SimoxError> {
-    let read = |p: &Path| std::fs::read_to_string(p);
+    let read = |p: &Path| crate::file::read_regular_text(p, crate::file::MAX_MODEL_BYTES);
     read_with(path.as_ref(), &read)
 }
 
@@ -155,62 +161,90 @@ pub fn parse_str(xml: &str) -> Result<RobotDescription, SimoxError> {
 
 type ReadFn<'a> = dyn Fn(&Path) -> std::io::Result<String> + 'a;
 
+/// The files of one expansion: the include chain being read, every file read so far, and the
+/// nodes gathered, which bound the work on hostile input (files including each other many times).
+struct Expansion<'r, 'a> {
+    read: &'r ReadFn<'a>,
+    stack: Vec<PathBuf>,
+    seen: HashSet<PathBuf>,
+    nodes: usize,
+}
+
 /// Reads `path` with `read` (the file system, or a map in tests), following includes.
 fn read_with(path: &Path, read: &ReadFn<'_>) -> Result<RobotDescription, SimoxError> {
     let src = read(path).map_err(|source| SimoxError::Io {
         path: path.to_path_buf(),
         source,
     })?;
-    let mut stack = vec![normalise(path)];
-    read_document(path, &src, read, &mut stack)
-}
-
-fn read_document(
-    path: &Path,
-    src: &str,
-    read: &ReadFn<'_>,
-    stack: &mut Vec<PathBuf>,
-) -> Result<RobotDescription, SimoxError> {
-    let doc = Doc {
-        src,
-        file: Some(path),
-    };
-    let (mut robot, includes) = parse_document(&doc)?;
-    let base = path.parent().unwrap_or(Path::new(""));
-    for include in includes {
-        let included = read_include(&base.join(&include.file), &include.location, read, stack)?;
-        if let Some(node) = robot.nodes.iter_mut().find(|n| n.name == include.node) {
-            node.children.push(included.root_node.clone());
-        }
-        robot.nodes.extend(included.nodes);
-    }
-    Ok(robot)
-}
-
-fn read_include(
-    path: &Path,
-    at: &Location,
-    read: &ReadFn<'_>,
-    stack: &mut Vec<PathBuf>,
-) -> Result<RobotDescription, SimoxError> {
     let key = normalise(path);
-    let invalid = |problem| SimoxError::Invalid {
-        location: Box::new(at.clone()),
-        problem,
+    let mut expansion = Expansion {
+        read,
+        stack: vec![key.clone()],
+        seen: HashSet::from([key]),
+        nodes: 0,
     };
-    if stack.contains(&key) || stack.len() >= MAX_INCLUDE_DEPTH {
-        return Err(invalid(SimoxProblem::IncludeCycle(path.to_path_buf())));
+    expansion.document(path, &src)
+}
+
+impl Expansion<'_, '_> {
+    fn document(&mut self, path: &Path, src: &str) -> Result<RobotDescription, SimoxError> {
+        let doc = Doc {
+            src,
+            file: Some(path),
+        };
+        let (mut robot, includes) = parse_document(&doc)?;
+        self.count_nodes(robot.nodes.len(), &doc)?;
+        let base = path.parent().unwrap_or(Path::new(""));
+        for include in includes {
+            let included = self.include(&base.join(&include.file), &include.location)?;
+            if let Some(node) = robot.nodes.iter_mut().find(|n| n.name == include.node) {
+                node.children.push(included.root_node.clone());
+            }
+            robot.nodes.extend(included.nodes);
+        }
+        Ok(robot)
     }
-    let src = read(path).map_err(|e| {
-        invalid(SimoxProblem::Include {
-            path: path.to_path_buf(),
-            message: e.to_string(),
-        })
-    })?;
-    stack.push(key);
-    let robot = read_document(path, &src, read, stack);
-    stack.pop();
-    robot
+
+    fn count_nodes(&mut self, more: usize, doc: &Doc<'_>) -> Result<(), SimoxError> {
+        self.nodes += more;
+        if self.nodes > MAX_NODES {
+            return Err(SimoxError::Invalid {
+                location: Box::new(doc.location(0, "")),
+                problem: SimoxProblem::TooManyNodes(MAX_NODES),
+            });
+        }
+        Ok(())
+    }
+
+    fn include(&mut self, path: &Path, at: &Location) -> Result<RobotDescription, SimoxError> {
+        let key = normalise(path);
+        let invalid = |problem| SimoxError::Invalid {
+            location: Box::new(at.clone()),
+            problem,
+        };
+        if self.stack.contains(&key) {
+            return Err(invalid(SimoxProblem::IncludeCycle(path.to_path_buf())));
+        }
+        if self.stack.len() >= MAX_INCLUDE_DEPTH {
+            return Err(invalid(SimoxProblem::IncludeTooDeep(MAX_INCLUDE_DEPTH)));
+        }
+        // Simox refuses two nodes of one name, so a file included twice can never load; saying so
+        // at the second include also keeps include fan-out (each file including the next twice)
+        // from doubling the work per level.
+        if !self.seen.insert(key.clone()) {
+            return Err(invalid(SimoxProblem::IncludedTwice(path.to_path_buf())));
+        }
+        let src = (self.read)(path).map_err(|e| {
+            invalid(SimoxProblem::Include {
+                path: path.to_path_buf(),
+                message: e.to_string(),
+            })
+        })?;
+        self.stack.push(key);
+        let robot = self.document(path, &src);
+        self.stack.pop();
+        robot
+    }
 }
 
 /// `a/./b/../c` → `a/c`, so that include cycles are found without touching the file system.

@@ -358,3 +358,145 @@ fn io_errors_name_the_path() {
     assert!(matches!(err, SimoxError::Io { .. }));
     assert!(err.to_string().contains("robot.xml"), "{err}");
 }
+
+/// Issue 19.5: 28 files each including the next twice would expand 2^28 times; the second include
+/// of a file is refused at once.
+#[test]
+fn include_fan_out_is_refused_quickly() {
+    let names: Vec<String> = (0..28).map(|i| format!("f{i}.xml")).collect();
+    let mut files = HashMap::new();
+    for (i, name) in names.iter().enumerate() {
+        let includes = match names.get(i + 1) {
+            Some(next) => format!(
+                "<ChildFromRobot><File>{next}</File></ChildFromRobot><ChildFromRobot><File>{next}</File></ChildFromRobot>"
+            ),
+            None => String::new(),
+        };
+        files.insert(
+            name.as_str(),
+            format!("<Robot RootNode='N{i}'><RobotNode name='N{i}'>{includes}</RobotNode></Robot>"),
+        );
+    }
+    let started = std::time::Instant::now();
+    let err = read_map(&files, Path::new("f0.xml")).expect_err("fan-out");
+    assert!(started.elapsed().as_secs_f64() < 2.0);
+    assert!(
+        matches!(err.problem(), Some(SimoxProblem::IncludedTwice(p)) if p == Path::new("f27.xml")),
+        "{err}"
+    );
+    assert_eq!(
+        err.location().and_then(|l| l.file.clone()),
+        Some("f26.xml".into())
+    );
+}
+
+#[test]
+fn include_depth_is_capped() {
+    let mut files = HashMap::new();
+    let names: Vec<String> = (0..100).map(|i| format!("d{i}.xml")).collect();
+    for (i, name) in names.iter().enumerate() {
+        let next = &names[(i + 1).min(99)];
+        files.insert(
+            name.as_str(),
+            format!("<Robot RootNode='N{i}'><RobotNode name='N{i}'><ChildFromRobot><File>{next}</File></ChildFromRobot></RobotNode></Robot>"),
+        );
+    }
+    let err = read_map(&files, Path::new("d0.xml")).expect_err("too deep");
+    assert_eq!(
+        err.problem(),
+        Some(&SimoxProblem::IncludeTooDeep(MAX_INCLUDE_DEPTH))
+    );
+}
+
+#[test]
+fn node_count_is_capped() {
+    let nodes: String = (0..MAX_NODES + 1)
+        .map(|i| format!("<RobotNode name='n{i}'/>"))
+        .collect();
+    let mut files = HashMap::new();
+    files.insert("big.xml", format!("<Robot RootNode='n0'>{nodes}</Robot>"));
+    let err = read_map(&files, Path::new("big.xml")).expect_err("too many nodes");
+    assert_eq!(err.problem(), Some(&SimoxProblem::TooManyNodes(MAX_NODES)));
+}
+
+/// Issue 19.5: an include of a device (`/dev/zero`) or a directory fails at once, naming it.
+#[test]
+fn includes_of_devices_and_directories_are_errors() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    for target in ["/dev/zero", "/dev/null"] {
+        if !Path::new(target).exists() {
+            continue;
+        }
+        let main = dir.path().join("main.xml");
+        std::fs::write(
+            &main,
+            robot(&format!("<RobotNode name='R'><ChildFromRobot><File>{target}</File></ChildFromRobot></RobotNode>")),
+        )
+        .expect("write");
+        let err = read_file(&main).expect_err("a device");
+        match err.problem() {
+            Some(SimoxProblem::Include { path, message }) => {
+                assert_eq!(path, Path::new(target));
+                assert!(message.contains("not a regular file"), "{message}");
+            }
+            other => panic!("{target}: {other:?}"),
+        }
+    }
+    let err = read_file(dir.path()).expect_err("a directory");
+    assert!(
+        matches!(&err, SimoxError::Io { source, .. } if source.kind() == std::io::ErrorKind::InvalidInput),
+        "{err}"
+    );
+}
+
+/// Hostile inputs (issue 19): each finishes quickly with an error, never a panic or an abort.
+#[test]
+fn hostile_documents_fail_fast() {
+    let deep = |n: usize| {
+        format!(
+            "<Robot RootNode='R'>{}{}</Robot>",
+            "<x>".repeat(n),
+            "</x>".repeat(n)
+        )
+    };
+    let number = |v: &str| {
+        robot(&format!(
+            "<RobotNode name='R'><Transform><Translation x='{v}' y='0' z='0'/></Transform></RobotNode>"
+        ))
+    };
+    let limit = |v: &str| {
+        robot(&format!(
+            "<RobotNode name='R'><Joint type='revolute'><Limits lo='{v}' hi='1'/></Joint></RobotNode>"
+        ))
+    };
+    let cases = [
+        ("deep nesting", deep(200_000)),
+        (
+            "deep nesting after a BOM",
+            format!("\u{feff}{}", deep(200_000)),
+        ),
+        ("NaN translation", number("NaN")),
+        ("inf translation", number("inf")),
+        ("1e999 translation", number("1e999")),
+        ("NaN limit", limit("NaN")),
+        ("-inf limit", limit("-inf")),
+        (
+            "an include without a file",
+            robot(
+                "<RobotNode name='R'><ChildFromRobot><File>x</File></ChildFromRobot></RobotNode>",
+            ),
+        ),
+    ];
+    for (what, xml) in cases {
+        let started = std::time::Instant::now();
+        let result = std::panic::catch_unwind(|| load_str(&xml));
+        let elapsed = started.elapsed();
+        assert!(
+            matches!(result, Ok(Err(_))),
+            "{what}: expected an error, got {result:?}"
+        );
+        assert!(elapsed.as_secs_f64() < 2.0, "{what}: took {elapsed:?}");
+    }
+    // A BOM alone is no problem.
+    load_str(&format!("\u{feff}{}", robot("<RobotNode name='R'/>"))).expect("BOM");
+}
