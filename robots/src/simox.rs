@@ -26,7 +26,7 @@ type ReadFn<'a> = dyn Fn(&Path) -> std::io::Result<String> + 'a;
 /// Loads a Simox robot file (following `ChildFromRobot` includes) from disk.
 pub fn load_file(path: impl AsRef<Path>) -> Result<Robot, SimoxRobotError> {
     let path = path.as_ref();
-    let read = |p: &Path| std::fs::read_to_string(p);
+    let read = |p: &Path| mmm::file::read_regular_text(p, mmm::file::MAX_MODEL_BYTES);
     load_with(path, &read, RobotSource::File(path.to_path_buf()))
 }
 

@@ -69,7 +69,24 @@ pub enum UrdfError {
     },
     #[error("{file}: {problem}")]
     Structure { file: String, problem: String },
+    #[error("{file}: element at byte {offset} nests deeper than {max} elements")]
+    TooDeep {
+        file: String,
+        offset: u64,
+        max: usize,
+    },
+    #[error("{file}: root element is <{root}>, expected <robot>")]
+    NotUrdf { file: String, root: String },
+    #[error("{file}: link `{link}`: {problem}")]
+    Link {
+        file: String,
+        link: String,
+        problem: String,
+    },
 }
+
+/// Deepest element nesting accepted, as in the MMM reader; real URDFs nest 4–5 deep.
+pub const MAX_DEPTH: usize = 256;
 
 /// Elements that kinematics never needs (removed with their content before parsing).
 const IGNORED_ELEMENTS: [&str; 6] = [
@@ -85,9 +102,11 @@ const IGNORED_ELEMENTS: [&str; 6] = [
 pub fn load_file(path: impl AsRef<Path>, mimic: MimicMode) -> Result<Robot, UrdfError> {
     let path = path.as_ref();
     let file = path.display().to_string();
-    let bytes = std::fs::read(path).map_err(|source| UrdfError::Io {
-        file: file.clone(),
-        source,
+    let bytes = mmm::file::read_regular(path, mmm::file::MAX_MODEL_BYTES).map_err(|source| {
+        UrdfError::Io {
+            file: file.clone(),
+            source,
+        }
     })?;
     let text = String::from_utf8_lossy(&bytes);
     load_str_named(&text, &file, mimic, RobotSource::File(path.to_path_buf()))
@@ -135,24 +154,44 @@ pub fn strip_for_kinematics(xml: &str, file: &str) -> Result<String, UrdfError> 
     let mut reader = quick_xml::Reader::from_str(xml);
     let mut writer = quick_xml::Writer::new(Vec::with_capacity(xml.len()));
     let mut skip_depth = 0usize;
+    let mut depth = 0usize;
+    let mut seen_root = false;
     let xml_error = |offset: u64, message: String| UrdfError::Xml {
         file: file.to_owned(),
         offset,
         message,
     };
     loop {
+        let before = reader.buffer_position();
         let event = reader
             .read_event()
             .map_err(|e| xml_error(reader.error_position(), e.to_string()))?;
+        if let Event::Start(e) | Event::Empty(e) = &event {
+            if !seen_root {
+                seen_root = true;
+                check_root(e.name().as_ref(), file)?;
+            }
+        }
         let keep = match &event {
             Event::Eof => break,
             Event::Start(e) => {
+                // urdf-rs deserialises recursively: deep nesting must stop here, not overflow the
+                // stack there.
+                depth += 1;
+                if depth > MAX_DEPTH {
+                    return Err(UrdfError::TooDeep {
+                        file: file.to_owned(),
+                        offset: before,
+                        max: MAX_DEPTH,
+                    });
+                }
                 if skip_depth > 0 || IGNORED_ELEMENTS.contains(&e.local_name().as_ref()) {
                     skip_depth += 1;
                 }
                 skip_depth == 0
             }
             Event::End(_) => {
+                depth = depth.saturating_sub(1);
                 let keep = skip_depth == 0;
                 skip_depth = skip_depth.saturating_sub(1);
                 keep
@@ -170,6 +209,17 @@ pub fn strip_for_kinematics(xml: &str, file: &str) -> Result<String, UrdfError> 
         }
     }
     String::from_utf8(writer.into_inner()).map_err(|e| xml_error(0, e.to_string()))
+}
+
+/// The root element must be `<robot>` (urdf-rs takes any name).
+fn check_root(name: &str, file: &str) -> Result<(), UrdfError> {
+    if name == "robot" {
+        return Ok(());
+    }
+    Err(UrdfError::NotUrdf {
+        file: file.to_owned(),
+        root: name.chars().take(60).collect(),
+    })
 }
 
 /// The joint or link holding an attribute that is not the number(s) it should be, and what is
@@ -239,6 +289,7 @@ fn build(
         file: file.to_owned(),
         problem,
     };
+    check_names(robot, file)?;
     let root_link = root_link(robot).map_err(structure)?;
     // Node 0 is the root link; node k + 1 is joint k (carrying its child link).
     let mut link_node: HashMap<&str, usize> = HashMap::new();
@@ -311,6 +362,34 @@ fn build(
     Ok(robot)
 }
 
+/// Link and joint names are unique, and every joint connects two defined links: urdf-rs checks
+/// none of it, and a joint onto an undefined link would silently become a leaf.
+fn check_names(robot: &urdf_rs::Robot, file: &str) -> Result<(), UrdfError> {
+    let mut links = std::collections::HashSet::new();
+    for link in &robot.links {
+        if !links.insert(link.name.as_str()) {
+            return Err(UrdfError::Link {
+                file: file.to_owned(),
+                link: link.name.clone(),
+                problem: "defined twice".into(),
+            });
+        }
+    }
+    let mut joints = std::collections::HashSet::new();
+    for joint in &robot.joints {
+        let err = |problem: String| joint_error(file, &joint.name, problem);
+        if !joints.insert(joint.name.as_str()) {
+            return Err(err("defined twice".into()));
+        }
+        for (role, link) in [("parent", &joint.parent.link), ("child", &joint.child.link)] {
+            if !links.contains(link.as_str()) {
+                return Err(err(format!("{role} link `{link}` is not defined")));
+            }
+        }
+    }
+    Ok(())
+}
+
 fn joint_error(file: &str, joint: &str, problem: String) -> UrdfError {
     UrdfError::Joint {
         file: file.to_owned(),
@@ -367,8 +446,17 @@ fn joint_node(joint: &urdf_rs::Joint, parent: usize, file: &str) -> Result<Joint
         }
     };
     let limit = &joint.limit;
+    // 0 stands for "not given" (many files write it); a negative or NaN limit is a mistake.
+    if limit.velocity.is_nan() || limit.velocity < 0.0 {
+        return Err(err(format!(
+            "velocity limit {} is negative or not a number",
+            limit.velocity
+        )));
+    }
     let ordered = |lo: f64, hi: f64| {
-        if lo <= hi {
+        if !lo.is_finite() || !hi.is_finite() {
+            Err(err(format!("limits {lo}..{hi} are not finite numbers")))
+        } else if lo <= hi {
             Ok(Limits { lo, hi })
         } else {
             Err(err(format!("lower limit {lo} is above upper limit {hi}")))
@@ -399,18 +487,23 @@ fn joint_node(joint: &urdf_rs::Joint, parent: usize, file: &str) -> Result<Joint
             })
         }
     };
-    let mimic = joint.mimic.as_ref().map(|m| {
-        let scale = if matches!(kind, JointKind::Prismatic { .. }) {
-            1000.0
-        } else {
-            1.0
-        };
-        (
-            m.joint.clone(),
-            m.multiplier.unwrap_or(1.0),
-            m.offset.unwrap_or(0.0) * scale,
-        )
-    });
+    let mimic = match &joint.mimic {
+        Some(m) => {
+            let (multiplier, offset) = (m.multiplier.unwrap_or(1.0), m.offset.unwrap_or(0.0));
+            if !multiplier.is_finite() || !offset.is_finite() {
+                return Err(err(format!(
+                    "mimic multiplier {multiplier} and offset {offset} must be finite"
+                )));
+            }
+            let scale = if matches!(kind, JointKind::Prismatic { .. }) {
+                1000.0
+            } else {
+                1.0
+            };
+            Some((m.joint.clone(), multiplier, offset * scale))
+        }
+        None => None,
+    };
     let length = if matches!(kind, JointKind::Prismatic { .. }) {
         1000.0
     } else {
@@ -677,6 +770,143 @@ mod tests {
             const NASTY: [u8; 9] = [b'<', b'>', b'"', b'/', b' ', b'0', b'-', b'e', b'.'];
             flipped[at] = NASTY[at % NASTY.len()];
             let _ = load_str(&String::from_utf8_lossy(&flipped), MimicMode::Independent);
+        }
+    }
+
+    /// Issue 19.3: deep nesting is refused before urdf-rs recurses into it (it overflowed the
+    /// stack: exit 134).
+    #[test]
+    fn deep_nesting_is_refused_not_recursed() {
+        let deep = |open: &str, n: usize, close: &str| {
+            format!(
+                "<robot name='x'>{open}{}{}{close}</robot>",
+                "<u>".repeat(n),
+                "</u>".repeat(n)
+            )
+        };
+        for text in [
+            deep("", 20_000, ""),
+            deep("<link name='a'>", 100_000, "</link>"),
+            deep("<link name='a'><visual>", 100_000, "</visual></link>"),
+        ] {
+            let err = load_str(&text, MimicMode::Enforce).unwrap_err();
+            assert!(
+                matches!(err, UrdfError::TooDeep { max: MAX_DEPTH, .. }),
+                "{err}"
+            );
+            assert!(err.to_string().contains("deeper than 256"), "{err}");
+        }
+        // 250 levels of unknown elements are still fine.
+        let text = deep("<link name='a'>", 250, "</link>");
+        assert_eq!(load_str(&text, MimicMode::Enforce).unwrap().dof_count(), 0);
+    }
+
+    /// Issue 19.13: links and joints are checked before the tree is built.
+    #[test]
+    fn undefined_and_duplicate_links_and_joints_are_errors() {
+        let joint_err =
+            |text: &str, joint: &str, needle: &str| match load_str(text, MimicMode::Enforce) {
+                Err(UrdfError::Joint {
+                    joint: j, problem, ..
+                }) => {
+                    assert_eq!(j, joint);
+                    assert!(problem.contains(needle), "{problem}");
+                }
+                other => panic!("expected a joint error, got {other:?}"),
+            };
+        let no_child = ARM.replace(r#"<link name="finger_c"/>"#, "");
+        joint_err(&no_child, "fc", "child link `finger_c` is not defined");
+        let no_parent = ARM.replace(r#"<link name="base">"#, r#"<link name="base0">"#);
+        joint_err(&no_parent, "shoulder", "parent link `base` is not defined");
+        let twice = ARM.replace(r#"name="fc" type"#, r#"name="fb" type"#);
+        joint_err(&twice, "fb", "defined twice");
+        let links = ARM.replace(
+            r#"<link name="lower"/>"#,
+            r#"<link name="lower"/><link name="upper"/>"#,
+        );
+        match load_str(&links, MimicMode::Enforce) {
+            Err(UrdfError::Link { link, .. }) => assert_eq!(link, "upper"),
+            other => panic!("expected a link error, got {other:?}"),
+        }
+    }
+
+    #[test]
+    fn a_root_other_than_robot_is_an_error() {
+        let text = ARM
+            .replace("<robot name=\"arm\">", "<model name=\"arm\">")
+            .replace("</robot>", "</model>");
+        match load_str(&text, MimicMode::Enforce) {
+            Err(UrdfError::NotUrdf { root, .. }) => assert_eq!(root, "model"),
+            other => panic!("expected NotUrdf, got {other:?}"),
+        }
+        // A BOM and a declaration before the root are fine.
+        let text = format!("\u{feff}<?xml version='1.0'?>{ARM}");
+        assert_eq!(load_str(&text, MimicMode::Enforce).unwrap().dof_count(), 4);
+    }
+
+    #[test]
+    fn non_finite_mimics_and_negative_velocities_are_errors() {
+        for (from, to, joint) in [
+            (r#"multiplier="2""#, r#"multiplier="NaN""#, "fb"),
+            (r#"multiplier="2""#, r#"multiplier="inf""#, "fb"),
+            (r#"offset="0.1""#, r#"offset="-inf""#, "fb"),
+            (r#"velocity="2""#, r#"velocity="-2""#, "shoulder"),
+            (r#"velocity="2""#, r#"velocity="NaN""#, "shoulder"),
+        ] {
+            let text = ARM.replace(from, to);
+            assert_ne!(text, ARM);
+            for mode in [MimicMode::Enforce, MimicMode::Independent] {
+                match load_str(&text, mode) {
+                    Err(UrdfError::Joint { joint: j, .. }) => assert_eq!(j, joint, "{to}"),
+                    other => panic!("{to}: expected a joint error, got {other:?}"),
+                }
+            }
+        }
+    }
+
+    /// Hostile inputs (issue 19): each finishes quickly with an error, never a panic or an abort.
+    #[test]
+    fn hostile_documents_fail_fast() {
+        let deep = |n: usize| {
+            format!(
+                "<robot name='x'>{}{}</robot>",
+                "<u>".repeat(n),
+                "</u>".repeat(n)
+            )
+        };
+        let cases = [
+            ("deep nesting", deep(200_000)),
+            (
+                "deep nesting after a BOM",
+                format!("\u{feff}{}", deep(200_000)),
+            ),
+            (
+                "NaN origin",
+                ARM.replace(r#"xyz="0 0 1""#, r#"xyz="NaN 0 1""#),
+            ),
+            ("inf limit", ARM.replace(r#"lower="-1""#, r#"lower="-inf""#)),
+            (
+                "1e999 axis",
+                ARM.replace(r#"<axis xyz="0 1 0"/>"#, r#"<axis xyz="0 1e999 0"/>"#),
+            ),
+            (
+                "NaN mimic",
+                ARM.replace(r#"offset="0.1""#, r#"offset="nan""#),
+            ),
+            (
+                "many roots",
+                format!(
+                    "<robot name='x'>{}</robot>",
+                    "<link name='l'/>".repeat(100_000)
+                ),
+            ),
+        ];
+        for (what, text) in cases {
+            let started = std::time::Instant::now();
+            let result = std::panic::catch_unwind(|| load_str(&text, MimicMode::Enforce));
+            let elapsed = started.elapsed();
+            assert!(matches!(result, Ok(Err(_))), "{what}: expected an error");
+            assert!(elapsed.as_secs_f64() < 2.0, "{what}: took {elapsed:?}");
         }
     }
 }
