@@ -33,6 +33,19 @@ impl LengthUnit {
         }
     }
 
+    /// The unit a file states: absent or blank is mm (every format's default); a unit that is not
+    /// a length [`LengthUnit::parse`] knows is an error message naming it and the accepted ones,
+    /// since reading it as mm would silently scale the data.
+    pub fn from_stored(stored: Option<&str>) -> Result<LengthUnit, String> {
+        let Some(s) = stored.filter(|s| !s.trim().trim_end_matches('\0').trim().is_empty()) else {
+            return Ok(LengthUnit::Mm);
+        };
+        LengthUnit::parse(s).ok_or_else(|| {
+            let shown: String = s.trim().chars().take(40).collect();
+            format!("unit `{shown}` is not a length unit this reader knows (mm, cm, m, in and their long names)")
+        })
+    }
+
     /// Interpret a unit as files write it: `mm`, `cm`, `m`, `meters`, truncated `mete` (Peak),
     /// `Millimeters` (Motive). `None` for anything else, which callers treat as mm.
     pub fn parse(s: &str) -> Option<LengthUnit> {
@@ -182,6 +195,9 @@ pub struct MarkerMotion {
     pub times_s: Option<Vec<f64>>,
     pub analog: Analog,
     pub events: Vec<Event>,
+    /// What the reader noticed but read past (a truncated file, a renamed label, a fallback rate),
+    /// one sentence each. Plain strings for now; callers print them.
+    pub warnings: Vec<String>,
 }
 
 impl MarkerMotion {

@@ -277,10 +277,11 @@ fn motion(
     tokens.keyword("Frame")?;
     tokens.keyword("Time:")?;
     let frame_time_s = tokens.number("Frame Time")?;
-    if frame_time_s < 0.0 {
+    // Every time of the motion is a multiple of it: 0, negative or NaN would make them all 0 or NaN.
+    if !(frame_time_s.is_finite() && frame_time_s > 0.0) {
         return Err(ParseError::new(
             Place::Line(frames_token.line + 1),
-            format!("negative Frame Time {frame_time_s}"),
+            format!("Frame Time {frame_time_s} is not a positive number of seconds"),
         ));
     }
     let per_frame: usize = joints.iter().map(|j| j.channels.len()).sum();

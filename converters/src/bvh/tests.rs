@@ -172,3 +172,16 @@ fn unit_guess_and_marker_motion_in_mmm_frame() {
     assert_eq!(m.position_mm(0, 2), Some([-0.0, 450.0, 0.0]));
     assert_eq!(m.rate_hz, 1.0 / 0.033333333);
 }
+
+/// Issue 19.9: every time is a multiple of the frame time, so it must be a positive number.
+#[test]
+fn a_frame_time_that_is_not_positive_is_an_error() {
+    let good = "HIERARCHY\nROOT Hips\n{\nOFFSET 0 0 0\nCHANNELS 3 Xposition Yposition Zposition\n\
+End Site\n{\nOFFSET 0 1 0\n}\n}\nMOTION\nFrames: 1\nFrame Time: 0.01\n1 2 3\n";
+    assert!(parse(good).is_ok());
+    for bad in ["0", "-0.01", "NaN", "inf", "0.0"] {
+        let text = good.replace("Frame Time: 0.01", &format!("Frame Time: {bad}"));
+        let e = parse(&text).expect_err(bad);
+        assert_eq!(e.at, crate::error::Place::Line(13), "{bad}: {e}");
+    }
+}

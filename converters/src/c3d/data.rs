@@ -44,17 +44,14 @@ impl Layout {
     pub fn new(h: &Header, p: &Parameters, base: u64, len: u64) -> Result<Layout, ParseError> {
         let mut warnings = Vec::new();
         let float = h.is_float();
-        let points = match p.get("POINT", "USED").and_then(|u| u.count_value()) {
-            Some(n) => n as usize,
-            None => usize::from(h.points),
-        };
+        let points = point_count(h, p)?;
         if points != usize::from(h.points) {
             warnings.push(format!(
                 "header says {} points, POINT:USED {points}: using POINT:USED",
                 h.points
             ));
         }
-        let scale = point_scale(h, p, &mut warnings);
+        let scale = point_scale(h, p, &mut warnings)?;
         let analog_words = usize::from(h.analog_words_per_frame);
         let (channels, samples_per_frame) = analog_shape(h, p, analog_words, &mut warnings);
         let word = if float { 4 } else { 2 };
@@ -94,16 +91,45 @@ impl Layout {
     }
 }
 
+/// POINT:USED, else the header's count. Writers store it as int16, some as a float: a float is
+/// fine when it is a whole number a header could state (0–65535), anything else is an error.
+fn point_count(h: &Header, p: &Parameters) -> Result<usize, ParseError> {
+    let Some(used) = p.get("POINT", "USED").and_then(|u| u.count_value()) else {
+        return Ok(usize::from(h.points));
+    };
+    if used.fract() == 0.0 && (0.0..=65535.0).contains(&used) {
+        return Ok(used as usize);
+    }
+    Err(ParseError::new(
+        Place::Parameter {
+            group: "POINT".into(),
+            name: "USED".into(),
+        },
+        format!("{used} is not a point count (a whole number 0–65535)"),
+    ))
+}
+
 /// |scale| of integer coordinates. The header copy wins when the two disagree: in Motion Analysis
 /// MACsample (c3d.org sample_06) only the header's 0.0551 puts the shoulders at shoulder height
-/// (BTK keeps the header too); POINT:SCALE is the fallback when the header holds 0.
-fn point_scale(h: &Header, p: &Parameters, warnings: &mut Vec<String>) -> f32 {
-    let param = p
-        .get("POINT", "SCALE")
-        .and_then(|s| s.number())
-        .map(|s| s.abs() as f32);
+/// (BTK keeps the header too); POINT:SCALE is the fallback when the header holds 0. A scale of
+/// NaN or infinity, or 0 for integer data (every coordinate would read 0), is an error.
+fn point_scale(h: &Header, p: &Parameters, warnings: &mut Vec<String>) -> Result<f32, ParseError> {
+    let bad = |what: String| {
+        ParseError::new(
+            Place::Parameter {
+                group: "POINT".into(),
+                name: "SCALE".into(),
+            },
+            what,
+        )
+    };
+    let param = p.get("POINT", "SCALE").and_then(|s| s.number());
+    if let Some(s) = param.filter(|s| !s.is_finite()) {
+        return Err(bad(format!("{s} is not a finite scale")));
+    }
+    let param = param.map(|s| s.abs() as f32);
     let header = h.scale.abs();
-    match param {
+    let scale = match param {
         Some(s) if header == 0.0 || !header.is_finite() => s,
         Some(s) if (s - header).abs() > 1e-6 * header => {
             warnings.push(format!(
@@ -112,7 +138,18 @@ fn point_scale(h: &Header, p: &Parameters, warnings: &mut Vec<String>) -> f32 {
             header
         }
         _ => header,
+    };
+    if !scale.is_finite() || (scale == 0.0 && !h.is_float() && points_stored(h, p)) {
+        return Err(bad(format!(
+            "{scale} (header {header}): integer coordinates need a finite, non-zero scale"
+        )));
     }
+    Ok(scale)
+}
+
+/// Whether the file stores any points (a scale matters only then).
+fn points_stored(h: &Header, p: &Parameters) -> bool {
+    point_count(h, p).is_ok_and(|n| n > 0)
 }
 
 /// Channels and samples per frame. `ANALOG:USED` is trusted only when it matches header word 3:

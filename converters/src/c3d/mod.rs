@@ -146,7 +146,7 @@ pub(crate) fn from_reader<R: Read + Seek>(mut r: R, len: u64) -> Result<C3d, Fai
     r.seek(SeekFrom::Start(layout.data_offset))
         .map_err(Failure::Io)?;
     let decoded = data::decode(&mut r, &layout, processor)?;
-    let markers = motion(&header, &parameters, &layout, decoded);
+    let markers = motion(&header, &parameters, &layout, decoded)?;
     let storage = if header.is_float() {
         Storage::Float
     } else {
@@ -207,20 +207,22 @@ fn skip_leading_zeros<R: Read + Seek>(r: &mut R, len: u64) -> Result<u64, Failur
 }
 
 /// Assemble the marker motion from the decoded samples and the parameters.
-fn motion(h: &Header, p: &Parameters, lay: &Layout, d: data::Decoded) -> MarkerMotion {
+fn motion(
+    h: &Header,
+    p: &Parameters,
+    lay: &Layout,
+    d: data::Decoded,
+) -> Result<MarkerMotion, ParseError> {
+    let mut warnings = Vec::new();
     let mut labels = p.strings_continued("POINT", "LABELS");
     labels.resize(lay.points, String::new());
+    name_unlabelled(&mut labels, &mut warnings);
     let kinds = point_kinds(p, &labels);
     let units_stored = p.get("POINT", "UNITS").map(Parameter::string);
-    let units = units_stored
-        .as_deref()
-        .and_then(LengthUnit::parse)
-        .unwrap_or(LengthUnit::Mm);
-    let rate_hz = p
-        .get("POINT", "RATE")
-        .and_then(|r| r.number())
-        .unwrap_or(f64::from(h.frame_rate));
-    MarkerMotion {
+    let units = LengthUnit::from_stored(units_stored.as_deref())
+        .map_err(|what| ParseError::new(parameter("POINT", "UNITS"), what))?;
+    let rate_hz = point_rate(h, p, &mut warnings)?;
+    Ok(MarkerMotion {
         labels,
         kinds,
         rate_hz,
@@ -233,6 +235,72 @@ fn motion(h: &Header, p: &Parameters, lay: &Layout, d: data::Decoded) -> MarkerM
         times_s: None,
         analog: analog(p, lay, rate_hz, d.analog),
         events: events(h, p),
+        warnings,
+    })
+}
+
+fn parameter(group: &str, name: &str) -> Place {
+    Place::Parameter {
+        group: group.into(),
+        name: name.into(),
+    }
+}
+
+/// The point rate: every frame's time is `index / rate`, so 0, negative or NaN would make them
+/// all 0, infinite or NaN. POINT:RATE wins; the header's rate stands in for a bad one.
+fn point_rate(h: &Header, p: &Parameters, warnings: &mut Vec<String>) -> Result<f64, ParseError> {
+    let usable = |r: f64| r.is_finite() && r > 0.0;
+    let header = f64::from(h.frame_rate);
+    let Some(stated) = p.get("POINT", "RATE").and_then(|r| r.number()) else {
+        return if usable(header) {
+            Ok(header)
+        } else {
+            Err(ParseError::new(
+                parameter("POINT", "RATE"),
+                format!("missing, and the header frame rate {header} is not a positive number"),
+            ))
+        };
+    };
+    if usable(stated) {
+        return Ok(stated);
+    }
+    if usable(header) {
+        warnings.push(format!(
+            "POINT:RATE {stated} is not a positive number: using the header frame rate {header} Hz"
+        ));
+        return Ok(header);
+    }
+    Err(ParseError::new(
+        parameter("POINT", "RATE"),
+        format!("{stated} is not a positive frame rate (and the header's {header} is no better)"),
+    ))
+}
+
+/// Points without a label (POINT:LABELS missing, short or blank) get `M001`-style names by
+/// position, made unique against the stored labels, and a warning: a motion needs a name per
+/// marker. Repeated labels are kept as stored (real files repeat them; the oracle readers too).
+fn name_unlabelled(labels: &mut [String], warnings: &mut Vec<String>) {
+    let mut taken: std::collections::HashSet<String> = labels.iter().cloned().collect();
+    let mut unnamed = 0;
+    for (i, label) in labels.iter_mut().enumerate() {
+        if !label.is_empty() {
+            continue;
+        }
+        unnamed += 1;
+        let base = format!("M{:03}", i + 1);
+        let mut candidate = base.clone();
+        let mut k = 1;
+        while taken.contains(&candidate) {
+            k += 1;
+            candidate = format!("{base}#{k}");
+        }
+        taken.insert(candidate.clone());
+        *label = candidate;
+    }
+    if unnamed > 0 {
+        warnings.push(format!(
+            "{unnamed} points have no label in POINT:LABELS: named M001-style by position"
+        ));
     }
 }
 
@@ -305,3 +373,6 @@ fn events(h: &Header, p: &Parameters) -> Vec<Event> {
     }
     out
 }
+
+#[cfg(test)]
+mod tests;
