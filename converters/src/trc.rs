@@ -10,7 +10,10 @@ use std::path::Path;
 
 use crate::error::{CaptureError, ParseError, Place};
 use crate::marker::{LengthUnit, MarkerMotion, PointKind, Positions};
-use crate::text::{lines, number, push_triples, read_text};
+use crate::text::{
+    check_time_increases, coordinate, drop_cut_row, lines, number, push_triples, read_text,
+    usable_rate,
+};
 
 /// Read a TRC file.
 ///
@@ -93,10 +96,8 @@ pub fn parse(text: &str) -> Result<MarkerMotion, ParseError> {
         .collect::<Vec<_>>();
     let rate_hz = get("DataRate").and_then(number).unwrap_or(0.0);
     let units_stored = get("Units").map(str::to_string);
-    let units = units_stored
-        .as_deref()
-        .and_then(LengthUnit::parse)
-        .unwrap_or_default();
+    let units = LengthUnit::from_stored(units_stored.as_deref())
+        .map_err(|e| ParseError::new(Place::Line(3), e))?;
     let mut m = MarkerMotion {
         kinds: vec![PointKind::Marker; n],
         labels,
@@ -105,7 +106,11 @@ pub fn parse(text: &str) -> Result<MarkerMotion, ParseError> {
         units_stored,
         ..MarkerMotion::default()
     };
-    data_rows(&all[5.min(all.len())..], &mut m);
+    let declared = get("NumFrames")
+        .and_then(number)
+        .filter(|n| *n >= 0.0)
+        .map(|n| ("NumFrames", n as usize));
+    data_rows(text, &all[5.min(all.len())..], declared, &mut m)?;
     Ok(m)
 }
 
@@ -140,29 +145,45 @@ fn label_slots(line: &str) -> Vec<String> {
     slots
 }
 
-fn data_rows(rows: &[(usize, &str)], m: &mut MarkerMotion) {
+fn data_rows(
+    text: &str,
+    rows: &[(usize, &str)],
+    declared: Option<(&str, usize)>,
+    m: &mut MarkerMotion,
+) -> Result<(), ParseError> {
     let n = m.points();
+    let mut data: Vec<(usize, &str)> = rows
+        .iter()
+        .copied()
+        .filter(|(_, line)| {
+            !line.trim().is_empty() && split(line).first().is_some_and(|c| number(c).is_some())
+        })
+        .collect();
+    drop_cut_row(
+        text,
+        &mut data,
+        2 + 3 * n,
+        |l| split(l).len(),
+        declared,
+        &mut m.warnings,
+    );
     let (mut pos, mut present, mut times) = (Vec::new(), Vec::new(), Vec::new());
-    for (_, line) in rows {
-        if line.trim().is_empty() {
-            continue;
-        }
-        let cells = split(line);
-        if cells.len() < 2 || number(cells[0]).is_none() {
-            continue;
-        }
-        let f = times.len();
-        times.push(number(cells[1]).unwrap_or(if m.rate_hz > 0.0 {
-            f as f64 / m.rate_hz
-        } else {
-            f64::NAN
-        }));
-        push_triples(&cells, 2, n, &mut pos, &mut present);
+    for (line, text) in data {
+        let cells = split(text);
+        let time = match cells.get(1).map_or(Ok(None), |c| coordinate(c, line, 2))? {
+            Some(t) => t,
+            // No time cell: the frame's time from the rate, which must then be usable.
+            None => times.len() as f64 / usable_rate(m.rate_hz, Place::Line(3))?,
+        };
+        times.push(time);
+        check_time_increases(&times, line)?;
+        push_triples(&cells, 2, n, line, &mut pos, &mut present)?;
     }
     m.frames = times.len();
     m.positions = Positions::F64(pos);
     m.present = present;
     m.times_s = Some(times);
+    Ok(())
 }
 
 /// How [`write`] lays out coordinates.

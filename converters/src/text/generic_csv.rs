@@ -22,7 +22,7 @@ use serde::Deserialize;
 
 use crate::error::{CaptureError, ParseError, Place};
 use crate::marker::{estimate_rate, LengthUnit, MarkerMotion, PointKind, Positions};
-use crate::text::{lines, number, read_text, tidy_rate};
+use crate::text::{coordinate, drop_cut_row, lines, number, read_text, tidy_rate};
 
 /// A column given by name or by 1-based number.
 #[derive(Debug, Clone, PartialEq, Deserialize)]
@@ -32,8 +32,9 @@ pub enum Column {
     Name(String),
 }
 
-/// One marker of the map.
+/// One marker of the map. Unknown keys are errors: a misspelt `lable` or `xx` must not be dropped.
 #[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct MarkerColumns {
     pub label: String,
     pub x: Column,
@@ -76,6 +77,19 @@ impl Mapping {
                 "column map has no [[marker]] entries",
             ));
         }
+        if let Some(r) = m.rate_hz.filter(|r| !(r.is_finite() && *r > 0.0)) {
+            return Err(ParseError::new(
+                Place::File,
+                format!("column map: rate_hz = {r} is not a positive number"),
+            ));
+        }
+        let mut labels = std::collections::HashSet::new();
+        if let Some(twice) = m.markers.iter().find(|c| !labels.insert(c.label.as_str())) {
+            return Err(ParseError::new(
+                Place::File,
+                format!("column map: marker `{}` is given twice", twice.label),
+            ));
+        }
         Ok(m)
     }
 }
@@ -114,24 +128,48 @@ pub fn parse(text: &str, map: &Mapping) -> Result<MarkerMotion, ParseError> {
         _ => ",".to_string(),
     };
     let names: Vec<&str> = header.split(delim.as_str()).map(str::trim).collect();
-    let col = |c: &Column| resolve(c, &names, map.header_line);
+    let mut rows: Vec<(usize, &str)> = all
+        .iter()
+        .skip(map.header_line + map.skip_lines)
+        .copied()
+        .filter(|(_, l)| !l.trim().is_empty())
+        .collect();
+    // Without a header the first data row says how many columns there are.
+    let width = match map.header_line {
+        0 => rows
+            .first()
+            .map_or(0, |(_, l)| l.split(delim.as_str()).count()),
+        _ => names.len(),
+    };
+    let col = |c: &Column, what: &str| resolve(c, &names, map.header_line, width, what);
     let xyz = map
         .markers
         .iter()
-        .map(|m| Ok([col(&m.x)?, col(&m.y)?, col(&m.z)?]))
+        .map(|m| {
+            let what = |axis: &str| format!("marker `{}` {axis}", m.label);
+            Ok([
+                col(&m.x, &what("x"))?,
+                col(&m.y, &what("y"))?,
+                col(&m.z, &what("z"))?,
+            ])
+        })
         .collect::<Result<Vec<_>, ParseError>>()?;
-    let time = map.time_column.as_ref().map(col).transpose()?;
+    let time = map
+        .time_column
+        .as_ref()
+        .map(|c| col(c, "time_column"))
+        .transpose()?;
+    let mut warnings = Vec::new();
+    let cells = |l: &str| l.split(delim.as_str()).count();
+    drop_cut_row(text, &mut rows, width, cells, None, &mut warnings);
     let (mut pos, mut present, mut times) = (Vec::new(), Vec::new(), Vec::new());
-    for (n, line) in all.iter().skip(map.header_line + map.skip_lines) {
-        if line.trim().is_empty() {
-            continue;
-        }
+    for (n, line) in rows {
         let cells: Vec<&str> = line.split(delim.as_str()).collect();
         let t = match time {
             Some(c) => Some(cells.get(c).and_then(|s| number(s)).ok_or_else(|| {
                 ParseError::new(
                     Place::Cell {
-                        line: *n,
+                        line: n,
                         column: c + 1,
                     },
                     "time cell is not a number",
@@ -141,22 +179,42 @@ pub fn parse(text: &str, map: &Mapping) -> Result<MarkerMotion, ParseError> {
         };
         times.push(t);
         for c in &xyz {
-            let v = c.map(|c| cells.get(c).and_then(|s| number(s)));
+            let mut v = [None; 3];
+            for (a, v) in v.iter_mut().enumerate() {
+                if let Some(cell) = cells.get(c[a]) {
+                    *v = coordinate(cell, n, c[a] + 1)?;
+                }
+            }
             super::push_sample(&mut pos, &mut present, v);
         }
     }
-    finish(map, pos, present, times)
+    let mut m = finish(map, pos, present, times)?;
+    m.warnings = warnings;
+    Ok(m)
 }
 
-/// A 0-based column index.
-fn resolve(c: &Column, names: &[&str], header_line: usize) -> Result<usize, ParseError> {
+/// A 0-based column index of one of `width` columns; `what` names the map entry in errors.
+fn resolve(
+    c: &Column,
+    names: &[&str],
+    header_line: usize,
+    width: usize,
+    what: &str,
+) -> Result<usize, ParseError> {
     match c {
-        Column::Number(0) => Err(ParseError::new(Place::File, "column numbers start at 1")),
+        Column::Number(0) => Err(ParseError::new(
+            Place::File,
+            format!("column map: {what}: column numbers start at 1"),
+        )),
+        Column::Number(n) if *n > width => Err(ParseError::new(
+            Place::Line(header_line.max(1)),
+            format!("column map: {what}: column {n} is past the {width} columns of the file"),
+        )),
         Column::Number(n) => Ok(n - 1),
         Column::Name(s) => names.iter().position(|n| n == s).ok_or_else(|| {
             ParseError::new(
                 Place::Line(header_line.max(1)),
-                format!("column {s:?} is not in the header"),
+                format!("column map: {what}: column {s:?} is not in the header"),
             )
         }),
     }

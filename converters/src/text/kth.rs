@@ -11,7 +11,9 @@ use mmm::MotionFile;
 
 use crate::error::{CaptureError, ParseError, Place};
 use crate::marker::{estimate_rate, LengthUnit, MarkerMotion, PointKind, Positions};
-use crate::text::{lines, read_text, required_number, tidy_rate};
+use crate::text::{
+    check_time_increases, drop_cut_row, lines, read_text, required_number, tidy_rate,
+};
 
 /// Read a KTH handover CSV as MMM: two motions named `giver` and `taker` (in file order), each with
 /// a `MoCapMarker` sensor holding its marker(s) (`RHand`) in mm, padded tail trimmed.
@@ -41,6 +43,8 @@ pub fn read_markers(path: &Path) -> Result<MarkerMotion, CaptureError> {
 
 /// True when a header line looks like the KTH layout (`time,x_<subject>_<marker>,…`).
 pub fn is_kth_header(line: &str) -> bool {
+    // The sniffer sees the raw first line: a UTF-8 BOM is not part of the `time` cell.
+    let line = line.strip_prefix('\u{feff}').unwrap_or(line);
     let mut cells = line.split(',').map(str::trim);
     cells.next() == Some("time")
         && cells
@@ -144,11 +148,19 @@ pub fn parse(text: &str) -> Result<MarkerMotion, ParseError> {
     }
     let lay = layout(header)?;
     let width = header.split(',').count();
+    let mut lines: Vec<(usize, &str)> = it.filter(|(_, l)| !l.trim().is_empty()).collect();
+    let mut warnings = Vec::new();
+    drop_cut_row(
+        text,
+        &mut lines,
+        width,
+        |l| l.split(',').count(),
+        None,
+        &mut warnings,
+    );
     let mut rows = Vec::new();
-    for (n, line) in it {
-        if line.trim().is_empty() {
-            continue;
-        }
+    let mut times = Vec::new();
+    for (n, line) in lines {
         let cells: Vec<&str> = line.split(',').collect();
         if cells.len() < width {
             return Err(ParseError::new(
@@ -156,11 +168,15 @@ pub fn parse(text: &str) -> Result<MarkerMotion, ParseError> {
                 format!("{} cells, header has {width}", cells.len()),
             ));
         }
+        // Every cell must be a finite number: a clip has no missing samples, and one NaN would
+        // make every error measured on it NaN.
         let cells = cells
             .iter()
             .enumerate()
             .map(|(c, s)| required_number(s, n, c + 1))
             .collect::<Result<Vec<_>, _>>()?;
+        times.push(cells[0]);
+        check_time_increases(&times, n)?;
         rows.push(Row {
             time: cells[0],
             cells,
@@ -168,7 +184,9 @@ pub fn parse(text: &str) -> Result<MarkerMotion, ParseError> {
     }
     let kept = untrimmed_len(&rows, &lay);
     rows.truncate(kept);
-    Ok(to_markers(&rows, lay))
+    let mut m = to_markers(&rows, lay);
+    m.warnings = warnings;
+    Ok(m)
 }
 
 /// Rows up to and including the first of the trailing run that repeats the final position with

@@ -9,7 +9,9 @@ use std::path::Path;
 
 use crate::error::{CaptureError, ParseError, Place};
 use crate::marker::{LengthUnit, MarkerMotion, PointKind, Positions};
-use crate::text::{lines, number, read_text};
+use crate::text::{
+    check_time_increases, coordinate, drop_cut_row, lines, number, read_text, usable_rate,
+};
 
 /// Read the marker positions of a Motive CSV export.
 ///
@@ -57,10 +59,8 @@ pub fn parse(text: &str) -> Result<MarkerMotion, ParseError> {
         .and_then(number)
         .unwrap_or(0.0);
     let units_stored = meta("Length Units").map(str::to_string);
-    let units = units_stored
-        .as_deref()
-        .and_then(LengthUnit::parse)
-        .unwrap_or_default();
+    let units = LengthUnit::from_stored(units_stored.as_deref())
+        .map_err(|e| ParseError::new(Place::Line(1), e))?;
     let mut rows: Vec<(&str, Vec<&str>)> = Vec::new();
     let Some(k) = all.iter().position(|(_, l)| l.starts_with("Frame")) else {
         return Err(ParseError::new(Place::File, "no `Frame,Time…` column row"));
@@ -89,15 +89,30 @@ pub fn parse(text: &str) -> Result<MarkerMotion, ParseError> {
         .map(|j| (row("Name", j).trim().to_string(), j))
         .collect();
     let n = cols.len();
+    let mut rows: Vec<(usize, &str)> = all[k + 1..]
+        .iter()
+        .copied()
+        .filter(|(_, l)| !l.trim().is_empty())
+        .collect();
+    let mut warnings = Vec::new();
+    let cells = |l: &str| l.split(',').count();
+    drop_cut_row(text, &mut rows, axis.len(), cells, None, &mut warnings);
     let (mut pos, mut present, mut times) = (Vec::new(), Vec::new(), Vec::new());
-    for (_, l) in &all[k + 1..] {
-        if l.trim().is_empty() {
-            continue;
-        }
+    for (line, l) in rows {
         let c: Vec<&str> = l.split(',').collect();
-        times.push(c.get(1).and_then(|t| number(t)).unwrap_or(f64::NAN));
+        let time = match c.get(1).map_or(Ok(None), |t| coordinate(t, line, 2))? {
+            Some(t) => t,
+            None => times.len() as f64 / usable_rate(rate_hz, Place::Line(1))?,
+        };
+        times.push(time);
+        check_time_increases(&times, line)?;
         for (_, j) in &cols {
-            let v = [0, 1, 2].map(|a| c.get(j + a).and_then(|s| number(s)));
+            let mut v = [None; 3];
+            for (a, v) in v.iter_mut().enumerate() {
+                if let Some(cell) = c.get(j + a) {
+                    *v = coordinate(cell, line, j + a + 1)?;
+                }
+            }
             super::push_sample(&mut pos, &mut present, v);
         }
     }
@@ -111,6 +126,7 @@ pub fn parse(text: &str) -> Result<MarkerMotion, ParseError> {
         positions: Positions::F64(pos),
         present,
         times_s: Some(times),
+        warnings,
         ..MarkerMotion::default()
     })
 }

@@ -8,7 +8,7 @@ use std::path::Path;
 
 use crate::error::{CaptureError, ParseError, Place};
 use crate::marker::{LengthUnit, MarkerMotion, PointKind, Positions};
-use crate::text::{lines, number, push_triples, read_text};
+use crate::text::{coordinate, drop_cut_row, lines, number, push_triples, read_text, usable_rate};
 
 /// Read a QTM TSV file.
 ///
@@ -71,25 +71,41 @@ pub fn parse(text: &str) -> Result<MarkerMotion, ParseError> {
     let has_columns = all.get(k).is_some_and(|(_, l)| l.starts_with("Frame"));
     let first = if has_columns { k + 1 } else { k };
     let n = labels.len();
+    let declared = get("NO_OF_FRAMES")
+        .and_then(|v| v.first().copied())
+        .and_then(number)
+        .filter(|n| *n >= 0.0)
+        .map(|n| ("NO_OF_FRAMES", n as usize));
+    let mut rows: Vec<(usize, &str)> = all
+        .iter()
+        .skip(first)
+        .copied()
+        .filter(|(_, l)| !l.trim().is_empty())
+        .collect();
+    let mut warnings = Vec::new();
+    let from = if has_columns { 2 } else { 0 };
+    let cells = |l: &str| l.split('\t').count();
+    drop_cut_row(
+        text,
+        &mut rows,
+        from + 3 * n,
+        cells,
+        declared,
+        &mut warnings,
+    );
     let (mut pos, mut present, mut times) = (Vec::new(), Vec::new(), Vec::new());
-    for (_, line) in all.iter().skip(first) {
-        if line.trim().is_empty() {
-            continue;
-        }
-        let cells: Vec<&str> = line.split('\t').collect();
-        let f = times.len();
-        let fallback = if rate_hz > 0.0 {
-            f as f64 / rate_hz
-        } else {
-            f64::NAN
+    for (line, l) in rows {
+        let cells: Vec<&str> = l.split('\t').collect();
+        let stated = match cells.get(1).filter(|_| has_columns) {
+            Some(c) => coordinate(c, line, 2)?,
+            None => None,
         };
-        let (t, from) = if has_columns {
-            (cells.get(1).and_then(|c| number(c)), 2)
-        } else {
-            (None, 0)
+        let time = match stated {
+            Some(t) => t,
+            None => times.len() as f64 / usable_rate(rate_hz, frequency_place(&all))?,
         };
-        times.push(t.unwrap_or(fallback));
-        push_triples(&cells, from, n, &mut pos, &mut present);
+        times.push(time);
+        push_triples(&cells, from, n, line, &mut pos, &mut present)?;
     }
     Ok(MarkerMotion {
         kinds: vec![PointKind::Marker; n],
@@ -101,6 +117,14 @@ pub fn parse(text: &str) -> Result<MarkerMotion, ParseError> {
         positions: Positions::F64(pos),
         present,
         times_s: Some(times),
+        warnings,
         ..MarkerMotion::default()
     })
+}
+
+/// The line of `FREQUENCY` (for an error about the rate), else the file.
+fn frequency_place(all: &[(usize, &str)]) -> Place {
+    all.iter()
+        .find(|(_, l)| l.starts_with("FREQUENCY"))
+        .map_or(Place::File, |(n, _)| Place::Line(*n))
 }

@@ -8,7 +8,7 @@ use std::path::Path;
 
 use crate::error::{CaptureError, ParseError, Place};
 use crate::marker::{LengthUnit, MarkerMotion, PointKind, Positions};
-use crate::text::{lines, number, push_triples, read_text};
+use crate::text::{drop_cut_row, lines, push_triples, read_text, usable_rate};
 
 const SECTIONS: [&str; 5] = [
     "Trajectories",
@@ -61,7 +61,19 @@ pub fn parse(text: &str) -> Result<MarkerMotion, ParseError> {
             "Trajectories section ends before its data",
         ));
     }
-    let rate_hz = number(line(1).split(',').next().unwrap_or("")).unwrap_or(0.0);
+    let line_no = |k: usize| all.get(i + k).map_or(0, |(n, _)| *n);
+    let rate_cell = line(1).split(',').next().unwrap_or("").trim();
+    // Frames have no time column: every time comes from this rate, so it must be usable.
+    let rate_hz = usable_rate(
+        rate_cell.parse::<f64>().unwrap_or(f64::NAN),
+        Place::Line(line_no(1)),
+    )
+    .map_err(|e| {
+        ParseError::new(
+            e.at,
+            format!("{} (the rate line reads {rate_cell:?})", e.what),
+        )
+    })?;
     let names: Vec<&str> = line(2).split(',').collect();
     let labels: Vec<String> = names
         .iter()
@@ -76,24 +88,22 @@ pub fn parse(text: &str) -> Result<MarkerMotion, ParseError> {
         .nth(2)
         .map(|u| u.trim().to_string())
         .filter(|u| !u.is_empty());
-    let units = units_stored
-        .as_deref()
-        .and_then(LengthUnit::parse)
-        .unwrap_or_default();
+    let units = LengthUnit::from_stored(units_stored.as_deref())
+        .map_err(|e| ParseError::new(Place::Line(line_no(4)), e))?;
     let n = labels.len();
+    let mut rows: Vec<(usize, &str)> = all[i + 5..]
+        .iter()
+        .copied()
+        .take_while(|(_, l)| l.starts_with(|c: char| c.is_ascii_digit()))
+        .collect();
+    let mut warnings = Vec::new();
+    let cells = |l: &str| l.split(',').count();
+    drop_cut_row(text, &mut rows, 2 + 3 * n, cells, None, &mut warnings);
     let (mut pos, mut present, mut times) = (Vec::new(), Vec::new(), Vec::new());
-    for (_, l) in &all[i + 5..] {
-        if !l.starts_with(|c: char| c.is_ascii_digit()) {
-            break;
-        }
+    for (line, l) in rows {
         let cells: Vec<&str> = l.split(',').collect();
-        let f = times.len();
-        times.push(if rate_hz > 0.0 {
-            f as f64 / rate_hz
-        } else {
-            f64::NAN
-        });
-        push_triples(&cells, 2, n, &mut pos, &mut present);
+        times.push(times.len() as f64 / rate_hz);
+        push_triples(&cells, 2, n, line, &mut pos, &mut present)?;
     }
     Ok(MarkerMotion {
         kinds: vec![PointKind::Marker; n],
@@ -105,6 +115,7 @@ pub fn parse(text: &str) -> Result<MarkerMotion, ParseError> {
         positions: Positions::F64(pos),
         present,
         times_s: Some(times),
+        warnings,
         ..MarkerMotion::default()
     })
 }
