@@ -115,6 +115,14 @@ pub const BUILTIN_SETS: [&str; 4] = ["kit", "plug-in-gait", "plug-in-gait-lower"
 /// Plug-in Gait lower body: label → model target (`A+B` = midway between A and B, `@NODE:x,y,z` a
 /// point on a node, normalised mm).
 ///
+/// Largest marker offset from its node accepted, normalised mm: ten body heights. Larger (1e300)
+/// or non-finite offsets overflow the residuals ("RMS mean inf mm") and the poses fitted to them.
+const MAX_OFFSET_MM: f64 = 10_000.0;
+
+/// Largest marker weight: weights are relative (1 by default), and squared residuals times 1e308
+/// overflow.
+const MAX_WEIGHT: f64 = 1e6;
+
 /// How the offsets were derived: THI, KNE, TIB, ANK, TOE and the ASI's lateral offset are the
 /// means of calibrated offsets (`--calibrate`) on another lab's Plug-in Gait subject, the two
 /// c3d.org sample_03 trials `gait-pig.c3d` and `gait-pig-nz.c3d` (Vicon 370, lower-body markers
@@ -365,9 +373,18 @@ impl MarkerSet {
                 ))
                 }
             };
+            if let Target::Segment { offset_mm, .. } = &target {
+                if offset_mm.iter().any(|v| !(v.abs() <= MAX_OFFSET_MM)) {
+                    return Err(format!(
+                        "{place}: offset_mm {offset_mm:?} must be finite numbers within ±{MAX_OFFSET_MM} mm"
+                    ));
+                }
+            }
             let weight = m.weight.unwrap_or(1.0);
-            if !(weight.is_finite() && weight >= 0.0) {
-                return Err(format!("{place}: weight {weight} must be finite and ≥ 0"));
+            if !(0.0..=MAX_WEIGHT).contains(&weight) {
+                return Err(format!(
+                    "{place}: weight {weight} must be a number from 0 to {MAX_WEIGHT}"
+                ));
             }
             let slide = match m.slide.as_deref() {
                 None => None,
@@ -590,6 +607,27 @@ mod tests {
                 "{label}"
             );
         }
+    }
+
+    /// Issue 19.9: offsets and weights that overflow the fit are errors naming the entry.
+    #[test]
+    fn non_finite_or_huge_offsets_and_weights_are_errors() {
+        for (entry, needle) in [
+            ("segment='root_joint'\noffset_mm=[nan,0,0]", "offset_mm"),
+            ("segment='root_joint'\noffset_mm=[0,1e300,0]", "offset_mm"),
+            ("segment='root_joint'\noffset_mm=[0,0,-inf]", "offset_mm"),
+            ("model='RASI'\nweight=1e308", "weight"),
+            ("model='RASI'\nweight=nan", "weight"),
+            ("model='RASI'\nweight=inf", "weight"),
+        ] {
+            let text =
+                format!("[[marker]]\nlabel='B'\nmodel='LASI'\n[[marker]]\nlabel='A'\n{entry}\n");
+            let e = MarkerSet::from_toml(&text, "x").expect_err(entry);
+            assert!(e.starts_with("marker 2 (`A`)") && e.contains(needle), "{e}");
+        }
+        let ok =
+            "[[marker]]\nlabel='A'\nsegment='root_joint'\noffset_mm=[-9999,0,1]\nweight=1000\n";
+        assert!(MarkerSet::from_toml(ok, "x").is_ok());
     }
 
     #[test]
