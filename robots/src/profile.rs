@@ -1,7 +1,7 @@
 //! Robot profiles (TOML): how an MMM motion maps onto one robot.
 //!
 //! ```toml
-//! robot = "g1"                 # shipped name or a path (informational when given on the CLI)
+//! robot = "g1"                 # shipped name or a path; a robot of another name is refused
 //! root = "floating"            # "floating": write a ModelPose for the base; "fixed": base at the origin
 //! base_height_m = 0.79         # height of the robot base above the floor when standing
 //! joint_weight = 1.0           # weight of the joint-angle term
@@ -30,7 +30,11 @@
 //! MMM joints a profile does not list have no counterpart; robot joints no entry drives are moved
 //! only by the TCP term, or stay at 0 when nothing depends on them.
 
+use std::path::Path;
+
 use serde::Deserialize;
+
+use crate::robot::{Robot, RobotSource};
 
 /// Why a profile is not usable.
 #[derive(Debug, thiserror::Error)]
@@ -204,6 +208,27 @@ impl Profile {
                 )));
             }
         }
+        if let Some(h) = profile.base_height_m {
+            if !(h.is_finite() && h >= 0.0) {
+                return Err(err(format!(
+                    "base_height_m = {h} must be a finite height ≥ 0"
+                )));
+            }
+        }
+        for t in &profile.tcps {
+            let finite = t
+                .mmm_offset_mm
+                .iter()
+                .chain(&t.offset_m)
+                .all(|v| v.is_finite());
+            if !finite || !(t.weight.is_finite() && t.weight >= 0.0) {
+                return Err(err(format!(
+                    "tcp {}: mmm_offset_mm, offset_m and weight must be finite (weight ≥ 0)",
+                    t.name
+                )));
+            }
+        }
+        check_duplicate_joints(&profile.joints).map_err(err)?;
         if let Some(a) = profile.acceleration_limit {
             if !(a.is_finite() && a > 0.0) {
                 return Err(err(format!("acceleration_limit = {a} must be > 0")));
@@ -217,6 +242,42 @@ impl Profile {
         Ok(profile)
     }
 
+    /// Whether the profile's `robot = …` names `robot` (its name, its shipped name, or its file,
+    /// compared by file stem and case-insensitively); a profile without `robot` fits any robot.
+    /// A profile made for another robot maps joints that happen to share names onto the wrong
+    /// axes, so callers refuse the pair.
+    pub fn check_robot(&self, robot: &Robot) -> Result<(), String> {
+        let Some(wanted) = self.robot.as_deref() else {
+            return Ok(());
+        };
+        let stem = |s: &str| {
+            let p = Path::new(s.trim());
+            p.file_stem()
+                .map_or(s.trim().to_owned(), |f| f.to_string_lossy().into_owned())
+                .to_ascii_lowercase()
+        };
+        let mut names = vec![stem(robot.name())];
+        match robot.source() {
+            RobotSource::File(p) => names.push(stem(&p.to_string_lossy())),
+            RobotSource::Embedded(p) => {
+                names.push(stem(&p.to_string_lossy()));
+                // Shipped models live in `<name>/…`: the directory is the shipped name.
+                if let Some(first) = p.components().next() {
+                    names.push(stem(&first.as_os_str().to_string_lossy()));
+                }
+            }
+            RobotSource::BuiltIn(n) => names.push(stem(n)),
+        }
+        if names.contains(&stem(wanted)) {
+            return Ok(());
+        }
+        Err(format!(
+            "the profile is for robot `{wanted}`, not `{}` ({})",
+            robot.name(),
+            robot.source().model_path()
+        ))
+    }
+
     /// Reads a profile file.
     pub fn from_file(path: &std::path::Path) -> Result<Profile, ProfileError> {
         let file = path.display().to_string();
@@ -226,6 +287,21 @@ impl Profile {
         })?;
         Profile::from_toml(&text, &file)
     }
+}
+
+/// No robot joint driven twice, and no pair given twice: one of the two entries would be ignored
+/// or fight the other.
+fn check_duplicate_joints(joints: &[JointMap]) -> Result<(), String> {
+    let mut robot_joints = std::collections::HashSet::new();
+    for j in joints {
+        if !robot_joints.insert(j.robot.as_str()) {
+            return Err(format!(
+                "joint {} → {}: robot joint `{}` is already driven by another [[joint]]",
+                j.mmm, j.robot, j.robot
+            ));
+        }
+    }
+    Ok(())
 }
 
 #[cfg(test)]
@@ -261,6 +337,17 @@ mod tests {
                 "robot_anchor",
             ),
             ("root = \"hovering\"", "hovering"),
+            ("base_height_m = nan", "base_height_m"),
+            ("base_height_m = inf", "base_height_m"),
+            ("base_height_m = -0.5", "base_height_m"),
+            (
+                "[[tcp]]\nname = \"h\"\nmmm = \"a\"\nrobot = \"b\"\noffset_m = [0, nan, 0]",
+                "tcp h",
+            ),
+            (
+                "[[joint]]\nmmm = \"a\"\nrobot = \"k\"\n[[joint]]\nmmm = \"b\"\nrobot = \"k\"",
+                "`k` is already driven",
+            ),
         ] {
             let err = Profile::from_toml(text, "p.toml").unwrap_err().to_string();
             assert!(
@@ -268,5 +355,28 @@ mod tests {
                 "{text}: {err}"
             );
         }
+    }
+
+    /// Issue 19.12: a profile names the robot it was made for.
+    #[test]
+    fn a_profile_for_another_robot_is_refused() {
+        let g1 = crate::models::SHIPPED
+            .iter()
+            .find(|m| m.name == "g1")
+            .unwrap();
+        let robot = g1.load(crate::urdf::MimicMode::Enforce).unwrap();
+        let profile = g1.load_profile().unwrap();
+        assert_eq!(profile.check_robot(&robot), Ok(()));
+        for other in crate::models::SHIPPED.iter().filter(|m| m.name != "g1") {
+            let e = other
+                .load_profile()
+                .unwrap()
+                .check_robot(&robot)
+                .unwrap_err();
+            assert!(e.contains("not `"), "{e}");
+        }
+        let anonymous =
+            Profile::from_toml("[[tcp]]\nname = \"h\"\nmmm = \"a\"\nrobot = \"b\"\n", "p").unwrap();
+        assert_eq!(anonymous.check_robot(&robot), Ok(()));
     }
 }

@@ -228,6 +228,7 @@ impl Retargeter {
                 "the profile maps no joint and no TCP: nothing to retarget".into(),
             ));
         }
+        profile.check_robot(robot).map_err(profile_error)?;
         let align = alignment(profile.robot_frame.as_deref().unwrap_or("x_forward"))?;
         let (robot_tree, human_tree, tcps) = attach_tcps(robot, &human.tree, profile)?;
         let mut robot = Robot::with_points(robot, robot_tree.points().to_vec())?;
