@@ -117,6 +117,11 @@ fn kth_nan_cells_are_errors_and_a_bom_is_sniffed() {
     let e = kth::parse(&KTH.replace("0.2,0.2,0.3,1", "NaN,0.2,0.3,1")).expect_err("NaN");
     assert_eq!(cell(&e), (3, 2));
     assert!(kth::is_kth_header(&format!("\u{feff}{KTH}")));
+    let with_bom = format!("\u{feff}{KTH}");
+    assert_eq!(
+        crate::capture::detect(with_bom.as_bytes(), std::path::Path::new("clip.csv")),
+        Some(crate::capture::Format::KthCsv)
+    );
     assert_eq!(
         kth::parse(&format!("\u{feff}{KTH}")).expect("BOM").frames,
         3
