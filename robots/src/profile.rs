@@ -221,7 +221,7 @@ impl Profile {
                 .iter()
                 .chain(&t.offset_m)
                 .all(|v| v.is_finite());
-            if !finite || !(t.weight.is_finite() && t.weight >= 0.0) {
+            if !(finite && t.weight.is_finite() && t.weight >= 0.0) {
                 return Err(err(format!(
                     "tcp {}: mmm_offset_mm, offset_m and weight must be finite (weight ≥ 0)",
                     t.name

@@ -374,7 +374,10 @@ impl MarkerSet {
                 }
             };
             if let Target::Segment { offset_mm, .. } = &target {
-                if offset_mm.iter().any(|v| !(v.abs() <= MAX_OFFSET_MM)) {
+                if !offset_mm
+                    .iter()
+                    .all(|v| (-MAX_OFFSET_MM..=MAX_OFFSET_MM).contains(v))
+                {
                     return Err(format!(
                         "{place}: offset_mm {offset_mm:?} must be finite numbers within ±{MAX_OFFSET_MM} mm"
                     ));
