@@ -47,7 +47,8 @@ impl LengthUnit {
     }
 
     /// Interpret a unit as files write it: `mm`, `cm`, `m`, `meters`, truncated `mete` (Peak),
-    /// `Millimeters` (Motive). `None` for anything else, which callers treat as mm.
+    /// `Millimeters` (Motive). `None` for anything else ([`LengthUnit::from_stored`] makes that an
+    /// error).
     pub fn parse(s: &str) -> Option<LengthUnit> {
         let s = s.trim().trim_end_matches('\0').trim().to_ascii_lowercase();
         match s.as_str() {
