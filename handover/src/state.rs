@@ -183,9 +183,9 @@ impl Track {
     }
 }
 
-/// Reads the labelled markers of `motion` in metres. A marker missing in some frames holds its last
-/// recorded position (the first recorded one before it is first seen): a robot's tracker would do
-/// the same, and it never invents motion.
+/// Reads the labelled markers of `motion` in metres. A marker missing in some frames (or recorded
+/// with a non-finite coordinate) holds its last recorded position (the first recorded one before it
+/// is first seen): a robot's tracker would do the same, and it never invents motion.
 pub fn track(motion: &Motion, labels: &[String]) -> Result<Track> {
     let sensor = markers(motion)?;
     let n = sensor.frames();
@@ -215,12 +215,15 @@ pub fn track(motion: &Motion, labels: &[String]) -> Result<Track> {
 fn gap_filled(sensor: &MarkerSensor, col: usize) -> Option<Vec<[f64; 3]>> {
     let n = sensor.frames();
     let stride = sensor.labels.len();
+    // A sample with a NaN or infinite coordinate counts as missing: one such cell would otherwise
+    // make every distance, and so every evaluation RMSE, NaN.
     let present = |i: usize| {
-        sensor
-            .present
-            .get(i * stride + col)
-            .copied()
-            .unwrap_or(false)
+        let k = i * stride + col;
+        sensor.present.get(k).copied().unwrap_or(false)
+            && sensor
+                .positions_mm
+                .get(k)
+                .is_some_and(|p| p.iter().all(|v| v.is_finite()))
     };
     let first = (0..n).find(|&i| present(i))?;
     let mut last = sensor.positions_mm[first * stride + col];
@@ -432,6 +435,26 @@ mod tests {
         assert_eq!(out.len(), 12);
         assert_eq!(&out[3..6], &[0.0, 0.0, 0.0]);
         assert!((out[9] - 0.5).abs() < 1e-12);
+    }
+
+    /// Issue 19.12: a NaN cell is a gap, filled like a missing sample, never a NaN position.
+    #[test]
+    fn non_finite_samples_are_gaps() {
+        let labels = vec!["RHand".to_string()];
+        let positions = vec![
+            [1.0, 2.0, 3.0],
+            [f64::NAN, 0.0, 0.0],
+            [4.0, f64::INFINITY, 6.0],
+        ];
+        let m = marker_motion("giver", &labels, vec![0.0, 0.1, 0.2], positions);
+        let t = track(&m, &labels).expect("a track");
+        assert!(t.positions_m.iter().flatten().all(|v| v.is_finite()));
+        assert_eq!(t.frame(2), &[[1e-3, 2e-3, 3e-3]]);
+        let all_nan = marker_motion("giver", &labels, vec![0.0], vec![[f64::NAN; 3]]);
+        assert!(matches!(
+            track(&all_nan, &labels),
+            Err(Error::NeverPresent { .. })
+        ));
     }
 
     #[test]
