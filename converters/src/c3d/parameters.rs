@@ -114,7 +114,14 @@ impl Parameter {
         }
         let len = self.dims.first().copied().unwrap_or(self.data.len());
         if len == 0 {
-            let n: usize = self.dims.iter().skip(1).product();
+            // No data sizes nothing here: the count comes from the dimensions alone, so bound it
+            // (seven dimensions of 255 overflow, and would allocate without end).
+            let n = self
+                .dims
+                .iter()
+                .skip(1)
+                .try_fold(1usize, |a, &d| a.checked_mul(d))
+                .map_or(MAX_EMPTY_STRINGS, |n| n.min(MAX_EMPTY_STRINGS));
             return vec![String::new(); n];
         }
         self.data
@@ -134,6 +141,9 @@ impl Parameter {
             .to_string()
     }
 }
+
+/// Most blank strings a zero-length char parameter stands for: as many as a C3D can have points.
+const MAX_EMPTY_STRINGS: usize = 65535;
 
 /// All groups and parameters of a file.
 #[derive(Debug, Clone, PartialEq)]

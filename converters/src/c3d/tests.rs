@@ -135,3 +135,20 @@ fn missing_labels_get_position_names_and_a_warning() {
     name_unlabelled(&mut labels, &mut warnings);
     assert_eq!(labels, ["M001#2", "M001", "M003"]);
 }
+
+/// A zero-length char parameter with huge dimensions (found by the fuzz smoke run: the product
+/// of its dimensions overflowed) stands for a bounded number of blank strings.
+#[test]
+fn blank_strings_of_huge_dimensions_are_bounded() {
+    let mut p = label_parameter();
+    p.dims = vec![0, 255, 255, 255, 255, 255, 255];
+    assert_eq!(p.strings().len(), 65535);
+    p.dims = vec![0, 3];
+    assert_eq!(p.strings(), ["", "", ""]);
+}
+
+fn label_parameter() -> parameters::Parameter {
+    let bytes = file();
+    let c = from_bytes(&bytes).expect("reads");
+    c.parameters.get("POINT", "LABELS").expect("labels").clone()
+}
