@@ -86,3 +86,60 @@ pub fn load_robot(spec: &str, mimic: MimicMode) -> Result<Robot, LoadError> {
         _ => Err(LoadError::Unknown(spec.to_owned())),
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A scratch directory of this process, removed at the end of the test.
+    struct Scratch(std::path::PathBuf);
+
+    impl Scratch {
+        fn new(name: &str) -> Scratch {
+            let dir =
+                std::env::temp_dir().join(format!("mmm-robots-{name}-{}", std::process::id()));
+            std::fs::create_dir_all(&dir).expect("scratch dir");
+            Scratch(dir)
+        }
+    }
+
+    impl Drop for Scratch {
+        fn drop(&mut self) {
+            let _ = std::fs::remove_dir_all(&self.0);
+        }
+    }
+
+    /// Issue 19.3 and 19.5 through the path a robot motion's `<Model path>` takes: hostile robot
+    /// files fail at once with an error naming them, never overflow the stack or read forever.
+    #[test]
+    fn hostile_robot_files_fail_fast() {
+        let dir = Scratch::new("hostile");
+        let deep = dir.0.join("deep.urdf");
+        let n = 100_000;
+        let text = format!(
+            "<robot name='x'><link name='a'>{}{}</link></robot>",
+            "<u>".repeat(n),
+            "</u>".repeat(n)
+        );
+        std::fs::write(&deep, text).expect("write");
+        let started = std::time::Instant::now();
+        let err = load_robot(&deep.to_string_lossy(), MimicMode::Enforce).expect_err("deep");
+        assert!(
+            matches!(err, LoadError::Urdf(urdf::UrdfError::TooDeep { .. })),
+            "{err}"
+        );
+        let zero = dir.0.join("zero.xml");
+        std::fs::write(
+            &zero,
+            "<Robot RootNode='R'><RobotNode name='R'><ChildFromRobot><File>/dev/zero</File></ChildFromRobot></RobotNode></Robot>",
+        )
+        .expect("write");
+        if Path::new("/dev/zero").exists() {
+            let err = load_robot(&zero.to_string_lossy(), MimicMode::Enforce).expect_err("zero");
+            assert!(err.to_string().contains("/dev/zero"), "{err}");
+            let err = load_robot("/dev/zero", MimicMode::Enforce).expect_err("a device");
+            assert!(err.to_string().contains("regular file"), "{err}");
+        }
+        assert!(started.elapsed().as_secs_f64() < 2.0);
+    }
+}
