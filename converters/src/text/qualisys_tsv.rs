@@ -8,7 +8,10 @@ use std::path::Path;
 
 use crate::error::{CaptureError, ParseError, Place};
 use crate::marker::{LengthUnit, MarkerMotion, PointKind, Positions};
-use crate::text::{coordinate, drop_cut_row, lines, number, push_triples, read_text, usable_rate};
+use crate::text::{
+    check_time_increases, coordinate, drop_cut_row, lines, number, push_triples, read_text,
+    usable_rate,
+};
 
 /// Read a QTM TSV file.
 ///
@@ -105,6 +108,7 @@ pub fn parse(text: &str) -> Result<MarkerMotion, ParseError> {
             None => times.len() as f64 / usable_rate(rate_hz, frequency_place(&all))?,
         };
         times.push(time);
+        check_time_increases(&times, line)?;
         push_triples(&cells, from, n, line, &mut pos, &mut present)?;
     }
     Ok(MarkerMotion {

@@ -138,6 +138,8 @@ fn times_going_backwards_are_errors_naming_the_line() {
     assert_eq!(line(&e), 9);
     let e = kth::parse(&KTH.replace("0.0833333333333333", "0.01")).expect_err("kth");
     assert_eq!(line(&e), 4);
+    let e = qualisys_tsv::parse(&TSV.replace("2\t0.01", "2\t0")).expect_err("tsv");
+    assert_eq!(line(&e), 6);
 }
 
 #[test]
