@@ -209,7 +209,8 @@ impl Capture {
         options: ReadOptions,
     ) -> Capture {
         let mut notes = Vec::new();
-        let mut warnings = Vec::new();
+        // What the format's reader found missing, guessed or cut comes first.
+        let mut warnings = std::mem::take(&mut markers.warnings);
         let up = choose_up(format, &markers, options.up, &mut notes, &mut warnings);
         if format != Format::Bvh {
             axes::orient(&mut markers, up.up);
