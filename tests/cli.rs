@@ -268,3 +268,27 @@ fn demo_writes_every_output() {
         assert!(dir.path().join(name).is_file(), "{name}");
     }
 }
+
+#[test]
+fn heights_that_are_no_body_height_are_usage_errors() {
+    let dir = tempfile::tempdir().expect("tmp");
+    let wave = mmm_testdata::fixture("wave.xml");
+    let out = dir.path().join("j.csv");
+    for bad in ["nan", "inf", "1e308", "0", "-1.75", "abc"] {
+        let result = mmm(&[
+            "convert",
+            s(&wave),
+            "-o",
+            s(&out),
+            "--csv",
+            "joint-positions",
+            "--height",
+            bad,
+        ]);
+        assert_eq!(result.status.code(), Some(2), "--height {bad}");
+        assert!(!out.exists(), "--height {bad}");
+        let page = dir.path().join("p.html");
+        let result = mmm(&["view", s(&wave), "-o", s(&page), "--height", bad]);
+        assert_eq!(result.status.code(), Some(2), "view --height {bad}");
+    }
+}

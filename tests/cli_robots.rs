@@ -109,6 +109,18 @@ fn fk_of_a_shipped_robot_by_name_gives_every_link() {
 }
 
 #[test]
+fn fk_outside_the_limits_is_computed_with_a_warning() {
+    let dir = tempfile::tempdir().expect("tmp");
+    let q = dir.path().join("q.json");
+    // The G1 knee bends from -0.087 to 2.88 rad.
+    std::fs::write(&q, r#"{"left_knee_joint": 3.5}"#).expect("write");
+    let out = mmm(&["robots", "fk", "g1", "--config", s(&q)]);
+    assert_eq!(out.status.code(), Some(3));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("left_knee_joint"));
+    assert!(serde_json::from_slice::<serde_json::Value>(&out.stdout).is_ok());
+}
+
+#[test]
 fn malformed_urdf_is_a_clear_error() {
     let Some(bad) = mmm_testdata::corpus("urdf/pybullet_humanoid_malformed.urdf") else {
         return;

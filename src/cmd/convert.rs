@@ -43,7 +43,7 @@ pub struct Options {
     pub motion: Option<String>,
     /// Subject height in metres for FK or fitting, overriding the file's ModelProcessorConfig
     /// (fitting without any: estimated from the markers).
-    #[arg(long, allow_negative_numbers = true)]
+    #[arg(long, allow_negative_numbers = true, value_parser = height_m)]
     pub height: Option<f64>,
     /// From a capture file: write the markers as an MMM MoCapMarker motion, without fitting.
     #[arg(long)]
@@ -147,6 +147,22 @@ pub fn convert_file(args: &Args) -> anyhow::Result<Converted> {
         ),
     }?;
     Ok(Converted { outcome, frames })
+}
+
+/// A `--height` value: a body height in metres, finite, above 0 and at most 5 (no FK output or
+/// fit makes sense for NaN, infinite, zero or 1e308 m subjects).
+pub fn height_m(text: &str) -> Result<f64, String> {
+    let h: f64 = text
+        .trim()
+        .parse()
+        .map_err(|_| format!("{text:?} is no number"))?;
+    if h.is_finite() && h > 0.0 && h <= 5.0 {
+        Ok(h)
+    } else {
+        Err(format!(
+            "{text} m is no body height: give metres, more than 0 and at most 5"
+        ))
+    }
 }
 
 /// The frames of a motion: those of its longest sensor.

@@ -109,6 +109,7 @@ fn forward(args: &FkArgs) -> exit::Result {
             ),
         }
     }
+    warnings.extend(outside_limits(&robot, &q));
     let mut ws = tree.workspace();
     let mut frames = Map::new();
     for (name, pose) in robot.link_poses(&mmm::ModelPose::IDENTITY, &q, &mut ws) {
@@ -122,4 +123,24 @@ fn forward(args: &FkArgs) -> exit::Result {
     let doc = json!({ "frames": frames });
     print(&format!("{}\n", serde_json::to_string_pretty(&doc)?));
     Ok(Outcome::Warnings(warnings))
+}
+
+/// One warning per joint whose value lies outside its limits (the pose is computed as given: a
+/// robot could not take it).
+fn outside_limits(robot: &mmm_robots::Robot, q: &[f64]) -> Vec<String> {
+    let tree = robot.tree();
+    let (lo, hi) = (tree.lower_limits(), tree.upper_limits());
+    let tolerance = mmm_robots::retarget::LIMIT_TOLERANCE;
+    robot
+        .joint_names()
+        .zip(q)
+        .enumerate()
+        .filter(|&(d, (_, &v))| v < lo[d] - tolerance || v > hi[d] + tolerance)
+        .map(|(d, (name, v))| {
+            format!(
+                "joint `{name}` = {v} is outside its limits [{}, {}]",
+                lo[d], hi[d]
+            )
+        })
+        .collect()
 }

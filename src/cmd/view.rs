@@ -20,7 +20,7 @@ pub struct Args {
     #[arg(long)]
     pub motion: Option<String>,
     /// Subject height in metres for FK, overriding the file's ModelProcessorConfig.
-    #[arg(long, allow_negative_numbers = true)]
+    #[arg(long, allow_negative_numbers = true, value_parser = super::convert::height_m)]
     pub height: Option<f64>,
     /// For a CSV export no preset recognises: a TOML column map (see the README).
     #[arg(long, value_name = "MAP.toml")]
