@@ -529,3 +529,117 @@ fn every_corpus_capture_written_as_mmm_validates_and_converts_on() {
         }
     }
 }
+
+/// The files of a folder with this extension, sorted.
+fn files_with(dir: &Path, ext: &str) -> Vec<PathBuf> {
+    let mut out: Vec<PathBuf> = std::fs::read_dir(dir)
+        .expect("dir")
+        .flatten()
+        .map(|e| e.path())
+        .filter(|p| p.extension().is_some_and(|e| e == ext))
+        .collect();
+    out.sort();
+    out
+}
+
+#[test]
+fn what_the_demo_writes_is_read_back_and_converts_on() {
+    let dir = tempfile::tempdir().expect("tmp");
+    run(&["demo", "-o", s(dir.path())], &[0, 3]);
+    let motions = files_with(dir.path(), "xml");
+    assert!(motions.len() >= 4, "{motions:?}");
+    let args: Vec<&str> = std::iter::once("validate")
+        .chain(motions.iter().map(|p| s(p)))
+        .collect();
+    run(&args, &[0]);
+    for xml in &motions {
+        let stem = xml
+            .file_stem()
+            .expect("stem")
+            .to_string_lossy()
+            .into_owned();
+        let out = dir.path().join("again");
+        std::fs::create_dir_all(&out).expect("dir");
+        for ext in ["bvh", "trc", "mcap"] {
+            let target = out.join(format!("{stem}.{ext}"));
+            run(&["convert", s(xml), "-o", s(&target)], &[0]);
+        }
+        let csv = out.join(format!("{stem}.csv"));
+        run(&["convert", s(xml), "-o", s(&csv), "--csv", "angles"], &[0]);
+    }
+    for ext in ["bvh", "trc"] {
+        for file in files_with(dir.path(), ext) {
+            run(&["info", s(&file)], &[0]);
+        }
+    }
+}
+
+#[test]
+fn a_synthesised_receiver_validates_and_converts_on() {
+    let Some(kth) = corpus("handover/kth_stl_handovers") else {
+        return;
+    };
+    let dir = tempfile::tempdir().expect("tmp");
+    let db = dir.path().join("kth.mmmdb");
+    let train: Vec<PathBuf> = files_with(&kth.join("learning_data"), "csv")
+        .into_iter()
+        .take(40)
+        .collect();
+    let mut args = vec!["handover", "build", "-o", s(&db), "--passer", "giver"];
+    args.extend(["--receiver", "taker"]);
+    args.extend(train.iter().map(|p| s(p)));
+    run(&args, &[0]);
+    let observed = &files_with(&kth.join("validation_data"), "csv")[0];
+    let receiver = dir.path().join("taker.xml");
+    let report = dir.path().join("report.json");
+    run(
+        &[
+            "handover",
+            "synthesize",
+            s(&db),
+            s(observed),
+            "-o",
+            s(&receiver),
+            "--report",
+            s(&report),
+        ],
+        &[0],
+    );
+    run(&["validate", s(&receiver)], &[0]);
+    run(&["info", s(&receiver)], &[0]);
+    let csv = dir.path().join("taker.csv");
+    run(
+        &["convert", s(&receiver), "-o", s(&csv), "--csv", "markers"],
+        &[0],
+    );
+    let trc = dir.path().join("taker.trc");
+    run(&["convert", s(&receiver), "-o", s(&trc)], &[0]);
+    run(&["info", s(&trc)], &[0]);
+}
+
+#[test]
+fn a_robot_motion_of_a_user_model_beside_it_exports() {
+    let dir = tempfile::tempdir().expect("tmp");
+    let root = mmm_testdata::workspace_root();
+    let urdf = dir.path().join("my_g1.urdf");
+    std::fs::copy(root.join("robots/models/g1/g1_29dof_rev_1_0.urdf"), &urdf).expect("copy");
+    let profile = root.join("robots/models/g1/profile.toml");
+    let wave = mmm_testdata::fixture("wave.xml");
+    let robot_motion = dir.path().join("mine.xml");
+    run(
+        &[
+            "retarget",
+            s(&wave),
+            "--robot",
+            s(&urdf),
+            "--profile",
+            s(&profile),
+            "-o",
+            s(&robot_motion),
+        ],
+        // The g1 profile names robot `g1`: a warning for the user's copy.
+        &[3],
+    );
+    run(&["validate", s(&robot_motion)], &[0]);
+    assert_exports_read_back(&robot_motion, dir.path(), "mine");
+}

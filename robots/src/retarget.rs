@@ -236,7 +236,6 @@ impl Retargeter {
                 "the profile maps no joint and no TCP: nothing to retarget".into(),
             ));
         }
-        profile.check_robot(robot).map_err(profile_error)?;
         let align = alignment(profile.robot_frame.as_deref().unwrap_or("x_forward"))?;
         let (mut robot_tree, mut human_tree, tcps) = attach_tcps(robot, &human.tree, profile)?;
         let grounding = match profile.root {

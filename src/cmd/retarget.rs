@@ -72,6 +72,11 @@ pub fn retarget_file(args: &Args) -> anyhow::Result<(Outcome, usize)> {
             human.height_m
         ));
     }
+    // A profile written for another robot works when the joints and links it names exist (a
+    // user's copy of a shipped URDF); otherwise the retargeter refuses it below.
+    if let Err(mismatch) = profile.check_robot(&robot) {
+        warnings.push(format!("{mismatch}: retargeting with it, its joints and links exist"));
+    }
     let retargeter = Retargeter::new(&robot, &human, &profile)
         .with_context(|| format!("robot {} with its profile", robot.name()))?;
     let trajectory = motion.joint_trajectory();
