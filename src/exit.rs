@@ -4,10 +4,12 @@
 /// How a command ended.
 pub enum Outcome {
     Ok,
-    /// Done, but something was dropped, clamped or guessed: one line each.
-    Warnings(Vec<String>),
+    /// Done, but something was dropped, clamped or guessed: one typed warning each.
+    Warnings(Vec<mmm::Warning>),
     /// Problems already printed (e.g. by `validate`).
     Failed,
+    /// Done, with warnings already printed (a batch prints each file's as it finishes).
+    Warned,
 }
 
 pub type Result = anyhow::Result<Outcome>;
@@ -51,12 +53,11 @@ pub fn report(outcome: Result) -> i32 {
         Ok(Outcome::Ok) => 0,
         Ok(Outcome::Warnings(w)) if w.is_empty() => 0,
         Ok(Outcome::Warnings(warnings)) => {
-            for w in warnings {
-                eprintln!("warning: {w}");
-            }
+            crate::log::warnings(&warnings);
             3
         }
         Ok(Outcome::Failed) => 1,
+        Ok(Outcome::Warned) => 3,
         Err(e) => {
             if let Some(stop) = e.downcast_ref::<Interrupted>() {
                 eprintln!("{stop}");

@@ -50,11 +50,31 @@ pub fn note(message: impl Display) {
     }
 }
 
-/// Something dropped or guessed: `warning: …`.
-pub fn warning(message: impl Display) {
-    if !is_quiet() {
-        line(&format!("warning: {}{message}", file_prefix()));
+/// A typed warning: `warning[kind]: …`, once per distinct warning with `(×N)` when it repeats.
+pub fn warnings(warnings: &[mmm::Warning]) {
+    if is_quiet() {
+        return;
     }
+    for (w, n) in grouped(warnings) {
+        let times = if n > 1 {
+            format!(" (×{n})")
+        } else {
+            String::new()
+        };
+        line(&format!("warning[{}]: {}{w}{times}", w.kind, file_prefix()));
+    }
+}
+
+/// Distinct warnings in order of first appearance, with how often each came.
+pub fn grouped(warnings: &[mmm::Warning]) -> Vec<(&mmm::Warning, usize)> {
+    let mut out: Vec<(&mmm::Warning, usize)> = Vec::new();
+    for w in warnings {
+        match out.iter_mut().find(|(seen, _)| *seen == w) {
+            Some((_, n)) => *n += 1,
+            None => out.push((w, 1)),
+        }
+    }
+    out
 }
 
 /// A failure: `error: …`, printed even when quiet.

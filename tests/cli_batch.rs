@@ -101,6 +101,7 @@ fn batch_over_the_corpus_records_broken_files_and_converts_the_rest() {
             "succeeded",
             "failed",
             "warnings",
+            "warnings_by_kind",
             "seconds",
             "files"
         ]

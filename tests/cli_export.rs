@@ -36,7 +36,7 @@ fn motion_to_bvh_reimports_as_joint_positions() {
         .collect();
     assert_eq!(frames.len(), 101);
     // Reimported joint positions through the BVH reader: `mmm info` sees one point per joint.
-    let info = json(&mmm(&["info", "--json", s(&bvh)]));
+    let info = json(&mmm(&["info", "--json", s(&bvh), "--bvh-unit", "m"]));
     assert_eq!(info["format"], "bvh");
     assert_eq!(info["frames"], 101);
     assert_eq!(info["rate_hz"], 50.0);
@@ -71,7 +71,8 @@ fn motion_to_trc_writes_virtual_markers_y_up_or_z_up() {
     let trc = dir.path().join("wave.trc");
     let out = mmm(&["convert", s(&wave()), "-o", s(&trc), "--up", "z"]);
     assert!(out.status.success(), "{}", stderr(&out));
-    let info = json(&mmm(&["info", "--json", s(&trc)]));
+    // Written z up: read back z up.
+    let info = json(&mmm(&["info", "--json", s(&trc), "--up", "z"]));
     assert_eq!(info["format"], "trc");
     assert_eq!(info["points"], 53);
     assert_eq!(info["frames"], 101);

@@ -204,8 +204,11 @@ fn assert_exports_read_back(xml: &Path, dir: &Path, tag: &str) {
     for ext in ["bvh", "trc", "c3d", "mcap"] {
         let out = dir.join(format!("{tag}.{ext}"));
         run(&["convert", s(xml), "-o", s(&out)], &[0]);
-        if ext != "mcap" {
-            run(&["info", s(&out)], &[0]);
+        match ext {
+            // Our BVH is in metres, which the file cannot say.
+            "bvh" => drop(run(&["info", s(&out), "--bvh-unit", "m"], &[0])),
+            "mcap" => {}
+            _ => drop(run(&["info", s(&out)], &[0])),
         }
     }
     for csv in ["angles", "joint-positions", "virtual-markers"] {
@@ -355,7 +358,11 @@ fn a_wrong_up_axis_given_is_a_warning() {
         OPENSIM_SET,
     ];
     let result = run(&[&args[..], &["--up", "z"]].concat(), &[3]);
-    assert!(stderr(&result).contains("warning:"), "{}", stderr(&result));
+    assert!(
+        stderr(&result).contains("warning[contradicted]:"),
+        "{}",
+        stderr(&result)
+    );
     // Given rightly, no warning.
     run(&[&args[..], &["--up", "y"]].concat(), &[0]);
 }
@@ -404,7 +411,8 @@ fn duplicate_capture_labels_get_unique_names_and_valid_outputs() {
     for rel in files {
         let Some(c3d) = corpus(rel) else { return };
         let xml = dir.path().join("dup.xml");
-        let out = run(&["convert", s(&c3d), "-o", s(&xml), "--markers-only"], &[0]);
+        // MACsample's header and POINT:SCALE disagree: a scale_conflict warning, exit 3.
+        let out = run(&["convert", s(&c3d), "-o", s(&xml), "--markers-only"], &[0, 3]);
         assert!(stderr(&out).contains("renamed"), "{rel}: {}", stderr(&out));
         run(&["validate", s(&xml)], &[0]);
         let page = dir.path().join("dup.html");
@@ -567,10 +575,11 @@ fn what_the_demo_writes_is_read_back_and_converts_on() {
         let csv = out.join(format!("{stem}.csv"));
         run(&["convert", s(xml), "-o", s(&csv), "--csv", "angles"], &[0]);
     }
-    for ext in ["bvh", "trc"] {
-        for file in files_with(dir.path(), ext) {
-            run(&["info", s(&file)], &[0]);
-        }
+    for file in files_with(dir.path(), "bvh") {
+        run(&["info", s(&file), "--bvh-unit", "m"], &[0]);
+    }
+    for file in files_with(dir.path(), "trc") {
+        run(&["info", s(&file)], &[0]);
     }
 }
 

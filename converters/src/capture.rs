@@ -75,7 +75,7 @@ pub struct Capture {
     /// labels); no data was lost.
     pub notes: Vec<String>,
     /// Things the data contradicts (a given up axis the markers do not show).
-    pub warnings: Vec<String>,
+    pub warnings: Vec<mmm::Warning>,
 }
 
 /// How to read a capture.
@@ -83,6 +83,8 @@ pub struct Capture {
 pub struct ReadOptions {
     /// The file's up axis; `None`: the format's convention, or for C3D detected from the markers.
     pub up: Option<Up>,
+    /// A BVH file's length unit; `None`: guessed from its rest height, with a warning.
+    pub bvh_unit: Option<crate::LengthUnit>,
 }
 
 /// Read a capture file: C3D, TRC, Vicon Nexus CSV, Qualisys TSV, Motive CSV or KTH handover CSV,
@@ -125,6 +127,8 @@ pub fn read_with(path: &Path, options: ReadOptions) -> Result<Capture, CaptureEr
         Format::C3d => {
             let c = c3d::read(path)?;
             c3d_kind = Some((c.processor, c.storage));
+            // How the frame layout was read (scales, frame counts against the data's size).
+            reader_warnings = c.layout.warnings;
             c.markers
         }
         Format::Trc => trc::read(path)?,
@@ -134,7 +138,7 @@ pub fn read_with(path: &Path, options: ReadOptions) -> Result<Capture, CaptureEr
         Format::Bvh => {
             let import = crate::bvh::ImportOptions {
                 up: bvh_up(options.up),
-                ..Default::default()
+                unit: options.bvh_unit,
             };
             let (markers, warnings) = crate::bvh::read_markers(path, import)?;
             reader_warnings = warnings;
@@ -176,12 +180,9 @@ pub fn from_bytes(bytes: &[u8], name: &Path) -> Result<Capture, crate::error::Pa
     if format == Format::C3d {
         let c = c3d::from_bytes(bytes)?;
         let kind = Some((c.processor, c.storage));
-        return Ok(Capture::new(
-            format,
-            c.markers,
-            kind,
-            ReadOptions::default(),
-        ));
+        let mut capture = Capture::new(format, c.markers, kind, ReadOptions::default());
+        capture.warnings.splice(0..0, c.layout.warnings);
+        return Ok(capture);
     }
     let text = String::from_utf8_lossy(bytes);
     let markers = match format {
@@ -234,7 +235,7 @@ fn choose_up(
     markers: &MarkerMotion,
     given: Option<Up>,
     notes: &mut Vec<String>,
-    warnings: &mut Vec<String>,
+    warnings: &mut Vec<mmm::Warning>,
 ) -> UpChoice {
     // BVH positions come out of the reader in MMM axes already.
     let seen = if format == Format::Bvh {
@@ -262,13 +263,13 @@ fn choose_up(
     };
     match (choice.source, seen) {
         (UpSource::Given | UpSource::Format, Some(seen)) if seen != choice.up => {
-            warnings.push(format!(
+            warnings.push(mmm::Warning::new(mmm::WarningKind::Contradicted, format!(
                 "the markers stand along {seen}, not along the {} up axis {} ({}): the subject will \
                  not be upright; give --up {seen} if the data is right",
                 choice.source.as_str(),
                 choice.up,
                 format.as_str()
-            ));
+            )));
         }
         (UpSource::Detected, _) => notes.push(format!(
             "up axis {} found in the markers (C3D has no standard; --up overrides)",
@@ -417,6 +418,16 @@ impl Capture {
             o.insert("processor".into(), json!(p.as_str()));
             o.insert("storage".into(), json!(s.as_str()));
         }
+        if !self.warnings.is_empty() {
+            let warnings: Vec<Value> = self
+                .warnings
+                .iter()
+                .map(|w| json!({"kind": w.kind.as_str(), "message": w.message, "place": w.place}))
+                .collect();
+            o.insert("warnings".into(), Value::Array(warnings));
+        }
+        o.insert("up".into(), json!(self.up.up.to_string()));
+        o.insert("up_source".into(), json!(self.up.source.as_str()));
         if !m.events.is_empty() {
             let ev: Vec<Value> = m
                 .events

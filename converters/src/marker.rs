@@ -198,7 +198,7 @@ pub struct MarkerMotion {
     pub events: Vec<Event>,
     /// What the reader noticed but read past (a truncated file, a renamed label, a fallback rate),
     /// one sentence each. Plain strings for now; callers print them.
-    pub warnings: Vec<String>,
+    pub warnings: Vec<mmm::Warning>,
 }
 
 impl MarkerMotion {

@@ -310,5 +310,9 @@ fn macsample_reads_with_the_header_scale() {
         (1300.0..1600.0).contains(&mean),
         "RSHO mean height {mean} mm"
     );
-    assert!(c.layout.warnings.iter().any(|w| w.contains("scale")));
+    assert!(c
+        .layout
+        .warnings
+        .iter()
+        .any(|w| w.kind == mmm::WarningKind::ScaleConflict));
 }

@@ -14,7 +14,7 @@ fuzz_target!(|data: &[u8]| {
             mmm::Format::V2 => mmm::convert::to_v2(&file),
             mmm::Format::Legacy => match mmm::convert::to_legacy(&file) {
                 // Gaps between unaligned sensors are written as NaN, which is not valid MMM.
-                c if c.warnings.iter().any(|w| w.contains("NaN")) => continue,
+                c if c.warnings.iter().any(|w| w.kind == mmm::WarningKind::ValueClamped) => continue,
                 c => c.file,
             },
         };

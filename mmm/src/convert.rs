@@ -121,7 +121,7 @@ impl Motion {
 pub struct Converted {
     pub file: MotionFile,
     /// One line per thing dropped or changed (e.g. `motion 'x': MoCapMarker sensor dropped`).
-    pub warnings: Vec<String>,
+    pub warnings: Vec<crate::Warning>,
 }
 
 /// Convert to the legacy dialect: per motion one root pose and one joint sensor on a common time
@@ -142,15 +142,18 @@ pub fn to_legacy(file: &MotionFile) -> Converted {
     Converted { file, warnings }
 }
 
-fn motion_to_legacy(motion: &Motion, warnings: &mut Vec<String>) -> Motion {
+fn motion_to_legacy(motion: &Motion, warnings: &mut Vec<crate::Warning>) -> Motion {
     let kinematic: Vec<&KinematicSensor> = motion.kinematic_sensors().collect();
     let pose = motion.model_pose();
     for s in &motion.sensors {
         if !matches!(s, Sensor::Kinematic(_) | Sensor::ModelPose(_)) {
-            warnings.push(format!(
-                "motion '{}': {} sensor dropped (legacy files cannot hold it)",
-                motion.name,
-                s.type_name()
+            warnings.push(crate::Warning::new(
+                crate::WarningKind::DataDropped,
+                format!(
+                    "motion '{}': {} sensor dropped (legacy files cannot hold it)",
+                    motion.name,
+                    s.type_name()
+                ),
             ));
         }
     }
@@ -161,9 +164,12 @@ fn motion_to_legacy(motion: &Motion, warnings: &mut Vec<String>) -> Motion {
         .count()
         > 1
     {
-        warnings.push(format!(
-            "motion '{}': only the first ModelPose sensor kept",
-            motion.name
+        warnings.push(crate::Warning::new(
+            crate::WarningKind::DataDropped,
+            format!(
+                "motion '{}': only the first ModelPose sensor kept",
+                motion.name
+            ),
         ));
     }
     let already_legacy_shaped = kinematic.len() <= 1
@@ -178,9 +184,12 @@ fn motion_to_legacy(motion: &Motion, warnings: &mut Vec<String>) -> Motion {
     } else {
         let t = motion.joint_trajectory();
         if t.values.iter().any(|v| v.is_nan()) {
-            warnings.push(format!(
-                "motion '{}': sensors on different timesteps; gaps written as NaN",
-                motion.name
+            warnings.push(crate::Warning::new(
+                crate::WarningKind::ValueClamped,
+                format!(
+                    "motion '{}': sensors on different timesteps; gaps written as NaN",
+                    motion.name
+                ),
             ));
         }
         if let (Some(position), Some(rotation)) = (t.root_position_mm, t.root_rotation_rpy_rad) {

@@ -16,6 +16,7 @@ pub mod kinematics;
 pub mod model;
 pub mod motion;
 pub mod solve;
+pub mod warning;
 pub mod xml;
 
 pub use error::{Error, Location, Problem, ProblemKind, Result};
@@ -26,3 +27,4 @@ pub use motion::{
     ModelProcessorConfig, ModelRef, Motion, MotionFile, MotionKind, Sensor, SensorInfo,
 };
 pub use solve::{BoundedLm, Bounds, LeastSquares, SolveError};
+pub use warning::{Warning, WarningKind};

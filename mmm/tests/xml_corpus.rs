@@ -117,7 +117,10 @@ fn v2_to_legacy_merges_hands_into_one_joint_list() {
     };
     let file = xml::read_file(path).expect("read");
     let legacy = mmm::convert::to_legacy(&file);
-    assert!(legacy.warnings.iter().any(|w| w.contains("MoCapMarker")));
+    assert!(legacy
+        .warnings
+        .iter()
+        .any(|w| w.kind == mmm::WarningKind::DataDropped));
     let again = round_trip(&legacy.file, Format::Legacy);
     let human = again
         .motions

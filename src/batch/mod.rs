@@ -35,15 +35,15 @@ pub struct Job {
 pub struct Done {
     /// Frames of the input, when the job knows them.
     pub frames: Option<usize>,
-    /// Things dropped, clamped or guessed, one line each.
-    pub warnings: Vec<String>,
+    /// Things dropped, clamped or guessed, one typed warning each.
+    pub warnings: Vec<mmm::Warning>,
 }
 
 impl Done {
     /// From the outcome of a single-file command.
     pub fn from_outcome(outcome: Outcome, frames: Option<usize>) -> anyhow::Result<Done> {
         match outcome {
-            Outcome::Ok => Ok(Done {
+            Outcome::Ok | Outcome::Warned => Ok(Done {
                 frames,
                 warnings: Vec::new(),
             }),
@@ -95,6 +95,8 @@ pub struct FileReport {
     pub status: Status,
     /// The error of a failed job; the warnings (one per line) of a job with warnings.
     pub message: Option<String>,
+    /// The warnings of a job with warnings.
+    pub warnings: Vec<mmm::Warning>,
     pub frames: Option<usize>,
     pub seconds: f64,
 }
@@ -127,10 +129,16 @@ impl Report {
         self.count(&[Status::Warnings])
     }
 
-    /// `{"inputs", "succeeded", "failed", "warnings", "seconds", "files": [{"input", "output",
-    /// "status", "error", "frames", "seconds"}]}`; `warnings` counts files with warnings, whose
-    /// `error` holds them (one per line).
+    /// `{"inputs", "succeeded", "failed", "warnings", "warnings_by_kind", "seconds", "files":
+    /// [{"input", "output", "status", "error", "warnings", "frames", "seconds"}]}`; `warnings`
+    /// counts files with warnings, whose `error` holds them (one per line) and whose `warnings`
+    /// counts them by kind (`{"truncated": 1}`); `warnings_by_kind` adds those up over the files.
     pub fn to_json(&self) -> Value {
+        let all: Vec<mmm::Warning> = self
+            .files
+            .iter()
+            .flat_map(|f| f.warnings.iter().cloned())
+            .collect();
         let files: Vec<Value> = self
             .files
             .iter()
@@ -140,6 +148,7 @@ impl Report {
                     "output": f.job.output.to_string_lossy(),
                     "status": f.status.as_str(),
                     "error": f.message,
+                    "warnings": by_kind(&f.warnings),
                     "frames": f.frames,
                     "seconds": f.seconds,
                 })
@@ -150,6 +159,7 @@ impl Report {
             "succeeded": self.succeeded(),
             "failed": self.failed(),
             "warnings": self.with_warnings(),
+            "warnings_by_kind": by_kind(&all),
             "seconds": self.seconds,
             "files": files,
         })
@@ -170,7 +180,9 @@ impl Report {
             log::error(format!("batch: {recap}"));
             Outcome::Failed
         } else if self.with_warnings() > 0 {
-            Outcome::Warnings(vec![format!("batch: {recap}")])
+            // The per-file warnings were printed as the files finished.
+            log::line(&format!("batch: {recap}"));
+            Outcome::Warned
         } else {
             if !log::is_quiet() {
                 log::line(&format!("batch: {recap}"));
@@ -369,10 +381,8 @@ fn say(report: &FileReport) {
         // Most errors name their file already.
         (Status::Failed, Some(why)) if why.contains(&input) => log::error(why),
         (Status::Failed, Some(why)) => log::error(format!("{input}: {why}")),
-        (Status::Warnings, Some(warnings)) => {
-            for w in warnings.lines() {
-                log::warning(format!("{input}: {w}"));
-            }
+        (Status::Warnings, _) => {
+            log::in_file(&report.job.input, || log::warnings(&report.warnings))
         }
         _ => {}
     }
@@ -383,6 +393,7 @@ fn failed(job: Job, why: String, seconds: f64) -> FileReport {
         job,
         status: Status::Failed,
         message: Some(why),
+        warnings: Vec::new(),
         frames: None,
         seconds,
     }
@@ -396,6 +407,7 @@ where
         job: job.clone(),
         status,
         message,
+        warnings: Vec::new(),
         frames: None,
         seconds: 0.0,
     };
@@ -420,7 +432,11 @@ where
             } else {
                 Status::Warnings
             },
-            message: (!done.warnings.is_empty()).then(|| done.warnings.join("\n")),
+            message: (!done.warnings.is_empty()).then(|| {
+                let lines: Vec<String> = done.warnings.iter().map(|w| w.to_string()).collect();
+                lines.join("\n")
+            }),
+            warnings: done.warnings,
             frames: done.frames,
             seconds,
             job,
@@ -491,4 +507,13 @@ fn remove_stale_temps(jobs: &[Result<Job, (Job, String)>]) -> anyhow::Result<()>
         }
     }
     Ok(())
+}
+
+/// `{"kind": count}` of these warnings, kinds in order.
+pub fn by_kind(warnings: &[mmm::Warning]) -> Value {
+    let counts: serde_json::Map<String, Value> = mmm::warning::count_by_kind(warnings)
+        .into_iter()
+        .map(|(kind, n)| (kind.as_str().to_owned(), json!(n)))
+        .collect();
+    Value::Object(counts)
 }

@@ -3,7 +3,6 @@
 use std::path::Path;
 
 use anyhow::bail;
-use serde_json::Value;
 
 use mmm_converters::axes::Up;
 use mmm_converters::capture::ReadOptions;
@@ -20,7 +19,15 @@ pub fn read(
     mapping: Option<&Path>,
     up: Option<Up>,
 ) -> anyhow::Result<mmm_converters::Capture> {
-    let options = ReadOptions { up };
+    read_with(path, mapping, ReadOptions { up, bvh_unit: None })
+}
+
+/// [`read`] with every reading option.
+pub fn read_with(
+    path: &Path,
+    mapping: Option<&Path>,
+    options: ReadOptions,
+) -> anyhow::Result<mmm_converters::Capture> {
     let capture = match mapping {
         Some(map) => mmm_converters::capture::read_with_mapping(path, map, options)?,
         None => mmm_converters::capture::read_with(path, options)?,
@@ -29,11 +36,6 @@ pub fn read(
         crate::log::note(note);
     }
     Ok(capture)
-}
-
-/// The `mmm info --json` document of a capture file.
-pub fn info_json(path: &Path, mapping: Option<&Path>) -> anyhow::Result<Value> {
-    Ok(read(path, mapping, None)?.info_json())
 }
 
 /// `mmm convert CAPTURE -o OUT.csv --csv markers`, `-o OUT.xml --markers-only`, and `-o OUT.xml`
@@ -61,24 +63,9 @@ pub fn convert(
         "xml" => {
             let (motion, height, args) = fit;
             let outcome = super::fit::from_capture(&capture, input, output, motion, height, args)?;
-            return Ok((
-                with_warnings(outcome, capture.warnings),
-                capture.markers.frames,
-            ));
+            return Ok((outcome, capture.markers.frames));
         }
         other => bail!("cannot write .{other} from a capture file (known: .csv, .xml)"),
     }
     Ok((Outcome::Warnings(capture.warnings), capture.markers.frames))
-}
-
-/// `outcome` with the reader's warnings before its own.
-fn with_warnings(outcome: Outcome, mut warnings: Vec<String>) -> Outcome {
-    match outcome {
-        Outcome::Warnings(more) => {
-            warnings.extend(more);
-            Outcome::Warnings(warnings)
-        }
-        Outcome::Ok => Outcome::Warnings(warnings),
-        failed => failed,
-    }
 }

@@ -261,9 +261,9 @@ fn write_csv(args: &Args, file: &mmm::MotionFile, kind: CsvKind) -> exit::Result
         Ok(motion_csv::write_fk(motion, &tree, kind, w)?)
     })?;
     if !unknown.is_empty() {
-        warnings.push(format!(
-            "joints not in the model, ignored: {}",
-            unknown.join(", ")
+        warnings.push(mmm::Warning::new(
+            mmm::WarningKind::DataDropped,
+            format!("joints not in the model, ignored: {}", unknown.join(", ")),
         ));
     }
     Ok(Outcome::Warnings(warnings))
@@ -277,15 +277,18 @@ pub(crate) fn model_for(
     motion: &Motion,
     motion_path: &Path,
     height: Option<f64>,
-    warnings: &mut Vec<String>,
+    warnings: &mut Vec<mmm::Warning>,
 ) -> anyhow::Result<KinematicTree> {
     if motion.kind() == MotionKind::Human {
         let height_m = match height.or(motion.height_m()) {
             Some(h) => h,
             None => {
-                warnings.push(format!(
+                warnings.push(mmm::Warning::new(
+                    mmm::WarningKind::Guessed,
+                    format!(
                     "motion '{}' has no Height: using the unscaled model (1 m), as MMMTools does",
                     motion.name
+                ),
                 ));
                 1.0
             }

@@ -98,7 +98,7 @@ pub struct ExportSummary {
     pub format: &'static str,
     pub frames: usize,
     /// Things guessed, filled in or substituted; a batch counts them as warnings (exit 3).
-    pub warnings: Vec<String>,
+    pub warnings: Vec<mmm::Warning>,
     /// Information that is no warning (which motion of several was used, virtual markers
     /// written for want of recorded ones); `mmm convert` prints them as `note:` lines.
     pub notes: Vec<String>,
@@ -410,7 +410,7 @@ fn robot_to_mcap(
     robot: &super::robot_motion::RobotModel,
     motion: &mmm::Motion,
     output: &Path,
-    mut warnings: Vec<String>,
+    mut warnings: Vec<mmm::Warning>,
     mut notes: Vec<String>,
 ) -> anyhow::Result<ExportSummary> {
     use super::robot_motion::{mcap_scene, LinkFrames};

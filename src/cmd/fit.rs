@@ -93,12 +93,15 @@ pub fn from_capture(
         mass_kg: None,
         sensor: Some(sensor),
     };
-    let (fitted, report, warnings) = run(&subject, input, args)?;
+    let (fitted, report, fit_warnings) = run(&subject, input, args)?;
     let out = MotionFile {
         motions: vec![fitted],
         ..MotionFile::default()
     };
-    write_outputs(output, &out, args, &report)?;
+    // The reader's warnings (cut-off frames, a contradicted up axis) first, then the fit's.
+    let mut warnings = capture.warnings.clone();
+    warnings.extend(fit_warnings);
+    write_outputs(output, &out, args, &report, &warnings)?;
     Ok(Outcome::Warnings(warnings))
 }
 
@@ -137,7 +140,7 @@ pub fn from_motion_file(
             *m = fitted.clone();
         }
     }
-    write_outputs(output, &out, args, &report)?;
+    write_outputs(output, &out, args, &report, &warnings)?;
     Ok(Outcome::Warnings(warnings))
 }
 
@@ -146,7 +149,7 @@ fn run(
     subject: &Subject<'_>,
     input: &Path,
     args: &FitArgs,
-) -> anyhow::Result<(Motion, fit::FitReport, Vec<String>)> {
+) -> anyhow::Result<(Motion, fit::FitReport, Vec<mmm::Warning>)> {
     let marker_set = args
         .marker_set
         .as_deref()
@@ -242,10 +245,13 @@ fn write_outputs(
     file: &MotionFile,
     args: &FitArgs,
     report: &fit::FitReport,
+    warnings: &[mmm::Warning],
 ) -> anyhow::Result<()> {
     write_atomically(output, |w| Ok(mmm::xml::write(file, w, mmm::Format::V2)?))?;
     if let Some(path) = &args.report {
-        let json = serde_json::to_vec_pretty(report)?;
+        let mut doc = serde_json::to_value(report)?;
+        doc["warnings"] = crate::batch::by_kind(warnings);
+        let json = serde_json::to_vec_pretty(&doc)?;
         write_atomically(path, |w| {
             w.write_all(&json)?;
             Ok(())

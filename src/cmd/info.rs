@@ -18,21 +18,37 @@ pub struct Args {
     /// For a CSV export no preset recognises: a TOML column map (see the README).
     #[arg(long, value_name = "MAP.toml")]
     pub mapping: Option<PathBuf>,
+    /// A capture's up axis (default: the format's convention; C3D: found in the markers).
+    #[arg(long, value_name = "AXIS", allow_hyphen_values = true)]
+    pub up: Option<mmm_converters::axes::Up>,
+    /// A BVH file's length unit (default: guessed from its rest height, with a warning).
+    #[arg(long, value_enum, value_name = "UNIT")]
+    pub bvh_unit: Option<super::export::UnitArg>,
 }
 
 pub fn run(args: Args) -> exit::Result {
+    let mut warnings = Vec::new();
     let info = match input::kind(&args.file)? {
         InputKind::Motion => motion_file_json(&input::read_motions(&args.file)?),
         InputKind::Model => model_json(&args.file)?,
         InputKind::HandoverDb => mmm_handover::Database::load(&args.file)?.describe(),
-        InputKind::Capture => super::capture::info_json(&args.file, args.mapping.as_deref())?,
+        InputKind::Capture => {
+            let options = mmm_converters::capture::ReadOptions {
+                up: args.up,
+                bvh_unit: args.bvh_unit.map(Into::into),
+            };
+            let capture = super::capture::read_with(&args.file, args.mapping.as_deref(), options)?;
+            warnings = capture.warnings.clone();
+            capture.info_json()
+        }
     };
     if args.json {
         exit::print(&format!("{}\n", serde_json::to_string_pretty(&info)?));
     } else {
         exit::print(&describe(&args.file, &info));
     }
-    Ok(Outcome::Ok)
+    // What the reader found missing or guessed: on stderr, exit 3 (also listed in --json).
+    Ok(Outcome::Warnings(warnings))
 }
 
 /// The `--json` document of a motion file.

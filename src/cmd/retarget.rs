@@ -65,17 +65,23 @@ pub fn retarget_file(args: &Args) -> anyhow::Result<(Outcome, usize)> {
     let mut warnings = Vec::new();
     let (human, height_given) = Human::for_motion(motion);
     if !height_given {
-        warnings.push(format!(
-            "{}: motion `{}` gives no subject height; assuming {} m",
-            input.display(),
-            motion.name,
-            human.height_m
+        warnings.push(mmm::Warning::new(
+            mmm::WarningKind::Guessed,
+            format!(
+                "{}: motion `{}` gives no subject height; assuming {} m",
+                input.display(),
+                motion.name,
+                human.height_m
+            ),
         ));
     }
     // A profile written for another robot works when the joints and links it names exist (a
     // user's copy of a shipped URDF); otherwise the retargeter refuses it below.
     if let Err(mismatch) = profile.check_robot(&robot) {
-        warnings.push(format!("{mismatch}: retargeting with it, its joints and links exist"));
+        warnings.push(mmm::Warning::new(
+            mmm::WarningKind::Contradicted,
+            format!("{mismatch}: retargeting with it, its joints and links exist"),
+        ));
     }
     let retargeter = Retargeter::new(&robot, &human, &profile)
         .with_context(|| format!("robot {} with its profile", robot.name()))?;

@@ -94,7 +94,7 @@ pub struct LinkFrames {
 impl LinkFrames {
     /// FK of `robot` over `motion`. A sample missing in a frame holds the previous value (with a
     /// warning); joints of the motion the robot lacks are ignored (with a warning).
-    pub fn of(robot: &Robot, motion: &Motion, warnings: &mut Vec<String>) -> LinkFrames {
+    pub fn of(robot: &Robot, motion: &Motion, warnings: &mut Vec<mmm::Warning>) -> LinkFrames {
         let tree = robot.tree();
         let t = motion.joint_trajectory();
         let columns: Vec<Option<usize>> = t.joints.iter().map(|j| tree.joint_index(j)).collect();
@@ -106,11 +106,14 @@ impl LinkFrames {
             .map(|(j, _)| j.as_str())
             .collect();
         if !unknown.is_empty() {
-            warnings.push(format!(
-                "motion '{}': joints not in robot {}, ignored: {}",
-                motion.name,
-                robot.name(),
-                unknown.join(", ")
+            warnings.push(mmm::Warning::new(
+                mmm::WarningKind::DataDropped,
+                format!(
+                    "motion '{}': joints not in robot {}, ignored: {}",
+                    motion.name,
+                    robot.name(),
+                    unknown.join(", ")
+                ),
             ));
         }
         let mut ws = tree.workspace();
@@ -146,9 +149,12 @@ impl LinkFrames {
             positions.extend_from_slice(&q);
         }
         if held > 0 {
-            warnings.push(format!(
-                "motion '{}': {held} frames with missing samples held the previous values",
-                motion.name
+            warnings.push(mmm::Warning::new(
+                mmm::WarningKind::ValueClamped,
+                format!(
+                    "motion '{}': {held} frames with missing samples held the previous values",
+                    motion.name
+                ),
             ));
         }
         LinkFrames {

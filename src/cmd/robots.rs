@@ -100,7 +100,7 @@ fn forward(args: &FkArgs) -> exit::Result {
                 .node_index(name)
                 .is_some_and(|n| tree.node(n).mimic.is_some()) =>
             {
-                warnings.push(format!("joint `{name}` is a mimic joint: its value follows its source and {v} is ignored"));
+                warnings.push(mmm::Warning::new(mmm::WarningKind::DataDropped, format!("joint `{name}` is a mimic joint: its value follows its source and {v} is ignored")));
             }
             None => bail!(
                 "{}: `{name}` is not a joint of robot {}",
@@ -127,7 +127,7 @@ fn forward(args: &FkArgs) -> exit::Result {
 
 /// One warning per joint whose value lies outside its limits (the pose is computed as given: a
 /// robot could not take it).
-fn outside_limits(robot: &mmm_robots::Robot, q: &[f64]) -> Vec<String> {
+fn outside_limits(robot: &mmm_robots::Robot, q: &[f64]) -> Vec<mmm::Warning> {
     let tree = robot.tree();
     let (lo, hi) = (tree.lower_limits(), tree.upper_limits());
     let tolerance = mmm_robots::retarget::LIMIT_TOLERANCE;
@@ -137,10 +137,11 @@ fn outside_limits(robot: &mmm_robots::Robot, q: &[f64]) -> Vec<String> {
         .enumerate()
         .filter(|&(d, (_, &v))| v < lo[d] - tolerance || v > hi[d] + tolerance)
         .map(|(d, (name, v))| {
-            format!(
+            let message = format!(
                 "joint `{name}` = {v} is outside its limits [{}, {}]",
                 lo[d], hi[d]
-            )
+            );
+            mmm::Warning::new(mmm::WarningKind::Contradicted, message)
         })
         .collect()
 }

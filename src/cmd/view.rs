@@ -47,7 +47,7 @@ pub fn run(args: Args) -> exit::Result {
 
 /// The skeletons (motions with joint data, after FK), robots (robot motions: their links after
 /// FK) and markers of the input.
-pub fn scene(args: &Args, warnings: &mut Vec<String>) -> anyhow::Result<Scene> {
+pub fn scene(args: &Args, warnings: &mut Vec<mmm::Warning>) -> anyhow::Result<Scene> {
     let title = args
         .input
         .file_name()
@@ -76,7 +76,10 @@ pub fn scene(args: &Args, warnings: &mut Vec<String>) -> anyhow::Result<Scene> {
         } else if motion.kinematic_sensors().next().is_some() {
             match super::convert::model_for(motion, &args.input, args.height, warnings) {
                 Ok(tree) => scene.skeletons.push(view::skeleton_track(motion, &tree)),
-                Err(e) => warnings.push(format!("motion '{}': no skeleton: {e:#}", motion.name)),
+                Err(e) => warnings.push(mmm::Warning::new(
+                    mmm::WarningKind::DataDropped,
+                    format!("motion '{}': no skeleton: {e:#}", motion.name),
+                )),
             }
         }
         if let Some(markers) = motion.markers() {

@@ -49,7 +49,7 @@ pub struct BvhExport {
     /// the node or point farthest from its joint in the rigid part that the joint closes.
     pub sources: Vec<Source>,
     /// Things guessed or filled in (missing samples, non-uniform timesteps).
-    pub warnings: Vec<String>,
+    pub warnings: Vec<mmm::Warning>,
 }
 
 /// What a BVH joint of an export stands for in the kinematic tree.
@@ -150,9 +150,12 @@ pub fn from_motion(motion: &Motion, tree: &KinematicTree, options: ExportOptions
         }
     }
     if filled > 0 {
-        warnings.push(format!(
-            "motion '{}': {filled} missing joint or root samples written as 0",
-            motion.name
+        warnings.push(mmm::Warning::new(
+            mmm::WarningKind::ValueClamped,
+            format!(
+                "motion '{}': {filled} missing joint or root samples written as 0",
+                motion.name
+            ),
         ));
     }
     let frame_time_s = frame_time(&trajectory.timesteps_s, &motion.name, &mut warnings);
@@ -181,11 +184,12 @@ pub fn from_motion(motion: &Motion, tree: &KinematicTree, options: ExportOptions
 }
 
 /// The mean step of the timesteps; a warning when they are not evenly spaced (BVH has one rate).
-fn frame_time(t: &[f64], motion: &str, warnings: &mut Vec<String>) -> f64 {
+fn frame_time(t: &[f64], motion: &str, warnings: &mut Vec<mmm::Warning>) -> f64 {
     let rate = crate::marker::estimate_rate(t);
     if rate <= 0.0 {
-        warnings.push(format!(
-            "motion '{motion}': fewer than 2 timesteps, Frame Time set to 0.01 s"
+        warnings.push(mmm::Warning::new(
+            mmm::WarningKind::Guessed,
+            format!("motion '{motion}': fewer than 2 timesteps, Frame Time set to 0.01 s"),
         ));
         return 0.01;
     }
@@ -194,9 +198,9 @@ fn frame_time(t: &[f64], motion: &str, warnings: &mut Vec<String>) -> f64 {
         .windows(2)
         .any(|w| ((w[1] - w[0]) - step).abs() > 1e-6 * step.max(1e-3));
     if uneven {
-        warnings.push(format!(
+        warnings.push(mmm::Warning::new(mmm::WarningKind::Guessed, format!(
             "motion '{motion}': timesteps are not evenly spaced; BVH frames use the mean step {step} s"
-        ));
+        )));
     }
     step
 }

@@ -248,15 +248,18 @@ impl Bvh {
     /// Joint positions as a marker-like motion: one point per joint (end sites included), labelled
     /// with the joint name, in mm and in the MMM world frame. Returns the motion and warnings (a
     /// guessed unit).
-    pub fn to_marker_motion(&self, options: ImportOptions) -> (MarkerMotion, Vec<String>) {
+    pub fn to_marker_motion(&self, options: ImportOptions) -> (MarkerMotion, Vec<mmm::Warning>) {
         let mut warnings = Vec::new();
         let unit = options.unit.unwrap_or_else(|| {
             let height = self.rest_height(options.up);
             let unit = guess_unit(height);
-            warnings.push(format!(
-                "BVH length unit not given: rest pose is {height:.4} units tall, assuming {} \
+            warnings.push(mmm::Warning::new(
+                mmm::WarningKind::Guessed,
+                format!(
+                    "BVH length unit not given: rest pose is {height:.4} units tall, assuming {} \
                  (choose with --bvh-unit)",
-                unit.as_str()
+                    unit.as_str()
+                ),
             ));
             unit
         });
@@ -295,7 +298,7 @@ impl Bvh {
 pub fn read_markers(
     path: &std::path::Path,
     options: ImportOptions,
-) -> Result<(MarkerMotion, Vec<String>), crate::CaptureError> {
+) -> Result<(MarkerMotion, Vec<mmm::Warning>), crate::CaptureError> {
     Ok(read(path)?.to_marker_motion(options))
 }
 

@@ -36,7 +36,7 @@ pub struct Layout {
     /// `ANALOG:FORMAT = UNSIGNED`: integer samples are u16.
     pub analog_unsigned: bool,
     /// Notes on inconsistencies that were resolved (not errors).
-    pub warnings: Vec<String>,
+    pub warnings: Vec<mmm::Warning>,
 }
 
 impl Layout {
@@ -46,9 +46,12 @@ impl Layout {
         let float = h.is_float();
         let points = point_count(h, p)?;
         if points != usize::from(h.points) {
-            warnings.push(format!(
-                "header says {} points, POINT:USED {points}: using POINT:USED",
-                h.points
+            warnings.push(mmm::Warning::new(
+                mmm::WarningKind::ScaleConflict,
+                format!(
+                    "header says {} points, POINT:USED {points}: using POINT:USED",
+                    h.points
+                ),
             ));
         }
         let scale = point_scale(h, p, &mut warnings)?;
@@ -113,7 +116,11 @@ fn point_count(h: &Header, p: &Parameters) -> Result<usize, ParseError> {
 /// MACsample (c3d.org sample_06) only the header's 0.0551 puts the shoulders at shoulder height
 /// (BTK keeps the header too); POINT:SCALE is the fallback when the header holds 0. A scale of
 /// NaN or infinity, or 0 for integer data (every coordinate would read 0), is an error.
-fn point_scale(h: &Header, p: &Parameters, warnings: &mut Vec<String>) -> Result<f32, ParseError> {
+fn point_scale(
+    h: &Header,
+    p: &Parameters,
+    warnings: &mut Vec<mmm::Warning>,
+) -> Result<f32, ParseError> {
     let bad = |what: String| {
         ParseError::new(
             Place::Parameter {
@@ -132,8 +139,9 @@ fn point_scale(h: &Header, p: &Parameters, warnings: &mut Vec<String>) -> Result
     let scale = match param {
         Some(s) if header == 0.0 || !header.is_finite() => s,
         Some(s) if (s - header).abs() > 1e-6 * header => {
-            warnings.push(format!(
-                "header scale {header} ≠ POINT:SCALE {s}: using the header"
+            warnings.push(mmm::Warning::new(
+                mmm::WarningKind::ScaleConflict,
+                format!("header scale {header} ≠ POINT:SCALE {s}: using the header"),
             ));
             header
         }
@@ -158,7 +166,7 @@ fn analog_shape(
     h: &Header,
     p: &Parameters,
     words: usize,
-    warnings: &mut Vec<String>,
+    warnings: &mut Vec<mmm::Warning>,
 ) -> (usize, usize) {
     if words == 0 {
         return (0, 0);
@@ -176,16 +184,16 @@ fn analog_shape(
     }
     let channels = words / spf;
     if used.is_some_and(|u| u != channels) {
-        warnings.push(format!(
+        warnings.push(mmm::Warning::new(mmm::WarningKind::LayoutGuessed, format!(
             "ANALOG:USED = {} but header word 3 gives {words} analog words per frame = {channels} channels × {spf}",
             used.unwrap_or(0)
-        ));
+        )));
     }
     (channels, spf)
 }
 
 /// The frame count (rules of the C3D spec's "reading the frame count"), capped by what fits.
-fn frame_count(h: &Header, p: &Parameters, fit: usize, warnings: &mut Vec<String>) -> usize {
+fn frame_count(h: &Header, p: &Parameters, fit: usize, warnings: &mut Vec<mmm::Warning>) -> usize {
     let stored = match p.get("POINT", "FRAMES").and_then(|f| f.count_value()) {
         Some(f) => f as usize,
         None => usize::from(h.last_frame).saturating_sub(usize::from(h.first_frame)) + 1,
@@ -199,8 +207,9 @@ fn frame_count(h: &Header, p: &Parameters, fit: usize, warnings: &mut Vec<String
             .map(|l| l as usize);
         frames = match (long, trial) {
             (Some(l), Some(t)) if l != t => {
-                warnings.push(format!(
-                    "POINT:LONG_FRAMES {l} ≠ TRIAL frames {t}: using LONG_FRAMES"
+                warnings.push(mmm::Warning::new(
+                    mmm::WarningKind::ScaleConflict,
+                    format!("POINT:LONG_FRAMES {l} ≠ TRIAL frames {t}: using LONG_FRAMES"),
                 ));
                 l
             }
@@ -216,8 +225,9 @@ fn frame_count(h: &Header, p: &Parameters, fit: usize, warnings: &mut Vec<String
         // range a 16-bit header can state (a float FRAMES of 1e30 must not size any buffer).
         frames = frames.min(65535);
     } else if frames > fit {
-        warnings.push(format!(
-            "{frames} frames declared but the data section holds {fit}: reading {fit}"
+        warnings.push(mmm::Warning::new(
+            mmm::WarningKind::Truncated,
+            format!("{frames} frames declared but the data section holds {fit}: reading {fit}"),
         ));
         frames = fit;
     }

@@ -248,7 +248,11 @@ fn parameter(group: &str, name: &str) -> Place {
 
 /// The point rate: every frame's time is `index / rate`, so 0, negative or NaN would make them
 /// all 0, infinite or NaN. POINT:RATE wins; the header's rate stands in for a bad one.
-fn point_rate(h: &Header, p: &Parameters, warnings: &mut Vec<String>) -> Result<f64, ParseError> {
+fn point_rate(
+    h: &Header,
+    p: &Parameters,
+    warnings: &mut Vec<mmm::Warning>,
+) -> Result<f64, ParseError> {
     let usable = |r: f64| r.is_finite() && r > 0.0;
     let header = f64::from(h.frame_rate);
     let Some(stated) = p.get("POINT", "RATE").and_then(|r| r.number()) else {
@@ -265,8 +269,11 @@ fn point_rate(h: &Header, p: &Parameters, warnings: &mut Vec<String>) -> Result<
         return Ok(stated);
     }
     if usable(header) {
-        warnings.push(format!(
+        warnings.push(mmm::Warning::new(
+            mmm::WarningKind::Guessed,
+            format!(
             "POINT:RATE {stated} is not a positive number: using the header frame rate {header} Hz"
+        ),
         ));
         return Ok(header);
     }
@@ -279,7 +286,7 @@ fn point_rate(h: &Header, p: &Parameters, warnings: &mut Vec<String>) -> Result<
 /// Points without a label (POINT:LABELS missing, short or blank) get `M001`-style names by
 /// position, made unique against the stored labels, and a warning: a motion needs a name per
 /// marker. Repeated labels are kept as stored (real files repeat them; the oracle readers too).
-fn name_unlabelled(labels: &mut [String], warnings: &mut Vec<String>) {
+fn name_unlabelled(labels: &mut [String], warnings: &mut Vec<mmm::Warning>) {
     let mut taken: std::collections::HashSet<String> = labels.iter().cloned().collect();
     let mut unnamed = 0;
     for (i, label) in labels.iter_mut().enumerate() {
@@ -298,8 +305,9 @@ fn name_unlabelled(labels: &mut [String], warnings: &mut Vec<String>) {
         *label = candidate;
     }
     if unnamed > 0 {
-        warnings.push(format!(
-            "{unnamed} points have no label in POINT:LABELS: named M001-style by position"
+        warnings.push(mmm::Warning::new(
+            mmm::WarningKind::Guessed,
+            format!("{unnamed} points have no label in POINT:LABELS: named M001-style by position"),
         ));
     }
 }

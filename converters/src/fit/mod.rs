@@ -149,7 +149,7 @@ pub struct Fit {
     pub times_s: Vec<f64>,
     pub report: FitReport,
     /// Things the caller should hear about (exit code 3 in the CLI).
-    pub warnings: Vec<String>,
+    pub warnings: Vec<mmm::Warning>,
 }
 
 /// The used markers of a capture: capture point index and set definition index, in set order.
@@ -181,16 +181,16 @@ pub fn fit(markers: &MarkerMotion, options: &FitOptions) -> Result<Fit, FitError
     let mut warnings = Vec::new();
     let found = matched.defs.len() + matched.never_seen.len() + matched.not_fitted.len();
     if 2 * found < set.markers.len() {
-        warnings.push(format!(
+        warnings.push(mmm::Warning::new(mmm::WarningKind::Contradicted, format!(
             "only {found} of the {} markers of set `{}` are in the capture: is it the right set (--marker-set)?",
             set.markers.len(),
             set.name
-        ));
+        )));
     }
     if !matched.never_seen.is_empty() {
-        warnings.push(format!(
-            "markers never visible: {}",
-            matched.never_seen.join(", ")
+        warnings.push(mmm::Warning::new(
+            mmm::WarningKind::DataDropped,
+            format!("markers never visible: {}", matched.never_seen.join(", ")),
         ));
     }
     let normalised = fitting_model(&set, &matched.defs)?;
@@ -252,9 +252,9 @@ pub fn fit(markers: &MarkerMotion, options: &FitOptions) -> Result<Fit, FitError
     let fitted: Vec<bool> = frames.iter().map(Option::is_some).collect();
     let skipped = fitted.iter().filter(|f| !**f).count();
     if skipped > 0 {
-        warnings.push(format!(
+        warnings.push(mmm::Warning::new(mmm::WarningKind::ValueClamped, format!(
             "{skipped} frame(s) with fewer than {needed} visible markers were not fitted but interpolated from their neighbours"
-        ));
+        )));
     }
     let x = fill_gaps(&frames);
     let labels: Vec<String> = matched
@@ -279,9 +279,12 @@ pub fn fit(markers: &MarkerMotion, options: &FitOptions) -> Result<Fit, FitError
     report.seconds_total = started.elapsed().as_secs_f64();
     report.frames_per_second = report.fitted_frames as f64 / report.seconds_total.max(1e-9);
     if report.limit_violations > 0 {
-        warnings.push(format!(
-            "{} joint values outside their limits",
-            report.limit_violations
+        warnings.push(mmm::Warning::new(
+            mmm::WarningKind::ValueClamped,
+            format!(
+                "{} joint values outside their limits",
+                report.limit_violations
+            ),
         ));
     }
     Ok(Fit {

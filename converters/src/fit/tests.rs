@@ -243,12 +243,16 @@ fn missing_frames_are_interpolated_and_reported() {
     assert!(!fit.fitted[10] && !fit.fitted[11]);
     assert_eq!(fit.report.markers_used.len(), n - 1);
     assert!(
-        fit.warnings.iter().any(|w| w.contains("never visible")),
+        fit.warnings
+            .iter()
+            .any(|w| w.kind == mmm::WarningKind::DataDropped),
         "{:?}",
         fit.warnings
     );
     assert!(
-        fit.warnings.iter().any(|w| w.contains("interpolated")),
+        fit.warnings
+            .iter()
+            .any(|w| w.kind == mmm::WarningKind::ValueClamped),
         "{:?}",
         fit.warnings
     );

@@ -183,7 +183,7 @@ impl Scene {
     pub fn from_motion(
         motion: &mmm::Motion,
         tree: &mmm::kinematics::KinematicTree,
-    ) -> (Scene, Vec<String>) {
+    ) -> (Scene, Vec<mmm::Warning>) {
         let options = crate::bvh::ExportOptions {
             up: UpAxis::Z,
             unit: crate::LengthUnit::M,

@@ -125,7 +125,7 @@ pub(crate) fn drop_cut_row(
     full: usize,
     cells: impl Fn(&str) -> usize,
     declared: Option<(&str, usize)>,
-    warnings: &mut Vec<String>,
+    warnings: &mut Vec<mmm::Warning>,
 ) {
     let short_of_declared = declared.is_some_and(|(_, n)| n > rows.len());
     if let Some(&(line, last)) = rows.last() {
@@ -135,15 +135,19 @@ pub(crate) fn drop_cut_row(
         let unterminated = end == text.as_ptr() as usize + text.len();
         if unterminated && (cells(last) < before || short_of_declared) {
             rows.pop();
-            warnings.push(format!(
-                "line {line}: the last row is cut off (the file ends inside it): dropped"
+            warnings.push(mmm::Warning::new(
+                mmm::WarningKind::Truncated,
+                format!("line {line}: the last row is cut off (the file ends inside it): dropped"),
             ));
         }
     }
     if let Some((name, n)) = declared.filter(|&(_, n)| n > rows.len()) {
-        warnings.push(format!(
-            "{name} declares {n} frames but the file holds {}: it is truncated",
-            rows.len()
+        warnings.push(mmm::Warning::new(
+            mmm::WarningKind::Truncated,
+            format!(
+                "{name} declares {n} frames but the file holds {}: it is truncated",
+                rows.len()
+            ),
         ));
     }
 }

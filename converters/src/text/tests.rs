@@ -56,9 +56,14 @@ fn a_cut_off_last_row_is_dropped_with_a_warning() {
     let m: MarkerMotion = trc::parse(cut).expect("trc");
     assert_eq!(m.frames, 2);
     assert_eq!(m.warnings.len(), 2, "{:?}", m.warnings);
-    assert!(m.warnings[0].contains("line 9"), "{:?}", m.warnings);
+    assert_eq!(
+        m.warnings[0].kind,
+        mmm::WarningKind::Truncated,
+        "{:?}",
+        m.warnings
+    );
     assert!(
-        m.warnings[1].contains("NumFrames declares 4"),
+        m.warnings[1].kind == mmm::WarningKind::Truncated,
         "{:?}",
         m.warnings
     );
@@ -68,7 +73,7 @@ fn a_cut_off_last_row_is_dropped_with_a_warning() {
     let m = qualisys_tsv::parse(cut).expect("tsv");
     assert_eq!(m.frames, 1);
     assert!(
-        m.warnings[1].contains("NO_OF_FRAMES declares 3"),
+        m.warnings[1].kind == mmm::WarningKind::Truncated,
         "{:?}",
         m.warnings
     );
