@@ -145,6 +145,12 @@ fn batch_over_the_corpus_records_broken_files_and_converts_the_rest() {
                 assert!(!written, "failed file has an output: {output:?}");
                 assert!(!f["error"].as_str().unwrap().is_empty());
             }
+            // Tables picked by their extension whose first bytes are no capture: the provenance
+            // lists, the raw KTH wrench and pose tables.
+            "skipped" => {
+                assert!(!written, "skipped file has an output: {output:?}");
+                assert!(!f["error"].as_str().unwrap().is_empty(), "{f}");
+            }
             other => panic!("unexpected status {other}: {f}"),
         }
     }
@@ -440,4 +446,87 @@ fn retarget_and_export_run_per_file_and_refuse_a_shared_report() {
     ]);
     assert_eq!(out.status.code(), Some(2), "a usage error");
     assert!(String::from_utf8_lossy(&out.stderr).contains("--summary"));
+}
+
+/// A TRC of one marker over `frames` frames, y up (OpenSim's convention).
+fn tiny_trc(path: &Path, frames: usize) {
+    let mut t = String::from(
+        "PathFileType\t4\t(X/Y/Z)\tt.trc\nDataRate\tCameraRate\tNumFrames\tNumMarkers\tUnits\n",
+    );
+    t += &format!("100\t100\t{frames}\t1\tmm\nFrame#\tTime\tM\t\t\n\t\tX1\tY1\tZ1\n");
+    for f in 0..frames {
+        t += &format!("{}\t{}\t1\t{}\t3\n", f + 1, f as f64 / 100.0, 1000 + f);
+    }
+    std::fs::write(path, t).unwrap();
+}
+
+#[test]
+fn several_roots_keep_their_subtrees_and_non_captures_are_skipped() {
+    let dir = tempfile::tempdir().unwrap();
+    let (a, b) = (dir.path().join("a"), dir.path().join("b"));
+    std::fs::create_dir_all(a.join("deep")).unwrap();
+    std::fs::create_dir_all(&b).unwrap();
+    tiny_trc(&a.join("x.trc"), 3);
+    tiny_trc(&b.join("x.trc"), 4);
+    std::fs::write(
+        b.join("SOURCES.tsv"),
+        "file\trepo\tlicence\nx.trc\tsomewhere\tMIT\n",
+    )
+    .unwrap();
+    // A broken capture in a folder of its own: it fails and leaves no empty folder.
+    std::fs::write(a.join("deep/broken.trc"), "PathFileType\t4\n").unwrap();
+    let out = dir.path().join("out");
+    let summary_path = dir.path().join("summary.json");
+    let run = mmm(&[
+        "batch",
+        "convert",
+        s(&a),
+        s(&b),
+        "-o",
+        s(&out),
+        "--format",
+        "csv",
+        "--csv",
+        "markers",
+        "--summary",
+        s(&summary_path),
+    ]);
+    assert_eq!(
+        run.status.code(),
+        Some(1),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+    assert!(out.join("a/x.csv").is_file() && out.join("b/x.csv").is_file());
+    assert!(
+        !out.join("a/deep").exists(),
+        "an empty folder for a failed file"
+    );
+    let summary = summary(&summary_path);
+    assert_eq!(status_of(&summary, "SOURCES.tsv"), "skipped");
+    assert_eq!(status_of(&summary, "broken.trc"), "failed");
+    // Two inputs of one folder that would write one output: refused before any work.
+    tiny_trc(&a.join("x.TRC.trc"), 2);
+    std::fs::copy(a.join("x.trc"), a.join("y.trc")).unwrap();
+    std::fs::write(a.join("y.tsv"), "NO_OF_FRAMES\t1\n").unwrap();
+    let out2 = dir.path().join("out2");
+    let run = mmm(&[
+        "batch",
+        "convert",
+        s(&a),
+        "-o",
+        s(&out2),
+        "--format",
+        "csv",
+        "--csv",
+        "markers",
+    ]);
+    assert_eq!(
+        run.status.code(),
+        Some(2),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+    assert!(String::from_utf8_lossy(&run.stderr).contains("y."));
+    assert!(!out2.join("x.csv").exists());
 }

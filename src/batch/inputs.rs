@@ -16,6 +16,9 @@ pub struct Input {
     /// `path` relative to its root: the folder given, a pattern's literal prefix, or the file's
     /// own folder for a file given by name.
     pub relative: PathBuf,
+    /// Why the file is no input although its extension is (its first bytes are no capture, MMM
+    /// or BVH file): it is reported `skipped` with this reason.
+    pub not_input: Option<String>,
 }
 
 /// What to take from folders and patterns.
@@ -31,7 +34,9 @@ pub struct Selection<'a> {
 pub fn list(arguments: &[PathBuf], selection: &Selection) -> anyhow::Result<Vec<Input>> {
     let exclude = selection.exclude.and_then(|p| p.canonicalize().ok());
     let mut inputs = Vec::new();
+    let several = arguments.len() > 1;
     for argument in arguments {
+        let first = inputs.len();
         if argument.is_dir() {
             walk(
                 argument,
@@ -45,16 +50,72 @@ pub fn list(arguments: &[PathBuf], selection: &Selection) -> anyhow::Result<Vec<
             inputs.push(Input {
                 path: argument.clone(),
                 relative,
+                not_input: None,
             });
         } else if is_pattern(argument) {
             expand(argument, selection, exclude.as_deref(), &mut inputs)?;
         } else {
             bail!("input {} does not exist", argument.display());
         }
+        // With several folders or patterns, each keeps its own subtree below its name, so that
+        // `a/x.c3d` and `b/x.c3d` do not meet in one output.
+        if several && !argument.is_file() {
+            let name = root_name(argument);
+            for input in &mut inputs[first..] {
+                input.relative = name.join(&input.relative);
+            }
+        }
     }
     inputs.sort_by(|a, b| a.path.cmp(&b.path));
     inputs.dedup_by(|b, a| a.path == b.path);
     Ok(inputs)
+}
+
+/// The folder name an input root keeps in the output tree: its last component (the pattern's
+/// literal prefix for a pattern).
+fn root_name(argument: &Path) -> PathBuf {
+    let root = if is_pattern(argument) {
+        literal_prefix(argument)
+    } else {
+        argument.to_path_buf()
+    };
+    let absolute = root.canonicalize().unwrap_or(root);
+    PathBuf::from(absolute.file_name().unwrap_or_default())
+}
+
+/// For a table picked by its extension alone (`.csv`, `.tsv`: provenance lists, force-plate
+/// exports), why its first bytes are no capture; `None` when they are one. Files of the other
+/// extensions (`.c3d`, `.trc`, `.xml`, `.bvh`) have a signature: one without it is a broken input,
+/// whose job fails and says why.
+fn sniff(path: &Path) -> Option<String> {
+    use std::io::Read;
+    let table = path.extension().is_some_and(|e| {
+        e.eq_ignore_ascii_case("csv")
+            || e.eq_ignore_ascii_case("tsv")
+            || e.eq_ignore_ascii_case("txt")
+    });
+    if !table {
+        return None;
+    }
+    let mut head = Vec::with_capacity(4096);
+    let read = std::fs::File::open(path).and_then(|f| f.take(4096).read_to_end(&mut head));
+    if read.is_err() {
+        // The job itself will say what is wrong with reading it.
+        return None;
+    }
+    let text = String::from_utf8_lossy(&head);
+    let text = text.trim_start_matches('\u{feff}').trim_start();
+    if text.starts_with('<') || mmm_converters::capture::detect(&head, path).is_some() {
+        return None;
+    }
+    if head.is_empty() {
+        // An empty input is a broken one: its job fails and says so.
+        return None;
+    }
+    let first: String = text.lines().next().unwrap_or("").chars().take(40).collect();
+    Some(format!(
+        "not a capture, BVH or MMM file (line 1 is {first:?})"
+    ))
 }
 
 fn is_pattern(path: &Path) -> bool {
@@ -95,7 +156,12 @@ fn walk(
             && wanted(&path, selection)
         {
             let relative = path.strip_prefix(root).unwrap_or(&path).to_path_buf();
-            inputs.push(Input { path, relative });
+            let not_input = sniff(&path);
+            inputs.push(Input {
+                path,
+                relative,
+                not_input,
+            });
         }
     }
     Ok(())
@@ -119,7 +185,12 @@ fn expand(
             walk(&root, &path, selection, exclude, inputs)?;
         } else if path.is_file() && wanted(&path, selection) {
             let relative = path.strip_prefix(&root).unwrap_or(&path).to_path_buf();
-            inputs.push(Input { path, relative });
+            let not_input = sniff(&path);
+            inputs.push(Input {
+                path,
+                relative,
+                not_input,
+            });
         }
     }
     if inputs.len() == before {

@@ -28,6 +28,8 @@ use crate::log;
 pub struct Job {
     pub input: PathBuf,
     pub output: PathBuf,
+    /// Why the input is skipped unread (no capture, BVH or MMM file by its first bytes).
+    pub not_input: Option<String>,
 }
 
 /// What a job did.
@@ -62,6 +64,8 @@ pub struct Settings {
     pub fail_fast: bool,
     pub summary: Option<PathBuf>,
     pub quiet: bool,
+    /// The output folder: folders made below it for a file that then failed are removed again.
+    pub out_dir: PathBuf,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -71,6 +75,9 @@ pub enum Status {
     Failed,
     /// `--resume`: the output is newer than the input.
     Skipped,
+    /// Picked by its extension, but no input by its first bytes (a `.tsv` provenance list): not
+    /// read, `skipped` in the summary with the reason, counted neither as succeeded nor failed.
+    NotInput,
     /// `--fail-fast`: not started after an earlier failure; or not started when SIGINT / SIGTERM
     /// stopped the batch.
     Cancelled,
@@ -82,7 +89,7 @@ impl Status {
             Status::Ok => "ok",
             Status::Warnings => "warnings",
             Status::Failed => "failed",
-            Status::Skipped => "skipped",
+            Status::Skipped | Status::NotInput => "skipped",
             Status::Cancelled => "cancelled",
         }
     }
@@ -167,8 +174,12 @@ impl Report {
 
     /// The exit outcome: failed if any file failed, warnings if any had warnings.
     pub fn outcome(&self) -> Outcome {
+        let not_inputs = match self.count(&[Status::NotInput]) {
+            0 => String::new(),
+            n => format!(", {n} skipped as no capture"),
+        };
         let recap = format!(
-            "{} inputs: {} succeeded ({} skipped as up to date), {} with warnings, {} failed in {:.1} s",
+            "{} inputs: {} succeeded ({} skipped as up to date), {} with warnings, {} failed{not_inputs} in {:.1} s",
             self.files.len(),
             self.succeeded(),
             self.count(&[Status::Skipped]),
@@ -202,6 +213,7 @@ pub fn plan(inputs: &[Input], out_dir: &Path, extension: &str) -> Vec<Result<Job
             let job = Job {
                 input: input.path.clone(),
                 output: out_dir.join(input.relative.with_extension(extension)),
+                not_input: input.not_input.clone(),
             };
             match taken.get(&job.output) {
                 Some(first) => {
@@ -212,6 +224,7 @@ pub fn plan(inputs: &[Input], out_dir: &Path, extension: &str) -> Vec<Result<Job
                     );
                     Err((job, why))
                 }
+                None if input.not_input.is_some() => Ok(job),
                 None => {
                     taken.insert(job.output.clone(), &input.path);
                     Ok(job)
@@ -234,6 +247,11 @@ pub fn check_paths(
 ) -> anyhow::Result<()> {
     use crate::paths::resolve;
     let usage = |text: String| crate::exit::usage(text);
+    if let Some(Err((_, why))) = planned.iter().find(|p| p.is_err()) {
+        return Err(usage(format!(
+            "{why} (inputs of several folders keep their folder's name below the output folder)"
+        )));
+    }
     let sources: HashMap<PathBuf, &Path> = inputs
         .iter()
         .map(|i| (resolve(&i.path), i.path.as_path()))
@@ -335,6 +353,10 @@ where
     });
     bar.finish_and_clear();
     log::set_bar(None);
+    // Only now, with no job running that could be about to write into one of them.
+    for f in files.iter().filter(|f| f.status == Status::Failed) {
+        remove_empty_folders(&f.job.output, &settings.out_dir);
+    }
     let report = Report {
         files,
         seconds: start.elapsed().as_secs_f64(),
@@ -419,6 +441,9 @@ where
         let why = "not run: --fail-fast after an earlier failure".to_string();
         return report(Status::Cancelled, Some(why));
     }
+    if let Some(why) = &job.not_input {
+        return report(Status::NotInput, Some(why.clone()));
+    }
     if settings.resume && is_up_to_date(&job) {
         return report(Status::Skipped, None);
     }
@@ -442,6 +467,18 @@ where
             job,
         },
         Err(e) => failed(job, format!("{e:#}"), seconds),
+    }
+}
+
+/// The folders of `output` below `out_dir` that are empty (made for a file that failed).
+fn remove_empty_folders(output: &Path, out_dir: &Path) {
+    let mut dir = output.parent();
+    while let Some(d) = dir.filter(|d| d.starts_with(out_dir) && *d != out_dir) {
+        // Fails, and stops the walk, at the first folder that holds anything.
+        if std::fs::remove_dir(d).is_err() {
+            break;
+        }
+        dir = d.parent();
     }
 }
 

@@ -197,6 +197,7 @@ where
         fail_fast: common.fail_fast,
         summary: common.summary.clone(),
         quiet: common.quiet,
+        out_dir: common.output.clone(),
     };
     let report = batch::run(planned, &settings, work)?;
     Ok(report.outcome())
