@@ -278,15 +278,18 @@ mod tests {
         let args = [d.join("a"), d.join("b/*.xml"), d.join("a/readme.txt")];
         let inputs = list(&args, &selection).unwrap();
         let relative: Vec<_> = inputs.iter().map(|i| i.relative.clone()).collect();
+        // Several roots: each folder or pattern keeps its own name; a file given by name its own.
         assert_eq!(
             relative,
             [
                 PathBuf::from("readme.txt"),
-                "sub/y.TRC".into(),
-                "x.c3d".into(),
-                "w.xml".into()
+                "a/sub/y.TRC".into(),
+                "a/x.c3d".into(),
+                "b/w.xml".into()
             ]
         );
+        let one = list(&[d.join("a")], &selection).unwrap();
+        assert_eq!(one[0].relative, PathBuf::from("sub/y.TRC"));
         assert!(list(&[d.join("missing")], &selection).is_err());
         assert!(list(&[d.join("b/*.c3d")], &selection).is_err());
     }
