@@ -655,3 +655,37 @@ fn a_robot_motion_of_a_user_model_beside_it_exports() {
     run(&["validate", s(&robot_motion)], &[0]);
     assert_exports_read_back(&robot_motion, dir.path(), "mine");
 }
+
+#[test]
+fn what_mmm_cannot_hold_is_a_note_and_exit_0() {
+    let (Some(pig), Some(kth)) = (
+        corpus(PIG),
+        corpus("handover/kth_stl_handovers/learning_data"),
+    ) else {
+        return;
+    };
+    let dir = tempfile::tempdir().expect("tmp");
+    let (xml, report) = (dir.path().join("w.xml"), dir.path().join("r.json"));
+    let args = [
+        "convert",
+        s(&pig),
+        "-o",
+        s(&xml),
+        "--marker-set",
+        "plug-in-gait",
+    ];
+    let out = run(&[&args[..], &["--report", s(&report)]].concat(), &[0]);
+    assert!(
+        stderr(&out).contains("note: 38 analog channels"),
+        "{}",
+        stderr(&out)
+    );
+    let r: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(&report).expect("report")).expect("json");
+    assert_eq!(r["notes"].as_array().map(Vec::len), Some(1), "{r}");
+    assert_eq!(r["warnings"], serde_json::json!({}), "{r}");
+    // The KTH clips' padded rows are trimmed with a note.
+    let clip = &files_with(&kth, "csv")[0];
+    let out = run(&["info", s(clip)], &[0]);
+    assert!(stderr(&out).contains("rows trimmed"), "{}", stderr(&out));
+}

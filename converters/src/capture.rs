@@ -123,6 +123,7 @@ pub fn read_with(path: &Path, options: ReadOptions) -> Result<Capture, CaptureEr
     };
     let mut c3d_kind = None;
     let mut reader_warnings = Vec::new();
+    let mut reader_notes = Vec::new();
     let markers = match format {
         Format::C3d => {
             let c = c3d::read(path)?;
@@ -144,9 +145,14 @@ pub fn read_with(path: &Path, options: ReadOptions) -> Result<Capture, CaptureEr
             reader_warnings = warnings;
             markers
         }
-        _ => kth::read_markers(path)?,
+        _ => {
+            let (markers, notes) = kth::read_markers_with_notes(path)?;
+            reader_notes = notes;
+            markers
+        }
     };
     let mut capture = Capture::new(format, markers, c3d_kind, options);
+    capture.notes.splice(0..0, reader_notes);
     capture.warnings.splice(0..0, reader_warnings);
     Ok(capture)
 }

@@ -57,6 +57,9 @@ pub fn convert(
     match extension.as_str() {
         "csv" => write_atomically(output, |mut w| Ok(capture.write_markers_csv(&mut w)?))?,
         "xml" if markers_only => {
+            for note in not_in_mmm(&capture) {
+                crate::log::note(note);
+            }
             let file = capture.to_motion_file();
             write_atomically(output, |w| Ok(mmm::xml::write(&file, w, mmm::Format::V2)?))?;
         }
@@ -68,4 +71,19 @@ pub fn convert(
         other => bail!("cannot write .{other} from a capture file (known: .csv, .xml)"),
     }
     Ok((Outcome::Warnings(capture.warnings), capture.markers.frames))
+}
+
+/// What of a capture an MMM file has no place for: its analog channels (force plates, EMG). A
+/// note, not a warning: no MMM output could hold them (see the README's rule).
+pub fn not_in_mmm(capture: &mmm_converters::Capture) -> Vec<String> {
+    let analog = &capture.markers.analog;
+    if analog.channels() == 0 {
+        return Vec::new();
+    }
+    vec![format!(
+        "{} analog channels at {} Hz not written: MMM files hold no analog data (they stay in \
+         the capture)",
+        analog.channels(),
+        analog.rate_hz
+    )]
 }

@@ -101,7 +101,11 @@ pub fn from_capture(
     // The reader's warnings (cut-off frames, a contradicted up axis) first, then the fit's.
     let mut warnings = capture.warnings.clone();
     warnings.extend(fit_warnings);
-    write_outputs(output, &out, args, &report, &warnings)?;
+    let notes = super::capture::not_in_mmm(capture);
+    for note in &notes {
+        crate::log::note(note);
+    }
+    write_outputs(output, &out, args, &report, &warnings, &notes)?;
     Ok(Outcome::Warnings(warnings))
 }
 
@@ -140,7 +144,7 @@ pub fn from_motion_file(
             *m = fitted.clone();
         }
     }
-    write_outputs(output, &out, args, &report, &warnings)?;
+    write_outputs(output, &out, args, &report, &warnings, &[])?;
     Ok(Outcome::Warnings(warnings))
 }
 
@@ -246,11 +250,13 @@ fn write_outputs(
     args: &FitArgs,
     report: &fit::FitReport,
     warnings: &[mmm::Warning],
+    notes: &[String],
 ) -> anyhow::Result<()> {
     write_atomically(output, |w| Ok(mmm::xml::write(file, w, mmm::Format::V2)?))?;
     if let Some(path) = &args.report {
         let mut doc = serde_json::to_value(report)?;
         doc["warnings"] = crate::batch::by_kind(warnings);
+        doc["notes"] = serde_json::json!(notes);
         let json = serde_json::to_vec_pretty(&doc)?;
         write_atomically(path, |w| {
             w.write_all(&json)?;

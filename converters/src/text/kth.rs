@@ -38,7 +38,12 @@ pub fn read(path: &Path) -> Result<MotionFile, CaptureError> {
 
 /// Read a KTH handover CSV as a [`MarkerMotion`] with labels `taker:RHand`, `giver:RHand` (metres).
 pub fn read_markers(path: &Path) -> Result<MarkerMotion, CaptureError> {
-    parse(&read_text(path)?).map_err(|e| e.in_file(path))
+    Ok(read_markers_with_notes(path)?.0)
+}
+
+/// [`read_markers`], with a note saying how many padded rows were trimmed (none: no note).
+pub fn read_markers_with_notes(path: &Path) -> Result<(MarkerMotion, Vec<String>), CaptureError> {
+    parse_with_notes(&read_text(path)?).map_err(|e| e.in_file(path))
 }
 
 /// True when a header line looks like the KTH layout (`time,x_<subject>_<marker>,…`).
@@ -138,6 +143,11 @@ struct Row {
 
 /// Parse KTH CSV text (see [`read`]).
 pub fn parse(text: &str) -> Result<MarkerMotion, ParseError> {
+    Ok(parse_with_notes(text)?.0)
+}
+
+/// [`parse`], with a note saying how many padded rows were trimmed.
+pub fn parse_with_notes(text: &str) -> Result<(MarkerMotion, Vec<String>), ParseError> {
     let mut it = lines(text);
     let header = it.next().map(|(_, l)| l).unwrap_or("");
     if !is_kth_header(header) {
@@ -183,10 +193,18 @@ pub fn parse(text: &str) -> Result<MarkerMotion, ParseError> {
         });
     }
     let kept = untrimmed_len(&rows, &lay);
+    let mut notes = Vec::new();
+    if kept < rows.len() {
+        notes.push(format!(
+            "{} of {} rows trimmed at the end: the recording's padding (the final position repeated at rest)",
+            rows.len() - kept,
+            rows.len()
+        ));
+    }
     rows.truncate(kept);
     let mut m = to_markers(&rows, lay);
     m.warnings = warnings;
-    Ok(m)
+    Ok((m, notes))
 }
 
 /// Rows up to and including the first of the trailing run that repeats the final position with
