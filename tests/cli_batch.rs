@@ -498,6 +498,28 @@ fn several_roots_keep_their_subtrees_and_non_captures_are_skipped() {
         String::from_utf8_lossy(&run.stderr)
     );
     assert!(out.join("a/x.csv").is_file() && out.join("b/x.csv").is_file());
+    // A fit in a batch: its RMS is in the summary.
+    let fits = dir.path().join("fits");
+    let fit_summary = dir.path().join("fit-summary.json");
+    let wave = mmm_testdata::fixture("wave.xml");
+    let run = mmm(&[
+        "batch",
+        "convert",
+        s(&wave),
+        "-o",
+        s(&fits),
+        "--marker-set",
+        "kit",
+        "--summary",
+        s(&fit_summary),
+    ]);
+    assert!(
+        matches!(run.status.code(), Some(0 | 3)),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+    let rms = files(&summary(&fit_summary))[0]["rms_mm_mean"].as_f64();
+    assert!(rms.is_some_and(|r| r < 1.0), "{rms:?}");
     assert!(
         !out.join("a/deep").exists(),
         "an empty folder for a failed file"

@@ -37,6 +37,8 @@ pub struct Job {
 pub struct Done {
     /// Frames of the input, when the job knows them.
     pub frames: Option<usize>,
+    /// For a fit: its RMS (mm, mean over the frames).
+    pub rms_mm_mean: Option<f64>,
     /// Things dropped, clamped or guessed, one typed warning each.
     pub warnings: Vec<mmm::Warning>,
 }
@@ -47,9 +49,13 @@ impl Done {
         match outcome {
             Outcome::Ok | Outcome::Warned => Ok(Done {
                 frames,
-                warnings: Vec::new(),
+                ..Done::default()
             }),
-            Outcome::Warnings(warnings) => Ok(Done { frames, warnings }),
+            Outcome::Warnings(warnings) => Ok(Done {
+                frames,
+                warnings,
+                ..Done::default()
+            }),
             Outcome::Failed => anyhow::bail!("failed"),
         }
     }
@@ -104,6 +110,8 @@ pub struct FileReport {
     pub message: Option<String>,
     /// The warnings of a job with warnings.
     pub warnings: Vec<mmm::Warning>,
+    /// For a fit: its RMS (mm, mean over the frames).
+    pub rms_mm_mean: Option<f64>,
     pub frames: Option<usize>,
     pub seconds: f64,
 }
@@ -137,7 +145,8 @@ impl Report {
     }
 
     /// `{"inputs", "succeeded", "failed", "warnings", "warnings_by_kind", "seconds", "files":
-    /// [{"input", "output", "status", "error", "warnings", "frames", "seconds"}]}`; `warnings`
+    /// [{"input", "output", "status", "error", "warnings", "rms_mm_mean", "frames", "seconds"}]}`;
+    /// `rms_mm_mean` for fits (null otherwise); `warnings`
     /// counts files with warnings, whose `error` holds them (one per line) and whose `warnings`
     /// counts them by kind (`{"truncated": 1}`); `warnings_by_kind` adds those up over the files.
     pub fn to_json(&self) -> Value {
@@ -156,6 +165,7 @@ impl Report {
                     "status": f.status.as_str(),
                     "error": f.message,
                     "warnings": by_kind(&f.warnings),
+                    "rms_mm_mean": f.rms_mm_mean,
                     "frames": f.frames,
                     "seconds": f.seconds,
                 })
@@ -416,6 +426,7 @@ fn failed(job: Job, why: String, seconds: f64) -> FileReport {
         status: Status::Failed,
         message: Some(why),
         warnings: Vec::new(),
+        rms_mm_mean: None,
         frames: None,
         seconds,
     }
@@ -430,6 +441,7 @@ where
         status,
         message,
         warnings: Vec::new(),
+        rms_mm_mean: None,
         frames: None,
         seconds: 0.0,
     };
@@ -462,6 +474,7 @@ where
                 lines.join("\n")
             }),
             warnings: done.warnings,
+            rms_mm_mean: done.rms_mm_mean,
             frames: done.frames,
             seconds,
             job,

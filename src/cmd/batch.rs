@@ -154,7 +154,9 @@ fn convert_job(options: &convert::Options) -> impl Fn(&Job) -> anyhow::Result<Do
             options: options.clone(),
         };
         let converted = convert::convert_file(&args)?;
-        Done::from_outcome(converted.outcome, converted.frames)
+        let mut done = Done::from_outcome(converted.outcome, converted.frames)?;
+        done.rms_mm_mean = converted.rms_mm_mean;
+        Ok(done)
     }
 }
 

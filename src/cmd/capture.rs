@@ -48,7 +48,7 @@ pub fn convert(
     markers_only: bool,
     up: Option<Up>,
     fit: (Option<&str>, Option<f64>, &super::fit::FitArgs),
-) -> anyhow::Result<(Outcome, usize)> {
+) -> anyhow::Result<super::convert::Converted> {
     let capture = read(input, mapping, up)?;
     let extension = output
         .extension()
@@ -65,12 +65,20 @@ pub fn convert(
         }
         "xml" => {
             let (motion, height, args) = fit;
-            let outcome = super::fit::from_capture(&capture, input, output, motion, height, args)?;
-            return Ok((outcome, capture.markers.frames));
+            let fitted = super::fit::from_capture(&capture, input, output, motion, height, args)?;
+            return Ok(super::convert::Converted {
+                outcome: fitted.outcome,
+                frames: Some(capture.markers.frames),
+                rms_mm_mean: Some(fitted.rms_mm_mean),
+            });
         }
         other => bail!("cannot write .{other} from a capture file (known: .csv, .xml)"),
     }
-    Ok((Outcome::Warnings(capture.warnings), capture.markers.frames))
+    Ok(super::convert::Converted {
+        outcome: Outcome::Warnings(capture.warnings),
+        frames: Some(capture.markers.frames),
+        rms_mm_mean: None,
+    })
 }
 
 /// What of a capture an MMM file has no place for: its analog channels (force plates, EMG). A

@@ -97,6 +97,8 @@ pub struct Converted {
     pub outcome: Outcome,
     /// Frames of the input (the longest motion or the capture), when known.
     pub frames: Option<usize>,
+    /// For a fit: its RMS (mm, mean over the frames).
+    pub rms_mm_mean: Option<f64>,
 }
 
 /// Convert `args.input` to `args.output`: the work of `mmm convert`, callable per file.
@@ -109,24 +111,20 @@ pub fn convert_file(args: &Args) -> anyhow::Result<Converted> {
         if !matches!(args.csv, None | Some(CsvArg::Markers)) {
             bail!("a capture file has only markers: use --csv markers");
         }
-        let (outcome, frames) = super::capture::convert(
+        return super::capture::convert(
             &args.input,
             &args.output,
             args.mapping.as_deref(),
             args.markers_only,
             args.export.up,
             (args.motion.as_deref(), args.height, &args.fit),
-        )?;
-        return Ok(Converted {
-            outcome,
-            frames: Some(frames),
-        });
+        );
     }
     let file = input::read_motions(&args.input)?;
     let frames = file.motions.iter().map(motion_frames).max();
     if args.fit.requested() && extension(&args.output) == "xml" {
         let (motion, height) = (args.motion.as_deref(), args.height);
-        let outcome = super::fit::from_motion_file(
+        let fitted = super::fit::from_motion_file(
             &file,
             &args.input,
             &args.output,
@@ -134,7 +132,11 @@ pub fn convert_file(args: &Args) -> anyhow::Result<Converted> {
             height,
             &args.fit,
         )?;
-        return Ok(Converted { outcome, frames });
+        return Ok(Converted {
+            outcome: fitted.outcome,
+            frames,
+            rms_mm_mean: Some(fitted.rms_mm_mean),
+        });
     }
     let outcome = match (extension(&args.output).as_str(), args.csv) {
         ("csv", kind) => write_csv(args, &file, kind.map_or(CsvKind::Angles, CsvKind::from)),
@@ -146,7 +148,11 @@ pub fn convert_file(args: &Args) -> anyhow::Result<Converted> {
             crate::paths::CONVERT_FORMATS.join(", .")
         ),
     }?;
-    Ok(Converted { outcome, frames })
+    Ok(Converted {
+        outcome,
+        frames,
+        rms_mm_mean: None,
+    })
 }
 
 /// A `--height` value: a body height in metres, finite, above 0 and at most 5 (no FK output or

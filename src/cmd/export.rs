@@ -180,6 +180,7 @@ pub fn convert(args: &super::convert::Args) -> Option<anyhow::Result<super::conv
                 super::convert::Converted {
                     outcome: Outcome::Warnings(summary.warnings),
                     frames: Some(summary.frames),
+                    rms_mm_mean: None,
                 }
             }),
         ),

@@ -8,7 +8,7 @@ use mmm::{MarkerSensor, Motion, MotionFile};
 use mmm_converters::fit::{self, FitOptions, MarkerSet};
 use mmm_converters::MarkerMotion;
 
-use crate::exit::{self, Outcome};
+use crate::exit::Outcome;
 use crate::output::write_atomically;
 
 /// The fitting flags of `mmm convert`.
@@ -59,6 +59,12 @@ struct Subject<'a> {
     sensor: Option<&'a MarkerSensor>,
 }
 
+/// What a fit did: its outcome, and its RMS (mm, mean over the frames) for `mmm batch`.
+pub struct Fitted {
+    pub outcome: Outcome,
+    pub rms_mm_mean: f64,
+}
+
 /// Fit the markers of a capture (one subject: `--motion` picks a `Subject:` prefix).
 pub fn from_capture(
     capture: &mmm_converters::Capture,
@@ -67,7 +73,7 @@ pub fn from_capture(
     motion: Option<&str>,
     height_m: Option<f64>,
     args: &FitArgs,
-) -> exit::Result {
+) -> anyhow::Result<Fitted> {
     let file = capture.markers.to_motion_file();
     let source = crate::cmd::input::select(&file, motion, input)?;
     if motion.is_none() && file.motions.len() > 1 {
@@ -106,7 +112,10 @@ pub fn from_capture(
         crate::log::note(note);
     }
     write_outputs(output, &out, args, &report, &warnings, &notes)?;
-    Ok(Outcome::Warnings(warnings))
+    Ok(Fitted {
+        outcome: Outcome::Warnings(warnings),
+        rms_mm_mean: report.rms_mm_mean,
+    })
 }
 
 /// Fit the MoCapMarker sensor of a motion in an MMM file; the other motions are kept and the
@@ -118,7 +127,7 @@ pub fn from_motion_file(
     motion: Option<&str>,
     height_m: Option<f64>,
     args: &FitArgs,
-) -> exit::Result {
+) -> anyhow::Result<Fitted> {
     let source: &Motion = crate::cmd::input::select(file, motion, input)?;
     let sensor = source
         .markers()
@@ -145,7 +154,10 @@ pub fn from_motion_file(
         }
     }
     write_outputs(output, &out, args, &report, &warnings, &[])?;
-    Ok(Outcome::Warnings(warnings))
+    Ok(Fitted {
+        outcome: Outcome::Warnings(warnings),
+        rms_mm_mean: report.rms_mm_mean,
+    })
 }
 
 /// Fit and print a summary line and notes: the fitted motion, the report, the warnings.
