@@ -223,22 +223,28 @@ fn corpus(rel: &str) -> Option<PathBuf> {
     mmm_testdata::corpus(rel)
 }
 
-#[test]
-fn a_vicon_walk_is_fitted_retargeted_to_every_robot_and_exported() {
-    let Some(pig) = corpus(PIG) else { return };
+/// The PiG walk fitted with the Plug-in Gait set, in a fresh folder (`None`: no corpus here).
+fn fitted_pig_walk() -> Option<(tempfile::TempDir, PathBuf)> {
+    let pig = corpus(PIG)?;
     let dir = tempfile::tempdir().expect("tmp");
     let walk = dir.path().join("walk.xml");
-    run(
-        &[
-            "convert",
-            s(&pig),
-            "-o",
-            s(&walk),
-            "--marker-set",
-            "plug-in-gait",
-        ],
-        &[0],
-    );
+    let args = [
+        "convert",
+        s(&pig),
+        "-o",
+        s(&walk),
+        "--marker-set",
+        "plug-in-gait",
+    ];
+    run(&args, &[0]);
+    Some((dir, walk))
+}
+
+#[test]
+fn a_vicon_walk_is_fitted_retargeted_to_every_robot_and_exported() {
+    let Some((dir, walk)) = fitted_pig_walk() else {
+        return;
+    };
     run(&["validate", s(&walk)], &[0]);
     let path = assert_upright_on_the_floor(&walk);
     // The subject walks about 3.5 m along +x.
@@ -433,20 +439,9 @@ fn duplicate_capture_labels_get_unique_names_and_valid_outputs() {
 
 #[test]
 fn a_robot_motion_whose_model_is_missing_is_a_clear_error() {
-    let Some(pig) = corpus(PIG) else { return };
-    let dir = tempfile::tempdir().expect("tmp");
-    let walk = dir.path().join("walk.xml");
-    run(
-        &[
-            "convert",
-            s(&pig),
-            "-o",
-            s(&walk),
-            "--marker-set",
-            "plug-in-gait",
-        ],
-        &[0],
-    );
+    let Some((dir, walk)) = fitted_pig_walk() else {
+        return;
+    };
     let g1 = dir.path().join("g1.xml");
     run(&["retarget", s(&walk), "--robot", "g1", "-o", s(&g1)], &[0]);
     let text = std::fs::read_to_string(&g1).expect("xml");
