@@ -297,51 +297,47 @@ fn choose_up(
 }
 
 /// Labels made unique: an empty label becomes `M001`, `M002`, … by position, and the second
-/// and later points of the same label `LASI#2`, `LASI#3`, … Returns a note per change.
+/// and later points of the same label `LASI#2`, `LASI#3`, … Returns a note when any changed.
 pub fn unique_labels(labels: &mut [String]) -> Vec<String> {
-    let mut notes = Vec::new();
-    let mut seen = std::collections::HashMap::<String, usize>::new();
-    for l in labels.iter() {
-        seen.entry(l.clone()).or_insert(0);
-    }
-    let mut count = std::collections::HashMap::<String, usize>::new();
+    use std::collections::{HashMap, HashSet};
+    let mut taken: HashSet<String> = labels.iter().cloned().collect();
+    let mut seen: HashMap<String, usize> = HashMap::new();
     let mut renamed = Vec::new();
     for (p, label) in labels.iter_mut().enumerate() {
-        if label.trim().is_empty() {
-            let name = unused(format!("M{:03}", p + 1), &seen);
-            renamed.push(format!("point {} (no label) -> {name}", p + 1));
-            seen.insert(name.clone(), 0);
-            *label = name;
-            continue;
-        }
-        let n = count.entry(label.clone()).or_insert(0);
-        *n += 1;
-        if *n > 1 {
-            let name = unused(format!("{label}#{n}"), &seen);
-            renamed.push(format!("point {} {label} -> {name}", p + 1));
-            seen.insert(name.clone(), 0);
-            *label = name;
-        }
+        let wanted = if label.trim().is_empty() {
+            format!("M{:03}", p + 1)
+        } else {
+            let n = seen.entry(label.clone()).or_insert(0);
+            *n += 1;
+            if *n == 1 {
+                continue;
+            }
+            format!("{label}#{n}")
+        };
+        let name = (1..)
+            .map(|k| match k {
+                1 => wanted.clone(),
+                k => format!("{wanted}#{k}"),
+            })
+            .find(|n| !taken.contains(n))
+            .unwrap_or(wanted);
+        let was = if label.trim().is_empty() {
+            "(no label)"
+        } else {
+            label.as_str()
+        };
+        renamed.push(format!("point {} {was} -> {name}", p + 1));
+        taken.insert(name.clone());
+        *label = name;
     }
-    if !renamed.is_empty() {
-        notes.push(format!(
-            "{} point(s) renamed to keep labels unique: {}",
-            renamed.len(),
-            renamed.join(", ")
-        ));
+    if renamed.is_empty() {
+        return Vec::new();
     }
-    notes
-}
-
-/// `name`, or `name#2`, `name#3`, … until it is not taken.
-fn unused(name: String, taken: &std::collections::HashMap<String, usize>) -> String {
-    if !taken.contains_key(&name) {
-        return name;
-    }
-    (2..)
-        .map(|k| format!("{name}#{k}"))
-        .find(|n| !taken.contains_key(n))
-        .unwrap_or(name)
+    vec![format!(
+        "{} point(s) renamed to keep labels unique: {}",
+        renamed.len(),
+        renamed.join(", ")
+    )]
 }
 
 /// The first 4 KiB of the file.
@@ -504,4 +500,25 @@ fn csv_field(s: &str) -> String {
             }
         })
         .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::unique_labels;
+
+    #[test]
+    fn repeated_and_empty_labels_get_unique_names() {
+        let mut labels: Vec<String> = ["LASI", "", "LASI", "LASI#2", "LASI", "RASI"]
+            .iter()
+            .map(|s| s.to_string())
+            .collect();
+        let notes = unique_labels(&mut labels);
+        assert_eq!(
+            labels,
+            ["LASI", "M002", "LASI#2#2", "LASI#2", "LASI#3", "RASI"]
+        );
+        assert_eq!(notes.len(), 1);
+        let mut clean = vec!["A".to_string(), "B".to_string()];
+        assert!(unique_labels(&mut clean).is_empty());
+    }
 }
