@@ -150,6 +150,54 @@ fn broken_bvh_names_file_and_line_and_leaves_no_output() {
     assert_eq!(left.len(), 1, "only the input remains");
 }
 
+/// A BVH chain of `depth` nested joints (ROOT is level 1) and an end site, one frame, written
+/// without indentation (so the file itself stays linear in the depth).
+fn chain_bvh(depth: usize) -> String {
+    let mut t = String::from("HIERARCHY\n");
+    for k in 0..depth {
+        let kind = if k == 0 { "ROOT" } else { "JOINT" };
+        t.push_str(&format!(
+            "{kind} j{k}\n{{\nOFFSET 0 1 0\nCHANNELS 3 Zrotation Xrotation Yrotation\n"
+        ));
+    }
+    t.push_str("End Site\n{\nOFFSET 0 1 0\n}\n");
+    t.push_str(&"}\n".repeat(depth));
+    t.push_str("MOTION\nFrames: 1\nFrame Time: 0.01\n");
+    t.push_str(&vec!["1"; 3 * depth].join(" "));
+    t.push('\n');
+    t
+}
+
+/// Issue 19 point 7: a 100,000-deep chain is refused at once (its export indented with depth and
+/// asked for 8 GB), naming the line and the cap, leaving no output or temporary file; a chain at
+/// the cap converts and reads back.
+#[test]
+fn bvh_nesting_is_capped_and_a_chain_at_the_cap_still_converts() {
+    let dir = tempfile::tempdir().unwrap();
+    let deep = dir.path().join("deep.bvh");
+    std::fs::write(&deep, chain_bvh(100_000)).unwrap();
+    let started = std::time::Instant::now();
+    let out = mmm(&["convert", s(&deep), "-o", s(&dir.path().join("out.bvh"))]);
+    assert_eq!(out.status.code(), Some(1));
+    let e = stderr(&out);
+    assert!(
+        e.contains("deep.bvh") && e.contains("line 4098") && e.contains("1024 levels"),
+        "{e}"
+    );
+    assert!(started.elapsed() < std::time::Duration::from_secs(20));
+    let left: Vec<_> = std::fs::read_dir(dir.path()).unwrap().collect();
+    assert_eq!(left.len(), 1, "only the input remains");
+
+    let at_cap = dir.path().join("cap.bvh");
+    std::fs::write(&at_cap, chain_bvh(1024)).unwrap();
+    let bvh_out = dir.path().join("cap_out.bvh");
+    let out = mmm(&["convert", s(&at_cap), "-o", s(&bvh_out), "--bvh-unit", "mm"]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let back = mmm(&["info", s(&bvh_out), "--json"]);
+    assert!(back.status.success(), "{}", stderr(&back));
+    assert_eq!(json(&back)["points"], 1025, "1024 joints and the end site");
+}
+
 #[test]
 fn capture_cannot_become_bvh_without_fitting() {
     let dir = tempfile::tempdir().unwrap();

@@ -43,6 +43,11 @@ pub use write::write;
 
 use crate::marker::{LengthUnit, MarkerMotion, PointKind, Positions};
 
+/// The deepest joint nesting the reader accepts (`ROOT` is level 1): far beyond any skeleton
+/// (Mixamo and CMU files are < 20 deep, the MMM model ~15), and it bounds the writer's
+/// indentation, which grows with depth.
+pub const MAX_DEPTH: usize = 1024;
+
 /// A coordinate axis.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Axis {

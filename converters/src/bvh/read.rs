@@ -4,7 +4,7 @@
 
 use std::path::Path;
 
-use super::{Bvh, BvhJoint, Channel};
+use super::{Bvh, BvhJoint, Channel, MAX_DEPTH};
 use crate::error::{CaptureError, ParseError, Place};
 
 /// Read a BVH file.
@@ -159,6 +159,15 @@ fn hierarchy(tokens: &mut Tokens<'_>) -> Result<Vec<BvhJoint>, ParseError> {
                 let name = tokens.name_on(t.line);
                 if name.is_empty() {
                     return Err(at(t, format!("{} without a name", t.text)));
+                }
+                if open.len() >= MAX_DEPTH {
+                    return Err(at(
+                        t,
+                        format!(
+                            "joint {name:?} is nested more than {MAX_DEPTH} levels deep \
+                             (the most this reader accepts)"
+                        ),
+                    ));
                 }
                 let joint = joint_body(tokens, name, open.last().copied(), false)?;
                 joints.push(joint);

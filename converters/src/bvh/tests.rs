@@ -172,3 +172,44 @@ fn unit_guess_and_marker_motion_in_mmm_frame() {
     assert_eq!(m.position_mm(0, 2), Some([-0.0, 450.0, 0.0]));
     assert_eq!(m.rate_hz, 1.0 / 0.033333333);
 }
+
+/// A chain of `depth` joints built in code (no reader cap applies), one frame of zeros.
+fn chain(depth: usize) -> Bvh {
+    let joints = (0..depth)
+        .map(|k| BvhJoint {
+            name: format!("j{k}"),
+            parent: k.checked_sub(1),
+            offset: [0.0, 1.0, 0.0],
+            channels: vec![Channel::Rotation(Axis::Z)],
+            end_site: false,
+        })
+        .collect();
+    Bvh {
+        joints,
+        frame_time_s: 0.01,
+        frames: 1,
+        values: vec![0.0; depth],
+    }
+}
+
+#[test]
+fn the_writer_indents_flatly_beyond_the_depth_cap() {
+    // Within the cap: one tab per level, and the reader takes it back.
+    let mut out = Vec::new();
+    write(&chain(MAX_DEPTH), &mut out).unwrap();
+    let text = String::from_utf8(out).unwrap();
+    let tabs = |l: &str| l.len() - l.trim_start_matches('\t').len();
+    assert_eq!(text.lines().map(tabs).max(), Some(MAX_DEPTH));
+    assert_eq!(parse(&text).unwrap(), chain(MAX_DEPTH));
+    // Far beyond it: the text grows linearly (it grew with depth², 8 GB for 100,000 joints), and
+    // is written out every 64 KiB instead of built in memory.
+    let deep = 5_000;
+    let mut out = Vec::new();
+    write(&chain(deep), &mut out).unwrap();
+    let text = String::from_utf8(out).unwrap();
+    assert_eq!(text.lines().map(tabs).max(), Some(MAX_DEPTH + 1));
+    assert!(text.len() < deep * 5 * (MAX_DEPTH + 2), "{}", text.len());
+    let e = parse(&text).unwrap_err();
+    assert_eq!(e.at, Place::Line(2 + 4 * MAX_DEPTH), "{e}");
+    assert!(e.to_string().contains("1024 levels"), "{e}");
+}

@@ -7,7 +7,7 @@ use std::io::{self, Write};
 
 use mmm::xml::format_f64;
 
-use super::Bvh;
+use super::{Bvh, MAX_DEPTH};
 
 /// Write `bvh` as BVH text.
 ///
@@ -18,7 +18,7 @@ pub fn write(bvh: &Bvh, w: &mut impl Write) -> io::Result<()> {
     check(bvh)?;
     let mut out = Vec::with_capacity(1 << 16);
     out.extend_from_slice(b"HIERARCHY\n");
-    hierarchy(bvh, &mut out);
+    hierarchy(bvh, &mut out, w)?;
     out.extend_from_slice(b"MOTION\n");
     out.extend_from_slice(format!("Frames: {}\nFrame Time: ", bvh.frames).as_bytes());
     format_f64(&mut out, bvh.frame_time_s);
@@ -92,12 +92,23 @@ fn check(bvh: &Bvh) -> io::Result<()> {
     Ok(())
 }
 
-/// The joint blocks. Joints are depth-first (checked), so one pass with a stack of open blocks
-/// writes them: before a joint, close every open block that is not its parent.
-fn hierarchy(bvh: &Bvh, out: &mut Vec<u8>) {
-    let indent = |out: &mut Vec<u8>, d: usize| out.extend(std::iter::repeat_n(b'\t', d));
+/// Tabs of indentation at most: one per level up to the reader's depth cap and the end site's
+/// contents below it; deeper blocks (a hierarchy built in code) are indented flatly, so the text
+/// grows linearly with the number of joints, never with the square of the depth.
+const MAX_INDENT: usize = MAX_DEPTH + 1;
+
+/// The joint blocks, passed on to `w` every 64 KiB. Joints are depth-first (checked), so one pass
+/// with a stack of open blocks writes them: before a joint, close every open block that is not
+/// its parent.
+fn hierarchy(bvh: &Bvh, out: &mut Vec<u8>, w: &mut impl Write) -> io::Result<()> {
+    let indent =
+        |out: &mut Vec<u8>, d: usize| out.extend(std::iter::repeat_n(b'\t', d.min(MAX_INDENT)));
     let mut open: Vec<usize> = Vec::new();
     for (j, joint) in bvh.joints.iter().enumerate() {
+        if out.len() > 1 << 16 {
+            w.write_all(out)?;
+            out.clear();
+        }
         while open.last().is_some_and(|&o| Some(o) != joint.parent) {
             open.pop();
             indent(out, open.len());
@@ -142,5 +153,10 @@ fn hierarchy(bvh: &Bvh, out: &mut Vec<u8>) {
     while open.pop().is_some() {
         indent(out, open.len());
         out.extend_from_slice(b"}\n");
+        if out.len() > 1 << 16 {
+            w.write_all(out)?;
+            out.clear();
+        }
     }
+    Ok(())
 }
