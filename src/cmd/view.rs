@@ -40,8 +40,7 @@ pub fn run(args: Args) -> exit::Result {
             args.input.display()
         );
     }
-    let html = scene.to_html();
-    write_atomically(&args.output, |w| Ok(w.write_all(html.as_bytes())?))?;
+    write_atomically(&args.output, |w| Ok(scene.write_html(w)?))?;
     Ok(Outcome::Warnings(warnings))
 }
 
@@ -70,22 +69,35 @@ pub fn scene(args: &Args, warnings: &mut Vec<String>) -> anyhow::Result<Scene> {
     for motion in motions {
         if let Some(robot) = super::robot_motion::robot_model(motion, &args.input)? {
             let frames = super::robot_motion::LinkFrames::of(&robot.robot, motion, warnings);
-            scene
-                .robots
-                .push(super::robot_motion::view_track(motion, &frames));
+            let track = super::robot_motion::view_track(motion, &frames);
+            let all = track.times_s.len();
+            let track = track.for_page();
+            note_decimation(&track, all);
+            scene.robots.push(track);
         } else if motion.kinematic_sensors().next().is_some() {
             match super::convert::model_for(motion, &args.input, args.height, warnings) {
-                Ok(tree) => scene.skeletons.push(view::skeleton_track(motion, &tree)),
+                Ok(tree) => {
+                    let (track, frames) = view::skeleton_track(motion, &tree);
+                    note_decimation(&track, frames);
+                    scene.skeletons.push(track);
+                }
                 Err(e) => warnings.push(format!("motion '{}': no skeleton: {e:#}", motion.name)),
             }
         }
         if let Some(markers) = motion.markers() {
-            scene
-                .markers
-                .push(view::marker_track(&motion.name, markers));
+            let track = view::marker_track(&motion.name, markers);
+            note_decimation(&track, markers.frames());
+            scene.markers.push(track);
         }
     }
     Ok(scene)
+}
+
+/// A note when a track shows fewer frames than its motion has (a long motion on one page).
+fn note_decimation(track: &view::Track, frames: usize) {
+    if let Some(note) = view::decimation_note(track, frames) {
+        crate::log::note(note);
+    }
 }
 
 /// The page of a motion file already in memory (for `mmm demo`).
@@ -103,14 +115,13 @@ pub fn write_motion_page(
             motion.height_m().unwrap_or(1.0),
             motion.mass_kg().unwrap_or(1.0),
         );
-        scene.skeletons.push(view::skeleton_track(motion, &tree));
+        scene.skeletons.push(view::skeleton_track(motion, &tree).0);
         if let Some(markers) = motion.markers() {
             scene
                 .markers
                 .push(view::marker_track(&motion.name, markers));
         }
     }
-    let html = scene.to_html();
-    write_atomically(output, |w| Ok(w.write_all(html.as_bytes())?))
+    write_atomically(output, |w| Ok(scene.write_html(w)?))
         .with_context(|| format!("writing {}", output.display()))
 }
