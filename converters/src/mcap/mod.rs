@@ -19,7 +19,7 @@ mod cdr;
 mod proto;
 
 use std::collections::BTreeMap;
-use std::io::{Cursor, Write};
+use std::io::Write;
 
 use nalgebra::{Matrix3, Rotation3, UnitQuaternion, Vector3};
 
@@ -300,14 +300,27 @@ enum Topic {
     JointStates,
 }
 
-/// Write `scene` as MCAP into `w` (built in memory, then written in one go).
+/// Write `scene` as MCAP into `w`, as it is made: only the chunk being filled is held in memory
+/// (the whole file was, 1.3 GB for a 150 MB capture). `w` need not seek.
 pub fn write(scene: &Scene, w: &mut dyn Write) -> Result<McapSummary, McapExportError> {
     scene.check()?;
-    let options = ::mcap::WriteOptions::new()
+    let options = write_options().disable_seeking(true);
+    let mut out = options.create(::mcap::write::NoSeek::new(w))?;
+    write_into(scene, &mut out)
+}
+
+fn write_options() -> ::mcap::WriteOptions {
+    ::mcap::WriteOptions::new()
         .library(LIBRARY)
         .profile("")
-        .compression(None);
-    let mut out = options.create(Cursor::new(Vec::new()))?;
+        .compression(None)
+}
+
+/// The records of `scene` through the MCAP writer `out` (seeking or not: the same bytes).
+fn write_into<W: Write + std::io::Seek>(
+    scene: &Scene,
+    out: &mut ::mcap::Writer<W>,
+) -> Result<McapSummary, McapExportError> {
     let start = scene.start_s();
     let start = if start.is_finite() { start } else { 0.0 };
     let none = BTreeMap::new();
@@ -385,7 +398,7 @@ pub fn write(scene: &Scene, w: &mut dyn Write) -> Result<McapSummary, McapExport
         let id = match ids.get(&topic) {
             Some(&id) => id,
             None => {
-                let id = channel(&mut out, topic)?;
+                let id = channel(out, topic)?;
                 ids.insert(topic, id);
                 id
             }
@@ -438,8 +451,6 @@ pub fn write(scene: &Scene, w: &mut dyn Write) -> Result<McapSummary, McapExport
         })?;
     }
     out.finish()?;
-    let bytes = out.into_inner().into_inner();
-    w.write_all(&bytes)?;
     Ok(McapSummary {
         messages: u64::from(sequence),
         frames,
@@ -520,4 +531,43 @@ fn markers_update(m: &PointsTrack, f: usize, nanos: u64) -> Vec<u8> {
         }
     });
     pb.buf
+}
+
+#[cfg(test)]
+mod streaming_tests {
+    #![allow(clippy::unwrap_used)]
+    use super::*;
+
+    /// Issue 19: the file is streamed (no seeking, one chunk in memory) and is byte for byte the
+    /// file the seeking writer made in memory before.
+    #[test]
+    fn streamed_mcap_is_byte_identical_to_the_seeking_writer() {
+        let frames = 3000;
+        let labels: Vec<String> = (0..40).map(|k| format!("M{k}")).collect();
+        let scene = Scene {
+            markers: Some(PointsTrack {
+                times_s: (0..frames).map(|f| f as f64 / 100.0).collect(),
+                positions_m: (0..frames * labels.len())
+                    .map(|k| (k % 7 != 0).then(|| [k as f64 * 1e-3, 0.5, 1.0]))
+                    .collect(),
+                labels,
+            }),
+            joint_states: Some(JointStates {
+                names: vec!["a".into(), "b".into()],
+                times_s: (0..frames).map(|f| f as f64 / 100.0).collect(),
+                positions: (0..2 * frames).map(|k| k as f64 * 1e-4).collect(),
+            }),
+            ..Scene::default()
+        };
+        let mut streamed = Vec::new();
+        let summary = write(&scene, &mut streamed).unwrap();
+        assert_eq!(summary.frames, frames);
+        let mut seeking = write_options()
+            .create(std::io::Cursor::new(Vec::new()))
+            .unwrap();
+        write_into(&scene, &mut seeking).unwrap();
+        let reference = seeking.into_inner().into_inner();
+        assert!(streamed.len() > 2 * 1024 * 1024, "several chunks");
+        assert!(streamed == reference, "same bytes");
+    }
 }
