@@ -259,6 +259,55 @@ impl MarkerMotion {
     /// sensor of its markers (prefix stripped, mm). Points without a prefix go to one motion named
     /// `markers` (or the only subject's). Model outputs (angles, forces…) are left out.
     pub fn to_motion_file(&self) -> MotionFile {
+        let motions = self
+            .subject_groups()
+            .into_iter()
+            .map(|(name, points)| Motion {
+                sensors: vec![Sensor::MoCapMarker(self.subject_sensor(&points))],
+                name,
+                ..Motion::default()
+            })
+            .collect();
+        MotionFile {
+            motions,
+            ..MotionFile::default()
+        }
+    }
+
+    /// [`MarkerMotion::from_marker_sensor`] (no prefix) without copying the samples: the sensor's
+    /// positions, presence flags and timesteps are moved into the marker motion, leaving the
+    /// sensor without frames until [`MarkerMotion::return_to_sensor`] gives them back. For a fit
+    /// of a long capture, whose sensor is also written out (the copy was 25 bytes a sample).
+    pub fn take_from_marker_sensor(sensor: &mut MarkerSensor) -> MarkerMotion {
+        let frames = sensor.frames();
+        let rate_hz = estimate_rate(&sensor.timesteps_s);
+        MarkerMotion {
+            kinds: vec![PointKind::Marker; sensor.labels.len()],
+            labels: sensor.labels.clone(),
+            rate_hz,
+            units: LengthUnit::Mm,
+            units_stored: Some("mm".into()),
+            frames,
+            positions: Positions::F64(std::mem::take(&mut sensor.positions_mm)),
+            present: std::mem::take(&mut sensor.present),
+            times_s: Some(std::mem::take(&mut sensor.timesteps_s)),
+            ..MarkerMotion::default()
+        }
+    }
+
+    /// Give the samples taken by [`MarkerMotion::take_from_marker_sensor`] back to `sensor`.
+    pub fn return_to_sensor(self, sensor: &mut MarkerSensor) {
+        if let Positions::F64(p) = self.positions {
+            sensor.positions_mm = p;
+        }
+        sensor.present = self.present;
+        sensor.timesteps_s = self.times_s.unwrap_or_default();
+    }
+
+    /// The motions [`MarkerMotion::to_motion_file`] makes, without their data: per subject
+    /// prefix (first appearance order) its name (`markers` for points without one) and its
+    /// marker points (model outputs left out).
+    pub fn subject_groups(&self) -> Vec<(String, Vec<usize>)> {
         let mut groups: Vec<(String, Vec<usize>)> = Vec::new();
         for (p, label) in self.labels.iter().enumerate() {
             if !self.kinds.get(p).copied().unwrap_or_default().is_marker() {
@@ -270,29 +319,22 @@ impl MarkerMotion {
                 None => groups.push((name, vec![p])),
             }
         }
-        let motions = groups
-            .into_iter()
-            .map(|(name, points)| {
-                let labels = points
-                    .iter()
-                    .map(|&p| Self::strip_prefix(&self.labels[p]).to_string())
-                    .collect();
-                let name = if name.is_empty() {
-                    "markers".to_string()
-                } else {
-                    name
-                };
-                Motion {
-                    name,
-                    sensors: vec![Sensor::MoCapMarker(self.marker_sensor(&points, labels))],
-                    ..Motion::default()
-                }
-            })
-            .collect();
-        MotionFile {
-            motions,
-            ..MotionFile::default()
+        for (name, _) in &mut groups {
+            if name.is_empty() {
+                *name = "markers".to_string();
+            }
         }
+        groups
+    }
+
+    /// The `MoCapMarker` sensor [`MarkerMotion::to_motion_file`] makes of a subject's points
+    /// (labels without their `Subject:` prefix, mm).
+    pub fn subject_sensor(&self, points: &[usize]) -> MarkerSensor {
+        let labels = points
+            .iter()
+            .map(|&p| Self::strip_prefix(&self.labels[p]).to_string())
+            .collect();
+        self.marker_sensor(points, labels)
     }
 
     /// A marker motion (mm, `f64`) from an MMM `MoCapMarker` sensor, e.g. to write it as C3D.
@@ -328,5 +370,72 @@ pub fn estimate_rate(t: &[f64]) -> f64 {
     match (t.first(), t.last()) {
         (Some(a), Some(b)) if t.len() > 1 && b > a => (t.len() - 1) as f64 / (b - a),
         _ => 0.0,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::unwrap_used)]
+    use super::*;
+
+    /// Issue 19: a fit borrows the sensor's samples instead of copying them (25 bytes a sample);
+    /// what it sees is exactly the copy it made before, and the sensor gets them back.
+    #[test]
+    fn taking_a_sensor_is_the_copy_without_copying() {
+        let sensor = MarkerSensor {
+            labels: vec!["A".into(), "B".into()],
+            timesteps_s: vec![0.0, 0.01, 0.02],
+            positions_mm: (0..6).map(|k| [k as f64, 0.5, f64::NAN]).collect(),
+            present: vec![true, false, true, true, false, true],
+            ..MarkerSensor::default()
+        };
+        let copy = MarkerMotion::from_marker_sensor(&sensor, None);
+        let mut lent = sensor.clone();
+        let heap = lent.positions_mm.as_ptr();
+        let taken = MarkerMotion::take_from_marker_sensor(&mut lent);
+        assert_eq!(
+            lent.frames(),
+            0,
+            "the sensor holds no samples while they are lent"
+        );
+        match &taken.positions {
+            Positions::F64(p) => assert_eq!(p.as_ptr(), heap, "moved, not copied"),
+            Positions::F32(_) => panic!("f64 expected"),
+        }
+        assert_eq!(format!("{taken:?}"), format!("{copy:?}"));
+        taken.return_to_sensor(&mut lent);
+        assert_eq!(format!("{lent:?}"), format!("{sensor:?}"));
+        assert_eq!(lent.positions_mm.as_ptr(), heap);
+    }
+
+    #[test]
+    fn subject_groups_and_sensors_are_what_the_motion_file_holds() {
+        let m = MarkerMotion {
+            labels: vec!["S:A".into(), "B".into(), "angle".into(), "S:C".into()],
+            kinds: vec![
+                PointKind::Marker,
+                PointKind::Marker,
+                PointKind::Angle,
+                PointKind::ModeledMarker,
+            ],
+            frames: 1,
+            positions: Positions::F32(vec![[1.0, 2.0, 3.0]; 4]),
+            present: vec![true, true, true, false],
+            ..MarkerMotion::default()
+        };
+        let groups = m.subject_groups();
+        assert_eq!(
+            groups,
+            [
+                ("S".to_string(), vec![0, 3]),
+                ("markers".to_string(), vec![1])
+            ]
+        );
+        let file = m.to_motion_file();
+        for ((name, points), motion) in groups.iter().zip(&file.motions) {
+            assert_eq!(&motion.name, name);
+            assert_eq!(motion.markers(), Some(&m.subject_sensor(points)));
+        }
+        assert_eq!(file.motions[0].markers().unwrap().labels, ["A", "C"]);
     }
 }

@@ -47,7 +47,7 @@ pub fn convert(
     up: Option<Up>,
     fit: (Option<&str>, Option<f64>, &super::fit::FitArgs),
 ) -> anyhow::Result<(Outcome, usize)> {
-    let capture = read(input, mapping, up)?;
+    let mut capture = read(input, mapping, up)?;
     let extension = output
         .extension()
         .map(|e| e.to_string_lossy().to_ascii_lowercase())
@@ -60,11 +60,12 @@ pub fn convert(
         }
         "xml" => {
             let (motion, height, args) = fit;
-            let outcome = super::fit::from_capture(&capture, input, output, motion, height, args)?;
-            return Ok((
-                with_warnings(outcome, capture.warnings),
+            let (frames, warnings) = (
                 capture.markers.frames,
-            ));
+                std::mem::take(&mut capture.warnings),
+            );
+            let outcome = super::fit::from_capture(capture, input, output, motion, height, args)?;
+            return Ok((with_warnings(outcome, warnings), frames));
         }
         other => bail!("cannot write .{other} from a capture file (known: .csv, .xml)"),
     }

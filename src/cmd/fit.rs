@@ -50,50 +50,69 @@ impl FitArgs {
 }
 
 /// What the fit is told about the subject besides the flags.
-struct Subject<'a> {
+struct Subject {
     name: String,
-    markers: MarkerMotion,
     height_m: Option<f64>,
     mass_kg: Option<f64>,
-    /// The recorded markers to pass through into the output.
-    sensor: Option<&'a MarkerSensor>,
+    /// The recorded markers: fitted, then passed through into the output.
+    sensor: MarkerSensor,
 }
 
-/// Fit the markers of a capture (one subject: `--motion` picks a `Subject:` prefix).
+/// Fit the markers of a capture (one subject: `--motion` picks a `Subject:` prefix). Only that
+/// subject's `MoCapMarker` sensor is made (what `to_motion_file` would give it), the capture is
+/// dropped, and the sensor's samples are lent to the fit and then written out: one copy of the
+/// markers instead of four.
 pub fn from_capture(
-    capture: &mmm_converters::Capture,
+    mut capture: mmm_converters::Capture,
     input: &Path,
     output: &Path,
     motion: Option<&str>,
     height_m: Option<f64>,
     args: &FitArgs,
 ) -> exit::Result {
-    let file = capture.markers.to_motion_file();
-    let source = crate::cmd::input::select(&file, motion, input)?;
-    if motion.is_none() && file.motions.len() > 1 {
+    // Nothing below reads C3D residuals.
+    capture.markers.residuals = None;
+    let groups = capture.markers.subject_groups();
+    // The motions `to_motion_file` would make, without their data, to choose from.
+    let names = MotionFile {
+        motions: groups
+            .iter()
+            .map(|(name, _)| Motion {
+                name: name.clone(),
+                ..Motion::default()
+            })
+            .collect(),
+        ..MotionFile::default()
+    };
+    let source = crate::cmd::input::select(&names, motion, input)?;
+    if motion.is_none() && names.motions.len() > 1 {
         crate::log::note(format!(
             "fitting subject '{}' of {} (choose with --motion)",
             source.name,
-            file.motions.len()
+            names.motions.len()
         ));
     }
-    let Some(sensor) = source.markers() else {
-        anyhow::bail!("{}: no markers to fit", input.display());
-    };
+    let index = names
+        .motions
+        .iter()
+        .position(|m| std::ptr::eq(m, source))
+        .unwrap_or_default();
+    let points = &groups[index].1;
     let name = match source.name.as_str() {
         "markers" => input
             .file_stem()
             .map_or("subject".into(), |s| s.to_string_lossy().into_owned()),
         n => n.to_owned(),
     };
+    let sensor = capture.markers.subject_sensor(points);
+    drop(capture);
     let subject = Subject {
         name,
-        markers: MarkerMotion::from_marker_sensor(sensor, None),
         height_m,
         mass_kg: None,
-        sensor: Some(sensor),
+        sensor,
     };
-    let (fitted, report, warnings) = run(&subject, input, args)?;
+    let (fitted, report, warnings) = run(subject, input, args)?;
     let out = MotionFile {
         motions: vec![fitted],
         ..MotionFile::default()
@@ -125,12 +144,11 @@ pub fn from_motion_file(
         })?;
     let subject = Subject {
         name: source.name.clone(),
-        markers: MarkerMotion::from_marker_sensor(sensor, None),
         height_m: height_m.or(source.height_m()),
         mass_kg: source.mass_kg(),
-        sensor: Some(sensor),
+        sensor: sensor.clone(),
     };
-    let (fitted, report, warnings) = run(&subject, input, args)?;
+    let (fitted, report, warnings) = run(subject, input, args)?;
     let mut out = mmm::convert::to_v2(file);
     for m in &mut out.motions {
         if m.name == source.name {
@@ -141,9 +159,35 @@ pub fn from_motion_file(
     Ok(Outcome::Warnings(warnings))
 }
 
-/// Fit and print a summary line and notes: the fitted motion, the report, the warnings.
+/// Fit the subject's markers (lent to the fit from its sensor, no copy) and print a summary line
+/// and notes: the fitted motion with the markers, the report, the warnings.
 fn run(
-    subject: &Subject<'_>,
+    mut subject: Subject,
+    input: &Path,
+    args: &FitArgs,
+) -> anyhow::Result<(Motion, fit::FitReport, Vec<String>)> {
+    let markers = MarkerMotion::take_from_marker_sensor(&mut subject.sensor);
+    let result = fit_markers(
+        &markers,
+        &subject.name,
+        (subject.height_m, subject.mass_kg),
+        input,
+        args,
+    );
+    markers.return_to_sensor(&mut subject.sensor);
+    let (mut motion, report, warnings) = result?;
+    motion
+        .sensors
+        .push(mmm::Sensor::MoCapMarker(subject.sensor));
+    Ok((motion, report, warnings))
+}
+
+/// Fit `markers` (the subject `name`, its height and mass if known) and print a summary line and
+/// notes: the fitted motion without markers, the report, the warnings.
+fn fit_markers(
+    markers: &MarkerMotion,
+    name: &str,
+    (height_m, mass_kg): (Option<f64>, Option<f64>),
     input: &Path,
     args: &FitArgs,
 ) -> anyhow::Result<(Motion, fit::FitReport, Vec<String>)> {
@@ -154,8 +198,8 @@ fn run(
         .transpose()?;
     let mut options = FitOptions {
         marker_set,
-        height_m: subject.height_m,
-        mass_kg: args.mass.or(subject.mass_kg),
+        height_m,
+        mass_kg: args.mass.or(mass_kg),
         calibrate: args.calibrate.is_some(),
         smoothness: args.smoothness.unwrap_or(0.0),
         threads: 0,
@@ -163,13 +207,13 @@ fn run(
     if let Some(Some(path)) = &args.calibrate {
         options = calibrate_on_static(path, &options)?;
     }
-    let mut result = fit::fit(&subject.markers, &options)
-        .with_context(|| format!("{}: fitting motion '{}'", input.display(), subject.name))?;
+    let mut result = fit::fit(markers, &options)
+        .with_context(|| format!("{}: fitting motion '{name}'", input.display()))?;
     result.report.calibrated = args.calibrate.is_some();
     let r = &result.report;
     crate::log::note(format!(
         "fitted '{}': {} of {} frames, {} markers of set {}, height {:.3} m ({}), RMS mean {:.1} mm, median {:.1} mm, p95 {:.1} mm, {:.0} frames/s",
-        subject.name,
+        name,
         r.fitted_frames,
         r.frames,
         r.markers_used.len(),
@@ -202,7 +246,7 @@ fn run(
             r.markers_not_fitted.join(", ")
         ));
     }
-    let motion = result.to_motion(&subject.name, subject.sensor.cloned());
+    let motion = result.to_motion(name, None);
     Ok((motion, result.report, result.warnings))
 }
 

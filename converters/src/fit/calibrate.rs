@@ -31,6 +31,24 @@ pub fn calibrate(
     observed: &[Option<[f64; 3]>],
     usable: &[usize],
 ) -> KinematicTree {
+    let n = tree.point_count();
+    calibrate_of(
+        tree,
+        weights,
+        lines,
+        &|f| observed[f * n..(f + 1) * n].to_vec(),
+        usable,
+    )
+}
+
+/// [`calibrate`] with frame `f`'s observations made on demand by `frame`.
+pub(crate) fn calibrate_of(
+    tree: &KinematicTree,
+    weights: &[f64],
+    lines: &[Option<Vector3<f64>>],
+    frame: &dyn Fn(usize) -> Vec<Option<[f64; 3]>>,
+    usable: &[usize],
+) -> KinematicTree {
     let picked: Vec<usize> = (0..FRAMES.min(usable.len()))
         .map(|i| usable[i * usable.len() / FRAMES.min(usable.len())])
         .collect();
@@ -39,7 +57,7 @@ pub fn calibrate(
     // Each frame's pose of the last round starts its fit in the next (offsets move little).
     let mut seeds: Vec<Option<FrameFit>> = vec![None; picked.len()];
     for _ in 0..ROUNDS {
-        let (sums, counts) = local_sums(&current, weights, lines, observed, &picked, &mut seeds);
+        let (sums, counts) = local_sums(&current, weights, lines, frame, &picked, &mut seeds);
         let points: Vec<AttachedPoint> = current
             .points()
             .iter()
@@ -63,7 +81,7 @@ fn local_sums(
     tree: &KinematicTree,
     weights: &[f64],
     lines: &[Option<Vector3<f64>>],
-    observed: &[Option<[f64; 3]>],
+    frame: &dyn Fn(usize) -> Vec<Option<[f64; 3]>>,
     frames: &[usize],
     seeds: &mut [Option<FrameFit>],
 ) -> (Vec<Vector3<f64>>, Vec<f64>) {
@@ -73,8 +91,8 @@ fn local_sums(
     let mut solver = FrameSolver::new(tree, weights, 0.0).with_lines(lines);
     let mut previous: Option<FrameFit> = None;
     for (&f, seed) in frames.iter().zip(seeds.iter_mut()) {
-        let obs = &observed[f * n..(f + 1) * n];
-        let Some(fit) = solver.fit(obs, seed.as_ref().or(previous.as_ref())) else {
+        let obs = frame(f);
+        let Some(fit) = solver.fit(&obs, seed.as_ref().or(previous.as_ref())) else {
             continue;
         };
         *seed = Some(fit.clone());

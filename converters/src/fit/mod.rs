@@ -205,14 +205,17 @@ pub fn fit(markers: &MarkerMotion, options: &FitOptions) -> Result<Fit, FitError
         .iter()
         .map(|&d| set.markers[d].slide.map(SlideAxis::direction))
         .collect();
-    let observed = observations(markers, &matched.capture_points);
+    // Each frame's observations are made when it is fitted: a frames × markers copy of the
+    // capture (32 bytes a sample) was as large as the capture itself.
+    let observed = |f: usize| observation(markers, f, &matched.capture_points);
     let points = matched.defs.len();
     let needed = MIN_MARKERS.max(points.div_ceil(3));
     let usable: Vec<usize> = (0..markers.frames)
         .filter(|&f| {
-            observed[f * points..(f + 1) * points]
+            matched
+                .capture_points
                 .iter()
-                .flatten()
+                .filter(|&&p| visible(markers, f, p).is_some())
                 .count()
                 >= needed
         })
@@ -223,14 +226,20 @@ pub fn fit(markers: &MarkerMotion, options: &FitOptions) -> Result<Fit, FitError
     let (height_m, height_source) = match options.height_m {
         Some(h) => (h, HeightSource::Given),
         None => (
-            scaling::estimate_height(&observed_joints.tree, &weights, &lines, &observed, &usable),
+            scaling::estimate_height_of(
+                &observed_joints.tree,
+                &weights,
+                &lines,
+                &observed,
+                &usable,
+            ),
             HeightSource::Estimated,
         ),
     };
     let mass_kg = options.mass_kg.unwrap_or(DEFAULT_MASS_KG);
     let mut fitted_tree = observed_joints.tree.scaled(height_m, mass_kg);
     if options.calibrate {
-        fitted_tree = calibrate::calibrate(&fitted_tree, &weights, &lines, &observed, &usable);
+        fitted_tree = calibrate::calibrate_of(&fitted_tree, &weights, &lines, &observed, &usable);
     }
     // The written motion has every body joint; the calibrated offsets carry over (same points).
     let tree = KinematicTree::new(
@@ -244,8 +253,9 @@ pub fn fit(markers: &MarkerMotion, options: &FitOptions) -> Result<Fit, FitError
         usable.iter().for_each(|&f| m[f] = true);
         m
     };
-    let mut frames = fit_frames(&fitted_tree, &weights, &lines, options, &observed, &mask);
-    for (fit, _) in frames.iter_mut().flatten() {
+    let (mut frames, errors) =
+        fit_frames(&fitted_tree, &weights, &lines, options, &observed, &mask);
+    for fit in frames.iter_mut().flatten() {
         fit.x = observed_joints.expand(&fit.x, tree.dof_count());
     }
     let solve_s = solve_started.elapsed().as_secs_f64();
@@ -256,13 +266,17 @@ pub fn fit(markers: &MarkerMotion, options: &FitOptions) -> Result<Fit, FitError
             "{skipped} frame(s) with fewer than {needed} visible markers were not fitted but interpolated from their neighbours"
         ));
     }
-    let x = fill_gaps(&frames);
     let labels: Vec<String> = matched
         .defs
         .iter()
         .map(|&d| set.markers[d].label.clone())
         .collect();
-    let mut report = report::build(&frames, &labels, points, &tree, &x);
+    let mut report = report::build(&frames, &errors, &labels, points, &tree, &[]);
+    // The per-marker errors are in the report now: free them before the gaps are filled, and
+    // move each fitted frame's parameters instead of copying them.
+    drop(errors);
+    let x = fill_gaps(frames.into_iter().map(|f| f.map(|fit| fit.x)).collect());
+    report.limit_violations = report::limit_violations(&tree, &x);
     report.height_m = height_m;
     report.height_source = match height_source {
         HeightSource::Given => "given",
@@ -454,14 +468,13 @@ fn visible(markers: &MarkerMotion, f: usize, p: usize) -> Option<[f64; 3]> {
         .filter(|v| v.iter().all(|c| c.is_finite()))
 }
 
-/// Observations frames × used points, mm.
-fn observations(markers: &MarkerMotion, points: &[usize]) -> Vec<Option<[f64; 3]>> {
-    let mut out = Vec::with_capacity(markers.frames * points.len());
-    for f in 0..markers.frames {
-        out.extend(points.iter().map(|&p| visible(markers, f, p)));
-    }
-    out
+/// The observations of frame `f`: the used points, mm.
+fn observation(markers: &MarkerMotion, f: usize, points: &[usize]) -> Vec<Option<[f64; 3]>> {
+    points.iter().map(|&p| visible(markers, f, p)).collect()
 }
+
+/// Frame `f`'s observations, made on demand (shared by the fitting threads).
+pub(crate) type Observed<'a> = dyn Fn(usize) -> Vec<Option<[f64; 3]>> + Sync + 'a;
 
 /// The normalised reference model with the fingers and locked joints fixed at 0 and the used
 /// markers as its points (in `defs` order).
@@ -490,8 +503,22 @@ fn model_error(set: &MarkerSet, e: mmm::kinematics::TreeError) -> FitError {
     }
 }
 
-/// A fitted frame with its per-marker errors (mm, `None` = not seen).
-pub(crate) type FrameResult = Option<(FrameFit, Vec<Option<f64>>)>;
+/// A fitted frame (`None`: not fitted).
+pub(crate) type FrameResult = Option<FrameFit>;
+
+/// Per-marker errors of every frame, frames × points, mm ([`UNSEEN`]: not seen, or the frame not
+/// fitted). One allocation for all frames, so that freeing it gives the memory back (a small
+/// vector per frame, 0.1 GB for 176,851 frames, stayed resident in the allocator's arenas), at
+/// 8 bytes a sample (an `Option<f64>` takes 16).
+pub(crate) type FrameErrors = Vec<f64>;
+
+/// The error slot of a marker not seen: a NaN no arithmetic makes (a NaN error stays a NaN).
+pub(crate) const UNSEEN: f64 = f64::from_bits(0x7ff4_0000_dead_beef);
+
+/// Whether an error slot holds an error.
+pub(crate) fn seen(e: f64) -> bool {
+    e.to_bits() != UNSEEN.to_bits()
+}
 
 /// Fit every frame marked in `mask`, in contiguous chunks on `options.threads` threads.
 fn fit_frames(
@@ -499,17 +526,19 @@ fn fit_frames(
     weights: &[f64],
     lines: &[Option<Vector3<f64>>],
     options: &FitOptions,
-    observed: &[Option<[f64; 3]>],
+    observed: &Observed<'_>,
     mask: &[bool],
-) -> Vec<FrameResult> {
+) -> (Vec<FrameResult>, FrameErrors) {
     let frames = mask.len();
+    let points = tree.point_count();
     let threads = match options.threads {
         0 => std::thread::available_parallelism().map_or(1, |n| n.get()),
         n => n,
     }
     .clamp(1, frames.max(1));
-    let chunk = frames.div_ceil(threads);
-    let run = |range: std::ops::Range<usize>| {
+    let chunk = frames.div_ceil(threads).max(1);
+    let mut errors: FrameErrors = vec![UNSEEN; frames * points];
+    let run = |range: std::ops::Range<usize>, errors: &mut [f64]| {
         fit_range(
             tree,
             weights,
@@ -518,17 +547,20 @@ fn fit_frames(
             observed,
             mask,
             range,
+            errors,
         )
     };
-    if threads == 1 {
-        return run(0..frames);
+    if threads == 1 || points == 0 {
+        let fits = run(0..frames, &mut errors);
+        return (fits, errors);
     }
-    std::thread::scope(|scope| {
-        let handles: Vec<_> = (0..frames)
-            .step_by(chunk)
-            .map(|start| {
-                let range = start..(start + chunk).min(frames);
-                (range.len(), scope.spawn(move || run(range)))
+    let fits = std::thread::scope(|scope| {
+        let handles: Vec<_> = errors
+            .chunks_mut(chunk * points)
+            .enumerate()
+            .map(|(k, errors)| {
+                let range = k * chunk..((k + 1) * chunk).min(frames);
+                (range.len(), scope.spawn(move || run(range, errors)))
             })
             .collect();
         // A chunk whose thread panicked (a bug) counts as not fitted rather than shifting frames.
@@ -536,29 +568,36 @@ fn fit_frames(
             .into_iter()
             .flat_map(|(len, h)| h.join().unwrap_or_else(|_| vec![None; len]))
             .collect()
-    })
+    });
+    (fits, errors)
 }
 
-/// Fit `range` frame after frame, warm-starting from the last fitted frame.
+/// Fit `range` frame after frame, warm-starting from the last fitted frame; each fitted frame's
+/// per-marker errors go to its row of `errors` (`range.len()` × points).
+#[allow(clippy::too_many_arguments)]
 pub(crate) fn fit_range(
     tree: &KinematicTree,
     weights: &[f64],
     lines: &[Option<Vector3<f64>>],
     smoothness: f64,
-    observed: &[Option<[f64; 3]>],
+    observed: &Observed<'_>,
     mask: &[bool],
     range: std::ops::Range<usize>,
+    errors: &mut [f64],
 ) -> Vec<FrameResult> {
     let points = tree.point_count();
+    let start = range.start;
     let mut solver = FrameSolver::new(tree, weights, smoothness).with_lines(lines);
     let mut previous: Option<FrameFit> = None;
     // Parameter change between the two last fitted frames, when they are consecutive.
     let mut velocity: Option<Vec<f64>> = None;
     range
         .map(|f| {
-            let obs = &observed[f * points..(f + 1) * points];
             let fit = mask[f]
-                .then(|| solver.fit_tracking(obs, previous.as_ref(), velocity.as_deref()))
+                .then(|| {
+                    let obs = observed(f);
+                    solver.fit_tracking(&obs, previous.as_ref(), velocity.as_deref())
+                })
                 .flatten();
             velocity = match (&fit, &previous) {
                 (Some(now), Some(before)) => {
@@ -567,24 +606,22 @@ pub(crate) fn fit_range(
                 _ => None,
             };
             previous.clone_from(&fit);
-            let errors = solver.errors_mm(fit.as_ref()?);
-            Some((fit?, errors))
+            let e = solver.errors_mm(fit.as_ref()?);
+            let row = &mut errors[(f - start) * points..(f - start + 1) * points];
+            for (slot, e) in row.iter_mut().zip(e) {
+                *slot = e.unwrap_or(UNSEEN);
+            }
+            fit
         })
         .collect()
 }
 
-/// Parameters of every frame: fitted ones as they are, the others linearly interpolated between
-/// the nearest fitted frames (held constant before the first and after the last). Angles are
-/// interpolated along the shorter way round.
-fn fill_gaps(frames: &[FrameResult]) -> Vec<Vec<f64>> {
+/// Parameters of every frame: fitted ones as they are (moved, not copied), the others linearly
+/// interpolated between the nearest fitted frames (held constant before the first and after the
+/// last). Angles are interpolated along the shorter way round.
+fn fill_gaps(mut frames: Vec<Option<Vec<f64>>>) -> Vec<Vec<f64>> {
     let fitted: Vec<usize> = (0..frames.len()).filter(|&f| frames[f].is_some()).collect();
-    let x_of = |f: usize| {
-        frames[f]
-            .as_ref()
-            .map(|(fit, _)| fit.x.clone())
-            .unwrap_or_default()
-    };
-    let mut out = Vec::with_capacity(frames.len());
+    let mut out: Vec<Vec<f64>> = Vec::with_capacity(frames.len());
     let mut next = 0; // index into `fitted` of the first fitted frame ≥ f
     for f in 0..frames.len() {
         while next < fitted.len() && fitted[next] < f {
@@ -592,13 +629,14 @@ fn fill_gaps(frames: &[FrameResult]) -> Vec<Vec<f64>> {
         }
         let after = fitted.get(next).copied();
         let before = next.checked_sub(1).map(|i| fitted[i]);
-        out.push(match (before, after) {
-            (_, Some(a)) if a == f => x_of(f),
+        // A fitted frame before `f` is in `out` already; one after it still in `frames`.
+        let x = match (before, after) {
+            (_, Some(a)) if a == f => frames[f].take().unwrap_or_default(),
             (Some(b), Some(a)) => {
                 let t = (f - b) as f64 / (a - b) as f64;
-                let (xb, xa) = (x_of(b), x_of(a));
+                let (xb, xa) = (&out[b], frames[a].as_deref().unwrap_or_default());
                 xb.iter()
-                    .zip(&xa)
+                    .zip(xa)
                     .enumerate()
                     .map(|(i, (u, v))| {
                         let d = if (3..ROOT_COLUMNS).contains(&i) {
@@ -610,10 +648,11 @@ fn fill_gaps(frames: &[FrameResult]) -> Vec<Vec<f64>> {
                     })
                     .collect()
             }
-            (Some(b), None) => x_of(b),
-            (None, Some(a)) => x_of(a),
+            (Some(b), None) => out[b].clone(),
+            (None, Some(a)) => frames[a].clone().unwrap_or_default(),
             (None, None) => Vec::new(),
-        });
+        };
+        out.push(x);
     }
     out
 }

@@ -9,7 +9,7 @@ use std::collections::BTreeMap;
 use mmm::kinematics::{KinematicTree, ROOT_COLUMNS};
 use serde::Serialize;
 
-use super::FrameResult;
+use super::{seen as is_seen, FrameErrors, FrameResult};
 
 /// What `--report` writes (field names are the JSON keys).
 #[derive(Debug, Clone, PartialEq, Serialize, Default)]
@@ -62,6 +62,7 @@ pub struct PerFrame {
 /// Statistics of the fitted frames; `x` = every frame's parameters (after gap filling).
 pub(crate) fn build(
     frames: &[FrameResult],
+    errors: &FrameErrors,
     labels: &[String],
     points: usize,
     tree: &KinematicTree,
@@ -69,14 +70,16 @@ pub(crate) fn build(
 ) -> FitReport {
     let rms_per_frame: Vec<Option<f64>> = frames
         .iter()
-        .map(|f| f.as_ref().map(|(f, _)| f.rms_mm))
+        .map(|f| f.as_ref().map(|f| f.rms_mm))
         .collect();
     let mut rms: Vec<f64> = rms_per_frame.iter().flatten().copied().collect();
     let mut sum_sq = vec![0.0; points];
     let mut seen = vec![0usize; points];
-    for (_, errors) in frames.iter().flatten() {
-        for (k, e) in errors.iter().enumerate().take(points) {
-            if let Some(e) = e {
+    let fitted = frames.iter().enumerate().filter(|(_, f)| f.is_some());
+    for (f, _) in fitted {
+        let row = &errors[f * points..(f + 1) * points];
+        for (k, &e) in row.iter().enumerate() {
+            if is_seen(e) {
                 sum_sq[k] += e * e;
                 seen[k] += 1;
             }
@@ -89,12 +92,7 @@ pub(crate) fn build(
         .map(|(k, l)| (l.clone(), (sum_sq[k] / seen[k] as f64).sqrt()))
         .collect();
     rms.sort_by(f64::total_cmp);
-    let (lo, hi) = (tree.lower_limits(), tree.upper_limits());
-    let limit_violations = x
-        .iter()
-        .flat_map(|x| x.iter().skip(ROOT_COLUMNS).enumerate())
-        .filter(|(j, v)| !(lo[*j] - 1e-9 <= **v && **v <= hi[*j] + 1e-9))
-        .count();
+    let limit_violations = limit_violations(tree, x);
     FitReport {
         frames: frames.len(),
         fitted_frames: rms.len(),
@@ -108,7 +106,7 @@ pub(crate) fn build(
             &frames
                 .iter()
                 .flatten()
-                .map(|(f, _)| f.iterations as f64)
+                .map(|f| f.iterations as f64)
                 .collect::<Vec<_>>(),
         ),
         per_frame: PerFrame {
@@ -116,6 +114,15 @@ pub(crate) fn build(
         },
         ..FitReport::default()
     }
+}
+
+/// Joint values of `x` (every frame's parameters) outside the limits of `tree`.
+pub(crate) fn limit_violations(tree: &KinematicTree, x: &[Vec<f64>]) -> usize {
+    let (lo, hi) = (tree.lower_limits(), tree.upper_limits());
+    x.iter()
+        .flat_map(|x| x.iter().skip(ROOT_COLUMNS).enumerate())
+        .filter(|(j, v)| !(lo[*j] - 1e-9 <= **v && **v <= hi[*j] + 1e-9))
+        .count()
 }
 
 fn mean(v: &[f64]) -> f64 {

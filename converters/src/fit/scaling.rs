@@ -35,6 +35,25 @@ pub fn estimate_height(
     observed: &[Option<[f64; 3]>],
     usable: &[usize],
 ) -> f64 {
+    let n = normalised.point_count();
+    estimate_height_of(
+        normalised,
+        weights,
+        lines,
+        &|f| observed[f * n..(f + 1) * n].to_vec(),
+        usable,
+    )
+}
+
+/// [`estimate_height`] with frame `f`'s observations made on demand by `frame` (no frames ×
+/// markers copy of the capture).
+pub(crate) fn estimate_height_of(
+    normalised: &KinematicTree,
+    weights: &[f64],
+    lines: &[Option<Vector3<f64>>],
+    frame: &dyn Fn(usize) -> Vec<Option<[f64; 3]>>,
+    usable: &[usize],
+) -> f64 {
     let early = &usable[..usable.len().min(EARLY_FRAMES)];
     let picked: Vec<usize> = (0..FRAMES.min(early.len()))
         .map(|i| early[i * early.len() / FRAMES.min(early.len())])
@@ -45,11 +64,10 @@ pub fn estimate_height(
     let cost = |h: f64| {
         let tree = normalised.scaled(h, 1.0);
         let mut solver = FrameSolver::new(&tree, weights, 0.0).with_lines(lines);
-        let n = tree.point_count();
         let mut seeds = seeds.borrow_mut();
         let mut rms = Vec::with_capacity(picked.len());
         for (&f, seed) in picked.iter().zip(seeds.iter_mut()) {
-            let fit = solver.fit(&observed[f * n..(f + 1) * n], seed.as_ref());
+            let fit = solver.fit(&frame(f), seed.as_ref());
             if let Some(fit) = fit {
                 rms.push(fit.rms_mm);
                 *seed = Some(fit);
