@@ -306,7 +306,9 @@ fn from_capture(
     out: Out,
     options: &ExportOptions,
 ) -> anyhow::Result<ExportSummary> {
-    let capture = super::capture::read(input, None, options.export.up)?;
+    let mut capture = super::capture::read(input, None, options.export.up)?;
+    // No export writes C3D residuals: free them (4 bytes a sample) before the output's copy.
+    capture.markers.residuals = None;
     let format = write_markers(&capture.markers, output, out, options.capture_output_up())?;
     Ok(ExportSummary {
         format,

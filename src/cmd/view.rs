@@ -51,13 +51,10 @@ pub fn scene(args: &Args, warnings: &mut Vec<String>) -> anyhow::Result<Scene> {
         .input
         .file_name()
         .map_or_else(String::new, |n| n.to_string_lossy().into_owned());
-    let file = if input::kind(&args.input)? == InputKind::Capture {
-        let capture = super::capture::read(&args.input, args.mapping.as_deref(), args.up)?;
-        warnings.extend(capture.warnings.iter().cloned());
-        capture.to_motion_file()
-    } else {
-        input::read_motions(&args.input)?
-    };
+    if input::kind(&args.input)? == InputKind::Capture {
+        return capture_scene(args, title, warnings);
+    }
+    let file = input::read_motions(&args.input)?;
     let motions: Vec<&mmm::Motion> = match &args.motion {
         Some(_) => vec![input::select(&file, args.motion.as_deref(), &args.input)?],
         None => file.motions.iter().collect(),
@@ -89,6 +86,44 @@ pub fn scene(args: &Args, warnings: &mut Vec<String>) -> anyhow::Result<Scene> {
             note_decimation(&track, markers.frames());
             scene.markers.push(track);
         }
+    }
+    Ok(scene)
+}
+
+/// A capture's page: per subject (the motions `to_motion_file` would make, `--motion` picks one)
+/// its markers, read from the capture for the frames the page shows (no copy of the capture).
+fn capture_scene(args: &Args, title: String, warnings: &mut Vec<String>) -> anyhow::Result<Scene> {
+    let capture = super::capture::read(&args.input, args.mapping.as_deref(), args.up)?;
+    warnings.extend(capture.warnings.iter().cloned());
+    let groups = capture.markers.subject_groups();
+    let names = mmm::MotionFile {
+        motions: groups
+            .iter()
+            .map(|(name, _)| mmm::Motion {
+                name: name.clone(),
+                ..mmm::Motion::default()
+            })
+            .collect(),
+        ..mmm::MotionFile::default()
+    };
+    let chosen = match &args.motion {
+        Some(_) => {
+            let m = input::select(&names, args.motion.as_deref(), &args.input)?;
+            names.motions.iter().position(|n| std::ptr::eq(n, m))
+        }
+        None => None,
+    };
+    let mut scene = Scene {
+        title,
+        ..Default::default()
+    };
+    for (k, (name, points)) in groups.iter().enumerate() {
+        if chosen.is_some_and(|c| c != k) {
+            continue;
+        }
+        let track = view::capture_marker_track(name, &capture.markers, points);
+        note_decimation(&track, capture.markers.frames);
+        scene.markers.push(track);
     }
     Ok(scene)
 }

@@ -113,6 +113,33 @@ pub fn marker_track(name: &str, sensor: &MarkerSensor) -> Track {
     }
 }
 
+/// The markers of one subject of a capture (`points`, labels without `Subject:` prefix) as a
+/// track: the [`marker_track`] of the sensor `MarkerMotion::subject_sensor` would make, read
+/// from the capture directly (only the frames a page shows, no full copy).
+pub fn capture_marker_track(
+    name: &str,
+    markers: &mmm_converters::MarkerMotion,
+    points: &[usize],
+) -> Track {
+    let stride = page_stride(markers.frames, points.len());
+    let frames = (0..markers.frames).step_by(stride);
+    let positions_mm = frames
+        .clone()
+        .flat_map(|f| points.iter().map(move |&p| markers.position_mm(f, p)))
+        .map(|p| p.filter(|p| p.iter().all(|v| v.is_finite())))
+        .collect();
+    Track {
+        name: name.to_string(),
+        points: points
+            .iter()
+            .map(|&p| mmm_converters::MarkerMotion::strip_prefix(&markers.labels[p]).to_string())
+            .collect(),
+        parents: vec![None; points.len()],
+        times_s: frames.map(|f| markers.time_s(f)).collect(),
+        positions_mm,
+    }
+}
+
 impl Track {
     /// The frames a page shows ([`page_stride`]): the track itself when within the caps.
     pub fn for_page(mut self) -> Track {
@@ -448,5 +475,29 @@ mod tests {
         let page = long.for_page();
         assert_eq!(page.times_s.len(), frames.div_ceil(4));
         assert_eq!(page.positions_mm[1], Some([4.0; 3]));
+    }
+
+    #[test]
+    fn a_capture_track_is_the_track_of_its_sensor() {
+        let frames = 2 * MAX_PAGE_FRAMES + 1;
+        let m = mmm_converters::MarkerMotion {
+            labels: vec!["S:A".into(), "x".into(), "S:B".into()],
+            kinds: vec![mmm_converters::PointKind::Marker; 3],
+            rate_hz: 100.0,
+            frames,
+            positions: mmm_converters::Positions::F32(
+                (0..3 * frames)
+                    .map(|k| [k as f32 * 0.37, -1.5, 2.0])
+                    .collect(),
+            ),
+            present: (0..3 * frames).map(|k| k % 5 != 0).collect(),
+            ..Default::default()
+        };
+        for (name, points) in m.subject_groups() {
+            let direct = capture_marker_track(&name, &m, &points);
+            let via_sensor = marker_track(&name, &m.subject_sensor(&points));
+            assert_eq!(direct, via_sensor);
+            assert_eq!(direct.times_s.len(), frames.div_ceil(3));
+        }
     }
 }

@@ -205,8 +205,7 @@ impl Scene {
             });
         }
         if let Some(sensor) = motion.markers().filter(|m| m.frames() > 0) {
-            let markers = MarkerMotion::from_marker_sensor(sensor, None);
-            scene.markers = Some(Scene::markers_track(&markers));
+            scene.markers = Some(sensor_track(sensor));
         }
         scene.metadata.insert("motion".into(), motion.name.clone());
         scene.metadata.insert(
@@ -277,6 +276,23 @@ impl Scene {
         .flat_map(|t| t.iter().copied())
         .filter(|t| t.is_finite())
         .fold(f64::INFINITY, f64::min)
+    }
+}
+
+/// [`Scene::markers_track`] of the sensor's marker motion, without making that copy first.
+fn sensor_track(sensor: &mmm::MarkerSensor) -> PointsTrack {
+    let n = sensor.labels.len();
+    let frames = sensor.frames();
+    let positions_m = (0..frames * n)
+        .map(|k| {
+            let present = sensor.present.get(k).copied().unwrap_or(false);
+            present.then(|| sensor.positions_mm[k].map(|x| x / 1000.0))
+        })
+        .collect();
+    PointsTrack {
+        labels: sensor.labels.clone(),
+        times_s: sensor.timesteps_s.clone(),
+        positions_m,
     }
 }
 
