@@ -394,7 +394,7 @@ mod tests {
             name: "m\u{e4}</x> \"q\"\\\n".into(),
             points: vec!["a</b".into(), "\u{1f600}".into(), String::new()],
             parents: vec![None, Some(0), Some(1)],
-            times_s: vec![0.0, 1e-7, f64::NAN, 12345.678_912_3],
+            times_s: vec![0.0, 1e-7, f64::NAN, 12_345.678_912_3],
             positions_mm: (0..12)
                 .map(|k| match k % 4 {
                     0 => None,

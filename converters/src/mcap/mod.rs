@@ -564,7 +564,7 @@ mod streaming_tests {
             markers: Some(PointsTrack {
                 times_s: (0..frames).map(|f| f as f64 / 100.0).collect(),
                 positions_m: (0..frames * labels.len())
-                    .map(|k| (k % 7 != 0).then(|| [k as f64 * 1e-3, 0.5, 1.0]))
+                    .map(|k| (k % 7 != 0).then_some([k as f64 * 1e-3, 0.5, 1.0]))
                     .collect(),
                 labels,
             }),
