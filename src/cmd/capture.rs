@@ -65,10 +65,11 @@ pub fn convert(
         }
         "xml" => {
             let (motion, height, args) = fit;
-            let fitted = super::fit::from_capture(&capture, input, output, motion, height, args)?;
+            let frames = capture.markers.frames;
+            let fitted = super::fit::from_capture(capture, input, output, motion, height, args)?;
             return Ok(super::convert::Converted {
                 outcome: fitted.outcome,
-                frames: Some(capture.markers.frames),
+                frames: Some(frames),
                 rms_mm_mean: Some(fitted.rms_mm_mean),
             });
         }

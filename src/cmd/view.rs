@@ -40,8 +40,7 @@ pub fn run(args: Args) -> exit::Result {
             args.input.display()
         );
     }
-    let html = scene.to_html();
-    write_atomically(&args.output, |w| Ok(w.write_all(html.as_bytes())?))?;
+    write_atomically(&args.output, |w| Ok(scene.write_html(w)?))?;
     Ok(Outcome::Warnings(warnings))
 }
 
@@ -52,13 +51,10 @@ pub fn scene(args: &Args, warnings: &mut Vec<mmm::Warning>) -> anyhow::Result<Sc
         .input
         .file_name()
         .map_or_else(String::new, |n| n.to_string_lossy().into_owned());
-    let file = if input::kind(&args.input)? == InputKind::Capture {
-        let capture = super::capture::read(&args.input, args.mapping.as_deref(), args.up)?;
-        warnings.extend(capture.warnings.iter().cloned());
-        capture.to_motion_file()
-    } else {
-        input::read_motions(&args.input)?
-    };
+    if input::kind(&args.input)? == InputKind::Capture {
+        return capture_scene(args, title, warnings);
+    }
+    let file = input::read_motions(&args.input)?;
     let motions: Vec<&mmm::Motion> = match &args.motion {
         Some(_) => vec![input::select(&file, args.motion.as_deref(), &args.input)?],
         None => file.motions.iter().collect(),
@@ -70,12 +66,18 @@ pub fn scene(args: &Args, warnings: &mut Vec<mmm::Warning>) -> anyhow::Result<Sc
     for motion in motions {
         if let Some(robot) = super::robot_motion::robot_model(motion, &args.input)? {
             let frames = super::robot_motion::LinkFrames::of(&robot.robot, motion, warnings);
-            scene
-                .robots
-                .push(super::robot_motion::view_track(motion, &frames));
+            let track = super::robot_motion::view_track(motion, &frames);
+            let all = track.times_s.len();
+            let track = track.for_page();
+            note_decimation(&track, all);
+            scene.robots.push(track);
         } else if motion.kinematic_sensors().next().is_some() {
             match super::convert::model_for(motion, &args.input, args.height, warnings) {
-                Ok(tree) => scene.skeletons.push(view::skeleton_track(motion, &tree)),
+                Ok(tree) => {
+                    let (track, frames) = view::skeleton_track(motion, &tree);
+                    note_decimation(&track, frames);
+                    scene.skeletons.push(track);
+                }
                 Err(e) => warnings.push(mmm::Warning::new(
                     mmm::WarningKind::DataDropped,
                     format!("motion '{}': no skeleton: {e:#}", motion.name),
@@ -83,12 +85,61 @@ pub fn scene(args: &Args, warnings: &mut Vec<mmm::Warning>) -> anyhow::Result<Sc
             }
         }
         if let Some(markers) = motion.markers() {
-            scene
-                .markers
-                .push(view::marker_track(&motion.name, markers));
+            let track = view::marker_track(&motion.name, markers);
+            note_decimation(&track, markers.frames());
+            scene.markers.push(track);
         }
     }
     Ok(scene)
+}
+
+/// A capture's page: per subject (the motions `to_motion_file` would make, `--motion` picks one)
+/// its markers, read from the capture for the frames the page shows (no copy of the capture).
+fn capture_scene(
+    args: &Args,
+    title: String,
+    warnings: &mut Vec<mmm::Warning>,
+) -> anyhow::Result<Scene> {
+    let capture = super::capture::read(&args.input, args.mapping.as_deref(), args.up)?;
+    warnings.extend(capture.warnings.iter().cloned());
+    let groups = capture.markers.subject_groups();
+    let names = mmm::MotionFile {
+        motions: groups
+            .iter()
+            .map(|(name, _)| mmm::Motion {
+                name: name.clone(),
+                ..mmm::Motion::default()
+            })
+            .collect(),
+        ..mmm::MotionFile::default()
+    };
+    let chosen = match &args.motion {
+        Some(_) => {
+            let m = input::select(&names, args.motion.as_deref(), &args.input)?;
+            names.motions.iter().position(|n| std::ptr::eq(n, m))
+        }
+        None => None,
+    };
+    let mut scene = Scene {
+        title,
+        ..Default::default()
+    };
+    for (k, (name, points)) in groups.iter().enumerate() {
+        if chosen.is_some_and(|c| c != k) {
+            continue;
+        }
+        let track = view::capture_marker_track(name, &capture.markers, points);
+        note_decimation(&track, capture.markers.frames);
+        scene.markers.push(track);
+    }
+    Ok(scene)
+}
+
+/// A note when a track shows fewer frames than its motion has (a long motion on one page).
+fn note_decimation(track: &view::Track, frames: usize) {
+    if let Some(note) = view::decimation_note(track, frames) {
+        crate::log::note(note);
+    }
 }
 
 /// The page of a motion file already in memory (for `mmm demo`).
@@ -106,14 +157,13 @@ pub fn write_motion_page(
             motion.height_m().unwrap_or(1.0),
             motion.mass_kg().unwrap_or(1.0),
         );
-        scene.skeletons.push(view::skeleton_track(motion, &tree));
+        scene.skeletons.push(view::skeleton_track(motion, &tree).0);
         if let Some(markers) = motion.markers() {
             scene
                 .markers
                 .push(view::marker_track(&motion.name, markers));
         }
     }
-    let html = scene.to_html();
-    write_atomically(output, |w| Ok(w.write_all(html.as_bytes())?))
+    write_atomically(output, |w| Ok(scene.write_html(w)?))
         .with_context(|| format!("writing {}", output.display()))
 }
