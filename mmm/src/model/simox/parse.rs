@@ -20,7 +20,12 @@ pub(crate) struct Doc<'a> {
 
 impl Doc<'_> {
     pub fn location(&self, offset: usize, element_path: &str) -> Location {
-        let before = &self.src[..offset.min(self.src.len())];
+        // An offset inside a multi-byte character (a BOM the parser skipped) counts from its start.
+        let mut end = offset.min(self.src.len());
+        while !self.src.is_char_boundary(end) {
+            end -= 1;
+        }
+        let before = &self.src[..end];
         let line = before.matches('\n').count() + 1;
         let column = before.rsplit('\n').next().map_or(0, |l| l.chars().count()) + 1;
         Location {

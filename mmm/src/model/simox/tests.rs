@@ -500,3 +500,11 @@ fn hostile_documents_fail_fast() {
     // A BOM alone is no problem.
     load_str(&format!("\u{feff}{}", robot("<RobotNode name='R'/>"))).expect("BOM");
 }
+
+/// Found by `cargo fuzz run simox`: an error located inside a UTF-8 BOM sliced the text inside a
+/// character and panicked.
+#[test]
+fn an_error_inside_a_bom_is_located_without_panicking() {
+    let text = String::from_utf8_lossy(&[0xef, 0xbb, 0xbf, 0x1d, 0x26, 0xbf]).into_owned();
+    assert!(super::load_str(&text).is_err());
+}
