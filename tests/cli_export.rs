@@ -194,7 +194,7 @@ fn bvh_nesting_is_capped_and_a_chain_at_the_cap_still_converts() {
     let bvh_out = dir.path().join("cap_out.bvh");
     let out = mmm(&["convert", s(&at_cap), "-o", s(&bvh_out), "--bvh-unit", "mm"]);
     assert!(out.status.success(), "{}", stderr(&out));
-    let back = mmm(&["info", s(&bvh_out), "--json"]);
+    let back = mmm(&["info", s(&bvh_out), "--json", "--bvh-unit", "mm"]);
     assert!(back.status.success(), "{}", stderr(&back));
     assert_eq!(json(&back)["points"], 1025, "1024 joints and the end site");
 }
