@@ -412,7 +412,10 @@ fn duplicate_capture_labels_get_unique_names_and_valid_outputs() {
         let Some(c3d) = corpus(rel) else { return };
         let xml = dir.path().join("dup.xml");
         // MACsample's header and POINT:SCALE disagree: a scale_conflict warning, exit 3.
-        let out = run(&["convert", s(&c3d), "-o", s(&xml), "--markers-only"], &[0, 3]);
+        let out = run(
+            &["convert", s(&c3d), "-o", s(&xml), "--markers-only"],
+            &[0, 3],
+        );
         assert!(stderr(&out).contains("renamed"), "{rel}: {}", stderr(&out));
         run(&["validate", s(&xml)], &[0]);
         let page = dir.path().join("dup.html");

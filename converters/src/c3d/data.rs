@@ -1,9 +1,11 @@
 //! The data section: how it is laid out (from header and parameters) and how it is decoded.
 //!
 //! Decisions that real files force (see the crate docs of [`super`]):
-//! - the frame stride comes from header word 3 (analog words per frame), not `ANALOG:USED`;
+//! - the frame stride comes from header word 3 (analog words per frame), not `ANALOG:USED`,
+//!   unless the data section's size contradicts it and confirms `ANALOG:USED × rate ratio`;
 //! - the frame count is `POINT:FRAMES` (unsigned), or for 65535 the `TRIAL` group or
-//!   `POINT:LONG_FRAMES`, or the data size; it is never more than the data holds;
+//!   `POINT:LONG_FRAMES`, or the data size without the last block's zero padding; it is never
+//!   more than the data holds;
 //! - a sample is invalid when its 4th word, read as the spec says, is negative or a coordinate is
 //!   not finite.
 
@@ -35,6 +37,9 @@ pub struct Layout {
     pub analog_scaling: Vec<(f32, f32)>,
     /// `ANALOG:FORMAT = UNSIGNED`: integer samples are u16.
     pub analog_unsigned: bool,
+    /// The frame count came from the data section's size (POINT:FRAMES 65535, no TRIAL or
+    /// POINT:LONG_FRAMES); [`Layout::trim_padding`] then drops the last block's zero padding.
+    pub counted_from_size: bool,
     /// Notes on inconsistencies that were resolved (not errors).
     pub warnings: Vec<mmm::Warning>,
 }
@@ -55,10 +60,6 @@ impl Layout {
             ));
         }
         let scale = point_scale(h, p, &mut warnings)?;
-        let analog_words = usize::from(h.analog_words_per_frame);
-        let (channels, samples_per_frame) = analog_shape(h, p, analog_words, &mut warnings);
-        let word = if float { 4 } else { 2 };
-        let stride = (4 * points + analog_words) * word;
         if h.data_start_block == 0 {
             return Err(ParseError::new(
                 Place::Byte(base + 16),
@@ -70,12 +71,29 @@ impl Layout {
             let what = format!("data section starts at byte {data_offset}, after the end of the file ({len} bytes)");
             return Err(ParseError::new(Place::Byte(base + 16), what));
         }
+        let data_bytes = len - data_offset;
+        let word = if float { 4 } else { 2 };
+        let (declared, counted) = declared_frames(h, p, &mut warnings);
+        let shape = frame_shape(h, p, points, word, declared, counted, data_bytes, base)?;
+        let Shape {
+            words: analog_words,
+            channels,
+            samples_per_frame,
+            ..
+        } = shape;
+        match &shape.guessed {
+            Some(why) => warnings.push(
+                mmm::Warning::new(mmm::WarningKind::LayoutGuessed, why.clone()).at("header word 3"),
+            ),
+            None => analog_used_check(p, analog_words, channels, samples_per_frame, &mut warnings),
+        }
+        let stride = (4 * points + analog_words) * word;
         let fit = if stride == 0 {
             usize::MAX
         } else {
-            ((len - data_offset) / stride as u64) as usize
+            (data_bytes / stride as u64) as usize
         };
-        let frames = frame_count(h, p, fit, &mut warnings);
+        let frames = cap_frames(declared, counted, fit, &mut warnings);
         let (analog_scaling, analog_unsigned) = analog_scaling(p, channels);
         Ok(Layout {
             points,
@@ -89,9 +107,161 @@ impl Layout {
             stride,
             analog_scaling,
             analog_unsigned,
+            counted_from_size: counted && fit != usize::MAX && frames > declared,
             warnings,
         })
     }
+
+    /// Drop trailing frames that are the zero padding of the last 512-byte block, when the frame
+    /// count came from the data size. `tail` holds the bytes of the last `tail.len() / stride`
+    /// frames; `len` is the file length.
+    pub fn trim_padding(&mut self, tail: &[u8], len: u64) {
+        if !self.counted_from_size || self.stride == 0 {
+            return;
+        }
+        let end = self.data_offset + (self.frames * self.stride) as u64;
+        let mut trimmed = 0;
+        for frame in tail.rchunks_exact(self.stride) {
+            let start = end - ((trimmed + 1) * self.stride) as u64;
+            // Padding starts after the last data byte, within the file's last block.
+            if start + 512 <= len || frame.iter().any(|&b| b != 0) || trimmed == self.frames {
+                break;
+            }
+            trimmed += 1;
+        }
+        self.frames -= trimmed;
+        if self.frames > 65535 {
+            let padding = if trimmed > 0 {
+                format!(" ({trimmed} trailing all-zero frames of block padding not counted)")
+            } else {
+                String::new()
+            };
+            self.warnings.push(
+                mmm::Warning::new(
+                    mmm::WarningKind::Guessed,
+                    format!(
+                        "POINT:FRAMES says 65535 and there is no TRIAL group or POINT:LONG_FRAMES: {} frames counted from the data section's size{padding}",
+                        self.frames
+                    ),
+                )
+                .at("POINT:FRAMES"),
+            );
+        }
+    }
+
+    /// How many frames' bytes [`Layout::trim_padding`] needs (the frames in the last block).
+    pub fn padding_frames(&self) -> usize {
+        if !self.counted_from_size || self.stride == 0 {
+            return 0;
+        }
+        (511 / self.stride + 1).min(self.frames)
+    }
+}
+
+/// Analog words per frame and their shape.
+#[derive(Debug)]
+struct Shape {
+    words: usize,
+    channels: usize,
+    samples_per_frame: usize,
+    /// Why the header's word 3 was not used, when it was not.
+    guessed: Option<String>,
+}
+
+/// The analog part of a frame. Header word 3 sets it (BTS and Elite write `ANALOG:USED = 0`
+/// with 6 or 18 analog words per frame), unless the data section's size contradicts it and
+/// confirms `ANALOG:USED × ANALOG:RATE / POINT:RATE` instead (a vendor file with word 3 = 16 for
+/// 16 channels at 7 samples per frame: read with word 3, analog samples become marker
+/// coordinates). A layout "fits" when the declared frames fill the data section up to the last
+/// block's padding. When the header's layout does not even hold the declared frames and another
+/// candidate exists that does not fit either, the layout is unknown: an error naming both.
+#[allow(clippy::too_many_arguments)]
+fn frame_shape(
+    h: &Header,
+    p: &Parameters,
+    points: usize,
+    word: usize,
+    declared: usize,
+    counted: bool,
+    data_bytes: u64,
+    base: u64,
+) -> Result<Shape, ParseError> {
+    let header_words = usize::from(h.analog_words_per_frame);
+    let (channels, samples_per_frame) = analog_shape(h, p, header_words);
+    let header = Shape {
+        words: header_words,
+        channels,
+        samples_per_frame,
+        guessed: None,
+    };
+    let Some((used, ratio)) = rate_shape(h, p).filter(|&(u, r)| u * r != header_words) else {
+        return Ok(header);
+    };
+    if counted {
+        // No independent frame count to check a layout against.
+        return Ok(header);
+    }
+    let need = |words: usize| declared as u128 * ((4 * points + words) * word) as u128;
+    let fits = |words: usize| {
+        let n = need(words);
+        n <= u128::from(data_bytes) && u128::from(data_bytes) - n < 512
+    };
+    if fits(header_words) {
+        return Ok(header);
+    }
+    let alt = used * ratio;
+    let describe = |words: usize| {
+        format!(
+            "{points} points + {words} analog words ({} bytes a frame)",
+            (4 * points + words) * word
+        )
+    };
+    if fits(alt) {
+        let why = format!(
+            "header word 3 says {header_words} analog words per frame, but the data section ({data_bytes} bytes) holds exactly the {declared} declared frames of {} (ANALOG:USED {used} × ANALOG:RATE/POINT:RATE {ratio}): using that",
+            describe(alt)
+        );
+        return Ok(Shape {
+            words: alt,
+            channels: used,
+            samples_per_frame: ratio,
+            guessed: Some(why),
+        });
+    }
+    if need(header_words) <= u128::from(data_bytes) {
+        // Holds the declared frames and more (other sections may follow the data).
+        return Ok(header);
+    }
+    Err(ParseError::new(
+        Place::Byte(base + 4),
+        format!(
+            "the data section ({data_bytes} bytes) fits neither frame layout for the {declared} declared frames: {} (header word 3) or {} (ANALOG:USED {used} × ANALOG:RATE/POINT:RATE {ratio}); the file may be truncated or its analog layout is inconsistent",
+            describe(header_words),
+            describe(alt)
+        ),
+    ))
+}
+
+/// `(ANALOG:USED, ANALOG:RATE / POINT:RATE)` when both are set, USED > 0 and the ratio is a
+/// whole number (1000 Hz over 60 Hz is not: such files store 17 samples per frame, word 3 rules).
+fn rate_shape(h: &Header, p: &Parameters) -> Option<(usize, usize)> {
+    let used = p.get("ANALOG", "USED")?.count_value()?;
+    let analog = p.get("ANALOG", "RATE")?.number()?;
+    let point = p
+        .get("POINT", "RATE")
+        .and_then(|r| r.number())
+        .filter(|r| r.is_finite() && *r > 0.0)
+        .unwrap_or(f64::from(h.frame_rate));
+    if !(used >= 1.0 && used <= 65535.0 && used.fract() == 0.0) || !(point > 0.0) {
+        return None;
+    }
+    let ratio = analog / point;
+    let whole = ratio.round();
+    if !(1.0..=65535.0).contains(&whole) || (ratio - whole).abs() > 1e-6 * whole {
+        return None;
+    }
+    let (used, whole) = (used as usize, whole as usize);
+    (used * whole <= 65535).then_some((used, whole))
 }
 
 /// POINT:USED, else the header's count. Writers store it as int16, some as a float: a float is
@@ -160,21 +330,12 @@ fn points_stored(h: &Header, p: &Parameters) -> bool {
     point_count(h, p).is_ok_and(|n| n > 0)
 }
 
-/// Channels and samples per frame. `ANALOG:USED` is trusted only when it matches header word 3:
-/// BTS and Elite write `USED = 0` with 6 or 18 analog words per frame.
-fn analog_shape(
-    h: &Header,
-    p: &Parameters,
-    words: usize,
-    warnings: &mut Vec<mmm::Warning>,
-) -> (usize, usize) {
+/// Channels and samples per frame for `words` analog words (header word 3).
+fn analog_shape(h: &Header, p: &Parameters, words: usize) -> (usize, usize) {
     if words == 0 {
         return (0, 0);
     }
-    let used = p
-        .get("ANALOG", "USED")
-        .and_then(|u| u.count_value())
-        .map(|u| u as usize);
+    let used = analog_used(p);
     let mut spf = usize::from(h.analog_samples_per_frame);
     if spf == 0 || words % spf != 0 {
         spf = match used {
@@ -182,56 +343,91 @@ fn analog_shape(
             _ => 1,
         };
     }
-    let channels = words / spf;
-    if used.is_some_and(|u| u != channels) {
-        warnings.push(mmm::Warning::new(mmm::WarningKind::LayoutGuessed, format!(
-            "ANALOG:USED = {} but header word 3 gives {words} analog words per frame = {channels} channels × {spf}",
-            used.unwrap_or(0)
-        )));
-    }
-    (channels, spf)
+    (words / spf, spf)
 }
 
-/// The frame count (rules of the C3D spec's "reading the frame count"), capped by what fits.
-fn frame_count(h: &Header, p: &Parameters, fit: usize, warnings: &mut Vec<mmm::Warning>) -> usize {
+fn analog_used(p: &Parameters) -> Option<usize> {
+    p.get("ANALOG", "USED")
+        .and_then(|u| u.count_value())
+        .map(|u| u as usize)
+}
+
+/// `ANALOG:USED` is trusted only when it matches header word 3.
+fn analog_used_check(
+    p: &Parameters,
+    words: usize,
+    channels: usize,
+    spf: usize,
+    warnings: &mut Vec<mmm::Warning>,
+) {
+    if words == 0 {
+        return;
+    }
+    if let Some(used) = analog_used(p).filter(|&u| u != channels) {
+        warnings.push(mmm::Warning::new(mmm::WarningKind::LayoutGuessed, format!(
+            "ANALOG:USED = {used} but header word 3 gives {words} analog words per frame = {channels} channels × {spf}"
+        )));
+    }
+}
+
+/// The declared frame count (rules of the C3D spec's "reading the frame count") and whether it
+/// is only 65535 with nothing else to go by, so that the data size decides ([`cap_frames`]).
+fn declared_frames(h: &Header, p: &Parameters, warnings: &mut Vec<mmm::Warning>) -> (usize, bool) {
     let stored = match p.get("POINT", "FRAMES").and_then(|f| f.count_value()) {
         Some(f) => f as usize,
         None => usize::from(h.last_frame).saturating_sub(usize::from(h.first_frame)) + 1,
     };
-    let mut frames = stored;
-    if stored == 65535 {
-        let trial = trial_frames(p);
-        let long = p
-            .get("POINT", "LONG_FRAMES")
-            .and_then(|l| l.count_value())
-            .map(|l| l as usize);
-        frames = match (long, trial) {
-            (Some(l), Some(t)) if l != t => {
-                warnings.push(mmm::Warning::new(
-                    mmm::WarningKind::ScaleConflict,
-                    format!("POINT:LONG_FRAMES {l} ≠ TRIAL frames {t}: using LONG_FRAMES"),
-                ));
-                l
-            }
-            (Some(l), _) => l,
-            (None, Some(t)) => t,
-            // No other count: whatever the data section holds.
-            (None, None) if fit != usize::MAX && fit > stored => fit,
-            (None, None) => stored,
-        };
+    if stored != 65535 {
+        return (stored, false);
     }
+    let trial = trial_frames(p);
+    let long = p
+        .get("POINT", "LONG_FRAMES")
+        .and_then(|l| l.count_value())
+        .map(|l| l as usize);
+    match (long, trial) {
+        (Some(l), Some(t)) if l != t => {
+            warnings.push(mmm::Warning::new(
+                mmm::WarningKind::ScaleConflict,
+                format!("POINT:LONG_FRAMES {l} ≠ TRIAL frames {t}: using LONG_FRAMES"),
+            ));
+            (l, false)
+        }
+        (Some(l), _) => (l, false),
+        (None, Some(t)) => (t, false),
+        (None, None) => (stored, true),
+    }
+}
+
+/// The frame count capped by what fits (`fit` frames; `usize::MAX` when a frame has no bytes).
+fn cap_frames(
+    declared: usize,
+    counted: bool,
+    fit: usize,
+    warnings: &mut Vec<mmm::Warning>,
+) -> usize {
     if fit == usize::MAX {
         // No points and no analog: nothing is stored per frame, so keep the count but within the
         // range a 16-bit header can state (a float FRAMES of 1e30 must not size any buffer).
-        frames = frames.min(65535);
-    } else if frames > fit {
-        warnings.push(mmm::Warning::new(
-            mmm::WarningKind::Truncated,
-            format!("{frames} frames declared but the data section holds {fit}: reading {fit}"),
-        ));
-        frames = fit;
+        return declared.min(65535);
     }
-    frames
+    if counted && fit > declared {
+        // 65535 and nothing else: whatever the data section holds ([`Layout::trim_padding`]).
+        return fit;
+    }
+    if declared > fit {
+        warnings.push(
+            mmm::Warning::new(
+                mmm::WarningKind::Truncated,
+                format!(
+                    "holds {fit} of the {declared} frames its header declares; the file may be truncated"
+                ),
+            )
+            .at("POINT:FRAMES"),
+        );
+        return fit;
+    }
+    declared
 }
 
 /// `TRIAL:ACTUAL_END_FIELD − ACTUAL_START_FIELD + 1`, each a (low, high) pair of u16 words.

@@ -142,7 +142,13 @@ pub(crate) fn from_reader<R: Read + Seek>(mut r: R, len: u64) -> Result<C3d, Fai
     let section = parameter_section_len(&header, phead[2], base, pstart, len);
     let pbytes = read_at(&mut r, pstart, section, len, "parameter section")?;
     let parameters = Parameters::parse(&pbytes, pstart, processor)?;
-    let layout = Layout::new(&header, &parameters, base, len)?;
+    let mut layout = Layout::new(&header, &parameters, base, len)?;
+    let tail = layout.padding_frames();
+    if tail > 0 {
+        let at = layout.data_offset + ((layout.frames - tail) * layout.stride) as u64;
+        let bytes = read_at(&mut r, at, tail * layout.stride, len, "data section")?;
+        layout.trim_padding(&bytes, len);
+    }
     r.seek(SeekFrom::Start(layout.data_offset))
         .map_err(Failure::Io)?;
     let decoded = data::decode(&mut r, &layout, processor)?;

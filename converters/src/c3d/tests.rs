@@ -152,3 +152,181 @@ fn label_parameter() -> parameters::Parameter {
     let c = from_bytes(&bytes).expect("reads");
     c.parameters.get("POINT", "LABELS").expect("labels").clone()
 }
+
+// Issue 13: frame layouts the data section's size confirms, block padding, truncation.
+
+/// `points` markers over `frames` frames at `rate` Hz, `channels` analog channels at
+/// `spf` samples per frame; every coordinate and sample distinct.
+fn motion_with_analog(
+    points: usize,
+    frames: usize,
+    rate: f64,
+    channels: usize,
+    spf: usize,
+) -> MarkerMotion {
+    let positions = (0..frames * points)
+        .map(|k| [k as f32, 1000.0 + k as f32, -(k as f32)])
+        .collect();
+    MarkerMotion {
+        labels: (0..points).map(|i| format!("P{i}")).collect(),
+        kinds: vec![PointKind::Marker; points],
+        rate_hz: rate,
+        units_stored: Some("mm".into()),
+        frames,
+        positions: Positions::F32(positions),
+        present: vec![true; frames * points],
+        analog: Analog {
+            labels: (0..channels).map(|c| format!("A{c}")).collect(),
+            units: vec!["V".into(); channels],
+            rate_hz: rate * spf as f64,
+            samples_per_frame: spf,
+            values: (0..frames * channels * spf)
+                .map(|i| 5000.0 + i as f32)
+                .collect(),
+        },
+        ..MarkerMotion::default()
+    }
+}
+
+fn bytes_of(m: &MarkerMotion) -> Vec<u8> {
+    let mut bytes = Vec::new();
+    write::write(m, &mut bytes).expect("write");
+    bytes
+}
+
+fn set_word(bytes: &mut [u8], word: usize, v: u16) {
+    bytes[2 * (word - 1)..2 * word].copy_from_slice(&v.to_le_bytes());
+}
+
+fn kinds(w: &[mmm::Warning]) -> Vec<mmm::WarningKind> {
+    w.iter().map(|w| w.kind).collect()
+}
+
+fn all_warnings(c: &C3d) -> Vec<mmm::Warning> {
+    [c.layout.warnings.clone(), c.markers.warnings.clone()].concat()
+}
+
+/// The vendor file of issue 13: float, 8 points, 140 Hz, 16 channels at 980 Hz, header word 3 =
+/// 16 although each frame holds 16 × 7 = 112 analog words.
+fn vendor_file(frames: usize) -> (MarkerMotion, Vec<u8>) {
+    let m = motion_with_analog(8, frames, 140.0, 16, 7);
+    let mut bytes = bytes_of(&m);
+    assert_eq!(u16::from_le_bytes([bytes[4], bytes[5]]), 112);
+    set_word(&mut bytes, 3, 16);
+    set_word(&mut bytes, 10, 1);
+    (m, bytes)
+}
+
+#[test]
+fn a_header_analog_count_the_data_contradicts_is_replaced_by_the_one_it_confirms() {
+    let (m, bytes) = vendor_file(840);
+    let c = from_bytes(&bytes).expect("reads");
+    assert_eq!(c.markers.frames, 840);
+    assert_eq!(c.layout.analog_words, 112);
+    assert_eq!(c.layout.channels, 16);
+    assert_eq!(c.layout.samples_per_frame, 7);
+    assert_eq!(
+        c.markers.positions, m.positions,
+        "the markers the bytes hold"
+    );
+    assert_eq!(c.markers.analog.values, m.analog.values);
+    assert_eq!(
+        kinds(&all_warnings(&c)),
+        [mmm::WarningKind::LayoutGuessed],
+        "{:?}",
+        all_warnings(&c)
+    );
+}
+
+#[test]
+fn header_word_3_stays_where_the_data_confirms_it() {
+    // 1000 Hz analog over 60 Hz points: 17 samples per frame (not a whole ratio).
+    let mut m = motion_with_analog(3, 50, 60.0, 2, 17);
+    m.analog.rate_hz = 1000.0;
+    let c = from_bytes(&bytes_of(&m)).expect("reads");
+    assert_eq!(
+        (c.layout.analog_words, c.layout.samples_per_frame),
+        (34, 17)
+    );
+    assert_eq!(c.markers.positions, m.positions);
+    assert!(all_warnings(&c).is_empty(), "{:?}", all_warnings(&c));
+    // A whole ratio that agrees with word 3: nothing to say either.
+    let m = motion_with_analog(3, 50, 100.0, 4, 10);
+    let c = from_bytes(&bytes_of(&m)).expect("reads");
+    assert_eq!(c.markers.positions, m.positions);
+    assert!(all_warnings(&c).is_empty(), "{:?}", all_warnings(&c));
+}
+
+#[test]
+fn a_layout_no_candidate_fits_is_an_error_naming_the_candidates() {
+    let (_, mut bytes) = vendor_file(40);
+    let data_start = usize::from(u16::from_le_bytes([bytes[16], bytes[17]]));
+    // Neither 40 frames of 192 bytes (word 3) nor of 576 bytes (USED × ratio).
+    bytes.truncate((data_start - 1) * 512 + 40 * 192 - 100);
+    let err = from_bytes(&bytes).expect_err("no layout fits");
+    assert_eq!(err.at, Place::Byte(4), "{err}");
+    assert!(
+        err.what.contains("16 analog words") && err.what.contains("112 analog words"),
+        "{err}"
+    );
+}
+
+#[test]
+fn frames_counted_from_the_data_size_leave_out_the_block_padding() {
+    let m = motion_with_analog(1, 70_000, 100.0, 0, 0);
+    let mut bytes = bytes_of(&m);
+    // POINT:FRAMES 65535 and no TRIAL group (renamed): only the data size gives the count.
+    set_f32(&mut bytes, "FRAMES", 65535.0);
+    let at = bytes
+        .windows(5)
+        .position(|w| w == b"TRIAL")
+        .expect("TRIAL group");
+    bytes[at + 4] = b'X';
+    // 70000 × 16 bytes end 256 bytes into a block: 16 frames of zero padding follow.
+    assert_eq!((70_000 * 16) % 512, 256);
+    let c = from_bytes(&bytes).expect("reads");
+    assert_eq!(c.markers.frames, 70_000);
+    assert_eq!(c.markers.position(69_999, 0), m.position(69_999, 0));
+    assert_eq!(
+        kinds(&all_warnings(&c)),
+        [mmm::WarningKind::Guessed],
+        "{:?}",
+        all_warnings(&c)
+    );
+    // With the TRIAL group the count is TRIAL's, without a warning.
+    let c = from_bytes(&bytes_of(&m)).expect("reads");
+    assert_eq!(c.markers.frames, 70_000);
+    assert!(all_warnings(&c).is_empty(), "{:?}", all_warnings(&c));
+}
+
+#[test]
+fn a_cut_file_reads_its_whole_frames_with_a_truncated_warning() {
+    let m = motion_with_analog(2, 300, 100.0, 3, 2);
+    let bytes = bytes_of(&m);
+    let data = (usize::from(u16::from_le_bytes([bytes[16], bytes[17]])) - 1) * 512;
+    let stride = (2 * 4 + 6) * 4;
+    let cuts = [
+        bytes.len() * 37 / 100,
+        data + 107 * stride,      // on a frame boundary
+        data + 107 * stride + 5,  // inside frame 107: dropped, not read
+        data + 1,                 // one byte of data: no frame
+        data + 299 * stride + 55, // inside the last frame
+    ];
+    for cut in cuts {
+        let c = from_bytes(&bytes[..cut]).expect("reads");
+        let held = (cut - data) / stride;
+        assert_eq!(c.markers.frames, held, "cut at {cut}");
+        if held > 0 {
+            assert_eq!(c.markers.position(held - 1, 1), m.position(held - 1, 1));
+        }
+        assert_eq!(
+            kinds(&all_warnings(&c)),
+            [mmm::WarningKind::Truncated],
+            "cut at {cut}: {:?}",
+            all_warnings(&c)
+        );
+    }
+    // Cut inside the parameter section: an error at a byte offset.
+    let err = from_bytes(&bytes[..700]).expect_err("no parameters");
+    assert!(matches!(err.at, Place::Byte(_)), "{err}");
+}
