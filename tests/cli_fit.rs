@@ -319,7 +319,7 @@ fn kit_bimanual_markers_fit_calibrated_within_12_mm() {
 }
 
 #[test]
-fn plug_in_gait_walk_is_fitted_and_the_height_estimated() {
+fn plug_in_gait_walk_is_fitted_with_the_height_and_mass_it_states() {
     let Some(path) = mmm_testdata::corpus(PIG) else {
         return;
     };
@@ -334,11 +334,52 @@ fn plug_in_gait_walk_is_fitted_and_the_height_estimated() {
     assert_eq!(r["markers_not_fitted"], serde_json::json!(["RBAK"]));
     assert!(r["rms_mm_mean"].as_f64().expect("rms") <= 20.0, "{r}");
     assert_eq!(r["limit_violations"], 0);
-    assert_eq!(r["height_source"], "estimated");
-    // 1.525 m: the head markers' height (converters/tests/fit_corpus.rs, implied_height_m).
-    let h = r["height_m"].as_f64().expect("height");
-    assert!((h / 1.525 - 1.0).abs() <= 0.05, "{h}");
+    // Issue 13: PROCESSING:Height 1505 mm and Bodymass 47.5 kg of the file.
+    assert_eq!(r["height_source"], "file");
+    assert!(
+        (r["height_m"].as_f64().expect("height") - 1.505).abs() < 1e-9,
+        "{r}"
+    );
+    assert_eq!(r["mass_kg"], 47.5);
+    assert_eq!(r["mass_source"], "file");
     assert!(r["unknown_labels"].as_array().is_some_and(|u| u.len() > 10));
+    // Given values win; without any, the height is estimated from the markers: 1.525 m, the
+    // head markers' height (converters/tests/fit_corpus.rs, implied_height_m).
+    let (_, r) = fit_ok(
+        dir.path(),
+        &path,
+        &[
+            "--marker-set",
+            "plug-in-gait",
+            "--height",
+            "1.6",
+            "--mass",
+            "50",
+        ],
+    );
+    assert_eq!(
+        (&r["height_source"], &r["mass_source"]),
+        (&serde_json::json!("given"), &serde_json::json!("given"))
+    );
+}
+
+#[test]
+fn the_height_of_a_static_trial_says_so() {
+    let dir = tempfile::tempdir().expect("tmp");
+    let (walk, stat) = (dir.path().join("walk.trc"), dir.path().join("static.trc"));
+    synthetic_trc(&walk, 20, |n| n.to_string(), |_, _| false);
+    synthetic_trc(&stat, 10, |n| n.to_string(), |_, _| false);
+    let (_, r) = fit_ok(dir.path(), &walk, &["--calibrate", s(&stat)]);
+    assert_eq!(r["height_source"], "static-trial", "{r}");
+    assert_eq!(r["mass_source"], "default");
+    let (_, r) = fit_ok(
+        dir.path(),
+        &walk,
+        &["--calibrate", s(&stat), "--height", "1.75"],
+    );
+    assert_eq!(r["height_source"], "given", "{r}");
+    let (_, r) = fit_ok(dir.path(), &walk, &[]);
+    assert_eq!(r["height_source"], "estimated", "{r}");
 }
 
 #[test]

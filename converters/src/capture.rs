@@ -426,13 +426,33 @@ impl Capture {
                 .collect();
             o.insert("warnings".into(), Value::Array(warnings));
         }
+        if let Some(h) = m.subject_height_m {
+            o.insert("subject_height_m".into(), json!(h));
+        }
+        if let Some(kg) = m.subject_mass_kg {
+            o.insert("subject_mass_kg".into(), json!(kg));
+        }
         o.insert("up".into(), json!(self.up.up.to_string()));
         o.insert("up_source".into(), json!(self.up.source.as_str()));
         if !m.events.is_empty() {
             let ev: Vec<Value> = m
                 .events
                 .iter()
-                .map(|e| json!({"label": e.label, "time_s": e.time_s}))
+                .map(|e| {
+                    let mut o = Map::new();
+                    o.insert("label".into(), json!(e.label));
+                    o.insert("time_s".into(), json!(e.time_s));
+                    if !e.context.is_empty() {
+                        o.insert("context".into(), json!(e.context));
+                    }
+                    if !e.subject.is_empty() {
+                        o.insert("subject".into(), json!(e.subject));
+                    }
+                    if let Some(icon) = e.icon_id {
+                        o.insert("icon_id".into(), json!(icon));
+                    }
+                    Value::Object(o)
+                })
                 .collect();
             o.insert("events".into(), Value::Array(ev));
         }

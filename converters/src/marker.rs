@@ -169,6 +169,10 @@ pub struct Event {
     pub context: String,
     /// Seconds as stored (C3D: from the first stored frame).
     pub time_s: f64,
+    /// `EVENT:SUBJECTS`, empty where absent.
+    pub subject: String,
+    /// `EVENT:ICON_IDS`, where present.
+    pub icon_id: Option<i32>,
 }
 
 /// Marker trajectories as a capture file holds them, in the file's own unit.
@@ -199,6 +203,12 @@ pub struct MarkerMotion {
     /// What the reader noticed but read past (a truncated file, a renamed label, a fallback rate),
     /// one sentence each. Plain strings for now; callers print them.
     pub warnings: Vec<mmm::Warning>,
+    /// The subject's body height, m, when the file states it (C3D: Vicon's `PROCESSING:Height`
+    /// in mm, or `SUBJECTS:HEIGHT`).
+    pub subject_height_m: Option<f64>,
+    /// The subject's body mass, kg, when the file states it (C3D: `PROCESSING:Bodymass`, or
+    /// `SUBJECTS:MASS` / `WEIGHT`).
+    pub subject_mass_kg: Option<f64>,
 }
 
 impl MarkerMotion {

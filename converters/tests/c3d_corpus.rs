@@ -128,16 +128,25 @@ fn check_events(mk: &mmm_converters::MarkerMotion, o: &Value, bad: &mut Vec<Stri
         .cloned()
         .unwrap_or_default();
     let group = o["events"]["group"].as_array().cloned().unwrap_or_default();
-    let want: Vec<(String, f64)> = header
-        .iter()
-        .chain(group.iter())
-        .map(|e| {
-            (
-                e["label"].as_str().unwrap_or("").to_string(),
-                e["time"].as_f64().unwrap_or(f64::NAN),
-            )
-        })
-        .collect();
+    let pair = |e: &Value| {
+        (
+            e["label"].as_str().unwrap_or("").to_string(),
+            e["time"].as_f64().unwrap_or(f64::NAN),
+        )
+    };
+    // Issue 13: each event once (a header event with the group event's label, or its first 4
+    // characters, within half a frame is the same event), in time order.
+    let mut want: Vec<(String, f64)> = group.iter().map(pair).collect();
+    for (label, t) in header.iter().map(pair) {
+        let same = |w: &(String, f64)| {
+            (w.0 == label || (label.chars().count() == 4 && w.0.starts_with(&label)))
+                && (w.1 - t).abs() <= 0.5 / mk.rate_hz
+        };
+        if !want.iter().any(same) {
+            want.push((label, t));
+        }
+    }
+    want.sort_by(|a, b| a.1.total_cmp(&b.1));
     let got: Vec<(String, f64)> = mk
         .events
         .iter()
@@ -315,4 +324,111 @@ fn macsample_reads_with_the_header_scale() {
         .warnings
         .iter()
         .any(|w| w.kind == mmm::WarningKind::ScaleConflict));
+}
+
+fn kinds(c: &c3d::C3d) -> Vec<mmm::WarningKind> {
+    c.layout
+        .warnings
+        .iter()
+        .chain(&c.markers.warnings)
+        .map(|w| w.kind)
+        .collect()
+}
+
+/// Issue 13: real files that declare more frames than they hold are read up to their last whole
+/// frame with a `Truncated` warning; every other corpus file without one.
+#[test]
+fn vendor_files_that_hold_fewer_frames_than_declared_warn() {
+    let Some(corpus) = mmm_testdata::corpus("c3d") else {
+        return;
+    };
+    // Phoenix (c3d.org sample_13): POINT:FRAMES one more than the data section holds.
+    let short = [
+        ("Dance.c3d", 499),
+        ("Dance1.c3d", 498),
+        ("golfswing.c3d", 514),
+        ("golfswing1.c3d", 513),
+    ];
+    let mut files = Vec::new();
+    c3d_files(&corpus, &mut files);
+    for f in files {
+        let Ok(c) = c3d::read(&f) else { continue };
+        let name = f.file_name().and_then(|n| n.to_str()).unwrap_or("");
+        let truncated = kinds(&c).contains(&mmm::WarningKind::Truncated);
+        match short.iter().find(|(n, _)| *n == name) {
+            Some(&(_, held)) => {
+                assert!(truncated, "{}", f.display());
+                assert_eq!(c.markers.frames, held, "{}", f.display());
+            }
+            None => assert!(!truncated, "{}: {:?}", f.display(), c.layout.warnings),
+        }
+    }
+}
+
+/// Cuts of a real file: whole frames read, a partial last frame dropped, `Truncated`.
+#[test]
+fn a_cut_pig_calibration_warns_truncated() {
+    let Some(p) = mmm_testdata::corpus("c3d/pig/PiG_Calibration-FlatFoot-Full.c3d") else {
+        return;
+    };
+    let bytes = std::fs::read(&p).expect("read");
+    let whole = c3d::from_bytes(&bytes).expect("reads");
+    let (start, stride) = (whole.layout.data_offset as usize, whole.layout.stride);
+    for cut in [
+        bytes.len() * 37 / 100,
+        bytes.len() * 80 / 100,
+        start + 10 * stride + stride / 2,
+    ] {
+        if cut <= start {
+            continue;
+        }
+        let c = c3d::from_bytes(&bytes[..cut]).expect("reads");
+        let held = (cut - start) / stride;
+        assert_eq!(c.markers.frames, held, "cut at {cut}");
+        assert!(
+            kinds(&c).contains(&mmm::WarningKind::Truncated),
+            "cut at {cut}"
+        );
+        let last = whole.markers.points() * held - 1;
+        assert_eq!(
+            c.markers.positions.get(last),
+            whole.markers.positions.get(last)
+        );
+    }
+}
+
+/// Events of the PiG walk (EVENT group, Vicon) once each, in time order, with context, subject
+/// and icon; the header events of c3d.org sample_01 (RIC 2.72 s, RHS 5.40 s, RTO 7.32 s); the
+/// subject's height and mass from PROCESSING.
+#[test]
+fn corpus_events_and_subject_data() {
+    if let Some(p) = mmm_testdata::corpus("c3d/pig/PiG_Motion-FlatFoot-Full.c3d") {
+        let c = c3d::read(&p).expect("reads");
+        let ev = &c.markers.events;
+        assert_eq!(ev.len(), 12);
+        assert!(ev.windows(2).all(|w| w[0].time_s <= w[1].time_s));
+        assert_eq!(
+            (
+                ev[0].label.as_str(),
+                ev[0].context.as_str(),
+                ev[0].subject.as_str()
+            ),
+            ("Foot Strike", "Right", "BELT_C")
+        );
+        assert!((ev[0].time_s - 1.53).abs() < 1e-6);
+        assert_eq!(ev[0].icon_id, Some(1));
+        assert_eq!(ev.iter().filter(|e| e.context == "Left").count(), 5);
+        assert!((c.markers.subject_height_m.expect("height") - 1.505).abs() < 1e-9);
+        assert_eq!(c.markers.subject_mass_kg, Some(47.5));
+    }
+    if let Some(p) = mmm_testdata::corpus("c3d/c3d.org/sample_01/Eb015pi.c3d") {
+        let c = c3d::read(&p).expect("reads");
+        let ev: Vec<(&str, f64)> = c
+            .markers
+            .events
+            .iter()
+            .map(|e| (e.label.as_str(), (e.time_s * 100.0).round() / 100.0))
+            .collect();
+        assert_eq!(ev, [("RIC", 2.72), ("RHS", 5.4), ("RTO", 7.32)]);
+    }
 }

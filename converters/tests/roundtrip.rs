@@ -40,11 +40,13 @@ fn fixture(frames: usize) -> MarkerMotion {
                 label: "Foot Strike".into(),
                 context: "Left".into(),
                 time_s: 0.5,
+                ..Event::default()
             },
             Event {
                 label: "Foot Off".into(),
                 context: "Right".into(),
                 time_s: 1.25,
+                ..Event::default()
             },
         ],
         ..MarkerMotion::default()

@@ -54,6 +54,9 @@ struct Subject<'a> {
     name: String,
     markers: MarkerMotion,
     height_m: Option<f64>,
+    /// `given` (--height) or `file` (the input states it), when `height_m` is set.
+    height_source: &'static str,
+    /// The input's mass (`file`); --mass wins over it.
     mass_kg: Option<f64>,
     /// The recorded markers to pass through into the output.
     sensor: Option<&'a MarkerSensor>,
@@ -86,11 +89,13 @@ pub fn from_capture(
             .map_or("subject".into(), |s| s.to_string_lossy().into_owned()),
         n => n.to_owned(),
     };
+    // The capture's own subject data (C3D `PROCESSING:Height`, `Bodymass`) unless given.
     let subject = Subject {
         name,
         markers: MarkerMotion::from_marker_sensor(sensor, None),
-        height_m,
-        mass_kg: None,
+        height_m: height_m.or(capture.markers.subject_height_m),
+        height_source: if height_m.is_some() { "given" } else { "file" },
+        mass_kg: capture.markers.subject_mass_kg,
         sensor: Some(sensor),
     };
     let (fitted, report, fit_warnings) = run(&subject, input, args)?;
@@ -130,6 +135,7 @@ pub fn from_motion_file(
         name: source.name.clone(),
         markers: MarkerMotion::from_marker_sensor(sensor, None),
         height_m: height_m.or(source.height_m()),
+        height_source: if height_m.is_some() { "given" } else { "file" },
         mass_kg: source.mass_kg(),
         sensor: Some(sensor),
     };
@@ -163,15 +169,25 @@ fn run(
         smoothness: args.smoothness.unwrap_or(0.0),
         threads: 0,
     };
+    let mut height_source = subject.height_m.map(|_| subject.height_source);
     if let Some(Some(path)) = &args.calibrate {
         options = calibrate_on_static(path, &options)?;
+        height_source = height_source.or(Some("static-trial"));
     }
     let mut result = fit::fit(&subject.markers, &options)
         .with_context(|| format!("{}: fitting motion '{}'", input.display(), subject.name))?;
     result.report.calibrated = args.calibrate.is_some();
+    if let Some(source) = height_source {
+        result.report.height_source = source;
+    }
+    result.report.mass_source = match (args.mass, subject.mass_kg) {
+        (Some(_), _) => "given",
+        (None, Some(_)) => "file",
+        (None, None) => "default",
+    };
     let r = &result.report;
     crate::log::note(format!(
-        "fitted '{}': {} of {} frames, {} markers of set {}, height {:.3} m ({}), RMS mean {:.1} mm, median {:.1} mm, p95 {:.1} mm, {:.0} frames/s",
+        "fitted '{}': {} of {} frames, {} markers of set {}, height {:.3} m ({}), mass {} kg ({}), RMS mean {:.1} mm, median {:.1} mm, p95 {:.1} mm, {:.0} frames/s",
         subject.name,
         r.fitted_frames,
         r.frames,
@@ -179,6 +195,8 @@ fn run(
         r.marker_set,
         r.height_m,
         r.height_source,
+        r.mass_kg,
+        r.mass_source,
         r.rms_mm_mean,
         r.rms_mm_median,
         r.rms_mm_p95,

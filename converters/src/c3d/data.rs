@@ -252,7 +252,8 @@ fn rate_shape(h: &Header, p: &Parameters) -> Option<(usize, usize)> {
         .and_then(|r| r.number())
         .filter(|r| r.is_finite() && *r > 0.0)
         .unwrap_or(f64::from(h.frame_rate));
-    if !(used >= 1.0 && used <= 65535.0 && used.fract() == 0.0) || !(point > 0.0) {
+    let whole_used = (1.0..=65535.0).contains(&used) && used.fract() == 0.0;
+    if !whole_used || point.is_nan() || point <= 0.0 {
         return None;
     }
     let ratio = analog / point;

@@ -84,6 +84,7 @@ fn header_events(b: &[u8], proc: Processor) -> Vec<Event> {
                     .to_string(),
                 context: String::new(),
                 time_s: f64::from(proc.f32([b[t], b[t + 1], b[t + 2], b[t + 3]])),
+                ..Event::default()
             }
         })
         .collect()

@@ -240,8 +240,10 @@ fn motion(
         residuals: Some(d.residuals),
         times_s: None,
         analog: analog(p, lay, rate_hz, d.analog),
-        events: events(h, p),
+        events: events(h, p, rate_hz),
         warnings,
+        subject_height_m: subject_height_m(p),
+        subject_mass_kg: subject_mass_kg(p),
     })
 }
 
@@ -365,27 +367,89 @@ fn point_kinds(p: &Parameters, labels: &[String]) -> Vec<PointKind> {
         .collect()
 }
 
-/// Header events, then the `EVENT` group's (times stored as `[minutes, seconds]`).
-fn events(h: &Header, p: &Parameters) -> Vec<Event> {
-    let mut out = h.events.clone();
+/// The events of the header, the `EVENT` group (times stored as `[minutes, seconds]`) or, when
+/// there is no `EVENT` group, the non-standard `EVENTS` group (BKIN Dexterit-E; BTK reads it
+/// too, with a warning), each listed once: an event of the same label within half a frame of one
+/// already listed is the same event (Vicon writes them to the header and the group), the group's
+/// copy kept for its context, subject and icon. Sorted by time (stable).
+fn events(h: &Header, p: &Parameters, rate_hz: f64) -> Vec<Event> {
+    let group = if p.has_group("EVENT") || !p.has_group("EVENTS") {
+        "EVENT"
+    } else {
+        "EVENTS"
+    };
     let used = p
-        .get("EVENT", "USED")
+        .get(group, "USED")
         .and_then(|u| u.count_value())
+        .filter(|u| u.is_finite() && *u >= 0.0)
         .unwrap_or(0.0) as usize;
-    let labels = p.strings_continued("EVENT", "LABELS");
-    let contexts = p.strings_continued("EVENT", "CONTEXTS");
-    let times = p
-        .get("EVENT", "TIMES")
+    let labels = p.strings_continued(group, "LABELS");
+    let contexts = p.strings_continued(group, "CONTEXTS");
+    let subjects = p.strings_continued(group, "SUBJECTS");
+    let icons = p
+        .get(group, "ICON_IDS")
         .map(Parameter::numbers)
         .unwrap_or_default();
-    for i in 0..used.min(times.len() / 2) {
-        out.push(Event {
+    let times = p
+        .get(group, "TIMES")
+        .map(Parameter::numbers)
+        .unwrap_or_default();
+    let mut out: Vec<Event> = (0..used.min(times.len() / 2))
+        .map(|i| Event {
             label: labels.get(i).cloned().unwrap_or_default(),
             context: contexts.get(i).cloned().unwrap_or_default(),
             time_s: 60.0 * times[2 * i] + times[2 * i + 1],
-        });
+            subject: subjects.get(i).cloned().unwrap_or_default(),
+            icon_id: icons
+                .get(i)
+                .filter(|v| v.is_finite() && v.fract() == 0.0 && v.abs() < 1e9)
+                .map(|&v| v as i32),
+        })
+        .collect();
+    let half_frame = 0.5 / rate_hz;
+    for e in &h.events {
+        let known = out
+            .iter()
+            .any(|o| same_label(&o.label, &e.label) && (o.time_s - e.time_s).abs() <= half_frame);
+        if !known {
+            out.push(e.clone());
+        }
     }
+    out.sort_by(|a, b| a.time_s.total_cmp(&b.time_s));
     out
+}
+
+/// A header label (at most 4 characters) names the group's event when equal, or when it is the
+/// group label cut to 4 characters (`Foot` for `Foot Strike`).
+fn same_label(group: &str, header: &str) -> bool {
+    group == header || (header.chars().count() == 4 && group.starts_with(header))
+}
+
+/// The first of `names` in `group` that holds a finite number.
+fn subject_number(p: &Parameters, group: &str, names: &[&str]) -> Option<f64> {
+    names
+        .iter()
+        .find_map(|n| p.get(group, n).and_then(|v| v.number()))
+        .filter(|v| v.is_finite() && *v > 0.0)
+}
+
+/// Body height in m: Vicon stores `PROCESSING:Height` in mm; `SUBJECTS:HEIGHT` is taken as m
+/// when below 3, else mm. Heights outside 0.3–3 m are not a body height (a blank 0 is common).
+fn subject_height_m(p: &Parameters) -> Option<f64> {
+    let height = subject_number(p, "PROCESSING", &["HEIGHT"])
+        .map(|mm| mm / 1000.0)
+        .or_else(|| {
+            subject_number(p, "SUBJECTS", &["HEIGHT"]).map(|h| if h < 3.0 { h } else { h / 1000.0 })
+        })?;
+    (0.3..=3.0).contains(&height).then_some(height)
+}
+
+/// Body mass in kg (`PROCESSING:Bodymass`, else `SUBJECTS:MASS` / `WEIGHT` / `BODYMASS`),
+/// within 1–500 kg.
+fn subject_mass_kg(p: &Parameters) -> Option<f64> {
+    let mass = subject_number(p, "PROCESSING", &["BODYMASS"])
+        .or_else(|| subject_number(p, "SUBJECTS", &["MASS", "WEIGHT", "BODYMASS"]))?;
+    (1.0..=500.0).contains(&mass).then_some(mass)
 }
 
 #[cfg(test)]

@@ -330,3 +330,109 @@ fn a_cut_file_reads_its_whole_frames_with_a_truncated_warning() {
     let err = from_bytes(&bytes[..700]).expect_err("no parameters");
     assert!(matches!(err.at, Place::Byte(_)), "{err}");
 }
+
+/// Two events in the `EVENT` group (Left 0.5 s, Right 0.25 s).
+fn events_file() -> C3d {
+    let mut m = motion_with_analog(1, 100, 100.0, 0, 0);
+    m.events = vec![
+        Event {
+            label: "Foot Strike".into(),
+            context: "Left".into(),
+            time_s: 0.5,
+            ..Event::default()
+        },
+        Event {
+            label: "Foot Off".into(),
+            context: "Right".into(),
+            time_s: 0.25,
+            ..Event::default()
+        },
+    ];
+    let mut bytes = bytes_of(&m);
+    // The same events in the header (4-character labels), 0.004 s off (< half a frame), and
+    // one only the header has.
+    set_word(&mut bytes, 151, 3);
+    for (i, (t, label)) in [(0.504f32, b"Foot"), (0.25, b"Foot"), (0.9, b"Stop")]
+        .iter()
+        .enumerate()
+    {
+        bytes[304 + 4 * i..308 + 4 * i].copy_from_slice(&t.to_le_bytes());
+        bytes[396 + 4 * i..400 + 4 * i].copy_from_slice(*label);
+    }
+    from_bytes(&bytes).expect("reads")
+}
+
+#[test]
+fn header_and_group_events_are_listed_once_in_time_order_with_their_context() {
+    let c = events_file();
+    let ev: Vec<(&str, &str, f64)> = c
+        .markers
+        .events
+        .iter()
+        .map(|e| (e.label.as_str(), e.context.as_str(), e.time_s))
+        .collect();
+    assert_eq!(
+        ev,
+        [
+            ("Foot Off", "Right", 0.25),
+            ("Foot Strike", "Left", 0.5),
+            ("Stop", "", f64::from(0.9f32))
+        ]
+    );
+}
+
+#[test]
+fn a_non_standard_events_group_is_read_when_there_is_no_event_group() {
+    let mut c = events_file();
+    for g in &mut c.parameters.groups {
+        if g.name == "EVENT" {
+            g.name = "EVENTS".into();
+        }
+    }
+    let mut h = c.header.clone();
+    h.events.clear();
+    let ev = events(&h, &c.parameters, 100.0);
+    let labels: Vec<&str> = ev.iter().map(|e| e.label.as_str()).collect();
+    assert_eq!(labels, ["Foot Off", "Foot Strike"]);
+    assert_eq!(ev[1].time_s, 0.5);
+}
+
+#[test]
+fn subject_height_and_mass_come_from_the_parameters() {
+    let c = from_bytes(&file()).expect("reads");
+    assert_eq!(
+        (c.markers.subject_height_m, c.markers.subject_mass_kg),
+        (None, None)
+    );
+    let with = |group: &str, values: &[(&str, f32)]| {
+        let mut p = c.parameters.clone();
+        p.groups.push(Group {
+            id: 50,
+            name: group.into(),
+            description: String::new(),
+            locked: false,
+        });
+        for &(name, v) in values {
+            let mut q = p.params[0].clone();
+            q.group_id = 50;
+            q.name = name.into();
+            q.data_type = DataType::Float;
+            q.dims = vec![];
+            q.data = v.to_le_bytes().to_vec();
+            p.params.push(q);
+        }
+        (subject_height_m(&p), subject_mass_kg(&p))
+    };
+    // Vicon: PROCESSING:Height in mm (the PiG walk: 1505 mm, 47.5 kg).
+    let (h, kg) = with("PROCESSING", &[("HEIGHT", 1505.0), ("BODYMASS", 47.5)]);
+    assert!((h.expect("height") - 1.505).abs() < 1e-9, "{h:?}");
+    assert_eq!(kg, Some(47.5));
+    let (h, kg) = with("SUBJECTS", &[("HEIGHT", 1.8), ("MASS", 80.0)]);
+    assert!((h.expect("height") - 1.8).abs() < 1e-6, "{h:?}");
+    assert_eq!(kg, Some(80.0));
+    // Blank (0) or implausible values are not the subject's.
+    assert_eq!(
+        with("PROCESSING", &[("HEIGHT", 0.0), ("BODYMASS", 0.0)]),
+        (None, None)
+    );
+}

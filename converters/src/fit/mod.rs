@@ -269,6 +269,11 @@ pub fn fit(markers: &MarkerMotion, options: &FitOptions) -> Result<Fit, FitError
         HeightSource::Estimated => "estimated",
     };
     report.mass_kg = mass_kg;
+    report.mass_source = if options.mass_kg.is_some() {
+        "given"
+    } else {
+        "default"
+    };
     report.marker_set = set.name.clone();
     report.unknown_labels = matched.unknown;
     report.markers_not_fitted = matched.not_fitted;

@@ -20,9 +20,12 @@ pub struct FitReport {
     /// Labels of the markers fitted, in marker-set order.
     pub markers_used: Vec<String>,
     pub height_m: f64,
-    /// `given` or `estimated`.
+    /// `given` (option), `file` (the capture or MMM file states it), `static-trial` (from
+    /// `--calibrate STATIC`) or `estimated` (from the markers).
     pub height_source: &'static str,
     pub mass_kg: f64,
+    /// `given` (option), `file` (the input states it) or `default` (70 kg).
+    pub mass_source: &'static str,
     pub marker_set: String,
     pub calibrated: bool,
     /// Joints the used markers cannot observe: held at 0, not fitted.
