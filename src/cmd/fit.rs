@@ -53,6 +53,9 @@ impl FitArgs {
 struct Subject {
     name: String,
     height_m: Option<f64>,
+    /// `given` (--height) or `file` (the input states it), when `height_m` is set.
+    height_source: &'static str,
+    /// The input's mass (`file`); --mass wins over it.
     mass_kg: Option<f64>,
     /// The recorded markers: fitted, then passed through into the output.
     sensor: MarkerSensor,
@@ -113,11 +116,17 @@ pub fn from_capture(
     let sensor = capture.markers.subject_sensor(points);
     let reader_warnings = std::mem::take(&mut capture.warnings);
     let notes = super::capture::not_in_mmm(&capture);
+    // The capture's own subject data (C3D `PROCESSING:Height`, `Bodymass`) unless given.
+    let (file_height_m, file_mass_kg) = (
+        capture.markers.subject_height_m,
+        capture.markers.subject_mass_kg,
+    );
     drop(capture);
     let subject = Subject {
         name,
-        height_m,
-        mass_kg: None,
+        height_m: height_m.or(file_height_m),
+        height_source: if height_m.is_some() { "given" } else { "file" },
+        mass_kg: file_mass_kg,
         sensor,
     };
     let (fitted, report, fit_warnings) = run(subject, input, args)?;
@@ -162,6 +171,7 @@ pub fn from_motion_file(
     let subject = Subject {
         name: source.name.clone(),
         height_m: height_m.or(source.height_m()),
+        height_source: if height_m.is_some() { "given" } else { "file" },
         mass_kg: source.mass_kg(),
         sensor: sensor.clone(),
     };
@@ -190,7 +200,7 @@ fn run(
     let result = fit_markers(
         &markers,
         &subject.name,
-        (subject.height_m, subject.mass_kg),
+        (subject.height_m, subject.height_source, subject.mass_kg),
         input,
         args,
     );
@@ -202,12 +212,13 @@ fn run(
     Ok((motion, report, warnings))
 }
 
-/// Fit `markers` (the subject `name`, its height and mass if known) and print a summary line and
-/// notes: the fitted motion without markers, the report, the warnings.
+/// Fit `markers` (the subject `name`, its height with where it came from, and its mass, if
+/// known) and print a summary line and notes: the fitted motion without markers, the report, the
+/// warnings.
 fn fit_markers(
     markers: &MarkerMotion,
     name: &str,
-    (height_m, mass_kg): (Option<f64>, Option<f64>),
+    (height_m, height_source, mass_kg): (Option<f64>, &'static str, Option<f64>),
     input: &Path,
     args: &FitArgs,
 ) -> anyhow::Result<(Motion, fit::FitReport, Vec<mmm::Warning>)> {
@@ -224,15 +235,25 @@ fn fit_markers(
         smoothness: args.smoothness.unwrap_or(0.0),
         threads: 0,
     };
+    let mut height_source = height_m.map(|_| height_source);
     if let Some(Some(path)) = &args.calibrate {
         options = calibrate_on_static(path, &options)?;
+        height_source = height_source.or(Some("static-trial"));
     }
     let mut result = fit::fit(markers, &options)
         .with_context(|| format!("{}: fitting motion '{name}'", input.display()))?;
     result.report.calibrated = args.calibrate.is_some();
+    if let Some(source) = height_source {
+        result.report.height_source = source;
+    }
+    result.report.mass_source = match (args.mass, mass_kg) {
+        (Some(_), _) => "given",
+        (None, Some(_)) => "file",
+        (None, None) => "default",
+    };
     let r = &result.report;
     crate::log::note(format!(
-        "fitted '{}': {} of {} frames, {} markers of set {}, height {:.3} m ({}), RMS mean {:.1} mm, median {:.1} mm, p95 {:.1} mm, {:.0} frames/s",
+        "fitted '{}': {} of {} frames, {} markers of set {}, height {:.3} m ({}), mass {} kg ({}), RMS mean {:.1} mm, median {:.1} mm, p95 {:.1} mm, {:.0} frames/s",
         name,
         r.fitted_frames,
         r.frames,
@@ -240,6 +261,8 @@ fn fit_markers(
         r.marker_set,
         r.height_m,
         r.height_source,
+        r.mass_kg,
+        r.mass_source,
         r.rms_mm_mean,
         r.rms_mm_median,
         r.rms_mm_p95,

@@ -152,3 +152,287 @@ fn label_parameter() -> parameters::Parameter {
     let c = from_bytes(&bytes).expect("reads");
     c.parameters.get("POINT", "LABELS").expect("labels").clone()
 }
+
+// Issue 13: frame layouts the data section's size confirms, block padding, truncation.
+
+/// `points` markers over `frames` frames at `rate` Hz, `channels` analog channels at
+/// `spf` samples per frame; every coordinate and sample distinct.
+fn motion_with_analog(
+    points: usize,
+    frames: usize,
+    rate: f64,
+    channels: usize,
+    spf: usize,
+) -> MarkerMotion {
+    let positions = (0..frames * points)
+        .map(|k| [k as f32, 1000.0 + k as f32, -(k as f32)])
+        .collect();
+    MarkerMotion {
+        labels: (0..points).map(|i| format!("P{i}")).collect(),
+        kinds: vec![PointKind::Marker; points],
+        rate_hz: rate,
+        units_stored: Some("mm".into()),
+        frames,
+        positions: Positions::F32(positions),
+        present: vec![true; frames * points],
+        analog: Analog {
+            labels: (0..channels).map(|c| format!("A{c}")).collect(),
+            units: vec!["V".into(); channels],
+            rate_hz: rate * spf as f64,
+            samples_per_frame: spf,
+            values: (0..frames * channels * spf)
+                .map(|i| 5000.0 + i as f32)
+                .collect(),
+        },
+        ..MarkerMotion::default()
+    }
+}
+
+fn bytes_of(m: &MarkerMotion) -> Vec<u8> {
+    let mut bytes = Vec::new();
+    write::write(m, &mut bytes).expect("write");
+    bytes
+}
+
+fn set_word(bytes: &mut [u8], word: usize, v: u16) {
+    bytes[2 * (word - 1)..2 * word].copy_from_slice(&v.to_le_bytes());
+}
+
+fn kinds(w: &[mmm::Warning]) -> Vec<mmm::WarningKind> {
+    w.iter().map(|w| w.kind).collect()
+}
+
+fn all_warnings(c: &C3d) -> Vec<mmm::Warning> {
+    [c.layout.warnings.clone(), c.markers.warnings.clone()].concat()
+}
+
+/// The vendor file of issue 13: float, 8 points, 140 Hz, 16 channels at 980 Hz, header word 3 =
+/// 16 although each frame holds 16 × 7 = 112 analog words.
+fn vendor_file(frames: usize) -> (MarkerMotion, Vec<u8>) {
+    let m = motion_with_analog(8, frames, 140.0, 16, 7);
+    let mut bytes = bytes_of(&m);
+    assert_eq!(u16::from_le_bytes([bytes[4], bytes[5]]), 112);
+    set_word(&mut bytes, 3, 16);
+    set_word(&mut bytes, 10, 1);
+    (m, bytes)
+}
+
+#[test]
+fn a_header_analog_count_the_data_contradicts_is_replaced_by_the_one_it_confirms() {
+    let (m, bytes) = vendor_file(840);
+    let c = from_bytes(&bytes).expect("reads");
+    assert_eq!(c.markers.frames, 840);
+    assert_eq!(c.layout.analog_words, 112);
+    assert_eq!(c.layout.channels, 16);
+    assert_eq!(c.layout.samples_per_frame, 7);
+    assert_eq!(
+        c.markers.positions, m.positions,
+        "the markers the bytes hold"
+    );
+    assert_eq!(c.markers.analog.values, m.analog.values);
+    assert_eq!(
+        kinds(&all_warnings(&c)),
+        [mmm::WarningKind::LayoutGuessed],
+        "{:?}",
+        all_warnings(&c)
+    );
+}
+
+#[test]
+fn header_word_3_stays_where_the_data_confirms_it() {
+    // 1000 Hz analog over 60 Hz points: 17 samples per frame (not a whole ratio).
+    let mut m = motion_with_analog(3, 50, 60.0, 2, 17);
+    m.analog.rate_hz = 1000.0;
+    let c = from_bytes(&bytes_of(&m)).expect("reads");
+    assert_eq!(
+        (c.layout.analog_words, c.layout.samples_per_frame),
+        (34, 17)
+    );
+    assert_eq!(c.markers.positions, m.positions);
+    assert!(all_warnings(&c).is_empty(), "{:?}", all_warnings(&c));
+    // A whole ratio that agrees with word 3: nothing to say either.
+    let m = motion_with_analog(3, 50, 100.0, 4, 10);
+    let c = from_bytes(&bytes_of(&m)).expect("reads");
+    assert_eq!(c.markers.positions, m.positions);
+    assert!(all_warnings(&c).is_empty(), "{:?}", all_warnings(&c));
+}
+
+#[test]
+fn a_layout_no_candidate_fits_is_an_error_naming_the_candidates() {
+    let (_, mut bytes) = vendor_file(40);
+    let data_start = usize::from(u16::from_le_bytes([bytes[16], bytes[17]]));
+    // Neither 40 frames of 192 bytes (word 3) nor of 576 bytes (USED × ratio).
+    bytes.truncate((data_start - 1) * 512 + 40 * 192 - 100);
+    let err = from_bytes(&bytes).expect_err("no layout fits");
+    assert_eq!(err.at, Place::Byte(4), "{err}");
+    assert!(
+        err.what.contains("16 analog words") && err.what.contains("112 analog words"),
+        "{err}"
+    );
+}
+
+#[test]
+fn frames_counted_from_the_data_size_leave_out_the_block_padding() {
+    let m = motion_with_analog(1, 70_000, 100.0, 0, 0);
+    let mut bytes = bytes_of(&m);
+    // POINT:FRAMES 65535 and no TRIAL group (renamed): only the data size gives the count.
+    set_f32(&mut bytes, "FRAMES", 65535.0);
+    let at = bytes
+        .windows(5)
+        .position(|w| w == b"TRIAL")
+        .expect("TRIAL group");
+    bytes[at + 4] = b'X';
+    // 70000 × 16 bytes end 256 bytes into a block: 16 frames of zero padding follow.
+    assert_eq!((70_000 * 16) % 512, 256);
+    let c = from_bytes(&bytes).expect("reads");
+    assert_eq!(c.markers.frames, 70_000);
+    assert_eq!(c.markers.position(69_999, 0), m.position(69_999, 0));
+    assert_eq!(
+        kinds(&all_warnings(&c)),
+        [mmm::WarningKind::Guessed],
+        "{:?}",
+        all_warnings(&c)
+    );
+    // With the TRIAL group the count is TRIAL's, without a warning.
+    let c = from_bytes(&bytes_of(&m)).expect("reads");
+    assert_eq!(c.markers.frames, 70_000);
+    assert!(all_warnings(&c).is_empty(), "{:?}", all_warnings(&c));
+}
+
+#[test]
+fn a_cut_file_reads_its_whole_frames_with_a_truncated_warning() {
+    let m = motion_with_analog(2, 300, 100.0, 3, 2);
+    let bytes = bytes_of(&m);
+    let data = (usize::from(u16::from_le_bytes([bytes[16], bytes[17]])) - 1) * 512;
+    let stride = (2 * 4 + 6) * 4;
+    let cuts = [
+        bytes.len() * 37 / 100,
+        data + 107 * stride,      // on a frame boundary
+        data + 107 * stride + 5,  // inside frame 107: dropped, not read
+        data + 1,                 // one byte of data: no frame
+        data + 299 * stride + 55, // inside the last frame
+    ];
+    for cut in cuts {
+        let c = from_bytes(&bytes[..cut]).expect("reads");
+        let held = (cut - data) / stride;
+        assert_eq!(c.markers.frames, held, "cut at {cut}");
+        if held > 0 {
+            assert_eq!(c.markers.position(held - 1, 1), m.position(held - 1, 1));
+        }
+        assert_eq!(
+            kinds(&all_warnings(&c)),
+            [mmm::WarningKind::Truncated],
+            "cut at {cut}: {:?}",
+            all_warnings(&c)
+        );
+    }
+    // Cut inside the parameter section: an error at a byte offset.
+    let err = from_bytes(&bytes[..700]).expect_err("no parameters");
+    assert!(matches!(err.at, Place::Byte(_)), "{err}");
+}
+
+/// Two events in the `EVENT` group (Left 0.5 s, Right 0.25 s).
+fn events_file() -> C3d {
+    let mut m = motion_with_analog(1, 100, 100.0, 0, 0);
+    m.events = vec![
+        Event {
+            label: "Foot Strike".into(),
+            context: "Left".into(),
+            time_s: 0.5,
+            ..Event::default()
+        },
+        Event {
+            label: "Foot Off".into(),
+            context: "Right".into(),
+            time_s: 0.25,
+            ..Event::default()
+        },
+    ];
+    let mut bytes = bytes_of(&m);
+    // The same events in the header (4-character labels), 0.004 s off (< half a frame), and
+    // one only the header has.
+    set_word(&mut bytes, 151, 3);
+    for (i, (t, label)) in [(0.504f32, b"Foot"), (0.25, b"Foot"), (0.9, b"Stop")]
+        .iter()
+        .enumerate()
+    {
+        bytes[304 + 4 * i..308 + 4 * i].copy_from_slice(&t.to_le_bytes());
+        bytes[396 + 4 * i..400 + 4 * i].copy_from_slice(*label);
+    }
+    from_bytes(&bytes).expect("reads")
+}
+
+#[test]
+fn header_and_group_events_are_listed_once_in_time_order_with_their_context() {
+    let c = events_file();
+    let ev: Vec<(&str, &str, f64)> = c
+        .markers
+        .events
+        .iter()
+        .map(|e| (e.label.as_str(), e.context.as_str(), e.time_s))
+        .collect();
+    assert_eq!(
+        ev,
+        [
+            ("Foot Off", "Right", 0.25),
+            ("Foot Strike", "Left", 0.5),
+            ("Stop", "", f64::from(0.9f32))
+        ]
+    );
+}
+
+#[test]
+fn a_non_standard_events_group_is_read_when_there_is_no_event_group() {
+    let mut c = events_file();
+    for g in &mut c.parameters.groups {
+        if g.name == "EVENT" {
+            g.name = "EVENTS".into();
+        }
+    }
+    let mut h = c.header.clone();
+    h.events.clear();
+    let ev = events(&h, &c.parameters, 100.0);
+    let labels: Vec<&str> = ev.iter().map(|e| e.label.as_str()).collect();
+    assert_eq!(labels, ["Foot Off", "Foot Strike"]);
+    assert_eq!(ev[1].time_s, 0.5);
+}
+
+#[test]
+fn subject_height_and_mass_come_from_the_parameters() {
+    let c = from_bytes(&file()).expect("reads");
+    assert_eq!(
+        (c.markers.subject_height_m, c.markers.subject_mass_kg),
+        (None, None)
+    );
+    let with = |group: &str, values: &[(&str, f32)]| {
+        let mut p = c.parameters.clone();
+        p.groups.push(Group {
+            id: 50,
+            name: group.into(),
+            description: String::new(),
+            locked: false,
+        });
+        for &(name, v) in values {
+            let mut q = p.params[0].clone();
+            q.group_id = 50;
+            q.name = name.into();
+            q.data_type = DataType::Float;
+            q.dims = vec![];
+            q.data = v.to_le_bytes().to_vec();
+            p.params.push(q);
+        }
+        (subject_height_m(&p), subject_mass_kg(&p))
+    };
+    // Vicon: PROCESSING:Height in mm (the PiG walk: 1505 mm, 47.5 kg).
+    let (h, kg) = with("PROCESSING", &[("HEIGHT", 1505.0), ("BODYMASS", 47.5)]);
+    assert!((h.expect("height") - 1.505).abs() < 1e-9, "{h:?}");
+    assert_eq!(kg, Some(47.5));
+    let (h, kg) = with("SUBJECTS", &[("HEIGHT", 1.8), ("MASS", 80.0)]);
+    assert!((h.expect("height") - 1.8).abs() < 1e-6, "{h:?}");
+    assert_eq!(kg, Some(80.0));
+    // Blank (0) or implausible values are not the subject's.
+    assert_eq!(
+        with("PROCESSING", &[("HEIGHT", 0.0), ("BODYMASS", 0.0)]),
+        (None, None)
+    );
+}
