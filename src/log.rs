@@ -17,6 +17,17 @@ static QUIET: AtomicBool = AtomicBool::new(false);
 
 thread_local! {
     static FILE: RefCell<Option<PathBuf>> = const { RefCell::new(None) };
+    /// The notes of this thread's work while [`collecting_notes`] runs it.
+    static NOTES: RefCell<Option<Vec<String>>> = const { RefCell::new(None) };
+}
+
+/// Run `f` and return, with its value, the notes it gave (printed as ever, and kept even with
+/// `--quiet`): `mmm batch` lists them per file in its summary.
+pub fn collecting_notes<T>(f: impl FnOnce() -> T) -> (T, Vec<String>) {
+    let previous = NOTES.with(|n| n.replace(Some(Vec::new())));
+    let value = f();
+    let notes = NOTES.with(|n| n.replace(previous)).unwrap_or_default();
+    (value, notes)
 }
 
 /// Route lines through `bar` (or back to plain stderr with `None`).
@@ -45,6 +56,11 @@ pub fn in_file<T>(path: &Path, f: impl FnOnce() -> T) -> T {
 
 /// An informative line: `note: …`.
 pub fn note(message: impl Display) {
+    NOTES.with(|n| {
+        if let Some(notes) = n.borrow_mut().as_mut() {
+            notes.push(message.to_string());
+        }
+    });
     if !is_quiet() {
         line(&format!("note: {}{message}", file_prefix()));
     }

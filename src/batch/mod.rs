@@ -110,6 +110,8 @@ pub struct FileReport {
     pub message: Option<String>,
     /// The warnings of a job with warnings.
     pub warnings: Vec<mmm::Warning>,
+    /// What the job noted: data no output of its kind holds (analog channels), choices made.
+    pub notes: Vec<String>,
     /// For a fit: its RMS (mm, mean over the frames).
     pub rms_mm_mean: Option<f64>,
     pub frames: Option<usize>,
@@ -145,7 +147,8 @@ impl Report {
     }
 
     /// `{"inputs", "succeeded", "failed", "warnings", "warnings_by_kind", "seconds", "files":
-    /// [{"input", "output", "status", "error", "warnings", "rms_mm_mean", "frames", "seconds"}]}`;
+    /// [{"input", "output", "status", "error", "warnings", "notes", "rms_mm_mean", "frames",
+    /// "seconds"}]}`; `notes` lists what each file's conversion noted (analog channels left out);
     /// `rms_mm_mean` for fits (null otherwise); `warnings`
     /// counts files with warnings, whose `error` holds them (one per line) and whose `warnings`
     /// counts them by kind (`{"truncated": 1}`); `warnings_by_kind` adds those up over the files.
@@ -165,6 +168,7 @@ impl Report {
                     "status": f.status.as_str(),
                     "error": f.message,
                     "warnings": by_kind(&f.warnings),
+                    "notes": f.notes,
                     "rms_mm_mean": f.rms_mm_mean,
                     "frames": f.frames,
                     "seconds": f.seconds,
@@ -426,6 +430,7 @@ fn failed(job: Job, why: String, seconds: f64) -> FileReport {
         status: Status::Failed,
         message: Some(why),
         warnings: Vec::new(),
+        notes: Vec::new(),
         rms_mm_mean: None,
         frames: None,
         seconds,
@@ -441,6 +446,7 @@ where
         status,
         message,
         warnings: Vec::new(),
+        notes: Vec::new(),
         rms_mm_mean: None,
         frames: None,
         seconds: 0.0,
@@ -460,9 +466,10 @@ where
         return report(Status::Skipped, None);
     }
     let start = Instant::now();
-    let result = prepare(&job).and_then(|()| guarded(&job, work));
+    let (result, notes) =
+        log::collecting_notes(|| prepare(&job).and_then(|()| guarded(&job, work)));
     let seconds = start.elapsed().as_secs_f64();
-    match result {
+    let mut report = match result {
         Ok(done) => FileReport {
             status: if done.warnings.is_empty() {
                 Status::Ok
@@ -474,13 +481,16 @@ where
                 lines.join("\n")
             }),
             warnings: done.warnings,
+            notes: Vec::new(),
             rms_mm_mean: done.rms_mm_mean,
             frames: done.frames,
             seconds,
             job,
         },
         Err(e) => failed(job, format!("{e:#}"), seconds),
-    }
+    };
+    report.notes = notes;
+    report
 }
 
 /// The folders of `output` below `out_dir` that are empty (made for a file that failed).
