@@ -180,11 +180,35 @@ fn data_rows(
         check_time_increases(&times, line)?;
         push_triples(&cells, 2, n, line, &mut pos, &mut present)?;
     }
+    check_rate(m.rate_hz, &times, &mut m.warnings);
     m.frames = times.len();
     m.positions = Positions::F64(pos);
     m.present = present;
     m.times_s = Some(times);
     Ok(())
+}
+
+/// `DataRate` against the `Time` column: frames keep the column's times, and a rate more than
+/// 1 % off the column's (frames over its span, not a median step: times rounded to 3 decimals
+/// step 0.002 and 0.003 at 400 Hz) is a `ScaleConflict` (one of the two is wrong; exporting by
+/// rate would stretch the motion).
+fn check_rate(rate_hz: f64, times: &[f64], warnings: &mut Vec<mmm::Warning>) {
+    let column_hz = crate::marker::estimate_rate(times);
+    if rate_hz <= 0.0 || times.len() < 3 || column_hz <= 0.0 {
+        return;
+    }
+    if (column_hz - rate_hz).abs() > 0.01 * rate_hz {
+        warnings.push(
+            mmm::Warning::new(
+                mmm::WarningKind::ScaleConflict,
+                format!(
+                    "DataRate is {rate_hz} Hz but the Time column steps at {} Hz: frames keep the column's times",
+                    crate::text::tidy_rate((column_hz * 1000.0).round() / 1000.0)
+                ),
+            )
+            .at("line 3"),
+        );
+    }
 }
 
 /// How [`write`] lays out coordinates.
