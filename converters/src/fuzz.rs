@@ -4,21 +4,63 @@
 
 use std::path::Path;
 
+use mmm::WarningKind;
+
 use crate::marker::MarkerMotion;
 use crate::{bvh, c3d, capture, text, trc};
 
-/// C3D bytes: parse; when they parse, check the shape invariants, convert to MMM, and check that
-/// writing and re-reading keeps frames and the presence mask.
+/// C3D bytes: parse; when they parse, check the shape invariants, that fewer frames than
+/// `POINT:FRAMES` declares come with a `Truncated` warning, convert to MMM, and check that writing
+/// and re-reading keeps frames, the presence mask, the events and the first frame, with no
+/// warning about our own output.
 pub fn c3d_target(data: &[u8]) {
     let Ok(c) = c3d::from_bytes(data) else { return };
     check_shape(&c.markers);
+    let declared = c
+        .parameters
+        .get("POINT", "FRAMES")
+        .and_then(|f| f.count_value())
+        .filter(|&f| f < 65535.0);
+    if declared.is_some_and(|d| (c.markers.frames as f64) < d) {
+        assert!(
+            has(&c.markers.warnings, WarningKind::Truncated),
+            "{} of {declared:?} frames without a Truncated warning",
+            c.markers.frames
+        );
+    }
     let _ = c.markers.to_motion_file();
     let mut out = Vec::new();
     if c3d::write(&c.markers, &mut out).is_ok() {
         let back = c3d::from_bytes(&out).expect("re-reading our own C3D output");
-        assert_eq!(back.markers.frames, c.markers.frames);
-        assert_eq!(back.markers.present, c.markers.present);
+        let b = &back.markers;
+        assert_eq!(b.frames, c.markers.frames);
+        assert_eq!(b.present, c.markers.present);
+        assert_eq!(b.events.len(), c.markers.events.len().min(255), "events");
+        assert_eq!(
+            b.first_frame,
+            c.markers.first_frame.map(|f| f.max(1)),
+            "first frame"
+        );
+        assert_own_output_is_clean(&b.warnings);
     }
+}
+
+/// What we write reads back without a warning that data was cut, guessed or conflicting.
+fn assert_own_output_is_clean(warnings: &[mmm::Warning]) {
+    for kind in [
+        WarningKind::Truncated,
+        WarningKind::LayoutGuessed,
+        WarningKind::ScaleConflict,
+    ] {
+        assert!(
+            !has(warnings, kind),
+            "our own output reads back with {kind:?}"
+        );
+    }
+}
+
+fn has(warnings: &[mmm::Warning], kind: WarningKind) -> bool {
+    warnings.iter().any(|w| w.kind == kind)
 }
 
 /// Text bytes: every text parser directly, then detection as `.trc`, `.csv` and `.tsv`.
@@ -34,6 +76,14 @@ pub fn text_target(data: &[u8]) {
     for m in results.iter().flatten() {
         check_shape(m);
         let _ = m.to_motion_file();
+        // Our TRC of it reads back whole: the frames it declares, no warning of a cut.
+        let mut out = Vec::new();
+        if trc::write(m, "f.trc", Default::default(), &mut out).is_ok() {
+            if let Ok(back) = trc::parse(&String::from_utf8_lossy(&out)) {
+                assert_eq!(back.frames, m.frames, "frames of our own TRC");
+                assert_own_output_is_clean(&back.warnings);
+            }
+        }
     }
     for name in ["x.trc", "x.csv", "x.tsv"] {
         if let Ok(c) = capture::from_bytes(data, Path::new(name)) {

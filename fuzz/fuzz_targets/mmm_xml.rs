@@ -9,6 +9,13 @@ fuzz_target!(|data: &[u8]| {
     if !problems.is_empty() {
         return;
     }
+    // An `Events` sensor reads back as the events it holds.
+    for motion in &file.motions {
+        if let Some(events) = motion.events() {
+            let again = mmm::events::EventSensor::from_sensor(&events.to_sensor());
+            assert_eq!(again.as_ref(), Some(&events), "Events sensor round trip");
+        }
+    }
     for format in [mmm::Format::V2, mmm::Format::Legacy] {
         let file = match format {
             mmm::Format::V2 => mmm::convert::to_v2(&file),
