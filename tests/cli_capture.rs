@@ -202,3 +202,49 @@ fn generic_csv_through_a_column_map() {
         "frame,time,A_x,A_y,A_z\n0,0,1000,2000,3000\n1,0.1,1500,2500,3500\n"
     );
 }
+
+/// Issue 13, point 5: the PiG walk (`TRIAL:ACTUAL_START_FIELD` 148, 12 gait events) keeps its
+/// events and start through C3D → MMM → C3D, in the motion's time base in MMM (the first Foot
+/// Strike at 1.53 s in the capture is 0.06 s into the motion) and the capture's in C3D.
+#[test]
+fn events_and_the_trial_start_survive_c3d_to_mmm_and_back() {
+    let Some(path) = mmm_testdata::corpus(PIG) else {
+        return;
+    };
+    let dir = tempfile::tempdir().expect("temp dir");
+    let (xml, back) = (dir.path().join("walk.xml"), dir.path().join("back.c3d"));
+    let capture = json(&mmm(&["info", s(&path), "--json"]));
+    assert_eq!(capture["first_frame"], 148);
+    let events = capture["events"].as_array().expect("events").clone();
+    assert_eq!(events.len(), 12);
+    let out = mmm(&["convert", s(&path), "-o", s(&xml), "--markers-only"]);
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "analog channels alone are a note"
+    );
+    let motion = json(&mmm(&["info", s(&xml), "--json"]));
+    let sensors = motion["motions"][0]["sensors"].as_array().expect("sensors");
+    let sensor = sensors
+        .iter()
+        .find(|s| s["type"] == "Events")
+        .expect("Events");
+    assert_eq!(sensor["first_frame"], 148);
+    assert_eq!(sensor["time_offset_s"], 1.47);
+    assert_eq!(sensor["events"][0]["time_s"], 0.06);
+    assert_eq!(sensor["events"][0]["context"], "Right");
+    let out = mmm(&["convert", s(&xml), "-o", s(&back)]);
+    assert_eq!(out.status.code(), Some(0));
+    let again = read_back_c3d(&back);
+    assert_eq!(again["first_frame"], 148);
+    assert_eq!(again["events"].as_array().map(Vec::len), Some(12));
+    for (a, b) in events
+        .iter()
+        .zip(again["events"].as_array().expect("events"))
+    {
+        assert_eq!((&a["label"], &a["context"]), (&b["label"], &b["context"]));
+        let (ta, tb) = (a["time_s"].as_f64(), b["time_s"].as_f64());
+        let (ta, tb) = (ta.expect("time"), tb.expect("time"));
+        assert!((ta - tb).abs() < 1e-6, "{ta} vs {tb}");
+    }
+}

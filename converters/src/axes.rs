@@ -156,6 +156,28 @@ pub fn detect(m: &MarkerMotion) -> Option<Up> {
 
 /// The axis along which the median per-frame extent is clearly the largest.
 fn longest_axis(m: &MarkerMotion, points: &[usize]) -> Option<usize> {
+    let median = median_extents(m, points)?;
+    let mut order = [0, 1, 2];
+    order.sort_by(|&a, &b| median[b].total_cmp(&median[a]));
+    (median[order[0]] > MIN_EXTENT_RATIO * median[order[1]]).then_some(order[0])
+}
+
+/// The body's size in file units: the median over sampled frames of the markers' largest extent
+/// along an axis (a standing adult: about 1700 in mm, 1.7 in m). `None` with too few markers.
+pub fn body_extent(m: &MarkerMotion) -> Option<f64> {
+    let points: Vec<usize> = (0..m.points())
+        .filter(|&p| m.kinds.get(p).copied().unwrap_or_default().is_marker())
+        .collect();
+    let median = median_extents(m, &points)?;
+    Some(median.into_iter().fold(0.0, f64::max))
+}
+
+/// Per axis, the median over sampled frames of the markers' extent (frames with at least
+/// `MIN_MARKERS` finite markers).
+fn median_extents(m: &MarkerMotion, points: &[usize]) -> Option<[f64; 3]> {
+    if points.len() < MIN_MARKERS || m.frames == 0 {
+        return None;
+    }
     let step = (m.frames / SAMPLE_FRAMES).max(1);
     let mut extents: [Vec<f64>; 3] = Default::default();
     for f in (0..m.frames).step_by(step) {
@@ -181,9 +203,7 @@ fn longest_axis(m: &MarkerMotion, points: &[usize]) -> Option<usize> {
     for a in 0..3 {
         median[a] = mmm_median(&mut extents[a])?;
     }
-    let mut order = [0, 1, 2];
-    order.sort_by(|&a, &b| median[b].total_cmp(&median[a]));
-    (median[order[0]] > MIN_EXTENT_RATIO * median[order[1]]).then_some(order[0])
+    Some(median)
 }
 
 fn mmm_median(v: &mut [f64]) -> Option<f64> {

@@ -128,8 +128,6 @@ pub fn read_with(path: &Path, options: ReadOptions) -> Result<Capture, CaptureEr
         Format::C3d => {
             let c = c3d::read(path)?;
             c3d_kind = Some((c.processor, c.storage));
-            // How the frame layout was read (scales, frame counts against the data's size).
-            reader_warnings = c.layout.warnings;
             c.markers
         }
         Format::Trc => trc::read(path)?,
@@ -186,9 +184,12 @@ pub fn from_bytes(bytes: &[u8], name: &Path) -> Result<Capture, crate::error::Pa
     if format == Format::C3d {
         let c = c3d::from_bytes(bytes)?;
         let kind = Some((c.processor, c.storage));
-        let mut capture = Capture::new(format, c.markers, kind, ReadOptions::default());
-        capture.warnings.splice(0..0, c.layout.warnings);
-        return Ok(capture);
+        return Ok(Capture::new(
+            format,
+            c.markers,
+            kind,
+            ReadOptions::default(),
+        ));
     }
     let text = String::from_utf8_lossy(bytes);
     let markers = match format {
@@ -218,6 +219,7 @@ impl Capture {
         let mut notes = Vec::new();
         // What the format's reader found missing, guessed or cut comes first.
         let mut warnings = std::mem::take(&mut markers.warnings);
+        check_unit(format, &markers, &mut notes, &mut warnings);
         let up = choose_up(format, &markers, options.up, &mut notes, &mut warnings);
         if format != Format::Bvh {
             axes::orient(&mut markers, up.up);
@@ -231,6 +233,52 @@ impl Capture {
             notes,
             warnings,
         }
+    }
+}
+
+/// A C3D or TRC that states no unit is read as mm (both formats' default). The markers' size
+/// says whether that holds: a body some 300–5000 units tall confirms it (a note), anything else
+/// makes mm a guess (`Guessed`: a body 1.7 units tall is in metres).
+fn check_unit(
+    format: Format,
+    markers: &MarkerMotion,
+    notes: &mut Vec<String>,
+    warnings: &mut Vec<mmm::Warning>,
+) {
+    let stated = markers
+        .units_stored
+        .as_deref()
+        .is_some_and(|u| !u.trim().trim_end_matches('\0').trim().is_empty());
+    let has_markers = markers.kinds.iter().any(|k| k.is_marker());
+    if stated || !has_markers || !matches!(format, Format::C3d | Format::Trc) {
+        return;
+    }
+    let place = if format == Format::C3d {
+        "POINT:UNITS"
+    } else {
+        "Units"
+    };
+    match axes::body_extent(markers) {
+        Some(size) if (300.0..=5000.0).contains(&size) => notes.push(format!(
+            "no unit stated ({place}): mm, as the markers' size ({size:.0}) confirms"
+        )),
+        size => warnings.push(
+            mmm::Warning::new(
+                mmm::WarningKind::Guessed,
+                match size {
+                    Some(size) if size < 300.0 => format!(
+                        "no unit stated: read as mm, but the markers span only {size:.3} units \
+                         (metres?); the motion may be 1000 times too small"
+                    ),
+                    Some(size) => format!(
+                        "no unit stated: read as mm, but the markers span {size:.0} units, no \
+                         body's size in mm"
+                    ),
+                    None => "no unit stated: read as mm, which the data cannot confirm".into(),
+                },
+            )
+            .at(place),
+        ),
     }
 }
 
@@ -437,26 +485,11 @@ impl Capture {
         o.insert("up".into(), json!(self.up.up.to_string()));
         o.insert("up_source".into(), json!(self.up.source.as_str()));
         if !m.events.is_empty() {
-            let ev: Vec<Value> = m
-                .events
-                .iter()
-                .map(|e| {
-                    let mut o = Map::new();
-                    o.insert("label".into(), json!(e.label));
-                    o.insert("time_s".into(), json!(e.time_s));
-                    if !e.context.is_empty() {
-                        o.insert("context".into(), json!(e.context));
-                    }
-                    if !e.subject.is_empty() {
-                        o.insert("subject".into(), json!(e.subject));
-                    }
-                    if let Some(icon) = e.icon_id {
-                        o.insert("icon_id".into(), json!(icon));
-                    }
-                    Value::Object(o)
-                })
-                .collect();
-            o.insert("events".into(), Value::Array(ev));
+            o.insert("events".into(), events_json(&m.events));
+        }
+        if let Some(frame) = m.first_frame.filter(|&f| f > 1) {
+            o.insert("first_frame".into(), json!(frame));
+            o.insert("time_offset_s".into(), json!(m.time_offset_s()));
         }
         Value::Object(o)
     }
@@ -522,9 +555,71 @@ fn csv_field(s: &str) -> String {
         .collect()
 }
 
+/// Events as JSON objects `{label, time_s, context, subject, icon_id}`, empty fields left out.
+pub fn events_json(events: &[crate::marker::Event]) -> Value {
+    events
+        .iter()
+        .map(|e| {
+            let mut o = Map::new();
+            o.insert("label".into(), json!(e.label));
+            o.insert("time_s".into(), json!(e.time_s));
+            for (key, value) in [("context", &e.context), ("subject", &e.subject)] {
+                if !value.is_empty() {
+                    o.insert(key.into(), json!(value));
+                }
+            }
+            if let Some(icon) = e.icon_id {
+                o.insert("icon_id".into(), json!(icon));
+            }
+            Value::Object(o)
+        })
+        .collect()
+}
+
 #[cfg(test)]
 mod tests {
-    use super::unique_labels;
+    use super::*;
+    use mmm::WarningKind;
+
+    /// A TRC of four markers of a body `size` units tall at `rate` Hz (DataRate `declared`),
+    /// `unit` in its header.
+    fn trc(size: f64, rate: f64, declared: f64, unit: &str) -> Vec<u8> {
+        let mut t = format!(
+            "PathFileType\t4\t(X/Y/Z)\tt.trc\nDataRate\tCameraRate\tNumFrames\tNumMarkers\tUnits\n\
+             {declared}\t{declared}\t5\t4\t{unit}\nFrame#\tTime\tA\t\t\tB\t\t\tC\t\t\tD\n\
+             \t\tX1\tY1\tZ1\tX2\tY2\tZ2\tX3\tY3\tZ3\tX4\tY4\tZ4\n\n"
+        );
+        for f in 0..5 {
+            let time = f as f64 / rate;
+            t += &format!("{}\t{time}", f + 1);
+            for (x, up) in [(0.0, 0.0), (0.1, 0.2), (0.2, 0.7), (0.1, 1.0)] {
+                t += &format!("\t{}\t{}\t{}", x * size, up * size, 0.05 * size);
+            }
+            t += "\n";
+        }
+        t.into_bytes()
+    }
+
+    fn kinds(bytes: &[u8]) -> Vec<WarningKind> {
+        let c = from_bytes(bytes, Path::new("t.trc")).expect("reads");
+        c.warnings.iter().map(|w| w.kind).collect()
+    }
+
+    #[test]
+    fn a_data_rate_the_time_column_contradicts_is_a_scale_conflict() {
+        assert_eq!(kinds(&trc(1700.0, 100.0, 100.0, "mm")), []);
+        assert_eq!(
+            kinds(&trc(1700.0, 100.0, 60.0, "mm")),
+            [WarningKind::ScaleConflict]
+        );
+    }
+
+    #[test]
+    fn a_missing_unit_is_a_guess_unless_the_body_size_confirms_mm() {
+        assert_eq!(kinds(&trc(1700.0, 100.0, 100.0, "")), []);
+        assert_eq!(kinds(&trc(1.7, 100.0, 100.0, "")), [WarningKind::Guessed]);
+        assert_eq!(kinds(&trc(1.7, 100.0, 100.0, "m")), []);
+    }
 
     #[test]
     fn repeated_and_empty_labels_get_unique_names() {

@@ -1,5 +1,7 @@
 //! [`MarkerMotion`]: what every capture reader produces, and its conversion to MMM.
 
+pub use mmm::events::Event;
+use mmm::events::EventSensor;
 use mmm::{MarkerSensor, Motion, MotionFile, Sensor, SensorInfo};
 
 /// A length unit of marker coordinates.
@@ -161,20 +163,6 @@ impl Analog {
     }
 }
 
-/// A labelled instant of a capture (C3D header events and the `EVENT` group).
-#[derive(Debug, Clone, PartialEq, Default)]
-pub struct Event {
-    pub label: String,
-    /// `EVENT:CONTEXTS` (`Left`, `Right`, `General`), empty for header events.
-    pub context: String,
-    /// Seconds as stored (C3D: from the first stored frame).
-    pub time_s: f64,
-    /// `EVENT:SUBJECTS`, empty where absent.
-    pub subject: String,
-    /// `EVENT:ICON_IDS`, where present.
-    pub icon_id: Option<i32>,
-}
-
 /// Marker trajectories as a capture file holds them, in the file's own unit.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct MarkerMotion {
@@ -199,7 +187,12 @@ pub struct MarkerMotion {
     /// Time of each frame in seconds when the file writes one (text formats); else `index / rate`.
     pub times_s: Option<Vec<f64>>,
     pub analog: Analog,
+    /// In time order, times in the capture's time base (its frame 1 at 0 s).
     pub events: Vec<Event>,
+    /// The capture's (1-based) number of the first stored frame, when the file numbers its frames
+    /// (C3D: `TRIAL:ACTUAL_START_FIELD`, else header word 4). Frame `f` here is the capture's
+    /// frame `first_frame + f`.
+    pub first_frame: Option<u64>,
     /// What the reader noticed but read past (a truncated file, a renamed label, a fallback rate),
     /// one sentence each. Plain strings for now; callers print them.
     pub warnings: Vec<mmm::Warning>,
@@ -226,6 +219,48 @@ impl MarkerMotion {
     pub fn position_mm(&self, f: usize, p: usize) -> Option<[f64; 3]> {
         let s = self.units.to_mm();
         self.position(f, p).map(|v| v.map(|c| c * s))
+    }
+
+    /// Capture time of frame 0, s: where a trial cut from a longer capture starts (C3D event
+    /// times count from the capture's frame 1, frame times here from 0). 0 for text formats, whose
+    /// frame times are the file's own.
+    pub fn time_offset_s(&self) -> f64 {
+        match self.first_frame {
+            Some(first) if first > 1 && self.rate_hz > 0.0 && self.times_s.is_none() => {
+                (first - 1) as f64 / self.rate_hz
+            }
+            _ => 0.0,
+        }
+    }
+
+    /// The `Events` sensor of the motion for `subject` (a `Subject:` prefix, `None` for points
+    /// without one): the events of that subject and those of no known subject, in the motion's
+    /// time base, with the capture's start. `None` when the capture has no events and starts at
+    /// its frame 1.
+    pub fn event_sensor(&self, subject: Option<&str>) -> Option<EventSensor> {
+        let known = self.subjects();
+        let offset = self.time_offset_s();
+        let events: Vec<Event> = self
+            .events
+            .iter()
+            .filter(|e| {
+                subject.is_none()
+                    || e.subject.is_empty()
+                    || Some(e.subject.as_str()) == subject
+                    || !known.contains(&e.subject.as_str())
+            })
+            .map(|e| Event {
+                // To the µs: 1.53 − 1.47 is 0.06, not 0.06000000000000005.
+                time_s: ((e.time_s - offset) * 1e6).round() / 1e6,
+                ..e.clone()
+            })
+            .collect();
+        let starts_late = self.first_frame.is_some_and(|f| f > 1);
+        (!events.is_empty() || starts_late).then_some(EventSensor {
+            first_frame: self.first_frame,
+            time_offset_s: offset,
+            events,
+        })
     }
 
     /// Time of frame `f` in seconds.
@@ -289,10 +324,15 @@ impl MarkerMotion {
         let motions = self
             .subject_groups()
             .into_iter()
-            .map(|(name, points)| Motion {
-                sensors: vec![Sensor::MoCapMarker(self.subject_sensor(&points))],
-                name,
-                ..Motion::default()
+            .map(|(name, points)| {
+                let mut sensors = vec![Sensor::MoCapMarker(self.subject_sensor(&points))];
+                let subject = Self::subject_prefix(&self.labels[points[0]]);
+                sensors.extend(self.event_sensor(subject).map(|e| e.to_sensor()));
+                Motion {
+                    sensors,
+                    name,
+                    ..Motion::default()
+                }
             })
             .collect();
         MotionFile {

@@ -320,19 +320,14 @@ fn macsample_reads_with_the_header_scale() {
         "RSHO mean height {mean} mm"
     );
     assert!(c
-        .layout
+        .markers
         .warnings
         .iter()
         .any(|w| w.kind == mmm::WarningKind::ScaleConflict));
 }
 
 fn kinds(c: &c3d::C3d) -> Vec<mmm::WarningKind> {
-    c.layout
-        .warnings
-        .iter()
-        .chain(&c.markers.warnings)
-        .map(|w| w.kind)
-        .collect()
+    c.markers.warnings.iter().map(|w| w.kind).collect()
 }
 
 /// Issue 13: real files that declare more frames than they hold are read up to their last whole
@@ -360,7 +355,7 @@ fn vendor_files_that_hold_fewer_frames_than_declared_warn() {
                 assert!(truncated, "{}", f.display());
                 assert_eq!(c.markers.frames, held, "{}", f.display());
             }
-            None => assert!(!truncated, "{}: {:?}", f.display(), c.layout.warnings),
+            None => assert!(!truncated, "{}: {:?}", f.display(), c.markers.warnings),
         }
     }
 }

@@ -120,7 +120,7 @@ fn sample13_matches_btk() {
         near(m.analog.rate_hz, rate, 0.01, name);
         assert_eq!(m.analog.values.len(), frames * 8, "{name}");
         assert!(c
-            .layout
+            .markers
             .warnings
             .iter()
             .any(|w| w.kind == mmm::WarningKind::Truncated));

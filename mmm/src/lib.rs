@@ -4,6 +4,7 @@
 //! - [`xml`]: MMM motion XML, legacy and 2.0, read and written losslessly.
 //! - [`model`]: the MMM reference model built in, Winter scaling, Simox model XML.
 //! - [`kinematics`]: one kinematic-tree type, forward kinematics and Jacobians.
+//! - [`events`]: a motion's labelled instants (gait events) and capture start, as an `Events` sensor.
 //! - [`solve`]: bounded (box-constrained) Levenberg–Marquardt shared by fitting and retargeting.
 //!
 //! Units are in names: `_mm`, `_m`, `_rad`, `_s`. Positions are in the world frame unless a name says
@@ -11,6 +12,7 @@
 
 pub mod convert;
 pub mod error;
+pub mod events;
 pub mod file;
 pub mod kinematics;
 pub mod model;

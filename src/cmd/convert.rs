@@ -142,7 +142,6 @@ pub fn convert_file(args: &Args) -> anyhow::Result<Converted> {
         ("csv", kind) => write_csv(args, &file, kind.map_or(CsvKind::Angles, CsvKind::from)),
         (_, Some(_)) => bail!("--csv needs a .csv output, not {}", args.output.display()),
         ("xml", None) => write_mmm(args, &file),
-        ("c3d", None) => write_c3d(args, &file),
         (ext, None) => bail!(
             "cannot write .{ext} files (known: .{})",
             crate::paths::CONVERT_FORMATS.join(", .")
@@ -200,32 +199,6 @@ fn write_mmm(args: &Args, file: &mmm::MotionFile) -> exit::Result {
         Format::V2
     };
     write_atomically(&args.output, |w| Ok(mmm::xml::write(&file, w, format)?))?;
-    Ok(Outcome::Warnings(warnings))
-}
-
-/// The motion's recorded markers as C3D, or, for a motion without any, its model's virtual markers
-/// after forward kinematics.
-fn write_c3d(args: &Args, file: &mmm::MotionFile) -> exit::Result {
-    let motion = select_motion(args, file)?;
-    let mut warnings = Vec::new();
-    let virtual_markers;
-    let sensor = match motion.markers() {
-        Some(recorded) if recorded.frames() > 0 => recorded,
-        _ => {
-            let tree = model_for(motion, &args.input, args.height, &mut warnings)?;
-            virtual_markers = mmm::convert::virtual_marker_sensor(motion, &tree);
-            crate::log::note(format!(
-                "motion '{}' has no recorded markers: writing its {} virtual markers",
-                motion.name,
-                virtual_markers.labels.len()
-            ));
-            &virtual_markers
-        }
-    };
-    let markers = mmm_converters::MarkerMotion::from_marker_sensor(sensor, None);
-    write_atomically(&args.output, |mut w| {
-        Ok(mmm_converters::c3d::write(&markers, &mut w)?)
-    })?;
     Ok(Outcome::Warnings(warnings))
 }
 

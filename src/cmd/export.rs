@@ -135,10 +135,7 @@ pub fn handles(input: &Path, output: &Path, options: &ExportOptions) -> anyhow::
     };
     Ok(match input::kind(input)? {
         _ if is_bvh(input)? => out != Out::Xml || options.markers_only,
-        InputKind::Motion => {
-            matches!(out, Out::Bvh | Out::Mcap | Out::Trc)
-                || (out == Out::C3d && options.export.virtual_markers)
-        }
+        InputKind::Motion => matches!(out, Out::Bvh | Out::Mcap | Out::Trc | Out::C3d),
         InputKind::Capture => matches!(out, Out::Mcap | Out::Trc | Out::Bvh),
         _ => false,
     })
@@ -300,6 +297,18 @@ fn from_bvh(
     })
 }
 
+/// A note for events an output has no place for (only C3D and MMM hold them).
+fn events_not_written(events: usize, out: Out) -> Option<String> {
+    let name = match out {
+        Out::C3d | Out::Xml => return None,
+        Out::Bvh => "BVH",
+        Out::Mcap => "MCAP",
+        Out::Trc => "TRC",
+        Out::Csv => "CSV",
+    };
+    (events > 0).then(|| format!("{events} events not written: {name} files hold no events"))
+}
+
 /// A capture file (C3D, TRC, CSV…) to TRC or MCAP markers.
 fn from_capture(
     input: &Path,
@@ -311,6 +320,9 @@ fn from_capture(
     // No export writes C3D residuals: free them (4 bytes a sample) before the output's copy.
     capture.markers.residuals = None;
     let format = write_markers(&capture.markers, output, out, options.capture_output_up())?;
+    capture
+        .notes
+        .extend(events_not_written(capture.markers.events.len(), out));
     Ok(ExportSummary {
         format,
         frames: capture.markers.frames,
@@ -343,6 +355,23 @@ fn from_motion(
             return robot_to_mcap(&robot, motion, output, warnings, notes);
         }
     }
+    let events = motion.events();
+    notes.extend(events_not_written(
+        events.as_ref().map_or(0, |e| e.events.len()),
+        out,
+    ));
+    // C3D holds the events and the trial's place in its capture, in the capture's time base.
+    let in_capture_time = |mut markers: MarkerMotion| {
+        if let Some(e) = &events {
+            markers.first_frame = e.first_frame;
+            let capture_time = |ev: &mmm::events::Event| mmm::events::Event {
+                time_s: ev.time_s + e.time_offset_s,
+                ..ev.clone()
+            };
+            markers.events = e.events.iter().map(capture_time).collect();
+        }
+        markers
+    };
     let recorded = motion
         .markers()
         .filter(|m| m.frames() > 0 && !options.export.virtual_markers);
@@ -350,7 +379,7 @@ fn from_motion(
     let joint_data = motion.kinematic_sensors().next().is_some();
     if let Some(sensor) = recorded.filter(|_| out != Out::Bvh && (out != Out::Mcap || !joint_data))
     {
-        let markers = MarkerMotion::from_marker_sensor(sensor, None);
+        let markers = in_capture_time(MarkerMotion::from_marker_sensor(sensor, None));
         return Ok(ExportSummary {
             format: write_markers(&markers, output, out, options.motion_output_up())?,
             frames: markers.frames,
@@ -392,10 +421,10 @@ fn from_motion(
             "mcap"
         }
         _ => {
-            let markers = match recorded {
+            let markers = in_capture_time(match recorded {
                 Some(sensor) => MarkerMotion::from_marker_sensor(sensor, None),
                 None => virtual_markers(),
-            };
+            });
             frames = markers.frames;
             write_markers(&markers, output, out, options.motion_output_up())?
         }

@@ -114,6 +114,8 @@ pub fn from_capture(
         n => n.to_owned(),
     };
     let sensor = capture.markers.subject_sensor(points);
+    let subject_prefix = MarkerMotion::subject_prefix(&capture.markers.labels[points[0]]);
+    let events = capture.markers.event_sensor(subject_prefix);
     let reader_warnings = std::mem::take(&mut capture.warnings);
     let notes = super::capture::not_in_mmm(&capture);
     // The capture's own subject data (C3D `PROCESSING:Height`, `Bodymass`) unless given.
@@ -129,7 +131,8 @@ pub fn from_capture(
         mass_kg: file_mass_kg,
         sensor,
     };
-    let (fitted, report, fit_warnings) = run(subject, input, args)?;
+    let (mut fitted, report, fit_warnings) = run(subject, input, args)?;
+    fitted.sensors.extend(events.map(|e| e.to_sensor()));
     let out = MotionFile {
         motions: vec![fitted],
         ..MotionFile::default()
@@ -175,7 +178,13 @@ pub fn from_motion_file(
         mass_kg: source.mass_kg(),
         sensor: sensor.clone(),
     };
-    let (fitted, report, warnings) = run(subject, input, args)?;
+    let (mut fitted, report, warnings) = run(subject, input, args)?;
+    // Sensors the fit does not make (events, unknown types) stay with the motion.
+    let kept = source
+        .sensors
+        .iter()
+        .filter(|s| matches!(s, mmm::Sensor::Other(_)));
+    fitted.sensors.extend(kept.cloned());
     let mut out = mmm::convert::to_v2(file);
     for m in &mut out.motions {
         if m.name == source.name {

@@ -99,6 +99,17 @@ fn sensor_json(s: &Sensor) -> Value {
         }
         _ => {}
     }
+    if let Some(events) = mmm::events::EventSensor::from_sensor(s) {
+        o.insert("frames".into(), json!(events.events.len()));
+        if let Some(frame) = events.first_frame {
+            o.insert("first_frame".into(), json!(frame));
+        }
+        o.insert("time_offset_s".into(), json!(events.time_offset_s));
+        o.insert(
+            "events".into(),
+            mmm_converters::capture::events_json(&events.events),
+        );
+    }
     Value::Object(o)
 }
 
@@ -172,6 +183,10 @@ fn describe_motion(m: &Value) -> String {
     }
     s.push('\n');
     for sensor in m["sensors"].as_array().into_iter().flatten() {
+        if let Some(events) = sensor["events"].as_array() {
+            s += &describe_events(sensor, events);
+            continue;
+        }
         s += &format!(
             "    {}: {} frames",
             sensor["type"].as_str().unwrap_or(""),
@@ -191,6 +206,22 @@ fn describe_motion(m: &Value) -> String {
         s.push('\n');
     }
     s
+}
+
+/// `Events: 12 events (Foot Strike, …), from capture frame 148 (1.47 s)`.
+fn describe_events(sensor: &Value, events: &[Value]) -> String {
+    let labels: Vec<Value> = events.iter().map(|e| e["label"].clone()).collect();
+    let mut s = format!("    Events: {} events", events.len());
+    if !labels.is_empty() {
+        s += &format!(" ({})", short(&Value::Array(labels)));
+    }
+    if let Some(frame) = sensor["first_frame"].as_u64() {
+        s += &format!(
+            ", from capture frame {frame} ({} s)",
+            sensor["time_offset_s"].as_f64().unwrap_or(0.0)
+        );
+    }
+    s + "\n"
 }
 
 /// Lists shortened to their first few items.

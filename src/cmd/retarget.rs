@@ -92,7 +92,7 @@ pub fn retarget_file(args: &Args) -> anyhow::Result<(Outcome, usize)> {
         retargeter.rescore(&trajectory, &mut result);
     }
     let robot = retargeter.robot();
-    write_output(output, &result, robot)?;
+    write_output(output, &result, robot, motion)?;
     if let Some(path) = &args.tcp_errors {
         write_atomically(path, |w| Ok(result.write_tcp_csv(w)?))?;
     }
@@ -119,17 +119,27 @@ fn profile_for(args: &Options) -> anyhow::Result<Profile> {
     }
 }
 
+/// The robot motion as MMM (with the human motion's events, on the same timesteps) or CSV.
 fn write_output(
     path: &Path,
     result: &RobotMotion,
     robot: &mmm_robots::Robot,
+    human: &mmm::Motion,
 ) -> anyhow::Result<()> {
     match output_extension(path)?.as_str() {
         "xml" => {
-            let file = result.to_motion_file(robot.name(), &robot.source().model_path());
+            let mut file = result.to_motion_file(robot.name(), &robot.source().model_path());
+            let events = human.events().map(|e| e.to_sensor());
+            file.motions[0].sensors.extend(events);
             write_atomically(path, |w| Ok(mmm::xml::write(&file, w, mmm::Format::V2)?))
         }
-        _ => write_atomically(path, |w| Ok(result.write_joint_csv(robot, w)?)),
+        _ => {
+            if let Some(events) = human.events().filter(|e| !e.events.is_empty()) {
+                let n = events.events.len();
+                crate::log::note(format!("{n} events not written: CSV files hold no events"));
+            }
+            write_atomically(path, |w| Ok(result.write_joint_csv(robot, w)?))
+        }
     }
 }
 

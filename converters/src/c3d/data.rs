@@ -40,7 +40,8 @@ pub struct Layout {
     /// The frame count came from the data section's size (POINT:FRAMES 65535, no TRIAL or
     /// POINT:LONG_FRAMES); [`Layout::trim_padding`] then drops the last block's zero padding.
     pub counted_from_size: bool,
-    /// Notes on inconsistencies that were resolved (not errors).
+    /// Inconsistencies that were resolved (not errors); [`super::read`] moves them to the
+    /// front of `MarkerMotion::warnings`, so a read `C3d` has them there.
     pub warnings: Vec<mmm::Warning>,
 }
 
@@ -431,14 +432,32 @@ fn cap_frames(
     declared
 }
 
-/// `TRIAL:ACTUAL_END_FIELD − ACTUAL_START_FIELD + 1`, each a (low, high) pair of u16 words.
+/// `TRIAL:ACTUAL_END_FIELD − ACTUAL_START_FIELD + 1`.
 pub fn trial_frames(p: &Parameters) -> Option<usize> {
-    let field = |n: &str| {
-        let v = p.get("TRIAL", n)?.unsigned();
-        Some(*v.first()? as u64 + 65536 * v.get(1).copied().unwrap_or(0.0) as u64)
-    };
-    let (start, end) = (field("ACTUAL_START_FIELD")?, field("ACTUAL_END_FIELD")?);
+    let (start, end) = (
+        trial_field(p, "ACTUAL_START_FIELD")?,
+        trial_field(p, "ACTUAL_END_FIELD")?,
+    );
     (end >= start).then(|| (end - start + 1) as usize)
+}
+
+/// `TRIAL:ACTUAL_START_FIELD`: the capture's number of the first stored frame (Vicon writes it
+/// for trials cut from a longer capture; header word 4 holds the same below 65536).
+pub fn trial_start_frame(p: &Parameters) -> Option<u64> {
+    trial_field(p, "ACTUAL_START_FIELD").filter(|&f| f >= 1)
+}
+
+/// A `TRIAL` frame number: a (low, high) pair of u16 words.
+fn trial_field(p: &Parameters, name: &str) -> Option<u64> {
+    let v = p.get("TRIAL", name)?.unsigned();
+    let word = |x: f64| {
+        if x.is_finite() {
+            x.clamp(0.0, 65535.0) as u64
+        } else {
+            0
+        }
+    };
+    Some(word(*v.first()?) + 65536 * word(v.get(1).copied().unwrap_or(0.0)))
 }
 
 fn analog_scaling(p: &Parameters, channels: usize) -> (Vec<(f32, f32)>, bool) {

@@ -152,7 +152,11 @@ pub(crate) fn from_reader<R: Read + Seek>(mut r: R, len: u64) -> Result<C3d, Fai
     r.seek(SeekFrom::Start(layout.data_offset))
         .map_err(Failure::Io)?;
     let decoded = data::decode(&mut r, &layout, processor)?;
-    let markers = motion(&header, &parameters, &layout, decoded)?;
+    let mut markers = motion(&header, &parameters, &layout, decoded)?;
+    // One list of what the reader noticed: how the layout was read first.
+    markers
+        .warnings
+        .splice(0..0, std::mem::take(&mut layout.warnings));
     let storage = if header.is_float() {
         Storage::Float
     } else {
@@ -241,6 +245,7 @@ fn motion(
         times_s: None,
         analog: analog(p, lay, rate_hz, d.analog),
         events: events(h, p, rate_hz),
+        first_frame: Some(data::trial_start_frame(p).unwrap_or(h.first_frame.max(1) as u64)),
         warnings,
         subject_height_m: subject_height_m(p),
         subject_mass_kg: subject_mass_kg(p),
@@ -398,7 +403,7 @@ fn events(h: &Header, p: &Parameters, rate_hz: f64) -> Vec<Event> {
         .map(|i| Event {
             label: labels.get(i).cloned().unwrap_or_default(),
             context: contexts.get(i).cloned().unwrap_or_default(),
-            time_s: 60.0 * times[2 * i] + times[2 * i + 1],
+            time_s: 60.0 * times[2 * i] + as_written(times[2 * i + 1]),
             subject: subjects.get(i).cloned().unwrap_or_default(),
             icon_id: icons
                 .get(i)
@@ -412,11 +417,21 @@ fn events(h: &Header, p: &Parameters, rate_hz: f64) -> Vec<Event> {
             .iter()
             .any(|o| same_label(&o.label, &e.label) && (o.time_s - e.time_s).abs() <= half_frame);
         if !known {
-            out.push(e.clone());
+            out.push(Event {
+                time_s: as_written(e.time_s),
+                ..e.clone()
+            });
         }
     }
     out.sort_by(|a, b| a.time_s.total_cmp(&b.time_s));
     out
+}
+
+/// The decimal a 32-bit time was written as (1.53, not 1.5299999713897705): the shortest text
+/// that reads back to the same `f32`.
+fn as_written(seconds_f32: f64) -> f64 {
+    let stored = seconds_f32 as f32;
+    stored.to_string().parse().unwrap_or(seconds_f32)
 }
 
 /// A header label (at most 4 characters) names the group's event when equal, or when it is the

@@ -203,7 +203,7 @@ fn kinds(w: &[mmm::Warning]) -> Vec<mmm::WarningKind> {
 }
 
 fn all_warnings(c: &C3d) -> Vec<mmm::Warning> {
-    [c.layout.warnings.clone(), c.markers.warnings.clone()].concat()
+    c.markers.warnings.clone()
 }
 
 /// The vendor file of issue 13: float, 8 points, 140 Hz, 16 channels at 980 Hz, header word 3 =
@@ -376,7 +376,8 @@ fn header_and_group_events_are_listed_once_in_time_order_with_their_context() {
         [
             ("Foot Off", "Right", 0.25),
             ("Foot Strike", "Left", 0.5),
-            ("Stop", "", f64::from(0.9f32))
+            // The decimal the f32 was written as, not 0.8999999761581421.
+            ("Stop", "", 0.9)
         ]
     );
 }
@@ -435,4 +436,52 @@ fn subject_height_and_mass_come_from_the_parameters() {
         with("PROCESSING", &[("HEIGHT", 0.0), ("BODYMASS", 0.0)]),
         (None, None)
     );
+}
+
+/// A trial cut from a longer capture (Vicon's `TRIAL:ACTUAL_START_FIELD` 148): its first frame
+/// and its events (subject, icon) survive our writer, and the MMM motion made of it carries them
+/// in its time base with the capture's start stated.
+#[test]
+fn a_trial_keeps_its_start_frame_and_events_through_c3d_and_mmm() {
+    let mut m = motion_with_analog(1, 10, 100.0, 0, 0);
+    m.first_frame = Some(148);
+    m.events = vec![Event {
+        label: "Foot Strike".into(),
+        context: "Right".into(),
+        time_s: 1.53,
+        subject: "BELT_C".into(),
+        icon_id: Some(1),
+    }];
+    let c = from_bytes(&bytes_of(&m)).expect("reads");
+    assert_eq!(c.markers.first_frame, Some(148));
+    assert_eq!(c.markers.events, m.events);
+    assert!(c.markers.warnings.is_empty(), "{:?}", c.markers.warnings);
+    assert_eq!(c.markers.time_offset_s(), 1.47);
+
+    let file = c.markers.to_motion_file();
+    let events = file.motions[0].events().expect("an Events sensor");
+    assert_eq!(
+        (events.first_frame, events.time_offset_s),
+        (Some(148), 1.47)
+    );
+    assert_eq!(events.events[0].time_s, 0.06);
+    assert_eq!(events.events[0].subject, "BELT_C");
+    let mut xml = Vec::new();
+    mmm::xml::write(&file, &mut xml, mmm::Format::V2).expect("writes");
+    let again = mmm::xml::read_bytes(&xml).expect("reads back");
+    assert_eq!(again.motions[0].events(), Some(events));
+}
+
+/// A trial of more than 65535 frames that starts late: the header words cannot hold its span,
+/// TRIAL does, and the frames and the start read back.
+#[test]
+fn a_long_trial_that_starts_late_reads_back_whole() {
+    let mut m = motion_with_analog(1, 70_000, 100.0, 0, 0);
+    m.first_frame = Some(2000);
+    let c = from_bytes(&bytes_of(&m)).expect("reads");
+    assert_eq!(
+        (c.markers.frames, c.markers.first_frame),
+        (70_000, Some(2000))
+    );
+    assert!(c.markers.warnings.is_empty(), "{:?}", c.markers.warnings);
 }

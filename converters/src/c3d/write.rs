@@ -94,8 +94,9 @@ fn header_block(m: &MarkerMotion, data_start: usize) -> io::Result<Vec<u8>> {
     b[1] = 0x50;
     u16_le(&mut b, 2, m.points() as u16);
     u16_le(&mut b, 3, analog_words(m) as u16);
-    u16_le(&mut b, 4, 1);
-    u16_le(&mut b, 5, m.frames.clamp(1, 65535) as u16);
+    let (first, last) = frame_span(m);
+    u16_le(&mut b, 4, first.min(65535) as u16);
+    u16_le(&mut b, 5, last.clamp(1, 65535) as u16);
     f32_le(&mut b, 7, -1.0);
     u16_le(
         &mut b,
@@ -106,6 +107,13 @@ fn header_block(m: &MarkerMotion, data_start: usize) -> io::Result<Vec<u8>> {
     f32_le(&mut b, 11, m.rate_hz as f32);
     u16_le(&mut b, 150, EVENT_LABEL_KEY);
     Ok(b)
+}
+
+/// The capture's numbers of the first and last frame: from `m.first_frame` (a trial cut from a
+/// longer capture keeps its place in it), else from 1.
+fn frame_span(m: &MarkerMotion) -> (u64, u64) {
+    let first = m.first_frame.unwrap_or(1).clamp(1, u32::MAX as u64 / 2);
+    (first, first + (m.frames as u64).max(1) - 1)
 }
 
 /// A parameter value.
@@ -241,15 +249,14 @@ fn parameter_section(m: &MarkerMotion, data_start: usize) -> io::Result<Vec<u8>>
     };
     point_group(&mut s, m, data_start)?;
     analog_group(&mut s, m)?;
-    if m.frames >= 65535 {
-        let end = m.frames as u32;
+    let (first, last) = frame_span(m);
+    // The header's 16-bit words cannot hold the span (or a trial cut from a longer capture):
+    // TRIAL holds it as (low, high) word pairs, as Vicon writes it.
+    if last >= 65535 || first > 1 {
+        let words = |f: u64| ints(&[(f & 0xffff) as u16 as i16, (f >> 16) as u16 as i16]);
         s.group(3, "TRIAL");
-        s.param(3, "ACTUAL_START_FIELD", ints(&[1, 0]))?;
-        s.param(
-            3,
-            "ACTUAL_END_FIELD",
-            ints(&[(end & 0xffff) as u16 as i16, (end >> 16) as u16 as i16]),
-        )?;
+        s.param(3, "ACTUAL_START_FIELD", words(first))?;
+        s.param(3, "ACTUAL_END_FIELD", words(last))?;
     }
     if !m.events.is_empty() {
         event_group(&mut s, m)?;
@@ -333,6 +340,20 @@ fn event_group(s: &mut Section, m: &MarkerMotion) -> io::Result<()> {
         "CONTEXTS",
         &ev.iter().map(|e| ascii(&e.context)).collect::<Vec<_>>(),
     )?;
+    if ev.iter().any(|e| !e.subject.is_empty()) {
+        let subjects: Vec<String> = ev.iter().map(|e| ascii(&e.subject)).collect();
+        s.strings(4, "SUBJECTS", &subjects)?;
+    }
+    if ev.iter().any(|e| e.icon_id.is_some()) {
+        let icons = ev
+            .iter()
+            .map(|e| e.icon_id.unwrap_or(0).clamp(-32768, 32767) as i16);
+        s.param(
+            4,
+            "ICON_IDS",
+            Value::Int(icons.collect(), vec![ev.len() as u8]),
+        )?;
+    }
     // TIMES as [minutes, seconds] pairs; minutes 0 keeps the seconds exact.
     let times: Vec<f32> = ev.iter().flat_map(|e| [0.0, e.time_s as f32]).collect();
     s.param(4, "TIMES", Value::Float(times, vec![2, ev.len() as u8]))
