@@ -473,6 +473,12 @@ fn several_roots_keep_their_subtrees_and_non_captures_are_skipped() {
         "file\trepo\tlicence\nx.trc\tsomewhere\tMIT\n",
     )
     .unwrap();
+    // A robot model beside the motions: no input, skipped.
+    std::fs::write(
+        b.join("robot.xml"),
+        "<?xml version='1.0'?>\n<Robot Type='r'/>\n",
+    )
+    .unwrap();
     // A broken capture in a folder of its own: it fails and leaves no empty folder.
     std::fs::write(a.join("deep/broken.trc"), "PathFileType\t4\n").unwrap();
     let out = dir.path().join("out");
@@ -526,6 +532,7 @@ fn several_roots_keep_their_subtrees_and_non_captures_are_skipped() {
     );
     let summary = summary(&summary_path);
     assert_eq!(status_of(&summary, "SOURCES.tsv"), "skipped");
+    assert_eq!(status_of(&summary, "robot.xml"), "skipped");
     assert_eq!(status_of(&summary, "broken.trc"), "failed");
     // Two inputs of one folder that would write one output: refused before any work.
     tiny_trc(&a.join("x.TRC.trc"), 2);

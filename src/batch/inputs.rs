@@ -84,17 +84,18 @@ fn root_name(argument: &Path) -> PathBuf {
 }
 
 /// For a table picked by its extension alone (`.csv`, `.tsv`: provenance lists, force-plate
-/// exports), why its first bytes are no capture; `None` when they are one. Files of the other
-/// extensions (`.c3d`, `.trc`, `.xml`, `.bvh`) have a signature: one without it is a broken input,
-/// whose job fails and says why.
+/// exports), why its first bytes are no capture; for an `.xml` file, why it is no MMM motion (a
+/// Simox, URDF or MuJoCo robot model beside the motions); `None` when it is an input. Files of
+/// the other extensions (`.c3d`, `.trc`, `.bvh`) have a signature: one without it is a broken
+/// input, whose job fails and says why.
 fn sniff(path: &Path) -> Option<String> {
     use std::io::Read;
-    let table = path.extension().is_some_and(|e| {
-        e.eq_ignore_ascii_case("csv")
-            || e.eq_ignore_ascii_case("tsv")
-            || e.eq_ignore_ascii_case("txt")
-    });
-    if !table {
+    let extension_is = |names: &[&str]| {
+        let e = path.extension().unwrap_or_default();
+        names.iter().any(|n| e.eq_ignore_ascii_case(n))
+    };
+    let (table, xml) = (extension_is(&["csv", "tsv", "txt"]), extension_is(&["xml"]));
+    if !table && !xml {
         return None;
     }
     let mut head = Vec::with_capacity(4096);
@@ -105,6 +106,14 @@ fn sniff(path: &Path) -> Option<String> {
     }
     let text = String::from_utf8_lossy(&head);
     let text = text.trim_start_matches('\u{feff}').trim_start();
+    if xml {
+        return match crate::cmd::input::first_element(text) {
+            Some(root @ ("Robot" | "robot" | "mujoco")) => Some(format!(
+                "a robot or model file (<{root}>), not an MMM motion"
+            )),
+            _ => None,
+        };
+    }
     if text.starts_with('<') || mmm_converters::capture::detect(&head, path).is_some() {
         return None;
     }

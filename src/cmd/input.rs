@@ -78,7 +78,7 @@ fn is_utf16_xml(head: &[u8]) -> bool {
 }
 
 /// Name of the first element, skipping the declaration, comments and processing instructions.
-fn first_element(mut text: &str) -> Option<&str> {
+pub fn first_element(mut text: &str) -> Option<&str> {
     loop {
         text = text.trim_start();
         if let Some(rest) = text.strip_prefix("<?") {
