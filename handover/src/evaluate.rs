@@ -490,9 +490,11 @@ fn time_widths(
         }
         us.sort_by(f64::total_cmp);
         let pct = |q: f64| {
-            us.get(((us.len() as f64 - 1.0) * q).round() as usize)
-                .copied()
-                .unwrap_or(0.0)
+            if us.is_empty() {
+                0.0
+            } else {
+                mmm::stats::quantile_sorted(&us, q)
+            }
         };
         out.push(WidthTiming {
             window_frames: w,

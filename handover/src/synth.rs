@@ -390,9 +390,11 @@ fn report(
     let mut us: Vec<f64> = poses.iter().map(|p| p.search_us).collect();
     us.sort_by(f64::total_cmp);
     let pct = |q: f64| {
-        us.get(((us.len() as f64 - 1.0) * q).round() as usize)
-            .copied()
-            .unwrap_or(0.0)
+        if us.is_empty() {
+            0.0
+        } else {
+            mmm::stats::quantile_sorted(&us, q)
+        }
     };
     let (mut rmse_mm, mut last) = (None, None);
     if let Some(t) = truth.filter(|t| t.frames() == poses.len() && !poses.is_empty()) {

@@ -5,6 +5,7 @@
 //! - [`model`]: the MMM reference model built in, Winter scaling, Simox model XML.
 //! - [`kinematics`]: one kinematic-tree type, forward kinematics and Jacobians.
 //! - [`events`]: a motion's labelled instants (gait events) and capture start, as an `Events` sensor.
+//! - [`stats`]: mean and quantiles, one definition for every report.
 //! - [`solve`]: bounded (box-constrained) Levenberg–Marquardt shared by fitting and retargeting.
 //!
 //! Units are in names: `_mm`, `_m`, `_rad`, `_s`. Positions are in the world frame unless a name says
@@ -18,6 +19,7 @@ pub mod kinematics;
 pub mod model;
 pub mod motion;
 pub mod solve;
+pub mod stats;
 pub mod warning;
 pub mod xml;
 

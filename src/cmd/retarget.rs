@@ -163,23 +163,20 @@ fn output_extension(path: &Path) -> anyhow::Result<String> {
     }
 }
 
-/// 95th percentile (nearest rank) of `values`.
+/// 95th percentile of `values` ([`mmm::stats::quantile`]), 0 for none.
 fn p95(values: &[f64]) -> f64 {
     if values.is_empty() {
         return 0.0;
     }
-    let mut sorted = values.to_vec();
-    sorted.sort_by(f64::total_cmp);
-    let rank = ((0.95 * sorted.len() as f64).ceil() as usize).clamp(1, sorted.len());
-    sorted[rank - 1]
+    mmm::stats::quantile(values, 0.95)
 }
 
+/// The mean of `values`, 0 for none.
 fn mean(values: &[f64]) -> f64 {
     if values.is_empty() {
-        0.0
-    } else {
-        values.iter().sum::<f64>() / values.len() as f64
+        return 0.0;
     }
+    mmm::stats::mean(values)
 }
 
 fn report_json(robot: &mmm_robots::Robot, result: &RobotMotion) -> serde_json::Value {

@@ -100,12 +100,12 @@ pub(crate) fn build(
         frames: frames.len(),
         fitted_frames: rms.len(),
         markers_used: labels.to_vec(),
-        rms_mm_mean: mean(&rms),
-        rms_mm_median: quantile(&rms, 0.5),
-        rms_mm_p95: quantile(&rms, 0.95),
+        rms_mm_mean: mmm::stats::mean(&rms),
+        rms_mm_median: mmm::stats::quantile_sorted(&rms, 0.5),
+        rms_mm_p95: mmm::stats::quantile_sorted(&rms, 0.95),
         per_marker_rms_mm,
         limit_violations,
-        lm_iterations_mean: mean(
+        lm_iterations_mean: mmm::stats::mean(
             &frames
                 .iter()
                 .flatten()
@@ -126,37 +126,4 @@ pub(crate) fn limit_violations(tree: &KinematicTree, x: &[Vec<f64>]) -> usize {
         .flat_map(|x| x.iter().skip(ROOT_COLUMNS).enumerate())
         .filter(|(j, v)| !(lo[*j] - 1e-9 <= **v && **v <= hi[*j] + 1e-9))
         .count()
-}
-
-fn mean(v: &[f64]) -> f64 {
-    if v.is_empty() {
-        return f64::NAN;
-    }
-    v.iter().sum::<f64>() / v.len() as f64
-}
-
-/// Linear-interpolated quantile of sorted values.
-pub fn quantile(sorted: &[f64], q: f64) -> f64 {
-    match sorted.len() {
-        0 => f64::NAN,
-        n => {
-            let pos = q.clamp(0.0, 1.0) * (n - 1) as f64;
-            let (i, t) = (pos.floor() as usize, pos.fract());
-            let j = (i + 1).min(n - 1);
-            sorted[i] * (1.0 - t) + sorted[j] * t
-        }
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn quantiles_interpolate() {
-        let v = [1.0, 2.0, 3.0, 4.0];
-        assert_eq!(quantile(&v, 0.5), 2.5);
-        assert_eq!(quantile(&v, 1.0), 4.0);
-        assert!(quantile(&[], 0.5).is_nan());
-    }
 }
