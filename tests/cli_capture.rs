@@ -248,3 +248,46 @@ fn events_and_the_trial_start_survive_c3d_to_mmm_and_back() {
         assert!((ta - tb).abs() < 1e-6, "{ta} vs {tb}");
     }
 }
+
+/// A motion with more events than a C3D holds (255): the C3D keeps 255 and the rest are a
+/// `data_dropped` warning, exit 3 — never dropped in silence.
+#[test]
+fn events_beyond_what_a_c3d_holds_are_a_warning() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let events: String = (0..300)
+        .map(|i| {
+            format!(
+                "<Event timestep=\"{}\" label=\"E{i}\"/>",
+                f64::from(i) * 0.001
+            )
+        })
+        .collect();
+    let frames: String = (0..3)
+        .map(|f| {
+            format!(
+                "<Measurement timestep=\"{}\"><MarkerPosition name=\"A\">1 2 {f}</MarkerPosition></Measurement>",
+                f64::from(f) * 0.01
+            )
+        })
+        .collect();
+    let xml = format!(
+        "<MMM version=\"2.0\"><Motion name=\"m\"><Sensors>\
+         <Sensor type=\"MoCapMarker\" version=\"1.0\"><Configuration/><Data>{frames}</Data></Sensor>\
+         <Sensor type=\"Events\" version=\"1.0\"><Configuration><TimeOffset unit=\"s\">0</TimeOffset>\
+         </Configuration><Data>{events}</Data></Sensor></Sensors></Motion></MMM>"
+    );
+    let (input, output) = (dir.path().join("m.xml"), dir.path().join("m.c3d"));
+    std::fs::write(&input, xml).expect("write");
+    let out = mmm(&["convert", s(&input), "-o", s(&output)]);
+    assert_eq!(
+        out.status.code(),
+        Some(3),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(String::from_utf8_lossy(&out.stderr).contains("warning[data_dropped]"));
+    assert_eq!(
+        read_back_c3d(&output)["events"].as_array().map(Vec::len),
+        Some(255)
+    );
+}

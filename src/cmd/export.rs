@@ -12,7 +12,7 @@ use mmm::MotionFile;
 use mmm_converters::axes::Up;
 use mmm_converters::bvh::{self, UpAxis};
 use mmm_converters::mcap::{self as mcap_export, Scene};
-use mmm_converters::{trc, LengthUnit, MarkerMotion};
+use mmm_converters::{c3d, trc, LengthUnit, MarkerMotion};
 
 use super::input::{self, InputKind};
 use crate::exit::Outcome;
@@ -356,10 +356,18 @@ fn from_motion(
         }
     }
     let events = motion.events();
-    notes.extend(events_not_written(
-        events.as_ref().map_or(0, |e| e.events.len()),
-        out,
-    ));
+    let event_count = events.as_ref().map_or(0, |e| e.events.len());
+    notes.extend(events_not_written(event_count, out));
+    if out == Out::C3d && event_count > c3d::MAX_EVENTS {
+        warnings.push(mmm::Warning::new(
+            mmm::WarningKind::DataDropped,
+            format!(
+                "{} of {event_count} events written: a C3D holds {}",
+                c3d::MAX_EVENTS,
+                c3d::MAX_EVENTS
+            ),
+        ));
+    }
     // C3D holds the events and the trial's place in its capture, in the capture's time base.
     let in_capture_time = |mut markers: MarkerMotion| {
         if let Some(e) = &events {

@@ -25,7 +25,7 @@ pub use data::Layout;
 pub use header::Header;
 pub use parameters::{DataType, Group, Parameter, Parameters};
 pub use processor::Processor;
-pub use write::{write, write_path};
+pub use write::{write, write_path, MAX_EVENTS};
 
 /// How point coordinates are stored.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

@@ -326,8 +326,12 @@ fn analog_group(s: &mut Section, m: &MarkerMotion) -> io::Result<()> {
     Ok(())
 }
 
+/// The events a C3D holds: `EVENT` parameters are one-byte dimensioned, so 255 (the rest are not
+/// written; callers warn).
+pub const MAX_EVENTS: usize = 255;
+
 fn event_group(s: &mut Section, m: &MarkerMotion) -> io::Result<()> {
-    let ev = &m.events[..m.events.len().min(255)];
+    let ev = &m.events[..m.events.len().min(MAX_EVENTS)];
     s.group(4, "EVENT");
     s.param(4, "USED", ints(&[ev.len() as i16]))?;
     s.strings(
