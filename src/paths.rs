@@ -34,9 +34,11 @@ pub enum Role {
     OutputDir,
 }
 
-/// Formats of `mmm convert -o` and `mmm retarget -o`: those of their batch forms (one list each,
-/// in src/cmd/batch.rs, so a new format is added once).
-pub use crate::cmd::batch::{CONVERT_FORMATS, RETARGET_FORMATS};
+/// Formats of `mmm convert -o` and of `mmm batch convert --format` (one list, so a new format
+/// is added once).
+pub const CONVERT_FORMATS: &[&str] = &["xml", "csv", "c3d", "bvh", "mcap", "trc"];
+/// Formats of `mmm retarget -o` and `mmm batch retarget --format`.
+pub const RETARGET_FORMATS: &[&str] = &["xml", "csv"];
 /// Formats of `mmm plot -o`.
 pub const PLOT_FORMATS: &[&str] = &["svg", "png"];
 /// What `mmm handover build|evaluate` take from folders.

@@ -30,8 +30,8 @@
 //! assert_eq!(EventSensor::from_sensor(&sensor), Some(events));
 //! ```
 
+use crate::element::{XmlElement, XmlNode};
 use crate::motion::Sensor;
-use crate::xml::{XmlElement, XmlNode};
 
 /// The `type` of the sensor.
 pub const SENSOR_TYPE: &str = "Events";

@@ -1,6 +1,7 @@
 //! # mmm — the Master Motor Map core
 //!
 //! - [`motion`]: the in-memory motion model ([`MotionFile`], [`Motion`], typed sensors).
+//! - [`element`]: the owned XML element in which the model keeps what it does not type, verbatim.
 //! - [`xml`]: MMM motion XML, legacy and 2.0, read and written losslessly.
 //! - [`model`]: the MMM reference model built in, Winter scaling, Simox model XML.
 //! - [`kinematics`]: one kinematic-tree type, forward kinematics and Jacobians.
@@ -12,6 +13,7 @@
 //! otherwise.
 
 pub mod convert;
+pub mod element;
 pub mod error;
 pub mod events;
 pub mod file;

@@ -5,7 +5,7 @@
 //! kinematics and fitting can stream over frames. Anything the reader does not understand is kept as
 //! an [`XmlElement`] and written back unchanged.
 
-use crate::xml::XmlElement;
+use crate::element::XmlElement;
 
 /// Which of the two MMM XML dialects a file uses.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]

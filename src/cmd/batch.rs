@@ -11,15 +11,10 @@ use clap::builder::PossibleValuesParser;
 use super::{convert, retarget};
 use crate::batch::{self, inputs, Done, Job, Settings, Shard};
 use crate::exit;
-
-/// Output formats of `mmm batch convert` (the extensions `mmm convert` writes).
-pub const CONVERT_FORMATS: &[&str] = &["xml", "csv", "c3d", "bvh", "mcap", "trc"];
+use crate::paths::{CONVERT_FORMATS, RETARGET_FORMATS};
 
 /// Output formats of `mmm batch export`: the formats of other tools.
 pub const EXPORT_FORMATS: &[&str] = &["bvh", "mcap", "trc", "c3d", "csv", "xml"];
-
-/// Output formats of `mmm batch retarget`.
-pub const RETARGET_FORMATS: &[&str] = &["xml", "csv"];
 
 /// Input extensions taken from folders and patterns unless `--ext` says otherwise.
 pub const INPUT_EXTENSIONS: &[&str] = &["xml", "c3d", "trc", "tsv", "csv", "bvh"];

@@ -7,7 +7,7 @@ use std::path::{Path, PathBuf};
 use quick_xml::events::{BytesStart, Event};
 use quick_xml::Reader;
 
-use super::element::{XmlElement, XmlNode};
+use crate::element::{XmlElement, XmlNode};
 use crate::error::{Location, Problem, ProblemKind};
 
 /// Deepest element nesting accepted; deeper input is rejected rather than risking the stack.

@@ -14,7 +14,6 @@
 //! assert_eq!(mmm::xml::read_bytes(&out).unwrap(), file);
 //! ```
 
-mod element;
 mod events;
 mod reader;
 mod writer;
@@ -22,7 +21,7 @@ mod writer;
 use std::io::Write;
 use std::path::Path;
 
-pub use element::{XmlElement, XmlNode};
+pub use crate::element::{XmlElement, XmlNode};
 pub use writer::{format_f64, write_legacy, write_v2};
 
 use crate::error::{Error, Problem, Result};

@@ -9,8 +9,8 @@ use std::borrow::Cow;
 
 use quick_xml::events::BytesStart;
 
-use super::element::XmlElement;
 use super::events::{Ev, Events};
+use crate::element::XmlElement;
 use crate::error::ProblemKind;
 use crate::motion::*;
 

@@ -5,7 +5,7 @@
 
 use std::io::{self, Write};
 
-use super::element::{XmlElement, XmlNode};
+use crate::element::{XmlElement, XmlNode};
 use crate::motion::*;
 
 /// Appends the shortest decimal text that parses back to exactly `x` (`1.0` → `1`, NaN → `NaN`).

@@ -1,4 +1,6 @@
-//! A small owned XML tree for content the typed model does not understand, kept verbatim.
+//! A small owned XML tree for content the typed model does not understand, kept verbatim. It
+//! belongs to the motion model (unknown sensors, attributes, children); [`crate::xml`] reads and
+//! writes it.
 
 /// One XML element with its attributes and children in document order.
 #[derive(Debug, Clone, PartialEq, Default)]
