@@ -4,8 +4,6 @@
 use std::io::{self, Read, Write};
 use std::path::Path;
 
-use serde_json::{json, Map, Value};
-
 use crate::axes::{self, Up, UpChoice, UpSource};
 use crate::c3d::{self, Processor, Storage};
 use crate::error::CaptureError;
@@ -100,7 +98,7 @@ pub struct ReadOptions {
 /// std::fs::write(&path, "PathFileType\t4\t(X/Y/Z)\twalk.trc\nDataRate\tNumMarkers\tUnits\n\
 /// 50\t1\tmm\nFrame#\tTime\tLHEE\t\t\n\t\tX1\tY1\tZ1\n1\t0\t1\t2\t3\n").unwrap();
 /// let cap = mmm_converters::capture::read(&path).unwrap();
-/// assert_eq!(cap.info_json()["format"], "trc");
+/// assert_eq!(cap.format, mmm_converters::capture::Format::Trc);
 /// let mut csv = Vec::new();
 /// cap.write_markers_csv(&mut csv).unwrap();
 /// // TRC is y up: (x, y, z) = (1, 2, 3) is MMM's (−1, 3, 2).
@@ -442,58 +440,6 @@ fn unknown_reason(head: &[u8]) -> String {
 }
 
 impl Capture {
-    /// The `mmm info CAPTURE --json` object: format, points, frames, rates, units, labels, point
-    /// kinds, analog channels, C3D processor/storage, events. Fields that do not apply are omitted.
-    pub fn info_json(&self) -> Value {
-        let m = &self.markers;
-        let mut o = Map::new();
-        o.insert("format".into(), json!(self.format.as_str()));
-        o.insert("points".into(), json!(m.points()));
-        o.insert("frames".into(), json!(m.frames));
-        o.insert("rate_hz".into(), json!(m.rate_hz));
-        o.insert("units".into(), json!(m.units.as_str()));
-        o.insert("labels".into(), json!(m.labels));
-        o.insert(
-            "point_kinds".into(),
-            json!(m.kinds.iter().map(|k| k.as_str()).collect::<Vec<_>>()),
-        );
-        if self.format == Format::C3d || m.analog.channels() > 0 {
-            o.insert("analog_channels".into(), json!(m.analog.channels()));
-        }
-        if m.analog.channels() > 0 {
-            o.insert("analog_rate_hz".into(), json!(m.analog.rate_hz));
-            o.insert("analog_labels".into(), json!(m.analog.labels));
-        }
-        if let Some((p, s)) = self.c3d {
-            o.insert("processor".into(), json!(p.as_str()));
-            o.insert("storage".into(), json!(s.as_str()));
-        }
-        if !self.warnings.is_empty() {
-            let warnings: Vec<Value> = self
-                .warnings
-                .iter()
-                .map(|w| json!({"kind": w.kind.as_str(), "message": w.message, "place": w.place}))
-                .collect();
-            o.insert("warnings".into(), Value::Array(warnings));
-        }
-        if let Some(h) = m.subject_height_m {
-            o.insert("subject_height_m".into(), json!(h));
-        }
-        if let Some(kg) = m.subject_mass_kg {
-            o.insert("subject_mass_kg".into(), json!(kg));
-        }
-        o.insert("up".into(), json!(self.up.up.to_string()));
-        o.insert("up_source".into(), json!(self.up.source.as_str()));
-        if !m.events.is_empty() {
-            o.insert("events".into(), events_json(&m.events));
-        }
-        if let Some(frame) = m.first_frame.filter(|&f| f > 1) {
-            o.insert("first_frame".into(), json!(frame));
-            o.insert("time_offset_s".into(), json!(m.time_offset_s()));
-        }
-        Value::Object(o)
-    }
-
     /// `frame,time,<label>_x,<label>_y,<label>_z,…` for every point in file order; mm, frame
     /// 0-based, time in s, empty fields for missing samples.
     pub fn write_markers_csv(&self, w: &mut impl Write) -> io::Result<()> {
@@ -551,27 +497,6 @@ fn csv_field(s: &str) -> String {
             } else {
                 c
             }
-        })
-        .collect()
-}
-
-/// Events as JSON objects `{label, time_s, context, subject, icon_id}`, empty fields left out.
-pub fn events_json(events: &[crate::marker::Event]) -> Value {
-    events
-        .iter()
-        .map(|e| {
-            let mut o = Map::new();
-            o.insert("label".into(), json!(e.label));
-            o.insert("time_s".into(), json!(e.time_s));
-            for (key, value) in [("context", &e.context), ("subject", &e.subject)] {
-                if !value.is_empty() {
-                    o.insert(key.into(), json!(value));
-                }
-            }
-            if let Some(icon) = e.icon_id {
-                o.insert("icon_id".into(), json!(icon));
-            }
-            Value::Object(o)
         })
         .collect()
 }

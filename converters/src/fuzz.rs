@@ -87,7 +87,7 @@ pub fn text_target(data: &[u8]) {
     }
     for name in ["x.trc", "x.csv", "x.tsv"] {
         if let Ok(c) = capture::from_bytes(data, Path::new(name)) {
-            let _ = c.info_json();
+            check_shape(&c.markers);
             let mut csv = Vec::new();
             c.write_markers_csv(&mut csv).expect("CSV into memory");
         }

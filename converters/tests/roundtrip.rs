@@ -137,19 +137,15 @@ fn capture_read_info_csv_and_mmm() {
     let path = dir.join("fixture.c3d");
     c3d::write_path(&fixture(3), &path).expect("write");
     let cap = capture::read(&path).expect("read");
-    let info = cap.info_json();
-    assert_eq!(info["format"], "c3d");
-    assert_eq!(info["points"], 3);
-    assert_eq!(info["frames"], 3);
-    assert_eq!(info["rate_hz"], 120.0);
-    assert_eq!(info["units"], "mm");
-    assert_eq!(info["labels"][2], "Bob:HEAD");
-    assert_eq!(info["point_kinds"][0], "marker");
-    assert_eq!(info["analog_channels"], 2);
-    assert_eq!(info["analog_rate_hz"], 240.0);
-    assert_eq!(info["processor"], "intel");
-    assert_eq!(info["storage"], "float");
-    assert_eq!(info["events"][1]["label"], "Foot Off");
+    let m = &cap.markers;
+    assert_eq!(cap.format, capture::Format::C3d);
+    assert_eq!((m.points(), m.frames, m.rate_hz), (3, 3, 120.0));
+    assert_eq!(m.units, mmm_converters::LengthUnit::Mm);
+    assert_eq!(m.labels[2], "Bob:HEAD");
+    assert_eq!(m.kinds[0], mmm_converters::PointKind::Marker);
+    assert_eq!((m.analog.channels(), m.analog.rate_hz), (2, 240.0));
+    assert_eq!(cap.c3d, Some((c3d::Processor::Intel, c3d::Storage::Float)));
+    assert_eq!(m.events[1].label, "Foot Off");
     let mut csv = Vec::new();
     cap.write_markers_csv(&mut csv).expect("csv");
     let csv = String::from_utf8(csv).expect("utf8");
@@ -222,7 +218,7 @@ fn generic_csv_with_a_column_map() {
     std::fs::write(&map, "delimiter = \";\"\nskip_lines = 1\nunits = \"m\"\ntime_column = \"time\"\n[[marker]]\nlabel = \"Head\"\nx = \"hx\"\ny = \"hy\"\nz = 5\n")
         .expect("write");
     let cap = capture::read_with_mapping(&csv, &map, Default::default()).expect("read");
-    assert_eq!(cap.info_json()["format"], "csv");
+    assert_eq!(cap.format, capture::Format::GenericCsv);
     assert_eq!(
         cap.markers.position_mm(0, 0),
         Some([1000.0, 2000.0, 3000.0])

@@ -39,7 +39,7 @@ pub fn run(args: Args) -> exit::Result {
             };
             let capture = super::capture::read_with(&args.file, args.mapping.as_deref(), options)?;
             warnings = capture.warnings.clone();
-            capture.info_json()
+            capture_json(&capture)
         }
     };
     if args.json {
@@ -105,10 +105,7 @@ fn sensor_json(s: &Sensor) -> Value {
             o.insert("first_frame".into(), json!(frame));
         }
         o.insert("time_offset_s".into(), json!(events.time_offset_s));
-        o.insert(
-            "events".into(),
-            mmm_converters::capture::events_json(&events.events),
-        );
+        o.insert("events".into(), events_json(&events.events));
     }
     Value::Object(o)
 }
@@ -241,4 +238,77 @@ fn plain(v: &Value) -> String {
         Value::String(s) => s.clone(),
         other => other.to_string(),
     }
+}
+
+/// The `mmm info CAPTURE --json` object: format, points, frames, rates, units, labels, point
+/// kinds, analog channels, C3D processor/storage, events. Fields that do not apply are omitted.
+fn capture_json(capture: &mmm_converters::Capture) -> Value {
+    let m = &capture.markers;
+    let mut o = Map::new();
+    o.insert("format".into(), json!(capture.format.as_str()));
+    o.insert("points".into(), json!(m.points()));
+    o.insert("frames".into(), json!(m.frames));
+    o.insert("rate_hz".into(), json!(m.rate_hz));
+    o.insert("units".into(), json!(m.units.as_str()));
+    o.insert("labels".into(), json!(m.labels));
+    o.insert(
+        "point_kinds".into(),
+        json!(m.kinds.iter().map(|k| k.as_str()).collect::<Vec<_>>()),
+    );
+    if capture.format == mmm_converters::capture::Format::C3d || m.analog.channels() > 0 {
+        o.insert("analog_channels".into(), json!(m.analog.channels()));
+    }
+    if m.analog.channels() > 0 {
+        o.insert("analog_rate_hz".into(), json!(m.analog.rate_hz));
+        o.insert("analog_labels".into(), json!(m.analog.labels));
+    }
+    if let Some((p, s)) = capture.c3d {
+        o.insert("processor".into(), json!(p.as_str()));
+        o.insert("storage".into(), json!(s.as_str()));
+    }
+    if !capture.warnings.is_empty() {
+        let warnings: Vec<Value> = capture
+            .warnings
+            .iter()
+            .map(|w| json!({"kind": w.kind.as_str(), "message": w.message, "place": w.place}))
+            .collect();
+        o.insert("warnings".into(), Value::Array(warnings));
+    }
+    if let Some(h) = m.subject_height_m {
+        o.insert("subject_height_m".into(), json!(h));
+    }
+    if let Some(kg) = m.subject_mass_kg {
+        o.insert("subject_mass_kg".into(), json!(kg));
+    }
+    o.insert("up".into(), json!(capture.up.up.to_string()));
+    o.insert("up_source".into(), json!(capture.up.source.as_str()));
+    if !m.events.is_empty() {
+        o.insert("events".into(), events_json(&m.events));
+    }
+    if let Some(frame) = m.first_frame.filter(|&f| f > 1) {
+        o.insert("first_frame".into(), json!(frame));
+        o.insert("time_offset_s".into(), json!(m.time_offset_s()));
+    }
+    Value::Object(o)
+}
+
+/// Events as JSON objects `{label, time_s, context, subject, icon_id}`, empty fields left out.
+fn events_json(events: &[mmm::events::Event]) -> Value {
+    events
+        .iter()
+        .map(|e| {
+            let mut o = Map::new();
+            o.insert("label".into(), json!(e.label));
+            o.insert("time_s".into(), json!(e.time_s));
+            for (key, value) in [("context", &e.context), ("subject", &e.subject)] {
+                if !value.is_empty() {
+                    o.insert(key.into(), json!(value));
+                }
+            }
+            if let Some(icon) = e.icon_id {
+                o.insert("icon_id".into(), json!(icon));
+            }
+            Value::Object(o)
+        })
+        .collect()
 }
