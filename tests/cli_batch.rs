@@ -112,9 +112,12 @@ fn batch_over_the_corpus_records_broken_files_and_converts_the_rest() {
     for broken in [
         "text/btkdata/Input/TRCSamples/Truncated.trc",
         "c3d/c3d.org/sample_18/bad_parameter_section.c3d",
-        "mmm/model_original/mmm.xml",
     ] {
         assert_eq!(status_of(&summary, broken), "failed", "{broken}");
+    }
+    // Robot and model files beside the motions are no inputs: skipped with their reason.
+    for model in ["mmm/model_original/mmm.xml", "mjcf/unitree_g1/g1.xml"] {
+        assert_eq!(status_of(&summary, model), "skipped", "{model}");
     }
     for good in [
         "mmm/legacy_kitml/00001_mmm.xml",

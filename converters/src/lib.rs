@@ -34,6 +34,7 @@ pub mod fuzz;
 pub mod marker;
 pub mod mcap;
 pub mod motion_csv;
+pub mod probe;
 pub mod text;
 pub mod trc;
 

@@ -89,7 +89,7 @@ fn root_name(argument: &Path) -> PathBuf {
 /// the other extensions (`.c3d`, `.trc`, `.bvh`) have a signature: one without it is a broken
 /// input, whose job fails and says why.
 fn sniff(path: &Path) -> Option<String> {
-    use std::io::Read;
+    use mmm_converters::probe::{probe, Kind, Unrecognised};
     let extension_is = |names: &[&str]| {
         let e = path.extension().unwrap_or_default();
         names.iter().any(|n| e.eq_ignore_ascii_case(n))
@@ -98,33 +98,17 @@ fn sniff(path: &Path) -> Option<String> {
     if !table && !xml {
         return None;
     }
-    let mut head = Vec::with_capacity(4096);
-    let read = std::fs::File::open(path).and_then(|f| f.take(4096).read_to_end(&mut head));
-    if read.is_err() {
-        // The job itself will say what is wrong with reading it.
-        return None;
+    // An unreadable or empty input is a broken one: its job fails and says why.
+    match probe(path).ok()? {
+        Ok(Kind::SimoxModel | Kind::Urdf | Kind::Mjcf) if xml => {
+            Some("a robot or model file, not an MMM motion".to_string())
+        }
+        Err(Unrecognised::Unknown(first)) if table => Some(format!(
+            "not a capture, BVH or MMM file (line 1 is {:?})",
+            first.chars().take(40).collect::<String>()
+        )),
+        _ => None,
     }
-    let text = String::from_utf8_lossy(&head);
-    let text = text.trim_start_matches('\u{feff}').trim_start();
-    if xml {
-        return match crate::cmd::input::first_element(text) {
-            Some(root @ ("Robot" | "robot" | "mujoco")) => Some(format!(
-                "a robot or model file (<{root}>), not an MMM motion"
-            )),
-            _ => None,
-        };
-    }
-    if text.starts_with('<') || mmm_converters::capture::detect(&head, path).is_some() {
-        return None;
-    }
-    if head.is_empty() {
-        // An empty input is a broken one: its job fails and says so.
-        return None;
-    }
-    let first: String = text.lines().next().unwrap_or("").chars().take(40).collect();
-    Some(format!(
-        "not a capture, BVH or MMM file (line 1 is {first:?})"
-    ))
 }
 
 fn is_pattern(path: &Path) -> bool {

@@ -186,15 +186,7 @@ pub fn convert(args: &super::convert::Args) -> Option<anyhow::Result<super::conv
 }
 
 fn is_bvh(path: &Path) -> anyhow::Result<bool> {
-    use std::io::Read;
-    let mut head = [0u8; 64];
-    let mut f =
-        std::fs::File::open(path).with_context(|| format!("cannot open {}", path.display()))?;
-    let n = f
-        .read(&mut head)
-        .with_context(|| format!("cannot read {}", path.display()))?;
-    let text = String::from_utf8_lossy(&head[..n]);
-    Ok(bvh::sniff(text.lines().next().unwrap_or("")))
+    Ok(input::probe(path)? == Some(mmm_converters::probe::Kind::Bvh))
 }
 
 fn file_name(path: &Path) -> String {

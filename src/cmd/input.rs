@@ -1,10 +1,10 @@
 //! What kind of file an input is, and loading MMM motions with errors that name the file.
 
-use std::io::Read;
 use std::path::Path;
 
 use anyhow::{bail, Context};
 use mmm::{Motion, MotionFile};
+use mmm_converters::probe::{Kind, Unrecognised};
 
 /// What an input file holds, judged from its first bytes.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -19,81 +19,27 @@ pub enum InputKind {
     Capture,
 }
 
-/// Sniff the root element of an XML file; non-XML files are captures. Only regular files are
-/// opened (a FIFO would block); an empty file and UTF-16 XML are errors that say so.
+/// What kind of input a file is, by the one format probe ([`mmm_converters::probe`]). Only
+/// regular files are opened (a FIFO would block); an empty file and UTF-16 XML are errors that
+/// say so. XML of another root goes to the MMM reader, and unknown text to the capture readers,
+/// whose errors name what they expected.
 pub fn kind(path: &Path) -> anyhow::Result<InputKind> {
-    crate::paths::require_regular(path)?;
-    let mut head = vec![0u8; 4096];
-    let mut f =
-        std::fs::File::open(path).with_context(|| format!("cannot open {}", path.display()))?;
-    let n = f
-        .read(&mut head)
-        .with_context(|| format!("cannot read {}", path.display()))?;
-    head.truncate(n);
-    if head.starts_with(b"MMMHODB\0") {
-        return Ok(InputKind::HandoverDb);
-    }
-    if n < 4096 && head.iter().all(u8::is_ascii_whitespace) {
-        bail!("{}: the file is empty", path.display());
-    }
-    if is_utf16_xml(&head) {
-        bail!(
-            "{}: UTF-16 text; MMM, Simox and URDF files are read as UTF-8 (convert it, e.g. iconv -f UTF-16 -t UTF-8)",
-            path.display()
-        );
-    }
-    let text = String::from_utf8_lossy(&head);
-    let text = text.trim_start_matches('\u{feff}').trim_start();
-    if !text.starts_with('<') {
-        return Ok(InputKind::Capture);
-    }
-    Ok(match first_element(text) {
-        Some("Robot") => InputKind::Model,
-        _ => InputKind::Motion,
+    Ok(match probe(path)? {
+        Some(Kind::HandoverDb) => InputKind::HandoverDb,
+        Some(Kind::SimoxModel) => InputKind::Model,
+        Some(Kind::Mmm | Kind::Urdf | Kind::Mjcf | Kind::OtherXml(_)) => InputKind::Motion,
+        Some(Kind::Bvh | Kind::Capture(_)) | None => InputKind::Capture,
     })
 }
 
-/// UTF-16 (with or without a byte-order mark) whose first character is `<`.
-fn is_utf16_xml(head: &[u8]) -> bool {
-    let body = match head {
-        [0xFF, 0xFE, rest @ ..] | [0xFE, 0xFF, rest @ ..] => rest,
-        _ => head,
-    };
-    let units: Vec<[u8; 2]> = body.chunks_exact(2).map(|c| [c[0], c[1]]).collect();
-    let first = |le: bool| {
-        units
-            .iter()
-            .map(|&[a, b]| {
-                if le {
-                    u16::from_le_bytes([a, b])
-                } else {
-                    u16::from_be_bytes([a, b])
-                }
-            })
-            .find(|&u| !matches!(u, 0x20 | 0x09 | 0x0A | 0x0D | 0xFEFF))
-    };
-    let bom = body.len() != head.len();
-    let zeros = body.iter().filter(|&&b| b == 0).count();
-    (bom || zeros * 3 > body.len()) && (first(true) == Some(0x3C) || first(false) == Some(0x3C))
-}
-
-/// Name of the first element, skipping the declaration, comments and processing instructions.
-pub fn first_element(mut text: &str) -> Option<&str> {
-    loop {
-        text = text.trim_start();
-        if let Some(rest) = text.strip_prefix("<?") {
-            text = &rest[rest.find("?>")? + 2..];
-        } else if let Some(rest) = text.strip_prefix("<!--") {
-            text = &rest[rest.find("-->")? + 3..];
-        } else if let Some(rest) = text.strip_prefix("<!") {
-            text = &rest[rest.find('>')? + 1..];
-        } else {
-            let rest = text.strip_prefix('<')?;
-            let end = rest
-                .find(|c: char| c.is_whitespace() || c == '>' || c == '/')
-                .unwrap_or(rest.len());
-            return Some(&rest[..end]);
-        }
+/// The probed kind of a regular file, `None` for content no probe knows; an empty file and
+/// UTF-16 XML are errors naming the file.
+pub fn probe(path: &Path) -> anyhow::Result<Option<Kind>> {
+    crate::paths::require_regular(path)?;
+    match mmm_converters::probe::probe(path)? {
+        Ok(kind) => Ok(Some(kind)),
+        Err(Unrecognised::Unknown(_)) => Ok(None),
+        Err(why) => bail!("{}: {why}", path.display()),
     }
 }
 
