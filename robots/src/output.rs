@@ -56,6 +56,16 @@ impl RobotMotion {
         }
     }
 
+    /// The MMM 2.0 file `mmm retarget -o OUT.xml` writes for a motion retargeted from `human`
+    /// onto `robot`: [`RobotMotion::to_motion_file`] named after the robot with its model path,
+    /// and the human motion's `Events` sensor (same timesteps) after the robot's sensors.
+    pub fn to_robot_motion_file(&self, robot: &Robot, human: &Motion) -> MotionFile {
+        let mut file = self.to_motion_file(robot.name(), &robot.source().model_path());
+        let events = human.events().map(|e| e.to_sensor());
+        file.motions[0].sensors.extend(events);
+        file
+    }
+
     /// CSV: `time` (s); for a floating base `root_x, root_y, root_z` (m, MMM world) and its
     /// orientation as a unit quaternion `root_qw, root_qx, root_qy, root_qz` (MuJoCo's order);
     /// then one column per robot joint in the robot's DoF order (rad, or m for prismatic joints).

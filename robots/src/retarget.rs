@@ -48,6 +48,9 @@ pub enum RetargetError {
     Solve(#[from] SolveError),
     #[error("attaching TCP points: {0}")]
     Tree(#[from] mmm::kinematics::TreeError),
+    /// The trajectory QP of [`Retargeter::retarget`] with smoothing failed.
+    #[error(transparent)]
+    Smooth(#[from] crate::smooth::SmoothError),
 }
 
 /// A retargeted motion and its quality figures.
@@ -451,6 +454,41 @@ impl Retargeter {
             );
             pose.root_position_mm[2] += lift;
         }
+    }
+
+    /// Retargets a joint trajectory as `mmm retarget` does: [`Retargeter::run`], then with
+    /// `smooth` the trajectory QP of [`crate::smooth::smooth`] (the profile's `smooth_weight`)
+    /// and [`Retargeter::rescore`], so that the TCP errors and joint terms are those of the
+    /// smoothed motion.
+    ///
+    /// ```
+    /// use mmm_robots::retarget::{Human, Retargeter};
+    /// use mmm_robots::{load_robot, MimicMode};
+    ///
+    /// let robot = load_robot("g1", MimicMode::Enforce)?;
+    /// let profile = mmm_robots::models::shipped("g1").expect("shipped").load_profile()?;
+    /// let retargeter = Retargeter::new(&robot, &Human::reference(1.75), &profile)?;
+    /// let standing = mmm::convert::JointTrajectory {
+    ///     joints: vec!["LKx_joint".into()],
+    ///     timesteps_s: vec![0.0, 0.01, 0.02],
+    ///     values: vec![0.1, 0.2, 0.3],
+    ///     ..Default::default()
+    /// };
+    /// let result = retargeter.retarget(&standing, true)?;
+    /// assert_eq!(result.frames(), 3);
+    /// # Ok::<(), Box<dyn std::error::Error>>(())
+    /// ```
+    pub fn retarget(
+        &self,
+        motion: &JointTrajectory,
+        smooth: bool,
+    ) -> Result<RobotMotion, RetargetError> {
+        let mut result = self.run(motion)?;
+        if smooth {
+            result = crate::smooth::smooth(self.robot(), &result, self.profile.smooth_weight)?;
+            self.rescore(motion, &mut result);
+        }
+        Ok(result)
     }
 
     /// Recomputes the TCP errors and joint terms of `result` (e.g. after [`crate::smooth`]) against

@@ -259,21 +259,17 @@ pub(crate) fn model_for(
     warnings: &mut Vec<mmm::Warning>,
 ) -> anyhow::Result<KinematicTree> {
     if motion.kind() == MotionKind::Human {
-        let height_m = match height.or(motion.height_m()) {
-            Some(h) => h,
-            None => {
-                warnings.push(mmm::Warning::new(
-                    mmm::WarningKind::Guessed,
-                    format!(
+        let (model, height_known) = mmm::model::scaled_for_motion(motion, height);
+        if !height_known {
+            warnings.push(mmm::Warning::new(
+                mmm::WarningKind::Guessed,
+                format!(
                     "motion '{}' has no Height: using the unscaled model (1 m), as MMMTools does",
                     motion.name
                 ),
-                ));
-                1.0
-            }
-        };
-        let mass_kg = motion.mass_kg().unwrap_or(1.0);
-        return Ok(mmm::model::scaled_reference_model(height_m, mass_kg));
+            ));
+        }
+        return Ok(model);
     }
     if let Some(robot) = super::robot_motion::robot_model(motion, motion_path)? {
         return super::robot_motion::link_point_tree(&robot.robot);

@@ -4,8 +4,8 @@
 use std::path::{Path, PathBuf};
 
 use anyhow::Context;
-use mmm::{MarkerSensor, Motion, MotionFile};
-use mmm_converters::fit::{self, FitOptions, MarkerSet};
+use mmm::{Motion, MotionFile};
+use mmm_converters::fit::{self, Calibration, FitOptions, FittedSubject, MarkerSet, Subject};
 use mmm_converters::MarkerMotion;
 
 use crate::exit::Outcome;
@@ -49,18 +49,6 @@ impl FitArgs {
     }
 }
 
-/// What the fit is told about the subject besides the flags.
-struct Subject {
-    name: String,
-    height_m: Option<f64>,
-    /// `given` (--height) or `file` (the input states it), when `height_m` is set.
-    height_source: &'static str,
-    /// The input's mass (`file`); --mass wins over it.
-    mass_kg: Option<f64>,
-    /// The recorded markers: fitted, then passed through into the output.
-    sensor: MarkerSensor,
-}
-
 /// What a fit did: its outcome, and its RMS (mm, mean over the frames) for `mmm batch`.
 pub struct Fitted {
     pub outcome: Outcome,
@@ -81,68 +69,25 @@ pub fn from_capture(
 ) -> anyhow::Result<Fitted> {
     // Nothing below reads C3D residuals.
     capture.markers.residuals = None;
-    let groups = capture.markers.subject_groups();
-    // The motions `to_motion_file` would make, without their data, to choose from.
-    let names = MotionFile {
-        motions: groups
-            .iter()
-            .map(|(name, _)| Motion {
-                name: name.clone(),
-                ..Motion::default()
-            })
-            .collect(),
-        ..MotionFile::default()
-    };
-    let source = crate::cmd::input::select(&names, motion, input)?;
-    if motion.is_none() && names.motions.len() > 1 {
+    let subject = Subject::of_capture(&capture.markers, motion, input)?;
+    if motion.is_none() && subject.of > 1 {
         crate::log::note(format!(
             "fitting subject '{}' of {} (choose with --motion)",
-            source.name,
-            names.motions.len()
+            subject.name, subject.of
         ));
     }
-    let index = names
-        .motions
-        .iter()
-        .position(|m| std::ptr::eq(m, source))
-        .unwrap_or_default();
-    let points = &groups[index].1;
-    let name = match source.name.as_str() {
-        "markers" => input
-            .file_stem()
-            .map_or("subject".into(), |s| s.to_string_lossy().into_owned()),
-        n => n.to_owned(),
-    };
-    let sensor = capture.markers.subject_sensor(points);
-    let subject_prefix = MarkerMotion::subject_prefix(&capture.markers.labels[points[0]]);
-    let events = capture.markers.event_sensor(subject_prefix);
     let reader_warnings = std::mem::take(&mut capture.warnings);
     let notes = super::capture::not_in_mmm(&capture);
-    // The capture's own subject data (C3D `PROCESSING:Height`, `Bodymass`) unless given.
-    let (file_height_m, file_mass_kg) = (
-        capture.markers.subject_height_m,
-        capture.markers.subject_mass_kg,
-    );
     drop(capture);
-    let subject = Subject {
-        name,
-        height_m: height_m.or(file_height_m),
-        height_source: if height_m.is_some() { "given" } else { "file" },
-        mass_kg: file_mass_kg,
-        sensor,
-    };
-    let (mut fitted, report, fit_warnings) = run(subject, input, args)?;
-    fitted.sensors.extend(events.map(|e| e.to_sensor()));
-    let out = MotionFile {
-        motions: vec![fitted],
-        ..MotionFile::default()
-    };
+    let mut fitted = run(subject, input, height_m, args)?;
+    let report = std::mem::take(&mut fitted.report);
     // The reader's warnings (cut-off frames, a contradicted up axis) first, then the fit's.
     let mut warnings = reader_warnings;
-    warnings.extend(fit_warnings);
+    warnings.append(&mut fitted.warnings);
     for note in &notes {
         crate::log::note(note);
     }
+    let out = fitted.into_motion_file();
     write_outputs(output, &out, args, &report, &warnings, &notes)?;
     Ok(Fitted {
         outcome: Outcome::Warnings(warnings),
@@ -173,12 +118,17 @@ pub fn from_motion_file(
         })?;
     let subject = Subject {
         name: source.name.clone(),
-        height_m: height_m.or(source.height_m()),
-        height_source: if height_m.is_some() { "given" } else { "file" },
-        mass_kg: source.mass_kg(),
         sensor: sensor.clone(),
+        events: None,
+        height_m: source.height_m(),
+        mass_kg: source.mass_kg(),
+        of: 1,
     };
-    let (mut fitted, report, warnings) = run(subject, input, args)?;
+    let FittedSubject {
+        motion: mut fitted,
+        report,
+        warnings,
+    } = run(subject, input, height_m, args)?;
     // Sensors the fit does not make (events, unknown types) stay with the motion.
     let kept = source
         .sensors
@@ -198,69 +148,35 @@ pub fn from_motion_file(
     })
 }
 
-/// Fit the subject's markers (lent to the fit from its sensor, no copy) and print a summary line
-/// and notes: the fitted motion with the markers, the report, the warnings.
+/// Fit the subject (`height_m`: --height) and print a summary line and notes.
 fn run(
-    mut subject: Subject,
+    subject: Subject,
     input: &Path,
+    height_m: Option<f64>,
     args: &FitArgs,
-) -> anyhow::Result<(Motion, fit::FitReport, Vec<mmm::Warning>)> {
-    let markers = MarkerMotion::take_from_marker_sensor(&mut subject.sensor);
-    let result = fit_markers(
-        &markers,
-        &subject.name,
-        (subject.height_m, subject.height_source, subject.mass_kg),
-        input,
-        args,
-    );
-    markers.return_to_sensor(&mut subject.sensor);
-    let (mut motion, report, warnings) = result?;
-    motion
-        .sensors
-        .push(mmm::Sensor::MoCapMarker(subject.sensor));
-    Ok((motion, report, warnings))
-}
-
-/// Fit `markers` (the subject `name`, its height with where it came from, and its mass, if
-/// known) and print a summary line and notes: the fitted motion without markers, the report, the
-/// warnings.
-fn fit_markers(
-    markers: &MarkerMotion,
-    name: &str,
-    (height_m, height_source, mass_kg): (Option<f64>, &'static str, Option<f64>),
-    input: &Path,
-    args: &FitArgs,
-) -> anyhow::Result<(Motion, fit::FitReport, Vec<mmm::Warning>)> {
+) -> anyhow::Result<FittedSubject> {
     let marker_set = args
         .marker_set
         .as_deref()
         .map(MarkerSet::from_arg)
         .transpose()?;
-    let mut options = FitOptions {
+    let options = FitOptions {
         marker_set,
         height_m,
-        mass_kg: args.mass.or(mass_kg),
+        mass_kg: args.mass,
         calibrate: args.calibrate.is_some(),
         smoothness: args.smoothness.unwrap_or(0.0),
         threads: 0,
     };
-    let mut height_source = height_m.map(|_| height_source);
-    if let Some(Some(path)) = &args.calibrate {
-        options = calibrate_on_static(path, &options)?;
-        height_source = height_source.or(Some("static-trial"));
-    }
-    let mut result = fit::fit(markers, &options)
-        .with_context(|| format!("{}: fitting motion '{name}'", input.display()))?;
-    result.report.calibrated = args.calibrate.is_some();
-    if let Some(source) = height_source {
-        result.report.height_source = source;
-    }
-    result.report.mass_source = match (args.mass, mass_kg) {
-        (Some(_), _) => "given",
-        (None, Some(_)) => "file",
-        (None, None) => "default",
+    let calibration = match &args.calibrate {
+        Some(Some(path)) => Some(calibrate_on_static(path, &subject.options(&options))?),
+        _ => None,
     };
-    let r = &result.report;
+    let name = subject.name.clone();
+    let fitted = subject
+        .fit(&options, calibration.as_ref())
+        .with_context(|| format!("{}: fitting motion '{name}'", input.display()))?;
+    let r = &fitted.report;
     crate::log::note(format!(
         "fitted '{}': {} of {} frames, {} markers of set {}, height {:.3} m ({}), mass {} kg ({}), RMS mean {:.1} mm, median {:.1} mm, p95 {:.1} mm, {:.0} frames/s",
         name,
@@ -277,7 +193,7 @@ fn fit_markers(
         r.rms_mm_p95,
         r.frames_per_second
     ));
-    if options.mass_kg.is_none() {
+    if r.mass_source == "default" {
         crate::log::note(format!(
             "no mass given (--mass, or the input's ModelProcessorConfig): {} kg written; the fit does not depend on it",
             r.mass_kg
@@ -298,13 +214,12 @@ fn fit_markers(
             r.markers_not_fitted.join(", ")
         ));
     }
-    let motion = result.to_motion(name, None);
-    Ok((motion, result.report, result.warnings))
+    Ok(fitted)
 }
 
 /// Calibrate on the static trial at `path` (a capture, or an MMM file's first motion with markers)
-/// and return the options to fit the motion trial with.
-fn calibrate_on_static(path: &Path, options: &FitOptions) -> anyhow::Result<FitOptions> {
+/// with the subject's `options`.
+fn calibrate_on_static(path: &Path, options: &FitOptions) -> anyhow::Result<Calibration> {
     let is_mmm = path
         .extension()
         .is_some_and(|e| e.eq_ignore_ascii_case("xml"));
@@ -329,7 +244,7 @@ fn calibrate_on_static(path: &Path, options: &FitOptions) -> anyhow::Result<FitO
         calibration.height_m,
         calibration.report.rms_mm_mean
     ));
-    Ok(calibration.options(options))
+    Ok(calibration)
 }
 
 /// The motion file, then the report (so a failed motion write leaves neither).

@@ -86,11 +86,7 @@ pub fn retarget_file(args: &Args) -> anyhow::Result<(Outcome, usize)> {
     let retargeter = Retargeter::new(&robot, &human, &profile)
         .with_context(|| format!("robot {} with its profile", robot.name()))?;
     let trajectory = motion.joint_trajectory();
-    let mut result = retargeter.run(&trajectory)?;
-    if args.smooth {
-        result = mmm_robots::smooth::smooth(retargeter.robot(), &result, profile.smooth_weight)?;
-        retargeter.rescore(&trajectory, &mut result);
-    }
+    let result = retargeter.retarget(&trajectory, args.smooth)?;
     let robot = retargeter.robot();
     write_output(output, &result, robot, motion)?;
     if let Some(path) = &args.tcp_errors {
@@ -128,9 +124,7 @@ fn write_output(
 ) -> anyhow::Result<()> {
     match output_extension(path)?.as_str() {
         "xml" => {
-            let mut file = result.to_motion_file(robot.name(), &robot.source().model_path());
-            let events = human.events().map(|e| e.to_sensor());
-            file.motions[0].sensors.extend(events);
+            let file = result.to_robot_motion_file(robot, human);
             write_atomically(path, |w| Ok(mmm::xml::write(&file, w, mmm::Format::V2)?))
         }
         _ => {

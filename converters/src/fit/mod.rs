@@ -24,6 +24,10 @@
 //!    markers, `ModelProcessorConfig` Winter with the height and mass used); [`FitReport`] the RMS
 //!    figures.
 //!
+//! [`Subject`] wraps this for one subject of a capture as `mmm convert CAPTURE -o OUT.xml` fits
+//! it: the subject chosen by its label prefix, the file's height and mass, the recorded markers
+//! and the events kept in the fitted motion.
+//!
 //! ```no_run
 //! use mmm_converters::fit::{fit, FitOptions, MarkerSet};
 //! let capture = mmm_converters::capture::read("walk.c3d".as_ref())?;
@@ -42,6 +46,7 @@ mod observed;
 pub mod report;
 pub mod scaling;
 pub mod solver;
+pub mod subject;
 
 use std::path::PathBuf;
 use std::time::Instant;
@@ -57,6 +62,7 @@ pub use marker_set::{MarkerDef, MarkerSet, SlideAxis, Target, BUILTIN_SETS};
 use observed::ObservedJoints;
 pub use report::FitReport;
 use solver::{FrameFit, FrameSolver, MIN_MARKERS};
+pub use subject::{FittedSubject, Subject, SubjectError};
 
 use crate::MarkerMotion;
 

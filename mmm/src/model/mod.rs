@@ -155,6 +155,29 @@ pub fn scaled_reference_model(height_m: f64, mass_kg: f64) -> KinematicTree {
     reference_model().scaled(height_m, mass_kg)
 }
 
+/// Height assumed for a human motion that states none: the unscaled model, as MMMTools does.
+pub const UNSCALED_HEIGHT_M: f64 = 1.0;
+
+/// The reference model scaled to the subject of a human motion, as the FK outputs of `mmm convert`
+/// (CSV, BVH, MCAP, virtual markers) use it: `height_m` if given, else the motion's
+/// `ModelProcessorConfig` height, else [`UNSCALED_HEIGHT_M`] (the second value is then `false`:
+/// the height was guessed); its mass, else 1.
+///
+/// ```
+/// let motion = mmm::Motion::default();
+/// let (model, height_known) = mmm::model::scaled_for_motion(&motion, Some(1.8));
+/// assert!(height_known);
+/// assert_eq!(model.dof_count(), mmm::reference_model().dof_count());
+/// ```
+pub fn scaled_for_motion(motion: &crate::Motion, height_m: Option<f64>) -> (KinematicTree, bool) {
+    let height = height_m.or(motion.height_m());
+    let mass_kg = motion.mass_kg().unwrap_or(1.0);
+    (
+        scaled_reference_model(height.unwrap_or(UNSCALED_HEIGHT_M), mass_kg),
+        height.is_some(),
+    )
+}
+
 /// Labels of the 53 markers of the reference model, in point order.
 pub fn reference_marker_labels() -> impl ExactSizeIterator<Item = &'static str> {
     reference_data::MARKERS.iter().map(|m| m.label)
