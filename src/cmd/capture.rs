@@ -7,6 +7,7 @@ use anyhow::bail;
 use mmm_converters::axes::Up;
 use mmm_converters::capture::ReadOptions;
 
+use super::Converted;
 use crate::exit::Outcome;
 use crate::output::write_atomically;
 
@@ -38,44 +39,25 @@ pub fn read_with(
     Ok(capture)
 }
 
-/// `mmm convert CAPTURE -o OUT.csv --csv markers`, `-o OUT.xml --markers-only`, and `-o OUT.xml`
-/// (fitted; `fit` = the motion/subject, height and fitting flags); also returns the capture's frame
-/// count (for `mmm batch`).
-pub fn convert(
-    input: &Path,
-    output: &Path,
-    mapping: Option<&Path>,
-    markers_only: bool,
-    up: Option<Up>,
-    fit: (Option<&str>, Option<f64>, &super::fit::FitArgs),
-) -> anyhow::Result<super::convert::Converted> {
-    let capture = read(input, mapping, up)?;
+/// `mmm convert CAPTURE -o OUT.csv --csv markers` and `-o OUT.xml --markers-only`: the
+/// capture's markers as they are (a fit is `fit::from_capture`).
+pub fn convert(capture: mmm_converters::Capture, output: &Path) -> anyhow::Result<Converted> {
     let extension = output
         .extension()
         .map(|e| e.to_string_lossy().to_ascii_lowercase())
         .unwrap_or_default();
     match extension.as_str() {
         "csv" => write_atomically(output, |mut w| Ok(capture.write_markers_csv(&mut w)?))?,
-        "xml" if markers_only => {
+        "xml" => {
             for note in not_in_mmm(&capture) {
                 crate::log::note(note);
             }
             let file = capture.to_motion_file();
             write_atomically(output, |w| Ok(mmm::xml::write(&file, w, mmm::Format::V2)?))?;
         }
-        "xml" => {
-            let (motion, height, args) = fit;
-            let frames = capture.markers.frames;
-            let fitted = super::fit::from_capture(capture, input, output, motion, height, args)?;
-            return Ok(super::convert::Converted {
-                outcome: fitted.outcome,
-                frames: Some(frames),
-                rms_mm_mean: Some(fitted.rms_mm_mean),
-            });
-        }
         other => bail!("cannot write .{other} from a capture file (known: .csv, .xml)"),
     }
-    Ok(super::convert::Converted {
+    Ok(Converted {
         outcome: Outcome::Warnings(capture.warnings),
         frames: Some(capture.markers.frames),
         rms_mm_mean: None,

@@ -3,12 +3,13 @@
 
 use std::path::{Path, PathBuf};
 
-use anyhow::{bail, Context};
-use mmm::kinematics::KinematicTree;
-use mmm::{Format, Motion, MotionKind};
+use anyhow::bail;
+use mmm::{Format, Motion};
 use mmm_converters::motion_csv::{self, CsvKind};
 
+use super::export::{self, ExportOptions};
 use super::input::{self, InputKind};
+use super::{capture, fit, Converted};
 use crate::exit::{self, Outcome};
 use crate::output::{check_distinct, write_atomically};
 
@@ -92,33 +93,28 @@ pub fn run(args: Args) -> exit::Result {
     Ok(convert_file(&args)?.outcome)
 }
 
-/// What one conversion did, for `mmm batch`.
-pub struct Converted {
-    pub outcome: Outcome,
-    /// Frames of the input (the longest motion or the capture), when known.
-    pub frames: Option<usize>,
-    /// For a fit: its RMS (mm, mean over the frames).
-    pub rms_mm_mean: Option<f64>,
-}
-
 /// Convert `args.input` to `args.output`: the work of `mmm convert`, callable per file.
 pub fn convert_file(args: &Args) -> anyhow::Result<Converted> {
     check_distinct(&args.input, &args.output)?;
-    if let Some(result) = super::export::convert(args) {
-        return result;
+    let options = ExportOptions {
+        motion: args.motion.clone(),
+        height_m: args.height,
+        markers_only: args.markers_only,
+        export: args.export.clone(),
+    };
+    if export::handles(&args.input, &args.output, &options)? {
+        let summary = export::export_file(&args.input, &args.output, &options)?;
+        for note in &summary.notes {
+            crate::log::note(note);
+        }
+        return Ok(Converted {
+            outcome: Outcome::Warnings(summary.warnings),
+            frames: Some(summary.frames),
+            rms_mm_mean: None,
+        });
     }
     if input::kind(&args.input)? == InputKind::Capture {
-        if !matches!(args.csv, None | Some(CsvArg::Markers)) {
-            bail!("a capture file has only markers: use --csv markers");
-        }
-        return super::capture::convert(
-            &args.input,
-            &args.output,
-            args.mapping.as_deref(),
-            args.markers_only,
-            args.export.up,
-            (args.motion.as_deref(), args.height, &args.fit),
-        );
+        return from_capture(args);
     }
     let file = input::read_motions(&args.input)?;
     let frames = file.motions.iter().map(motion_frames).max();
@@ -151,6 +147,32 @@ pub fn convert_file(args: &Args) -> anyhow::Result<Converted> {
         outcome,
         frames,
         rms_mm_mean: None,
+    })
+}
+
+/// A capture to markers (CSV, or MMM with `--markers-only`) or to a fitted MMM motion.
+fn from_capture(args: &Args) -> anyhow::Result<Converted> {
+    if !matches!(args.csv, None | Some(CsvArg::Markers)) {
+        bail!("a capture file has only markers: use --csv markers");
+    }
+    let capture = capture::read(&args.input, args.mapping.as_deref(), args.export.up)?;
+    if extension(&args.output) != "xml" || args.markers_only {
+        return capture::convert(capture, &args.output);
+    }
+    let frames = capture.markers.frames;
+    let (motion, height) = (args.motion.as_deref(), args.height);
+    let fitted = fit::from_capture(
+        capture,
+        &args.input,
+        &args.output,
+        motion,
+        height,
+        &args.fit,
+    )?;
+    Ok(Converted {
+        outcome: fitted.outcome,
+        frames: Some(frames),
+        rms_mm_mean: Some(fitted.rms_mm_mean),
     })
 }
 
@@ -235,7 +257,7 @@ fn write_csv(args: &Args, file: &mmm::MotionFile, kind: CsvKind) -> exit::Result
         })?;
         return Ok(Outcome::Warnings(warnings));
     }
-    let tree = model_for(motion, &args.input, args.height, &mut warnings)?;
+    let tree = super::model::model_for(motion, &args.input, args.height, &mut warnings)?;
     let unknown = write_atomically(&args.output, |w| {
         Ok(motion_csv::write_fk(motion, &tree, kind, w)?)
     })?;
@@ -246,50 +268,4 @@ fn write_csv(args: &Args, file: &mmm::MotionFile, kind: CsvKind) -> exit::Result
         ));
     }
     Ok(Outcome::Warnings(warnings))
-}
-
-/// The kinematic model of a motion: the built-in reference model scaled to the subject for human
-/// motions; for a robot motion its robot (URDF or Simox, shipped or beside the motion) with a
-/// point at every link origin (its "virtual markers"); else the Simox model file the motion names
-/// (looked up beside the motion file too, since real files carry foreign absolute paths).
-pub(crate) fn model_for(
-    motion: &Motion,
-    motion_path: &Path,
-    height: Option<f64>,
-    warnings: &mut Vec<mmm::Warning>,
-) -> anyhow::Result<KinematicTree> {
-    if motion.kind() == MotionKind::Human {
-        let (model, height_known) = mmm::model::scaled_for_motion(motion, height);
-        if !height_known {
-            warnings.push(mmm::Warning::new(
-                mmm::WarningKind::Guessed,
-                format!(
-                    "motion '{}' has no Height: using the unscaled model (1 m), as MMMTools does",
-                    motion.name
-                ),
-            ));
-        }
-        return Ok(model);
-    }
-    if let Some(robot) = super::robot_motion::robot_model(motion, motion_path)? {
-        return super::robot_motion::link_point_tree(&robot.robot);
-    }
-    let Some(model) = &motion.model else {
-        bail!("motion '{}' names no model", motion.name);
-    };
-    let dir = motion_path.parent().unwrap_or(Path::new("."));
-    let candidates = [
-        PathBuf::from(&model.path),
-        dir.join(&model.path),
-        dir.join(model.basename()),
-    ];
-    let found = candidates.iter().find(|p| p.is_file()).with_context(|| {
-        format!(
-            "model '{}' of motion '{}' not found (looked beside {})",
-            model.path,
-            motion.name,
-            motion_path.display()
-        )
-    })?;
-    Ok(mmm::model::simox::load_file(found)?)
 }

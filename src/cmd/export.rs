@@ -15,7 +15,6 @@ use mmm_converters::mcap::{self as mcap_export, Scene};
 use mmm_converters::{c3d, trc, LengthUnit, MarkerMotion};
 
 use super::input::{self, InputKind};
-use crate::exit::Outcome;
 use crate::output::write_atomically;
 
 /// Export options of `mmm convert` (flattened into its arguments).
@@ -156,32 +155,6 @@ pub fn export_file(
         InputKind::Motion => from_motion(&input::read_motions(input)?, input, output, out, options),
         InputKind::Capture => from_capture(input, output, out, options),
         _ => bail!("{}: not a motion or capture file", input.display()),
-    }
-}
-
-/// `mmm convert`'s hook: `Some` when this module handled the conversion.
-pub fn convert(args: &super::convert::Args) -> Option<anyhow::Result<super::convert::Converted>> {
-    let options = ExportOptions {
-        motion: args.motion.clone(),
-        height_m: args.height,
-        markers_only: args.markers_only,
-        export: args.export.clone(),
-    };
-    match handles(&args.input, &args.output, &options) {
-        Ok(false) => None,
-        Ok(true) => Some(
-            export_file(&args.input, &args.output, &options).map(|summary| {
-                for note in &summary.notes {
-                    crate::log::note(note);
-                }
-                super::convert::Converted {
-                    outcome: Outcome::Warnings(summary.warnings),
-                    frames: Some(summary.frames),
-                    rms_mm_mean: None,
-                }
-            }),
-        ),
-        Err(e) => Some(Err(e)),
     }
 }
 
@@ -387,7 +360,7 @@ fn from_motion(
             notes,
         });
     }
-    let tree = super::convert::model_for(motion, input, options.height_m, &mut warnings)?;
+    let tree = super::model::model_for(motion, input, options.height_m, &mut warnings)?;
     let mut virtual_markers = || {
         let sensor = mmm::convert::virtual_marker_sensor(motion, &tree);
         notes.push(format!(

@@ -72,7 +72,7 @@ pub fn scene(args: &Args, warnings: &mut Vec<mmm::Warning>) -> anyhow::Result<Sc
             note_decimation(&track, all);
             scene.robots.push(track);
         } else if motion.kinematic_sensors().next().is_some() {
-            match super::convert::model_for(motion, &args.input, args.height, warnings) {
+            match super::model::model_for(motion, &args.input, args.height, warnings) {
                 Ok(tree) => {
                     let (track, frames) = view::skeleton_track(motion, &tree);
                     note_decimation(&track, frames);
