@@ -119,20 +119,8 @@ pub fn convert_file(args: &Args) -> anyhow::Result<Converted> {
     let file = input::read_motions(&args.input)?;
     let frames = file.motions.iter().map(motion_frames).max();
     if args.fit.requested() && extension(&args.output) == "xml" {
-        let (motion, height) = (args.motion.as_deref(), args.height);
-        let fitted = super::fit::from_motion_file(
-            &file,
-            &args.input,
-            &args.output,
-            motion,
-            height,
-            &args.fit,
-        )?;
-        return Ok(Converted {
-            outcome: fitted.outcome,
-            frames,
-            rms_mm_mean: Some(fitted.rms_mm_mean),
-        });
+        let fitted = fit::from_motion_file(&file, &fit_job(args))?;
+        return Ok(converted(fitted, frames));
     }
     let outcome = match (extension(&args.output).as_str(), args.csv) {
         ("csv", kind) => write_csv(args, &file, kind.map_or(CsvKind::Angles, CsvKind::from)),
@@ -160,20 +148,27 @@ fn from_capture(args: &Args) -> anyhow::Result<Converted> {
         return capture::convert(capture, &args.output);
     }
     let frames = capture.markers.frames;
-    let (motion, height) = (args.motion.as_deref(), args.height);
-    let fitted = fit::from_capture(
-        capture,
-        &args.input,
-        &args.output,
-        motion,
-        height,
-        &args.fit,
-    )?;
-    Ok(Converted {
+    let fitted = fit::from_capture(capture, &fit_job(args))?;
+    Ok(converted(fitted, Some(frames)))
+}
+
+/// The fit `convert` was asked for.
+fn fit_job(args: &Args) -> fit::Job<'_> {
+    fit::Job {
+        input: &args.input,
+        output: &args.output,
+        motion: args.motion.as_deref(),
+        height_m: args.height,
+        args: &args.fit,
+    }
+}
+
+fn converted(fitted: fit::Fitted, frames: Option<usize>) -> Converted {
+    Converted {
         outcome: fitted.outcome,
-        frames: Some(frames),
+        frames,
         rms_mm_mean: Some(fitted.rms_mm_mean),
-    })
+    }
 }
 
 /// A `--height` value: a body height in metres, finite, above 0 and at most 5 (no FK output or

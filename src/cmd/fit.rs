@@ -49,6 +49,38 @@ impl FitArgs {
     }
 }
 
+/// A fit to do: where from and to, which subject, the height given and the fitting flags.
+pub struct Job<'a> {
+    pub input: &'a Path,
+    pub output: &'a Path,
+    /// `--motion`: the subject (a `Subject:` prefix) or motion to fit.
+    pub motion: Option<&'a str>,
+    /// `--height`, m.
+    pub height_m: Option<f64>,
+    pub args: &'a FitArgs,
+}
+
+impl<'a> Job<'a> {
+    /// Input, output, subject, height and flags, to bind at once.
+    fn parts(
+        &self,
+    ) -> (
+        &'a Path,
+        &'a Path,
+        Option<&'a str>,
+        Option<f64>,
+        &'a FitArgs,
+    ) {
+        (
+            self.input,
+            self.output,
+            self.motion,
+            self.height_m,
+            self.args,
+        )
+    }
+}
+
 /// What a fit did: its outcome, and its RMS (mm, mean over the frames) for `mmm batch`.
 pub struct Fitted {
     pub outcome: Outcome,
@@ -59,14 +91,8 @@ pub struct Fitted {
 /// subject's `MoCapMarker` sensor is made (what `to_motion_file` would give it), the capture is
 /// dropped, and the sensor's samples are lent to the fit and then written out: one copy of the
 /// markers instead of four.
-pub fn from_capture(
-    mut capture: mmm_converters::Capture,
-    input: &Path,
-    output: &Path,
-    motion: Option<&str>,
-    height_m: Option<f64>,
-    args: &FitArgs,
-) -> anyhow::Result<Fitted> {
+pub fn from_capture(mut capture: mmm_converters::Capture, job: &Job) -> anyhow::Result<Fitted> {
+    let (input, output, motion, height_m, args) = job.parts();
     // Nothing below reads C3D residuals.
     capture.markers.residuals = None;
     let subject = Subject::of_capture(&capture.markers, motion, input)?;
@@ -97,14 +123,8 @@ pub fn from_capture(
 
 /// Fit the MoCapMarker sensor of a motion in an MMM file; the other motions are kept and the
 /// fitted motion replaces the input one (its joint and pose sensors, its model's scaling).
-pub fn from_motion_file(
-    file: &MotionFile,
-    input: &Path,
-    output: &Path,
-    motion: Option<&str>,
-    height_m: Option<f64>,
-    args: &FitArgs,
-) -> anyhow::Result<Fitted> {
+pub fn from_motion_file(file: &MotionFile, job: &Job) -> anyhow::Result<Fitted> {
+    let (input, output, motion, height_m, args) = job.parts();
     let source: &Motion = crate::cmd::input::select(file, motion, input)?;
     let sensor = source
         .markers()
