@@ -21,7 +21,7 @@ fn main() {
     let markers = mmm_converters::capture::read(path.as_ref())
         .expect("read")
         .markers;
-    let set = MarkerSet::from_arg(set_name).expect("marker set");
+    let set = MarkerSet::by_name_or_file(set_name).expect("marker set");
     let options = FitOptions {
         marker_set: Some(set.clone()),
         ..FitOptions::default()

@@ -77,7 +77,7 @@ fn main() {
             mmm_converters::capture::read(Path::new(capture))
                 .expect("capture")
                 .markers,
-            MarkerSet::from_arg(set).expect("marker set"),
+            MarkerSet::by_name_or_file(set).expect("marker set"),
             rest.first().map(|h| h.parse::<f64>().expect("height")),
         ),
         _ => (

@@ -26,7 +26,7 @@ fn main() {
     let labels: Vec<&str> = markers.labels.iter().map(String::as_str).collect();
     println!("labels: {labels:?}");
     let mut options = FitOptions {
-        marker_set: Some(MarkerSet::from_arg(set_name).expect("marker set")),
+        marker_set: Some(MarkerSet::by_name_or_file(set_name).expect("marker set")),
         height_m,
         ..FitOptions::default()
     };

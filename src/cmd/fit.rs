@@ -178,7 +178,7 @@ fn run(
     let marker_set = args
         .marker_set
         .as_deref()
-        .map(MarkerSet::from_arg)
+        .map(MarkerSet::by_name_or_file)
         .transpose()?;
     let options = FitOptions {
         marker_set,

@@ -313,8 +313,8 @@ impl MarkerSet {
         })
     }
 
-    /// `--marker-set ARG`: a built-in name, else a TOML file.
-    pub fn from_arg(arg: &str) -> Result<MarkerSet, FitError> {
+    /// A built-in set by name (`kit`, `plug-in-gait`, `cmu`), else a TOML file at that path.
+    pub fn by_name_or_file(arg: &str) -> Result<MarkerSet, FitError> {
         if let Some(set) = MarkerSet::builtin(arg) {
             return Ok(set);
         }

@@ -83,7 +83,7 @@ pub enum FitError {
         label: String,
         target: String,
     },
-    #[error("no usable markers: {matched} label(s) of the capture match marker set `{set}` and are ever visible, at least {needed} are needed (capture labels: {labels}); choose the set with --marker-set")]
+    #[error("no usable markers: {matched} label(s) of the capture match marker set `{set}` and are ever visible, at least {needed} are needed (capture labels: {labels}); choose another marker set")]
     NoUsableMarkers {
         set: String,
         matched: usize,
@@ -187,11 +187,14 @@ pub fn fit(markers: &MarkerMotion, options: &FitOptions) -> Result<Fit, FitError
     let mut warnings = Vec::new();
     let found = matched.defs.len() + matched.never_seen.len() + matched.not_fitted.len();
     if 2 * found < set.markers.len() {
-        warnings.push(mmm::Warning::new(mmm::WarningKind::Contradicted, format!(
-            "only {found} of the {} markers of set `{}` are in the capture: is it the right set (--marker-set)?",
+        warnings.push(mmm::Warning::new(
+            mmm::WarningKind::Contradicted,
+            format!(
+            "only {found} of the {} markers of set `{}` are in the capture: is it the right set?",
             set.markers.len(),
             set.name
-        )));
+        ),
+        ));
     }
     if !matched.never_seen.is_empty() {
         warnings.push(mmm::Warning::new(
