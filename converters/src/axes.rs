@@ -22,8 +22,11 @@ pub struct Up {
 }
 
 impl Up {
+    /// +x up.
     pub const X: Up = Up::new(0, false);
+    /// +y up (OpenSim TRC, OptiTrack Motive, BVH).
     pub const Y: Up = Up::new(1, false);
+    /// +z up (MMM, Vicon, Qualisys).
     pub const Z: Up = Up::new(2, false);
 
     const fn new(axis: u8, negative: bool) -> Up {
@@ -126,7 +129,9 @@ impl UpSource {
 /// A file's up axis and how it was chosen.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct UpChoice {
+    /// The up axis, in the file's coordinates.
     pub up: Up,
+    /// Given, the format's convention, detected or assumed.
     pub source: UpSource,
 }
 

@@ -15,12 +15,19 @@ use crate::trc;
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 #[non_exhaustive]
 pub enum Format {
+    /// C3D (see [`crate::c3d`]).
     C3d,
+    /// OpenSim / Motion Analysis TRC (see [`crate::trc`]).
     Trc,
+    /// Vicon Nexus CSV export.
     ViconCsv,
+    /// Qualisys Track Manager TSV export.
     QualisysTsv,
+    /// OptiTrack Motive CSV export.
     MotiveCsv,
+    /// The KTH handover recordings' CSV.
     KthCsv,
+    /// Any wide CSV, read through a TOML column map (see [`crate::text::generic_csv`]).
     GenericCsv,
     /// BVH: joint positions after forward kinematics (see [`crate::bvh`]).
     Bvh,
@@ -62,6 +69,7 @@ impl Format {
 /// A capture file read into memory, its points in the MMM world frame (z up).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Capture {
+    /// The format the file was read as.
     pub format: Format,
     /// The points, turned from the file's axes into MMM's (see [`Capture::up`]).
     pub markers: MarkerMotion,

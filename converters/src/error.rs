@@ -12,11 +12,21 @@ pub enum Place {
     /// A byte offset from the start of the file.
     Byte(u64),
     /// A C3D parameter, `GROUP:NAME`.
-    Parameter { group: String, name: String },
+    Parameter {
+        /// The group's name.
+        group: String,
+        /// The parameter's name.
+        name: String,
+    },
     /// A 1-based line of a text file.
     Line(usize),
     /// A 1-based line and 1-based column (cell) of a text file.
-    Cell { line: usize, column: usize },
+    Cell {
+        /// The line, 1-based.
+        line: usize,
+        /// The column, 1-based.
+        column: usize,
+    },
     /// A 0-based frame of the data section.
     Frame(usize),
 }
@@ -37,11 +47,14 @@ impl fmt::Display for Place {
 /// A problem found while parsing bytes, before it is tied to a file name.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct ParseError {
+    /// Where the problem is.
     pub at: Place,
+    /// What is wrong, for the user.
     pub what: String,
 }
 
 impl ParseError {
+    /// A problem at `at`, described by `what`.
     pub fn new(at: Place, what: impl Into<String>) -> Self {
         ParseError {
             at,
@@ -74,19 +87,29 @@ pub enum CaptureError {
     /// The file could not be opened or read.
     #[error("{}: {source}", path.display())]
     Io {
+        /// The file.
         path: PathBuf,
+        /// The operating system's error.
         source: std::io::Error,
     },
     /// The file's content is malformed at `at`.
     #[error("{}: {at}: {what}", path.display())]
     Parse {
+        /// The file.
         path: PathBuf,
+        /// Where in it.
         at: Place,
+        /// What is wrong, for the user.
         what: String,
     },
     /// Neither the magic bytes, the extension nor the header names a supported format.
     #[error("{}: unknown capture format ({reason})", path.display())]
-    UnknownFormat { path: PathBuf, reason: String },
+    UnknownFormat {
+        /// The file.
+        path: PathBuf,
+        /// What was looked at and not recognised.
+        reason: String,
+    },
 }
 
 impl CaptureError {

@@ -7,10 +7,14 @@ use mmm::{MarkerSensor, Motion, MotionFile, Sensor, SensorInfo};
 /// A length unit of marker coordinates.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum LengthUnit {
+    /// Millimetres, the MMM unit and every format's default.
     #[default]
     Mm,
+    /// Centimetres.
     Cm,
+    /// Metres.
     M,
+    /// Inches (25.4 mm).
     Inch,
 }
 
@@ -74,15 +78,22 @@ impl LengthUnit {
 /// `POINT:FORCES`, …; those are not markers and must not be fitted.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum PointKind {
+    /// A recorded marker.
     #[default]
     Marker,
     /// A virtual marker computed by a model (`POINT:MODELED_MARKERS`).
     ModeledMarker,
+    /// A joint angle (`POINT:ANGLES`).
     Angle,
+    /// A force (`POINT:FORCES`).
     Force,
+    /// A moment (`POINT:MOMENTS`).
     Moment,
+    /// A power (`POINT:POWERS`).
     Power,
+    /// Any other model output (`POINT:SCALARS`).
     Scalar,
+    /// A ground reaction (`POINT:REACTIONS`).
     Reaction,
 }
 
@@ -111,7 +122,9 @@ impl PointKind {
 /// stores, and half the memory of a 1 GB trial); text formats keep their decimal precision as `f64`.
 #[derive(Debug, Clone, PartialEq)]
 pub enum Positions {
+    /// Single precision, as C3D stores them.
     F32(Vec<[f32; 3]>),
+    /// Double precision, for text formats.
     F64(Vec<[f64; 3]>),
 }
 
@@ -130,6 +143,7 @@ impl Positions {
         }
     }
 
+    /// Whether there are no samples.
     pub fn is_empty(&self) -> bool {
         self.len() == 0
     }
@@ -150,6 +164,7 @@ pub struct Analog {
     pub labels: Vec<String>,
     /// Channel units as stored (`ANALOG:UNITS`), empty where absent.
     pub units: Vec<String>,
+    /// Analog sample rate, Hz (C3D `ANALOG:RATE`, else the point rate × samples per frame).
     pub rate_hz: f64,
     /// Analog samples per point frame.
     pub samples_per_frame: usize,
@@ -158,6 +173,7 @@ pub struct Analog {
 }
 
 impl Analog {
+    /// Number of channels.
     pub fn channels(&self) -> usize {
         self.labels.len()
     }
@@ -186,6 +202,7 @@ pub struct MarkerMotion {
     pub residuals: Option<Vec<f32>>,
     /// Time of each frame in seconds when the file writes one (text formats); else `index / rate`.
     pub times_s: Option<Vec<f64>>,
+    /// Analog channels (C3D); empty for formats without them.
     pub analog: Analog,
     /// In time order, times in the capture's time base (its frame 1 at 0 s).
     pub events: Vec<Event>,
@@ -205,6 +222,7 @@ pub struct MarkerMotion {
 }
 
 impl MarkerMotion {
+    /// Number of points (markers and model outputs) per frame.
     pub fn points(&self) -> usize {
         self.labels.len()
     }

@@ -211,7 +211,7 @@ fn check_rate(rate_hz: f64, times: &[f64], warnings: &mut Vec<mmm::Warning>) {
     }
 }
 
-/// How [`write`] lays out coordinates.
+/// How [`write`](fn@write) lays out coordinates.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct WriteOptions {
     /// The file's up axis. [`Up::Y`] (the default): OpenSim's frame, MMM `(x, y, z)` written as

@@ -8,10 +8,15 @@ use std::path::PathBuf;
 /// siblings of the same name).
 #[derive(Debug, Clone, PartialEq, Eq, Default)]
 pub struct Location {
+    /// The file read, or `None` for a document read from memory.
     pub file: Option<PathBuf>,
+    /// Line, 1-based.
     pub line: usize,
+    /// Column in characters (not bytes), 1-based.
     pub column: usize,
+    /// Byte offset from the start of the document, 0-based.
     pub byte_offset: usize,
+    /// Path of the element the problem is in; empty when it is outside any element.
     pub element_path: String,
 }
 
@@ -32,28 +37,56 @@ impl fmt::Display for Location {
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 #[non_exhaustive]
 pub enum ProblemKind {
+    /// The text is not well-formed XML (bad syntax, an unknown entity, a second root, text outside
+    /// the root); holds what is wrong.
     #[error("malformed XML: {0}")]
     Syntax(String),
+    /// The document ends inside an element.
     #[error("unexpected end of file")]
     UnexpectedEof,
+    /// The root element is not `<MMM>`; holds the root's name.
     #[error("root element is <{0}>, expected <MMM>")]
     NotMmm(String),
+    /// A required element is absent; holds its name.
     #[error("missing required element <{0}>")]
     MissingElement(&'static str),
+    /// A required attribute is absent; holds its name.
     #[error("missing required attribute `{0}`")]
     MissingAttribute(&'static str),
+    /// A value that must be a number does not parse as one, or is NaN or infinite.
     #[error("`{value}` is not a finite number")]
-    NotANumber { value: String },
+    NotANumber {
+        /// The offending text, cut after 40 characters.
+        value: String,
+    },
+    /// A value list has the wrong number of entries (e.g. a `JointPosition` with fewer values than
+    /// the motion has joints).
     #[error("expected {expected} values, found {found}")]
-    WrongCount { expected: usize, found: usize },
+    WrongCount {
+        /// Entries required.
+        expected: usize,
+        /// Entries present.
+        found: usize,
+    },
+    /// A measurement's timestep is not greater than the one before it.
     #[error("timestep {current} s does not increase after {previous} s")]
-    TimeNotIncreasing { previous: f64, current: f64 },
+    TimeNotIncreasing {
+        /// The timestep before, in seconds.
+        previous: f64,
+        /// The offending timestep, in seconds.
+        current: f64,
+    },
+    /// A joint is named twice in a joint list; holds the name.
     #[error("duplicate joint `{0}`")]
     DuplicateJoint(String),
+    /// The `<MMM version="…">` is neither absent (legacy) nor 2.0; holds the version given.
     #[error("MMM version `{0}` is not one this reader reads (legacy, written without a version attribute, and 2.0)")]
     UnknownVersion(String),
+    /// Elements nest deeper than the reader allows; holds that limit.
     #[error("nesting deeper than {0} elements")]
     TooDeep(usize),
+    /// Any other structural problem, described in words (a repeated element, `JointOrder` after
+    /// `MotionFrames`, …).
     #[error("{0}")]
     Other(String),
 }
@@ -61,7 +94,9 @@ pub enum ProblemKind {
 /// One problem found in a document.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Problem {
+    /// Where the problem is.
     pub location: Location,
+    /// What the problem is.
     pub kind: ProblemKind,
 }
 
@@ -76,14 +111,23 @@ impl fmt::Display for Problem {
 #[derive(Debug, thiserror::Error)]
 #[non_exhaustive]
 pub enum Error {
+    /// The file could not be read.
     #[error("{path}: {source}")]
     Io {
+        /// The file that was being read.
         path: PathBuf,
+        /// The operating system's error.
         #[source]
         source: std::io::Error,
     },
+    /// The document was read but has problems.
     #[error("{first}{}", if *.count > 1 { format!(" (and {} more problems)", .count - 1) } else { String::new() })]
-    Invalid { first: Box<Problem>, count: usize },
+    Invalid {
+        /// The first problem in document order.
+        first: Box<Problem>,
+        /// How many problems were found in all, `first` included.
+        count: usize,
+    },
 }
 
 impl Error {
@@ -96,4 +140,5 @@ impl Error {
     }
 }
 
+/// A result whose error is, by default, this module's [`Error`].
 pub type Result<T, E = Error> = std::result::Result<T, E>;

@@ -39,6 +39,7 @@ pub const SENSOR_TYPE: &str = "Events";
 /// A labelled instant.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct Event {
+    /// What happened, e.g. `Foot Strike` (C3D `EVENT:LABELS`).
     pub label: String,
     /// The side or context (C3D `EVENT:CONTEXTS`: `Left`, `Right`, `General`); empty where absent.
     pub context: String,

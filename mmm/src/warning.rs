@@ -58,7 +58,9 @@ impl std::fmt::Display for WarningKind {
 /// a parameter), when there is one place.
 #[derive(Debug, Clone, PartialEq, Eq, Hash)]
 pub struct Warning {
+    /// What sort of warning it is; [`WarningKind::as_str`] gives the machine-readable name.
     pub kind: WarningKind,
+    /// What happened, in the user's words; tools match on [`Warning::kind`], never on this text.
     pub message: String,
     /// Where in the input, e.g. `POINT:FRAMES`, `line 12`, `frame 40`; `None` for the whole input.
     pub place: Option<String>,

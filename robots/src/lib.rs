@@ -45,20 +45,28 @@ pub use urdf::{MimicMode, UrdfError};
 #[derive(Debug, thiserror::Error)]
 #[non_exhaustive]
 pub enum LoadError {
+    /// A URDF robot could not be loaded.
     #[error(transparent)]
     Urdf(#[from] UrdfError),
+    /// A Simox robot could not be loaded.
     #[error(transparent)]
     Simox(#[from] simox::SimoxRobotError),
+    /// The retargeting profile could not be read or parsed.
     #[error(transparent)]
     Profile(#[from] profile::ProfileError),
     /// The profile does not fit the robot or the MMM model (names, signs).
     #[error(transparent)]
     Retarget(#[from] retarget::RetargetError),
+    /// A file of a shipped model could not be read.
     #[error("{file}: cannot read: {source}")]
     Io {
+        /// The file, by its path inside `robots/models/`.
         file: String,
+        /// Why it could not be read.
         source: std::io::Error,
     },
+    /// The robot given is no shipped name, and no existing file with a `.urdf` or `.xml` name;
+    /// holds it as given.
     #[error("`{0}` is neither a shipped robot ({names}) nor a .urdf or Simox .xml file", names = shipped_names())]
     Unknown(String),
 }

@@ -11,7 +11,9 @@ use crate::LoadError;
 /// The format of a model file.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum ModelFormat {
+    /// A URDF file.
     Urdf,
+    /// A Simox robot XML file, with its `ChildFromRobot` includes.
     Simox,
 }
 
@@ -22,12 +24,15 @@ pub struct ShippedModel {
     pub name: &'static str,
     /// Other accepted names.
     pub aliases: &'static [&'static str],
+    /// One line for listings: maker, model and what it has (DoF, hands).
     pub description: &'static str,
+    /// The format of the main file.
     pub format: ModelFormat,
     /// Path of the main file inside `robots/models/`.
     pub path: &'static str,
     /// SPDX licence of the model files.
     pub licence: &'static str,
+    /// The full licence notice shipped beside the model.
     pub licence_text: &'static str,
     /// The retargeting profile (TOML).
     pub profile: &'static str,

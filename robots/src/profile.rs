@@ -40,7 +40,9 @@ use crate::robot::{Robot, RobotSource};
 #[derive(Debug, thiserror::Error)]
 #[error("{file}: {message}")]
 pub struct ProfileError {
+    /// The profile: its path, or `<name>/profile.toml` for a shipped model's.
     pub file: String,
+    /// What is wrong: the TOML parser's message, or the value that fails a check.
     pub message: String,
 }
 
@@ -59,13 +61,18 @@ pub enum RootMode {
 #[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
 #[serde(untagged)]
 pub enum Scale {
+    /// This robot/human ratio (> 0).
     Value(f64),
+    /// Chosen by the retargeter: robot arm length over human arm length (anchored TCP pairs), or
+    /// without those `base_height_m` over the human's hip height (1 without `base_height_m`).
     Auto(AutoTag),
 }
 
+/// The string `"auto"` of a [`Scale`], as TOML writes it.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum AutoTag {
+    /// `"auto"`.
     Auto,
 }
 
@@ -79,7 +86,9 @@ impl Default for Scale {
 #[derive(Debug, Clone, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct JointMap {
+    /// The MMM joint (`LSx_joint`).
     pub mmm: String,
+    /// The robot joint it drives; at most one entry per robot joint.
     pub robot: String,
     /// +1 or −1; when absent, inferred from the joint axes in the reference pose (the robot at
     /// zero, the MMM model at the angles that explicit-sign pairs with offsets map to zero).
@@ -87,8 +96,10 @@ pub struct JointMap {
     /// rad (or mm for prismatic robot joints).
     #[serde(default)]
     pub offset: f64,
+    /// Factor on the MMM angle (default 1).
     #[serde(default = "one")]
     pub scale: f64,
+    /// Weight of this pair in the joint-angle term, ≥ 0 (default 1).
     #[serde(default = "one")]
     pub weight: f64,
 }
@@ -97,17 +108,25 @@ pub struct JointMap {
 #[derive(Debug, Clone, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct TcpPair {
+    /// The pair's name (`left_hand`), used in reports and errors.
     pub name: String,
     /// MMM node or marker name.
     pub mmm: String,
+    /// Offset of the point from the MMM node or marker, in its frame, mm.
     #[serde(default)]
     pub mmm_offset_mm: [f64; 3],
     /// Robot link.
     pub robot: String,
+    /// Offset of the point from the robot link, in the link frame, m (for robots without a hand
+    /// link).
     #[serde(default)]
     pub offset_m: [f64; 3],
+    /// MMM node or marker that positions are compared relative to (a shoulder for a hand);
+    /// `None`: compare in the world frame.
     pub mmm_anchor: Option<String>,
+    /// Robot link matching [`TcpPair::mmm_anchor`].
     pub robot_anchor: Option<String>,
+    /// Weight of this pair in the TCP term, ≥ 0 (default 1).
     #[serde(default = "one")]
     pub weight: f64,
     /// Whether this pair's anchor→TCP distance is an arm length.
@@ -119,7 +138,10 @@ pub struct TcpPair {
 #[derive(Debug, Clone, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Profile {
+    /// The robot the profile is for (shipped name or a path); `None` fits any robot. See
+    /// [`Profile::check_robot`].
     pub robot: Option<String>,
+    /// How the robot base moves (default floating).
     #[serde(default)]
     pub root: RootMode,
     /// The robot's axes: `"x_forward"` (URDF: +x forward, +y left; default) or `"mmm"` (+x right,
@@ -133,13 +155,16 @@ pub struct Profile {
     pub acceleration_limit: Option<f64>,
     /// Base height above the floor when standing, m; used to place a floating base.
     pub base_height_m: Option<f64>,
+    /// Weight of the joint-angle term, ≥ 0 (default 1).
     #[serde(default = "one")]
     pub joint_weight: f64,
+    /// Weight of the TCP position term, ≥ 0 (default 1).
     #[serde(default = "one")]
     pub tcp_weight: f64,
     /// Weight of the pull towards the previous frame (regularises joints the terms do not see).
     #[serde(default = "default_temporal")]
     pub temporal_weight: f64,
+    /// Robot/human size ratio applied to positions (root path, TCP targets); default `"auto"`.
     #[serde(default)]
     pub position_scale: Scale,
     /// Scale each anchored TCP pair by its own limb ratio (robot anchor→TCP over human, in the
@@ -147,8 +172,10 @@ pub struct Profile {
     /// length (GMR's non-uniform scaling).
     #[serde(default = "yes")]
     pub limb_scaling: bool,
+    /// The `[[joint]]` pairs.
     #[serde(default, rename = "joint")]
     pub joints: Vec<JointMap>,
+    /// The `[[tcp]]` pairs.
     #[serde(default, rename = "tcp")]
     pub tcps: Vec<TcpPair>,
 }

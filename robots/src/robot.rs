@@ -49,7 +49,9 @@ pub struct Robot {
 /// A link's world pose: position in metres and rotation matrix.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct LinkPose {
+    /// The link frame's origin in the world frame, m.
     pub position_m: Vector3<f64>,
+    /// The link frame's orientation: columns are its axes in world coordinates.
     pub rotation: Matrix3<f64>,
 }
 
@@ -89,10 +91,12 @@ impl Robot {
         &self.name
     }
 
+    /// Where the robot was loaded from.
     pub fn source(&self) -> &RobotSource {
         &self.source
     }
 
+    /// The kinematic tree: lengths in mm, angles in rad.
     pub fn tree(&self) -> &KinematicTree {
         &self.tree
     }

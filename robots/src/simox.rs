@@ -12,11 +12,15 @@ use crate::robot::{Robot, RobotSource};
 #[derive(Debug, thiserror::Error)]
 #[non_exhaustive]
 pub enum SimoxRobotError {
+    /// The model loader rejected the file or one of its includes.
     #[error(transparent)]
     Model(#[from] mmm::model::simox::SimoxError),
+    /// A model file could not be read a second time, for its `<MaxVelocity>` values.
     #[error("{file}: cannot read: {source}")]
     Io {
+        /// The file (the main file or an include).
         file: String,
+        /// Why it could not be read.
         source: std::io::Error,
     },
 }

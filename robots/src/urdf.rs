@@ -42,45 +42,90 @@ pub enum MimicMode {
 #[derive(Debug, thiserror::Error)]
 #[non_exhaustive]
 pub enum UrdfError {
+    /// The file could not be read.
     #[error("{file}: cannot read: {source}")]
     Io {
+        /// The URDF file, or `<string>`.
         file: String,
+        /// Why it could not be read.
         source: std::io::Error,
     },
+    /// The text is not well-formed XML.
     #[error("{file}: not well-formed XML at byte {offset}: {message}")]
     Xml {
+        /// The URDF file, or `<string>`.
         file: String,
+        /// Byte offset of the error from the start of the file, 0-based.
         offset: u64,
+        /// The XML parser's message.
         message: String,
     },
+    /// Well-formed XML that urdf-rs rejects (a missing attribute, a value of the wrong form).
     #[error("{file}: not a valid URDF: {message}")]
-    Parse { file: String, message: String },
+    Parse {
+        /// The URDF file, or `<string>`.
+        file: String,
+        /// urdf-rs's message.
+        message: String,
+    },
+    /// A joint of a type other than revolute, continuous, prismatic or fixed (`floating`,
+    /// `planar`, …).
     #[error("{file}: joint `{joint}` has type `{kind}`, which is not a standard 1-DoF URDF joint (revolute, continuous, prismatic, fixed); refusing to guess")]
     UnsupportedJoint {
+        /// The URDF file, or `<string>`.
         file: String,
+        /// The joint's name.
         joint: String,
+        /// Its `type` as written.
         kind: String,
     },
+    /// A joint is unusable: defined twice, an undefined parent or child link, a non-finite origin,
+    /// a zero axis, bad limits, or a mimic of no joint, of a joint that does not move or in a
+    /// cycle.
     #[error("{file}: joint `{joint}`: {problem}")]
     Joint {
+        /// The URDF file, or `<string>`.
         file: String,
+        /// The joint's name.
         joint: String,
+        /// What is wrong with it.
         problem: String,
     },
+    /// The links and joints do not form one tree (no single root link, a link that is the child
+    /// of two joints).
     #[error("{file}: {problem}")]
-    Structure { file: String, problem: String },
+    Structure {
+        /// The URDF file, or `<string>`.
+        file: String,
+        /// What is wrong.
+        problem: String,
+    },
+    /// Elements nest deeper than [`MAX_DEPTH`].
     #[error("{file}: element at byte {offset} nests deeper than {max} elements")]
     TooDeep {
+        /// The URDF file, or `<string>`.
         file: String,
+        /// Byte offset of the element too deep, 0-based.
         offset: u64,
+        /// The nesting limit.
         max: usize,
     },
+    /// The root element is not `<robot>` (e.g. a Simox or MuJoCo file).
     #[error("{file}: root element is <{root}>, expected <robot>")]
-    NotUrdf { file: String, root: String },
+    NotUrdf {
+        /// The URDF file, or `<string>`.
+        file: String,
+        /// The root element's name (its first 60 characters).
+        root: String,
+    },
+    /// A link is unusable (defined twice).
     #[error("{file}: link `{link}`: {problem}")]
     Link {
+        /// The URDF file, or `<string>`.
         file: String,
+        /// The link's name.
         link: String,
+        /// What is wrong with it.
         problem: String,
     },
 }

@@ -8,7 +8,7 @@
 //!   in listed order, position channels replacing the offset); [`Bvh::to_marker_motion`] turns the
 //!   joint positions into a [`MarkerMotion`] in mm and in the MMM world frame (z up), which the
 //!   marker fitting consumes like any capture.
-//! - [`write`] writes a [`Bvh`] as Blender's importer expects it: `{` on its own line, `OFFSET`
+//! - [`write`](fn@write) writes a [`Bvh`] as Blender's importer expects it: `{` on its own line, `OFFSET`
 //!   before `CHANNELS`, all three rotation channels, one frame per line, shortest round-trip
 //!   numbers (full `f64` precision).
 //! - [`from_motion`] builds the [`Bvh`] of an MMM motion from its kinematic tree (the reference
@@ -51,12 +51,16 @@ pub const MAX_DEPTH: usize = 1024;
 /// A coordinate axis.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Axis {
+    /// The x axis.
     X,
+    /// The y axis.
     Y,
+    /// The z axis.
     Z,
 }
 
 impl Axis {
+    /// 0, 1, 2 for x, y, z.
     pub fn index(self) -> usize {
         match self {
             Axis::X => 0,
@@ -65,6 +69,7 @@ impl Axis {
         }
     }
 
+    /// The axis of index 0, 1 or 2; `None` for any other index.
     pub fn from_index(i: usize) -> Option<Axis> {
         [Axis::X, Axis::Y, Axis::Z].get(i).copied()
     }
@@ -83,7 +88,9 @@ impl Axis {
 /// One BVH channel: a position (file units) or a rotation (degrees) about a parent-frame axis.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Channel {
+    /// Translation along the axis (`Xposition`), file units.
     Position(Axis),
+    /// Rotation about the axis (`Xrotation`), degrees.
     Rotation(Axis),
 }
 
@@ -125,6 +132,7 @@ pub struct BvhJoint {
     pub offset: [f64; 3],
     /// Channels in file order.
     pub channels: Vec<Channel>,
+    /// An `End Site`: a leaf with an offset and no channels.
     pub end_site: bool,
 }
 
@@ -135,6 +143,7 @@ pub struct Bvh {
     pub joints: Vec<BvhJoint>,
     /// Seconds per frame (`Frame Time:`).
     pub frame_time_s: f64,
+    /// Number of frames (`Frames:`).
     pub frames: usize,
     /// frames × channels, in hierarchy order; positions in file units, rotations in degrees.
     pub values: Vec<f64>,
@@ -143,8 +152,10 @@ pub struct Bvh {
 /// Which way is up in a BVH file: Y (the de-facto convention, facing +Z) or Z.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum UpAxis {
+    /// Y up, facing +Z, +X to the character's left.
     #[default]
     Y,
+    /// Z up: the MMM world's axes.
     Z,
 }
 
@@ -165,6 +176,7 @@ impl UpAxis {
 pub struct ImportOptions {
     /// The file's length unit; `None` guesses it from the rest-pose height (see [`guess_unit`]).
     pub unit: Option<LengthUnit>,
+    /// The file's up axis (default Y).
     pub up: UpAxis,
 }
 

@@ -20,14 +20,19 @@ use crate::error::{ParseError, Place};
 /// Everything needed to decode the data section.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Layout {
+    /// 3D points per frame (`POINT:USED`).
     pub points: usize,
+    /// Samples are 32-bit floats (`POINT:SCALE` < 0), else 16-bit integers.
     pub float: bool,
     /// Multiplier of integer coordinates, |POINT:SCALE|; also the residual unit.
     pub scale: f32,
     /// Header word 3.
     pub analog_words: usize,
+    /// Analog channels.
     pub channels: usize,
+    /// Analog samples per channel in one point frame.
     pub samples_per_frame: usize,
+    /// Point frames to decode, never more than the data section holds.
     pub frames: usize,
     /// Byte offset of the first frame in the file.
     pub data_offset: u64,

@@ -18,6 +18,7 @@ pub struct Header {
     pub analog_words_per_frame: u16,
     /// Words 4, 5: first and last frame, 1-based as stored.
     pub first_frame: u16,
+    /// Word 5: the last frame, 1-based as stored.
     pub last_frame: u16,
     /// Word 6.
     pub max_interpolation_gap: u16,

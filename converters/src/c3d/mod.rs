@@ -4,7 +4,7 @@
 //! - [`parameters`]: the group/parameter walk (any order, locked flags, all types and dimensions).
 //! - [`data`]: frame layout and decoding; stride from header word 3, >65535 frames, every
 //!   invalid-sample encoding seen in real files.
-//! - [`write`]: an Intel float writer whose output reads back identically.
+//! - [`write`](fn@write): an Intel float writer whose output reads back identically.
 //!
 //! The data section is streamed in 1 MiB chunks: a 1 GB file needs its decoded size in memory, not
 //! the file plus the decoded data.
@@ -30,11 +30,14 @@ pub use write::{write, write_path, MAX_EVENTS};
 /// How point coordinates are stored.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Storage {
+    /// 16-bit integers times `POINT:SCALE`.
     Int,
+    /// 32-bit floats (`POINT:SCALE` negative).
     Float,
 }
 
 impl Storage {
+    /// `int` or `float`.
     pub fn as_str(self) -> &'static str {
         match self {
             Storage::Int => "int",
@@ -46,10 +49,15 @@ impl Storage {
 /// A whole C3D file: the raw header and parameters plus the decoded motion.
 #[derive(Debug, Clone, PartialEq)]
 pub struct C3d {
+    /// The processor type: byte order and float format.
     pub processor: Processor,
+    /// How point coordinates are stored.
     pub storage: Storage,
+    /// The header block as stored.
     pub header: Header,
+    /// Every group and parameter.
     pub parameters: Parameters,
+    /// The data section's layout as worked out from header, parameters and file size.
     pub layout: Layout,
     /// Points (file units), analog channels and events.
     pub markers: MarkerMotion,

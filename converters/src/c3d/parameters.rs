@@ -6,9 +6,13 @@ use crate::error::{ParseError, Place};
 /// The element type of a parameter.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum DataType {
+    /// Characters, 1 byte each (stored size −1).
     Char,
+    /// Bytes (stored size 1).
     Byte,
+    /// 16-bit integers (stored size 2).
     Int16,
+    /// 32-bit floats in the processor's format (stored size 4).
     Float,
 }
 
@@ -40,21 +44,28 @@ pub struct Group {
     pub id: u8,
     /// Upper-cased name.
     pub name: String,
+    /// The group's free-text description.
     pub description: String,
+    /// Locked against editing (the file stores a negative name length).
     pub locked: bool,
 }
 
 /// A parameter record with its raw data (decoded on access with the file's processor).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Parameter {
+    /// The id of the [`Group`] it belongs to.
     pub group_id: u8,
     /// Upper-cased name.
     pub name: String,
+    /// The element type.
     pub data_type: DataType,
     /// Dimensions, FORTRAN order (first varies fastest); empty for a scalar.
     pub dims: Vec<usize>,
+    /// The elements as stored, in the file's processor format.
     pub data: Vec<u8>,
+    /// The parameter's free-text description.
     pub description: String,
+    /// Locked against editing (the file stores a negative name length).
     pub locked: bool,
     /// File offset of the record, for error messages.
     pub offset: u64,
@@ -148,8 +159,11 @@ const MAX_EMPTY_STRINGS: usize = 65535;
 /// All groups and parameters of a file.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Parameters {
+    /// The processor type, which decodes the parameters' data.
     pub processor: Processor,
+    /// Every group, in file order.
     pub groups: Vec<Group>,
+    /// Every parameter, in file order.
     pub params: Vec<Parameter>,
 }
 
@@ -167,6 +181,7 @@ impl Parameters {
             .find(|p| ids.contains(&p.group_id) && p.name.eq_ignore_ascii_case(name))
     }
 
+    /// Whether a group named `group` exists (case-insensitive).
     pub fn has_group(&self, group: &str) -> bool {
         self.groups
             .iter()

@@ -1,6 +1,6 @@
 //! Number formats of the three C3D processor types.
 //!
-//! The data-section decoder is generic over [`Num`] so that each processor gets its own tight
+//! The data-section decoder is generic over `Num` so that each processor gets its own tight
 //! loop instead of a branch per value.
 
 /// The processor type of a C3D file (byte 4 of the parameter section).
@@ -43,6 +43,7 @@ impl Processor {
         }
     }
 
+    /// An unsigned 16-bit integer in this processor's byte order.
     pub fn u16(self, b: [u8; 2]) -> u16 {
         match self {
             Processor::Mips => u16::from_be_bytes(b),
@@ -50,10 +51,12 @@ impl Processor {
         }
     }
 
+    /// A signed 16-bit integer in this processor's byte order.
     pub fn i16(self, b: [u8; 2]) -> i16 {
         self.u16(b) as i16
     }
 
+    /// A 32-bit float in this processor's format (IEEE-754 or VAX F_floating).
     pub fn f32(self, b: [u8; 4]) -> f32 {
         match self {
             Processor::Intel => Le::f32(b),

@@ -38,8 +38,10 @@ pub const LIBRARY: &str = concat!("mmm-suite/", env!("CARGO_PKG_VERSION"));
 #[derive(Debug, thiserror::Error)]
 #[non_exhaustive]
 pub enum McapExportError {
+    /// The `mcap` crate's writer failed.
     #[error(transparent)]
     Mcap(#[from] ::mcap::McapError),
+    /// Writing to the output failed.
     #[error(transparent)]
     Io(#[from] std::io::Error),
     /// The scene's tracks are inconsistent (lengths, parents).
@@ -51,7 +53,9 @@ pub enum McapExportError {
 /// unit quaternion `[x, y, z, w]`.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct LocalTransform {
+    /// The child frame's origin in the parent frame, m.
     pub translation_m: [f64; 3],
+    /// The child frame's orientation in the parent frame, unit quaternion `[x, y, z, w]`.
     pub rotation_xyzw: [f64; 4],
 }
 
@@ -73,6 +77,7 @@ pub struct TransformTrack {
     pub frames: Vec<String>,
     /// Parent of each frame (an index into `frames`), `None` for `world`.
     pub parents: Vec<Option<usize>>,
+    /// Sample times, seconds from 0, increasing.
     pub times_s: Vec<f64>,
     /// times × frames, parent → child.
     pub local: Vec<LocalTransform>,
@@ -81,9 +86,11 @@ pub struct TransformTrack {
 /// A skeleton drawn in `world`: bones between joint positions, for `/skeleton`.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct Skeleton3d {
+    /// Joint names.
     pub joints: Vec<String>,
     /// Bones as (parent joint, child joint) index pairs.
     pub bones: Vec<(usize, usize)>,
+    /// Sample times, seconds from 0, increasing.
     pub times_s: Vec<f64>,
     /// times × joints, metres, world.
     pub positions_m: Vec<[f64; 3]>,
@@ -92,7 +99,9 @@ pub struct Skeleton3d {
 /// Points such as captured markers, for `/markers`; `None` where a sample is missing.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct PointsTrack {
+    /// Point labels.
     pub labels: Vec<String>,
+    /// Sample times, seconds from 0, increasing.
     pub times_s: Vec<f64>,
     /// times × labels, metres, world.
     pub positions_m: Vec<Option<[f64; 3]>>,
@@ -101,7 +110,9 @@ pub struct PointsTrack {
 /// Joint values over time, for `/joint_states`.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct JointStates {
+    /// Joint names, as in the URDF.
     pub names: Vec<String>,
+    /// Sample times, seconds from 0, increasing.
     pub times_s: Vec<f64>,
     /// times × names: rad (revolute) or m (prismatic); NaN is written as NaN.
     pub positions: Vec<f64>,
@@ -110,25 +121,33 @@ pub struct JointStates {
 /// A robot's URDF, published on `/robot_description` at t = 0 and attached as `<name>.urdf`.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct RobotDescription {
+    /// The robot's name; the attachment is `<name>.urdf`.
     pub name: String,
+    /// The URDF text.
     pub urdf: String,
 }
 
 /// Everything an MCAP file holds; absent tracks are not written.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct Scene {
+    /// Frame transforms, on `/tf`.
     pub transforms: Option<TransformTrack>,
+    /// A skeleton, on `/skeleton`.
     pub skeleton: Option<Skeleton3d>,
+    /// Points, on `/markers`.
     pub markers: Option<PointsTrack>,
+    /// Joint values, on `/joint_states`.
     pub joint_states: Option<JointStates>,
+    /// A URDF, on `/robot_description` and as an attachment.
     pub robot: Option<RobotDescription>,
     /// Written as the metadata record `mmm` (e.g. the source motion's name).
     pub metadata: BTreeMap<String, String>,
 }
 
-/// What [`write`] wrote.
+/// What [`write`](fn@write) wrote.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct McapSummary {
+    /// Messages written, over all topics.
     pub messages: u64,
     /// The most frames of any track.
     pub frames: usize,

@@ -28,7 +28,9 @@ use crate::text::{coordinate, drop_cut_row, lines, number, read_text, tidy_rate}
 #[derive(Debug, Clone, PartialEq, Deserialize)]
 #[serde(untagged)]
 pub enum Column {
+    /// The column's 1-based number (`z = 4`).
     Number(usize),
+    /// The column's name in the header line, matched exactly after trimming (`x = "x_RHand"`).
     Name(String),
 }
 
@@ -36,9 +38,13 @@ pub enum Column {
 #[derive(Debug, Clone, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct MarkerColumns {
+    /// The marker's label in the motion; unique within the map.
     pub label: String,
+    /// The column of its x coordinate.
     pub x: Column,
+    /// The column of its y coordinate.
     pub y: Column,
+    /// The column of its z coordinate.
     pub z: Column,
 }
 
@@ -46,14 +52,24 @@ pub struct MarkerColumns {
 #[derive(Debug, Clone, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Mapping {
+    /// The 1-based line holding the column names; 0: no header, columns only by number
+    /// (default 1).
     #[serde(default = "one")]
     pub header_line: usize,
+    /// Lines between the header and the data, e.g. a units row (default 0).
     #[serde(default)]
     pub skip_lines: usize,
+    /// The cell separator (`tab` or `\t` for a tab); `None`: tab if the header line has one,
+    /// else `,`.
     pub delimiter: Option<String>,
+    /// Length unit of the coordinates (`mm`, `cm`, `m`, `in`); `None`: mm.
     pub units: Option<String>,
+    /// The column of the frame times, seconds.
     pub time_column: Option<Column>,
+    /// Frame rate, Hz (> 0); takes precedence over a rate estimated from `time_column`. With
+    /// neither, the rate is 0 (unknown).
     pub rate_hz: Option<f64>,
+    /// The `[[marker]]` entries, at least one.
     #[serde(rename = "marker", default)]
     pub markers: Vec<MarkerColumns>,
 }

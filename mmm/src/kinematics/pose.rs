@@ -8,6 +8,7 @@ use super::RigidTransform;
 /// `R = Rz(yaw) · Ry(pitch) · Rx(roll)` (Simox `rpy2eigen4f`, MMM `RootRotation`).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct ModelPose {
+    /// Root position `[x, y, z]` in the world frame, mm.
     pub root_position_mm: [f64; 3],
     /// `[roll, pitch, yaw]`.
     pub root_rotation_rpy_rad: [f64; 3],
@@ -20,6 +21,7 @@ impl ModelPose {
         root_rotation_rpy_rad: [0.0; 3],
     };
 
+    /// A pose from a root position (mm, world) and `[roll, pitch, yaw]` (rad).
     pub fn new(root_position_mm: [f64; 3], root_rotation_rpy_rad: [f64; 3]) -> Self {
         ModelPose {
             root_position_mm,

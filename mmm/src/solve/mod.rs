@@ -99,40 +99,88 @@ pub enum SolveError {
     /// A slice does not match the problem's dimensions.
     #[error("{what} has {found} entries, expected {expected}")]
     DimensionMismatch {
+        /// Which input (`x`, `bounds`, `upper bounds`, …).
         what: &'static str,
+        /// The length the problem needs.
         expected: usize,
+        /// The length given.
         found: usize,
     },
     /// The workspace for this many residuals × parameters cannot be allocated.
     #[error("a problem of {residuals} residuals × {params} parameters is too large")]
-    TooLarge { residuals: usize, params: usize },
+    TooLarge {
+        /// Number of residuals.
+        residuals: usize,
+        /// Number of parameters.
+        params: usize,
+    },
     /// `lo > hi`, a NaN bound, or a bound that excludes every finite value.
     #[error("parameter {index}: invalid bounds [{lo}, {hi}]")]
-    InvalidBounds { index: usize, lo: f64, hi: f64 },
+    InvalidBounds {
+        /// The parameter, 0-based.
+        index: usize,
+        /// Its lower bound.
+        lo: f64,
+        /// Its upper bound.
+        hi: f64,
+    },
     /// A start value is NaN or infinite.
     #[error("parameter {index}: start value {value} is not finite")]
-    NonFiniteStart { index: usize, value: f64 },
+    NonFiniteStart {
+        /// The parameter, 0-based.
+        index: usize,
+        /// Its start value.
+        value: f64,
+    },
     /// The residuals at the start point are not all finite.
     #[error("residual {index} is {value} at the start point")]
-    NonFiniteResiduals { index: usize, value: f64 },
+    NonFiniteResiduals {
+        /// The first non-finite residual, 0-based.
+        index: usize,
+        /// Its value (NaN or ±∞).
+        value: f64,
+    },
     /// The Jacobian at the start point is not all finite.
     #[error("Jacobian entry ({row}, {col}) is {value} at the start point")]
-    NonFiniteJacobian { row: usize, col: usize, value: f64 },
+    NonFiniteJacobian {
+        /// Residual index of the entry, 0-based.
+        row: usize,
+        /// Parameter index of the entry, 0-based.
+        col: usize,
+        /// Its value (NaN or ±∞).
+        value: f64,
+    },
     /// A prior centre or weight is unusable (weights must be finite and ≥ 0).
     #[error("prior {what} {index} is {value}")]
     InvalidPrior {
+        /// `center` or `weight`.
         what: &'static str,
+        /// The parameter, 0-based.
         index: usize,
+        /// The unusable value.
         value: f64,
     },
     /// A solver option is out of range.
     #[error("option `{name}` = {value} is out of range")]
-    InvalidOption { name: &'static str, value: f64 },
+    InvalidOption {
+        /// The option's field name.
+        name: &'static str,
+        /// The value given.
+        value: f64,
+    },
     /// An input matrix or vector holds NaN or infinity.
     #[error("{what} entry {index} is not finite")]
-    NonFiniteInput { what: &'static str, index: usize },
+    NonFiniteInput {
+        /// Which input matrix or vector.
+        what: &'static str,
+        /// Index of the first non-finite entry in its storage order, 0-based.
+        index: usize,
+    },
     /// Lawson–Hanson hit its iteration cap or a singular passive set, both only possible through
     /// rounding on nearly dependent columns; `x` holds a feasible point.
     #[error("NNLS stopped after {iterations} iterations without meeting the optimality test")]
-    NnlsIterationLimit { iterations: usize },
+    NnlsIterationLimit {
+        /// Iterations done when it stopped.
+        iterations: usize,
+    },
 }

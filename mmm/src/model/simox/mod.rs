@@ -53,19 +53,25 @@ pub struct RobotDescription {
     pub robot_type: Option<String>,
     /// The `RootNode` attribute of `<Robot>`.
     pub root_node: String,
+    /// Every `RobotNode`, in file order, with the nodes of included files after the including
+    /// file's.
     pub nodes: Vec<NodeDescription>,
 }
 
 /// One `RobotNode`.
 #[derive(Debug, Clone, PartialEq)]
 pub struct NodeDescription {
+    /// The `name` attribute.
     pub name: String,
     /// The product of the `<Transform>` children, translation in mm (identity when absent).
     pub transform_mm: Matrix4<f64>,
+    /// The node's `<Joint>`; [`JointDescription::fixed`] when it has none.
     pub joint: JointDescription,
+    /// `<Physics><Mass>` in kg, `None` when absent.
     pub mass_kg: Option<f64>,
     /// CoM in the node frame, mm; `None` when absent or given as the visualisation's bounding box.
     pub com_mm: Option<Vector3<f64>>,
+    /// The node's position sensors (markers and other attached points), in file order.
     pub sensors: Vec<PositionSensor>,
     /// `<Child name>` links and the roots of `ChildFromRobot` includes.
     pub children: Vec<String>,
@@ -78,6 +84,7 @@ pub struct NodeDescription {
 /// A `<Joint>`.
 #[derive(Debug, Clone, PartialEq)]
 pub struct JointDescription {
+    /// Fixed, revolute or prismatic.
     pub kind: JointType,
     /// Rotation axis (revolute) or translation direction (prismatic) as written, not normalised.
     pub axis: Vector3<f64>,
@@ -99,16 +106,21 @@ impl JointDescription {
     }
 }
 
+/// The `type` of a Simox `<Joint>`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum JointType {
+    /// No motion: a node without `<Joint>`, or with a `type`-less or `fixed` one.
     Fixed,
+    /// Rotation about the axis; values in rad.
     Revolute,
+    /// Translation along the axis; values in mm.
     Prismatic,
 }
 
 /// A `<Sensor type='position'>`.
 #[derive(Debug, Clone, PartialEq)]
 pub struct PositionSensor {
+    /// The `name` attribute as written; [`RobotDescription::to_tree`] removes a [`MARKER_PREFIX`].
     pub name: String,
     /// Relative to the node frame, translation in mm.
     pub transform_mm: Matrix4<f64>,
