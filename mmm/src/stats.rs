@@ -7,7 +7,7 @@
 //! ```
 //! let v = [4.0, 1.0, 3.0, 2.0];
 //! assert_eq!(mmm::stats::quantile(&v, 0.5), 2.5);
-//! assert_eq!(mmm::stats::quantile(&v, 0.95), 3.85);
+//! assert_eq!(mmm::stats::quantile(&v, 0.75), 3.25);
 //! assert_eq!(mmm::stats::mean(&v), 2.5);
 //! ```
 
