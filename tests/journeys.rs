@@ -7,6 +7,7 @@
 use std::path::{Path, PathBuf};
 use std::process::Output;
 
+use mmm::kinematics::motion::{Missing, MotionFk};
 use mmm::kinematics::{KinematicTree, ModelPose};
 use mmm::{Motion, MotionFile, MotionKind};
 use mmm_robots::MimicMode;
@@ -59,8 +60,8 @@ fn node_paths(tree: &KinematicTree, motion: &Motion, nodes: &[&str]) -> Vec<Vec<
         .collect();
     let t = motion.joint_trajectory();
     let mut out = vec![Vec::new(); nodes.len()];
-    mmm::convert::forward_each_frame(tree, &t, mmm::convert::AbsentRoot::AtOrigin, |_, ws| {
-        let ws = ws.expect("complete frame");
+    MotionFk::new(tree, &t, Missing::Origin).for_each(|frame| {
+        let ws = frame.fk.expect("complete frame");
         for (k, &n) in index.iter().enumerate() {
             let p = ws.node_origin_mm(n);
             out[k].push([p.x, p.y, p.z]);

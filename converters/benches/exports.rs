@@ -36,7 +36,7 @@ fn bench(c: &mut Criterion) {
         });
         g.bench_function("trc_virtual_markers/00001", |b| {
             b.iter(|| {
-                let sensor = mmm::convert::virtual_marker_sensor(motion, &tree);
+                let sensor = mmm::kinematics::motion::virtual_markers(motion, &tree);
                 let m = MarkerMotion::from_marker_sensor(&sensor, None);
                 let mut out = Vec::with_capacity(1 << 20);
                 trc::write(&m, "00001.trc", Default::default(), &mut out).expect("trc");

@@ -17,9 +17,10 @@
 
 use std::io::{self, Write};
 
-use mmm::convert::JointTrajectory;
-use mmm::kinematics::{FkWorkspace, KinematicTree, ModelPose};
+use mmm::kinematics::motion::{joints_not_in, Missing, MotionFk};
+use mmm::kinematics::KinematicTree;
 use mmm::xml::format_f64;
+use mmm::JointTrajectory;
 use mmm::Motion;
 
 /// Which table to write.
@@ -158,13 +159,9 @@ pub fn write_fk(
     w: &mut dyn Write,
 ) -> io::Result<Vec<String>> {
     let t = motion.joint_trajectory();
-    let columns: Vec<Option<usize>> = t.joints.iter().map(|j| tree.joint_index(j)).collect();
-    let unknown = t
-        .joints
-        .iter()
-        .zip(&columns)
-        .filter(|(_, c)| c.is_none())
-        .map(|(j, _)| j.clone())
+    let unknown = joints_not_in(tree, &t)
+        .into_iter()
+        .map(str::to_owned)
         .collect();
     let outputs: Vec<(String, Output)> = match kind {
         CsvKind::VirtualMarkers => tree
@@ -181,35 +178,28 @@ pub fn write_fk(
     };
     let names: Vec<String> = outputs.iter().map(|(n, _)| n.clone()).collect();
     header(w, "time", xyz(&names))?;
-    let mut ws = FkWorkspace::new(tree);
-    let mut q = vec![0.0; tree.dof_count()];
+    let mut fk = MotionFk::new(tree, &t, Missing::Skip);
+    if kind == CsvKind::VirtualMarkers {
+        fk = fk.points_only();
+    }
     let mut row = Row::new();
-    for i in 0..t.frames() {
-        row.start(t.timesteps_s[i]);
-        let (position, rotation) = root_at(&t, i);
-        let root = ModelPose::new(position, rotation);
-        let mut complete = position.iter().chain(&rotation).all(|v| v.is_finite());
-        for (&value, column) in t.frame(i).iter().zip(&columns) {
-            if let Some(dof) = column {
-                q[*dof] = value;
-                complete &= value.is_finite();
-            }
+    let mut written = Ok(());
+    fk.for_each(|frame| {
+        if written.is_err() {
+            return;
         }
-        match (complete, kind) {
-            (true, CsvKind::VirtualMarkers) => tree.forward_points(&root, &q, &mut ws),
-            (true, _) => tree.forward(&root, &q, &mut ws),
-            (false, _) => {}
-        }
+        row.start(t.timesteps_s[frame.index]);
         for (_, output) in &outputs {
-            let p = match (complete, output) {
-                (false, _) => [f64::NAN; 3],
-                (true, Output::Node(n)) => ws.node_origin_mm(*n).coords.into(),
-                (true, Output::Point(k)) => ws.point_world_mm(*k).coords.into(),
+            let p = match (frame.fk, output) {
+                (None, _) => [f64::NAN; 3],
+                (Some(ws), Output::Node(n)) => ws.node_origin_mm(*n).coords.into(),
+                (Some(ws), Output::Point(k)) => ws.point_world_mm(*k).coords.into(),
             };
             p.iter().for_each(|&v| row.value(v));
         }
-        row.finish(w)?;
-    }
+        written = row.finish(w);
+    });
+    written?;
     Ok(unknown)
 }
 

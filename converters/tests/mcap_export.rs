@@ -18,7 +18,7 @@ fn wave_scene() -> Scene {
     let tree = mmm::scaled_reference_model(motion.height_m().unwrap(), 70.0);
     let (mut scene, warnings) = Scene::from_motion(motion, &tree);
     assert!(warnings.is_empty(), "{warnings:?}");
-    let markers = mmm::convert::virtual_marker_sensor(motion, &tree);
+    let markers = mmm::kinematics::motion::virtual_markers(motion, &tree);
     let markers = mmm_converters::MarkerMotion::from_marker_sensor(&markers, None);
     scene.markers = Some(Scene::markers_track(&markers));
     scene

@@ -130,11 +130,9 @@ pub fn with_virtual_markers(m: &Motion) -> Cow<'_, Motion> {
     }
     let tree = mmm::scaled_reference_model(m.height_m().unwrap_or(1.0), m.mass_kg().unwrap_or(1.0));
     let mut owned = m.clone();
-    owned
-        .sensors
-        .push(Sensor::MoCapMarker(mmm::convert::virtual_marker_sensor(
-            m, &tree,
-        )));
+    owned.sensors.push(Sensor::MoCapMarker(
+        mmm::kinematics::motion::virtual_markers(m, &tree),
+    ));
     Cow::Owned(owned)
 }
 

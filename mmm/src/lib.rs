@@ -27,8 +27,9 @@ pub use error::{Error, Location, Problem, ProblemKind, Result};
 pub use kinematics::{FkWorkspace, KinematicTree, ModelPose};
 pub use model::{reference_model, scaled_reference_model};
 pub use motion::{
-    ExtraAttribute, Format, KinematicSensor, MarkerSensor, MeasurementExtras, ModelPoseSensor,
-    ModelProcessorConfig, ModelRef, Motion, MotionFile, MotionKind, Sensor, SensorInfo,
+    ExtraAttribute, Format, JointTrajectory, KinematicSensor, MarkerSensor, MeasurementExtras,
+    ModelPoseSensor, ModelProcessorConfig, ModelRef, Motion, MotionFile, MotionKind, Sensor,
+    SensorInfo,
 };
 pub use solve::{BoundedLm, Bounds, LeastSquares, SolveError};
 pub use warning::{Warning, WarningKind};

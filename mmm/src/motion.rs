@@ -7,6 +7,10 @@
 
 use crate::xml::XmlElement;
 
+mod trajectory;
+
+pub use trajectory::{JointTrajectory, SAME_TIME_S};
+
 /// Which of the two MMM XML dialects a file uses.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum Format {

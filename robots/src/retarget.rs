@@ -28,9 +28,9 @@ use std::time::Instant;
 
 use nalgebra::{DMatrix, Matrix3, Vector3};
 
-use mmm::convert::JointTrajectory;
 use mmm::kinematics::{AttachedPoint, FkWorkspace, KinematicTree, ModelPose};
 use mmm::solve::{BoundedLm, Bounds, LeastSquares, LmOptions, Prior, SolveError};
+use mmm::JointTrajectory;
 
 use crate::ground::{FootTcp, Grounding};
 use crate::profile::{Profile, RootMode, Scale};

@@ -389,7 +389,7 @@ fn from_motion(
     }
     let tree = super::convert::model_for(motion, input, options.height_m, &mut warnings)?;
     let mut virtual_markers = || {
-        let sensor = mmm::convert::virtual_marker_sensor(motion, &tree);
+        let sensor = mmm::kinematics::motion::virtual_markers(motion, &tree);
         notes.push(format!(
             "motion '{}': writing the model's {} virtual markers",
             motion.name,

@@ -109,10 +109,7 @@ fn joint_chart(args: &Args) -> anyhow::Result<Chart> {
 }
 
 /// The joints with the largest range of motion, in file order.
-fn most_moving(
-    t: &mmm::convert::JointTrajectory,
-    column: impl Fn(usize) -> Vec<f64>,
-) -> Vec<usize> {
+fn most_moving(t: &mmm::JointTrajectory, column: impl Fn(usize) -> Vec<f64>) -> Vec<usize> {
     let range = |i: usize| {
         let values: Vec<f64> = column(i).into_iter().filter(|v| v.is_finite()).collect();
         let lo = values.iter().copied().fold(f64::INFINITY, f64::min);

@@ -7,7 +7,8 @@
 use std::path::{Path, PathBuf};
 
 use anyhow::Context;
-use mmm::kinematics::{ModelPose, RigidTransform};
+use mmm::kinematics::motion::{joints_not_in, Missing, MotionFk};
+use mmm::kinematics::RigidTransform;
 use mmm::{Motion, MotionKind};
 use mmm_converters::mcap;
 use mmm_robots::{MimicMode, Robot};
@@ -97,14 +98,7 @@ impl LinkFrames {
     pub fn of(robot: &Robot, motion: &Motion, warnings: &mut Vec<mmm::Warning>) -> LinkFrames {
         let tree = robot.tree();
         let t = motion.joint_trajectory();
-        let columns: Vec<Option<usize>> = t.joints.iter().map(|j| tree.joint_index(j)).collect();
-        let unknown: Vec<&str> = t
-            .joints
-            .iter()
-            .zip(&columns)
-            .filter(|(_, c)| c.is_none())
-            .map(|(j, _)| j.as_str())
-            .collect();
+        let unknown = joints_not_in(tree, &t);
         if !unknown.is_empty() {
             warnings.push(mmm::Warning::new(
                 mmm::WarningKind::DataDropped,
@@ -116,38 +110,17 @@ impl LinkFrames {
                 ),
             ));
         }
-        let mut ws = tree.workspace();
-        let mut q = vec![0.0; robot.dof_count()];
-        let mut base = [0.0; 6];
-        let mut held = 0usize;
         let links = robot.links();
         let mut world = Vec::with_capacity(t.frames() * links.len());
-        let mut positions = Vec::with_capacity(t.frames() * q.len());
-        for i in 0..t.frames() {
-            let mut complete = true;
-            let pose = [
-                t.root_position_mm.as_ref().map(|p| p[i]),
-                t.root_rotation_rpy_rad.as_ref().map(|r| r[i]),
-            ];
-            for (k, values) in pose.iter().enumerate() {
-                for (slot, &v) in base[3 * k..3 * k + 3]
-                    .iter_mut()
-                    .zip(values.iter().flatten())
-                {
-                    hold(slot, v, &mut complete);
-                }
+        let mut positions = Vec::with_capacity(t.frames() * robot.dof_count());
+        let missing = MotionFk::new(tree, &t, Missing::Hold).for_each(|frame| {
+            // Missing::Hold runs FK on every frame.
+            if let Some(ws) = frame.fk {
+                world.extend(links.iter().map(|&(_, node)| *ws.node_world(node)));
+                positions.extend_from_slice(frame.q);
             }
-            for (&value, column) in t.frame(i).iter().zip(&columns) {
-                if let Some(dof) = column {
-                    hold(&mut q[*dof], value, &mut complete);
-                }
-            }
-            held += usize::from(!complete);
-            let pose = ModelPose::new([base[0], base[1], base[2]], [base[3], base[4], base[5]]);
-            tree.forward(&pose, &q, &mut ws);
-            world.extend(links.iter().map(|&(_, node)| *ws.node_world(node)));
-            positions.extend_from_slice(&q);
-        }
+        });
+        let held = missing.frames;
         if held > 0 {
             warnings.push(mmm::Warning::new(
                 mmm::WarningKind::ValueClamped,
@@ -165,15 +138,6 @@ impl LinkFrames {
             joints: robot.joint_names().map(str::to_owned).collect(),
             positions,
         }
-    }
-}
-
-/// Keeps `slot` when `value` is not finite (and marks the frame incomplete).
-fn hold(slot: &mut f64, value: f64, complete: &mut bool) {
-    if value.is_finite() {
-        *slot = value;
-    } else {
-        *complete = false;
     }
 }
 

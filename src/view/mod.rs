@@ -7,7 +7,7 @@
 
 use std::io::{self, Write};
 
-use mmm::convert::{forward_each_frame, AbsentRoot};
+use mmm::kinematics::motion::{Missing, MotionFk};
 use mmm::kinematics::KinematicTree;
 use mmm::{MarkerSensor, Motion};
 #[cfg(test)]
@@ -77,8 +77,8 @@ pub fn skeleton_track(motion: &Motion, tree: &KinematicTree) -> (Track, usize) {
     let stride = page_stride(t.frames(), nodes.len());
     let kept = t.frames().div_ceil(stride);
     let mut positions_mm = Vec::with_capacity(kept * nodes.len());
-    forward_each_frame(tree, &t, AbsentRoot::AtOrigin, |f, fk| match fk {
-        _ if f % stride != 0 => {}
+    MotionFk::new(tree, &t, Missing::Origin).for_each(|frame| match frame.fk {
+        _ if frame.index % stride != 0 => {}
         Some(ws) => positions_mm.extend((0..nodes.len()).map(|n| {
             let p = ws.node_origin_mm(n);
             Some([p.x, p.y, p.z])

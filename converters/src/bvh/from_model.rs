@@ -16,6 +16,7 @@
 //! whose frames are world-aligned at rest (all body joints) are the channel values the joint
 //! angles themselves (in degrees, signs following the axis change).
 
+use mmm::kinematics::motion::{Missing, MotionFk};
 use mmm::kinematics::{KinematicTree, ModelPose};
 use mmm::Motion;
 use nalgebra::{Matrix3, Vector3};
@@ -100,61 +101,23 @@ pub fn from_motion(motion: &Motion, tree: &KinematicTree, options: ExportOptions
     let skeleton = Skeleton::new(tree, &c);
     let mut warnings = Vec::new();
     let trajectory = motion.joint_trajectory();
-    let columns: Vec<Option<usize>> = trajectory
-        .joints
-        .iter()
-        .map(|j| tree.joint_index(j))
-        .collect();
     let frames = trajectory.frames();
-    let mut q = vec![0.0; tree.dof_count()];
-    let mut ws = tree.workspace();
     let mut values = Vec::new();
-    let mut filled = 0usize;
     let mm_per_unit = options.unit.to_mm();
     let mut world: Vec<Matrix3<f64>> = vec![Matrix3::identity(); skeleton.chains.len()];
-    for f in 0..frames {
-        for (&v, column) in trajectory.frame(f).iter().zip(&columns) {
-            if let Some(dof) = column {
-                filled += usize::from(!v.is_finite());
-                q[*dof] = if v.is_finite() { v } else { 0.0 };
-            }
+    let fk = MotionFk::new(tree, &trajectory, Missing::Zero);
+    // Missing::Zero runs FK on every frame: BVH has no gaps.
+    let missing = fk.for_each(|frame| {
+        if let Some(ws) = frame.fk {
+            skeleton.frame_channels(ws, &c, mm_per_unit, &mut world, &mut values);
         }
-        let mut pose = |s: &Option<Vec<[f64; 3]>>| {
-            let v = s.as_ref().map_or([0.0; 3], |p| p[f]);
-            filled += v.iter().filter(|x| !x.is_finite()).count();
-            v.map(|x| if x.is_finite() { x } else { 0.0 })
-        };
-        let root = ModelPose::new(
-            pose(&trajectory.root_position_mm),
-            pose(&trajectory.root_rotation_rpy_rad),
-        );
-        tree.forward(&root, &q, &mut ws);
-        for (k, w) in world.iter_mut().enumerate() {
-            let m = ws.node_world(skeleton.frame_node(k)).rotation.matrix();
-            *w = c * m * skeleton.rest_rotation[k].transpose() * c;
-        }
-        for entry in &skeleton.order {
-            let Ok(k) = *entry else { continue };
-            let chain = &skeleton.chains[k];
-            let (parent_world, parent_origin) = match chain.parent {
-                Some(p) => (world[p], ws.node_origin_mm(skeleton.frame_node(p)).coords),
-                None => (Matrix3::identity(), Vector3::zeros()),
-            };
-            if chain.parent.is_none() || chain.translates {
-                let origin = ws.node_origin_mm(chain.nodes[0]).coords;
-                let local = parent_world.transpose() * (c * (origin - parent_origin)) / mm_per_unit;
-                values.extend_from_slice(local.as_slice());
-            }
-            let local = parent_world.transpose() * world[k];
-            values.extend(euler_angles(&local, chain.order).map(f64::to_degrees));
-        }
-    }
-    if filled > 0 {
+    });
+    if missing.values > 0 {
         warnings.push(mmm::Warning::new(
             mmm::WarningKind::ValueClamped,
             format!(
-                "motion '{}': {filled} missing joint or root samples written as 0",
-                motion.name
+                "motion '{}': {} missing joint or root samples written as 0",
+                motion.name, missing.values
             ),
         ));
     }
@@ -298,6 +261,37 @@ impl Skeleton {
         };
         skeleton.order = skeleton.depth_first(tree, &chain_of, &rigid);
         skeleton
+    }
+
+    /// The channel values of one frame (`ws` after FK), appended to `values` in BVH joint order;
+    /// `world` (one per chain) is scratch for each chain's rotation from its rest frame, BVH axes.
+    fn frame_channels(
+        &self,
+        ws: &mmm::FkWorkspace,
+        c: &Matrix3<f64>,
+        mm_per_unit: f64,
+        world: &mut [Matrix3<f64>],
+        values: &mut Vec<f64>,
+    ) {
+        for (k, w) in world.iter_mut().enumerate() {
+            let m = ws.node_world(self.frame_node(k)).rotation.matrix();
+            *w = c * m * self.rest_rotation[k].transpose() * c;
+        }
+        for entry in &self.order {
+            let Ok(k) = *entry else { continue };
+            let chain = &self.chains[k];
+            let (parent_world, parent_origin) = match chain.parent {
+                Some(p) => (world[p], ws.node_origin_mm(self.frame_node(p)).coords),
+                None => (Matrix3::identity(), Vector3::zeros()),
+            };
+            if chain.parent.is_none() || chain.translates {
+                let origin = ws.node_origin_mm(chain.nodes[0]).coords;
+                let local = parent_world.transpose() * (c * (origin - parent_origin)) / mm_per_unit;
+                values.extend_from_slice(local.as_slice());
+            }
+            let local = parent_world.transpose() * world[k];
+            values.extend(euler_angles(&local, chain.order).map(f64::to_degrees));
+        }
     }
 
     /// The node whose frame chain `k` moves in.

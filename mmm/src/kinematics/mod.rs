@@ -13,6 +13,8 @@
 //!   pre-transform.
 //! - [`KinematicTree::points_jacobian`] writes position Jacobians with respect to the 6 root-pose
 //!   parameters and the DoFs into a caller-provided matrix (layout in [`jacobian`]).
+//! - [`motion`]: FK over a motion's frames with one policy for missing values, and the virtual
+//!   markers of a model over a motion.
 //!
 //! ```
 //! use mmm::kinematics::{KinematicTree, ModelPose};
@@ -37,6 +39,7 @@
 
 mod fk;
 pub mod jacobian;
+pub mod motion;
 mod pose;
 mod tree;
 mod trig;

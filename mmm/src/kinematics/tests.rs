@@ -522,3 +522,77 @@ fn point_only_fk_places_every_point_like_full_fk() {
     // The fingers and eyes carry no marker: point-only FK skips them.
     assert!(tree.program.point_steps.len() < tree.node_count() - 44);
 }
+
+/// Two frames of the knee: the second lacks the knee value and the root's x.
+fn gappy_trajectory(with_root: bool) -> crate::JointTrajectory {
+    let root = |x: f64| vec![[x, 0.0, 900.0], [f64::NAN, 0.0, 900.0]];
+    crate::JointTrajectory {
+        joints: vec!["LKx_joint".into(), "not_in_the_model".into()],
+        timesteps_s: vec![0.0, 0.01],
+        values: vec![-0.5, 1.0, f64::NAN, 1.0],
+        root_position_mm: with_root.then(|| root(10.0)),
+        root_rotation_rpy_rad: with_root.then(|| vec![[0.0; 3]; 2]),
+    }
+}
+
+/// Per frame: (FK ran, knee value, root pose x recovered from the root node, rounded to µm).
+fn policy_run(
+    t: &crate::JointTrajectory,
+    missing: motion::Missing,
+) -> (Vec<(bool, f64, f64)>, motion::MissingCount) {
+    let tree = crate::model::scaled_reference_model(1.75, 70.0);
+    let knee = tree.joint_index("LKx_joint").expect("knee");
+    let mut rest = tree.workspace();
+    tree.forward(
+        &ModelPose::IDENTITY,
+        &vec![0.0; tree.dof_count()],
+        &mut rest,
+    );
+    let rest_x = rest.node_world(0).translation.x;
+    let mut seen = Vec::new();
+    let count = motion::MotionFk::new(&tree, t, missing).for_each(|frame| {
+        let x = frame
+            .fk
+            .map_or(f64::NAN, |ws| ws.node_world(0).translation.x - rest_x);
+        seen.push((frame.fk.is_some(), frame.q[knee], (x * 1e3).round() / 1e3));
+    });
+    (seen, count)
+}
+
+#[test]
+fn motion_fk_skips_frames_with_missing_values() {
+    let (seen, count) = policy_run(&gappy_trajectory(true), motion::Missing::Skip);
+    assert_eq!((seen[0].0, seen[0].1, seen[0].2), (true, -0.5, 10.0));
+    assert!(!seen[1].0);
+    assert_eq!((count.values, count.frames), (2, 1));
+    // Without a root pose every frame is skipped (6 root values each, plus the knee).
+    let (seen, count) = policy_run(&gappy_trajectory(false), motion::Missing::Skip);
+    assert!(seen.iter().all(|s| !s.0));
+    assert_eq!((count.values, count.frames), (13, 2));
+}
+
+#[test]
+fn motion_fk_origin_places_an_absent_root_at_the_origin() {
+    let (seen, count) = policy_run(&gappy_trajectory(false), motion::Missing::Origin);
+    assert_eq!((seen[0].0, seen[0].2), (true, 0.0));
+    assert!(!seen[1].0);
+    assert_eq!((count.values, count.frames), (1, 1));
+}
+
+#[test]
+fn motion_fk_zero_and_hold_fill_missing_values() {
+    let t = gappy_trajectory(true);
+    let (zero, count) = policy_run(&t, motion::Missing::Zero);
+    assert_eq!((zero[1].0, zero[1].1, zero[1].2), (true, 0.0, 0.0));
+    assert_eq!((count.values, count.frames), (2, 1));
+    let (hold, count) = policy_run(&t, motion::Missing::Hold);
+    assert_eq!((hold[1].0, hold[1].1, hold[1].2), (true, -0.5, 10.0));
+    assert_eq!((count.values, count.frames), (2, 1));
+}
+
+#[test]
+fn joints_not_in_names_the_joints_the_tree_lacks() {
+    let tree = crate::model::reference_model();
+    let t = gappy_trajectory(true);
+    assert_eq!(motion::joints_not_in(&tree, &t), ["not_in_the_model"]);
+}
