@@ -116,10 +116,10 @@ pub fn motion<'a>(file: &'a MotionFile, name: &str, clip: &str) -> Result<Cow<'a
 }
 
 /// A human motion given only as joint angles (`Kinematic` + `ModelPose`, no `MoCapMarker`) gets the
-/// virtual markers of the MMM reference model scaled to its subject (height from the
-/// `ModelProcessorConfig`, 1 m when it names none, as MMMTools does), computed by FK: the virtual
-/// markers of [Y09] §III-A, so clips with joint data and clips with recorded markers share a
-/// database when they share labels. Any other motion is returned as it is.
+/// virtual markers of the MMM reference model scaled to its subject ([`mmm::model::human_model`]:
+/// height from the `ModelProcessorConfig`, 1 m when it names none, as MMMTools does), computed by
+/// FK: the virtual markers of [Y09] §III-A, so clips with joint data and clips with recorded
+/// markers share a database when they share labels. Any other motion is returned as it is.
 pub fn with_virtual_markers(m: &Motion) -> Cow<'_, Motion> {
     let joint_only = m.markers().is_none()
         && m.kinematic_sensors().next().is_some()
@@ -128,7 +128,7 @@ pub fn with_virtual_markers(m: &Motion) -> Cow<'_, Motion> {
     if !joint_only {
         return Cow::Borrowed(m);
     }
-    let tree = mmm::scaled_reference_model(m.height_m().unwrap_or(1.0), m.mass_kg().unwrap_or(1.0));
+    let (tree, _) = mmm::model::human_model(m, None);
     let mut owned = m.clone();
     owned.sensors.push(Sensor::MoCapMarker(
         mmm::kinematics::motion::virtual_markers(m, &tree),

@@ -1006,21 +1006,19 @@ pub fn human_motion(file: &mmm::MotionFile) -> Option<&mmm::Motion> {
         .find(|m| m.kind() == mmm::MotionKind::Human)
 }
 
-/// Body height assumed when a motion does not give one (the mean KIT subject is about 1.75 m).
-pub const DEFAULT_HEIGHT_M: f64 = 1.75;
+/// Body height (m) of the human assumed when a motion does not give one: the mean KIT subject is
+/// about 1.75 m. Deliberately not [`mmm::model::DEFAULT_HEIGHT_M`] (the unscaled model that
+/// exports fall back to, as MMMTools does): the retargeter needs a plausible person, whose reach and
+/// hip height it maps onto the robot, and its results for motions without a height depend on it.
+pub const ASSUMED_HUMAN_HEIGHT_M: f64 = 1.75;
 
 impl Human {
-    /// The scaled reference model for a motion: its `ModelProcessorConfig` height, or
-    /// [`DEFAULT_HEIGHT_M`] (second value `false`) when it has none.
+    /// The scaled reference model for a motion: its height ([`mmm::Motion::height_m`]), or
+    /// [`ASSUMED_HUMAN_HEIGHT_M`] (second value `false`) when it has none or a non-positive one.
     pub fn for_motion(motion: &mmm::Motion) -> (Human, bool) {
-        let height = motion
-            .model
-            .as_ref()
-            .and_then(|m| m.processor.as_ref())
-            .and_then(|p| p.height_m)
-            .filter(|h| h.is_finite() && *h > 0.0);
+        let height = motion.height_m().filter(|h| h.is_finite() && *h > 0.0);
         (
-            Human::reference(height.unwrap_or(DEFAULT_HEIGHT_M)),
+            Human::reference(height.unwrap_or(ASSUMED_HUMAN_HEIGHT_M)),
             height.is_some(),
         )
     }

@@ -3,9 +3,9 @@
 
 use std::path::{Path, PathBuf};
 
-use anyhow::{bail, Context};
+use anyhow::bail;
 use mmm::kinematics::KinematicTree;
-use mmm::{Format, Motion, MotionKind};
+use mmm::{Format, Motion};
 use mmm_converters::motion_csv::{self, CsvKind};
 
 use super::input::{self, InputKind};
@@ -248,52 +248,23 @@ fn write_csv(args: &Args, file: &mmm::MotionFile, kind: CsvKind) -> exit::Result
     Ok(Outcome::Warnings(warnings))
 }
 
-/// The kinematic model of a motion: the built-in reference model scaled to the subject for human
-/// motions; for a robot motion its robot (URDF or Simox, shipped or beside the motion) with a
-/// point at every link origin (its "virtual markers"); else the Simox model file the motion names
-/// (looked up beside the motion file too, since real files carry foreign absolute paths).
+/// The kinematic model of a motion: for a robot motion its robot (URDF or Simox, shipped or beside
+/// the motion) with a point at every link origin (its "virtual markers"); else
+/// [`mmm::model::for_motion`] (the reference model scaled to the subject, with a warning when
+/// nothing gives a height, or the Simox model file the motion names).
 pub(crate) fn model_for(
     motion: &Motion,
     motion_path: &Path,
     height: Option<f64>,
     warnings: &mut Vec<mmm::Warning>,
 ) -> anyhow::Result<KinematicTree> {
-    if motion.kind() == MotionKind::Human {
-        let height_m = match height.or(motion.height_m()) {
-            Some(h) => h,
-            None => {
-                warnings.push(mmm::Warning::new(
-                    mmm::WarningKind::Guessed,
-                    format!(
-                    "motion '{}' has no Height: using the unscaled model (1 m), as MMMTools does",
-                    motion.name
-                ),
-                ));
-                1.0
-            }
-        };
-        let mass_kg = motion.mass_kg().unwrap_or(1.0);
-        return Ok(mmm::model::scaled_reference_model(height_m, mass_kg));
-    }
     if let Some(robot) = super::robot_motion::robot_model(motion, motion_path)? {
         return super::robot_motion::link_point_tree(&robot.robot);
     }
-    let Some(model) = &motion.model else {
-        bail!("motion '{}' names no model", motion.name);
-    };
     let dir = motion_path.parent().unwrap_or(Path::new("."));
-    let candidates = [
-        PathBuf::from(&model.path),
-        dir.join(&model.path),
-        dir.join(model.basename()),
-    ];
-    let found = candidates.iter().find(|p| p.is_file()).with_context(|| {
-        format!(
-            "model '{}' of motion '{}' not found (looked beside {})",
-            model.path,
-            motion.name,
-            motion_path.display()
-        )
-    })?;
-    Ok(mmm::model::simox::load_file(found)?)
+    let (tree, height_source) = mmm::model::for_motion(motion, Some(dir), height)?;
+    if height_source == Some(mmm::model::HeightSource::Default) {
+        warnings.push(mmm::model::default_height_warning(motion));
+    }
+    Ok(tree)
 }

@@ -25,10 +25,7 @@ pub fn run(args: Args) -> exit::Result {
     std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
     let file = mmm::xml::read_bytes(WAVE)?;
     let motion = &file.motions[0];
-    let tree = mmm::model::scaled_reference_model(
-        motion.height_m().unwrap_or(1.0),
-        motion.mass_kg().unwrap_or(1.0),
-    );
+    let (tree, _) = mmm::model::human_model(motion, None);
     let mut written = Vec::new();
     let mut write = |name: &str,
                      what: &str,

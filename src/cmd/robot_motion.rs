@@ -4,7 +4,7 @@
 //! after forward kinematics per frame (floating base from `ModelPose`, joints by name from the
 //! `Kinematic` sensor).
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 use anyhow::Context;
 use mmm::kinematics::motion::{joints_not_in, Missing, MotionFk};
@@ -34,12 +34,7 @@ pub fn robot_model(motion: &Motion, motion_path: &Path) -> anyhow::Result<Option
         return Ok(Some(RobotModel { robot, urdf }));
     }
     let dir = motion_path.parent().unwrap_or(Path::new("."));
-    let candidates = [
-        PathBuf::from(&model.path),
-        dir.join(&model.path),
-        dir.join(model.basename()),
-    ];
-    let Some(found) = candidates.iter().find(|p| p.is_file()) else {
+    let Some(found) = mmm::model::find_model_file(model, Some(dir)) else {
         return Ok(None);
     };
     let ext = found
@@ -49,7 +44,7 @@ pub fn robot_model(motion: &Motion, motion_path: &Path) -> anyhow::Result<Option
     match ext.as_deref() {
         Some("urdf") => {
             let robot = mmm_robots::load_robot(&spec, MimicMode::Enforce)?;
-            let urdf = std::fs::read_to_string(found)
+            let urdf = std::fs::read_to_string(&found)
                 .with_context(|| format!("cannot read {}", found.display()))?;
             Ok(Some(RobotModel {
                 robot,

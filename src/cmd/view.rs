@@ -153,10 +153,7 @@ pub fn write_motion_page(
         ..Default::default()
     };
     for motion in &file.motions {
-        let tree = mmm::model::scaled_reference_model(
-            motion.height_m().unwrap_or(1.0),
-            motion.mass_kg().unwrap_or(1.0),
-        );
+        let (tree, _) = mmm::model::human_model(motion, None);
         scene.skeletons.push(view::skeleton_track(motion, &tree).0);
         if let Some(markers) = motion.markers() {
             scene

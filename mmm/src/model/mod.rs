@@ -18,6 +18,10 @@
 //!
 //! [`simox`] loads any Simox robot or object model file into the same tree type.
 //!
+//! [`for_motion`] picks the model a motion uses: the reference model scaled to its subject (height
+//! given, stated in the file, or [`DEFAULT_HEIGHT_M`]: see [`HeightSource`]), or the model file it
+//! names.
+//!
 //! ```
 //! use mmm::kinematics::ModelPose;
 //! use mmm::model::scaled_reference_model;
@@ -35,9 +39,15 @@
 //! assert!(ltoe_mm.z > 20.0); // the lifted foot is off the floor
 //! ```
 
+mod for_motion;
 #[rustfmt::skip]
 mod reference_data;
 pub mod simox;
+
+pub use for_motion::{
+    default_height_warning, find_model_file, for_motion, human_model, subject_height_m,
+    HeightSource, ModelError, DEFAULT_HEIGHT_M, DEFAULT_MASS_KG,
+};
 
 use std::collections::HashMap;
 use std::sync::OnceLock;
