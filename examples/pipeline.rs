@@ -50,7 +50,7 @@ pub fn run(input: &Path, out_dir: &Path) -> Result<Outputs, Box<dyn Error>> {
 
     // The fitted motion as MCAP: skeleton, joint states and the recorded markers.
     let motion = &human.motions[0];
-    let (model, _) = mmm::model::scaled_for_motion(motion, None);
+    let (model, _) = mmm::model::human_model(motion, None);
     let (scene, _) = mmm_converters::mcap::Scene::from_motion(motion, &model);
     write(&out.human_mcap, |w| {
         mmm_converters::mcap::write(&scene, w)

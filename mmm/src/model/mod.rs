@@ -18,6 +18,10 @@
 //!
 //! [`simox`] loads any Simox robot or object model file into the same tree type.
 //!
+//! [`for_motion`] picks the model a motion uses: the reference model scaled to its subject (height
+//! given, stated in the file, or [`DEFAULT_HEIGHT_M`]: see [`HeightSource`]), or the model file it
+//! names.
+//!
 //! ```
 //! use mmm::kinematics::ModelPose;
 //! use mmm::model::scaled_reference_model;
@@ -35,9 +39,15 @@
 //! assert!(ltoe_mm.z > 20.0); // the lifted foot is off the floor
 //! ```
 
+mod for_motion;
 #[rustfmt::skip]
 mod reference_data;
 pub mod simox;
+
+pub use for_motion::{
+    default_height_warning, find_model_file, for_motion, human_model, subject_height_m,
+    HeightSource, ModelError, DEFAULT_HEIGHT_M, DEFAULT_MASS_KG,
+};
 
 use std::collections::HashMap;
 use std::sync::OnceLock;
@@ -153,29 +163,6 @@ pub fn reference_model() -> KinematicTree {
 /// The reference model scaled to a subject (Winter): lengths × `height_m`, masses × `mass_kg`.
 pub fn scaled_reference_model(height_m: f64, mass_kg: f64) -> KinematicTree {
     reference_model().scaled(height_m, mass_kg)
-}
-
-/// Height assumed for a human motion that states none: the unscaled model, as MMMTools does.
-pub const UNSCALED_HEIGHT_M: f64 = 1.0;
-
-/// The reference model scaled to the subject of a human motion, as the FK outputs of `mmm convert`
-/// (CSV, BVH, MCAP, virtual markers) use it: `height_m` if given, else the motion's
-/// `ModelProcessorConfig` height, else [`UNSCALED_HEIGHT_M`] (the second value is then `false`:
-/// the height was guessed); its mass, else 1.
-///
-/// ```
-/// let motion = mmm::Motion::default();
-/// let (model, height_known) = mmm::model::scaled_for_motion(&motion, Some(1.8));
-/// assert!(height_known);
-/// assert_eq!(model.dof_count(), mmm::reference_model().dof_count());
-/// ```
-pub fn scaled_for_motion(motion: &crate::Motion, height_m: Option<f64>) -> (KinematicTree, bool) {
-    let height = height_m.or(motion.height_m());
-    let mass_kg = motion.mass_kg().unwrap_or(1.0);
-    (
-        scaled_reference_model(height.unwrap_or(UNSCALED_HEIGHT_M), mass_kg),
-        height.is_some(),
-    )
 }
 
 /// Labels of the 53 markers of the reference model, in point order.
