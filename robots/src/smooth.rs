@@ -34,10 +34,24 @@ pub const VELOCITY_MARGIN: f64 = 0.01;
 #[derive(Debug, thiserror::Error)]
 #[non_exhaustive]
 pub enum SmoothError {
+    /// Clarabel ran but did not reach a (nearly) optimal solution for one DoF: e.g. it stopped at
+    /// its 200-iteration cap, or on a numerical error (non-finite positions or timesteps).
     #[error("joint `{joint}`: the trajectory QP was not solved ({status})")]
-    NotSolved { joint: String, status: String },
+    NotSolved {
+        /// Name of the robot DoF whose QP failed.
+        joint: String,
+        /// Clarabel's solver status (`MaxIterations`, `NumericalError`, ...).
+        status: String,
+    },
+    /// Clarabel rejected the solver settings or the dimensions of one DoF's QP: an internal error
+    /// (the QP is built consistently from the motion), not a property of the trajectory.
     #[error("joint `{joint}`: cannot set up the trajectory QP: {message}")]
-    Setup { joint: String, message: String },
+    Setup {
+        /// Name of the robot DoF whose QP could not be built.
+        joint: String,
+        /// Clarabel's error (`BadInputData(..)` or `SettingsError(..)`).
+        message: String,
+    },
 }
 
 /// The motion after the trajectory QP (`weight`: the jitter term's weight; 0 only enforces limits).

@@ -58,7 +58,13 @@ pub enum Target {
     /// Midway between two model markers in the zero pose, attached to the first one's node.
     Between(String, String),
     /// A point on a model node at an offset in that node's frame, normalised mm (1 m body height).
-    Segment { node: String, offset_mm: [f64; 3] },
+    Segment {
+        /// Name of the model node (joint segment), e.g. `"RKsegment_joint"`.
+        node: String,
+        /// Offset from the node's origin in the node's local frame, normalised mm (1000 mm = body
+        /// height; scaled with the subject).
+        offset_mm: [f64; 3],
+    },
 }
 
 /// One marker of a set.
@@ -66,6 +72,7 @@ pub enum Target {
 pub struct MarkerDef {
     /// The capture label, without subject prefix.
     pub label: String,
+    /// Where on the model the marker sits.
     pub target: Target,
     /// Weight of the marker's squared error (≥ 0; 0 = known but not fitted).
     pub weight: f64,
@@ -76,8 +83,11 @@ pub struct MarkerDef {
 /// An axis of a node's frame (`slide = "x" | "y" | "z"`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum SlideAxis {
+    /// The node frame's x axis.
     X,
+    /// The node frame's y axis.
     Y,
+    /// The node frame's z axis (the long axis of the limb segments).
     Z,
 }
 
@@ -105,16 +115,16 @@ impl SlideAxis {
 /// A named list of marker definitions.
 #[derive(Debug, Clone, PartialEq)]
 pub struct MarkerSet {
+    /// The set's name: the built-in name, a file's `name` (default its file name without
+    /// extension), or with ` (calibrated)` appended by [`super::calibrate_on`]; shown in the report.
     pub name: String,
+    /// The definitions, in set order (the order of the report's `markers_used`).
     pub markers: Vec<MarkerDef>,
 }
 
 /// Names accepted by [`MarkerSet::builtin`].
 pub const BUILTIN_SETS: [&str; 4] = ["kit", "plug-in-gait", "plug-in-gait-lower", "cmu"];
 
-/// Plug-in Gait lower body: label → model target (`A+B` = midway between A and B, `@NODE:x,y,z` a
-/// point on a node, normalised mm).
-///
 /// Largest marker offset from its node accepted, normalised mm: ten body heights. Larger (1e300)
 /// or non-finite offsets overflow the residuals ("RMS mean inf mm") and the poses fitted to them.
 const MAX_OFFSET_MM: f64 = 10_000.0;
@@ -123,6 +133,9 @@ const MAX_OFFSET_MM: f64 = 10_000.0;
 /// overflow.
 const MAX_WEIGHT: f64 = 1e6;
 
+/// Plug-in Gait lower body: label → model target (`A+B` = midway between A and B, `@NODE:x,y,z` a
+/// point on a node, normalised mm).
+///
 /// How the offsets were derived: THI, KNE, TIB, ANK, TOE and the ASI's lateral offset are the
 /// means of calibrated offsets (`--calibrate`) on another lab's Plug-in Gait subject, the two
 /// c3d.org sample_03 trials `gait-pig.c3d` and `gait-pig-nz.c3d` (Vicon 370, lower-body markers

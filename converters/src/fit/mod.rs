@@ -73,29 +73,60 @@ pub const DEFAULT_MASS_KG: f64 = 70.0;
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 #[non_exhaustive]
 pub enum FitError {
+    /// The marker-set argument is neither a built-in set name nor a `.toml` path or existing file.
     #[error("unknown marker set `{0}` (built in: kit, plug-in-gait, plug-in-gait-lower, cmu; or a .toml file)")]
     UnknownMarkerSet(String),
     #[error("{}: marker set: {what}", path.display())]
-    MarkerSetFile { path: PathBuf, what: String },
+    /// A marker-set file could not be read, or its TOML is invalid.
+    MarkerSetFile {
+        /// The file given.
+        path: PathBuf,
+        /// What is wrong: the I/O error, or the TOML line or marker entry at fault.
+        what: String,
+    },
+    /// A marker of the set is placed on a model marker or node the MMM reference model does not
+    /// have (a typo in a marker-set file, usually).
     #[error("marker set `{set}`: marker `{label}` refers to `{target}`, which the MMM model does not have")]
     UnknownTarget {
+        /// Name of the marker set.
         set: String,
+        /// The capture label of the marker at fault (empty for an internal model error).
         label: String,
+        /// The model marker or node name that was not found (or the model error).
         target: String,
     },
     #[error("no usable markers: {matched} label(s) of the capture match marker set `{set}` and are ever visible, at least {needed} are needed (capture labels: {labels}); choose another marker set")]
+    /// Too few capture labels match the marker set (and are ever visible) to fit anything: most
+    /// likely the wrong marker set.
     NoUsableMarkers {
+        /// Name of the marker set tried.
         set: String,
+        /// Capture labels that match a set entry with weight > 0 and are visible in some frame.
         matched: usize,
+        /// Markers needed ([`solver::MIN_MARKERS`]).
         needed: usize,
+        /// The first 12 capture labels, comma-separated (`…` when there are more).
         labels: String,
     },
     #[error("no frame has {needed} or more visible markers of the set: nothing to fit")]
-    NoFittableFrames { needed: usize },
+    /// The set's markers are in the capture, but no single frame shows enough of them at once.
+    NoFittableFrames {
+        /// Visible markers a frame needs: [`solver::MIN_MARKERS`], or a third of the used
+        /// markers when that is more.
+        needed: usize,
+    },
+    /// The marker motion has zero frames.
     #[error("the capture has no frames")]
     NoFrames,
     #[error("{name} must be a positive finite number, got {value}")]
-    InvalidOption { name: &'static str, value: f64 },
+    /// [`FitOptions::height_m`] or [`FitOptions::mass_kg`] is zero, negative, infinite or NaN.
+    InvalidOption {
+        /// `"height"` or `"mass"`.
+        name: &'static str,
+        /// The value given (m or kg).
+        value: f64,
+    },
+    /// [`FitOptions::smoothness`] is negative, infinite or NaN (the value given).
     #[error("smoothness must be a finite number ≥ 0, got {0}")]
     InvalidSmoothness(f64),
 }
@@ -134,7 +165,9 @@ impl Default for FitOptions {
 /// How the height was obtained.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum HeightSource {
+    /// From [`FitOptions::height_m`].
     Given,
+    /// Estimated from the markers by fitting a few frames at candidate heights ([`scaling`]).
     Estimated,
 }
 
@@ -144,15 +177,22 @@ pub struct Fit {
     /// The subject model used: scaled, fingers fixed, points = the used markers (calibrated
     /// offsets with `calibrate`).
     pub tree: KinematicTree,
+    /// Body height the reference model was scaled to, m.
     pub height_m: f64,
+    /// Whether `height_m` was given or estimated.
     pub height_source: HeightSource,
+    /// Body mass written to the motion's `ModelProcessorConfig`, kg (given, else
+    /// [`DEFAULT_MASS_KG`]).
     pub mass_kg: f64,
-    /// Per frame `[root position mm, rpy rad, q]` (DoF order of `tree`); interpolated where not
-    /// `fitted`.
+    /// Per frame `[root position mm, rpy rad, q]` (root pose in the capture's world frame, `q`
+    /// in rad in the DoF order of `tree`); interpolated where not `fitted`.
     pub x: Vec<Vec<f64>>,
+    /// Per frame: `true` if it was solved, `false` if it had too few visible markers and its
+    /// `x` was interpolated between fitted neighbours.
     pub fitted: Vec<bool>,
     /// Seconds of each frame.
     pub times_s: Vec<f64>,
+    /// Error figures and provenance of the fit (what `--report` writes).
     pub report: FitReport,
     /// Things the caller should hear about (exit code 3 in the CLI).
     pub warnings: Vec<mmm::Warning>,

@@ -14,26 +14,35 @@ use super::{seen as is_seen, FrameErrors, FrameResult};
 /// What `--report` writes (field names are the JSON keys).
 #[derive(Debug, Clone, PartialEq, Serialize, Default)]
 pub struct FitReport {
+    /// Frames of the capture (fitted and interpolated).
     pub frames: usize,
     /// Frames solved (the others were interpolated).
     pub fitted_frames: usize,
     /// Labels of the markers fitted, in marker-set order.
     pub markers_used: Vec<String>,
+    /// Body height the model was scaled to, m.
     pub height_m: f64,
     /// `given` (option), `file` (the capture or MMM file states it), `static-trial` (from
     /// `--calibrate STATIC`) or `estimated` (from the markers).
     pub height_source: &'static str,
+    /// Body mass written to the motion, kg.
     pub mass_kg: f64,
     /// `given` (option), `file` (the input states it) or `default` (70 kg).
     pub mass_source: &'static str,
+    /// Name of the marker set used ([`super::MarkerSet::name`]).
     pub marker_set: String,
+    /// Whether the marker offsets were calibrated, on this capture (`calibrate`) or on a static
+    /// trial.
     pub calibrated: bool,
     /// Joints the used markers cannot observe: held at 0, not fitted.
     pub locked_joints: Vec<String>,
     /// The joint-velocity penalty used (0 = none).
     pub smoothness: f64,
+    /// Mean over the fitted frames of the per-frame RMS marker error (unweighted), mm.
     pub rms_mm_mean: f64,
+    /// Median over the fitted frames of the per-frame RMS marker error, mm.
     pub rms_mm_median: f64,
+    /// 95th percentile over the fitted frames of the per-frame RMS marker error, mm.
     pub rms_mm_p95: f64,
     /// Per marker: RMS of its error (the distance from its line for a `slide` marker).
     pub per_marker_rms_mm: BTreeMap<String, f64>,
@@ -49,7 +58,9 @@ pub struct FitReport {
     pub markers_not_fitted: Vec<String>,
     /// Mean LM trial steps per fitted frame (of the start that was kept).
     pub lm_iterations_mean: f64,
+    /// Wall-clock time of the per-frame fits, s (without height estimation and calibration).
     pub seconds_solve: f64,
+    /// Wall-clock time of the whole fit, s.
     pub seconds_total: f64,
     /// Curves over the frames, for `mmm plot REPORT.json`.
     pub per_frame: PerFrame,

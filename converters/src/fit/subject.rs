@@ -34,11 +34,16 @@ use crate::MarkerMotion;
 pub enum SubjectError {
     /// The capture has no marker points.
     #[error("{}: the file holds no motion", file.display())]
-    NoMarkers { file: std::path::PathBuf },
+    NoMarkers {
+        /// The capture file, as given.
+        file: std::path::PathBuf,
+    },
     /// No subject has the name asked for.
     #[error("{}: no motion named '{name}' (motions: {})", file.display(), subjects.join(", "))]
     Unknown {
+        /// The capture file, as given.
         file: std::path::PathBuf,
+        /// The subject name asked for.
         name: String,
         /// The capture's subjects ([`MarkerMotion::subject_groups`] names).
         subjects: Vec<String>,
