@@ -193,9 +193,19 @@ fn run(
         _ => None,
     };
     let name = subject.name.clone();
-    let fitted = subject
-        .fit(&options, calibration.as_ref())
-        .with_context(|| format!("{}: fitting motion '{name}'", input.display()))?;
+    let fitted = subject.fit(&options, calibration.as_ref()).map_err(|e| {
+        // The library names no flags; the user's way to choose a set is --marker-set.
+        let hint = match &e {
+            mmm_converters::fit::FitError::NoUsableMarkers { .. } => {
+                " (choose it with --marker-set)"
+            }
+            _ => "",
+        };
+        anyhow::Error::new(e).context(format!(
+            "{}: fitting motion '{name}'{hint}",
+            input.display()
+        ))
+    })?;
     let r = &fitted.report;
     crate::log::note(format!(
         "fitted '{}': {} of {} frames, {} markers of set {}, height {:.3} m ({}), mass {} kg ({}), RMS mean {:.1} mm, median {:.1} mm, p95 {:.1} mm, {:.0} frames/s",

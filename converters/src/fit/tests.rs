@@ -280,7 +280,6 @@ fn unusable_inputs_are_errors_not_panics() {
     wrong.labels = (0..wrong.points()).map(|i| format!("M{i}")).collect();
     let e = fit(&wrong, &FitOptions::default()).unwrap_err();
     assert!(matches!(e, FitError::NoUsableMarkers { .. }), "{e}");
-    assert!(e.to_string().contains("--marker-set"));
     // Everything missing.
     let mut empty = s.markers.clone();
     empty.present.fill(false);

@@ -40,17 +40,20 @@
 mod fk;
 pub mod jacobian;
 pub mod motion;
+mod node;
 mod pose;
+mod program;
 mod tree;
 mod trig;
 
 pub use fk::FkWorkspace;
 pub use jacobian::ROOT_COLUMNS;
-pub use pose::{rpy_matrix, ModelPose};
-pub use tree::{
-    joint_transform, rigid_from_matrix, AttachedPoint, JointKind, KinematicTree, Limits, Mimic,
-    Node, RigidTransform, TreeError,
+pub use node::{
+    joint_transform, rigid_from_matrix, AttachedPoint, JointKind, Limits, Mimic, Node,
+    RigidTransform,
 };
+pub use pose::{rpy_matrix, ModelPose};
+pub use tree::{KinematicTree, TreeError};
 
 #[cfg(test)]
 mod tests;
