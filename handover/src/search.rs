@@ -12,6 +12,8 @@
 //! transitions, gives the K best sequences of layer l+1. The work per layer is about
 //! r · B² · K, independent of the database size, which is what makes the search sublinear.
 
+pub(crate) mod emission;
+
 use crate::db::Database;
 use crate::graph::Graph;
 use crate::linalg::mahalanobis_sq;
