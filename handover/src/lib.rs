@@ -12,7 +12,7 @@
 //! - [`graph`]: global and per-clip transition graphs per layer.
 //! - [`search`]: top-down DP search (Eq. 1), sliding window with m candidates (Eq. 2–3).
 //! - [`synth`]: Eq. 4 non-negative weights (`mmm::solve::Nnls`) → receiver pose; streaming and batch.
-//! - [`db`]: building, the versioned checksummed file, `describe()` for `mmm info`.
+//! - [`db`]: building, the versioned checksummed file, [`Database::summary`] (what `mmm info` shows).
 //! - [`recognize`]: motion recognition, state estimation and prediction of [Y09].
 //! - [`evaluate`]: leave-one-out / grouped evaluation against two baselines.
 //!
@@ -40,7 +40,7 @@ pub mod synth;
 pub mod synthetic;
 pub mod tree;
 
-pub use db::{build, BuildParams, ClipInfo, Database, Meta};
+pub use db::{build, BuildParams, ClipInfo, Database, Meta, Summary};
 pub use error::{Error, Result};
 pub use evaluate::{evaluate, evaluate_held_out, EvalParams, Evaluation};
 pub use search::{Candidate, SearchParams, SlidingSearch};

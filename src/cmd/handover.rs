@@ -118,15 +118,12 @@ fn build(args: BuildArgs) -> exit::Result {
     }
     let db = mmm_handover::build(&clips, &args.roles.passer, &args.roles.receiver, &params)?;
     write_atomically(&args.output, |w| Ok(w.write_all(&db.to_bytes())?))?;
-    let info = db.describe();
     exit::print(&format!(
         "{}: {} clips, {} frames, {} layers\n",
         args.output.display(),
         clips.len(),
         db.frames(),
-        info["layers"]
-            .as_u64()
-            .map_or_else(|| info["layers"].to_string(), |l| l.to_string())
+        db.summary().layers
     ));
     Ok(Outcome::Ok)
 }

@@ -31,7 +31,9 @@ pub fn run(args: Args) -> exit::Result {
     let info = match input::kind(&args.file)? {
         InputKind::Motion => motion_file_json(&input::read_motions(&args.file)?),
         InputKind::Model => model_json(&args.file)?,
-        InputKind::HandoverDb => mmm_handover::Database::load(&args.file)?.describe(),
+        InputKind::HandoverDb => {
+            serde_json::to_value(mmm_handover::Database::load(&args.file)?.summary())?
+        }
         InputKind::Capture => {
             let options = mmm_converters::capture::ReadOptions {
                 up: args.up,

@@ -37,6 +37,7 @@ use crate::search::emission::Emission;
 use crate::state::{MarkerSelection, Normalisation};
 use crate::tree::{Cluster, Layer, Tree, TreeParams};
 use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
 
 /// Parameters of [`build`].
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -141,29 +142,73 @@ impl Database {
         &self.tree.clusters[self.tree.layers[layer].cluster[k as usize] as usize]
     }
 
-    /// JSON for `mmm info DB`: clips, frames, layers, nodes per layer and the recorded choices.
-    pub fn describe(&self) -> serde_json::Value {
-        let nodes: Vec<usize> = self.tree.layers.iter().map(Layer::len).collect();
-        let edges: Vec<usize> = self.graphs.iter().map(|g| g.global.edges()).collect();
-        serde_json::json!({
-            "format": "mmm-handover-db",
-            "format_version": FORMAT_VERSION,
-            "passer": self.meta.passer,
-            "receiver": self.meta.receiver,
-            "passer_markers": self.meta.passer_labels,
-            "receiver_markers": self.meta.receiver_labels,
-            "receiver_joints": self.meta.receiver_joints,
-            "clips": self.clips.len(),
-            "frames": self.frames(),
-            "fps": self.meta.fps,
-            "layers": self.tree.layers.len(),
-            "nodes": self.tree.layers.iter().map(Layer::len).sum::<usize>(),
-            "distinct_clusters": self.tree.clusters.len(),
-            "nodes_per_layer": nodes,
-            "edges_per_layer": edges,
-            "normalisation": format!("{:?}", self.meta.normalisation),
-            "params": self.meta.params,
-            "choices": self.meta.choices.iter().cloned().collect::<std::collections::BTreeMap<_, _>>(),
-        })
+    /// What the database holds and how it was made: sizes, markers, parameters and the recorded
+    /// choices. Serialised, this is the document `mmm info DB --json` prints; the library only
+    /// gathers the facts, the caller chooses how to show them.
+    pub fn summary(&self) -> Summary {
+        Summary {
+            format: "mmm-handover-db",
+            format_version: FORMAT_VERSION,
+            passer: self.meta.passer.clone(),
+            receiver: self.meta.receiver.clone(),
+            passer_markers: self.meta.passer_labels.clone(),
+            receiver_markers: self.meta.receiver_labels.clone(),
+            receiver_joints: self.meta.receiver_joints.clone(),
+            clips: self.clips.len(),
+            frames: self.frames(),
+            fps: self.meta.fps,
+            layers: self.tree.layers.len(),
+            nodes: self.tree.layers.iter().map(Layer::len).sum(),
+            distinct_clusters: self.tree.clusters.len(),
+            nodes_per_layer: self.tree.layers.iter().map(Layer::len).collect(),
+            edges_per_layer: self.graphs.iter().map(|g| g.global.edges()).collect(),
+            normalisation: self.meta.normalisation,
+            params: self.meta.params.clone(),
+            choices: self.meta.choices.iter().cloned().collect(),
+        }
     }
+}
+
+/// An overview of a [`Database`], from [`Database::summary`].
+///
+/// The fields serialise in declaration order under these names; `mmm info DB --json` prints that
+/// document, so renaming or reordering a field changes the CLI's output.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Summary {
+    /// Always `"mmm-handover-db"`: names the file format for a reader of the document.
+    pub format: &'static str,
+    /// [`FORMAT_VERSION`], the file format version this build reads and writes.
+    pub format_version: u32,
+    /// Name of the passer motion in the source clips.
+    pub passer: String,
+    /// Name of the receiver motion in the source clips.
+    pub receiver: String,
+    /// Passer markers forming the clustered state, in state order.
+    pub passer_markers: Vec<String>,
+    /// Receiver markers stored per node and synthesised.
+    pub receiver_markers: Vec<String>,
+    /// Receiver joints whose node means are stored (empty without joint data).
+    pub receiver_joints: Vec<String>,
+    /// Number of source clips.
+    pub clips: usize,
+    /// Total frames of all clips.
+    pub frames: usize,
+    /// Median frame rate of the clips.
+    pub fps: f64,
+    /// Number of tree layers, root layer included.
+    pub layers: usize,
+    /// Nodes of all layers together.
+    pub nodes: usize,
+    /// Distinct clusters (a leaf copied down to a deeper layer is one cluster in several nodes).
+    pub distinct_clusters: usize,
+    /// Nodes of each layer, root first.
+    pub nodes_per_layer: Vec<usize>,
+    /// Edges of each layer's global transition graph, root first.
+    pub edges_per_layer: Vec<usize>,
+    /// How states are expressed.
+    pub normalisation: Normalisation,
+    /// The parameters the database was built with.
+    pub params: BuildParams,
+    /// How each open point of the papers was decided, by key; sorted so the document is stable.
+    pub choices: BTreeMap<String, String>,
 }

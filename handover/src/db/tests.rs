@@ -56,14 +56,55 @@ fn corrupted_payload_with_valid_checksum_never_panics() {
 }
 
 #[test]
-fn describe_lists_layers() {
+fn summary_lists_layers() {
     let db = small_db();
-    let j = db.describe();
-    assert_eq!(j["clips"], 5);
+    let s = db.summary();
+    assert_eq!(s.clips, 5);
     let frames: u64 = db.clips.iter().map(|c| c.frames).sum();
-    assert_eq!(j["frames"], frames);
-    assert_eq!(
-        j["nodes_per_layer"].as_array().map(Vec::len),
-        Some(db.tree.layers.len())
-    );
+    assert_eq!(s.frames as u64, frames);
+    assert_eq!(s.nodes_per_layer.len(), db.tree.layers.len());
+}
+
+/// `mmm info DB --json` prints the serialised summary, so its keys and their order are output.
+#[test]
+fn summary_serialises_to_the_info_document() {
+    let db = small_db();
+    let text = serde_json::to_string(&db.summary()).expect("serialise");
+    let keys = [
+        "format",
+        "format_version",
+        "passer",
+        "receiver",
+        "passer_markers",
+        "receiver_markers",
+        "receiver_joints",
+        "clips",
+        "frames",
+        "fps",
+        "layers",
+        "nodes",
+        "distinct_clusters",
+        "nodes_per_layer",
+        "edges_per_layer",
+        "normalisation",
+        "params",
+        "choices",
+    ];
+    // The first occurrence of each key is the top-level one: nested keys come only in `params`
+    // and `choices`, after every top-level key of the same name.
+    let at: Vec<usize> = keys
+        .iter()
+        .map(|k| text.find(&format!("\"{k}\":")).expect(k))
+        .collect();
+    assert!(at.windows(2).all(|w| w[0] < w[1]), "{text}");
+    assert!(text.starts_with(r#"{"format":"mmm-handover-db","format_version":2,"#));
+    let j: serde_json::Value = serde_json::from_str(&text).expect("parse");
+    assert_eq!(j.as_object().map(|o| o.len()), Some(keys.len()));
+    assert_eq!(j["normalisation"], format!("{:?}", db.meta.normalisation));
+    let choices = j["choices"].as_object().expect("choices is a map");
+    assert_eq!(choices.len(), db.meta.choices.len());
+    assert!(choices
+        .keys()
+        .zip(choices.keys().skip(1))
+        .all(|(a, b)| a < b));
 }
