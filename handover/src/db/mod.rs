@@ -39,7 +39,7 @@ use crate::tree::{Cluster, Layer, Tree, TreeParams};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 
-/// Parameters of [`build`].
+/// Parameters of [`build`](fn@build).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct BuildParams {
     /// Passer markers that form the clustered state.
