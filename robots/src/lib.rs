@@ -11,6 +11,7 @@
 //! - [`retarget`]: MMM motion → robot joint trajectory by maximising the MMM similarity (joint
 //!   angles and TCP positions) within the joint limits, frame by frame, with `mmm::solve::BoundedLm`.
 //! - [`smooth`]: an optional trajectory QP (clarabel) enforcing velocity limits and removing jitter.
+//! - [`robot_motion`]: the retargeted motion, its limit checks, and its MMM and CSV files.
 //!
 //! ```
 //! use mmm_robots::{load_robot, MimicMode};
@@ -28,10 +29,10 @@
 
 mod ground;
 pub mod models;
-mod output;
 pub mod profile;
 pub mod retarget;
 mod robot;
+pub mod robot_motion;
 pub mod simox;
 pub mod smooth;
 pub mod urdf;

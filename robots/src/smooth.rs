@@ -24,8 +24,8 @@ use clarabel::solver::{
     DefaultSettingsBuilder, DefaultSolver, IPSolver, NonnegativeConeT, SolverStatus,
 };
 
-use crate::retarget::RobotMotion;
 use crate::robot::Robot;
+use crate::robot_motion::RobotMotion;
 
 /// Fraction of each velocity limit kept free, so the solver's tolerance cannot exceed it.
 pub const VELOCITY_MARGIN: f64 = 0.01;
@@ -242,7 +242,7 @@ fn solve_joint(
 mod tests {
     #![allow(clippy::unwrap_used, clippy::expect_used)]
     use super::*;
-    use crate::retarget::{count_limit_violations, count_velocity_violations};
+    use crate::robot_motion::{count_limit_violations, count_velocity_violations};
     use crate::urdf::{load_str, MimicMode};
 
     const ONE_JOINT: &str = r#"<robot name="one"><link name="a"/><link name="b"/>

@@ -1,4 +1,5 @@
-//! A retargeted [`RobotMotion`] as an MMM 2.0 robot motion and as CSV.
+//! A retargeted robot motion: joint values, base path and quality figures ([`RobotMotion`]),
+//! its limit checks, and its files (an MMM 2.0 robot motion, CSV).
 
 use std::io::Write;
 
@@ -6,8 +7,77 @@ use mmm::{KinematicSensor, ModelPoseSensor, ModelRef, Motion, MotionFile, Sensor
 
 use mmm::kinematics::JointKind;
 
-use crate::retarget::RobotMotion;
+use mmm::kinematics::ModelPose;
+
 use crate::Robot;
+
+/// A retargeted motion and its quality figures.
+#[derive(Debug, Clone)]
+pub struct RobotMotion {
+    /// Robot joint names, DoF order.
+    pub joints: Vec<String>,
+    pub timesteps_s: Vec<f64>,
+    /// frames × joints, rad (mm for prismatic joints).
+    pub positions: Vec<f64>,
+    /// The floating base per frame (mm, rpy rad) in the MMM world (the human motion's); `None`
+    /// for a fixed root.
+    pub base: Option<Vec<ModelPose>>,
+    /// frames × TCP pairs: distance between robot TCP and scaled human target, mm.
+    pub tcp_error_mm: Vec<f64>,
+    pub tcp_names: Vec<String>,
+    /// Per frame: the joint term (mean squared joint difference / π², unweighted).
+    pub joint_term: Vec<f64>,
+    /// Wall time of the per-frame optimisation, s.
+    pub solve_time_s: f64,
+}
+
+impl RobotMotion {
+    pub fn frames(&self) -> usize {
+        self.timesteps_s.len()
+    }
+
+    pub fn frame(&self, i: usize) -> &[f64] {
+        let n = self.joints.len();
+        &self.positions[i * n..(i + 1) * n]
+    }
+}
+
+/// Tolerance of the limit check (rounding of values written with 6–9 digits is not a violation).
+pub const LIMIT_TOLERANCE: f64 = 1e-9;
+
+/// Frame·joint pairs outside the joint limits.
+pub fn count_limit_violations(robot: &Robot, motion: &RobotMotion) -> usize {
+    let (lo, hi) = (robot.tree().lower_limits(), robot.tree().upper_limits());
+    (0..motion.frames())
+        .map(|f| {
+            motion
+                .frame(f)
+                .iter()
+                .enumerate()
+                .filter(|(d, v)| **v < lo[*d] - LIMIT_TOLERANCE || **v > hi[*d] + LIMIT_TOLERANCE)
+                .count()
+        })
+        .sum()
+}
+
+/// Frame·joint pairs (between consecutive frames) whose speed exceeds the joint's velocity limit.
+pub fn count_velocity_violations(robot: &Robot, motion: &RobotMotion) -> usize {
+    let v = robot.velocity_limits();
+    let mut count = 0;
+    for f in 1..motion.frames() {
+        let dt = motion.timesteps_s[f] - motion.timesteps_s[f - 1];
+        if dt <= 0.0 {
+            continue;
+        }
+        let (a, b) = (motion.frame(f - 1), motion.frame(f));
+        for d in 0..a.len() {
+            if ((b[d] - a[d]) / dt).abs() > v[d] * (1.0 + 1e-9) {
+                count += 1;
+            }
+        }
+    }
+    count
+}
 
 fn sensor_info(name: &str, description: &str) -> SensorInfo {
     SensorInfo {
