@@ -489,13 +489,7 @@ fn time_widths(
             }
         }
         us.sort_by(f64::total_cmp);
-        let pct = |q: f64| {
-            if us.is_empty() {
-                0.0
-            } else {
-                mmm::stats::quantile_sorted(&us, q)
-            }
-        };
+        let pct = |q: f64| crate::synth::timing_quantile(&us, q);
         out.push(WidthTiming {
             window_frames: w,
             median_us: pct(0.5),

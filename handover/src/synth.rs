@@ -389,13 +389,7 @@ fn report(
 ) -> Report {
     let mut us: Vec<f64> = poses.iter().map(|p| p.search_us).collect();
     us.sort_by(f64::total_cmp);
-    let pct = |q: f64| {
-        if us.is_empty() {
-            0.0
-        } else {
-            mmm::stats::quantile_sorted(&us, q)
-        }
-    };
+    let pct = |q: f64| timing_quantile(&us, q);
     let (mut rmse_mm, mut last) = (None, None);
     if let Some(t) = truth.filter(|t| t.frames() == poses.len() && !poses.is_empty()) {
         let sq: Vec<f64> = poses
@@ -421,6 +415,14 @@ fn report(
         search_us_p95: pct(0.95),
         window_frames: window,
     }
+}
+
+/// The `q` quantile of sorted search times (µs), 0 when there are none (a report field).
+pub(crate) fn timing_quantile(sorted_us: &[f64], q: f64) -> f64 {
+    if sorted_us.is_empty() {
+        return 0.0;
+    }
+    mmm::stats::quantile_sorted(sorted_us, q)
 }
 
 /// Mean over markers of the squared distance between synthesised (mm) and true (m) positions, m².
