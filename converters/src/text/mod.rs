@@ -14,6 +14,7 @@ pub mod vicon_csv;
 use std::path::Path;
 
 use crate::error::{CaptureError, ParseError, Place};
+use crate::marker::{LengthUnit, MarkerMotion, PointKind, Positions};
 
 /// Read a text file, naming it in the error. Invalid UTF-8 is replaced rather than refused:
 /// labels in old exports are Latin-1 and the numbers are ASCII either way.
@@ -109,6 +110,37 @@ pub(crate) fn push_sample(
             positions.push([0.0; 3]);
             present.push(false);
         }
+    }
+}
+
+/// Samples read row by row: one time per frame (s); positions (file units) and presence,
+/// frames × markers.
+pub(crate) struct Rows {
+    pub(crate) times: Vec<f64>,
+    pub(crate) pos: Vec<[f64; 3]>,
+    pub(crate) present: Vec<bool>,
+}
+
+/// The marker motion of a text format: every point a marker, times from the file.
+pub(crate) fn marker_motion(
+    labels: Vec<String>,
+    rate_hz: f64,
+    (units, units_stored): (LengthUnit, Option<String>),
+    rows: Rows,
+    warnings: Vec<mmm::Warning>,
+) -> MarkerMotion {
+    MarkerMotion {
+        kinds: vec![PointKind::Marker; labels.len()],
+        labels,
+        rate_hz,
+        units,
+        units_stored,
+        frames: rows.times.len(),
+        positions: Positions::F64(rows.pos),
+        present: rows.present,
+        times_s: Some(rows.times),
+        warnings,
+        ..MarkerMotion::default()
     }
 }
 

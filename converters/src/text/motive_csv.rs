@@ -8,7 +8,7 @@
 use std::path::Path;
 
 use crate::error::{CaptureError, ParseError, Place};
-use crate::marker::{LengthUnit, MarkerMotion, PointKind, Positions};
+use crate::marker::{LengthUnit, MarkerMotion};
 use crate::text::{
     check_time_increases, coordinate, drop_cut_row, lines, number, read_text, usable_rate,
 };
@@ -88,7 +88,6 @@ pub fn parse(text: &str) -> Result<MarkerMotion, ParseError> {
         })
         .map(|j| (row("Name", j).trim().to_string(), j))
         .collect();
-    let n = cols.len();
     let mut rows: Vec<(usize, &str)> = all[k + 1..]
         .iter()
         .copied()
@@ -116,17 +115,17 @@ pub fn parse(text: &str) -> Result<MarkerMotion, ParseError> {
             super::push_sample(&mut pos, &mut present, v);
         }
     }
-    Ok(MarkerMotion {
-        kinds: vec![PointKind::Marker; n],
-        labels: cols.into_iter().map(|(l, _)| l).collect(),
-        rate_hz,
-        units,
-        units_stored,
-        frames: times.len(),
-        positions: Positions::F64(pos),
+    let labels = cols.into_iter().map(|(l, _)| l).collect();
+    let rows = super::Rows {
+        times,
+        pos,
         present,
-        times_s: Some(times),
+    };
+    Ok(super::marker_motion(
+        labels,
+        rate_hz,
+        (units, units_stored),
+        rows,
         warnings,
-        ..MarkerMotion::default()
-    })
+    ))
 }

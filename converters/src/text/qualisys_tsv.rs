@@ -7,7 +7,7 @@
 use std::path::Path;
 
 use crate::error::{CaptureError, ParseError, Place};
-use crate::marker::{LengthUnit, MarkerMotion, PointKind, Positions};
+use crate::marker::{LengthUnit, MarkerMotion};
 use crate::text::{
     check_time_increases, coordinate, drop_cut_row, lines, number, push_triples, read_text,
     usable_rate,
@@ -111,19 +111,18 @@ pub fn parse(text: &str) -> Result<MarkerMotion, ParseError> {
         check_time_increases(&times, line)?;
         push_triples(&cells, from, n, line, &mut pos, &mut present)?;
     }
-    Ok(MarkerMotion {
-        kinds: vec![PointKind::Marker; n],
+    let rows = super::Rows {
+        times,
+        pos,
+        present,
+    };
+    Ok(super::marker_motion(
         labels,
         rate_hz,
-        units: LengthUnit::Mm,
-        units_stored: None,
-        frames: times.len(),
-        positions: Positions::F64(pos),
-        present,
-        times_s: Some(times),
+        (LengthUnit::Mm, None),
+        rows,
         warnings,
-        ..MarkerMotion::default()
-    })
+    ))
 }
 
 /// The line of `FREQUENCY` (for an error about the rate), else the file.

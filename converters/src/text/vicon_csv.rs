@@ -7,7 +7,7 @@
 use std::path::Path;
 
 use crate::error::{CaptureError, ParseError, Place};
-use crate::marker::{LengthUnit, MarkerMotion, PointKind, Positions};
+use crate::marker::{LengthUnit, MarkerMotion};
 use crate::text::{drop_cut_row, lines, push_triples, read_text, usable_rate};
 
 const SECTIONS: [&str; 5] = [
@@ -105,17 +105,16 @@ pub fn parse(text: &str) -> Result<MarkerMotion, ParseError> {
         times.push(times.len() as f64 / rate_hz);
         push_triples(&cells, 2, n, line, &mut pos, &mut present)?;
     }
-    Ok(MarkerMotion {
-        kinds: vec![PointKind::Marker; n],
+    let rows = super::Rows {
+        times,
+        pos,
+        present,
+    };
+    Ok(super::marker_motion(
         labels,
         rate_hz,
-        units,
-        units_stored,
-        frames: times.len(),
-        positions: Positions::F64(pos),
-        present,
-        times_s: Some(times),
+        (units, units_stored),
+        rows,
         warnings,
-        ..MarkerMotion::default()
-    })
+    ))
 }
