@@ -210,8 +210,8 @@ pub struct MarkerMotion {
     /// (C3D: `TRIAL:ACTUAL_START_FIELD`, else header word 4). Frame `f` here is the capture's
     /// frame `first_frame + f`.
     pub first_frame: Option<u64>,
-    /// What the reader noticed but read past (a truncated file, a renamed label, a fallback rate),
-    /// one sentence each. Plain strings for now; callers print them.
+    /// What the reader found cut, guessed or conflicting but read past (a truncated file, a
+    /// layout the data contradicts, a fallback rate), as typed warnings; C3D layout warnings first.
     pub warnings: Vec<mmm::Warning>,
     /// The subject's body height, m, when the file states it (C3D: Vicon's `PROCESSING:Height`
     /// in mm, or `SUBJECTS:HEIGHT`).
@@ -261,9 +261,9 @@ impl MarkerMotion {
         let events: Vec<Event> = self
             .events
             .iter()
+            // An event of another known subject belongs to that subject's motion.
             .filter(|e| {
                 subject.is_none()
-                    || e.subject.is_empty()
                     || Some(e.subject.as_str()) == subject
                     || !known.contains(&e.subject.as_str())
             })
