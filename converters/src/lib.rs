@@ -1,3 +1,4 @@
+#![warn(missing_docs)]
 //! # mmm-converters — capture files in, MMM out
 //!
 //! Readers for motion-capture files and a C3D writer, on top of the [`mmm`] motion model:

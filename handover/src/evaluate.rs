@@ -11,10 +11,12 @@ use regex::Regex;
 use serde::{Deserialize, Serialize};
 use std::fmt;
 
-/// Parameters of [`evaluate`].
+/// Parameters of [`evaluate()`].
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct EvalParams {
+    /// How each fold's database is built from its training clips.
     pub build: BuildParams,
+    /// How the receiver is synthesised on the test clips.
     pub synth: SynthParams,
     /// Folds: clips whose names give the same key (first capture group, else the whole match) are
     /// left out together; `None` = leave one clip out.
@@ -43,12 +45,14 @@ impl Default for EvalParams {
 /// Error figures of one method over all test clips.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct MethodScore {
+    /// The method with its parameters, e.g. `database (m=10, wc=…)`, `mean trajectory
+    /// (time-normalised)`, `kNN-5 on passer window`.
     pub method: String,
     /// RMS receiver-marker distance over all test frames, mm.
     pub rmse_mm: f64,
     /// Mean over clips of each clip's RMSE, mm.
     pub clip_rmse_mm: f64,
-    /// Mean squared distance over the last 0.5 s of each clip, m² ([Y13] Table III).
+    /// Mean squared distance over the last 0.5 s of each clip, m² (\[Y13\] Table III).
     pub mse_last_0_5s_m2: f64,
 }
 
@@ -66,25 +70,38 @@ pub struct LeadTime {
 /// Search time per sliding-window update at one window width.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct WidthTiming {
+    /// Sliding-window width, frames.
     pub window_frames: usize,
+    /// Median search time per update, µs.
     pub median_us: f64,
+    /// 95th percentile of the search time per update, µs.
     pub p95_us: f64,
+    /// RMS receiver-marker distance at this width over the timing clips, mm.
     pub rmse_mm: f64,
 }
 
-/// The result of [`evaluate`]; `Display` prints the table, `serde_json` gives the JSON.
+/// The result of [`evaluate()`]; `Display` prints the table, `serde_json` gives the JSON.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Evaluation {
+    /// Number of clips evaluated.
     pub clips: usize,
+    /// Number of folds (clips or `group_by` groups left out together).
     pub folds: usize,
+    /// Frames synthesised over all test clips.
     pub test_frames: usize,
+    /// Sliding-window width used, frames (from the synthesis window at the clips' frame rate).
     pub window_frames: usize,
     /// Mean frames, layers and bottom-layer nodes of the fold databases.
     pub db_frames: f64,
+    /// Mean number of tree layers of the fold databases.
     pub db_layers: f64,
+    /// Mean number of bottom-layer nodes of the fold databases.
     pub db_bottom_nodes: f64,
+    /// Scores of the database method and the two baselines, in that order.
     pub methods: Vec<MethodScore>,
+    /// When the synthesised receiver starts moving relative to the passer.
     pub lead_time: LeadTime,
+    /// Search time per window width in [`EvalParams::timing_widths`].
     pub search_time: Vec<WidthTiming>,
 }
 

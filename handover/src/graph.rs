@@ -1,16 +1,18 @@
-//! Node transition graphs ([Y09] §III-C, Eq. 6): per layer, one global graph over all clips and one
-//! graph per clip, both from counts of consecutive frames **within** a clip.
+//! Node transition graphs (\[Y09\] §III-C, Eq. 6): per layer, one global graph over all clips and
+//! one graph per clip, both from counts of consecutive frames **within** a clip.
 //!
 //! Probabilities are p_mn = t_mn / Σ_l t_ml (row-stochastic, Eq. 6), not the "/ samples in the origin
-//! node" wording of [Y13], which leaves rows of clip-final nodes summing to less than one. Counts are
-//! stored (exact integers) and probabilities derived.
+//! node" wording of \[Y13\], which leaves rows of clip-final nodes summing to less than one. Counts
+//! are stored (exact integers) and probabilities derived.
 
 /// A sparse transition graph of one layer: CSR rows of `(to, count)`, targets sorted.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct Graph {
     /// Row `m` spans `row_ptr[m]..row_ptr[m+1]`.
     pub row_ptr: Vec<u32>,
+    /// Target node of each edge (index in the layer), sorted within a row.
     pub to: Vec<u32>,
+    /// Number of observed frame-to-frame transitions along each edge.
     pub count: Vec<u32>,
     /// Σ counts of each row (0 for a node without successors).
     pub row_total: Vec<u32>,
@@ -106,6 +108,7 @@ pub type ClipEdges = Vec<(u32, u32, u32)>;
 /// Transition graphs of one layer.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct LayerGraphs {
+    /// The transitions of all clips together.
     pub global: Graph,
     /// One edge list per clip, in clip order.
     pub clips: Vec<ClipEdges>,

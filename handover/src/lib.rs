@@ -1,3 +1,4 @@
+#![warn(missing_docs)]
 //! # mmm-handover — a hierarchical human motion database for human-to-robot handover
 //!
 //! Implements the binary-tree / node-transition-graph motion database of Yamane, Yamaguchi and
@@ -14,7 +15,7 @@
 //! - [`synth`]: Eq. 4 non-negative weights (`mmm::solve::Nnls`) → receiver pose; streaming and batch.
 //! - [`db`]: building, the versioned checksummed file, [`Database::summary`] (what `mmm info` shows).
 //! - [`recognize`]: motion recognition, state estimation and prediction of [Y09].
-//! - [`evaluate`]: leave-one-out / grouped evaluation against two baselines.
+//! - [`mod@evaluate`]: leave-one-out / grouped evaluation against two baselines.
 //!
 //! ```
 //! use mmm_handover::{build, synthesize, synthetic, BuildParams, Database, SynthParams};
@@ -25,6 +26,17 @@
 //! assert_eq!(receiver.motions[0].name, "receiver");
 //! assert!(report.rmse_mm.unwrap() < 150.0);
 //! ```
+//!
+//! ## References
+//!
+//! - **\[Y09\]** K. Yamane, Y. Yamaguchi, Y. Nakamura: *Human Motion Database with a Binary Tree
+//!   and Node Transition Graphs*. Robotics: Science and Systems (RSS), 2009.
+//! - **\[Y13\]** K. Yamane, M. Revfi, T. Asfour: *Synthesizing Object Receiving Motions of
+//!   Humanoid Robots with Human Motion Database*. IEEE International Conference on Robotics and
+//!   Automation (ICRA), 2013.
+//!
+//! [Y09]: #references
+//! [Y13]: #references
 
 #![forbid(unsafe_code)]
 

@@ -1,5 +1,5 @@
-//! The functions of the original database paper ([Y09] §IV-B): motion recognition by the generation
-//! probability of each clip graph, state estimation, and prediction of the next nodes.
+//! The functions of the original database paper (\[Y09\] §IV-B): motion recognition by the
+//! generation probability of each clip graph, state estimation, and prediction of the next nodes.
 
 use crate::db::Database;
 use crate::error::Result;
@@ -25,6 +25,7 @@ pub fn passer_states(db: &Database, observed: &MotionFile) -> Result<Vec<f64>> {
 pub struct Recognition {
     /// Clip index and name.
     pub clip: usize,
+    /// Name of the clip (see [`crate::ClipInfo::name`]).
     pub name: String,
     /// Natural log of the generation probability (Eq. 7–8 summed over the best sequences).
     pub log_prob: f64,
@@ -33,7 +34,7 @@ pub struct Recognition {
 /// Sequences summed to approximate the generation probability (the DP returns them best first).
 const TOP_SEQUENCES: usize = 5;
 
-/// Ranks the clips by the probability that their graph in `layer` generates `states` ([Y09] Eq. 7
+/// Ranks the clips by the probability that their graph in `layer` generates `states` (\[Y09\] Eq. 7
 /// with the posterior of Eq. 8, prior uniform over the nodes the clip visits), best first.
 pub fn recognize(db: &Database, states: &[f64], layer: usize) -> Vec<Recognition> {
     let layer = layer.min(db.bottom());

@@ -1,5 +1,6 @@
-//! Search: the top-down dynamic programme of [Y09] §IV-A / [Y13] §III-B over the cost of [Y13] Eq. 1,
-//! and the sliding-window search with m candidates and the consistency term of Eq. 2–3.
+//! Search: the top-down dynamic programme of \[Y09\] §IV-A / \[Y13\] §III-B over the cost of
+//! \[Y13\] Eq. 1, and the sliding-window search with m candidates and the consistency term of
+//! Eq. 2–3.
 //!
 //! Cost of a node sequence N over window frames x_1..x_r (Eq. 1):
 //! Z = Σ_i −log P_{N_i}(x_i) − Σ_i log T(N_i, N_{i+1}), with P the node's Gaussian (regularised
@@ -22,7 +23,7 @@ use serde::{Deserialize, Serialize};
 /// Search parameters.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct SearchParams {
-    /// Candidates kept per window (m of [Y13]; 10 in the paper).
+    /// Candidates kept per window (m of \[Y13\]; 10 in the paper).
     pub m: usize,
     /// Weight of the consistency term (w_c; 0.1 in the paper).
     pub wc: f64,
@@ -70,7 +71,7 @@ pub struct Candidate {
     pub first_frame: u64,
 }
 
-/// Σ_k Z_{c,k} of [Y13] Eq. 3 for a sequence starting at `first_frame`, against the previous
+/// Σ_k Z_{c,k} of \[Y13\] Eq. 3 for a sequence starting at `first_frame`, against the previous
 /// window's candidates: 0 for each previous candidate whose nodes agree on every shared frame, else
 /// Z_i − Z_{i,k} with Z_i the sum of the previous Eq. 1 costs.
 ///
@@ -380,7 +381,7 @@ fn keep_best(pool: &mut Vec<Entry>, k: usize) {
     pool.sort_unstable_by(|a, b| a.cost.total_cmp(&b.cost));
 }
 
-/// Sliding-window search state: the m candidates of the previous window ([Y13] §V-B).
+/// Sliding-window search state: the m candidates of the previous window (\[Y13\] §V-B).
 #[derive(Debug, Default)]
 pub struct SlidingSearch {
     searcher: Searcher,
@@ -511,8 +512,8 @@ mod tests {
         }
     }
 
-    /// Table I of [Y13]: window i candidates N1→N2→N2 (3), N1→N2→N3 (5), N2→N2→N2 (10); the window
-    /// i+1 candidates get Σ_k Z_{c,k} = 36, 23 and 13.
+    /// Table I of \[Y13\]: window i candidates N1→N2→N2 (3), N1→N2→N3 (5),
+    /// N2→N2→N2 (10); the window i+1 candidates get Σ_k Z_{c,k} = 36, 23 and 13.
     #[test]
     fn table_one_of_the_icra_paper() {
         let window_i = [

@@ -1,15 +1,17 @@
 //! Passer and receiver states: marker positions and velocities in the receiver-root frame.
 //!
-//! The state of one frame is `[p_1 v_1 p_2 v_2 …]` ([Y09] Eq. 2), positions in metres and velocities in
-//! m/s multiplied by a weight in seconds (so both halves share the unit metre and the weight says how
-//! much motion direction counts against position). Velocities are **backward** differences: the
-//! streaming synthesiser only knows past frames, and the database must be built from exactly the same
-//! states it will be searched with. The first frame of a clip therefore has zero velocity.
+//! The state of one frame is `[p_1 v_1 p_2 v_2 …]` (\[Y09\] Eq. 2), positions in metres and
+//! velocities in m/s multiplied by a weight in seconds (so both halves share the unit metre and the
+//! weight says how much motion direction counts against position). Velocities are **backward**
+//! differences: the streaming synthesiser only knows past frames, and the database must be built
+//! from exactly the same states it will be searched with. The first frame of a clip therefore has
+//! zero velocity.
 //!
-//! Normalisation ([Y13] §IV): when the receiver motion has a `ModelPose` sensor, every marker of both
-//! persons is expressed relative to the receiver root's floor point, rotated so that the root's forward
-//! axis (MMM +y) is +y. When it has none (the KTH data, already centred between the two chests), the
-//! data frame is used as it is; [`Normalisation`] records which, in the database metadata.
+//! Normalisation (\[Y13\] §IV): when the receiver motion has a `ModelPose` sensor, every marker of
+//! both persons is expressed relative to the receiver root's floor point, rotated so that the
+//! root's forward axis (MMM +y) is +y. When it has none (the KTH data, already centred between the
+//! two chests), the data frame is used as it is; [`Normalisation`] records which, in the database
+//! metadata.
 
 use crate::error::{Error, Result};
 use mmm::{MarkerSensor, Motion, MotionFile, MotionKind, Sensor};
@@ -118,7 +120,7 @@ pub fn motion<'a>(file: &'a MotionFile, name: &str, clip: &str) -> Result<Cow<'a
 /// A human motion given only as joint angles (`Kinematic` + `ModelPose`, no `MoCapMarker`) gets the
 /// virtual markers of the MMM reference model scaled to its subject ([`mmm::model::human_model`]:
 /// height from the `ModelProcessorConfig`, 1 m when it names none, as MMMTools does), computed by
-/// FK: the virtual markers of [Y09] §III-A, so clips with joint data and clips with recorded
+/// FK: the virtual markers of \[Y09\] §III-A, so clips with joint data and clips with recorded
 /// markers share a database when they share labels. Any other motion is returned as it is.
 pub fn with_virtual_markers(m: &Motion) -> Cow<'_, Motion> {
     let joint_only = m.markers().is_none()

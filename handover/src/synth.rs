@@ -1,4 +1,4 @@
-//! Receiver synthesis ([Y13] §V-C, Eq. 4): non-negative weights that best reproduce the current
+//! Receiver synthesis (\[Y13\] §V-C, Eq. 4): non-negative weights that best reproduce the current
 //! passer state from the passer means of the last nodes of the m candidates, applied to the receiver
 //! means of the same nodes. A streaming [`Synthesizer`] (one observed frame in, one receiver pose out)
 //! and a batch [`synthesize`] over a whole observed motion.
@@ -15,14 +15,15 @@ use std::time::Instant;
 /// Parameters of synthesis.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct SynthParams {
-    /// Window length in seconds (0.1 in [Y13]); rounded to frames at the database rate, at least 1.
+    /// Window length in seconds (0.1 in \[Y13\]); rounded to frames at the database rate,
+    /// at least 1.
     pub window_s: f64,
     /// Search parameters, including m and w_c.
     pub search: SearchParams,
     /// Weight of a soft Σw = 1 row appended to Eq. 4 (relative to the mean squared norm of the node
-    /// means); 0 gives Eq. 4 as published. An open variant of [Y13] (handover-database.md A.9): without
-    /// it the weights also rescale the receiver means, which pulls the synthesised hand towards the
-    /// data frame's origin whenever the passer means do not span the observed state.
+    /// means); 0 gives Eq. 4 as published. An open variant of \[Y13\] (handover-database.md A.9):
+    /// without it the weights also rescale the receiver means, which pulls the synthesised hand
+    /// towards the data frame's origin whenever the passer means do not span the observed state.
     #[serde(default)]
     pub sum_to_one: f64,
 }
@@ -59,6 +60,7 @@ pub struct ReceiverPose {
     pub joint_angles_rad: Vec<f64>,
     /// Distinct last nodes of the m candidates (bottom layer, or the searched layer) and their weights.
     pub nodes: Vec<u32>,
+    /// Non-negative weight of each of `nodes` (Eq. 4), same order.
     pub weights: Vec<f64>,
     /// Time spent in search + weights, µs.
     pub search_us: f64,
@@ -265,14 +267,17 @@ impl WeightSolver {
 /// What `mmm handover synthesize --report` writes.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Report {
+    /// Number of frames synthesised.
     pub frames: usize,
     /// RMS receiver-marker distance over all frames, mm (when the observation holds the receiver).
     pub rmse_mm: Option<f64>,
-    /// Mean squared receiver-marker distance over the last 0.5 s, m² ([Y13] Table III).
+    /// Mean squared receiver-marker distance over the last 0.5 s, m² (\[Y13\] Table III).
     pub mean_sq_error_m2_last_0_5s: Option<f64>,
     /// Per-frame search + synthesis time, µs.
     pub search_us_median: f64,
+    /// 95th percentile of the per-frame search + synthesis time, µs.
     pub search_us_p95: f64,
+    /// Sliding-window width used, frames.
     pub window_frames: usize,
 }
 

@@ -1,4 +1,4 @@
-//! The binary tree of [Y09] §III-B: PCA of each node, Kittler–Illingworth split of the first-axis
+//! The binary tree of \[Y09\] §III-B: PCA of each node, Kittler–Illingworth split of the first-axis
 //! projections, minimum frame counts, branch equalisation by copying leaves.
 //!
 //! Frames are never copied: the tree keeps one permutation of the frame indices, and every node
@@ -15,9 +15,10 @@ pub const NONE: u32 = u32::MAX;
 /// Thresholds of the tree; stored in the database metadata.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct TreeParams {
-    /// Minimum frames per node ([Y09] uses 16). A split whose smaller child would hold fewer frames
-    /// is not taken; the split index is searched only among admissible ones (a constrained scan),
-    /// because the unconstrained criterion almost always prefers a tiny edge class (Part C, pitfall 1).
+    /// Minimum frames per node (\[Y09\] uses 16). A split whose smaller child would hold fewer
+    /// frames is not taken; the split index is searched only among admissible ones (a constrained
+    /// scan), because the unconstrained criterion almost always prefers a tiny edge class (Part C,
+    /// pitfall 1).
     pub min_frames: usize,
     /// Minimum share of a node's frames in each child. Kittler–Illingworth makes unbalanced trees;
     /// this caps the depth at about log(N / min_frames) / −log(1 − min_fraction).
@@ -26,7 +27,7 @@ pub struct TreeParams {
     pub max_layers: usize,
     /// When set, a node becomes a leaf if the best split does not lower the Kittler–Illingworth
     /// criterion J below the one-Gaussian value by this margin (unimodal data, pitfall 6). Off by
-    /// default: [Y09] keeps splitting until the minimum frame count stops it.
+    /// default: \[Y09\] keeps splitting until the minimum frame count stops it.
     pub unimodal_margin: Option<f64>,
 }
 
@@ -44,7 +45,9 @@ impl Default for TreeParams {
 /// Mean and covariance (row-major) of a set of states.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct Gaussian {
+    /// Mean state, length `d`.
     pub mean: Vec<f64>,
+    /// Covariance, `d × d` row-major.
     pub cov: Vec<f64>,
 }
 
@@ -116,6 +119,7 @@ fn reorder_rows(x: &mut [f64], w: usize, lo: usize, order: &[u32], scratch: &mut
 pub struct Cluster {
     /// Range `lo..hi` of [`Tree::perm`].
     pub lo: u32,
+    /// End (exclusive) of the range in [`Tree::perm`].
     pub hi: u32,
     /// Passer state distribution.
     pub passer: Gaussian,
@@ -141,6 +145,7 @@ pub struct Layer {
     pub parent: Vec<u32>,
     /// First child in the layer below and number of children (0 in the bottom layer, 1 for a copy, 2).
     pub first_child: Vec<u32>,
+    /// Number of children of each node: 0 in the bottom layer, 1 for a copy, else 2.
     pub child_count: Vec<u8>,
 }
 
@@ -165,6 +170,7 @@ impl Layer {
 /// The equal-depth binary tree.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Tree {
+    /// All clusters; layer nodes refer to them by index (a copied leaf shares its cluster).
     pub clusters: Vec<Cluster>,
     /// Layers top-down; layer 0 is the root alone.
     pub layers: Vec<Layer>,
@@ -175,7 +181,7 @@ pub struct Tree {
 /// Result of the Kittler–Illingworth scan over sorted projections.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct KiSplit {
-    /// Number of samples in the first class (the split index m of [Y09] Eq. 5).
+    /// Number of samples in the first class (the split index m of \[Y09\] Eq. 5).
     pub index: usize,
     /// The Kittler–Illingworth criterion J at that split (lower is better).
     pub j: f64,
@@ -183,7 +189,7 @@ pub struct KiSplit {
     pub j_single: f64,
 }
 
-/// Minimum-error threshold of sorted samples `s` ([Y09] Eq. 5 with σ the standard deviation, i.e.
+/// Minimum-error threshold of sorted samples `s` (\[Y09\] Eq. 5 with σ the standard deviation, i.e.
 /// Kittler–Illingworth on the unbinned samples), scanning every split index `i` with both classes
 /// of at least `min_class` samples, a strict gap `s[i-1] < s[i]` (identical samples never straddle
 /// the threshold) and both class variances above a floor relative to the total variance (so ln σ
@@ -245,9 +251,13 @@ fn ki_j(p1: &[f64], p2: &[f64], i: usize, n: usize, floor: f64) -> Option<f64> {
 /// `j` = 0 when there are none).
 #[derive(Debug, Clone, Copy)]
 pub struct ReceiverData<'a> {
+    /// Receiver states, `n × e` row-major.
     pub states: &'a [f64],
+    /// Receiver state dimension.
     pub e: usize,
+    /// Receiver joint angles, rad, `n × j` row-major.
     pub joints: &'a [f64],
+    /// Number of receiver joints (0 without joint data).
     pub j: usize,
 }
 

@@ -6,6 +6,7 @@ use crate::motion::*;
 /// A converted document and what could not be carried over.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct Converted {
+    /// The document in the target dialect.
     pub file: MotionFile,
     /// One line per thing dropped or changed (e.g. `motion 'x': MoCapMarker sensor dropped`).
     pub warnings: Vec<crate::Warning>,

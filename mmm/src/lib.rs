@@ -1,3 +1,4 @@
+#![warn(missing_docs)]
 //! # mmm — the Master Motor Map core
 //!
 //! - [`motion`]: the in-memory motion model ([`MotionFile`], [`Motion`], typed sensors).

@@ -36,6 +36,7 @@ impl Format {
 pub struct MotionFile {
     /// The dialect the file was read from (and is written in unless asked otherwise).
     pub format: Format,
+    /// The `<Motion>` elements in file order; names are expected to be unique.
     pub motions: Vec<Motion>,
     /// Attributes of `<MMM>` other than `version` (e.g. `name` in ACG files), in file order.
     pub attributes: Vec<(String, String)>,
@@ -54,12 +55,16 @@ impl MotionFile {
 /// humans), so it is inferred from the model and sensors by [`Motion::kind`].
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum MotionKind {
+    /// A subject on the MMM reference model (or any model with a `ModelProcessorConfig`).
     Human,
+    /// A rigid object: a root pose and perhaps markers, no joints.
     Object,
+    /// A model other than the reference one, with joint data.
     Robot,
 }
 
 impl MotionKind {
+    /// Lower-case name for output: `human`, `object` or `robot`.
     pub fn as_str(self) -> &'static str {
         match self {
             MotionKind::Human => "human",
@@ -72,12 +77,15 @@ impl MotionKind {
 /// One entity's motion: a subject, an object or a robot.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct Motion {
+    /// The `name` attribute; how other tools and the CLI's `--motion` pick this motion.
     pub name: String,
     /// The `type` attribute as written (`object` in ACG files even for humans); not trusted.
     pub type_attr: Option<String>,
     /// The `synchronized` attribute as written.
     pub synchronized: Option<String>,
+    /// The `<Model>` it refers to; `None` when the file names none.
     pub model: Option<ModelRef>,
+    /// Its sensors in file order.
     pub sensors: Vec<Sensor>,
     /// Other attributes of `<Motion>`, in file order.
     pub attributes: Vec<(String, String)>,
@@ -90,6 +98,7 @@ pub struct Motion {
 pub struct ModelRef {
     /// Path as written (often absolute or foreign; resolve by basename).
     pub path: String,
+    /// The subject's scaling, if the file gives one (human motions).
     pub processor: Option<ModelProcessorConfig>,
     /// Other attributes of `<Model>`.
     pub attributes: Vec<(String, String)>,
@@ -114,7 +123,9 @@ impl ModelRef {
 pub struct ModelProcessorConfig {
     /// The `type` attribute, normally `Winter`.
     pub kind: String,
+    /// Subject body height, m (`<Height>`).
     pub height_m: Option<f64>,
+    /// Subject body mass, kg (`<Mass>`).
     pub mass_kg: Option<f64>,
     /// Other children (e.g. `HandLength`), verbatim.
     pub extra: Vec<XmlElement>,
@@ -125,8 +136,11 @@ pub struct ModelProcessorConfig {
 /// Attributes every 2.0 sensor may carry.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct SensorInfo {
+    /// The `name` attribute.
     pub name: Option<String>,
+    /// The `version` attribute of the sensor plug-in.
     pub version: Option<String>,
+    /// The `description` attribute.
     pub description: Option<String>,
     /// Other attributes of `<Sensor>`.
     pub attributes: Vec<(String, String)>,
@@ -142,8 +156,11 @@ pub struct SensorInfo {
 /// A sensor of a motion.
 #[derive(Debug, Clone, PartialEq)]
 pub enum Sensor {
+    /// Joint values (`Kinematic`).
     Kinematic(KinematicSensor),
+    /// Root position and orientation (`ModelPose`).
     ModelPose(ModelPoseSensor),
+    /// Recorded marker positions (`MoCapMarker`).
     MoCapMarker(MarkerSensor),
     /// Any other sensor type, kept verbatim (the whole `<Sensor>` element).
     Other(XmlElement),
@@ -200,11 +217,14 @@ pub struct ExtraAttribute {
     /// `None` for the measurement element itself, else the value element (`JointPosition`,
     /// `MarkerPosition:<label>`).
     pub element: Option<String>,
+    /// Attribute name.
     pub key: String,
+    /// Attribute value as written.
     pub value: String,
 }
 
 impl MeasurementExtras {
+    /// True when nothing unknown was kept.
     pub fn is_empty(&self) -> bool {
         self.items.is_empty() && self.attributes.is_empty()
     }
@@ -215,9 +235,11 @@ impl MeasurementExtras {
 /// Equality treats NaN as equal to NaN: NaN marks a value that was not in the file.
 #[derive(Debug, Clone, Default)]
 pub struct KinematicSensor {
+    /// Sensor attributes and unknown content.
     pub info: SensorInfo,
     /// Joint names in column order (the sensor's configuration).
     pub joints: Vec<String>,
+    /// Time of each frame, s.
     pub timesteps_s: Vec<f64>,
     /// Joint values, frames × joints, row-major; radians (revolute) or mm (prismatic).
     pub positions: Vec<f64>,
@@ -225,10 +247,12 @@ pub struct KinematicSensor {
     pub velocities: Option<Vec<f64>>,
     /// Optional `JointAcceleration` rows; frames × joints.
     pub accelerations: Option<Vec<f64>>,
+    /// Unknown measurement content, written back in place.
     pub measurement_extra: MeasurementExtras,
 }
 
 impl KinematicSensor {
+    /// Number of frames (measurements).
     pub fn frames(&self) -> usize {
         self.timesteps_s.len()
     }
@@ -243,12 +267,15 @@ impl KinematicSensor {
 /// Root pose of the model (`ModelPose` sensor; legacy `RootPosition`/`RootRotation`).
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct ModelPoseSensor {
+    /// Sensor attributes and unknown content.
     pub info: SensorInfo,
+    /// Time of each frame, s.
     pub timesteps_s: Vec<f64>,
     /// Root position in the world frame, mm.
     pub root_position_mm: Vec<[f64; 3]>,
     /// Root orientation as roll, pitch, yaw in radians with R = Rz(yaw)·Ry(pitch)·Rx(roll).
     pub root_rotation_rpy_rad: Vec<[f64; 3]>,
+    /// Unknown measurement content, written back in place.
     pub measurement_extra: MeasurementExtras,
 }
 
@@ -257,9 +284,11 @@ pub struct ModelPoseSensor {
 /// Equality compares positions only where `present`.
 #[derive(Debug, Clone, Default)]
 pub struct MarkerSensor {
+    /// Sensor attributes and unknown content.
     pub info: SensorInfo,
     /// Marker labels, in order of first appearance.
     pub labels: Vec<String>,
+    /// Time of each frame, s.
     pub timesteps_s: Vec<f64>,
     /// Positions in the world frame, mm; frames × labels, row-major. Meaningless where not `present`.
     pub positions_mm: Vec<[f64; 3]>,
@@ -267,10 +296,12 @@ pub struct MarkerSensor {
     pub present: Vec<bool>,
     /// Markers without a `name` attribute, per measurement: `(measurement index, position mm)`.
     pub unlabelled: Vec<(usize, [f64; 3])>,
+    /// Unknown measurement content, written back in place.
     pub measurement_extra: MeasurementExtras,
 }
 
 impl MarkerSensor {
+    /// Number of frames (measurements).
     pub fn frames(&self) -> usize {
         self.timesteps_s.len()
     }
@@ -288,11 +319,12 @@ impl MarkerSensor {
 }
 
 impl Motion {
-    /// Height and mass of the subject, from `ModelProcessorConfig`.
+    /// Body height of the subject, m, from `ModelProcessorConfig`.
     pub fn height_m(&self) -> Option<f64> {
         self.model.as_ref()?.processor.as_ref()?.height_m
     }
 
+    /// Body mass of the subject, kg, from `ModelProcessorConfig`.
     pub fn mass_kg(&self) -> Option<f64> {
         self.model.as_ref()?.processor.as_ref()?.mass_kg
     }
@@ -313,6 +345,7 @@ impl Motion {
         }
     }
 
+    /// The `Kinematic` sensors, in file order (2.0 files may split joints over several).
     pub fn kinematic_sensors(&self) -> impl Iterator<Item = &KinematicSensor> {
         self.sensors.iter().filter_map(|s| match s {
             Sensor::Kinematic(k) => Some(k),
@@ -320,6 +353,7 @@ impl Motion {
         })
     }
 
+    /// The first `ModelPose` sensor, if any.
     pub fn model_pose(&self) -> Option<&ModelPoseSensor> {
         self.sensors.iter().find_map(|s| match s {
             Sensor::ModelPose(p) => Some(p),
@@ -327,6 +361,7 @@ impl Motion {
         })
     }
 
+    /// The first `MoCapMarker` sensor, if any.
     pub fn markers(&self) -> Option<&MarkerSensor> {
         self.sensors.iter().find_map(|s| match s {
             Sensor::MoCapMarker(m) => Some(m),

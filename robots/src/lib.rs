@@ -1,3 +1,4 @@
+#![warn(missing_docs)]
 //! # mmm-robots — robots for the Master Motor Map suite
 //!
 //! - [`urdf`]: tolerant URDF loading (urdf-rs behind a pre-pass that drops visuals, materials,

@@ -16,6 +16,7 @@ use crate::Robot;
 pub struct RobotMotion {
     /// Robot joint names, DoF order.
     pub joints: Vec<String>,
+    /// Time of each frame, s (those of the human motion).
     pub timesteps_s: Vec<f64>,
     /// frames × joints, rad (mm for prismatic joints).
     pub positions: Vec<f64>,
@@ -24,6 +25,7 @@ pub struct RobotMotion {
     pub base: Option<Vec<ModelPose>>,
     /// frames × TCP pairs: distance between robot TCP and scaled human target, mm.
     pub tcp_error_mm: Vec<f64>,
+    /// Names of the TCP pairs, the column order of `tcp_error_mm`.
     pub tcp_names: Vec<String>,
     /// Per frame: the joint term (mean squared joint difference / π², unweighted).
     pub joint_term: Vec<f64>,
@@ -32,10 +34,12 @@ pub struct RobotMotion {
 }
 
 impl RobotMotion {
+    /// Number of frames.
     pub fn frames(&self) -> usize {
         self.timesteps_s.len()
     }
 
+    /// Joint values of frame `i`, rad or mm, in the order of `joints`.
     pub fn frame(&self, i: usize) -> &[f64] {
         let n = self.joints.len();
         &self.positions[i * n..(i + 1) * n]

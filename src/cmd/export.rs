@@ -2,8 +2,8 @@
 //! and BVH input, for `mmm convert` and batch runners.
 //!
 //! [`export_file`] converts one file and returns an [`ExportSummary`] (format, frames, warnings);
-//! it never prints, so a batch runner can call it per file in parallel. [`convert`] is the hook
-//! `mmm convert` calls first: it takes the cases this module handles and leaves the rest.
+//! it never prints, so a batch runner can call it per file in parallel. [`handles`] is the check
+//! `mmm convert` makes first: it claims the cases this module handles and leaves the rest.
 
 use std::path::Path;
 

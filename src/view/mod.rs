@@ -222,9 +222,9 @@ impl Scene {
         String::from_utf8(page).expect("the page is UTF-8")
     }
 
-    /// Write the page to `w` as it is made, frame by frame: the same bytes as [`Scene::to_html`]
-    /// (the compact JSON of [`Scene::to_json`], `</` escaped), without the JSON tree or the page
-    /// in memory (they took ~25× the data: 4.3 GB for a 150 MB capture).
+    /// Write the page to `w` as it is made, frame by frame: the same bytes as `Scene::to_html`
+    /// (the compact JSON of `Scene::to_json`, `</` escaped; both test-only), without the JSON tree
+    /// or the page in memory (they took ~25× the data: 4.3 GB for a 150 MB capture).
     pub fn write_html(&self, w: &mut dyn Write) -> io::Result<()> {
         let (before, after) = TEMPLATE
             .split_once(DATA_SLOT)
@@ -276,7 +276,7 @@ fn json_f64(out: &mut Vec<u8>, v: f64) {
 }
 
 impl Track {
-    /// [`Track::to_json`] as compact text into `out`, passed on to `w` every 64 KiB.
+    /// `Track::to_json` as compact text into `out`, passed on to `w` every 64 KiB.
     fn write_json(&self, out: &mut Vec<u8>, w: &mut dyn Write) -> io::Result<()> {
         out.extend_from_slice(b"{\"name\":");
         json_string(out, &self.name);

@@ -45,6 +45,7 @@ impl Default for ExportOptions {
 /// A motion's BVH and what it is made of.
 #[derive(Debug, Clone, PartialEq)]
 pub struct BvhExport {
+    /// The BVH document: hierarchy and motion channels.
     pub bvh: Bvh,
     /// Per BVH joint: the tree node or attached point (virtual marker) it sits at. An end site is
     /// the node or point farthest from its joint in the rigid part that the joint closes.

@@ -56,9 +56,10 @@ pub struct BuildParams {
     pub cov_reg: f64,
 }
 
-/// Default minimum frames per node of a handover database. [Y09] used 16 on whole-body locomotion;
-/// on the KTH hand trajectories nodes of 16 frames hold one or two clips and generalise poorly to
-/// another pair, and 64 was best on leave-one-pair-out folds of `learning_data` (BENCHMARKS.md).
+/// Default minimum frames per node of a handover database. \[Y09\] used 16 on whole-body
+/// locomotion; on the KTH hand trajectories nodes of 16 frames hold one or two clips and generalise
+/// poorly to another pair, and 64 was best on leave-one-pair-out folds of `learning_data`
+/// (BENCHMARKS.md).
 pub const DEFAULT_MIN_FRAMES: usize = 64;
 
 impl Default for BuildParams {
@@ -82,16 +83,22 @@ impl Default for BuildParams {
 /// Everything recorded about how the database was made; JSON in the file.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Meta {
+    /// Name of the passer motion in the clips (the observed human).
     pub passer: String,
+    /// Name of the receiver motion in the clips (the one synthesised).
     pub receiver: String,
+    /// Passer markers whose positions and velocities make up the passer state, in state order.
     pub passer_labels: Vec<String>,
+    /// Receiver markers whose positions and velocities make up the receiver state, in state order.
     pub receiver_labels: Vec<String>,
     /// Receiver joints whose node means are stored (empty when the receiver has no joint data).
     #[serde(default)]
     pub receiver_joints: Vec<String>,
     /// Median frame rate of the clips.
     pub fps: f64,
+    /// How raw states were normalised before clustering; applied again to observations.
     pub normalisation: Normalisation,
+    /// The parameters the database was built with.
     pub params: BuildParams,
     /// How each open point of the papers was decided (handover-database.md A.13).
     pub choices: Vec<(String, String)>,
@@ -100,16 +107,22 @@ pub struct Meta {
 /// One source clip: its frames are `start..start + frames` of the sample matrix.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct ClipInfo {
+    /// Clip name (normally the source file name).
     pub name: String,
+    /// Index of the clip's first frame in the sample matrix.
     pub start: u64,
+    /// Number of frames of the clip.
     pub frames: u64,
 }
 
 /// The hierarchical motion database of a passer/receiver pair.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Database {
+    /// How the database was made.
     pub meta: Meta,
+    /// The source clips, in build order.
     pub clips: Vec<ClipInfo>,
+    /// The binary tree of passer-state clusters with per-node receiver statistics.
     pub tree: Tree,
     /// Transition graphs of each layer, same order as `tree.layers`.
     pub graphs: Vec<LayerGraphs>,

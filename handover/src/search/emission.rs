@@ -1,5 +1,5 @@
-//! The Gaussian emission terms of the search (−log P_N(x) of [Y13] Eq. 1): per cluster, the Cholesky
-//! factor of the regularised passer covariance and the log-normaliser.
+//! The Gaussian emission terms of the search (−log P_N(x) of \[Y13\] Eq. 1): per cluster, the
+//! Cholesky factor of the regularised passer covariance and the log-normaliser.
 //!
 //! A leaf module (tree and linear algebra only): the database computes these when it is built or
 //! loaded and the search reads them. They live apart from the search proper, which imports `db`, so

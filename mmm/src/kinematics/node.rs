@@ -17,9 +17,15 @@ pub enum JointKind {
     /// No motion: the node is a fixed link carrying its pre-joint transform.
     Fixed,
     /// Rotation by the joint value (rad) about `axis`, given in the node's pre-joint frame.
-    Revolute { axis: Unit<Vector3<f64>> },
+    Revolute {
+        /// Unit rotation axis in the pre-joint frame; positive values turn right-handed about it.
+        axis: Unit<Vector3<f64>>,
+    },
     /// Translation by the joint value (mm) along `axis`, given in the node's pre-joint frame.
-    Prismatic { axis: Unit<Vector3<f64>> },
+    Prismatic {
+        /// Unit translation direction in the pre-joint frame.
+        axis: Unit<Vector3<f64>>,
+    },
 }
 
 impl JointKind {
@@ -44,6 +50,8 @@ impl JointKind {
 pub struct Mimic {
     /// Node index of the driving joint; it must be movable and not itself a mimic.
     pub source: usize,
+    /// Factor applied to the source joint's value (dimensionless when both joints are of the
+    /// same kind).
     pub multiplier: f64,
     /// rad for a revolute mimic joint, mm for a prismatic one.
     pub offset: f64,
@@ -52,12 +60,16 @@ pub struct Mimic {
 /// Joint limits: rad for revolute joints, mm for prismatic joints; `lo == hi` locks the joint.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Limits {
+    /// Lower bound, rad or mm; may be `-∞`.
     pub lo: f64,
+    /// Upper bound, rad or mm; may be `+∞`; never below `lo` in a valid tree.
     pub hi: f64,
 }
 
 impl Limits {
+    /// `0..0`: the joint cannot move (used for fixed links and frozen joints).
     pub const LOCKED: Limits = Limits { lo: 0.0, hi: 0.0 };
+    /// `-∞..+∞`: no limits (URDF `continuous` joints).
     pub const UNBOUNDED: Limits = Limits {
         lo: f64::NEG_INFINITY,
         hi: f64::INFINITY,
@@ -68,25 +80,31 @@ impl Limits {
         value.max(self.lo).min(self.hi)
     }
 
+    /// Whether `value` lies in `[lo, hi]` (bounds included; `false` for NaN).
     pub fn contains(&self, value: f64) -> bool {
         self.lo <= value && value <= self.hi
     }
 }
 
-/// One node (link + the joint that moves it) of a [`KinematicTree`].
+/// One node (link + the joint that moves it) of a [`KinematicTree`](super::KinematicTree).
 ///
 /// World pose: `world(parent) · pre_transform_mm · joint(value)`; the root's parent frame is the
 /// model pose.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Node {
+    /// Node (and joint) name, unique within the tree; motions refer to joints by it.
     pub name: String,
     /// Index of the parent node; `None` only for the root (index 0).
     pub parent: Option<usize>,
     /// Pre-joint transform relative to the parent node's frame, translation in mm.
     pub pre_transform_mm: RigidTransform,
+    /// The joint that moves this node relative to its pre-joint frame.
     pub joint: JointKind,
+    /// Joint limits, rad or mm; [`Limits::LOCKED`] for fixed nodes.
     pub limits: Limits,
+    /// Set when this joint follows another one instead of being a DoF of its own.
     pub mimic: Option<Mimic>,
+    /// Segment mass, kg; `None` when the model gives none.
     pub mass_kg: Option<f64>,
     /// Centre of mass in the node frame, mm.
     pub com_mm: Option<Vector3<f64>>,
@@ -111,8 +129,11 @@ impl Node {
 /// A point fixed in a node frame: a virtual marker, a TCP, a sensor position.
 #[derive(Debug, Clone, PartialEq)]
 pub struct AttachedPoint {
+    /// Point name, unique among the tree's points (e.g. the marker label).
     pub name: String,
+    /// Index of the node the point is fixed to.
     pub node: usize,
+    /// Position in that node's frame, mm.
     pub offset_mm: Vector3<f64>,
 }
 

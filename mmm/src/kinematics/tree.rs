@@ -10,32 +10,76 @@ use super::program::{compile, Program};
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 #[non_exhaustive]
 pub enum TreeError {
+    /// No nodes were given.
     #[error("a kinematic tree needs at least one node")]
     Empty,
     #[error(
         "node `{name}` (index {index}): the root must be node 0 and the only node without a parent"
     )]
-    Root { name: String, index: usize },
+    /// The root is not node 0, node 0 has a parent, or there is more than one parentless node.
+    Root {
+        /// Name of the offending node.
+        name: String,
+        /// Its index in the given node list.
+        index: usize,
+    },
+    /// A node's parent comes at or after it; use [`KinematicTree::from_unordered`] for unsorted
+    /// nodes.
     #[error("node `{name}` (index {index}): parent index {parent} is not before it (nodes must be in topological order)")]
     NotTopological {
+        /// Name of the offending node.
         name: String,
+        /// Its index in the node list.
         index: usize,
+        /// The parent index it gives.
         parent: usize,
     },
     #[error("node name `{0}` is used twice")]
+    /// Two nodes share this name.
     DuplicateNode(String),
     #[error("point name `{0}` is used twice")]
+    /// Two attached points share this name.
     DuplicatePoint(String),
     #[error("point `{name}`: node index {node} does not exist")]
-    PointNode { name: String, node: usize },
+    /// An attached point refers to a node index past the end of the node list.
+    PointNode {
+        /// Name of the point.
+        name: String,
+        /// The node index it gives.
+        node: usize,
+    },
     #[error("node `{name}`: mimic source {source_index} must be another movable, non-mimic node")]
-    MimicSource { name: String, source_index: usize },
+    /// A mimic node is fixed, or its source is out of range, fixed, itself a mimic, or the node
+    /// itself.
+    MimicSource {
+        /// Name of the mimic node.
+        name: String,
+        /// The source node index it gives.
+        source_index: usize,
+    },
     #[error("node `{name}`: limits {lo}..{hi} are not ordered")]
-    Limits { name: String, lo: f64, hi: f64 },
+    /// A node's limits are NaN or have `lo > hi`.
+    Limits {
+        /// Name of the node.
+        name: String,
+        /// Its lower limit, rad or mm.
+        lo: f64,
+        /// Its upper limit, rad or mm.
+        hi: f64,
+    },
     #[error("node `{name}`: a non-finite number in its transform, CoM or mass")]
-    NotFinite { name: String },
+    /// A node's pre-transform, centre of mass or mass contains NaN or infinity.
+    NotFinite {
+        /// Name of the node.
+        name: String,
+    },
     #[error("node `{name}`: the parent cycle or missing parent makes the nodes unorderable")]
-    Unreachable { name: String },
+    /// [`KinematicTree::from_unordered`]: a node's parent index is out of range or itself, or the
+    /// node is not reachable from the root (a parent cycle).
+    Unreachable {
+        /// Name of the first such node.
+        name: String,
+    },
 }
 
 /// A kinematic tree: flat arrays of nodes in topological order (parent index < child index),
@@ -125,14 +169,17 @@ impl KinematicTree {
         Self::new(ordered, points)
     }
 
+    /// All nodes in topological order (root first).
     pub fn nodes(&self) -> &[Node] {
         &self.nodes
     }
 
+    /// The node at `index`; panics when out of range.
     pub fn node(&self, index: usize) -> &Node {
         &self.nodes[index]
     }
 
+    /// Number of nodes, fixed ones included.
     pub fn node_count(&self) -> usize {
         self.nodes.len()
     }
@@ -201,14 +248,17 @@ impl KinematicTree {
         &self.upper_rad_or_mm
     }
 
+    /// All attached points, in the order given at construction.
     pub fn points(&self) -> &[AttachedPoint] {
         &self.points
     }
 
+    /// The attached point at `index`; panics when out of range.
     pub fn point(&self, index: usize) -> &AttachedPoint {
         &self.points[index]
     }
 
+    /// Number of attached points.
     pub fn point_count(&self) -> usize {
         self.points.len()
     }

@@ -31,12 +31,18 @@ pub enum HeightSource {
 pub enum ModelError {
     /// A non-human motion without a `Model`.
     #[error("motion '{motion}' names no model")]
-    NoModel { motion: String },
+    NoModel {
+        /// Name of the motion.
+        motion: String,
+    },
     /// The model file is neither where the motion says nor beside the motion file.
     #[error("model '{model}' of motion '{motion}' not found (looked beside {})", dir.display())]
     NotFound {
+        /// The model path as the motion writes it.
         model: String,
+        /// Name of the motion.
         motion: String,
+        /// The folder searched besides that path (the motion file's folder, or `.`).
         dir: PathBuf,
     },
     /// The model file was found but does not load.

@@ -14,7 +14,9 @@ use crate::robot::Robot;
 /// The MMM human as the source of a retargeting: the scaled reference model with the TCP points.
 #[derive(Debug, Clone)]
 pub struct Human {
+    /// The scaled reference model with the profile's TCP points attached; lengths in mm.
     pub tree: KinematicTree,
+    /// Body height the model is scaled to, m.
     pub height_m: f64,
 }
 
