@@ -12,7 +12,9 @@
 //! - [`retarget`]: MMM motion → robot joint trajectory by maximising the MMM similarity (joint
 //!   angles and TCP positions) within the joint limits, frame by frame, with `mmm::solve::BoundedLm`.
 //! - [`smooth`]: an optional trajectory QP (clarabel) enforcing velocity limits and removing jitter.
-//! - [`robot_motion`]: the retargeted motion, its limit checks, and its MMM and CSV files.
+//! - [`robot_motion`]: the retargeted motion, its limit checks, and its MMM and CSV files;
+//!   [`robot_of_motion`] finds the robot a robot motion names (the inverse of
+//!   [`RobotSource::model_path`]).
 //!
 //! ```
 //! use mmm_robots::{load_robot, MimicMode};
@@ -59,10 +61,11 @@ pub enum LoadError {
     /// The profile does not fit the robot or the MMM model (names, signs).
     #[error(transparent)]
     Retarget(#[from] retarget::RetargetError),
-    /// A file of a shipped model could not be read.
+    /// A file of a shipped model, or the URDF a robot motion names, could not be read.
     #[error("{file}: cannot read: {source}")]
     Io {
-        /// The file, by its path inside `robots/models/`.
+        /// The file: a shipped model's path inside `robots/models/`, or a robot file a motion
+        /// names.
         file: String,
         /// Why it could not be read.
         source: std::io::Error,
@@ -98,9 +101,88 @@ pub fn load_robot(spec: &str, mimic: MimicMode) -> Result<Robot, LoadError> {
     }
 }
 
+/// The robot a robot motion names, with its URDF text (`None` for Simox robots, which have none).
+#[derive(Debug, Clone)]
+pub struct MotionRobot {
+    /// The robot, loaded with mimic joints enforced.
+    pub robot: Robot,
+    /// The URDF document (for `/robot_description` in MCAP), `None` for a Simox robot.
+    pub urdf: Option<String>,
+}
+
+/// The robot of a robot motion: the inverse of [`RobotSource::model_path`], which `mmm retarget`
+/// writes as the motion's `Model`. A shipped robot by the model's file name, else a `.urdf` or
+/// Simox `.xml` file found by [`mmm::model::find_model_file`] (as written, or beside the motion
+/// in `base_dir`). `Ok(None)` for a human motion, a motion naming no model or no robot file, and
+/// a Simox `.xml` that is no robot this crate reads (a plain Simox model, shown as a skeleton).
+pub fn robot_of_motion(
+    motion: &mmm::Motion,
+    base_dir: Option<&Path>,
+) -> Result<Option<MotionRobot>, LoadError> {
+    if motion.kind() == mmm::MotionKind::Human {
+        return Ok(None);
+    }
+    let Some(model) = &motion.model else {
+        return Ok(None);
+    };
+    if let Some(shipped) = models::shipped_by_file_name(&model.path) {
+        let robot = shipped.load(MimicMode::Enforce)?;
+        let urdf = shipped.urdf_text().map(str::to_owned);
+        return Ok(Some(MotionRobot { robot, urdf }));
+    }
+    let Some(found) = mmm::model::find_model_file(model, base_dir) else {
+        return Ok(None);
+    };
+    let ext = found
+        .extension()
+        .map(|e| e.to_string_lossy().to_ascii_lowercase());
+    let spec = found.to_string_lossy();
+    match ext.as_deref() {
+        Some("urdf") => {
+            let robot = load_robot(&spec, MimicMode::Enforce)?;
+            let urdf = std::fs::read_to_string(&found).map_err(|source| LoadError::Io {
+                file: found.display().to_string(),
+                source,
+            })?;
+            Ok(Some(MotionRobot {
+                robot,
+                urdf: Some(urdf),
+            }))
+        }
+        Some("xml") => Ok(load_robot(&spec, MimicMode::Enforce)
+            .ok()
+            .map(|robot| MotionRobot { robot, urdf: None })),
+        _ => Ok(None),
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// What `mmm retarget` writes as the `Model` of a G1 motion names the shipped G1 again; a
+    /// human motion names no robot.
+    #[test]
+    fn a_robot_motion_names_its_robot() {
+        let g1 = load_robot("g1", MimicMode::Enforce).expect("g1");
+        let mut motion = mmm::Motion {
+            model: Some(mmm::ModelRef {
+                path: g1.source().model_path(),
+                ..mmm::ModelRef::default()
+            }),
+            ..mmm::Motion::default()
+        };
+        let found = robot_of_motion(&motion, None)
+            .expect("loads")
+            .expect("a robot");
+        assert_eq!(found.robot.dof_count(), g1.dof_count());
+        assert!(found.urdf.is_some_and(|u| u.contains("<robot")));
+        motion.model = Some(mmm::ModelRef {
+            path: "mmm.xml".into(),
+            ..mmm::ModelRef::default()
+        });
+        assert!(robot_of_motion(&motion, None).expect("no error").is_none());
+    }
 
     /// A scratch directory of this process, removed at the end of the test.
     struct Scratch(std::path::PathBuf);

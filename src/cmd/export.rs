@@ -412,7 +412,7 @@ fn from_motion(
 
 /// A robot motion to MCAP: the robot's URDF, link transforms and joint states.
 fn robot_to_mcap(
-    robot: &super::robot_motion::RobotModel,
+    robot: &mmm_robots::MotionRobot,
     motion: &mmm::Motion,
     output: &Path,
     mut warnings: Vec<mmm::Warning>,

@@ -6,56 +6,16 @@
 
 use std::path::Path;
 
-use anyhow::Context;
 use mmm::kinematics::motion::{joints_not_in, Missing, MotionFk};
 use mmm::kinematics::RigidTransform;
-use mmm::{Motion, MotionKind};
+use mmm::Motion;
 use mmm_converters::mcap;
-use mmm_robots::{MimicMode, Robot};
+use mmm_robots::{MotionRobot, Robot};
 
-/// The robot a motion names, with its URDF text (`None` for Simox robots, which have none).
-pub struct RobotModel {
-    pub robot: Robot,
-    pub urdf: Option<String>,
-}
-
-/// The robot of a robot motion, `None` when the motion is no robot motion or names no robot file
-/// mmm-robots reads (a Simox `.xml` it cannot read falls back to the plain Simox skeleton).
-pub fn robot_model(motion: &Motion, motion_path: &Path) -> anyhow::Result<Option<RobotModel>> {
-    if motion.kind() == MotionKind::Human {
-        return Ok(None);
-    }
-    let Some(model) = &motion.model else {
-        return Ok(None);
-    };
-    if let Some(shipped) = mmm_robots::models::shipped_by_file_name(&model.path) {
-        let robot = shipped.load(MimicMode::Enforce)?;
-        let urdf = shipped.urdf_text().map(str::to_owned);
-        return Ok(Some(RobotModel { robot, urdf }));
-    }
+/// The robot of a robot motion found beside `motion_path` ([`mmm_robots::robot_of_motion`]).
+pub fn robot_model(motion: &Motion, motion_path: &Path) -> anyhow::Result<Option<MotionRobot>> {
     let dir = motion_path.parent().unwrap_or(Path::new("."));
-    let Some(found) = mmm::model::find_model_file(model, Some(dir)) else {
-        return Ok(None);
-    };
-    let ext = found
-        .extension()
-        .map(|e| e.to_string_lossy().to_ascii_lowercase());
-    let spec = found.to_string_lossy();
-    match ext.as_deref() {
-        Some("urdf") => {
-            let robot = mmm_robots::load_robot(&spec, MimicMode::Enforce)?;
-            let urdf = std::fs::read_to_string(&found)
-                .with_context(|| format!("cannot read {}", found.display()))?;
-            Ok(Some(RobotModel {
-                robot,
-                urdf: Some(urdf),
-            }))
-        }
-        Some("xml") => Ok(mmm_robots::load_robot(&spec, MimicMode::Enforce)
-            .ok()
-            .map(|robot| RobotModel { robot, urdf: None })),
-        _ => Ok(None),
-    }
+    Ok(mmm_robots::robot_of_motion(motion, Some(dir))?)
 }
 
 /// The robot's tree with a point at every link origin, named by the link: what the exports of
@@ -159,7 +119,7 @@ fn parent_links(robot: &Robot) -> Vec<Option<usize>> {
 /// The MCAP scene of a robot motion: the URDF on `/robot_description` (none for Simox robots),
 /// link transforms on `/tf` (frame ids = link names, the root link under `world`), the links as
 /// a `/skeleton`, the robot's joints on `/joint_states`.
-pub fn mcap_scene(model: &RobotModel, motion: &Motion, frames: &LinkFrames) -> mcap::Scene {
+pub fn mcap_scene(model: &MotionRobot, motion: &Motion, frames: &LinkFrames) -> mcap::Scene {
     let n = frames.links.len();
     let mut local = Vec::with_capacity(frames.world.len());
     let mut positions_m = Vec::with_capacity(frames.world.len());
