@@ -102,8 +102,10 @@ pub fn convert_file(args: &Args) -> anyhow::Result<Converted> {
         markers_only: args.markers_only,
         export: args.export.clone(),
     };
-    if export::handles(&args.input, &args.output, &options)? {
-        let summary = export::export_file(&args.input, &args.output, &options)?;
+    // The input's head is read once; every route below goes by what it holds.
+    let probed = input::probe(&args.input)?;
+    if export::handles(probed.as_ref(), &args.output, &options) {
+        let summary = export::export_probed(&args.input, probed.as_ref(), &args.output, &options)?;
         for note in &summary.notes {
             crate::log::note(note);
         }
@@ -113,7 +115,7 @@ pub fn convert_file(args: &Args) -> anyhow::Result<Converted> {
             rms_mm_mean: None,
         });
     }
-    if input::kind(&args.input)? == InputKind::Capture {
+    if input::kind_of(probed.as_ref()) == InputKind::Capture {
         return from_capture(args);
     }
     let file = input::read_motions(&args.input)?;

@@ -16,6 +16,7 @@ use mmm_converters::{c3d, trc, LengthUnit, MarkerMotion};
 
 use super::input::{self, InputKind};
 use crate::output::write_atomically;
+use mmm_converters::probe::Kind;
 
 /// Export options of `mmm convert` (flattened into its arguments).
 #[derive(clap::Args, Clone, Debug, Default)]
@@ -127,17 +128,18 @@ fn out_format(path: &Path) -> Option<Out> {
     })
 }
 
-/// Whether [`export_file`] handles `input` → `output` (the rest is `mmm convert`'s own).
-pub fn handles(input: &Path, output: &Path, options: &ExportOptions) -> anyhow::Result<bool> {
+/// Whether [`export_probed`] handles an input of the `probed` kind → `output` (the rest is
+/// `mmm convert`'s own).
+pub fn handles(probed: Option<&Kind>, output: &Path, options: &ExportOptions) -> bool {
     let Some(out) = out_format(output) else {
-        return Ok(false);
+        return false;
     };
-    Ok(match input::kind(input)? {
-        _ if is_bvh(input)? => out != Out::Xml || options.markers_only,
+    match input::kind_of(probed) {
+        _ if probed == Some(&Kind::Bvh) => out != Out::Xml || options.markers_only,
         InputKind::Motion => matches!(out, Out::Bvh | Out::Mcap | Out::Trc | Out::C3d),
         InputKind::Capture => matches!(out, Out::Mcap | Out::Trc | Out::Bvh),
         _ => false,
-    })
+    }
 }
 
 /// Convert `input` to `output` (format by extension), atomically.
@@ -146,20 +148,26 @@ pub fn export_file(
     output: &Path,
     options: &ExportOptions,
 ) -> anyhow::Result<ExportSummary> {
+    export_probed(input, input::probe(input)?.as_ref(), output, options)
+}
+
+/// [`export_file`] of an input already probed (its head read once).
+pub fn export_probed(
+    input: &Path,
+    probed: Option<&Kind>,
+    output: &Path,
+    options: &ExportOptions,
+) -> anyhow::Result<ExportSummary> {
     let out = out_format(output)
         .with_context(|| format!("{}: unknown output extension", output.display()))?;
-    if is_bvh(input)? {
+    if probed == Some(&Kind::Bvh) {
         return from_bvh(input, output, out, options);
     }
-    match input::kind(input)? {
+    match input::kind_of(probed) {
         InputKind::Motion => from_motion(&input::read_motions(input)?, input, output, out, options),
         InputKind::Capture => from_capture(input, output, out, options),
         _ => bail!("{}: not a motion or capture file", input.display()),
     }
-}
-
-fn is_bvh(path: &Path) -> anyhow::Result<bool> {
-    Ok(input::probe(path)? == Some(mmm_converters::probe::Kind::Bvh))
 }
 
 fn file_name(path: &Path) -> String {

@@ -24,12 +24,17 @@ pub enum InputKind {
 /// say so. XML of another root goes to the MMM reader, and unknown text to the capture readers,
 /// whose errors name what they expected.
 pub fn kind(path: &Path) -> anyhow::Result<InputKind> {
-    Ok(match probe(path)? {
+    Ok(kind_of(probe(path)?.as_ref()))
+}
+
+/// The input kind of a probed file ([`probe`]).
+pub fn kind_of(probed: Option<&Kind>) -> InputKind {
+    match probed {
         Some(Kind::HandoverDb) => InputKind::HandoverDb,
         Some(Kind::SimoxModel) => InputKind::Model,
         Some(Kind::Mmm | Kind::Urdf | Kind::Mjcf | Kind::OtherXml(_)) => InputKind::Motion,
         Some(Kind::Bvh | Kind::Capture(_)) | None => InputKind::Capture,
-    })
+    }
 }
 
 /// The probed kind of a regular file, `None` for content no probe knows; an empty file and
