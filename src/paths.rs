@@ -10,6 +10,8 @@ use std::path::{Component, Path, PathBuf};
 
 use clap::{ArgMatches, Command};
 
+use mmm_converters::export::extension;
+
 use crate::output::is_stdout;
 
 /// What a path argument is to its command.
@@ -328,11 +330,6 @@ fn file_id(_path: &Path) -> Option<(u64, u64)> {
     None
 }
 
-fn extension(path: &Path) -> Option<String> {
-    path.extension()
-        .map(|e| e.to_string_lossy().to_ascii_lowercase())
-}
-
 /// "device", "FIFO", "socket".
 pub fn kind_of(meta: &std::fs::Metadata) -> &'static str {
     #[cfg(unix)]
@@ -408,6 +405,12 @@ mod tests {
     use crate::exit::UsageError;
     use clap::CommandFactory;
     use std::any::TypeId;
+
+    #[test]
+    fn convert_formats_are_the_exports() {
+        let exports = mmm_converters::export::OutputFormat::ALL.map(|f| f.extension());
+        assert_eq!(CONVERT_FORMATS, exports);
+    }
 
     /// `(command, flag)` of every argument of the CLI, with its definition.
     fn walk(command: &Command, name: &str, found: &mut Vec<(String, clap::Arg)>) {

@@ -325,18 +325,19 @@ fn choose_up(
         (UpSource::Given | UpSource::Format, Some(seen)) if seen != choice.up => {
             warnings.push(mmm::Warning::new(mmm::WarningKind::Contradicted, format!(
                 "the markers stand along {seen}, not along the {} up axis {} ({}): the subject will \
-                 not be upright; give --up {seen} if the data is right",
+                 not be upright; give {seen} as the file's up axis if the data is right",
                 choice.source.as_str(),
                 choice.up,
                 format.as_str()
             )));
         }
         (UpSource::Detected, _) => notes.push(format!(
-            "up axis {} found in the markers (C3D has no standard; --up overrides)",
+            "up axis {} found in the markers (C3D has no standard; a given up axis overrides)",
             choice.up
         )),
         (UpSource::Assumed, _) => notes.push(
-            "up axis z assumed: the markers show no clear vertical (--up overrides)".to_string(),
+            "up axis z assumed: the markers show no clear vertical (a given up axis overrides)"
+                .to_string(),
         ),
         _ => {}
     }

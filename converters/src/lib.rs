@@ -29,6 +29,7 @@ pub mod bvh;
 pub mod c3d;
 pub mod capture;
 pub mod error;
+pub mod export;
 pub mod fit;
 #[doc(hidden)]
 pub mod fuzz;

@@ -1,11 +1,13 @@
 //! `mmm convert IN -o OUT`: MMM legacy ⇄ 2.0, MMM → CSV tables, and markers → a fitted MMM
 //! motion (`super::fit`).
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
-use anyhow::bail;
+use anyhow::{bail, Context};
 use mmm::{Format, Motion};
+use mmm_converters::export::{Exported, OutputFormat};
 use mmm_converters::motion_csv::{self, CsvKind};
+use mmm_converters::probe::Kind;
 
 use super::export::{self, ExportOptions};
 use super::input::{self, InputKind};
@@ -93,45 +95,95 @@ pub fn run(args: Args) -> exit::Result {
     Ok(convert_file(&args)?.outcome)
 }
 
-/// Convert `args.input` to `args.output`: the work of `mmm convert`, callable per file.
+/// What `mmm convert` routes on: the probed input as the converters read it.
+#[derive(Clone, Copy)]
+enum Source {
+    Bvh,
+    /// C3D, TRC and the text exports.
+    Capture,
+    /// MMM motions; any other XML goes to the MMM reader, whose error names what it found.
+    Motion,
+}
+
+impl Source {
+    fn of(probed: Option<&Kind>) -> Source {
+        match (probed, input::kind_of(probed)) {
+            (Some(Kind::Bvh), _) => Source::Bvh,
+            (_, InputKind::Capture) => Source::Capture,
+            _ => Source::Motion,
+        }
+    }
+}
+
+/// Convert `args.input` to `args.output`: the work of `mmm convert`, callable per file. The one
+/// route table of the command: (what the input is, the output's format) → the conversion.
 pub fn convert_file(args: &Args) -> anyhow::Result<Converted> {
     check_distinct(&args.input, &args.output)?;
-    let options = ExportOptions {
-        motion: args.motion.clone(),
-        height_m: args.height,
-        markers_only: args.markers_only,
-        export: args.export.clone(),
-    };
+    let format = OutputFormat::of_path(&args.output).with_context(|| {
+        let known: Vec<&str> = OutputFormat::ALL.iter().map(|f| f.extension()).collect();
+        format!(
+            "{}: cannot write this format (known: .{})",
+            args.output.display(),
+            known.join(", .")
+        )
+    })?;
     // The input's head is read once; every route below goes by what it holds.
     let probed = input::probe(&args.input)?;
-    if export::handles(probed.as_ref(), &args.output, &options) {
-        let summary = export::export_probed(&args.input, probed.as_ref(), &args.output, &options)?;
-        for note in &summary.notes {
-            crate::log::note(note);
-        }
-        return Ok(Converted {
-            outcome: Outcome::Warnings(summary.warnings),
-            frames: Some(summary.frames),
-            rms_mm_mean: None,
-        });
+    use OutputFormat as F;
+    match (Source::of(probed.as_ref()), format) {
+        // A BVH file to MMM is fitted like a capture, unless its joints are wanted as markers.
+        (Source::Bvh, F::Xml) if !args.markers_only => from_capture(args, format),
+        (Source::Bvh, _) => exported(export::from_bvh(
+            &args.input,
+            &args.output,
+            format,
+            &export_options(args),
+        )?),
+        (Source::Capture, _) => from_capture(args, format),
+        (Source::Motion, F::Bvh | F::Mcap | F::Trc | F::C3d) => exported(export::from_motion_file(
+            &args.input,
+            &args.output,
+            format,
+            &export_options(args),
+        )?),
+        (Source::Motion, F::Xml | F::Csv) => from_motions(args, format),
     }
-    if input::kind_of(probed.as_ref()) == InputKind::Capture {
-        return from_capture(args);
+}
+
+fn export_options(args: &Args) -> ExportOptions {
+    ExportOptions {
+        motion: args.motion.clone(),
+        height_m: args.height,
+        export: args.export.clone(),
     }
+}
+
+/// An export's outcome; its notes are printed.
+fn exported(exported: Exported) -> anyhow::Result<Converted> {
+    for note in &exported.notes {
+        crate::log::note(note);
+    }
+    Ok(Converted {
+        outcome: Outcome::Warnings(exported.warnings),
+        frames: Some(exported.frames),
+        rms_mm_mean: None,
+    })
+}
+
+/// MMM motions to MMM (legacy ⇄ 2.0, or fitted to their markers) or to a CSV table.
+fn from_motions(args: &Args, format: OutputFormat) -> anyhow::Result<Converted> {
     let file = input::read_motions(&args.input)?;
     let frames = file.motions.iter().map(motion_frames).max();
-    if args.fit.requested() && extension(&args.output) == "xml" {
+    if args.fit.requested() && format == OutputFormat::Xml {
         let fitted = fit::from_motion_file(&file, &fit_job(args))?;
         return Ok(converted(fitted, frames));
     }
-    let outcome = match (extension(&args.output).as_str(), args.csv) {
-        ("csv", kind) => write_csv(args, &file, kind.map_or(CsvKind::Angles, CsvKind::from)),
+    let outcome = match (format, args.csv) {
+        (OutputFormat::Csv, kind) => {
+            write_csv(args, &file, kind.map_or(CsvKind::Angles, CsvKind::from))
+        }
         (_, Some(_)) => bail!("--csv needs a .csv output, not {}", args.output.display()),
-        ("xml", None) => write_mmm(args, &file),
-        (ext, None) => bail!(
-            "cannot write .{ext} files (known: .{})",
-            crate::paths::CONVERT_FORMATS.join(", .")
-        ),
+        _ => write_mmm(args, &file),
     }?;
     Ok(Converted {
         outcome,
@@ -140,18 +192,29 @@ pub fn convert_file(args: &Args) -> anyhow::Result<Converted> {
     })
 }
 
-/// A capture to markers (CSV, or MMM with `--markers-only`) or to a fitted MMM motion.
-fn from_capture(args: &Args) -> anyhow::Result<Converted> {
+/// A capture to markers (CSV, TRC, MCAP, or MMM with `--markers-only`) or to a fitted MMM motion.
+fn from_capture(args: &Args, format: OutputFormat) -> anyhow::Result<Converted> {
     if !matches!(args.csv, None | Some(CsvArg::Markers)) {
         bail!("a capture file has only markers: use --csv markers");
     }
     let capture = capture::read(&args.input, args.mapping.as_deref(), args.export.up)?;
-    if extension(&args.output) != "xml" || args.markers_only {
-        return capture::convert(capture, &args.output);
+    match format {
+        OutputFormat::Xml if !args.markers_only => {
+            let frames = capture.markers.frames;
+            let fitted = fit::from_capture(capture, &fit_job(args))?;
+            Ok(converted(fitted, Some(frames)))
+        }
+        OutputFormat::C3d => bail!(
+            "cannot write .c3d from a capture file (known: .csv, .xml, .trc, .mcap): convert \
+             the capture to MMM first"
+        ),
+        _ => exported(export::from_capture(
+            capture,
+            &args.output,
+            format,
+            &export_options(args),
+        )?),
     }
-    let frames = capture.markers.frames;
-    let fitted = fit::from_capture(capture, &fit_job(args))?;
-    Ok(converted(fitted, Some(frames)))
 }
 
 /// The fit `convert` was asked for.
@@ -197,12 +260,6 @@ fn motion_frames(motion: &Motion) -> usize {
         .map(|s| s.frame_count())
         .max()
         .unwrap_or(0)
-}
-
-fn extension(path: &Path) -> String {
-    path.extension()
-        .map(|e| e.to_string_lossy().to_ascii_lowercase())
-        .unwrap_or_default()
 }
 
 fn write_mmm(args: &Args, file: &mmm::MotionFile) -> exit::Result {

@@ -4,6 +4,7 @@ use std::path::{Path, PathBuf};
 
 use anyhow::Context;
 use mmm::MotionFile;
+use mmm_converters::export::OutputFormat;
 use mmm_handover::{BuildParams, Database, EvalParams, MarkerSelection, SynthParams};
 
 use super::input::{self, InputKind};
@@ -129,11 +130,7 @@ fn build(args: BuildArgs) -> exit::Result {
 }
 
 fn synthesize(args: SynthArgs) -> exit::Result {
-    let is_xml = args
-        .output
-        .extension()
-        .is_some_and(|e| e.eq_ignore_ascii_case("xml"));
-    if !is_xml {
+    if OutputFormat::of_path(&args.output) != Some(OutputFormat::Xml) {
         return Err(exit::usage(format!(
             "{}: handover synthesize writes the receiver as an MMM motion (.xml); convert it on \
              with `mmm convert RECEIVER.xml -o OUT.csv --csv markers`",
@@ -209,9 +206,10 @@ fn collect(path: &Path, files: &mut Vec<PathBuf>) -> anyhow::Result<()> {
         .filter_map(|e| e.ok().map(|e| e.path()))
         .filter(|p| {
             p.is_dir()
-                || p.extension().is_some_and(|e| {
-                    ["xml", "csv"].contains(&e.to_string_lossy().to_ascii_lowercase().as_str())
-                })
+                || matches!(
+                    OutputFormat::of_path(p),
+                    Some(OutputFormat::Xml | OutputFormat::Csv)
+                )
         })
         .collect();
     entries.sort();

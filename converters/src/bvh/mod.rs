@@ -274,7 +274,7 @@ impl Bvh {
                 mmm::WarningKind::Guessed,
                 format!(
                     "BVH length unit not given: rest pose is {height:.4} units tall, assuming {} \
-                 (choose with --bvh-unit)",
+                 (give the unit to override)",
                     unit.as_str()
                 ),
             ));
