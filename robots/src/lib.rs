@@ -33,6 +33,7 @@
 mod ground;
 pub mod models;
 pub mod profile;
+pub mod report;
 pub mod retarget;
 mod robot;
 pub mod robot_motion;

@@ -3,15 +3,13 @@
 use std::path::{Path, PathBuf};
 
 use anyhow::{bail, Context};
-use serde_json::json;
 
 use super::input;
 use crate::exit::{self, Outcome};
 use crate::output::{check_distinct, write_atomically};
 use mmm_robots::profile::Profile;
-use mmm_robots::retarget::{
-    count_limit_violations, count_velocity_violations, Human, Retargeter, RobotMotion,
-};
+use mmm_robots::report::RetargetReport;
+use mmm_robots::retarget::{Human, Retargeter, RobotMotion};
 use mmm_robots::{load_robot, MimicMode};
 
 #[derive(clap::Args)]
@@ -93,7 +91,7 @@ pub fn retarget_file(args: &Args) -> anyhow::Result<(Outcome, usize)> {
         write_atomically(path, |w| Ok(result.write_tcp_csv(w)?))?;
     }
     if let Some(path) = &args.report {
-        let report = report_json(robot, &result);
+        let report = RetargetReport::of(robot, &result);
         write_atomically(path, |w| {
             serde_json::to_writer_pretty(&mut *w, &report)?;
             Ok(writeln!(w)?)
@@ -152,49 +150,4 @@ fn output_extension(path: &Path) -> anyhow::Result<String> {
             }
         ))),
     }
-}
-
-/// 95th percentile of `values` ([`mmm::stats::quantile`]), 0 for none.
-fn p95(values: &[f64]) -> f64 {
-    if values.is_empty() {
-        return 0.0;
-    }
-    mmm::stats::quantile(values, 0.95)
-}
-
-/// The mean of `values`, 0 for none.
-fn mean(values: &[f64]) -> f64 {
-    if values.is_empty() {
-        return 0.0;
-    }
-    mmm::stats::mean(values)
-}
-
-fn report_json(robot: &mmm_robots::Robot, result: &RobotMotion) -> serde_json::Value {
-    json!({
-        "robot": robot.name(),
-        "frames": result.frames(),
-        "dofs": robot.dof_count(),
-        "limit_violations": count_limit_violations(robot, result),
-        "velocity_limit_violations": count_velocity_violations(robot, result),
-        "tcp_error_mm_mean": mean(&result.tcp_error_mm),
-        "tcp_error_mm_p95": p95(&result.tcp_error_mm),
-        "joint_term_mean": mean(&result.joint_term),
-        "frames_per_second": result.frames() as f64 / result.solve_time_s.max(1e-9),
-        "per_frame": per_frame_json(result),
-    })
-}
-
-/// Curves over the frames for `mmm plot REPORT.json`: the time and each TCP's error.
-fn per_frame_json(result: &RobotMotion) -> serde_json::Value {
-    let mut curves = serde_json::Map::new();
-    curves.insert("time_s".into(), json!(result.timesteps_s));
-    let k = result.tcp_names.len();
-    for (i, name) in result.tcp_names.iter().enumerate() {
-        let errors: Vec<f64> = (0..result.frames())
-            .map(|f| result.tcp_error_mm[f * k + i])
-            .collect();
-        curves.insert(format!("{name}_error_mm"), json!(errors));
-    }
-    serde_json::Value::Object(curves)
 }

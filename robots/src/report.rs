@@ -1,0 +1,92 @@
+//! The retarget report (`mmm retarget --report REPORT.json`), beside the fit report: limit and
+//! velocity violations, hand (TCP) position errors and the joint-similarity term over the frames,
+//! the solve speed, and per-frame curves for plotting. Means and the 95th percentile are
+//! [`mmm::stats`]'s (percentile: type 7, linear interpolation); over no frames they are 0.
+
+use serde::ser::{Serialize, SerializeMap, Serializer};
+
+use crate::robot_motion::{count_limit_violations, count_velocity_violations, RobotMotion};
+use crate::Robot;
+
+/// What `--report` writes (field names are the JSON keys, in this order).
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct RetargetReport {
+    /// The robot's name.
+    pub robot: String,
+    /// Frames retargeted.
+    pub frames: usize,
+    /// The robot's degrees of freedom.
+    pub dofs: usize,
+    /// Frame·joint pairs outside the joint limits.
+    pub limit_violations: usize,
+    /// Frame·joint pairs whose speed exceeds the joint's velocity limit.
+    pub velocity_limit_violations: usize,
+    /// Mean over frames and TCPs of the hand position error, mm.
+    pub tcp_error_mm_mean: f64,
+    /// 95th percentile of the hand position error, mm.
+    pub tcp_error_mm_p95: f64,
+    /// Mean of the per-frame joint-angle similarity term.
+    pub joint_term_mean: f64,
+    /// Frames solved per second of wall-clock time.
+    pub frames_per_second: f64,
+    /// Per-frame curves: `time_s`, then `{tcp}_error_mm` for each TCP.
+    pub per_frame: PerFrame,
+}
+
+/// Named per-frame curves, serialised as one JSON object in their order.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct PerFrame(pub Vec<(String, Vec<f64>)>);
+
+impl Serialize for PerFrame {
+    fn serialize<S: Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
+        let mut map = serializer.serialize_map(Some(self.0.len()))?;
+        for (name, values) in &self.0 {
+            map.serialize_entry(name, values)?;
+        }
+        map.end()
+    }
+}
+
+impl RetargetReport {
+    /// The report of `motion`, retargeted onto `robot`.
+    pub fn of(robot: &Robot, motion: &RobotMotion) -> RetargetReport {
+        RetargetReport {
+            robot: robot.name().to_string(),
+            frames: motion.frames(),
+            dofs: robot.dof_count(),
+            limit_violations: count_limit_violations(robot, motion),
+            velocity_limit_violations: count_velocity_violations(robot, motion),
+            tcp_error_mm_mean: mean(&motion.tcp_error_mm),
+            tcp_error_mm_p95: p95(&motion.tcp_error_mm),
+            joint_term_mean: mean(&motion.joint_term),
+            frames_per_second: motion.frames() as f64 / motion.solve_time_s.max(1e-9),
+            per_frame: per_frame(motion),
+        }
+    }
+}
+
+fn per_frame(motion: &RobotMotion) -> PerFrame {
+    let mut curves = vec![("time_s".to_string(), motion.timesteps_s.clone())];
+    let tcps = motion.tcp_names.len();
+    for (i, name) in motion.tcp_names.iter().enumerate() {
+        let errors = (0..motion.frames())
+            .map(|f| motion.tcp_error_mm[f * tcps + i])
+            .collect();
+        curves.push((format!("{name}_error_mm"), errors));
+    }
+    PerFrame(curves)
+}
+
+fn p95(values: &[f64]) -> f64 {
+    if values.is_empty() {
+        return 0.0;
+    }
+    mmm::stats::quantile(values, 0.95)
+}
+
+fn mean(values: &[f64]) -> f64 {
+    if values.is_empty() {
+        return 0.0;
+    }
+    mmm::stats::mean(values)
+}
