@@ -529,32 +529,50 @@ impl fmt::Display for Evaluation {
             "fold databases: {:.0} frames, {:.1} layers, {:.0} bottom nodes (mean)",
             self.db_frames, self.db_layers, self.db_bottom_nodes
         )?;
-        writeln!(
-            f,
-            "{:<36} {:>10} {:>13} {:>18}",
-            "method", "rmse_mm", "clip_rmse_mm", "mse_last_0.5s_m2"
-        )?;
-        for m in &self.methods {
-            writeln!(
-                f,
-                "{:<36} {:>10.1} {:>13.1} {:>18.3e}",
-                m.method, m.rmse_mm, m.clip_rmse_mm, m.mse_last_0_5s_m2
-            )?;
-        }
+        let methods = self.methods.iter().map(|m| {
+            let mut row = vec![m.method.clone()];
+            row.extend([m.rmse_mm, m.clip_rmse_mm].map(|e| format!("{e:.1}")));
+            row.push(format!("{:.3e}", m.mse_last_0_5s_m2));
+            row
+        });
+        let header = ["method", "rmse_mm", "clip_rmse_mm", "mse_last_0.5s_m2"];
+        write_table(f, &header, &[-36, 10, 13, 18], methods)?;
         let l = &self.lead_time;
         writeln!(f, "lead time (passer arrival - receiver onset): synthesised median {:.3} s ({:.0} % early), true receiver {:.3} s", l.median_s, 100.0 * l.positive_share, l.true_receiver_median_s)?;
-        writeln!(
-            f,
-            "{:>7} {:>11} {:>9} {:>9}",
-            "window", "median_us", "p95_us", "rmse_mm"
-        )?;
-        for t in &self.search_time {
-            writeln!(
-                f,
-                "{:>7} {:>11.1} {:>9.1} {:>9.1}",
-                t.window_frames, t.median_us, t.p95_us, t.rmse_mm
-            )?;
-        }
-        Ok(())
+        let times = self.search_time.iter().map(|t| {
+            let figures = [t.median_us, t.p95_us, t.rmse_mm].map(|v| format!("{v:.1}"));
+            std::iter::once(t.window_frames.to_string())
+                .chain(figures)
+                .collect()
+        });
+        let header = ["window", "median_us", "p95_us", "rmse_mm"];
+        write_table(f, &header, &[7, 11, 9, 9], times)
     }
+}
+
+/// A table of `header` and `rows`, columns space-separated in `widths` (right-aligned; a
+/// negative width left-aligns).
+fn write_table(
+    f: &mut fmt::Formatter<'_>,
+    header: &[&str],
+    widths: &[isize],
+    rows: impl Iterator<Item = Vec<String>>,
+) -> fmt::Result {
+    let line = |f: &mut fmt::Formatter<'_>, cells: &[&str]| {
+        let padded: Vec<String> = cells
+            .iter()
+            .zip(widths)
+            .map(|(cell, &w)| match w {
+                w if w < 0 => format!("{cell:<0$}", w.unsigned_abs()),
+                w => format!("{cell:>0$}", w.unsigned_abs()),
+            })
+            .collect();
+        writeln!(f, "{}", padded.join(" "))
+    };
+    line(f, header)?;
+    for row in rows {
+        let cells: Vec<&str> = row.iter().map(String::as_str).collect();
+        line(f, &cells)?;
+    }
+    Ok(())
 }

@@ -121,6 +121,16 @@ pub(crate) struct Rows {
     pub(crate) present: Vec<bool>,
 }
 
+impl Rows {
+    pub(crate) fn new(times: Vec<f64>, pos: Vec<[f64; 3]>, present: Vec<bool>) -> Rows {
+        Rows {
+            times,
+            pos,
+            present,
+        }
+    }
+}
+
 /// The marker motion of a text format: every point a marker, times from the file.
 pub(crate) fn marker_motion(
     labels: Vec<String>,

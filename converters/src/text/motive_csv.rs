@@ -116,16 +116,7 @@ pub fn parse(text: &str) -> Result<MarkerMotion, ParseError> {
         }
     }
     let labels = cols.into_iter().map(|(l, _)| l).collect();
-    let rows = super::Rows {
-        times,
-        pos,
-        present,
-    };
-    Ok(super::marker_motion(
-        labels,
-        rate_hz,
-        (units, units_stored),
-        rows,
-        warnings,
-    ))
+    let rows = super::Rows::new(times, pos, present);
+    let units = (units, units_stored);
+    Ok(super::marker_motion(labels, rate_hz, units, rows, warnings))
 }

@@ -111,18 +111,9 @@ pub fn parse(text: &str) -> Result<MarkerMotion, ParseError> {
         check_time_increases(&times, line)?;
         push_triples(&cells, from, n, line, &mut pos, &mut present)?;
     }
-    let rows = super::Rows {
-        times,
-        pos,
-        present,
-    };
-    Ok(super::marker_motion(
-        labels,
-        rate_hz,
-        (LengthUnit::Mm, None),
-        rows,
-        warnings,
-    ))
+    let rows = super::Rows::new(times, pos, present);
+    let units = (LengthUnit::Mm, None);
+    Ok(super::marker_motion(labels, rate_hz, units, rows, warnings))
 }
 
 /// The line of `FREQUENCY` (for an error about the rate), else the file.

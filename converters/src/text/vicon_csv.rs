@@ -105,16 +105,7 @@ pub fn parse(text: &str) -> Result<MarkerMotion, ParseError> {
         times.push(times.len() as f64 / rate_hz);
         push_triples(&cells, 2, n, line, &mut pos, &mut present)?;
     }
-    let rows = super::Rows {
-        times,
-        pos,
-        present,
-    };
-    Ok(super::marker_motion(
-        labels,
-        rate_hz,
-        (units, units_stored),
-        rows,
-        warnings,
-    ))
+    let rows = super::Rows::new(times, pos, present);
+    let units = (units, units_stored);
+    Ok(super::marker_motion(labels, rate_hz, units, rows, warnings))
 }

@@ -251,28 +251,28 @@ impl BoundedLm {
         validate_inputs(n, bounds, prior, x)?;
         self.ws.prepare(m, n)?;
         bounds.project(x);
-        let mut state = self.start(problem, bounds, prior, x)?;
+        let c = Constraints { bounds, prior };
+        let mut state = self.start(problem, c, x)?;
         let initial_cost = state.cost;
-        let termination = self.iterate(problem, bounds, prior, x, &mut state);
-        Ok(self.report(bounds, prior, x, &state, initial_cost, termination))
+        let termination = self.iterate(problem, c, x, &mut state);
+        Ok(self.report(c, x, &state, initial_cost, termination))
     }
 
     /// Evaluates r and J at the start point and initialises H, g, D and λ.
     fn start<P: LeastSquares + ?Sized>(
         &mut self,
         problem: &mut P,
-        bounds: &Bounds,
-        prior: Option<&Prior<'_>>,
+        c: Constraints<'_>,
         x: &[f64],
     ) -> Result<State, SolveError> {
         let ws = &mut self.ws;
         ws.jac.fill(0.0);
         problem.residuals_and_jacobian(x, &mut ws.r, &mut ws.jac);
         check_start_finite(&ws.r, &ws.jac, ws.n)?;
-        ws.linearise(x, bounds, prior);
+        ws.linearise(x, c.bounds, c.prior);
         let scale = ws.init_damping(self.options.marquardt_scaling);
         Ok(State {
-            cost: objective(&ws.r, x, prior),
+            cost: objective(&ws.r, x, c.prior),
             lambda: self.options.initial_damping * scale,
             nu: 2.0,
             lambda_min: 1e-16 * scale,
@@ -288,20 +288,19 @@ impl BoundedLm {
     fn iterate<P: LeastSquares + ?Sized>(
         &mut self,
         problem: &mut P,
-        bounds: &Bounds,
-        prior: Option<&Prior<'_>>,
+        c: Constraints<'_>,
         x: &mut [f64],
         state: &mut State,
     ) -> Termination {
         loop {
-            if projected_gradient_norm(x, &self.ws.grad, bounds) <= self.options.gtol {
+            if projected_gradient_norm(x, &self.ws.grad, c.bounds) <= self.options.gtol {
                 return Termination::ProjectedGradient;
             }
             if state.iterations >= self.options.max_iterations {
                 return self.failure_or(state, Termination::MaxIterations);
             }
             state.iterations += 1;
-            match self.trial(problem, bounds, prior, x, state) {
+            match self.trial(problem, c, x, state) {
                 Trial::Finished(t) => return t,
                 Trial::Rejected => {
                     if !raise_damping(state) {
@@ -313,7 +312,7 @@ impl BoundedLm {
                     decrease,
                     old_cost,
                 } => {
-                    if let Some(t) = self.accept(problem, bounds, prior, x, state, rho) {
+                    if let Some(t) = self.accept(problem, c, x, state, rho) {
                         return t;
                     }
                     if decrease <= self.options.ftol * old_cost {
@@ -338,13 +337,12 @@ impl BoundedLm {
     fn trial<P: LeastSquares + ?Sized>(
         &mut self,
         problem: &mut P,
-        bounds: &Bounds,
-        prior: Option<&Prior<'_>>,
+        c: Constraints<'_>,
         x: &[f64],
         state: &mut State,
     ) -> Trial {
         let ws = &mut self.ws;
-        if !ws.bounded_step(x, bounds, state.lambda) {
+        if !ws.bounded_step(x, c.bounds, state.lambda) {
             return Trial::Rejected;
         }
         if norm2(&ws.step) <= self.options.xtol * (norm2(x) + self.options.xtol) {
@@ -357,7 +355,7 @@ impl BoundedLm {
         let predicted = ws.predicted_decrease();
         problem.residuals(&ws.x_trial, &mut ws.r_trial);
         state.residual_evals += 1;
-        let decrease = cost_decrease(&ws.r, &ws.r_trial, x, &ws.x_trial, prior);
+        let decrease = cost_decrease(&ws.r, &ws.r_trial, x, &ws.x_trial, c.prior);
         state.last_trial_non_finite = !decrease.is_finite();
         // `decrease > 0` is false for NaN, so a non-finite trial is simply rejected.
         if !(decrease > 0.0 && predicted > 0.0) {
@@ -374,8 +372,7 @@ impl BoundedLm {
     fn accept<P: LeastSquares + ?Sized>(
         &mut self,
         problem: &mut P,
-        bounds: &Bounds,
-        prior: Option<&Prior<'_>>,
+        c: Constraints<'_>,
         x: &mut [f64],
         state: &mut State,
         rho: f64,
@@ -383,7 +380,7 @@ impl BoundedLm {
         let ws = &mut self.ws;
         x.copy_from_slice(&ws.x_trial);
         std::mem::swap(&mut ws.r, &mut ws.r_trial);
-        state.cost = objective(&ws.r, x, prior);
+        state.cost = objective(&ws.r, x, c.prior);
         state.accepted += 1;
         ws.jac.fill(0.0);
         problem.jacobian(x, &mut ws.jac);
@@ -393,7 +390,7 @@ impl BoundedLm {
             ws.grad.fill(f64::NAN);
             return Some(Termination::NonFiniteJacobian);
         }
-        ws.linearise(x, bounds, prior);
+        ws.linearise(x, c.bounds, c.prior);
         if self.options.marquardt_scaling {
             ws.update_damping();
         }
@@ -405,15 +402,14 @@ impl BoundedLm {
 
     fn report(
         &self,
-        bounds: &Bounds,
-        prior: Option<&Prior<'_>>,
+        c: Constraints<'_>,
         x: &[f64],
         state: &State,
         initial_cost: f64,
         termination: Termination,
     ) -> Report {
         let ws = &self.ws;
-        let (active_bounds, locked) = count_active(x, &ws.grad, bounds);
+        let (active_bounds, locked) = count_active(x, &ws.grad, c.bounds);
         let residual_cost = 0.5 * ws.r.iter().map(|v| v * v).sum::<f64>();
         Report {
             termination,
@@ -422,9 +418,9 @@ impl BoundedLm {
             residual_evaluations: state.residual_evals,
             jacobian_evaluations: state.jacobian_evals,
             initial_cost,
-            cost: objective(&ws.r, x, prior),
+            cost: objective(&ws.r, x, c.prior),
             residual_cost,
-            projected_gradient: projected_gradient_norm(x, &ws.grad, bounds),
+            projected_gradient: projected_gradient_norm(x, &ws.grad, c.bounds),
             active_bounds,
             locked,
         }
@@ -435,6 +431,13 @@ impl BoundedLm {
     fn capacities(&self) -> Vec<usize> {
         self.ws.capacities()
     }
+}
+
+/// What a solve minimises over: the box, and the prior when there is one.
+#[derive(Clone, Copy)]
+struct Constraints<'a> {
+    bounds: &'a Bounds,
+    prior: Option<&'a Prior<'a>>,
 }
 
 fn validate_inputs(
@@ -595,7 +598,16 @@ mod tests {
             let mut lm = BoundedLm::default();
             let x = [0.3, -0.2];
             lm.ws.prepare(3, 2).expect("small");
-            let state = lm.start(&mut problem, &bounds, None, &x).expect("finite");
+            let state = lm
+                .start(
+                    &mut problem,
+                    Constraints {
+                        bounds: &bounds,
+                        prior: None,
+                    },
+                    &x,
+                )
+                .expect("finite");
             assert!(lm.ws.bounded_step(&x, &bounds, 0.5));
             let predicted = lm.ws.predicted_decrease();
             let (xt, mut r) = (lm.ws.x_trial.clone(), [0.0; 3]);
