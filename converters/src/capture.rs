@@ -331,14 +331,7 @@ fn choose_up(
                 format.as_str()
             )));
         }
-        (UpSource::Detected, _) => notes.push(format!(
-            "up axis {} found in the markers (C3D has no standard; a given up axis overrides)",
-            choice.up
-        )),
-        (UpSource::Assumed, _) => notes.push(
-            "up axis z assumed: the markers show no clear vertical (a given up axis overrides)"
-                .to_string(),
-        ),
+        // A detected or assumed axis is no note here: `Capture::up` says how it was chosen.
         _ => {}
     }
     if !choice.up.is_mmm() && format != Format::Bvh && choice.source != UpSource::Detected {

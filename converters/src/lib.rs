@@ -28,6 +28,7 @@ pub mod axes;
 pub mod bvh;
 pub mod c3d;
 pub mod capture;
+mod capture_summary;
 pub mod error;
 pub mod export;
 pub mod fit;
@@ -41,5 +42,6 @@ pub mod text;
 pub mod trc;
 
 pub use capture::{Capture, Format};
+pub use capture_summary::CaptureSummary;
 pub use error::{CaptureError, ParseError, Place};
 pub use marker::{Analog, Event, LengthUnit, MarkerMotion, PointKind, Positions};

@@ -36,19 +36,23 @@ use crate::motion::Sensor;
 /// The `type` of the sensor.
 pub const SENSOR_TYPE: &str = "Events";
 
-/// A labelled instant.
-#[derive(Debug, Clone, PartialEq, Default)]
+/// A labelled instant. Serialises as `{label, time_s, context, subject, icon_id}`, empty fields
+/// left out.
+#[derive(Debug, Clone, PartialEq, Default, serde::Serialize)]
 pub struct Event {
     /// What happened, e.g. `Foot Strike` (C3D `EVENT:LABELS`).
     pub label: String,
-    /// The side or context (C3D `EVENT:CONTEXTS`: `Left`, `Right`, `General`); empty where absent.
-    pub context: String,
     /// Seconds. In a capture: in the capture's time base (its frame 1 at 0 s); in an
     /// [`EventSensor`]: in the motion's time base.
     pub time_s: f64,
+    /// The side or context (C3D `EVENT:CONTEXTS`: `Left`, `Right`, `General`); empty where absent.
+    #[serde(skip_serializing_if = "String::is_empty")]
+    pub context: String,
     /// The subject the event belongs to (C3D `EVENT:SUBJECTS`); empty where absent.
+    #[serde(skip_serializing_if = "String::is_empty")]
     pub subject: String,
     /// The display icon (C3D `EVENT:ICON_IDS`), where present.
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub icon_id: Option<i32>,
 }
 

@@ -23,6 +23,7 @@ pub mod model;
 pub mod motion;
 pub mod solve;
 pub mod stats;
+pub mod summary;
 pub mod warning;
 pub mod xml;
 

@@ -3,7 +3,8 @@
 //! Tools and tests match on the [`WarningKind`], never on the message text.
 
 /// What kind of loss or guess a warning reports.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
 #[non_exhaustive]
 pub enum WarningKind {
     /// The file holds less than it declares (frames, rows, samples): it may be cut off.
@@ -56,7 +57,7 @@ impl std::fmt::Display for WarningKind {
 
 /// A warning: its kind, what happened in the user's words, and where (a file, a line, a frame,
 /// a parameter), when there is one place.
-#[derive(Debug, Clone, PartialEq, Eq, Hash)]
+#[derive(Debug, Clone, PartialEq, Eq, Hash, serde::Serialize)]
 pub struct Warning {
     /// What sort of warning it is; [`WarningKind::as_str`] gives the machine-readable name.
     pub kind: WarningKind,

@@ -30,10 +30,19 @@ pub fn read_with(
     for note in &capture.notes {
         crate::log::note(note);
     }
-    let up_chosen = matches!(capture.up.source, UpSource::Detected | UpSource::Assumed);
-    let up_doubted = has(&capture.warnings, mmm::WarningKind::Contradicted);
-    if up_chosen || up_doubted {
-        crate::log::note("choose the file's up axis with --up");
+    // How the reader chose the up axis is in `capture.up`; the flag that overrides it is the CLI's.
+    match capture.up.source {
+        UpSource::Detected => crate::log::note(format!(
+            "up axis {} found in the markers (C3D has no standard; --up overrides)",
+            capture.up.up
+        )),
+        UpSource::Assumed => crate::log::note(
+            "up axis z assumed: the markers show no clear vertical (--up overrides)",
+        ),
+        _ if has(&capture.warnings, mmm::WarningKind::Contradicted) => {
+            crate::log::note("give the file's up axis with --up if the data is right")
+        }
+        _ => {}
     }
     if options.bvh_unit.is_none() {
         bvh_unit_hint(&capture.warnings);

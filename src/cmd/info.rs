@@ -2,11 +2,11 @@
 
 use std::path::{Path, PathBuf};
 
-use serde_json::{json, Map, Value};
+use serde_json::{json, Value};
 
 use super::input::{self, InputKind};
 use crate::exit::{self, Outcome};
-use mmm::{Motion, MotionFile, Sensor};
+use mmm::MotionFile;
 
 #[derive(clap::Args)]
 pub struct Args {
@@ -29,7 +29,7 @@ pub struct Args {
 pub fn run(args: Args) -> exit::Result {
     let mut warnings = Vec::new();
     let info = match input::kind(&args.file)? {
-        InputKind::Motion => motion_file_json(&input::read_motions(&args.file)?),
+        InputKind::Motion => motion_file_json(&input::read_motions(&args.file)?)?,
         InputKind::Model => model_json(&args.file)?,
         InputKind::HandoverDb => {
             serde_json::to_value(mmm_handover::Database::load(&args.file)?.summary())?
@@ -41,7 +41,7 @@ pub fn run(args: Args) -> exit::Result {
             };
             let capture = super::capture::read_with(&args.file, args.mapping.as_deref(), options)?;
             warnings = capture.warnings.clone();
-            capture_json(&capture)
+            serde_json::to_value(capture.summary())?
         }
     };
     if args.json {
@@ -54,83 +54,8 @@ pub fn run(args: Args) -> exit::Result {
 }
 
 /// The `--json` document of a motion file.
-pub fn motion_file_json(file: &MotionFile) -> Value {
-    json!({
-        "format": file.format.as_str(),
-        "motions": file.motions.iter().map(motion_json).collect::<Vec<_>>(),
-    })
-}
-
-fn motion_json(m: &Motion) -> Value {
-    let mut o = Map::new();
-    o.insert("name".into(), json!(m.name));
-    o.insert("kind".into(), json!(m.kind().as_str()));
-    if let Some(model) = &m.model {
-        o.insert("model".into(), json!(model.path));
-    }
-    if let Some(h) = m.height_m() {
-        o.insert("height_m".into(), json!(h));
-    }
-    if let Some(kg) = m.mass_kg() {
-        o.insert("mass_kg".into(), json!(kg));
-    }
-    o.insert(
-        "sensors".into(),
-        m.sensors.iter().map(sensor_json).collect(),
-    );
-    Value::Object(o)
-}
-
-fn sensor_json(s: &Sensor) -> Value {
-    let times = s.timesteps_s();
-    let mut o = Map::new();
-    o.insert("type".into(), json!(s.type_name()));
-    o.insert("frames".into(), json!(s.frame_count()));
-    if let (Some(first), Some(last)) = (times.first(), times.last()) {
-        o.insert("duration_s".into(), json!(round(last - first, 9)));
-    }
-    if let Some(rate) = rate_hz(times) {
-        o.insert("rate_hz".into(), json!(round(rate, 6)));
-    }
-    match s {
-        Sensor::Kinematic(k) => {
-            o.insert("joints".into(), json!(k.joints));
-        }
-        Sensor::MoCapMarker(m) => {
-            o.insert("markers".into(), json!(m.labels));
-        }
-        _ => {}
-    }
-    if let Some(events) = mmm::events::EventSensor::from_sensor(s) {
-        o.insert("frames".into(), json!(events.events.len()));
-        if let Some(frame) = events.first_frame {
-            o.insert("first_frame".into(), json!(frame));
-        }
-        o.insert("time_offset_s".into(), json!(events.time_offset_s));
-        o.insert("events".into(), events_json(&events.events));
-    }
-    Value::Object(o)
-}
-
-/// Sampling rate from the median time step (robust to a dropped frame).
-pub fn rate_hz(times: &[f64]) -> Option<f64> {
-    let mut steps: Vec<f64> = times
-        .windows(2)
-        .map(|w| w[1] - w[0])
-        .filter(|d| *d > 0.0)
-        .collect();
-    if steps.is_empty() {
-        return None;
-    }
-    steps.sort_by(f64::total_cmp);
-    Some(1.0 / steps[steps.len() / 2])
-}
-
-/// Round to `decimals` places, so that 99.99999999999991 Hz reads 100 and 10.6000000001 s 10.6
-/// (dividing by the power of ten gives the double nearest the decimal).
-fn round(x: f64, decimals: i32) -> f64 {
-    let scale = 10f64.powi(decimals);
-    (x * scale).round() / scale
+pub fn motion_file_json(file: &MotionFile) -> anyhow::Result<Value> {
+    Ok(serde_json::to_value(mmm::summary::FileSummary::of(file))?)
 }
 
 fn model_json(path: &Path) -> anyhow::Result<Value> {
@@ -240,77 +165,4 @@ fn plain(v: &Value) -> String {
         Value::String(s) => s.clone(),
         other => other.to_string(),
     }
-}
-
-/// The `mmm info CAPTURE --json` object: format, points, frames, rates, units, labels, point
-/// kinds, analog channels, C3D processor/storage, events. Fields that do not apply are omitted.
-fn capture_json(capture: &mmm_converters::Capture) -> Value {
-    let m = &capture.markers;
-    let mut o = Map::new();
-    o.insert("format".into(), json!(capture.format.as_str()));
-    o.insert("points".into(), json!(m.points()));
-    o.insert("frames".into(), json!(m.frames));
-    o.insert("rate_hz".into(), json!(m.rate_hz));
-    o.insert("units".into(), json!(m.units.as_str()));
-    o.insert("labels".into(), json!(m.labels));
-    o.insert(
-        "point_kinds".into(),
-        json!(m.kinds.iter().map(|k| k.as_str()).collect::<Vec<_>>()),
-    );
-    if capture.format == mmm_converters::capture::Format::C3d || m.analog.channels() > 0 {
-        o.insert("analog_channels".into(), json!(m.analog.channels()));
-    }
-    if m.analog.channels() > 0 {
-        o.insert("analog_rate_hz".into(), json!(m.analog.rate_hz));
-        o.insert("analog_labels".into(), json!(m.analog.labels));
-    }
-    if let Some((p, s)) = capture.c3d {
-        o.insert("processor".into(), json!(p.as_str()));
-        o.insert("storage".into(), json!(s.as_str()));
-    }
-    if !capture.warnings.is_empty() {
-        let warnings: Vec<Value> = capture
-            .warnings
-            .iter()
-            .map(|w| json!({"kind": w.kind.as_str(), "message": w.message, "place": w.place}))
-            .collect();
-        o.insert("warnings".into(), Value::Array(warnings));
-    }
-    if let Some(h) = m.subject_height_m {
-        o.insert("subject_height_m".into(), json!(h));
-    }
-    if let Some(kg) = m.subject_mass_kg {
-        o.insert("subject_mass_kg".into(), json!(kg));
-    }
-    o.insert("up".into(), json!(capture.up.up.to_string()));
-    o.insert("up_source".into(), json!(capture.up.source.as_str()));
-    if !m.events.is_empty() {
-        o.insert("events".into(), events_json(&m.events));
-    }
-    if let Some(frame) = m.first_frame.filter(|&f| f > 1) {
-        o.insert("first_frame".into(), json!(frame));
-        o.insert("time_offset_s".into(), json!(m.time_offset_s()));
-    }
-    Value::Object(o)
-}
-
-/// Events as JSON objects `{label, time_s, context, subject, icon_id}`, empty fields left out.
-fn events_json(events: &[mmm::events::Event]) -> Value {
-    events
-        .iter()
-        .map(|e| {
-            let mut o = Map::new();
-            o.insert("label".into(), json!(e.label));
-            o.insert("time_s".into(), json!(e.time_s));
-            for (key, value) in [("context", &e.context), ("subject", &e.subject)] {
-                if !value.is_empty() {
-                    o.insert(key.into(), json!(value));
-                }
-            }
-            if let Some(icon) = e.icon_id {
-                o.insert("icon_id".into(), json!(icon));
-            }
-            Value::Object(o)
-        })
-        .collect()
 }

@@ -73,43 +73,23 @@ fn motion_warnings(m: &Motion) -> Vec<String> {
     if m.kind() != MotionKind::Human {
         return Vec::new();
     }
-    let model = mmm::model::reference_model();
-    let (lower, upper) = (model.lower_limits(), model.upper_limits());
-    let mut unknown = Vec::new();
-    let mut outside: Vec<(String, usize, f64)> = Vec::new(); // joint, frames, largest excess (rad)
-    for k in m.kinematic_sensors() {
-        let n = k.joints.len();
-        for (c, joint) in k.joints.iter().enumerate() {
-            let Some(dof) = model.joint_index(joint) else {
-                unknown.push(joint.as_str());
-                continue;
-            };
-            let excess = (0..k.frames()).map(|f| {
-                let v = k.positions[f * n + c];
-                (lower[dof] - v).max(v - upper[dof])
-            });
-            let excess: Vec<f64> = excess.filter(|e| *e > LIMIT_SLACK_RAD).collect();
-            if let Some(worst) = excess.iter().copied().reduce(f64::max) {
-                outside.push((joint.clone(), excess.len(), worst));
-            }
-        }
-    }
+    let check = mmm::model::limits::check_limits(m);
     let mut warnings = Vec::new();
-    if !unknown.is_empty() {
+    if !check.unknown_joints.is_empty() {
         warnings.push(format!(
             "{} joints not in the reference model: {}",
-            unknown.len(),
-            unknown.join(", ")
+            check.unknown_joints.len(),
+            check.unknown_joints.join(", ")
         ));
     }
-    if let Some((joint, frames, worst)) = outside.iter().max_by(|a, b| a.2.total_cmp(&b.2)) {
+    if let Some(worst) = check.worst() {
         warnings.push(format!(
-            "{} joints outside the reference model's limits (worst: {joint} by {worst:.3} rad, in {frames} frames)",
-            outside.len()
+            "{} joints outside the reference model's limits (worst: {} by {:.3} rad, in {} frames)",
+            check.outside.len(),
+            worst.joint,
+            worst.worst_rad,
+            worst.frames
         ));
     }
     warnings
 }
-
-/// Files store limits with 6 significant digits; a value on the limit may differ by that much.
-const LIMIT_SLACK_RAD: f64 = 1e-5;

@@ -40,6 +40,7 @@
 //! ```
 
 mod for_motion;
+pub mod limits;
 #[rustfmt::skip]
 mod reference_data;
 pub mod simox;
