@@ -6,9 +6,11 @@
 //! `PathBuf` argument of the CLI has a role there (a unit test walks the command tree to make sure
 //! a new flag cannot be forgotten), so no command collects its own.
 
-use std::path::{Component, Path, PathBuf};
+use std::path::{Path, PathBuf};
 
 use clap::{ArgMatches, Command};
+
+use mmm::io::{file_id, kind_of, require_regular, resolve};
 
 use crate::output::is_stdout;
 
@@ -155,22 +157,14 @@ fn check_named(named: &[Named]) -> anyhow::Result<()> {
             Role::NameOrConfig if n.path.exists() && !n.path.is_dir() => None,
             _ => continue,
         };
-        match std::fs::metadata(&n.path) {
-            Err(_) => continue, // the command says it is missing
-            Ok(m) if m.is_file() => {}
-            Ok(m) if m.is_dir() => match folder_files {
-                Some(exts) => {
-                    folders.push((n, resolve(&n.path), exts));
-                    continue;
-                }
-                None => anyhow::bail!("{}: is a directory, not a file", n.path.display()),
-            },
-            Ok(m) => anyhow::bail!(
-                "{}: not a regular file ({}); mmm reads only regular files",
-                n.path.display(),
-                kind_of(&m)
-            ),
+        let Ok(meta) = std::fs::metadata(&n.path) else {
+            continue; // the command says it is missing
+        };
+        if let (true, Some(exts)) = (meta.is_dir(), folder_files) {
+            folders.push((n, resolve(&n.path), exts));
+            continue;
         }
+        require_regular(&n.path)?;
         read.push((n, resolve(&n.path)));
     }
     let mut written: Vec<(&Named, Option<PathBuf>)> = Vec::new();
@@ -315,90 +309,9 @@ fn check_output(
     }
 }
 
-/// Device and inode of an existing file: a hard link to an input is the input.
-#[cfg(unix)]
-fn file_id(path: &Path) -> Option<(u64, u64)> {
-    use std::os::unix::fs::MetadataExt;
-    let m = std::fs::metadata(path).ok()?;
-    Some((m.dev(), m.ino()))
-}
-
-#[cfg(not(unix))]
-fn file_id(_path: &Path) -> Option<(u64, u64)> {
-    None
-}
-
 fn extension(path: &Path) -> Option<String> {
     path.extension()
         .map(|e| e.to_string_lossy().to_ascii_lowercase())
-}
-
-/// "device", "FIFO", "socket".
-pub fn kind_of(meta: &std::fs::Metadata) -> &'static str {
-    #[cfg(unix)]
-    {
-        use std::os::unix::fs::FileTypeExt;
-        let t = meta.file_type();
-        if t.is_fifo() {
-            return "FIFO";
-        }
-        if t.is_socket() {
-            return "socket";
-        }
-        if t.is_char_device() || t.is_block_device() {
-            return "device";
-        }
-    }
-    if meta.is_dir() {
-        "directory"
-    } else {
-        "special file"
-    }
-}
-
-/// The real path of `path`, following symlinks; for a file that does not exist yet, its folder's
-/// real path and its name (and for a folder that does not exist either, the path made absolute
-/// with `.` and `..` taken out).
-pub fn resolve(path: &Path) -> PathBuf {
-    if let Ok(real) = path.canonicalize() {
-        return real;
-    }
-    let absolute = std::env::current_dir()
-        .map(|d| d.join(path))
-        .unwrap_or_else(|_| path.to_path_buf());
-    let mut clean = PathBuf::new();
-    for c in absolute.components() {
-        match c {
-            Component::ParentDir => {
-                clean.pop();
-            }
-            Component::CurDir => {}
-            other => clean.push(other),
-        }
-    }
-    match (clean.parent(), clean.file_name()) {
-        (Some(dir), Some(name)) => match dir.canonicalize() {
-            Ok(dir) => dir.join(name),
-            Err(_) => clean,
-        },
-        _ => clean,
-    }
-}
-
-/// Whether `path` can be read as a file: refuse FIFOs, devices and sockets (reading a FIFO blocks
-/// until a writer comes) and folders, with an error naming the file. A missing file passes (its
-/// reader says it is missing).
-pub fn require_regular(path: &Path) -> anyhow::Result<()> {
-    match std::fs::metadata(path) {
-        Ok(m) if m.is_file() => Ok(()),
-        Ok(m) if m.is_dir() => anyhow::bail!("{}: is a directory, not a file", path.display()),
-        Ok(m) => anyhow::bail!(
-            "{}: not a regular file ({}); mmm reads only regular files",
-            path.display(),
-            kind_of(&m)
-        ),
-        Err(_) => Ok(()),
-    }
 }
 
 #[cfg(test)]
@@ -613,16 +526,5 @@ mod tests {
             "{m}"
         );
         assert!(require_regular(&fifo).is_err());
-    }
-
-    #[test]
-    fn a_missing_output_resolves_through_its_folder() {
-        let dir = tempfile::tempdir().unwrap();
-        let real = dir.path().canonicalize().unwrap();
-        assert_eq!(resolve(&dir.path().join("new.csv")), real.join("new.csv"));
-        assert_eq!(
-            resolve(&dir.path().join("sub/../new.csv")),
-            real.join("new.csv")
-        );
     }
 }

@@ -8,6 +8,7 @@
 //! - [`kinematics`]: one kinematic-tree type, forward kinematics and Jacobians.
 //! - [`events`]: a motion's labelled instants (gait events) and capture start, as an `Events` sensor.
 //! - [`stats`]: mean and quantiles, one definition for every report.
+//! - [`io`]: outputs written atomically (temporary file, rename), and file-system facts about paths.
 //! - [`solve`]: bounded (box-constrained) Levenberg–Marquardt shared by fitting and retargeting.
 //!
 //! Units are in names: `_mm`, `_m`, `_rad`, `_s`. Positions are in the world frame unless a name says
@@ -18,6 +19,7 @@ pub mod element;
 pub mod error;
 pub mod events;
 pub mod file;
+pub mod io;
 pub mod kinematics;
 pub mod model;
 pub mod motion;

@@ -116,7 +116,7 @@ fn is_pattern(path: &Path) -> bool {
 }
 
 fn wanted(path: &Path, selection: &Selection) -> bool {
-    if crate::output::temp_target(path).is_some() {
+    if mmm::io::temp_target(path).is_some() {
         return false;
     }
     path.extension().is_some_and(|e| {

@@ -259,7 +259,7 @@ pub fn check_paths(
     extensions: &[String],
     out_dir: &Path,
 ) -> anyhow::Result<()> {
-    use crate::paths::resolve;
+    use mmm::io::resolve;
     let usage = |text: String| crate::exit::usage(text);
     if let Some(Err((_, why))) = planned.iter().find(|p| p.is_err()) {
         return Err(usage(format!(
@@ -548,7 +548,7 @@ fn remove_stale_temps(jobs: &[Result<Job, (Job, String)>]) -> anyhow::Result<()>
     let outputs: std::collections::HashSet<PathBuf> = jobs
         .iter()
         .filter_map(|j| j.as_ref().ok())
-        .map(|j| crate::output::temp_key(&j.output))
+        .map(|j| mmm::io::temp_key(&j.output))
         .collect();
     let dirs: std::collections::BTreeSet<&Path> =
         outputs.iter().filter_map(|o| o.parent()).collect();
@@ -558,7 +558,7 @@ fn remove_stale_temps(jobs: &[Result<Job, (Job, String)>]) -> anyhow::Result<()>
         };
         for entry in entries.flatten() {
             let path = entry.path();
-            let ours = crate::output::temp_target(&path)
+            let ours = mmm::io::temp_target(&path)
                 .is_some_and(|target| outputs.contains(target.as_path()));
             if ours {
                 std::fs::remove_file(&path)

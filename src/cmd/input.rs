@@ -40,7 +40,7 @@ pub fn kind_of(probed: Option<&Kind>) -> InputKind {
 /// The probed kind of a regular file, `None` for content no probe knows; an empty file and
 /// UTF-16 XML are errors naming the file.
 pub fn probe(path: &Path) -> anyhow::Result<Option<Kind>> {
-    crate::paths::require_regular(path)?;
+    mmm::io::require_regular(path)?;
     match mmm_converters::probe::probe(path)? {
         Ok(kind) => Ok(Some(kind)),
         Err(Unrecognised::Unknown(_)) => Ok(None),
