@@ -1,5 +1,6 @@
 //! `mmm batch convert|export INPUTS... -o OUTDIR`: a single-file command over many files, in
-//! parallel, resumable and shardable (the engine is `crate::batch`).
+//! parallel, resumable and shardable (the engine is the `mmm-batch` crate, run through
+//! `crate::batch`).
 //!
 //! Each subcommand turns its options into a per-file closure ([`convert_job`], [`retarget_job`]).
 
@@ -9,7 +10,9 @@ use anyhow::bail;
 use clap::builder::PossibleValuesParser;
 
 use super::{convert, retarget};
-use crate::batch::{self, inputs, Done, Job, Settings, Shard};
+use mmm_batch::{inputs, Done, Job, Settings, Shard};
+
+use crate::batch;
 use crate::exit;
 use crate::paths::{CONVERT_FORMATS, RETARGET_FORMATS};
 
@@ -136,7 +139,7 @@ fn retarget_job(options: &retarget::Options) -> impl Fn(&Job) -> anyhow::Result<
             options: options.clone(),
         };
         let (outcome, frames) = retarget::retarget_file(&args)?;
-        Done::from_outcome(outcome, Some(frames))
+        batch::done(outcome, Some(frames))
     }
 }
 
@@ -149,7 +152,7 @@ fn convert_job(options: &convert::Options) -> impl Fn(&Job) -> anyhow::Result<Do
             options: options.clone(),
         };
         let converted = convert::convert_file(&args)?;
-        let mut done = Done::from_outcome(converted.outcome, converted.frames)?;
+        let mut done = batch::done(converted.outcome, converted.frames)?;
         done.rms_mm_mean = converted.rms_mm_mean;
         Ok(done)
     }
@@ -168,6 +171,7 @@ where
     let selection = inputs::Selection {
         extensions: &extensions,
         exclude: Some(&common.output),
+        not_input: Some(&batch::not_input),
     };
     let inputs = inputs::list(&common.inputs, &selection)?;
     if inputs.is_empty() {
@@ -176,15 +180,17 @@ where
             extensions.join(", ")
         );
     }
-    let planned = batch::plan(&inputs, &common.output, extension);
-    batch::check_paths(
+    let planned = mmm_batch::plan(&inputs, &common.output, extension);
+    let summary = common.summary.as_deref();
+    mmm_batch::check_paths(
         &inputs,
         &planned,
-        common.summary.as_deref(),
+        summary.filter(|s| !crate::output::is_stdout(s)),
         &common.inputs,
         &extensions,
         &common.output,
-    )?;
+    )
+    .map_err(|conflict| exit::usage(conflict.0))?;
     std::fs::create_dir_all(&common.output)
         .map_err(|e| anyhow::anyhow!("cannot create {}: {e}", common.output.display()))?;
     let settings = Settings {
@@ -192,12 +198,9 @@ where
         shard: common.shard,
         resume: common.resume,
         fail_fast: common.fail_fast,
-        summary: common.summary.clone(),
-        quiet: common.quiet,
         out_dir: common.output.clone(),
     };
-    let report = batch::run(planned, &settings, work)?;
-    Ok(report.outcome())
+    batch::run(planned, &settings, common.quiet, summary, work)
 }
 
 fn default_jobs() -> usize {

@@ -1,36 +1,148 @@
-//! The batch engine: one job = one input file → one output file, run in parallel with a per-file
-//! function that returns a [`Done`] or an error.
+#![warn(missing_docs)]
+//! # mmm-batch — the batch engine of the Master Motor Map suite
 //!
-//! The engine knows nothing about formats: `mmm batch convert|export` (src/cmd/batch.rs) give it a
-//! closure. It plans the outputs (mirroring each input's path below the output folder), picks the
-//! shard, skips up-to-date outputs under `--resume`, runs the jobs on a rayon pool with a progress
-//! bar, records every failure without stopping (unless `--fail-fast`), and writes the summary.
+//! One job = one input file → one output file, run in parallel with a per-file function that
+//! returns a [`Done`] or an error.
+//!
+//! The engine knows nothing about formats: the caller gives it a closure. It lists the inputs
+//! ([`inputs::list`]: files, folders walked recursively, glob patterns), plans the outputs
+//! ([`plan`]: each mirrors its input's path below the output folder), picks the shard, skips
+//! up-to-date outputs under `resume`, runs the jobs on a rayon pool, records every failure without
+//! stopping (unless `fail_fast`), and returns a [`Report`] whose [`Report::to_json`] is the
+//! summary. It never prints: a [`Progress`] hears of each file as it finishes.
+//!
+//! ```
+//! use std::io::Write;
+//! use std::path::PathBuf;
+//!
+//! use mmm_batch::{inputs, plan, run, Done, Settings};
+//!
+//! let dir = tempfile::tempdir()?;
+//! let (data, out) = (dir.path().join("data"), dir.path().join("out"));
+//! std::fs::create_dir_all(data.join("walks"))?;
+//! std::fs::write(data.join("a.txt"), "1 2 3")?;
+//! std::fs::write(data.join("walks/b.txt"), "4 5")?;
+//!
+//! let extensions = ["txt".to_string()];
+//! let selection = inputs::Selection {
+//!     extensions: &extensions,
+//!     exclude: Some(&out),
+//!     not_input: None,
+//! };
+//! let inputs = inputs::list(&[data], &selection)?;
+//! let settings = Settings {
+//!     jobs: 2,
+//!     shard: None,
+//!     resume: false,
+//!     fail_fast: false,
+//!     out_dir: out.clone(),
+//! };
+//! // Count the numbers of each file into `out/…/NAME.count`.
+//! let report = run(plan(&inputs, &out, "count"), &settings, &(), |job, _notes| {
+//!     let text = std::fs::read_to_string(&job.input)?;
+//!     let count = text.split_whitespace().count();
+//!     mmm::io::write_atomically(&job.output, |w| writeln!(w, "{count}"))?;
+//!     Ok::<_, std::io::Error>(Done::default())
+//! })?;
+//!
+//! assert_eq!(report.succeeded(), 2);
+//! assert_eq!(std::fs::read_to_string(out.join("walks/b.count"))?, "2\n");
+//! assert_eq!(report.to_json()["files"][0]["status"], "ok");
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
 
 pub mod inputs;
 
-use std::collections::HashMap;
+use std::collections::{BTreeSet, HashMap, HashSet};
+use std::fmt::Display;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Instant, SystemTime};
 
-use anyhow::Context;
-use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use rayon::prelude::*;
 use serde_json::{json, Value};
 
 pub use inputs::{Input, Shard};
 
-use crate::exit::Outcome;
-use crate::log;
+/// What can stop a batch before its files run (a file's own failure is in its [`FileReport`]).
+#[derive(Debug, thiserror::Error)]
+pub enum Error {
+    /// The pool of worker threads could not start.
+    #[error("cannot start the worker threads")]
+    Pool(#[source] rayon::ThreadPoolBuildError),
+    /// A temporary file an interrupted run left could not be removed.
+    #[error("cannot remove {}", path.display())]
+    RemoveTemp {
+        /// The temporary file.
+        path: PathBuf,
+        /// Why.
+        source: std::io::Error,
+    },
+    /// A folder could not be listed.
+    #[error("cannot list {}", path.display())]
+    List {
+        /// The folder.
+        path: PathBuf,
+        /// Why.
+        source: std::io::Error,
+    },
+    /// What a folder entry is could not be found out.
+    #[error("cannot stat {}", path.display())]
+    Stat {
+        /// The entry.
+        path: PathBuf,
+        /// Why.
+        source: std::io::Error,
+    },
+    /// A glob pattern that does not parse.
+    #[error("invalid pattern {}", pattern.display())]
+    Pattern {
+        /// The pattern.
+        pattern: PathBuf,
+        /// Why.
+        source: glob::PatternError,
+    },
+    /// A path matching a pattern could not be read.
+    #[error("expanding {}", pattern.display())]
+    Glob {
+        /// The pattern.
+        pattern: PathBuf,
+        /// Why.
+        source: glob::GlobError,
+    },
+    /// A pattern without any input file.
+    #[error("pattern {} matches no input file", pattern.display())]
+    NoMatch {
+        /// The pattern.
+        pattern: PathBuf,
+    },
+    /// An input that is neither a file, a folder nor a pattern.
+    #[error("input {} does not exist", path.display())]
+    Missing {
+        /// The input given.
+        path: PathBuf,
+    },
+}
+
+/// Outputs that would replace an input or each other ([`check_paths`]): the batch is refused
+/// before any work.
+#[derive(Debug, thiserror::Error)]
+#[error("{0}")]
+pub struct PathConflict(pub String);
 
 /// One input and the output it should become.
 #[derive(Debug, Clone)]
 pub struct Job {
+    /// The input file.
     pub input: PathBuf,
+    /// The output file.
     pub output: PathBuf,
-    /// Why the input is skipped unread (no capture, BVH or MMM file by its first bytes).
+    /// Why the input is skipped unread (see [`inputs::Selection::not_input`]).
     pub not_input: Option<String>,
 }
+
+/// A job, or the job with why it cannot run (its output is already another input's).
+pub type Planned = Result<Job, (Job, String)>;
 
 /// What a job did.
 #[derive(Debug, Default)]
@@ -43,53 +155,42 @@ pub struct Done {
     pub warnings: Vec<mmm::Warning>,
 }
 
-impl Done {
-    /// From the outcome of a single-file command.
-    pub fn from_outcome(outcome: Outcome, frames: Option<usize>) -> anyhow::Result<Done> {
-        match outcome {
-            Outcome::Ok | Outcome::Warned => Ok(Done {
-                frames,
-                ..Done::default()
-            }),
-            Outcome::Warnings(warnings) => Ok(Done {
-                frames,
-                warnings,
-                ..Done::default()
-            }),
-            Outcome::Failed => anyhow::bail!("failed"),
-        }
-    }
-}
-
-/// How to run a batch (the flags every `mmm batch` subcommand shares).
+/// How to run a batch.
 #[derive(Debug, Clone)]
 pub struct Settings {
+    /// Files run at the same time (at least 1).
     pub jobs: usize,
+    /// Only this part of the planned jobs.
     pub shard: Option<Shard>,
+    /// Skip jobs whose output exists and is not older than its input.
     pub resume: bool,
+    /// Start no file after the first failure.
     pub fail_fast: bool,
-    pub summary: Option<PathBuf>,
-    pub quiet: bool,
     /// The output folder: folders made below it for a file that then failed are removed again.
     pub out_dir: PathBuf,
 }
 
+/// What became of one job.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Status {
+    /// Written.
     Ok,
+    /// Written, with warnings.
     Warnings,
+    /// Not written: the job failed.
     Failed,
-    /// `--resume`: the output is newer than the input.
+    /// `resume`: the output is newer than the input.
     Skipped,
     /// Picked by its extension, but no input by its first bytes (a `.tsv` provenance list): not
     /// read, `skipped` in the summary with the reason, counted neither as succeeded nor failed.
     NotInput,
-    /// `--fail-fast`: not started after an earlier failure; or not started when SIGINT / SIGTERM
-    /// stopped the batch.
+    /// `fail_fast`: not started after an earlier failure; or not started after an interrupt
+    /// ([`Progress::interrupted`]).
     Cancelled,
 }
 
 impl Status {
+    /// The status as the summary writes it.
     pub fn as_str(self) -> &'static str {
         match self {
             Status::Ok => "ok",
@@ -104,9 +205,12 @@ impl Status {
 /// The result of one job.
 #[derive(Debug)]
 pub struct FileReport {
+    /// The job.
     pub job: Job,
+    /// What became of it.
     pub status: Status,
-    /// The error of a failed job; the warnings (one per line) of a job with warnings.
+    /// The error of a failed job; the warnings (one per line) of a job with warnings; why a job
+    /// was not run.
     pub message: Option<String>,
     /// The warnings of a job with warnings.
     pub warnings: Vec<mmm::Warning>,
@@ -114,34 +218,41 @@ pub struct FileReport {
     pub notes: Vec<String>,
     /// For a fit: its RMS (mm, mean over the frames).
     pub rms_mm_mean: Option<f64>,
+    /// Frames of the input, when the job knows them.
     pub frames: Option<usize>,
+    /// How long the job took.
     pub seconds: f64,
 }
 
 /// The results of a batch, in input order.
 #[derive(Debug)]
 pub struct Report {
+    /// One per job of this shard.
     pub files: Vec<FileReport>,
+    /// How long the batch took.
     pub seconds: f64,
 }
 
 impl Report {
-    fn count(&self, status: &[Status]) -> usize {
+    /// How many files ended with one of `status`.
+    pub fn count(&self, status: &[Status]) -> usize {
         self.files
             .iter()
             .filter(|f| status.contains(&f.status))
             .count()
     }
 
-    /// Outputs now in place and up to date: written, or skipped by `--resume`.
+    /// Outputs now in place and up to date: written, or skipped by `resume`.
     pub fn succeeded(&self) -> usize {
         self.count(&[Status::Ok, Status::Warnings, Status::Skipped])
     }
 
+    /// Files that failed or were not started.
     pub fn failed(&self) -> usize {
         self.count(&[Status::Failed, Status::Cancelled])
     }
 
+    /// Files written with warnings.
     pub fn with_warnings(&self) -> usize {
         self.count(&[Status::Warnings])
     }
@@ -185,41 +296,28 @@ impl Report {
             "files": files,
         })
     }
+}
 
-    /// The exit outcome: failed if any file failed, warnings if any had warnings.
-    pub fn outcome(&self) -> Outcome {
-        let not_inputs = match self.count(&[Status::NotInput]) {
-            0 => String::new(),
-            n => format!(", {n} skipped as no capture"),
-        };
-        let recap = format!(
-            "{} inputs: {} succeeded ({} skipped as up to date), {} with warnings, {} failed{not_inputs} in {:.1} s",
-            self.files.len(),
-            self.succeeded(),
-            self.count(&[Status::Skipped]),
-            self.with_warnings(),
-            self.failed(),
-            self.seconds
-        );
-        if self.failed() > 0 {
-            log::error(format!("batch: {recap}"));
-            Outcome::Failed
-        } else if self.with_warnings() > 0 {
-            // The per-file warnings were printed as the files finished.
-            log::line(&format!("batch: {recap}"));
-            Outcome::Warned
-        } else {
-            if !log::is_quiet() {
-                log::line(&format!("batch: {recap}"));
-            }
-            Outcome::Ok
-        }
+/// Hears how a batch goes; it is called from the worker threads. `()` hears nothing.
+pub trait Progress: Sync {
+    /// The batch starts `total` jobs (those of its shard).
+    fn started(&self, total: usize);
+    /// One job is done, in the order the jobs finish.
+    fn finished(&self, report: &FileReport);
+    /// Asked before each job starts: `true` (a signal came) cancels it.
+    fn interrupted(&self) -> bool {
+        false
     }
+}
+
+impl Progress for () {
+    fn started(&self, _total: usize) {}
+    fn finished(&self, _report: &FileReport) {}
 }
 
 /// The jobs for `inputs`: output = `out_dir` / relative path with `extension`. An input whose
 /// output another (earlier) input already takes gets an error instead of a job.
-pub fn plan(inputs: &[Input], out_dir: &Path, extension: &str) -> Vec<Result<Job, (Job, String)>> {
+pub fn plan(inputs: &[Input], out_dir: &Path, extension: &str) -> Vec<Planned> {
     let mut taken: HashMap<PathBuf, &Path> = HashMap::new();
     inputs
         .iter()
@@ -248,60 +346,61 @@ pub fn plan(inputs: &[Input], out_dir: &Path, extension: &str) -> Vec<Result<Job
         .collect()
 }
 
-/// Refuse, before any work, a batch whose outputs would replace an input, and a `--summary` that is
-/// an input, an output, or a file a rerun would take as an input (in an input folder, with an input
-/// extension, outside the output folder).
+/// Refuse, before any work, a batch whose outputs would replace an input, and a `summary` file
+/// that is an input, an output, or a file a rerun would take as an input (in an input folder, with
+/// an input extension, outside the output folder). `arguments` are the inputs as given (files,
+/// folders, patterns), `extensions` those taken from folders.
 pub fn check_paths(
     inputs: &[Input],
-    planned: &[Result<Job, (Job, String)>],
+    planned: &[Planned],
     summary: Option<&Path>,
     arguments: &[PathBuf],
     extensions: &[String],
     out_dir: &Path,
-) -> anyhow::Result<()> {
+) -> Result<(), PathConflict> {
     use mmm::io::resolve;
-    let usage = |text: String| crate::exit::usage(text);
+    let conflict = |text: String| Err(PathConflict(text));
     if let Some(Err((_, why))) = planned.iter().find(|p| p.is_err()) {
-        return Err(usage(format!(
+        return conflict(format!(
             "{why} (inputs of several folders keep their folder's name below the output folder)"
-        )));
+        ));
     }
     let sources: HashMap<PathBuf, &Path> = inputs
         .iter()
         .map(|i| (resolve(&i.path), i.path.as_path()))
         .collect();
-    let mut outputs = std::collections::HashSet::new();
+    let mut outputs = HashSet::new();
     for job in planned {
         let job = match job {
             Ok(job) | Err((job, _)) => job,
         };
         let target = resolve(&job.output);
         if let Some(input) = sources.get(&target) {
-            return Err(usage(format!(
+            return conflict(format!(
                 "output {} of {} is the input {}: refusing to overwrite it (choose another output folder or --format)",
                 job.output.display(),
                 job.input.display(),
                 input.display()
-            )));
+            ));
         }
         outputs.insert(target);
     }
-    let Some(summary) = summary.filter(|s| !crate::output::is_stdout(s)) else {
+    let Some(summary) = summary else {
         return Ok(());
     };
     let target = resolve(summary);
     if let Some(input) = sources.get(&target) {
-        return Err(usage(format!(
+        return conflict(format!(
             "--summary {} is the input {}: refusing to overwrite it",
             summary.display(),
             input.display()
-        )));
+        ));
     }
     if outputs.contains(&target) {
-        return Err(usage(format!(
+        return conflict(format!(
             "--summary {} is also the output of an input: give the summary its own file",
             summary.display()
-        )));
+        ));
     }
     let input_extension = summary
         .extension()
@@ -309,27 +408,31 @@ pub fn check_paths(
     let out_dir = resolve(out_dir);
     for folder in arguments.iter().filter(|a| a.is_dir()) {
         if input_extension && target.starts_with(resolve(folder)) && !target.starts_with(&out_dir) {
-            return Err(usage(format!(
+            return conflict(format!(
                 "--summary {} lies in the input folder {} with an input extension: a rerun would take it as an input",
                 summary.display(),
                 folder.display()
-            )));
+            ));
         }
     }
     Ok(())
 }
 
-/// Run the jobs of this shard with `work`, one call per file.
-pub fn run<F>(
-    planned: Vec<Result<Job, (Job, String)>>,
+/// Run the jobs of this shard with `work`, one call per file, which also gets the file's notes to
+/// fill (kept in its report even when it fails). Its errors are formatted with `{:#}`, so an
+/// `anyhow::Error` gives its whole chain. A panic in `work` fails that file only.
+pub fn run<F, E>(
+    planned: Vec<Planned>,
     settings: &Settings,
+    progress: &dyn Progress,
     work: F,
-) -> anyhow::Result<Report>
+) -> Result<Report, Error>
 where
-    F: Fn(&Job) -> anyhow::Result<Done> + Sync,
+    F: Fn(&Job, &mut Vec<String>) -> Result<Done, E> + Sync,
+    E: Display,
 {
     let start = Instant::now();
-    let mine: Vec<Result<Job, (Job, String)>> = planned
+    let mine: Vec<Planned> = planned
         .into_iter()
         .enumerate()
         .filter(|(i, _)| settings.shard.is_none_or(|s| s.contains(*i)))
@@ -339,96 +442,40 @@ where
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(settings.jobs.max(1))
         .build()
-        .context("cannot start the worker threads")?;
-    let total = mine.len();
-    let bar = progress_bar(total as u64, settings.quiet);
-    log::set_quiet(settings.quiet);
-    log::set_bar(Some(bar.clone()));
+        .map_err(Error::Pool)?;
+    progress.started(mine.len());
     let stop = AtomicBool::new(false);
-    // A first SIGINT / SIGTERM now stops starting files instead of ending the program.
-    crate::interrupt::graceful(true);
     let files: Vec<FileReport> = pool.install(|| {
         mine.into_par_iter()
             .map(|planned| {
                 let report = match planned {
-                    Ok(job) => run_one(job, settings, &stop, &work),
+                    Ok(job) => run_one(job, settings, progress, &stop, &work),
                     Err((job, why)) => failed(job, why, 0.0),
                 };
                 if report.status == Status::Failed && settings.fail_fast {
                     stop.store(true, Ordering::Relaxed);
                 }
-                say(&report);
-                let name = report.job.input.file_name().unwrap_or_default();
-                bar.set_message(name.to_string_lossy().into_owned());
-                bar.inc(1);
+                progress.finished(&report);
                 report
             })
             .collect()
     });
-    bar.finish_and_clear();
-    log::set_bar(None);
     // Only now, with no job running that could be about to write into one of them.
     for f in files.iter().filter(|f| f.status == Status::Failed) {
         remove_empty_folders(&f.job.output, &settings.out_dir);
     }
-    let report = Report {
+    Ok(Report {
         files,
         seconds: start.elapsed().as_secs_f64(),
-    };
-    if let Some(path) = &settings.summary {
-        let text = serde_json::to_string_pretty(&report.to_json())?;
-        crate::output::write_atomically(path, |w| Ok(writeln!(w, "{text}")?))?;
-    }
-    crate::interrupt::graceful(false);
-    if let Some(signal) = crate::interrupt::requested() {
-        let done = report
-            .files
-            .iter()
-            .filter(|f| f.status != Status::Cancelled)
-            .count();
-        return Err(anyhow::Error::new(crate::exit::Interrupted {
-            message: format!(
-                "interrupted after {done} of {total} files; rerun with --resume to do the rest"
-            ),
-            code: crate::interrupt::exit_code(signal),
-        }));
-    }
-    Ok(report)
+    })
 }
 
-fn progress_bar(len: u64, quiet: bool) -> ProgressBar {
-    if quiet {
-        return ProgressBar::hidden();
-    }
-    // Drawn only when stderr is a terminal: indicatif hides the stderr target otherwise.
-    let bar = ProgressBar::with_draw_target(Some(len), ProgressDrawTarget::stderr());
-    if let Ok(style) = ProgressStyle::with_template(
-        "{bar:40.cyan/blue} {pos}/{len} files  {elapsed_precise} (eta {eta})  {wide_msg}",
-    ) {
-        bar.set_style(style);
-    }
-    bar
-}
-
-/// Print what went wrong with a file, above the bar.
-fn say(report: &FileReport) {
-    let input = report.job.input.display().to_string();
-    match (report.status, &report.message) {
-        // Most errors name their file already.
-        (Status::Failed, Some(why)) if why.contains(&input) => log::error(why),
-        (Status::Failed, Some(why)) => log::error(format!("{input}: {why}")),
-        (Status::Warnings, _) => {
-            log::in_file(&report.job.input, || log::warnings(&report.warnings))
-        }
-        _ => {}
-    }
-}
-
-fn failed(job: Job, why: String, seconds: f64) -> FileReport {
+/// The report of a job that wrote nothing.
+fn unwritten(job: Job, status: Status, message: Option<String>, seconds: f64) -> FileReport {
     FileReport {
         job,
-        status: Status::Failed,
-        message: Some(why),
+        status,
+        message,
         warnings: Vec::new(),
         notes: Vec::new(),
         rms_mm_mean: None,
@@ -437,37 +484,50 @@ fn failed(job: Job, why: String, seconds: f64) -> FileReport {
     }
 }
 
-fn run_one<F>(job: Job, settings: &Settings, stop: &AtomicBool, work: &F) -> FileReport
-where
-    F: Fn(&Job) -> anyhow::Result<Done> + Sync,
-{
-    let report = |status, message| FileReport {
-        job: job.clone(),
-        status,
-        message,
-        warnings: Vec::new(),
-        notes: Vec::new(),
-        rms_mm_mean: None,
-        frames: None,
-        seconds: 0.0,
-    };
-    if crate::interrupt::requested().is_some() {
-        let why = "not run: interrupted".to_string();
-        return report(Status::Cancelled, Some(why));
+fn failed(job: Job, why: String, seconds: f64) -> FileReport {
+    unwritten(job, Status::Failed, Some(why), seconds)
+}
+
+/// Why a job is not run at all, and how it is reported then.
+fn not_run(
+    job: &Job,
+    settings: &Settings,
+    progress: &dyn Progress,
+    stop: &AtomicBool,
+) -> Option<(Status, Option<String>)> {
+    if progress.interrupted() {
+        return Some((Status::Cancelled, Some("not run: interrupted".to_string())));
     }
     if stop.load(Ordering::Relaxed) {
         let why = "not run: --fail-fast after an earlier failure".to_string();
-        return report(Status::Cancelled, Some(why));
+        return Some((Status::Cancelled, Some(why)));
     }
     if let Some(why) = &job.not_input {
-        return report(Status::NotInput, Some(why.clone()));
+        return Some((Status::NotInput, Some(why.clone())));
     }
-    if settings.resume && is_up_to_date(&job) {
-        return report(Status::Skipped, None);
+    if settings.resume && is_up_to_date(job) {
+        return Some((Status::Skipped, None));
+    }
+    None
+}
+
+fn run_one<F, E>(
+    job: Job,
+    settings: &Settings,
+    progress: &dyn Progress,
+    stop: &AtomicBool,
+    work: &F,
+) -> FileReport
+where
+    F: Fn(&Job, &mut Vec<String>) -> Result<Done, E> + Sync,
+    E: Display,
+{
+    if let Some((status, message)) = not_run(&job, settings, progress, stop) {
+        return unwritten(job, status, message, 0.0);
     }
     let start = Instant::now();
-    let (result, notes) =
-        log::collecting_notes(|| prepare(&job).and_then(|()| guarded(&job, work)));
+    let mut notes = Vec::new();
+    let result = prepare(&job).and_then(|()| guarded(&job, &mut notes, work));
     let seconds = start.elapsed().as_secs_f64();
     let mut report = match result {
         Ok(done) => FileReport {
@@ -487,7 +547,7 @@ where
             seconds,
             job,
         },
-        Err(e) => failed(job, format!("{e:#}"), seconds),
+        Err(why) => failed(job, why, seconds),
     };
     report.notes = notes;
     report
@@ -506,34 +566,36 @@ fn remove_empty_folders(output: &Path, out_dir: &Path) {
 }
 
 /// Create the output's folder.
-fn prepare(job: &Job) -> anyhow::Result<()> {
-    if let Some(dir) = job.output.parent() {
-        std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
+fn prepare(job: &Job) -> Result<(), String> {
+    match job.output.parent() {
+        Some(dir) => std::fs::create_dir_all(dir)
+            .map_err(|e| format!("cannot create {}: {e}", dir.display())),
+        None => Ok(()),
     }
-    Ok(())
 }
 
-/// `work` on one file, its notes prefixed with the file, a panic turned into this file's error so
-/// that one bad file cannot end the batch.
-fn guarded<F>(job: &Job, work: &F) -> anyhow::Result<Done>
+/// `work` on one file, its error as text, a panic turned into this file's error so that one bad
+/// file cannot end the batch.
+fn guarded<F, E>(job: &Job, notes: &mut Vec<String>, work: &F) -> Result<Done, String>
 where
-    F: Fn(&Job) -> anyhow::Result<Done> + Sync,
+    F: Fn(&Job, &mut Vec<String>) -> Result<Done, E> + Sync,
+    E: Display,
 {
-    let call = std::panic::AssertUnwindSafe(|| log::in_file(&job.input, || work(job)));
+    let call = std::panic::AssertUnwindSafe(|| work(job, notes));
     match std::panic::catch_unwind(call) {
-        Ok(result) => result,
+        Ok(result) => result.map_err(|e| format!("{e:#}")),
         Err(panic) => {
             let what = panic
                 .downcast_ref::<&str>()
                 .map(|s| s.to_string())
                 .or_else(|| panic.downcast_ref::<String>().cloned())
                 .unwrap_or_default();
-            anyhow::bail!("internal error (please report): {what}")
+            Err(format!("internal error (please report): {what}"))
         }
     }
 }
 
-/// `--resume`: the output exists and is not older than its input.
+/// `resume`: the output exists and is not older than its input.
 fn is_up_to_date(job: &Job) -> bool {
     let modified = |p: &Path| -> Option<SystemTime> { std::fs::metadata(p).ok()?.modified().ok() };
     match (modified(&job.input), modified(&job.output)) {
@@ -544,14 +606,13 @@ fn is_up_to_date(job: &Job) -> bool {
 
 /// Remove the temporary files an interrupted run of these jobs left beside their outputs (only
 /// ours: each output belongs to one input and one shard).
-fn remove_stale_temps(jobs: &[Result<Job, (Job, String)>]) -> anyhow::Result<()> {
-    let outputs: std::collections::HashSet<PathBuf> = jobs
+fn remove_stale_temps(jobs: &[Planned]) -> Result<(), Error> {
+    let outputs: HashSet<PathBuf> = jobs
         .iter()
         .filter_map(|j| j.as_ref().ok())
         .map(|j| mmm::io::temp_key(&j.output))
         .collect();
-    let dirs: std::collections::BTreeSet<&Path> =
-        outputs.iter().filter_map(|o| o.parent()).collect();
+    let dirs: BTreeSet<&Path> = outputs.iter().filter_map(|o| o.parent()).collect();
     for dir in dirs {
         let Ok(entries) = std::fs::read_dir(dir) else {
             continue; // not created yet
@@ -561,8 +622,10 @@ fn remove_stale_temps(jobs: &[Result<Job, (Job, String)>]) -> anyhow::Result<()>
             let ours = mmm::io::temp_target(&path)
                 .is_some_and(|target| outputs.contains(target.as_path()));
             if ours {
-                std::fs::remove_file(&path)
-                    .with_context(|| format!("cannot remove {}", path.display()))?;
+                std::fs::remove_file(&path).map_err(|source| Error::RemoveTemp {
+                    path: path.clone(),
+                    source,
+                })?;
             }
         }
     }

@@ -7,17 +7,18 @@
 
 use std::path::{Component, Path, PathBuf};
 
-use anyhow::{bail, Context};
+use crate::Error;
 
 /// One input file and where its output goes below the output folder.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct Input {
+    /// The file.
     pub path: PathBuf,
     /// `path` relative to its root: the folder given, a pattern's literal prefix, or the file's
     /// own folder for a file given by name.
     pub relative: PathBuf,
-    /// Why the file is no input although its extension is (its first bytes are no capture, MMM
-    /// or BVH file): it is reported `skipped` with this reason.
+    /// Why the file is no input although its extension is ([`Selection::not_input`]): it is
+    /// reported `skipped` with this reason.
     pub not_input: Option<String>,
 }
 
@@ -28,10 +29,16 @@ pub struct Selection<'a> {
     pub extensions: &'a [String],
     /// Never descend into this folder (the output folder, when it lies inside an input folder).
     pub exclude: Option<&'a Path>,
+    /// For a file taken from a folder or pattern, why it is no input after all (its first bytes
+    /// say it is another kind of file); `None` takes every file with a wanted extension.
+    pub not_input: Option<&'a NotInput>,
 }
 
+/// Says why a file is no input after all, or `None` when it is one ([`Selection::not_input`]).
+pub type NotInput = dyn Fn(&Path) -> Option<String>;
+
 /// Every input file, sorted by path (so that shards are the same on every machine), each once.
-pub fn list(arguments: &[PathBuf], selection: &Selection) -> anyhow::Result<Vec<Input>> {
+pub fn list(arguments: &[PathBuf], selection: &Selection) -> Result<Vec<Input>, Error> {
     let exclude = selection.exclude.and_then(|p| p.canonicalize().ok());
     let mut inputs = Vec::new();
     let several = arguments.len() > 1;
@@ -55,7 +62,9 @@ pub fn list(arguments: &[PathBuf], selection: &Selection) -> anyhow::Result<Vec<
         } else if is_pattern(argument) {
             expand(argument, selection, exclude.as_deref(), &mut inputs)?;
         } else {
-            bail!("input {} does not exist", argument.display());
+            return Err(Error::Missing {
+                path: argument.clone(),
+            });
         }
         // With several folders or patterns, each keeps its own subtree below its name, so that
         // `a/x.c3d` and `b/x.c3d` do not meet in one output.
@@ -83,34 +92,6 @@ fn root_name(argument: &Path) -> PathBuf {
     PathBuf::from(absolute.file_name().unwrap_or_default())
 }
 
-/// For a table picked by its extension alone (`.csv`, `.tsv`: provenance lists, force-plate
-/// exports), why its first bytes are no capture; for an `.xml` file, why it is no MMM motion (a
-/// Simox, URDF or MuJoCo robot model beside the motions); `None` when it is an input. Files of
-/// the other extensions (`.c3d`, `.trc`, `.bvh`) have a signature: one without it is a broken
-/// input, whose job fails and says why.
-fn sniff(path: &Path) -> Option<String> {
-    use mmm_converters::probe::{probe, Kind, Unrecognised};
-    let extension_is = |names: &[&str]| {
-        let e = path.extension().unwrap_or_default();
-        names.iter().any(|n| e.eq_ignore_ascii_case(n))
-    };
-    let (table, xml) = (extension_is(&["csv", "tsv", "txt"]), extension_is(&["xml"]));
-    if !table && !xml {
-        return None;
-    }
-    // An unreadable or empty input is a broken one: its job fails and says why.
-    match probe(path).ok()? {
-        Ok(Kind::SimoxModel | Kind::Urdf | Kind::Mjcf) if xml => {
-            Some("a robot or model file, not an MMM motion".to_string())
-        }
-        Err(Unrecognised::Unknown(first)) if table => Some(format!(
-            "not a capture, BVH or MMM file (line 1 is {:?})",
-            first.chars().take(40).collect::<String>()
-        )),
-        _ => None,
-    }
-}
-
 fn is_pattern(path: &Path) -> bool {
     path.to_string_lossy().contains(['*', '?', '['])
 }
@@ -131,33 +112,41 @@ fn walk(
     selection: &Selection,
     exclude: Option<&Path>,
     inputs: &mut Vec<Input>,
-) -> anyhow::Result<()> {
+) -> Result<(), Error> {
     if exclude.is_some() && dir.canonicalize().ok().as_deref() == exclude {
         return Ok(());
     }
-    let entries =
-        std::fs::read_dir(dir).with_context(|| format!("cannot list {}", dir.display()))?;
-    for entry in entries {
-        let entry = entry.with_context(|| format!("cannot list {}", dir.display()))?;
+    let cannot_list = |source| Error::List {
+        path: dir.to_path_buf(),
+        source,
+    };
+    for entry in std::fs::read_dir(dir).map_err(cannot_list)? {
+        let entry = entry.map_err(cannot_list)?;
         let path = entry.path();
-        let kind = entry
-            .file_type()
-            .with_context(|| format!("cannot stat {}", path.display()))?;
+        let kind = entry.file_type().map_err(|source| Error::Stat {
+            path: path.clone(),
+            source,
+        })?;
         if kind.is_dir() {
             walk(root, &path, selection, exclude, inputs)?;
         } else if (kind.is_file() || (kind.is_symlink() && path.is_file()))
             && wanted(&path, selection)
         {
-            let relative = path.strip_prefix(root).unwrap_or(&path).to_path_buf();
-            let not_input = sniff(&path);
-            inputs.push(Input {
-                path,
-                relative,
-                not_input,
-            });
+            take(path, root, selection, inputs);
         }
     }
     Ok(())
+}
+
+/// A file found below `root` (a folder, a pattern's literal prefix).
+fn take(path: PathBuf, root: &Path, selection: &Selection, inputs: &mut Vec<Input>) {
+    let relative = path.strip_prefix(root).unwrap_or(&path).to_path_buf();
+    let not_input = selection.not_input.and_then(|why| why(&path));
+    inputs.push(Input {
+        path,
+        relative,
+        not_input,
+    });
 }
 
 /// Files matching a pattern, relative to its literal prefix (`data/**/*.c3d` → below `data`).
@@ -166,28 +155,29 @@ fn expand(
     selection: &Selection,
     exclude: Option<&Path>,
     inputs: &mut Vec<Input>,
-) -> anyhow::Result<()> {
+) -> Result<(), Error> {
     let text = pattern.to_string_lossy();
-    let matches =
-        glob::glob(&text).with_context(|| format!("invalid pattern {}", pattern.display()))?;
+    let matches = glob::glob(&text).map_err(|source| Error::Pattern {
+        pattern: pattern.to_path_buf(),
+        source,
+    })?;
     let root = literal_prefix(pattern);
     let before = inputs.len();
     for entry in matches {
-        let path = entry.with_context(|| format!("expanding {}", pattern.display()))?;
+        let path = entry.map_err(|source| Error::Glob {
+            pattern: pattern.to_path_buf(),
+            source,
+        })?;
         if path.is_dir() {
             walk(&root, &path, selection, exclude, inputs)?;
         } else if path.is_file() && wanted(&path, selection) {
-            let relative = path.strip_prefix(&root).unwrap_or(&path).to_path_buf();
-            let not_input = sniff(&path);
-            inputs.push(Input {
-                path,
-                relative,
-                not_input,
-            });
+            take(path, &root, selection, inputs);
         }
     }
     if inputs.len() == before {
-        bail!("pattern {} matches no input file", pattern.display());
+        return Err(Error::NoMatch {
+            pattern: pattern.to_path_buf(),
+        });
     }
     Ok(())
 }
@@ -205,7 +195,9 @@ fn literal_prefix(pattern: &Path) -> PathBuf {
 /// `JOB_COMPLETION_INDEX` and a Slurm array `--array=0-(N-1)`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Shard {
+    /// `I`, from 0.
     pub index: usize,
+    /// `N`.
     pub count: usize,
 }
 
@@ -234,6 +226,7 @@ impl std::str::FromStr for Shard {
 }
 
 impl Shard {
+    /// Whether the input at `position` of the sorted list is this shard's.
     pub fn contains(&self, position: usize) -> bool {
         position % self.count == self.index
     }
@@ -267,6 +260,7 @@ mod tests {
         let selection = Selection {
             extensions: &extensions,
             exclude: Some(&out),
+            not_input: None,
         };
         let args = [d.join("a"), d.join("b/*.xml"), d.join("a/readme.txt")];
         let inputs = list(&args, &selection).unwrap();
