@@ -24,10 +24,40 @@ thread_local! {
 /// Run `f` and return, with its value, the notes it gave (printed as ever, and kept even with
 /// `--quiet`): `mmm batch` lists them per file in its summary.
 pub fn collecting_notes<T>(f: impl FnOnce() -> T) -> (T, Vec<String>) {
-    let previous = NOTES.with(|n| n.replace(Some(Vec::new())));
+    let previous = Restore::new(&NOTES, Some(Vec::new()));
     let value = f();
-    let notes = NOTES.with(|n| n.replace(previous)).unwrap_or_default();
+    let notes = previous.restore().unwrap_or_default();
     (value, notes)
+}
+
+/// Puts a thread-local back as it was when dropped, also when a panic unwinds through it (the
+/// batch engine catches a file's panic further out and goes on on the same thread).
+struct Restore<T: 'static> {
+    slot: &'static std::thread::LocalKey<RefCell<T>>,
+    previous: Option<T>,
+}
+
+impl<T: Default + 'static> Restore<T> {
+    /// Set `slot` to `value` until the guard drops.
+    fn new(slot: &'static std::thread::LocalKey<RefCell<T>>, value: T) -> Self {
+        let previous = Some(slot.with(|c| c.replace(value)));
+        Restore { slot, previous }
+    }
+
+    /// Put the previous value back now and return the current one.
+    fn restore(mut self) -> T {
+        // `previous` is only taken here and on drop, so it is still there.
+        let previous = self.previous.take().unwrap_or_default();
+        self.slot.with(|c| c.replace(previous))
+    }
+}
+
+impl<T: 'static> Drop for Restore<T> {
+    fn drop(&mut self) {
+        if let Some(p) = self.previous.take() {
+            self.slot.with(|c| *c.borrow_mut() = p);
+        }
+    }
 }
 
 /// Route lines through `bar` (or back to plain stderr with `None`).
@@ -48,10 +78,8 @@ pub fn is_quiet() -> bool {
 
 /// Run `f` with notes of this thread prefixed by `path`.
 pub fn in_file<T>(path: &Path, f: impl FnOnce() -> T) -> T {
-    let previous = FILE.with(|c| c.replace(Some(path.to_path_buf())));
-    let value = f();
-    FILE.with(|c| *c.borrow_mut() = previous);
-    value
+    let _previous = Restore::new(&FILE, Some(path.to_path_buf()));
+    f()
 }
 
 /// An informative line: `note: …`.
