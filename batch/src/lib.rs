@@ -640,3 +640,84 @@ pub fn by_kind(warnings: &[mmm::Warning]) -> Value {
         .collect();
     Value::Object(counts)
 }
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::unwrap_used)]
+    use super::*;
+
+    fn settings(out_dir: &Path) -> Settings {
+        Settings {
+            jobs: 2,
+            shard: None,
+            resume: false,
+            fail_fast: false,
+            out_dir: out_dir.to_path_buf(),
+        }
+    }
+
+    /// Inputs `a.txt`, `sub/b.txt`, `c.txt` below `dir/in`, planned into `dir/out`.
+    fn three_jobs(dir: &Path) -> Vec<Planned> {
+        let input = dir.join("in");
+        std::fs::create_dir_all(input.join("sub")).unwrap();
+        for name in ["a.txt", "sub/b.txt", "c.txt"] {
+            std::fs::write(input.join(name), name).unwrap();
+        }
+        let extensions = ["txt".to_string()];
+        let selection = inputs::Selection {
+            extensions: &extensions,
+            exclude: None,
+            not_input: None,
+        };
+        let inputs = inputs::list(&[input], &selection).unwrap();
+        plan(&inputs, &dir.join("out"), "out")
+    }
+
+    #[test]
+    fn a_failing_or_panicking_file_fails_alone_and_keeps_its_notes() {
+        let dir = tempfile::tempdir().unwrap();
+        let out = dir.path().join("out");
+        let report = run(
+            three_jobs(dir.path()),
+            &settings(&out),
+            &(),
+            |job, notes| {
+                notes.push("looked".to_string());
+                let name = job.input.file_name().unwrap().to_string_lossy();
+                match name.as_ref() {
+                    "a.txt" => Err(format!("{name}: broken")),
+                    "b.txt" => panic!("bug"),
+                    _ => Ok(Done::default()),
+                }
+            },
+        )
+        .unwrap();
+        let status: Vec<Status> = report.files.iter().map(|f| f.status).collect();
+        assert_eq!(status, [Status::Failed, Status::Ok, Status::Failed]);
+        assert_eq!(report.files[0].notes, ["looked"]);
+        let panicked = report.files[2].message.as_deref().unwrap();
+        assert!(panicked.contains("internal error") && panicked.contains("bug"));
+        // The folder made for the failed sub/b.txt is gone again.
+        assert!(!out.join("sub").exists());
+        assert_eq!((report.succeeded(), report.failed()), (1, 2));
+    }
+
+    #[test]
+    fn resume_skips_outputs_not_older_than_their_inputs() {
+        let dir = tempfile::tempdir().unwrap();
+        let out = dir.path().join("out");
+        let write = |job: &Job, _: &mut Vec<String>| {
+            mmm::io::write_atomically(&job.output, |w| w.write_all(b"done"))?;
+            Ok::<_, std::io::Error>(Done::default())
+        };
+        let planned = three_jobs(dir.path());
+        run(planned.clone(), &settings(&out), &(), write).unwrap();
+        let resume = Settings {
+            resume: true,
+            ..settings(&out)
+        };
+        let report = run(planned, &resume, &(), write).unwrap();
+        assert_eq!(report.count(&[Status::Skipped]), 3);
+        assert_eq!(report.to_json()["succeeded"], 3);
+    }
+}
