@@ -15,7 +15,7 @@ use std::fs::File;
 use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
 
-use mmm_converters::fit::{FitOptions, Subject};
+use mmm_fit::{FitOptions, Subject};
 use mmm_robots::retarget::{Human, Retargeter};
 
 /// The files [`run`] wrote.
@@ -38,7 +38,14 @@ pub fn run(input: &Path, out_dir: &Path) -> Result<Outputs, Box<dyn Error>> {
     // height and mass, all cores as `mmm convert` uses them (frames are fitted in one chunk per
     // thread, so the thread count is part of the result).
     let capture = mmm_converters::capture::read(input)?;
-    let subject = Subject::of_capture(&capture.markers, None, input)?;
+    let captured = capture.markers.subject(None, input)?;
+    let subject = Subject {
+        name: captured.name,
+        sensor: captured.sensor,
+        events: captured.events,
+        height_m: captured.height_m,
+        mass_kg: captured.mass_kg,
+    };
     let options = FitOptions {
         threads: 0,
         ..FitOptions::default()

@@ -18,7 +18,7 @@ use common::{mmm, s};
 const PIG: &str = "c3d/pig/PiG_Motion-FlatFoot-Full.c3d";
 const OPENSIM_WALK: &str =
     "text/opensim-models/Pipelines/Gait10dof18musc/ExperimentalData/subject01_walk.trc";
-const OPENSIM_SET: &str = "converters/marker_sets/opensim-gait10dof18musc.toml";
+const OPENSIM_SET: &str = "fit/marker_sets/opensim-gait10dof18musc.toml";
 const ROBOTS: [&str; 5] = ["g1", "h1", "atlas_v4", "jvrc1", "armar3"];
 /// Feet closer to the floor than this (mm) at contact.
 const FLOOR_MM: f64 = 30.0;

@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Thigh and shank cluster-marker offsets of converters/marker_sets/opensim-gait10dof18musc.toml,
+"""Thigh and shank cluster-marker offsets of fit/marker_sets/opensim-gait10dof18musc.toml,
 from the marker locations registered in OpenSim's scaled model (the same information OpenSim's IK
 is given), expressed on the MMM reference model's segments.
 

@@ -126,15 +126,3 @@ fn check_shape(m: &MarkerMotion) {
         "analog"
     );
 }
-
-/// Marker-set TOML bytes: parse; when they parse, resolve every marker on the reference model
-/// (errors allowed, panics not).
-pub fn marker_set_target(data: &[u8]) {
-    let s = String::from_utf8_lossy(data);
-    if let Ok(set) = crate::fit::MarkerSet::from_toml(&s, "fuzz") {
-        let model = mmm::model::reference_model();
-        for i in 0..set.markers.len() {
-            let _ = set.attach(i, &model);
-        }
-    }
-}

@@ -13,14 +13,13 @@
 //! | KTH handover CSV | [`text::kth`] | `time,x_<subject>_<marker>,…` |
 //! | generic wide CSV + TOML column map | [`text::generic_csv`] | explicit only |
 //!
-//! [`fit`] turns marker trajectories into an MMM motion of the reference model (root pose and
-//! joint angles per frame, within the joint limits), with built-in KIT, Plug-in Gait and CMU marker
-//! sets, TOML marker sets, height estimation and marker-offset calibration.
-//!
 //! Every reader yields a [`MarkerMotion`] (labels as stored, file units, presence mask, point kinds,
 //! analog channels, events); [`capture::read`] detects the format and wraps it in a [`Capture`].
 //! Errors are [`CaptureError`]s naming the file, the place and the problem; no input makes a reader
 //! panic, and readers never modify their input.
+//!
+//! Marker fitting (crate `mmm-fit`) takes MMM marker sensors in mm: one subject's from
+//! [`MarkerMotion::subject`], every marker of a capture from [`MarkerMotion::to_marker_sensor`].
 
 #![forbid(unsafe_code)]
 
@@ -29,16 +28,17 @@ pub mod bvh;
 pub mod c3d;
 pub mod capture;
 pub mod error;
-pub mod fit;
 #[doc(hidden)]
 pub mod fuzz;
 pub mod marker;
 pub mod mcap;
 pub mod motion_csv;
 pub mod probe;
+pub mod subject;
 pub mod text;
 pub mod trc;
 
 pub use capture::{Capture, Format};
 pub use error::{CaptureError, ParseError, Place};
 pub use marker::{Analog, Event, LengthUnit, MarkerMotion, PointKind, Positions};
+pub use subject::{CaptureSubject, SubjectError};

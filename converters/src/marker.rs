@@ -335,6 +335,20 @@ impl MarkerMotion {
         }
     }
 
+    /// Whether point `p` is a marker (recorded or modelled), not a model output.
+    fn is_marker(&self, p: usize) -> bool {
+        self.kinds.get(p).copied().unwrap_or_default().is_marker()
+    }
+
+    /// The `MoCapMarker` sensor of every marker (model outputs left out), labels as stored with
+    /// their `Subject:` prefixes, mm: the whole capture's markers in one sensor, e.g. to fit a
+    /// capture of one subject as it is.
+    pub fn to_marker_sensor(&self) -> MarkerSensor {
+        let points: Vec<usize> = (0..self.points()).filter(|&p| self.is_marker(p)).collect();
+        let labels = points.iter().map(|&p| self.labels[p].clone()).collect();
+        self.marker_sensor(&points, labels)
+    }
+
     /// MMM 2.0 with one motion per subject prefix (`Subject:Marker`), each holding a `MoCapMarker`
     /// sensor of its markers (prefix stripped, mm). Points without a prefix go to one motion named
     /// `markers` (or the only subject's). Model outputs (angles, forces…) are left out.
@@ -359,43 +373,13 @@ impl MarkerMotion {
         }
     }
 
-    /// [`MarkerMotion::from_marker_sensor`] (no prefix) without copying the samples: the sensor's
-    /// positions, presence flags and timesteps are moved into the marker motion, leaving the
-    /// sensor without frames until [`MarkerMotion::return_to_sensor`] gives them back. For a fit
-    /// of a long capture, whose sensor is also written out (the copy was 25 bytes a sample).
-    pub fn take_from_marker_sensor(sensor: &mut MarkerSensor) -> MarkerMotion {
-        let frames = sensor.frames();
-        let rate_hz = estimate_rate(&sensor.timesteps_s);
-        MarkerMotion {
-            kinds: vec![PointKind::Marker; sensor.labels.len()],
-            labels: sensor.labels.clone(),
-            rate_hz,
-            units: LengthUnit::Mm,
-            units_stored: Some("mm".into()),
-            frames,
-            positions: Positions::F64(std::mem::take(&mut sensor.positions_mm)),
-            present: std::mem::take(&mut sensor.present),
-            times_s: Some(std::mem::take(&mut sensor.timesteps_s)),
-            ..MarkerMotion::default()
-        }
-    }
-
-    /// Give the samples taken by [`MarkerMotion::take_from_marker_sensor`] back to `sensor`.
-    pub fn return_to_sensor(self, sensor: &mut MarkerSensor) {
-        if let Positions::F64(p) = self.positions {
-            sensor.positions_mm = p;
-        }
-        sensor.present = self.present;
-        sensor.timesteps_s = self.times_s.unwrap_or_default();
-    }
-
     /// The motions [`MarkerMotion::to_motion_file`] makes, without their data: per subject
     /// prefix (first appearance order) its name (`markers` for points without one) and its
     /// marker points (model outputs left out).
     pub fn subject_groups(&self) -> Vec<(String, Vec<usize>)> {
         let mut groups: Vec<(String, Vec<usize>)> = Vec::new();
         for (p, label) in self.labels.iter().enumerate() {
-            if !self.kinds.get(p).copied().unwrap_or_default().is_marker() {
+            if !self.is_marker(p) {
                 continue;
             }
             let name = Self::subject_prefix(label).unwrap_or("").to_string();
@@ -463,36 +447,6 @@ mod tests {
     #![allow(clippy::unwrap_used)]
     use super::*;
 
-    /// Issue 19: a fit borrows the sensor's samples instead of copying them (25 bytes a sample);
-    /// what it sees is exactly the copy it made before, and the sensor gets them back.
-    #[test]
-    fn taking_a_sensor_is_the_copy_without_copying() {
-        let sensor = MarkerSensor {
-            labels: vec!["A".into(), "B".into()],
-            timesteps_s: vec![0.0, 0.01, 0.02],
-            positions_mm: (0..6).map(|k| [k as f64, 0.5, f64::NAN]).collect(),
-            present: vec![true, false, true, true, false, true],
-            ..MarkerSensor::default()
-        };
-        let copy = MarkerMotion::from_marker_sensor(&sensor, None);
-        let mut lent = sensor.clone();
-        let heap = lent.positions_mm.as_ptr();
-        let taken = MarkerMotion::take_from_marker_sensor(&mut lent);
-        assert_eq!(
-            lent.frames(),
-            0,
-            "the sensor holds no samples while they are lent"
-        );
-        match &taken.positions {
-            Positions::F64(p) => assert_eq!(p.as_ptr(), heap, "moved, not copied"),
-            Positions::F32(_) => panic!("f64 expected"),
-        }
-        assert_eq!(format!("{taken:?}"), format!("{copy:?}"));
-        taken.return_to_sensor(&mut lent);
-        assert_eq!(format!("{lent:?}"), format!("{sensor:?}"));
-        assert_eq!(lent.positions_mm.as_ptr(), heap);
-    }
-
     #[test]
     fn subject_groups_and_sensors_are_what_the_motion_file_holds() {
         let m = MarkerMotion {
@@ -522,5 +476,10 @@ mod tests {
             assert_eq!(motion.markers(), Some(&m.subject_sensor(points)));
         }
         assert_eq!(file.motions[0].markers().unwrap().labels, ["A", "C"]);
+        // All markers at once: prefixes kept, the angle left out.
+        let all = m.to_marker_sensor();
+        assert_eq!(all.labels, ["S:A", "B", "S:C"]);
+        assert_eq!(all.present, [true, true, false]);
+        assert_eq!(all.positions_mm[1], [1.0, 2.0, 3.0]);
     }
 }

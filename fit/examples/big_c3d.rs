@@ -1,5 +1,5 @@
 //! Write a large, realistic C3D for memory and speed measurements (issue 19):
-//! `cargo run --release -p mmm-converters --example big_c3d -- IN.c3d FRAMES OUT.c3d [POINTS]`.
+//! `cargo run --release -p mmm-fit --example big_c3d -- IN.c3d FRAMES OUT.c3d [POINTS]`.
 //!
 //! The frames of `IN.c3d` (e.g. `../shared/corpus/c3d/pig/PiG_Motion-FlatFoot-Full.c3d`, whose
 //! Plug-in Gait labels `--marker-set plug-in-gait` fits) are repeated until the output holds
@@ -12,8 +12,8 @@
 
 use std::path::PathBuf;
 
-use mmm_converters::fit::MarkerSet;
 use mmm_converters::{c3d, MarkerMotion, Positions};
+use mmm_fit::MarkerSet;
 
 fn main() {
     let args: Vec<String> = std::env::args().collect();

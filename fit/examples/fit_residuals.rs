@@ -4,11 +4,12 @@
 //! of the limb segments), plus the RMS perpendicular to z.
 //!
 //! ```text
-//! cargo run --release -p mmm-converters --example fit_residuals -- CAPTURE.c3d [SET]
+//! cargo run --release -p mmm-fit --example fit_residuals -- CAPTURE.c3d [SET]
 //! ```
 
 use mmm::kinematics::{ModelPose, ROOT_COLUMNS};
-use mmm_converters::fit::{fit, FitOptions, MarkerSet};
+use mmm_fit::marker_set::without_subject;
+use mmm_fit::{fit, FitOptions, MarkerSet};
 use nalgebra::Vector3;
 
 fn main() {
@@ -20,7 +21,8 @@ fn main() {
     let set_name = args.get(2).map_or("plug-in-gait", String::as_str);
     let markers = mmm_converters::capture::read(path.as_ref())
         .expect("read")
-        .markers;
+        .markers
+        .to_marker_sensor();
     let set = MarkerSet::by_name_or_file(set_name).expect("marker set");
     let options = FitOptions {
         marker_set: Some(set.clone()),
@@ -39,7 +41,7 @@ fn main() {
             markers
                 .labels
                 .iter()
-                .position(|l| mmm_converters::MarkerMotion::strip_prefix(l) == p.name)
+                .position(|l| without_subject(l) == p.name)
                 .expect("label")
         })
         .collect();

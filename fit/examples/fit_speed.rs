@@ -1,4 +1,4 @@
-//! Marker-fitting speed: frames per second of [`mmm_converters::fit::fit`] for full-body fitting
+//! Marker-fitting speed: frames per second of [`mmm_fit::fit`] for full-body fitting
 //! (53 KIT markers, 6 root + 48 body DoF), single thread and all cores, warm start.
 //!
 //! The input is made up: the reference model (1.75 m) walking and waving for `FRAMES` frames at
@@ -6,8 +6,8 @@
 //! capture file and a marker set to time a real one:
 //!
 //! ```text
-//! cargo run --release -p mmm-converters --example fit_speed
-//! cargo run --release -p mmm-converters --example fit_speed -- WALK.trc MARKERSET.toml [HEIGHT_M] [--calibrate]
+//! cargo run --release -p mmm-fit --example fit_speed
+//! cargo run --release -p mmm-fit --example fit_speed -- WALK.trc MARKERSET.toml [HEIGHT_M] [--calibrate]
 //! ```
 //!
 //! Short captures are fitted repeatedly for at least a second; the figures are medians of the runs.
@@ -15,12 +15,12 @@
 use std::path::Path;
 
 use mmm::kinematics::ModelPose;
-use mmm_converters::fit::{fit, FitOptions, MarkerSet};
-use mmm_converters::{LengthUnit, MarkerMotion, PointKind, Positions};
+use mmm::MarkerSensor;
+use mmm_fit::{fit, FitOptions, MarkerSet};
 
 const FRAMES: usize = 3000;
 
-fn synthetic() -> MarkerMotion {
+fn synthetic() -> MarkerSensor {
     let tree = mmm::model::scaled_reference_model(1.75, 70.0)
         .with_fixed_joints(|n| n.name.contains("Finger"), |_| 0.0)
         .expect("tree");
@@ -57,15 +57,12 @@ fn synthetic() -> MarkerMotion {
             ]);
         }
     }
-    MarkerMotion {
+    MarkerSensor {
         labels: tree.points().iter().map(|p| p.name.clone()).collect(),
-        kinds: vec![PointKind::Marker; n],
-        rate_hz: 100.0,
-        units: LengthUnit::Mm,
-        frames: FRAMES,
-        positions: Positions::F64(positions),
+        timesteps_s: (0..FRAMES).map(|f| f as f64 / 100.0).collect(),
+        positions_mm: positions,
         present: vec![true; FRAMES * n],
-        ..MarkerMotion::default()
+        ..MarkerSensor::default()
     }
 }
 
@@ -76,7 +73,8 @@ fn main() {
         [capture, set, rest @ ..] => (
             mmm_converters::capture::read(Path::new(capture))
                 .expect("capture")
-                .markers,
+                .markers
+                .to_marker_sensor(),
             MarkerSet::by_name_or_file(set).expect("marker set"),
             rest.first().map(|h| h.parse::<f64>().expect("height")),
         ),
@@ -102,7 +100,7 @@ fn main() {
             runs.push(fit(&markers, &options).expect("fit"));
         }
         let cpu = (cpu_seconds() - cpu_before) / runs.len() as f64;
-        let median = |f: &dyn Fn(&mmm_converters::fit::FitReport) -> f64| {
+        let median = |f: &dyn Fn(&mmm_fit::FitReport) -> f64| {
             let mut v: Vec<f64> = runs.iter().map(|r| f(&r.report)).collect();
             v.sort_by(f64::total_cmp);
             v[v.len() / 2]

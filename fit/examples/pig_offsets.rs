@@ -1,19 +1,19 @@
 //! Derive Plug-in Gait marker offsets from a calibration: fit the built-in `plug-in-gait` set to a
 //! capture with `--calibrate`, then print every used marker's calibrated offset on its model node,
-//! normalised to a 1 m body (the form of the built-in tables in `fit/marker_set.rs`), with the
+//! normalised to a 1 m body (the form of the built-in tables in `fit/src/marker_set.rs`), with the
 //! nominal and calibrated RMS.
 //!
 //! ```text
-//! cargo run --release -p mmm-converters --example pig_offsets -- CAPTURE.c3d [SET]
-//! cargo run --release -p mmm-converters --example pig_offsets -- KIT_MOTION.xml kit
+//! cargo run --release -p mmm-fit --example pig_offsets -- CAPTURE.c3d [SET]
+//! cargo run --release -p mmm-fit --example pig_offsets -- KIT_MOTION.xml kit
 //! ```
 //!
 //! An MMM file's first human motion with markers is used, at its recorded height.
 
 use std::path::Path;
 
-use mmm_converters::fit::{fit, FitOptions, MarkerSet};
-use mmm_converters::MarkerMotion;
+use mmm::MarkerSensor;
+use mmm_fit::{fit, FitOptions, MarkerSet};
 
 fn main() {
     let args: Vec<String> = std::env::args().collect();
@@ -54,7 +54,7 @@ fn main() {
 
 /// The markers of a capture, or of the first human motion with markers in an MMM file (with its
 /// height).
-fn read(path: &Path) -> (MarkerMotion, Option<f64>) {
+fn read(path: &Path) -> (MarkerSensor, Option<f64>) {
     if path.extension().is_some_and(|e| e == "xml") {
         let file = mmm::xml::read_file(path).expect("read MMM");
         let motion = file
@@ -63,11 +63,8 @@ fn read(path: &Path) -> (MarkerMotion, Option<f64>) {
             .find(|m| m.kind() == mmm::MotionKind::Human && m.markers().is_some())
             .expect("a human motion with markers");
         let sensor = motion.markers().expect("markers");
-        return (
-            MarkerMotion::from_marker_sensor(sensor, None),
-            motion.height_m(),
-        );
+        return (sensor.clone(), motion.height_m());
     }
     let capture = mmm_converters::capture::read(path).expect("read capture");
-    (capture.markers, None)
+    (capture.markers.to_marker_sensor(), None)
 }

@@ -1,13 +1,19 @@
-//! Marker fitting: marker trajectories → an MMM motion of the reference model (root pose + joint
-//! angles per frame), the job of MMMTools' motion converter.
+#![warn(missing_docs)]
+//! # mmm-fit — recorded markers in, the MMM reference model's motion out
+//!
+//! Marker fitting: marker trajectories (an [`mmm::MarkerSensor`], mm) → an MMM motion of the
+//! reference model (root pose + joint angles per frame), the job of MMMTools' motion converter.
+//! The capture readers of `mmm-converters` make the sensor (`MarkerMotion::subject` for one
+//! subject of a capture, `MarkerMotion::to_marker_sensor` for all its markers); an MMM file's
+//! `MoCapMarker` sensor is fitted as it is.
 //!
 //! Pipeline of [`fit`]:
-//! 1. **Marker set** ([`marker_set`]): capture labels (without `Subject:` prefix) are matched to a
+//! 1. **Marker set** ([`marker_set`]): labels (without `Subject:` prefix) are matched to a
 //!    built-in set (KIT 53, Plug-in Gait full/lower, CMU 41) or a TOML file; unknown labels are
 //!    listed, not fatal.
-//! 2. **Subject scaling** ([`scaling`]): the given height (`--height`, or the input MMM file's
-//!    `ModelProcessorConfig`), else one estimated from the markers by fitting a few frames at
-//!    candidate heights.
+//! 2. **Subject scaling** ([`scaling`]): the given height ([`FitOptions::height_m`], e.g. the
+//!    input's `ModelProcessorConfig`), else one estimated from the markers by fitting a few frames
+//!    at candidate heights.
 //! 3. **Calibration** ([`calibrate`], optional): marker offsets on their segments re-estimated from
 //!    the data, alternating with pose fits; or, with [`calibrate_on`], on a static trial of the
 //!    subject, giving a calibrated [`MarkerSet`] to fit its other trials with.
@@ -24,23 +30,35 @@
 //!    markers, `ModelProcessorConfig` Winter with the height and mass used); [`FitReport`] the RMS
 //!    figures.
 //!
-//! [`Subject`] wraps this for one subject of a capture as `mmm convert CAPTURE -o OUT.xml` fits
-//! it: the subject chosen by its label prefix, the file's height and mass, the recorded markers
-//! and the events kept in the fitted motion.
+//! [`Subject`] wraps this for one subject as `mmm convert CAPTURE -o OUT.xml` fits it: the
+//! input's height and mass, the recorded markers and the events kept in the fitted motion.
 //!
-//! ```no_run
-//! use mmm_converters::fit::{fit, FitOptions, MarkerSet};
-//! let capture = mmm_converters::capture::read("walk.c3d".as_ref())?;
+//! The markers of the repo's example motion (the reference model's own KIT markers, 1.75 m),
+//! fitted back:
+//!
+//! ```
+//! use mmm_fit::{fit, FitOptions, MarkerSet};
+//!
+//! let file = mmm::xml::read_file("../tests/fixtures/wave.xml")?;
+//! let markers = file.motions[0].markers().ok_or("no markers")?;
 //! let options = FitOptions {
-//!     marker_set: Some(MarkerSet::builtin("plug-in-gait").expect("built in")),
+//!     marker_set: MarkerSet::builtin("kit"),
+//!     height_m: Some(1.75),
 //!     ..FitOptions::default()
 //! };
-//! let result = fit(&capture.markers, &options)?;
-//! println!("height {:.3} m, mean RMS {:.1} mm", result.height_m, result.report.rms_mm_mean);
+//! let result = fit(markers, &options)?;
+//! assert_eq!(result.report.fitted_frames, markers.frames());
+//! assert!(result.report.rms_mm_mean < 5.0, "{} mm", result.report.rms_mm_mean);
+//! let motion = result.to_motion("wave", None);
+//! assert_eq!(motion.kinematic_sensors().count(), 1);
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
 
+#![forbid(unsafe_code)]
+
 pub mod calibrate;
+#[doc(hidden)]
+pub mod fuzz;
 pub mod marker_set;
 mod observed;
 pub mod report;
@@ -62,9 +80,7 @@ pub use marker_set::{MarkerDef, MarkerSet, SlideAxis, Target, BUILTIN_SETS};
 use observed::ObservedJoints;
 pub use report::FitReport;
 use solver::{FrameFit, FrameSolver, MIN_MARKERS};
-pub use subject::{FittedSubject, Subject, SubjectError};
-
-use crate::MarkerMotion;
+pub use subject::{FittedSubject, Subject};
 
 /// Mass written when none is given (kinematics does not depend on it), kg.
 pub const DEFAULT_MASS_KG: f64 = 70.0;
@@ -118,6 +134,19 @@ pub enum FitError {
     /// The marker motion has zero frames.
     #[error("the capture has no frames")]
     NoFrames,
+    /// The marker sensor's samples do not fill its frames × labels (`positions_mm` and `present`
+    /// must each hold one entry per frame and label).
+    #[error("the marker sensor is inconsistent: {frames} frames × {labels} labels, but {positions} positions and {present} presence flags")]
+    InconsistentSensor {
+        /// Frames (timesteps) of the sensor.
+        frames: usize,
+        /// Labels of the sensor.
+        labels: usize,
+        /// Positions it holds.
+        positions: usize,
+        /// Presence flags it holds.
+        present: usize,
+    },
     #[error("{name} must be a positive finite number, got {value}")]
     /// [`FitOptions::height_m`] or [`FitOptions::mass_kg`] is zero, negative, infinite or NaN.
     InvalidOption {
@@ -192,9 +221,10 @@ pub struct Fit {
     pub fitted: Vec<bool>,
     /// Seconds of each frame.
     pub times_s: Vec<f64>,
-    /// Error figures and provenance of the fit (what `--report` writes).
+    /// Error figures and provenance of the fit (what `mmm convert --report` writes).
     pub report: FitReport,
-    /// Things the caller should hear about (exit code 3 in the CLI).
+    /// Things the caller should hear about (data dropped, frames interpolated; exit code 3 in the
+    /// CLI).
     pub warnings: Vec<mmm::Warning>,
 }
 
@@ -208,17 +238,17 @@ struct Matched {
     not_fitted: Vec<String>,
 }
 
-/// Fit the reference model to `markers` (one subject; `Subject:` prefixes are ignored).
-pub fn fit(markers: &MarkerMotion, options: &FitOptions) -> Result<Fit, FitError> {
+/// Fit the reference model to `markers` (one subject, mm; `Subject:` prefixes of the labels are
+/// ignored). Every label is taken for a recorded marker: leave model outputs (angles, forces…) out
+/// of the sensor.
+pub fn fit(markers: &MarkerSensor, options: &FitOptions) -> Result<Fit, FitError> {
     let started = Instant::now();
     check_positive("height", options.height_m)?;
     check_positive("mass", options.mass_kg)?;
     if !(options.smoothness.is_finite() && options.smoothness >= 0.0) {
         return Err(FitError::InvalidSmoothness(options.smoothness));
     }
-    if markers.frames == 0 {
-        return Err(FitError::NoFrames);
-    }
+    check_shape(markers)?;
     let set = match &options.marker_set {
         Some(s) => s.clone(),
         None => MarkerSet::best_builtin(markers.labels.iter().map(String::as_str)),
@@ -259,7 +289,7 @@ pub fn fit(markers: &MarkerMotion, options: &FitOptions) -> Result<Fit, FitError
     let observed = |f: usize| observation(markers, f, &matched.capture_points);
     let points = matched.defs.len();
     let needed = MIN_MARKERS.max(points.div_ceil(3));
-    let usable: Vec<usize> = (0..markers.frames)
+    let usable: Vec<usize> = (0..markers.frames())
         .filter(|&f| {
             matched
                 .capture_points
@@ -298,7 +328,7 @@ pub fn fit(markers: &MarkerMotion, options: &FitOptions) -> Result<Fit, FitError
     .map_err(|e| model_error(&set, e))?;
     let solve_started = Instant::now();
     let mask: Vec<bool> = {
-        let mut m = vec![false; markers.frames];
+        let mut m = vec![false; markers.frames()];
         usable.iter().for_each(|&f| m[f] = true);
         m
     };
@@ -362,7 +392,7 @@ pub fn fit(markers: &MarkerMotion, options: &FitOptions) -> Result<Fit, FitError
         mass_kg,
         x,
         fitted,
-        times_s: (0..markers.frames).map(|f| markers.time_s(f)).collect(),
+        times_s: markers.timesteps_s.clone(),
         report,
         warnings,
     })
@@ -387,8 +417,11 @@ pub struct Calibration {
 /// height in your own [`FitOptions`], `calibrate` off).
 ///
 /// ```no_run
-/// use mmm_converters::fit::{calibrate_on, fit, FitOptions, MarkerSet};
-/// let read = |p: &str| mmm_converters::capture::read(p.as_ref()).map(|c| c.markers);
+/// use mmm_fit::{calibrate_on, fit, FitOptions, MarkerSet};
+/// // Every marker of a capture (model outputs left out), mm.
+/// let read = |p: &str| {
+///     mmm_converters::capture::read(p.as_ref()).map(|c| c.markers.to_marker_sensor())
+/// };
 /// let options = FitOptions {
 ///     marker_set: Some(MarkerSet::builtin("plug-in-gait").expect("built in")),
 ///     ..FitOptions::default()
@@ -399,7 +432,7 @@ pub struct Calibration {
 /// # Ok::<(), Box<dyn std::error::Error>>(())
 /// ```
 pub fn calibrate_on(
-    static_markers: &MarkerMotion,
+    static_markers: &MarkerSensor,
     options: &FitOptions,
 ) -> Result<Calibration, FitError> {
     let static_fit = fit(
@@ -454,6 +487,24 @@ impl Calibration {
     }
 }
 
+/// A sensor with frames, and samples for every frame and label (indexing them cannot fail).
+fn check_shape(markers: &MarkerSensor) -> Result<(), FitError> {
+    let frames = markers.frames();
+    if frames == 0 {
+        return Err(FitError::NoFrames);
+    }
+    let samples = frames * markers.labels.len();
+    if markers.positions_mm.len() != samples || markers.present.len() != samples {
+        return Err(FitError::InconsistentSensor {
+            frames,
+            labels: markers.labels.len(),
+            positions: markers.positions_mm.len(),
+            present: markers.present.len(),
+        });
+    }
+    Ok(())
+}
+
 fn check_positive(name: &'static str, value: Option<f64>) -> Result<(), FitError> {
     match value {
         Some(v) if !(v.is_finite() && v > 0.0) => Err(FitError::InvalidOption { name, value: v }),
@@ -461,25 +512,16 @@ fn check_positive(name: &'static str, value: Option<f64>) -> Result<(), FitError
     }
 }
 
-/// Match capture labels to the set; markers (not model outputs) no set entry knows are `unknown`,
-/// those it gives weight 0 `not_fitted`.
-fn match_labels(markers: &MarkerMotion, set: &MarkerSet) -> Result<Matched, FitError> {
+/// Match capture labels to the set; those no set entry knows are `unknown`, those it gives
+/// weight 0 `not_fitted`.
+fn match_labels(markers: &MarkerSensor, set: &MarkerSet) -> Result<Matched, FitError> {
     let mut by_def: Vec<Option<usize>> = vec![None; set.markers.len()];
     let mut unknown = Vec::new();
     for (p, label) in markers.labels.iter().enumerate() {
-        if !markers
-            .kinds
-            .get(p)
-            .copied()
-            .unwrap_or_default()
-            .is_marker()
-        {
-            continue;
-        }
         match set.find(label) {
             Some(d) if by_def[d].is_none() => by_def[d] = Some(p),
             Some(_) => {} // a repeated label: the first one wins
-            None => unknown.push(MarkerMotion::strip_prefix(label).to_owned()),
+            None => unknown.push(marker_set::without_subject(label).to_owned()),
         }
     }
     let mut matched = Matched {
@@ -495,7 +537,7 @@ fn match_labels(markers: &MarkerMotion, set: &MarkerSet) -> Result<Matched, FitE
             matched.not_fitted.push(set.markers[d].label.clone());
             continue;
         }
-        let seen = (0..markers.frames).any(|f| visible(markers, f, p).is_some());
+        let seen = (0..markers.frames()).any(|f| visible(markers, f, p).is_some());
         if seen {
             matched.capture_points.push(p);
             matched.defs.push(d);
@@ -519,14 +561,14 @@ fn match_labels(markers: &MarkerMotion, set: &MarkerSet) -> Result<Matched, FitE
 }
 
 /// A sample in mm if present and finite.
-fn visible(markers: &MarkerMotion, f: usize, p: usize) -> Option<[f64; 3]> {
+fn visible(markers: &MarkerSensor, f: usize, p: usize) -> Option<[f64; 3]> {
     markers
         .position_mm(f, p)
         .filter(|v| v.iter().all(|c| c.is_finite()))
 }
 
 /// The observations of frame `f`: the used points, mm.
-fn observation(markers: &MarkerMotion, f: usize, points: &[usize]) -> Vec<Option<[f64; 3]>> {
+fn observation(markers: &MarkerSensor, f: usize, points: &[usize]) -> Vec<Option<[f64; 3]>> {
     points.iter().map(|&p| visible(markers, f, p)).collect()
 }
 

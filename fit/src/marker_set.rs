@@ -140,7 +140,7 @@ const MAX_WEIGHT: f64 = 1e6;
 /// means of calibrated offsets (`--calibrate`) on another lab's Plug-in Gait subject, the two
 /// c3d.org sample_03 trials `gait-pig.c3d` and `gait-pig-nz.c3d` (Vicon 370, lower-body markers
 /// only), left and mirrored right sides pooled, rounded to 1 mm of a 1 m body; reproduce with
-/// `cargo run --release -p mmm-converters --example pig_offsets -- gait-pig.c3d`. They are never
+/// `cargo run --release -p mmm-fit --example pig_offsets -- gait-pig.c3d`. They are never
 /// taken from the Plug-in Gait walk the tests check (`PiG_Motion-FlatFoot-Full.c3d`). The PSI's
 /// lateral offset is the KIT model's PSI, the HEE the KIT model's heel marker lowered to the toe
 /// marker's height in the zero pose (z −20.2 instead of −15.5 on the ankle node): Plug-in Gait puts
@@ -185,7 +185,7 @@ const PIG_LOWER: [(&str, &str); 16] = [
 /// clavicular notch, sternum, acromion). So those are the means of calibrated KIT offsets
 /// (`--calibrate` with set `kit`) of the two `true_*` subjects of
 /// ../shared/corpus/mmm/mmm2_bimanual (1.68 m and 1.79 m; left and mirrored right pooled, midline
-/// markers at x = 0), reproduced with `cargo run --release -p mmm-converters --example pig_offsets
+/// markers at x = 0), reproduced with `cargo run --release -p mmm-fit --example pig_offsets
 /// -- FILE.xml kit`; the KIT model's own nominal offsets of these markers are 30–75 mm off on
 /// those subjects. The arm markers stay the KIT model's (`ELB` = `AEL`, `WRA`/`WRB` = `WTS`/`WPS`,
 /// `FIN` = `HTS`, `UPA`, `FRM` = `FRA`): Plug-in Gait's ELB is on the lateral epicondyle, i.e. on
@@ -272,7 +272,7 @@ impl MarkerSet {
     /// A built-in set by name (see [`BUILTIN_SETS`]).
     ///
     /// ```
-    /// use mmm_converters::fit::MarkerSet;
+    /// use mmm_fit::MarkerSet;
     /// assert_eq!(MarkerSet::builtin("kit").expect("kit").markers.len(), 53);
     /// assert_eq!(MarkerSet::builtin("cmu").expect("cmu").markers.len(), 41);
     /// assert!(MarkerSet::builtin("unknown").is_none());
@@ -362,7 +362,7 @@ impl MarkerSet {
     /// line (TOML syntax) or the marker.
     ///
     /// ```
-    /// use mmm_converters::fit::{MarkerSet, Target};
+    /// use mmm_fit::{MarkerSet, Target};
     /// let set = MarkerSet::from_toml("[[marker]]\nlabel = 'R.ASIS'\nmodel = 'RASI'\n", "lab")?;
     /// assert_eq!(set.name, "lab");
     /// assert_eq!(set.markers[0].target, Target::ModelMarker("RASI".into()));
@@ -432,7 +432,7 @@ impl MarkerSet {
 
     /// Index of the definition whose label matches a capture label (prefix stripped, any case).
     pub fn find(&self, capture_label: &str) -> Option<usize> {
-        let label = crate::MarkerMotion::strip_prefix(capture_label).trim();
+        let label = without_subject(capture_label).trim();
         self.markers
             .iter()
             .position(|m| same_label(&m.label, label))
@@ -499,6 +499,17 @@ impl MarkerSet {
             offset_mm,
         })
     }
+}
+
+/// A capture label without its subject prefix (Vicon writes `Subject:Marker`): a marker set names
+/// the marker alone.
+///
+/// ```
+/// assert_eq!(mmm_fit::marker_set::without_subject("Ann:LASI"), "LASI");
+/// assert_eq!(mmm_fit::marker_set::without_subject("LASI"), "LASI");
+/// ```
+pub fn without_subject(label: &str) -> &str {
+    label.split_once(':').map_or(label, |(_, marker)| marker)
 }
 
 /// Labels are compared trimmed and ignoring ASCII case.
@@ -662,9 +673,9 @@ mod tests {
     fn shipped_marker_set_files_resolve() {
         let model = mmm::model::reference_model();
         for (text, count) in [
-            (include_str!("../../marker_sets/opensim-rajagopal.toml"), 41),
+            (include_str!("../marker_sets/opensim-rajagopal.toml"), 41),
             (
-                include_str!("../../marker_sets/opensim-gait10dof18musc.toml"),
+                include_str!("../marker_sets/opensim-gait10dof18musc.toml"),
                 31,
             ),
         ] {

@@ -1,62 +1,41 @@
-//! One subject of a capture, fitted into an MMM motion: what `mmm convert CAPTURE -o OUT.xml`
-//! does between reading the capture and writing the motion file.
+//! One subject fitted into an MMM motion: what `mmm convert CAPTURE -o OUT.xml` does between
+//! reading the capture and writing the motion file.
 //!
-//! [`Subject::of_capture`] chooses the subject (a `Subject:` label prefix, default the first) and
-//! takes its markers, its events and the body height and mass the file states;
+//! A [`Subject`] is the subject's markers (a [`MarkerSensor`], mm), its events and the body
+//! height and mass the input states; the capture readers choose it
+//! (`mmm_converters::MarkerMotion::subject`), an MMM file's motion gives it directly.
 //! [`Subject::fit`] fits the reference model to the markers (a height or mass given in the
-//! options wins over the file's) and returns the MMM motion with the recorded markers and the
+//! options wins over the input's) and returns the MMM motion with the recorded markers and the
 //! events kept alongside.
 //!
-//! ```no_run
-//! use std::path::Path;
-//! use mmm_converters::fit::{FitOptions, Subject};
+//! ```
+//! use mmm_fit::{FitOptions, MarkerSet, Subject};
 //!
-//! let path = Path::new("walk.c3d");
-//! let capture = mmm_converters::capture::read(path)?;
-//! let subject = Subject::of_capture(&capture.markers, None, path)?;
-//! let fitted = subject.fit(&FitOptions { threads: 0, ..FitOptions::default() }, None)?;
-//! let out = std::fs::File::create("walk.xml")?;
-//! mmm::xml::write(&fitted.into_motion_file(), std::io::BufWriter::new(out), mmm::Format::V2)?;
+//! let file = mmm::xml::read_file("../tests/fixtures/wave.xml")?;
+//! let subject = Subject::of_motion(&file.motions[0]).ok_or("no markers")?;
+//! let options = FitOptions {
+//!     marker_set: MarkerSet::builtin("kit"),
+//!     ..FitOptions::default()
+//! };
+//! let fitted = subject.fit(&options, None)?;
+//! // The file's ModelProcessorConfig gives the height.
+//! assert_eq!(fitted.report.height_source, "file");
+//! assert_eq!(fitted.into_motion_file().motions[0].name, "wave");
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
-
-use std::path::Path;
 
 use mmm::events::EventSensor;
 use mmm::{MarkerSensor, Motion, MotionFile};
 
 use super::{Calibration, FitError, FitOptions, FitReport};
-use crate::MarkerMotion;
-
-/// Why a capture has no subject to fit.
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
-#[non_exhaustive]
-pub enum SubjectError {
-    /// The capture has no marker points.
-    #[error("{}: the file holds no motion", file.display())]
-    NoMarkers {
-        /// The capture file, as given.
-        file: std::path::PathBuf,
-    },
-    /// No subject has the name asked for.
-    #[error("{}: no motion named '{name}' (motions: {})", file.display(), subjects.join(", "))]
-    Unknown {
-        /// The capture file, as given.
-        file: std::path::PathBuf,
-        /// The subject name asked for.
-        name: String,
-        /// The capture's subjects ([`MarkerMotion::subject_groups`] names).
-        subjects: Vec<String>,
-    },
-}
 
 /// A subject to fit: its markers, its events and what the input states about its body.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct Subject {
     /// The name of the fitted motion.
     pub name: String,
-    /// The recorded markers (mm, labels without `Subject:` prefix): fitted, then kept in the
-    /// fitted motion.
+    /// The recorded markers (mm, labels without `Subject:` prefix, no model outputs): fitted,
+    /// then kept in the fitted motion.
     pub sensor: MarkerSensor,
     /// The subject's `Events` sensor (events, the capture's start), put after the markers.
     pub events: Option<EventSensor>,
@@ -65,9 +44,6 @@ pub struct Subject {
     pub height_m: Option<f64>,
     /// Body mass, kg, as the input states it.
     pub mass_kg: Option<f64>,
-    /// How many subjects the capture has (1 for an MMM input): more than one means `name` was
-    /// chosen among them.
-    pub of: usize,
 }
 
 /// A fitted [`Subject`].
@@ -100,47 +76,17 @@ impl FittedSubject {
 }
 
 impl Subject {
-    /// The subject `name` of a capture read from `path` (`None`: the first), as
-    /// [`MarkerMotion::to_motion_file`] would make its motion: the markers with that `Subject:`
-    /// prefix (or those without one, the subject `markers`), its events and the file's subject
-    /// height and mass. The motion is named by the prefix; points without one by the file name
-    /// of `path` without its extension.
-    pub fn of_capture(
-        markers: &MarkerMotion,
-        name: Option<&str>,
-        path: &Path,
-    ) -> Result<Subject, SubjectError> {
-        let groups = markers.subject_groups();
-        let chosen = match name {
-            Some(name) => {
-                groups
-                    .iter()
-                    .find(|(g, _)| g == name)
-                    .ok_or_else(|| SubjectError::Unknown {
-                        file: path.to_owned(),
-                        name: name.to_owned(),
-                        subjects: groups.iter().map(|(g, _)| g.clone()).collect(),
-                    })?
-            }
-            None => groups.first().ok_or_else(|| SubjectError::NoMarkers {
-                file: path.to_owned(),
-            })?,
-        };
-        let (group, points) = chosen;
-        let name = match group.as_str() {
-            "markers" => path
-                .file_stem()
-                .map_or("subject".into(), |s| s.to_string_lossy().into_owned()),
-            n => n.to_owned(),
-        };
-        let prefix = MarkerMotion::subject_prefix(&markers.labels[points[0]]);
-        Ok(Subject {
-            name,
-            sensor: markers.subject_sensor(points),
-            events: markers.event_sensor(prefix),
-            height_m: markers.subject_height_m,
-            mass_kg: markers.subject_mass_kg,
-            of: groups.len(),
+    /// The subject of an MMM motion: its name, a copy of its first `MoCapMarker` sensor with
+    /// frames, and the height and mass of its `ModelProcessorConfig`. `None` when the motion has
+    /// no markers to fit.
+    pub fn of_motion(motion: &Motion) -> Option<Subject> {
+        let sensor = motion.markers().filter(|m| m.frames() > 0)?;
+        Some(Subject {
+            name: motion.name.clone(),
+            sensor: sensor.clone(),
+            events: None,
+            height_m: motion.height_m(),
+            mass_kg: motion.mass_kg(),
         })
     }
 
@@ -155,13 +101,13 @@ impl Subject {
         }
     }
 
-    /// Fit the reference model to the subject's markers (lent to the fit, not copied) with
+    /// Fit the reference model to the subject's markers (moved into the motion, not copied) with
     /// [`Subject::options`], and with the marker set and height of `calibration` (a static trial
     /// calibrated with those options) when given. The report's `height_source` and
     /// `mass_source` say `given` (in `options`), `file` (the subject's), `static-trial` (the
     /// calibration's height) or `estimated`/`default`; `calibrated` is set with a calibration.
     pub fn fit(
-        mut self,
+        self,
         options: &FitOptions,
         calibration: Option<&Calibration>,
     ) -> Result<FittedSubject, FitError> {
@@ -169,10 +115,7 @@ impl Subject {
         if let Some(calibration) = calibration {
             merged = calibration.options(&merged);
         }
-        let markers = MarkerMotion::take_from_marker_sensor(&mut self.sensor);
-        let result = super::fit(&markers, &merged);
-        markers.return_to_sensor(&mut self.sensor);
-        let mut result = result?;
+        let mut result = super::fit(&self.sensor, &merged)?;
         let report = &mut result.report;
         report.calibrated |= calibration.is_some();
         report.height_source = match (options.height_m, self.height_m, calibration) {

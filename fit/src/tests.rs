@@ -1,7 +1,6 @@
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
 use super::*;
-use crate::marker::{LengthUnit, PointKind, Positions};
 use mmm::kinematics::ModelPose;
 
 /// Small deterministic generator (xorshift64*), uniform in [0, 1).
@@ -22,7 +21,7 @@ impl Rng {
 /// A made-up whole-body motion of the fitting model (every body joint swinging inside its
 /// limits, the root walking forward and turning) and its KIT markers at `height_m`.
 pub(super) struct Synthetic {
-    pub markers: MarkerMotion,
+    pub markers: MarkerSensor,
     pub truth: Vec<Vec<f64>>,
     pub tree: KinematicTree,
 }
@@ -63,19 +62,16 @@ pub(super) fn synthetic(frames: usize, height_m: f64, noise_mm: f64, drop: f64) 
         }
         truth.push(root.iter().chain(&q).copied().collect());
     }
-    let markers = MarkerMotion {
+    let markers = MarkerSensor {
         labels: tree
             .points()
             .iter()
             .map(|p| format!("Sub:{}", p.name))
             .collect(),
-        kinds: vec![PointKind::Marker; n],
-        rate_hz: 100.0,
-        units: LengthUnit::Mm,
-        frames,
-        positions: Positions::F64(positions),
+        timesteps_s: (0..frames).map(|f| f as f64 / 100.0).collect(),
+        positions_mm: positions,
         present,
-        ..MarkerMotion::default()
+        ..MarkerSensor::default()
     };
     Synthetic {
         markers,
@@ -168,13 +164,11 @@ fn parallel_chunks_fit_as_well_as_one_thread() {
 fn displaced_torso(frames: usize, drop: f64) -> Synthetic {
     let mut s = synthetic(frames, 1.75, 0.5, drop);
     let torso = ["STRN", "T10", "CLAV", "C7", "RBAK", "LBAK"];
-    let n = s.markers.points();
-    if let Positions::F64(p) = &mut s.markers.positions {
-        for (k, l) in s.tree.points().iter().enumerate() {
-            if torso.contains(&l.name.as_str()) {
-                for f in 0..frames {
-                    p[f * n + k][1] += 40.0;
-                }
+    let n = s.markers.labels.len();
+    for (k, l) in s.tree.points().iter().enumerate() {
+        if torso.contains(&l.name.as_str()) {
+            for f in 0..frames {
+                s.markers.positions_mm[f * n + k][1] += 40.0;
             }
         }
     }
@@ -222,12 +216,10 @@ fn calibration_recovers_displaced_markers() {
 #[test]
 fn missing_frames_are_interpolated_and_reported() {
     let mut s = synthetic(30, 1.75, 1.0, 0.0);
-    let n = s.markers.points();
+    let n = s.markers.labels.len();
     for k in 0..n {
         s.markers.present[10 * n + k] = false; // a frame with no markers
-        if let Positions::F64(p) = &mut s.markers.positions {
-            p[11 * n + k] = [f64::NAN; 3]; // a frame of NaN
-        }
+        s.markers.positions_mm[11 * n + k] = [f64::NAN; 3]; // a frame of NaN
     }
     // A marker that is never visible.
     for f in 0..30 {
@@ -277,7 +269,7 @@ fn unusable_inputs_are_errors_not_panics() {
     let s = synthetic(5, 1.75, 1.0, 0.0);
     // Wrong marker set: CMU names on KIT data share only a few labels.
     let mut wrong = s.markers.clone();
-    wrong.labels = (0..wrong.points()).map(|i| format!("M{i}")).collect();
+    wrong.labels = (0..wrong.labels.len()).map(|i| format!("M{i}")).collect();
     let e = fit(&wrong, &FitOptions::default()).unwrap_err();
     assert!(matches!(e, FitError::NoUsableMarkers { .. }), "{e}");
     // Everything missing.
@@ -285,14 +277,21 @@ fn unusable_inputs_are_errors_not_panics() {
     empty.present.fill(false);
     assert!(fit(&empty, &FitOptions::default()).is_err());
     // No frames.
-    let none = MarkerMotion {
-        frames: 0,
-        ..s.markers.clone()
+    let none = MarkerSensor {
+        labels: s.markers.labels.clone(),
+        ..MarkerSensor::default()
     };
     assert_eq!(
         fit(&none, &FitOptions::default()).unwrap_err(),
         FitError::NoFrames
     );
+    // Samples that do not fill frames × labels.
+    let mut short = s.markers.clone();
+    short.positions_mm.pop();
+    assert!(matches!(
+        fit(&short, &FitOptions::default()),
+        Err(FitError::InconsistentSensor { .. })
+    ));
     // Bad options.
     let bad = FitOptions {
         height_m: Some(-1.0),

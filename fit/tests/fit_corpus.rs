@@ -4,9 +4,10 @@
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
 use mmm::kinematics::{KinematicTree, Limits, ROOT_COLUMNS};
-use mmm_converters::fit::solver::{FrameFit, FrameSolver};
-use mmm_converters::fit::{calibrate_on, fit, Fit, FitOptions, MarkerSet};
-use mmm_converters::MarkerMotion;
+use mmm::MarkerSensor;
+use mmm_fit::marker_set::without_subject;
+use mmm_fit::solver::{FrameFit, FrameSolver};
+use mmm_fit::{calibrate_on, fit, Fit, FitOptions, MarkerSet};
 
 const KIT_FILES: [&str; 2] = [
     "mmm/mmm2_bimanual/Cut_files_motions_3021_Cut1_c_0_05cm_03__0000000000.xml",
@@ -25,11 +26,11 @@ fn kit_human(rel: &str) -> Option<mmm::Motion> {
 }
 
 /// The `true_*` human of a KIT file: its markers, height and mass.
-fn kit_subject(rel: &str) -> Option<(MarkerMotion, f64, f64)> {
+fn kit_subject(rel: &str) -> Option<(MarkerSensor, f64, f64)> {
     let motion = kit_human(rel)?;
     let sensor = motion.markers().expect("MoCapMarker");
     Some((
-        MarkerMotion::from_marker_sensor(sensor, None),
+        sensor.clone(),
         motion.height_m().expect("height"),
         motion.mass_kg().expect("mass"),
     ))
@@ -104,7 +105,7 @@ fn kit_height_estimate_is_close_to_the_recorded_height() {
 /// of the mean height of the four head markers above the floor (z = 0), divided by the height of
 /// those markers in the reference model's zero pose as a fraction of body height (0.9497 =
 /// (530 + 419.7) / 1000, `reference-model.md` §7).
-fn implied_height_m(markers: &MarkerMotion) -> f64 {
+fn implied_height_m(markers: &MarkerSensor) -> f64 {
     let head: Vec<usize> = ["LFHD", "RFHD", "LBHD", "RBHD"]
         .iter()
         .map(|l| {
@@ -115,7 +116,7 @@ fn implied_height_m(markers: &MarkerMotion) -> f64 {
                 .expect("head marker")
         })
         .collect();
-    let mut z: Vec<f64> = (0..markers.frames)
+    let mut z: Vec<f64> = (0..markers.frames())
         .filter_map(|f| {
             let v: Vec<f64> = head
                 .iter()
@@ -135,7 +136,7 @@ fn plug_in_gait_walk_fits_nominal_and_calibrated_and_estimates_the_height() {
         return;
     };
     let c3d = mmm_converters::c3d::read(&path).expect("read");
-    let markers = &c3d.markers;
+    let markers = &c3d.markers.to_marker_sensor();
     let mut options = FitOptions {
         marker_set: Some(MarkerSet::builtin("plug-in-gait").unwrap()),
         ..FitOptions::default()
@@ -185,7 +186,10 @@ fn plug_in_gait_walk_calibrated_on_its_static_trial_fits_within_20_mm() {
     ) else {
         return;
     };
-    let read = |p: &std::path::Path| mmm_converters::c3d::read(p).expect("read").markers;
+    let read = |p: &std::path::Path| {
+        let capture = mmm_converters::c3d::read(p).expect("read");
+        capture.markers.to_marker_sensor()
+    };
     let options = FitOptions {
         marker_set: Some(MarkerSet::builtin("plug-in-gait").unwrap()),
         ..FitOptions::default()
@@ -249,7 +253,7 @@ fn kit_parameters(motion: &mmm::Motion, tree: &KinematicTree, f: usize) -> Vec<f
 }
 
 /// Per-frame observations of the 53 model markers of `tree`, in its point order.
-fn kit_observations(markers: &MarkerMotion, tree: &KinematicTree) -> Vec<Vec<Option<[f64; 3]>>> {
+fn kit_observations(markers: &MarkerSensor, tree: &KinematicTree) -> Vec<Vec<Option<[f64; 3]>>> {
     let columns: Vec<Option<usize>> = tree
         .points()
         .iter()
@@ -257,10 +261,10 @@ fn kit_observations(markers: &MarkerMotion, tree: &KinematicTree) -> Vec<Vec<Opt
             markers
                 .labels
                 .iter()
-                .position(|l| MarkerMotion::strip_prefix(l) == p.name)
+                .position(|l| without_subject(l) == p.name)
         })
         .collect();
-    (0..markers.frames)
+    (0..markers.frames())
         .map(|f| {
             columns
                 .iter()
@@ -284,7 +288,7 @@ fn kit_nominal_offset_floor_is_the_model_not_the_solver() {
         let motion = &motion;
         let (markers, height_m, mass_kg) = kit_subject(rel).expect("subject");
         let bounded = kit_fit(rel, false).expect("fit");
-        let frames: Vec<usize> = (0..markers.frames).step_by(8).collect();
+        let frames: Vec<usize> = (0..markers.frames()).step_by(8).collect();
         let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len() as f64;
 
         // KIT's own fit through the same model at the recorded height.
@@ -293,7 +297,7 @@ fn kit_nominal_offset_floor_is_the_model_not_the_solver() {
         let weights = vec![1.0; kit_tree.point_count()];
         let mut solver = FrameSolver::new(&kit_tree, &weights, 0.0);
         let mut kit_distance = (0.0, 0.0);
-        let kit_rms: Vec<f64> = (0..markers.frames)
+        let kit_rms: Vec<f64> = (0..markers.frames())
             .map(|f| {
                 let x = kit_parameters(motion, &kit_tree, f);
                 solver.fit(&observed[f], None).expect("frame"); // sets the targets
@@ -388,7 +392,10 @@ fn opensim_gait_walk_fits_below_opensims_own_rms() {
     ) else {
         return;
     };
-    let markers = mmm_converters::capture::read(&path).unwrap().markers;
+    let markers = mmm_converters::capture::read(&path)
+        .unwrap()
+        .markers
+        .to_marker_sensor();
     let set = MarkerSet::from_toml(
         include_str!("../marker_sets/opensim-gait10dof18musc.toml"),
         "opensim-gait10dof18musc",
@@ -425,7 +432,8 @@ fn plug_in_gait_lower_body_set_fits_nominal() {
         let Some(path) = mmm_testdata::corpus(rel) else {
             return;
         };
-        let markers = mmm_converters::c3d::read(&path).expect("read").markers;
+        let capture = mmm_converters::c3d::read(&path).expect("read");
+        let markers = capture.markers.to_marker_sensor();
         let options = FitOptions {
             marker_set: Some(MarkerSet::builtin("plug-in-gait-lower").unwrap()),
             ..FitOptions::default()

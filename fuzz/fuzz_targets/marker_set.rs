@@ -4,4 +4,4 @@
 
 use libfuzzer_sys::fuzz_target;
 
-fuzz_target!(|data: &[u8]| mmm_converters::fuzz::marker_set_target(data));
+fuzz_target!(|data: &[u8]| mmm_fit::fuzz::marker_set_target(data));

@@ -1,12 +1,12 @@
 //! `mmm convert CAPTURE|MARKERS.xml -o OUT.xml`: fit the reference model to recorded markers
-//! (`mmm_converters::fit`), writing an MMM 2.0 motion and optionally a JSON report.
+//! (`mmm_fit`), writing an MMM 2.0 motion and optionally a JSON report. A capture's subject is
+//! made a `MoCapMarker` sensor (mm) once and fitted; an MMM file's sensor is fitted as it is.
 
 use std::path::{Path, PathBuf};
 
 use anyhow::Context;
 use mmm::{Motion, MotionFile};
-use mmm_converters::fit::{self, Calibration, FitOptions, FittedSubject, MarkerSet, Subject};
-use mmm_converters::MarkerMotion;
+use mmm_fit::{self as fit, Calibration, FitOptions, FittedSubject, MarkerSet, Subject};
 
 use crate::exit::Outcome;
 use crate::output::write_atomically;
@@ -95,13 +95,20 @@ pub fn from_capture(mut capture: mmm_converters::Capture, job: &Job) -> anyhow::
     let (input, output, motion, height_m, args) = job.parts();
     // Nothing below reads C3D residuals.
     capture.markers.residuals = None;
-    let subject = Subject::of_capture(&capture.markers, motion, input)?;
-    if motion.is_none() && subject.of > 1 {
+    let captured = capture.markers.subject(motion, input)?;
+    if motion.is_none() && captured.of > 1 {
         crate::log::note(format!(
             "fitting subject '{}' of {} (choose with --motion)",
-            subject.name, subject.of
+            captured.name, captured.of
         ));
     }
+    let subject = Subject {
+        name: captured.name,
+        sensor: captured.sensor,
+        events: captured.events,
+        height_m: captured.height_m,
+        mass_kg: captured.mass_kg,
+    };
     let reader_warnings = std::mem::take(&mut capture.warnings);
     let notes = super::capture::not_in_mmm(&capture);
     drop(capture);
@@ -126,24 +133,13 @@ pub fn from_capture(mut capture: mmm_converters::Capture, job: &Job) -> anyhow::
 pub fn from_motion_file(file: &MotionFile, job: &Job) -> anyhow::Result<Fitted> {
     let (input, output, motion, height_m, args) = job.parts();
     let source: &Motion = crate::cmd::input::select(file, motion, input)?;
-    let sensor = source
-        .markers()
-        .filter(|m| m.frames() > 0)
-        .with_context(|| {
-            format!(
-                "{}: motion '{}' has no MoCapMarker data to fit",
-                input.display(),
-                source.name
-            )
-        })?;
-    let subject = Subject {
-        name: source.name.clone(),
-        sensor: sensor.clone(),
-        events: None,
-        height_m: source.height_m(),
-        mass_kg: source.mass_kg(),
-        of: 1,
-    };
+    let subject = Subject::of_motion(source).with_context(|| {
+        format!(
+            "{}: motion '{}' has no MoCapMarker data to fit",
+            input.display(),
+            source.name
+        )
+    })?;
     let FittedSubject {
         motion: mut fitted,
         report,
@@ -196,9 +192,7 @@ fn run(
     let fitted = subject.fit(&options, calibration.as_ref()).map_err(|e| {
         // The library names no flags; the user's way to choose a set is --marker-set.
         let hint = match &e {
-            mmm_converters::fit::FitError::NoUsableMarkers { .. } => {
-                " (choose it with --marker-set)"
-            }
+            fit::FitError::NoUsableMarkers { .. } => " (choose it with --marker-set)",
             _ => "",
         };
         anyhow::Error::new(e).context(format!(
@@ -260,9 +254,12 @@ fn calibrate_on_static(path: &Path, options: &FitOptions) -> anyhow::Result<Cali
             .iter()
             .find_map(|m| m.markers().filter(|s| s.frames() > 0))
             .with_context(|| format!("{}: no MoCapMarker data to calibrate on", path.display()))?;
-        MarkerMotion::from_marker_sensor(sensor, None)
+        sensor.clone()
     } else {
-        super::capture::read(path, None, None)?.markers
+        // Every marker of the static trial (all subjects, as labelled), in mm.
+        super::capture::read(path, None, None)?
+            .markers
+            .to_marker_sensor()
     };
     let calibration = fit::calibrate_on(&markers, options)
         .with_context(|| format!("{}: calibrating on the static trial", path.display()))?;
