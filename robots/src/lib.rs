@@ -11,6 +11,8 @@
 //!   each with its licence notice and a [`profile::Profile`].
 //! - [`retarget`]: MMM motion → robot joint trajectory by maximising the MMM similarity (joint
 //!   angles and TCP positions) within the joint limits, frame by frame, with `mmm::solve::BoundedLm`.
+//! - [`links`]: a robot's links over a robot motion ([`LinkTrajectories`]: each link's world
+//!   pose per frame after FK, missing samples held), for viewers and exports.
 //! - [`smooth`]: an optional trajectory QP (clarabel) enforcing velocity limits and removing jitter.
 //! - [`robot_motion`]: the retargeted motion, its limit checks, and its MMM and CSV files;
 //!   [`robot_of_motion`] finds the robot a robot motion names (the inverse of
@@ -31,6 +33,7 @@
 //! ```
 
 mod ground;
+pub mod links;
 pub mod models;
 pub mod profile;
 pub mod retarget;
@@ -42,6 +45,7 @@ pub mod urdf;
 
 use std::path::Path;
 
+pub use links::LinkTrajectories;
 pub use robot::{LinkPose, Robot, RobotSource};
 pub use urdf::{MimicMode, UrdfError};
 

@@ -13,7 +13,8 @@
 //! Foxglove's. Times start at 0 (the first sample); log, publish and message times are equal.
 //! Output is deterministic: no wall clock, fixed library string, uncompressed chunks, so the same
 //! input gives byte-identical files (tested). Robot motions plug in through plain data
-//! ([`TransformTrack`], [`JointStates`], [`RobotDescription`]), without depending on a robot crate.
+//! ([`TransformTrack`], [`JointStates`], [`RobotDescription`]; [`Scene::from_world_frames`] for
+//! links given as world poses), without depending on a robot crate.
 
 mod cdr;
 mod proto;
@@ -21,6 +22,7 @@ mod proto;
 use std::collections::BTreeMap;
 use std::io::Write;
 
+use mmm::kinematics::RigidTransform;
 use nalgebra::{Matrix3, Rotation3, UnitQuaternion, Vector3};
 
 use crate::bvh::{Bvh, UpAxis};
@@ -232,6 +234,54 @@ impl Scene {
             "MMM world: z up, +y forward; metres, radians".into(),
         );
         (scene, export.warnings)
+    }
+
+    /// Named frames moving in the world (a robot's links): on `/tf` each frame relative to its
+    /// parent (roots under `world`), on `/skeleton` their origins with a bone to each parent.
+    /// `world_mm` holds times × frames poses in the world frame, translations in mm; a parent
+    /// index out of range leaves the scene invalid, as [`write`](fn@write) reports.
+    pub fn from_world_frames(
+        frames: &[String],
+        parents: &[Option<usize>],
+        times_s: &[f64],
+        world_mm: &[RigidTransform],
+    ) -> Scene {
+        let mut local = Vec::with_capacity(world_mm.len());
+        let mut positions_m = Vec::with_capacity(world_mm.len());
+        for frame in world_mm.chunks(frames.len().max(1)) {
+            for (world, parent) in frame.iter().zip(parents) {
+                let relative = match parent.and_then(|p| frame.get(p)) {
+                    Some(parent) => parent.inverse() * world,
+                    None => *world,
+                };
+                let translation_m = relative.translation.vector / 1000.0;
+                local.push(LocalTransform::new(
+                    translation_m,
+                    relative.rotation.matrix(),
+                ));
+                positions_m.push((world.translation.vector / 1000.0).into());
+            }
+        }
+        let bones = parents
+            .iter()
+            .enumerate()
+            .filter_map(|(child, parent)| parent.map(|p| (p, child)))
+            .collect();
+        Scene {
+            transforms: Some(TransformTrack {
+                frames: frames.to_vec(),
+                parents: parents.to_vec(),
+                times_s: times_s.to_vec(),
+                local,
+            }),
+            skeleton: Some(Skeleton3d {
+                joints: frames.to_vec(),
+                bones,
+                times_s: times_s.to_vec(),
+                positions_m,
+            }),
+            ..Scene::default()
+        }
     }
 
     /// Markers (any unit) as a `/markers` track in metres.
@@ -604,5 +654,43 @@ mod streaming_tests {
         let reference = seeking.into_inner().into_inner();
         assert!(streamed.len() > 2 * 1024 * 1024, "several chunks");
         assert!(streamed == reference, "same bytes");
+    }
+}
+
+#[cfg(test)]
+mod world_frame_tests {
+    #![allow(clippy::unwrap_used)]
+    use super::*;
+    use nalgebra::{Translation3, UnitQuaternion};
+
+    /// A child's transform on `/tf` is relative to its parent; `/skeleton` keeps world positions.
+    #[test]
+    fn world_frames_become_parent_relative_transforms_in_metres() {
+        let turn = UnitQuaternion::from_euler_angles(0.0, 0.0, std::f64::consts::FRAC_PI_2);
+        let root = RigidTransform::from_parts(
+            Translation3::new(1000.0, 0.0, 0.0),
+            turn.to_rotation_matrix(),
+        );
+        let child = RigidTransform::from_parts(
+            Translation3::new(1000.0, 500.0, 0.0),
+            turn.to_rotation_matrix(),
+        );
+        let names = ["root".to_string(), "child".to_string()];
+        let scene = Scene::from_world_frames(&names, &[None, Some(0)], &[0.0], &[root, child]);
+        let tf = scene.transforms.as_ref().unwrap();
+        let local = tf.local[1].translation_m;
+        assert!(
+            (local[0] - 0.5).abs() < 1e-12 && local[1].abs() < 1e-12,
+            "{local:?}"
+        );
+        let skeleton = scene.skeleton.as_ref().unwrap();
+        assert_eq!(skeleton.bones, [(0, 1)]);
+        assert_eq!(skeleton.positions_m[1], [1.0, 0.5, 0.0]);
+        assert!(scene.check().is_ok());
+        let orphan = Scene::from_world_frames(&names, &[None, Some(5)], &[0.0], &[root, child]);
+        assert!(
+            orphan.check().is_err(),
+            "a parent out of range is reported, not a panic"
+        );
     }
 }
