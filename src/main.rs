@@ -9,8 +9,6 @@ mod interrupt;
 mod log;
 mod output;
 mod paths;
-mod plot;
-mod view;
 
 use clap::{CommandFactory, FromArgMatches, Parser, Subcommand};
 

@@ -426,9 +426,9 @@ fn robot_to_mcap(
     mut warnings: Vec<mmm::Warning>,
     mut notes: Vec<String>,
 ) -> anyhow::Result<ExportSummary> {
-    use super::robot_motion::{mcap_scene, LinkFrames};
-    let frames = LinkFrames::of(&robot.robot, motion, &mut warnings);
-    let mut scene = mcap_scene(robot, motion, &frames);
+    let (links, link_warnings) = mmm_robots::LinkTrajectories::of(&robot.robot, motion);
+    warnings.extend(link_warnings);
+    let mut scene = mmm_view::robot::mcap_scene(robot, motion, &links);
     if robot.urdf.is_none() {
         notes.push(format!(
             "robot {} is a Simox model: no URDF for /robot_description",
@@ -442,7 +442,7 @@ fn robot_to_mcap(
     write_mcap(&scene, output)?;
     Ok(ExportSummary {
         format: "mcap",
-        frames: frames.times_s.len(),
+        frames: links.frames(),
         warnings,
         notes,
     })

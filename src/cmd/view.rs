@@ -3,11 +3,12 @@
 use std::path::PathBuf;
 
 use anyhow::{bail, Context};
+use mmm_view::page::{self, Scene};
+use mmm_view::robot;
 
 use super::input::{self, InputKind};
 use crate::exit::{self, Outcome};
 use crate::output::{check_distinct, write_atomically};
-use crate::view::{self, Scene};
 
 #[derive(clap::Args)]
 pub struct Args {
@@ -65,8 +66,9 @@ pub fn scene(args: &Args, warnings: &mut Vec<mmm::Warning>) -> anyhow::Result<Sc
     };
     for motion in motions {
         if let Some(robot) = super::robot_motion::robot_model(motion, &args.input)? {
-            let frames = super::robot_motion::LinkFrames::of(&robot.robot, motion, warnings);
-            let track = super::robot_motion::view_track(motion, &frames);
+            let (links, link_warnings) = mmm_robots::LinkTrajectories::of(&robot.robot, motion);
+            warnings.extend(link_warnings);
+            let track = robot::page_track(motion, &links);
             let all = track.times_s.len();
             let track = track.for_page();
             note_decimation(&track, all);
@@ -74,7 +76,7 @@ pub fn scene(args: &Args, warnings: &mut Vec<mmm::Warning>) -> anyhow::Result<Sc
         } else if motion.kinematic_sensors().next().is_some() {
             match super::model::model_for(motion, &args.input, args.height, warnings) {
                 Ok(tree) => {
-                    let (track, frames) = view::skeleton_track(motion, &tree);
+                    let (track, frames) = page::skeleton_track(motion, &tree);
                     note_decimation(&track, frames);
                     scene.skeletons.push(track);
                 }
@@ -85,7 +87,7 @@ pub fn scene(args: &Args, warnings: &mut Vec<mmm::Warning>) -> anyhow::Result<Sc
             }
         }
         if let Some(markers) = motion.markers() {
-            let track = view::marker_track(&motion.name, markers);
+            let track = page::marker_track(&motion.name, markers);
             note_decimation(&track, markers.frames());
             scene.markers.push(track);
         }
@@ -128,7 +130,7 @@ fn capture_scene(
         if chosen.is_some_and(|c| c != k) {
             continue;
         }
-        let track = view::capture_marker_track(name, &capture.markers, points);
+        let track = page::capture_marker_track(name, &capture.markers, points);
         note_decimation(&track, capture.markers.frames);
         scene.markers.push(track);
     }
@@ -136,8 +138,8 @@ fn capture_scene(
 }
 
 /// A note when a track shows fewer frames than its motion has (a long motion on one page).
-fn note_decimation(track: &view::Track, frames: usize) {
-    if let Some(note) = view::decimation_note(track, frames) {
+fn note_decimation(track: &page::Track, frames: usize) {
+    if let Some(note) = page::decimation_note(track, frames) {
         crate::log::note(note);
     }
 }
@@ -148,19 +150,7 @@ pub fn write_motion_page(
     title: &str,
     output: &std::path::Path,
 ) -> anyhow::Result<()> {
-    let mut scene = Scene {
-        title: title.to_string(),
-        ..Default::default()
-    };
-    for motion in &file.motions {
-        let (tree, _) = mmm::model::human_model(motion, None);
-        scene.skeletons.push(view::skeleton_track(motion, &tree).0);
-        if let Some(markers) = motion.markers() {
-            scene
-                .markers
-                .push(view::marker_track(&motion.name, markers));
-        }
-    }
+    let scene = Scene::of_motion_file(file, title);
     write_atomically(output, |w| Ok(scene.write_html(w)?))
         .with_context(|| format!("writing {}", output.display()))
 }

@@ -1,30 +1,44 @@
-//! Line charts for `mmm plot`: a [`Chart`] of named series drawn once as a list of primitives
-//! (lines, polylines, text), which one writer turns into SVG and another rasterises into PNG (own
-//! line drawing, the `font8x8` bitmap font for labels, the `png` crate for encoding).
+//! Line charts (`mmm plot`): a [`Chart`] of named series drawn once as a list of primitives
+//! (lines, polylines, text), which one writer turns into SVG ([`Chart::write_svg`]) and another
+//! rasterises into PNG ([`Chart::write_png`]: own line drawing, the `font8x8` bitmap font for
+//! labels, the `png` crate for encoding). [`joint_angles`] and [`per_frame_report`] make the
+//! charts of a motion and of a fitting or retargeting report.
 
+mod of;
 mod raster;
 
 use std::fmt::Write as _;
+use std::io;
 
-pub use raster::write_png;
+pub use of::{joint_angles, per_frame_report, ChartError, DEFAULT_JOINTS};
 
 /// One curve: `y` over `x`; NaN values break the line.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Series {
+    /// The legend's name of the curve.
     pub name: String,
+    /// Abscissae, in the x axis's unit.
     pub x: Vec<f64>,
+    /// Ordinates, one per abscissa, in the y axis's unit.
     pub y: Vec<f64>,
 }
 
+/// A line chart: curves over a shared pair of axes, ranges widened to round ticks.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Chart {
+    /// Drawn centred above the plot.
     pub title: String,
+    /// Below the x axis, e.g. `time (s)`.
     pub x_label: String,
+    /// Above the y axis, e.g. `angle (deg)`.
     pub y_label: String,
+    /// The curves, coloured in turn from a colour-blind-safe palette and named in the legend.
     pub series: Vec<Series>,
 }
 
+/// The image's width in pixels (SVG and PNG).
 pub const WIDTH: u32 = 960;
+/// The image's height in pixels (SVG and PNG).
 pub const HEIGHT: u32 = 540;
 const LEFT: f64 = 70.0;
 const RIGHT: f64 = 190.0; // room for the legend
@@ -48,27 +62,41 @@ const INK: [u8; 3] = [40, 40, 40];
 /// What both writers draw, in pixels (y down).
 #[derive(Debug, Clone, PartialEq)]
 pub enum Shape {
+    /// A straight line: grid, frame, legend swatch.
     Line {
+        /// One end, px.
         from: (f64, f64),
+        /// The other end, px.
         to: (f64, f64),
+        /// RGB.
         colour: [u8; 3],
     },
     /// Connected points; a `None` breaks the line.
     Polyline {
+        /// The points, px; `None` where the data is not finite.
         points: Vec<Option<(f64, f64)>>,
+        /// RGB.
         colour: [u8; 3],
     },
+    /// A label.
     Text {
+        /// The baseline's anchor point, px.
         at: (f64, f64),
+        /// The label.
         text: String,
+        /// Which part of the text is at `at`.
         anchor: Anchor,
     },
 }
 
+/// Where a text stands relative to its anchor point, horizontally.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Anchor {
+    /// The text starts at the point.
     Start,
+    /// The text is centred on the point.
     Middle,
+    /// The text ends at the point.
     End,
 }
 
@@ -126,6 +154,11 @@ impl Chart {
         ));
         shapes.push(text((8.0, TOP - 12.0), self.y_label.clone(), Anchor::Start));
         shapes
+    }
+
+    /// The chart as an SVG document, written to `w`.
+    pub fn write_svg(&self, w: &mut dyn io::Write) -> io::Result<()> {
+        w.write_all(self.to_svg().as_bytes())
     }
 
     /// The chart as an SVG document.

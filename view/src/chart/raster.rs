@@ -1,7 +1,7 @@
 //! PNG output of a chart: its shapes drawn into an RGB buffer (anti-aliased lines by sampling
 //! along each segment, 8×8 bitmap text) and encoded with the `png` crate.
 
-use std::io::Write;
+use std::io;
 
 use super::{Anchor, Chart, Shape, HEIGHT, WIDTH};
 
@@ -113,27 +113,47 @@ impl Canvas {
     }
 }
 
-/// The chart as a PNG image.
-pub fn write_png(chart: &Chart, w: &mut dyn Write) -> anyhow::Result<()> {
-    let mut canvas = Canvas::new(WIDTH, HEIGHT);
-    for shape in chart.shapes() {
+impl Chart {
+    /// The chart as an 8-bit RGB PNG image, written to `w`.
+    pub fn write_png(&self, w: &mut dyn io::Write) -> io::Result<()> {
+        encode(&self.rasterise(), w).map_err(|e| match e {
+            png::EncodingError::IoError(e) => e,
+            other => io::Error::other(other),
+        })
+    }
+
+    /// The chart's shapes drawn on a white canvas.
+    fn rasterise(&self) -> Canvas {
+        let mut canvas = Canvas::new(WIDTH, HEIGHT);
+        for shape in self.shapes() {
+            canvas.draw(shape);
+        }
+        canvas
+    }
+}
+
+impl Canvas {
+    fn draw(&mut self, shape: Shape) {
         match shape {
-            Shape::Line { from, to, colour } => canvas.segment(from, to, colour, 1.0),
+            Shape::Line { from, to, colour } => self.segment(from, to, colour, 1.0),
             Shape::Polyline { points, colour } => {
                 for pair in points.windows(2) {
                     if let [Some(a), Some(b)] = pair {
-                        canvas.segment(*a, *b, colour, 1.8);
+                        self.segment(*a, *b, colour, 1.8);
                     }
                 }
             }
-            Shape::Text { at, text, anchor } => canvas.text(at, &text, anchor),
+            Shape::Text { at, text, anchor } => self.text(at, &text, anchor),
         }
     }
-    let mut encoder = png::Encoder::new(w, WIDTH, HEIGHT);
+}
+
+fn encode(canvas: &Canvas, w: &mut dyn io::Write) -> Result<(), png::EncodingError> {
+    let (width, height) = (canvas.width as u32, canvas.height as u32);
+    let mut encoder = png::Encoder::new(w, width, height);
     encoder.set_color(png::ColorType::Rgb);
     encoder.set_depth(png::BitDepth::Eight);
     let mut writer = encoder.write_header()?;
     writer.write_image_data(&canvas.rgb)?;
-    writer.finish()?;
-    Ok(())
+    writer.finish()
 }

@@ -1,15 +1,15 @@
-//! The data of `mmm view`: tracks of named 3-D points over time (the model's skeleton after forward
-//! kinematics, recorded markers, robot links), embedded as JSON into one self-contained HTML page
-//! (`viewer.html`, hand-written canvas code, no network).
+//! The motion viewer page (`mmm view`): tracks of named 3-D points over time (the model's
+//! skeleton after forward kinematics, recorded markers, robot links), embedded as JSON into one
+//! self-contained HTML page (`viewer.html`, hand-written canvas code, no network).
 //!
-//! A robot is just another [`Track`] with parents: the robots crate fills one per robot from its
-//! link positions (see `Scene::robots`).
+//! A robot is just another [`Track`] with parents: [`crate::robot::page_track`] makes one from a
+//! robot's link trajectories.
 
 use std::io::{self, Write};
 
 use mmm::kinematics::motion::{Missing, MotionFk};
 use mmm::kinematics::KinematicTree;
-use mmm::{MarkerSensor, Motion};
+use mmm::{MarkerSensor, Motion, MotionFile};
 #[cfg(test)]
 use serde_json::{json, Value};
 
@@ -50,10 +50,13 @@ pub fn decimation_note(track: &Track, frames: usize) -> Option<String> {
 /// Named points over time, world frame, mm (MMM's z-up frame).
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct Track {
+    /// What the page calls the track: the motion's or subject's name.
     pub name: String,
+    /// Point names: nodes, markers or links.
     pub points: Vec<String>,
     /// Parent point of each point, for the lines drawn between them; `None` for none.
     pub parents: Vec<Option<usize>>,
+    /// Time of each frame, s.
     pub times_s: Vec<f64>,
     /// frames × points; `None` where the point is missing in that frame.
     pub positions_mm: Vec<Option<[f64; 3]>>,
@@ -62,10 +65,13 @@ pub struct Track {
 /// What a page shows.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct Scene {
+    /// The page's title (the input's file name).
     pub title: String,
+    /// Skeletons: the nodes of a model after forward kinematics, lines to parents.
     pub skeletons: Vec<Track>,
+    /// Recorded markers, without lines.
     pub markers: Vec<Track>,
-    /// Robot links (name, parent, positions): filled by the robots crate at merge.
+    /// Robot links, lines to parent links ([`crate::robot::page_track`]).
     pub robots: Vec<Track>,
 }
 
@@ -220,6 +226,24 @@ impl Scene {
         self.write_html(&mut page)
             .expect("writing to memory cannot fail");
         String::from_utf8(page).expect("the page is UTF-8")
+    }
+
+    /// The page of motions in memory (`mmm demo`'s): each motion's skeleton on the reference
+    /// model scaled to its subject ([`mmm::model::human_model`]), and its recorded markers; only
+    /// the frames a page shows ([`page_stride`]).
+    pub fn of_motion_file(file: &MotionFile, title: &str) -> Scene {
+        let mut scene = Scene {
+            title: title.to_string(),
+            ..Default::default()
+        };
+        for motion in &file.motions {
+            let (tree, _) = mmm::model::human_model(motion, None);
+            scene.skeletons.push(skeleton_track(motion, &tree).0);
+            if let Some(markers) = motion.markers() {
+                scene.markers.push(marker_track(&motion.name, markers));
+            }
+        }
+        scene
     }
 
     /// Write the page to `w` as it is made, frame by frame: the same bytes as `Scene::to_html`
