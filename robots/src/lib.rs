@@ -35,6 +35,7 @@
 mod ground;
 pub mod links;
 pub mod models;
+mod motion_model;
 pub mod profile;
 pub mod report;
 pub mod retarget;
@@ -47,6 +48,7 @@ pub mod urdf;
 use std::path::Path;
 
 pub use links::LinkTrajectories;
+pub use motion_model::{motion_model, MotionModelError};
 pub use robot::{LinkPose, Robot, RobotSource};
 pub use urdf::{MimicMode, UrdfError};
 

@@ -130,6 +130,21 @@ impl Robot {
             .or_else(|| self.tree.node_index(name))
     }
 
+    /// The tree with a point at every link origin, named by the link: a robot's "virtual
+    /// markers", as the exports of markers (TRC, C3D, CSV, MCAP) write them for a robot motion.
+    pub fn link_point_tree(&self) -> Result<KinematicTree, TreeError> {
+        let points = self
+            .links
+            .iter()
+            .map(|(name, node)| AttachedPoint {
+                name: name.clone(),
+                node: *node,
+                offset_mm: Vector3::zeros(),
+            })
+            .collect();
+        Ok(self.with_points(points)?.tree)
+    }
+
     /// The same robot with `points` attached (TCPs for retargeting).
     pub fn with_points(&self, points: Vec<AttachedPoint>) -> Result<Robot, TreeError> {
         let tree = KinematicTree::new(self.tree.nodes().to_vec(), points)?;

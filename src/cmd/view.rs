@@ -1,10 +1,9 @@
 //! `mmm view MOTION.xml|CAPTURE -o motion.html`: one self-contained page that plays the motion.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use anyhow::{bail, Context};
 use mmm_view::page::{self, Scene};
-use mmm_view::robot;
 
 use super::input::{self, InputKind};
 use crate::exit::{self, Outcome};
@@ -45,103 +44,49 @@ pub fn run(args: Args) -> exit::Result {
     Ok(Outcome::Warnings(warnings))
 }
 
-/// The skeletons (motions with joint data, after FK), robots (robot motions: their links after
-/// FK) and markers of the input.
 pub fn scene(args: &Args, warnings: &mut Vec<mmm::Warning>) -> anyhow::Result<Scene> {
     let title = args
         .input
         .file_name()
         .map_or_else(String::new, |n| n.to_string_lossy().into_owned());
-    if input::kind(&args.input)? == InputKind::Capture {
-        return capture_scene(args, title, warnings);
-    }
-    let file = input::read_motions(&args.input)?;
-    let motions: Vec<&mmm::Motion> = match &args.motion {
-        Some(_) => vec![input::select(&file, args.motion.as_deref(), &args.input)?],
-        None => file.motions.iter().collect(),
+    let made = if input::kind(&args.input)? == InputKind::Capture {
+        let capture = super::capture::read(&args.input, args.mapping.as_deref(), args.up)?;
+        let subject = match &args.motion {
+            Some(name) => Some(subject_index(&capture, name, &args.input)?),
+            None => None,
+        };
+        page::capture(&capture, &title, subject)
+    } else {
+        let file = input::read_motions(&args.input)?;
+        let motions: Vec<&mmm::Motion> = match &args.motion {
+            Some(_) => vec![input::select(&file, args.motion.as_deref(), &args.input)?],
+            None => file.motions.iter().collect(),
+        };
+        let dir = args.input.parent().unwrap_or(Path::new("."));
+        page::motions(&motions, &title, Some(dir), args.height)?
     };
-    let mut scene = Scene {
-        title,
-        ..Default::default()
-    };
-    for motion in motions {
-        if let Some(robot) = super::robot_motion::robot_model(motion, &args.input)? {
-            let (links, link_warnings) = mmm_robots::LinkTrajectories::of(&robot.robot, motion);
-            warnings.extend(link_warnings);
-            let track = robot::page_track(motion, &links);
-            let all = track.times_s.len();
-            let track = track.for_page();
-            note_decimation(&track, all);
-            scene.robots.push(track);
-        } else if motion.kinematic_sensors().next().is_some() {
-            match super::model::model_for(motion, &args.input, args.height, warnings) {
-                Ok(tree) => {
-                    let (track, frames) = page::skeleton_track(motion, &tree);
-                    note_decimation(&track, frames);
-                    scene.skeletons.push(track);
-                }
-                Err(e) => warnings.push(mmm::Warning::new(
-                    mmm::WarningKind::DataDropped,
-                    format!("motion '{}': no skeleton: {e:#}", motion.name),
-                )),
-            }
-        }
-        if let Some(markers) = motion.markers() {
-            let track = page::marker_track(&motion.name, markers);
-            note_decimation(&track, markers.frames());
-            scene.markers.push(track);
-        }
-    }
-    Ok(scene)
-}
-
-/// A capture's page: per subject (the motions `to_motion_file` would make, `--motion` picks one)
-/// its markers, read from the capture for the frames the page shows (no copy of the capture).
-fn capture_scene(
-    args: &Args,
-    title: String,
-    warnings: &mut Vec<mmm::Warning>,
-) -> anyhow::Result<Scene> {
-    let capture = super::capture::read(&args.input, args.mapping.as_deref(), args.up)?;
-    warnings.extend(capture.warnings.iter().cloned());
-    let groups = capture.markers.subject_groups();
-    let names = mmm::MotionFile {
-        motions: groups
-            .iter()
-            .map(|(name, _)| mmm::Motion {
-                name: name.clone(),
-                ..mmm::Motion::default()
-            })
-            .collect(),
-        ..mmm::MotionFile::default()
-    };
-    let chosen = match &args.motion {
-        Some(_) => {
-            let m = input::select(&names, args.motion.as_deref(), &args.input)?;
-            names.motions.iter().position(|n| std::ptr::eq(n, m))
-        }
-        None => None,
-    };
-    let mut scene = Scene {
-        title,
-        ..Default::default()
-    };
-    for (k, (name, points)) in groups.iter().enumerate() {
-        if chosen.is_some_and(|c| c != k) {
-            continue;
-        }
-        let track = page::capture_marker_track(name, &capture.markers, points);
-        note_decimation(&track, capture.markers.frames);
-        scene.markers.push(track);
-    }
-    Ok(scene)
-}
-
-/// A note when a track shows fewer frames than its motion has (a long motion on one page).
-fn note_decimation(track: &page::Track, frames: usize) {
-    if let Some(note) = page::decimation_note(track, frames) {
+    warnings.extend(made.warnings);
+    for note in &made.notes {
         crate::log::note(note);
     }
+    Ok(made.scene)
+}
+
+/// The capture's subject named `name` (an error names the subjects there are).
+fn subject_index(
+    capture: &mmm_converters::Capture,
+    name: &str,
+    path: &Path,
+) -> anyhow::Result<usize> {
+    let groups = capture.markers.subject_groups();
+    groups.iter().position(|(n, _)| n == name).with_context(|| {
+        let names: Vec<&str> = groups.iter().map(|(n, _)| n.as_str()).collect();
+        format!(
+            "{}: no motion named '{name}' (motions: {})",
+            path.display(),
+            names.join(", ")
+        )
+    })
 }
 
 /// The page of a motion file already in memory (for `mmm demo`).
@@ -150,7 +95,8 @@ pub fn write_motion_page(
     title: &str,
     output: &std::path::Path,
 ) -> anyhow::Result<()> {
-    let scene = Scene::of_motion_file(file, title);
+    let motions: Vec<&mmm::Motion> = file.motions.iter().collect();
+    let scene = page::motions(&motions, title, None, None)?.scene;
     write_atomically(output, |w| Ok(scene.write_html(w)?))
         .with_context(|| format!("writing {}", output.display()))
 }

@@ -5,13 +5,17 @@
 //! A robot is just another [`Track`] with parents: [`crate::robot::page_track`] makes one from a
 //! robot's link trajectories.
 
+mod of;
+
 use std::io::{self, Write};
 
 use mmm::kinematics::motion::{Missing, MotionFk};
 use mmm::kinematics::KinematicTree;
-use mmm::{MarkerSensor, Motion, MotionFile};
+use mmm::{MarkerSensor, Motion};
 #[cfg(test)]
 use serde_json::{json, Value};
+
+pub use of::{capture, motions, Made};
 
 const TEMPLATE: &str = include_str!("viewer.html");
 const DATA_SLOT: &str = "/*MMM_VIEW_DATA*/null";
@@ -226,24 +230,6 @@ impl Scene {
         self.write_html(&mut page)
             .expect("writing to memory cannot fail");
         String::from_utf8(page).expect("the page is UTF-8")
-    }
-
-    /// The page of motions in memory (`mmm demo`'s): each motion's skeleton on the reference
-    /// model scaled to its subject ([`mmm::model::human_model`]), and its recorded markers; only
-    /// the frames a page shows ([`page_stride`]).
-    pub fn of_motion_file(file: &MotionFile, title: &str) -> Scene {
-        let mut scene = Scene {
-            title: title.to_string(),
-            ..Default::default()
-        };
-        for motion in &file.motions {
-            let (tree, _) = mmm::model::human_model(motion, None);
-            scene.skeletons.push(skeleton_track(motion, &tree).0);
-            if let Some(markers) = motion.markers() {
-                scene.markers.push(marker_track(&motion.name, markers));
-            }
-        }
-        scene
     }
 
     /// Write the page to `w` as it is made, frame by frame: the same bytes as `Scene::to_html`
