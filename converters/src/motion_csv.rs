@@ -43,6 +43,49 @@ impl CsvKind {
     }
 }
 
+/// Why a table could not be written.
+#[derive(Debug, thiserror::Error)]
+pub enum CsvError {
+    /// The markers table of a motion without a `MoCapMarker` sensor.
+    #[error("motion '{0}' has no MoCapMarker sensor")]
+    NoMarkers(String),
+    /// A table after forward kinematics was asked for without the motion's model.
+    #[error("motion '{0}': this table needs the motion's kinematic model")]
+    NoModel(String),
+    /// Writing failed.
+    #[error(transparent)]
+    Io(#[from] io::Error),
+}
+
+/// The `kind` table of `motion`; `tree` is the motion's kinematic model, which the tables after
+/// forward kinematics need ([`CsvKind::needs_model`]). Returns a warning naming the motion's
+/// joints the model does not have (they are left out).
+pub fn write(
+    motion: &Motion,
+    tree: Option<&KinematicTree>,
+    kind: CsvKind,
+    w: &mut dyn Write,
+) -> Result<Option<mmm::Warning>, CsvError> {
+    match (kind, tree) {
+        (CsvKind::Angles, _) => write_angles(motion, w)?,
+        (CsvKind::Markers, _) if motion.markers().is_none() => {
+            return Err(CsvError::NoMarkers(motion.name.clone()))
+        }
+        (CsvKind::Markers, _) => write_markers(motion, w)?,
+        (_, None) => return Err(CsvError::NoModel(motion.name.clone())),
+        (_, Some(tree)) => {
+            let unknown = write_fk(motion, tree, kind, w)?;
+            return Ok((!unknown.is_empty()).then(|| {
+                mmm::Warning::new(
+                    mmm::WarningKind::DataDropped,
+                    format!("joints not in the model, ignored: {}", unknown.join(", ")),
+                )
+            }));
+        }
+    }
+    Ok(None)
+}
+
 /// Row buffer: numbers in shortest round-trip form, NaN as an empty field.
 struct Row(Vec<u8>);
 

@@ -73,6 +73,23 @@ impl FittedSubject {
             ..MotionFile::default()
         }
     }
+
+    /// The MMM file `mmm convert MARKERS.xml -o OUT.xml` writes: `file` in MMM 2.0 with its
+    /// motion `source` (the one fitted) replaced by the fitted motion, which keeps the sensors the
+    /// fit does not make (events, unknown types).
+    pub fn replacing_in(&self, file: &MotionFile, source: &Motion) -> MotionFile {
+        let mut fitted = self.motion.clone();
+        let kept = source
+            .sensors
+            .iter()
+            .filter(|s| matches!(s, mmm::Sensor::Other(_)));
+        fitted.sensors.extend(kept.cloned());
+        let mut out = mmm::convert::to_v2(file);
+        for m in out.motions.iter_mut().filter(|m| m.name == source.name) {
+            *m = fitted.clone();
+        }
+        out
+    }
 }
 
 impl Subject {

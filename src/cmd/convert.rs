@@ -294,32 +294,19 @@ fn select_motion<'f>(args: &Args, file: &'f mmm::MotionFile) -> anyhow::Result<&
 fn write_csv(args: &Args, file: &mmm::MotionFile, kind: CsvKind) -> exit::Result {
     let motion = select_motion(args, file)?;
     let mut warnings = Vec::new();
-    if !kind.needs_model() {
-        if kind == CsvKind::Markers && motion.markers().is_none() {
-            bail!(
-                "{}: motion '{}' has no MoCapMarker sensor",
-                args.input.display(),
-                motion.name
-            );
-        }
-        write_atomically(&args.output, |w| {
-            match kind {
-                CsvKind::Markers => motion_csv::write_markers(motion, w)?,
-                _ => motion_csv::write_angles(motion, w)?,
-            }
-            Ok(())
-        })?;
-        return Ok(Outcome::Warnings(warnings));
-    }
-    let tree = super::model::model_for(motion, &args.input, args.height, &mut warnings)?;
-    let unknown = write_atomically(&args.output, |w| {
-        Ok(motion_csv::write_fk(motion, &tree, kind, w)?)
-    })?;
-    if !unknown.is_empty() {
-        warnings.push(mmm::Warning::new(
-            mmm::WarningKind::DataDropped,
-            format!("joints not in the model, ignored: {}", unknown.join(", ")),
-        ));
-    }
+    let tree = match kind.needs_model() {
+        true => Some(super::model::model_for(
+            motion,
+            &args.input,
+            args.height,
+            &mut warnings,
+        )?),
+        false => None,
+    };
+    let written = write_atomically(&args.output, |w| {
+        Ok(motion_csv::write(motion, tree.as_ref(), kind, w)?)
+    })
+    .with_context(|| args.input.display().to_string())?;
+    warnings.extend(written);
     Ok(Outcome::Warnings(warnings))
 }

@@ -50,6 +50,7 @@ impl FitArgs {
 }
 
 /// A fit to do: where from and to, which subject, the height given and the fitting flags.
+#[derive(Clone, Copy)]
 pub struct Job<'a> {
     pub input: &'a Path,
     pub output: &'a Path,
@@ -58,27 +59,6 @@ pub struct Job<'a> {
     /// `--height`, m.
     pub height_m: Option<f64>,
     pub args: &'a FitArgs,
-}
-
-impl<'a> Job<'a> {
-    /// Input, output, subject, height and flags, to bind at once.
-    fn parts(
-        &self,
-    ) -> (
-        &'a Path,
-        &'a Path,
-        Option<&'a str>,
-        Option<f64>,
-        &'a FitArgs,
-    ) {
-        (
-            self.input,
-            self.output,
-            self.motion,
-            self.height_m,
-            self.args,
-        )
-    }
 }
 
 /// What a fit did: its outcome, and its RMS (mm, mean over the frames) for `mmm batch`.
@@ -92,7 +72,13 @@ pub struct Fitted {
 /// dropped, and the sensor's samples are lent to the fit and then written out: one copy of the
 /// markers instead of four.
 pub fn from_capture(mut capture: mmm_converters::Capture, job: &Job) -> anyhow::Result<Fitted> {
-    let (input, output, motion, height_m, args) = job.parts();
+    let Job {
+        input,
+        output,
+        motion,
+        height_m,
+        args,
+    } = *job;
     // Nothing below reads C3D residuals.
     capture.markers.residuals = None;
     let captured = capture.markers.subject(motion, input)?;
@@ -131,7 +117,13 @@ pub fn from_capture(mut capture: mmm_converters::Capture, job: &Job) -> anyhow::
 /// Fit the MoCapMarker sensor of a motion in an MMM file; the other motions are kept and the
 /// fitted motion replaces the input one (its joint and pose sensors, its model's scaling).
 pub fn from_motion_file(file: &MotionFile, job: &Job) -> anyhow::Result<Fitted> {
-    let (input, output, motion, height_m, args) = job.parts();
+    let Job {
+        input,
+        output,
+        motion,
+        height_m,
+        args,
+    } = *job;
     let source: &Motion = crate::cmd::input::select(file, motion, input)?;
     let subject = Subject::of_motion(source).with_context(|| {
         format!(
@@ -140,23 +132,9 @@ pub fn from_motion_file(file: &MotionFile, job: &Job) -> anyhow::Result<Fitted> 
             source.name
         )
     })?;
-    let FittedSubject {
-        motion: mut fitted,
-        report,
-        warnings,
-    } = run(subject, input, height_m, args)?;
-    // Sensors the fit does not make (events, unknown types) stay with the motion.
-    let kept = source
-        .sensors
-        .iter()
-        .filter(|s| matches!(s, mmm::Sensor::Other(_)));
-    fitted.sensors.extend(kept.cloned());
-    let mut out = mmm::convert::to_v2(file);
-    for m in &mut out.motions {
-        if m.name == source.name {
-            *m = fitted.clone();
-        }
-    }
+    let fitted = run(subject, input, height_m, args)?;
+    let out = fitted.replacing_in(file, source);
+    let (report, warnings) = (fitted.report, fitted.warnings);
     write_outputs(output, &out, args, &report, &warnings, &[])?;
     Ok(Fitted {
         outcome: Outcome::Warnings(warnings),
