@@ -117,28 +117,27 @@ pub fn from_capture(mut capture: mmm_converters::Capture, job: &Job) -> anyhow::
 /// Fit the MoCapMarker sensor of a motion in an MMM file; the other motions are kept and the
 /// fitted motion replaces the input one (its joint and pose sensors, its model's scaling).
 pub fn from_motion_file(file: &MotionFile, job: &Job) -> anyhow::Result<Fitted> {
-    let Job {
-        input,
-        output,
-        motion,
-        height_m,
-        args,
-    } = *job;
-    let source: &Motion = crate::cmd::input::select(file, motion, input)?;
+    let source: &Motion = crate::cmd::input::select(file, job.motion, job.input)?;
     let subject = Subject::of_motion(source).with_context(|| {
         format!(
             "{}: motion '{}' has no MoCapMarker data to fit",
-            input.display(),
+            job.input.display(),
             source.name
         )
     })?;
-    let fitted = run(subject, input, height_m, args)?;
+    let fitted = run(subject, job.input, job.height_m, job.args)?;
     let out = fitted.replacing_in(file, source);
-    let (report, warnings) = (fitted.report, fitted.warnings);
-    write_outputs(output, &out, args, &report, &warnings, &[])?;
+    write_outputs(
+        job.output,
+        &out,
+        job.args,
+        &fitted.report,
+        &fitted.warnings,
+        &[],
+    )?;
     Ok(Fitted {
-        outcome: Outcome::Warnings(warnings),
-        rms_mm_mean: report.rms_mm_mean,
+        rms_mm_mean: fitted.report.rms_mm_mean,
+        outcome: Outcome::Warnings(fitted.warnings),
     })
 }
 
