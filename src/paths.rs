@@ -10,32 +10,8 @@ use std::path::PathBuf;
 
 use clap::{ArgMatches, Command};
 
-use mmm::io::{file_id, kind_of, require_regular, resolve};
-use mmm_converters::export::extension;
-
-use crate::output::is_stdout;
-
-/// What a path argument is to its command.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Role {
-    /// Read: a file, or with `folders` also a folder (walked for files with these extensions).
-    Input {
-        folders: Option<&'static [&'static str]>,
-    },
-    /// Read: a config file (mapping, profile, static trial).
-    Config,
-    /// A name or a file (`--robot g1|FILE`, `--marker-set kit|FILE.toml`): a config file when it
-    /// names one.
-    NameOrConfig,
-    /// Written: `formats` = the extensions that choose its format (`None`: one format, any
-    /// name); `stdout`: `-` writes to standard output.
-    Output {
-        formats: Option<&'static [&'static str]>,
-        stdout: bool,
-    },
-    /// A folder written into.
-    OutputDir,
-}
+pub use mmm::io::guard::Role;
+use mmm::io::guard::{self, GuardError, NamedPath};
 
 /// Formats of `mmm convert -o` and of `mmm batch convert --format` (one list, so a new format
 /// is added once).
@@ -84,20 +60,14 @@ pub fn role(command: &str, id: &str) -> Option<Role> {
     })
 }
 
-/// One path of the command line.
-#[derive(Debug)]
-struct Named {
-    /// How the user gave it: `-o`, `--report`, `input`.
-    flag: String,
-    path: PathBuf,
-    role: Role,
-}
-
 /// Check the paths of the subcommand `matches` holds (`cli` is the whole command tree).
 pub fn check(cli: &Command, matches: &ArgMatches) -> anyhow::Result<()> {
     let (name, command, matches) = subcommand(cli, matches);
     let named = collect(&name, command, matches);
-    check_named(&named)
+    guard::check(&named).map_err(|e| match e {
+        GuardError::Refused(message) => crate::exit::usage(message),
+        GuardError::Unreadable(e) => e.into(),
+    })
 }
 
 /// The innermost subcommand: its name path (`"handover build"`), definition and matches.
@@ -118,7 +88,7 @@ fn subcommand<'a>(
     (names.join(" "), command, matches)
 }
 
-fn collect(name: &str, command: &Command, matches: &ArgMatches) -> Vec<Named> {
+fn collect(name: &str, command: &Command, matches: &ArgMatches) -> Vec<NamedPath> {
     let mut named = Vec::new();
     for arg in command.get_arguments() {
         let id = arg.get_id().as_str();
@@ -131,183 +101,13 @@ fn collect(name: &str, command: &Command, matches: &ArgMatches) -> Vec<Named> {
         let flag = match (arg.get_short(), arg.get_long()) {
             (Some(s), _) => format!("-{s}"),
             (None, Some(l)) => format!("--{l}"),
-            (None, None) => "input".to_owned(),
+            (None, None) => guard::INPUT_LABEL.to_owned(),
         };
         for value in values {
-            named.push(Named {
-                flag: flag.clone(),
-                path: PathBuf::from(value),
-                role,
-            });
+            named.push(NamedPath::new(&flag, PathBuf::from(value), role));
         }
     }
     named
-}
-
-fn usage(text: String) -> anyhow::Error {
-    crate::exit::usage(text)
-}
-
-fn check_named(named: &[Named]) -> anyhow::Result<()> {
-    let mut read: Vec<(&Named, PathBuf)> = Vec::new();
-    let mut folders: Vec<(&Named, PathBuf, &[&str])> = Vec::new();
-    for n in named {
-        let folder_files = match n.role {
-            Role::Input { folders } => folders,
-            Role::Config => None,
-            Role::NameOrConfig if n.path.exists() && !n.path.is_dir() => None,
-            _ => continue,
-        };
-        let Ok(meta) = std::fs::metadata(&n.path) else {
-            continue; // the command says it is missing
-        };
-        if let (true, Some(exts)) = (meta.is_dir(), folder_files) {
-            folders.push((n, resolve(&n.path), exts));
-            continue;
-        }
-        require_regular(&n.path)?;
-        read.push((n, resolve(&n.path)));
-    }
-    let mut written: Vec<(&Named, Option<PathBuf>)> = Vec::new();
-    for n in named {
-        match n.role {
-            Role::Output { formats, stdout } => {
-                check_output(n, formats, stdout)?;
-                let resolved = (!is_stdout(&n.path)).then(|| resolve(&n.path));
-                written.push((n, resolved));
-            }
-            Role::OutputDir if std::fs::metadata(&n.path).is_ok_and(|m| !m.is_dir()) => {
-                return Err(usage(format!(
-                    "{} {}: exists and is not a directory",
-                    n.flag,
-                    n.path.display()
-                )));
-            }
-            _ => {}
-        }
-    }
-    for (i, (out, target)) in written.iter().enumerate() {
-        let out_id = target.as_deref().and_then(file_id);
-        for (input, source) in &read {
-            if target.as_ref() == Some(source) || (out_id.is_some() && out_id == file_id(source)) {
-                let what = match input.role {
-                    Role::Input { .. } if input.flag == "input" => "the input".to_owned(),
-                    _ => format!("the file given to {}", input.flag),
-                };
-                return Err(usage(format!(
-                    "{} {} is {what} {}: refusing to overwrite it",
-                    out.flag,
-                    out.path.display(),
-                    input.path.display()
-                )));
-            }
-        }
-        if let Some(target) = target {
-            for (input, folder, exts) in &folders {
-                let taken = target.starts_with(folder)
-                    && target.is_file()
-                    && extension(target).is_some_and(|e| exts.contains(&e.as_str()));
-                if taken {
-                    return Err(usage(format!(
-                        "{} {} is one of the inputs in folder {}: refusing to overwrite it",
-                        out.flag,
-                        out.path.display(),
-                        input.path.display()
-                    )));
-                }
-            }
-        }
-        for (other, other_target) in &written[..i] {
-            let same = match (target, other_target) {
-                (None, None) => true,
-                // Devices (/dev/null) may take several outputs.
-                (Some(a), Some(b)) => a == b && !std::fs::metadata(a).is_ok_and(|m| !m.is_file()),
-                _ => false,
-            };
-            if same {
-                let place = if target.is_none() {
-                    "stdout".to_owned()
-                } else {
-                    out.path.display().to_string()
-                };
-                return Err(usage(format!(
-                    "{} and {} both write {place}: give each output its own file",
-                    other.flag, out.flag
-                )));
-            }
-        }
-    }
-    Ok(())
-}
-
-/// An output path on its own: stdout where allowed, no directory, a known extension.
-fn check_output(
-    n: &Named,
-    formats: Option<&'static [&'static str]>,
-    stdout: bool,
-) -> anyhow::Result<()> {
-    let (flag, path) = (&n.flag, n.path.display());
-    let known = |formats: &[&str]| {
-        formats
-            .iter()
-            .map(|f| format!(".{f}"))
-            .collect::<Vec<_>>()
-            .join(", ")
-    };
-    if is_stdout(&n.path) {
-        return match (stdout, formats) {
-            (true, _) => Ok(()),
-            (false, Some(f)) => Err(usage(format!(
-                "{flag} -: the output's extension chooses its format ({}), so it needs a file name",
-                known(f)
-            ))),
-            (false, None) => Err(usage(format!("{flag} -: this output cannot go to stdout"))),
-        };
-    }
-    let meta = std::fs::metadata(&n.path).ok();
-    if meta.as_ref().is_some_and(|m| m.is_dir())
-        || n.path.as_os_str().to_string_lossy().ends_with('/')
-    {
-        return Err(usage(format!("{flag} {path}: is a directory")));
-    }
-    let parent = n.path.parent().filter(|p| !p.as_os_str().is_empty());
-    if let Some(dir) = parent {
-        match std::fs::metadata(dir) {
-            Ok(m) if !m.is_dir() => {
-                return Err(usage(format!(
-                    "{flag} {path}: {} is not a directory",
-                    dir.display()
-                )))
-            }
-            Err(_) => {
-                return Err(usage(format!(
-                    "{flag} {path}: folder {} does not exist",
-                    dir.display()
-                )))
-            }
-            Ok(_) => {}
-        }
-    }
-    let Some(formats) = formats else {
-        return Ok(());
-    };
-    let device = meta.filter(|m| !m.is_file()).map(|m| kind_of(&m));
-    match extension(&n.path) {
-        Some(ext) if formats.contains(&ext.as_str()) => Ok(()),
-        None if device.is_some() => Err(usage(format!(
-            "{flag} {path}: is a {}, and its name has no extension to choose the format by ({})",
-            device.unwrap_or_default(),
-            known(formats)
-        ))),
-        None => Err(usage(format!(
-            "{flag} {path}: no extension; the extension chooses the format ({})",
-            known(formats)
-        ))),
-        Some(ext) => Err(usage(format!(
-            "{flag} {path}: cannot write .{ext} files (known: {})",
-            known(formats)
-        ))),
-    }
 }
 
 #[cfg(test)]
@@ -349,7 +149,7 @@ mod tests {
         match (arg.get_short(), arg.get_long()) {
             (Some(s), _) => format!("-{s}"),
             (None, Some(l)) => format!("--{l}"),
-            (None, None) => "input".to_owned(),
+            (None, None) => guard::INPUT_LABEL.to_owned(),
         }
     }
 
@@ -527,6 +327,6 @@ mod tests {
             m.contains("in.xml") && m.contains("not a regular file"),
             "{m}"
         );
-        assert!(require_regular(&fifo).is_err());
+        assert!(mmm::io::require_regular(&fifo).is_err());
     }
 }

@@ -103,10 +103,7 @@ impl OutputFormat {
     }
 }
 
-/// A path's extension in lower case (`None` without one): the one place extensions are compared.
-pub fn extension(path: &Path) -> Option<String> {
-    Some(path.extension()?.to_string_lossy().to_ascii_lowercase())
-}
+pub use mmm::io::extension;
 
 /// Why an export failed.
 #[derive(Debug, thiserror::Error)]

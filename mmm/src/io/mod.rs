@@ -28,6 +28,8 @@
 //! # Ok::<(), std::io::Error>(())
 //! ```
 
+pub mod guard;
+
 use std::io::{BufWriter, Write};
 use std::path::{Component, Path, PathBuf};
 use std::sync::{Mutex, MutexGuard};
@@ -339,6 +341,11 @@ fn output_permissions(path: &Path) -> Option<std::fs::Permissions> {
 #[cfg(not(unix))]
 fn output_permissions(_path: &Path) -> Option<std::fs::Permissions> {
     None
+}
+
+/// A path's extension in lower case (`None` without one): the one place extensions are compared.
+pub fn extension(path: &Path) -> Option<String> {
+    Some(path.extension()?.to_string_lossy().to_ascii_lowercase())
 }
 
 /// Refuse to overwrite the input with the output, also through a symlink or `..` (a per-file
