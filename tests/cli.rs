@@ -101,8 +101,8 @@ fn convert_legacy_and_back_keeps_the_motion() {
     assert!(mmm(&["convert", s(&legacy), "-o", s(&back)])
         .status
         .success());
-    let original = mmm::xml::read_file(wave()).expect("read");
-    let round = mmm::xml::read_file(&back).expect("read");
+    let original = mmm::xml::read(wave()).expect("read");
+    let round = mmm::xml::read(&back).expect("read");
     let (a, b) = (&original.motions[0], &round.motions[0]);
     assert_eq!(a.model_pose(), b.model_pose());
     assert_eq!(a.kinematic_sensors().next(), b.kinematic_sensors().next());

@@ -49,7 +49,7 @@ fn capture_to_markers_csv_and_to_mmm() {
     assert!(mmm(&["convert", s(&path), "-o", s(&xml), "--markers-only"])
         .status
         .success());
-    let file = mmm::xml::read_file(&xml).expect("valid MMM");
+    let file = mmm::xml::read(&xml).expect("valid MMM");
     let markers = file.motions[0].markers().expect("MoCapMarker");
     assert_eq!(markers.frames(), 315);
 }
@@ -83,7 +83,7 @@ fn motion_with_markers_to_c3d() {
         .skip(2)
         .map(|x| x.parse().expect("number"))
         .collect();
-    let motion = mmm::xml::read_file(&wave).expect("fixture");
+    let motion = mmm::xml::read(&wave).expect("fixture");
     let recorded = motion.motions[0].markers().expect("markers");
     let expected: Vec<f64> = (0..recorded.labels.len())
         .flat_map(|j| recorded.position_mm(0, j).expect("present"))
@@ -126,7 +126,7 @@ fn kth_handover_csv_becomes_giver_and_taker() {
     assert!(mmm(&["convert", s(&file), "-o", s(&xml), "--markers-only"])
         .status
         .success());
-    let motions = mmm::xml::read_file(&xml).expect("valid");
+    let motions = mmm::xml::read(&xml).expect("valid");
     let mut names: Vec<&str> = motions.motions.iter().map(|m| m.name.as_str()).collect();
     names.sort_unstable();
     assert_eq!(names, ["giver", "taker"]);

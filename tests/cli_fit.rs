@@ -120,7 +120,7 @@ fn trc_of_kit_markers_is_fitted_with_a_report() {
     }
     assert!(r["rms_mm_mean"].as_f64().expect("rms") < 1.0, "{r}");
     assert!(r["per_marker_rms_mm"]["LTOE"].as_f64().is_some());
-    let file = mmm::xml::read_file(&xml).expect("valid MMM");
+    let file = mmm::xml::read(&xml).expect("valid MMM");
     let motion = &file.motions[0];
     assert_eq!(motion.height_m(), Some(1.75));
     assert_eq!(motion.mass_kg(), Some(65.0));
@@ -211,7 +211,7 @@ fn missing_markers_and_empty_frames_warn_with_exit_code_3() {
     let r = report(&json);
     assert_eq!(r["fitted_frames"], 19);
     assert_eq!(r["markers_used"].as_array().map(Vec::len), Some(52));
-    let file = mmm::xml::read_file(&xml).expect("valid MMM");
+    let file = mmm::xml::read(&xml).expect("valid MMM");
     let k = file.motions[0]
         .kinematic_sensors()
         .next()
@@ -251,7 +251,7 @@ fn unusable_inputs_fail_clearly_and_write_nothing() {
     );
     assert!(!xml.exists());
     // An MMM motion without markers, with a fitting flag.
-    let mut file = mmm::xml::read_file(mmm_testdata::fixture("wave.xml")).expect("fixture");
+    let mut file = mmm::xml::read(mmm_testdata::fixture("wave.xml")).expect("fixture");
     file.motions[0]
         .sensors
         .retain(|x| !matches!(x, mmm::Sensor::MoCapMarker(_)));
@@ -280,8 +280,8 @@ fn an_mmm_motion_with_markers_is_refitted_on_request() {
     let r = report(&json);
     assert_eq!(r["height_m"], 1.75); // from the file's ModelProcessorConfig
     assert_eq!(r["fitted_frames"], 101);
-    let original = mmm::xml::read_file(&wave).expect("fixture");
-    let fitted = mmm::xml::read_file(&xml).expect("valid MMM");
+    let original = mmm::xml::read(&wave).expect("fixture");
+    let fitted = mmm::xml::read(&xml).expect("valid MMM");
     let (a, b) = (&original.motions[0], &fitted.motions[0]);
     assert!(
         b.kinematic_sensors()
@@ -309,8 +309,8 @@ fn kit_bimanual_markers_fit_calibrated_within_12_mm() {
     assert!(r["rms_mm_mean"].as_f64().expect("rms") <= 12.0, "{r}");
     assert_eq!(r["limit_violations"], 0);
     assert_eq!(r["height_m"], 1.68);
-    let file = mmm::xml::read_file(&xml).expect("valid MMM");
-    let input = mmm::xml::read_file(&path).expect("corpus file");
+    let file = mmm::xml::read(&xml).expect("valid MMM");
+    let input = mmm::xml::read(&path).expect("corpus file");
     assert_eq!(file.motions.len(), input.motions.len());
     let human = file.motion("true_1723").expect("fitted motion");
     assert_eq!(human.mass_kg(), Some(62.0));

@@ -72,7 +72,7 @@ fn build_info_and_synthesize() {
     ] {
         assert!(report.get(key).is_some(), "{key} missing from {report}");
     }
-    let synthesised = mmm::xml::read_file(&receiver).expect("MMM");
+    let synthesised = mmm::xml::read(&receiver).expect("MMM");
     assert_eq!(
         synthesised.motions[0].markers().expect("markers").labels,
         ["RHand"]

@@ -186,7 +186,7 @@ fn retarget_the_fixture_to_every_shipped_robot() {
         assert_eq!(doc["robot"], robot);
         assert_eq!(doc["limit_violations"], 0, "{robot}");
         assert_eq!(doc["velocity_limit_violations"], 0, "{robot}");
-        let written = mmm::xml::read_file(&output).expect("robot motion reads back");
+        let written = mmm::xml::read(&output).expect("robot motion reads back");
         let motion = &written.motions[0];
         assert_eq!(motion.kind(), mmm::MotionKind::Robot);
         assert!(motion

@@ -147,7 +147,7 @@ fn regenerate_wave_fixture() {
 
 #[test]
 fn shipped_wave_fixture_is_what_the_generator_makes() {
-    let shipped = mmm::xml::read_file(fixture_path()).expect("fixture reads");
+    let shipped = mmm::xml::read(fixture_path()).expect("fixture reads");
     assert_eq!(shipped, wave_motion(), "regenerate with --ignored");
 }
 

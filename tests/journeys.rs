@@ -41,7 +41,7 @@ fn run(args: &[&str], codes: &[i32]) -> Output {
 }
 
 fn read(path: &Path) -> MotionFile {
-    mmm::xml::read_file(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()))
+    mmm::xml::read(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()))
 }
 
 /// The only human motion of a file.

@@ -56,7 +56,7 @@ fn example_writes_what_the_cli_writes() {
     // The MCAP holds the fitted motion: its skeleton, joint states and recorded markers.
     let mcap = read(&example.human_mcap);
     assert!(mcap.starts_with(b"\x89MCAP0\r\n"), "not an MCAP file");
-    let file = mmm::xml::read_file(&example.g1_xml).expect("G1 motion");
+    let file = mmm::xml::read(&example.g1_xml).expect("G1 motion");
     assert_eq!(file.motions[0].name, "g1");
     assert!(
         file.motions[0].events().is_some(),

@@ -13,7 +13,7 @@ fn bench(c: &mut Criterion) {
     g.warm_up_time(std::time::Duration::from_secs(1));
     g.measurement_time(std::time::Duration::from_secs(3));
     if let Some(path) = mmm_testdata::corpus("mmm/legacy_kitml/00001_mmm.xml") {
-        let file = mmm::xml::read_file(&path).expect("KIT-ML motion");
+        let file = mmm::xml::read(&path).expect("KIT-ML motion");
         let motion = &file.motions[0];
         let tree = mmm::scaled_reference_model(motion.height_m().unwrap_or(1.82), 70.0);
         let frames = motion.joint_trajectory().frames() as u64;

@@ -8,7 +8,7 @@
 //!   <Sensor type="Kinematic"><Configuration><Joint name="BPx_joint"/></Configuration>
 //!   <Data><Measurement timestep="0"><JointPosition>0.25</JointPosition></Measurement></Data></Sensor>
 //! </Sensors></Motion></MMM>"#;
-//! let file = mmm::xml::read_bytes(text.as_bytes()).unwrap();
+//! let file = mmm::xml::from_bytes(text.as_bytes()).unwrap();
 //! let mut csv = Vec::new();
 //! write_angles(&file.motions[0], &mut csv).unwrap();
 //! assert_eq!(String::from_utf8(csv).unwrap(),

@@ -166,7 +166,7 @@ fn channel_values_are_the_joint_angles_in_degrees() {
 #[test]
 fn wave_fixture_exports_and_reimports() {
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../tests/fixtures/wave.xml");
-    let file = mmm::xml::read_file(&path).unwrap();
+    let file = mmm::xml::read(&path).unwrap();
     let motion = &file.motions[0];
     let tree = mmm::scaled_reference_model(motion.height_m().unwrap(), 70.0);
     let err = round_trip_error_mm(motion, &tree, ExportOptions::default());
@@ -178,7 +178,7 @@ fn kitml_corpus_motion_reimports_within_0_1_mm() {
     let Some(path) = mmm_testdata::corpus("mmm/legacy_kitml/00001_mmm.xml") else {
         return;
     };
-    let file = mmm::xml::read_file(&path).unwrap();
+    let file = mmm::xml::read(&path).unwrap();
     let motion = &file.motions[0];
     let tree = mmm::scaled_reference_model(motion.height_m().unwrap_or(1.82), 70.0);
     let err = round_trip_error_mm(motion, &tree, ExportOptions::default());

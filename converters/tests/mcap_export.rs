@@ -13,7 +13,7 @@ use mmm_converters::mcap::{
 use nalgebra::{Matrix3, Rotation3, Vector3};
 
 fn wave_scene() -> Scene {
-    let file = mmm::xml::read_file(root().join("tests/fixtures/wave.xml")).unwrap();
+    let file = mmm::xml::read(root().join("tests/fixtures/wave.xml")).unwrap();
     let motion = &file.motions[0];
     let tree = mmm::scaled_reference_model(motion.height_m().unwrap(), 70.0);
     let (mut scene, warnings) = Scene::from_motion(motion, &tree);

@@ -56,7 +56,7 @@ fn main() {
 /// height).
 fn read(path: &Path) -> (MarkerSensor, Option<f64>) {
     if path.extension().is_some_and(|e| e == "xml") {
-        let file = mmm::xml::read_file(path).expect("read MMM");
+        let file = mmm::xml::read(path).expect("read MMM");
         let motion = file
             .motions
             .iter()

@@ -39,7 +39,7 @@
 //! ```
 //! use mmm_fit::{fit, FitOptions, MarkerSet};
 //!
-//! let file = mmm::xml::read_file("../tests/fixtures/wave.xml")?;
+//! let file = mmm::xml::read("../tests/fixtures/wave.xml")?;
 //! let markers = file.motions[0].markers().ok_or("no markers")?;
 //! let options = FitOptions {
 //!     marker_set: MarkerSet::builtin("kit"),

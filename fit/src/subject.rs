@@ -11,7 +11,7 @@
 //! ```
 //! use mmm_fit::{FitOptions, MarkerSet, Subject};
 //!
-//! let file = mmm::xml::read_file("../tests/fixtures/wave.xml")?;
+//! let file = mmm::xml::read("../tests/fixtures/wave.xml")?;
 //! let subject = Subject::of_motion(&file.motions[0]).ok_or("no markers")?;
 //! let options = FitOptions {
 //!     marker_set: MarkerSet::builtin("kit"),

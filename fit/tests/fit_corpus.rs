@@ -17,7 +17,7 @@ const KIT_FILES: [&str; 2] = [
 /// The `true_*` human motion of a KIT file.
 fn kit_human(rel: &str) -> Option<mmm::Motion> {
     let path = mmm_testdata::corpus(rel)?;
-    let file = mmm::xml::read_file(&path).expect("read");
+    let file = mmm::xml::read(&path).expect("read");
     let human = file
         .motions
         .into_iter()

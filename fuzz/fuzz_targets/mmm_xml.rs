@@ -27,7 +27,7 @@ fuzz_target!(|data: &[u8]| {
         };
         let mut out = Vec::new();
         mmm::xml::write(&file, &mut out, format).expect("writing to memory cannot fail");
-        let again = mmm::xml::read_bytes(&out).expect("what we write must read back");
+        let again = mmm::xml::from_bytes(&out).expect("what we write must read back");
         let mut out2 = Vec::new();
         mmm::xml::write(&again, &mut out2, format).expect("writing to memory cannot fail");
         assert!(out == out2, "write → read → write is not stable");

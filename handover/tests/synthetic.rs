@@ -194,7 +194,7 @@ fn joint_angle_motions_in_and_out() {
     let (out, report) = synthesize(&db, &clips[0].1, &SynthParams::default()).expect("synth");
     let mut xml = Vec::new();
     mmm::xml::write(&out, &mut xml, mmm::Format::V2).expect("write");
-    let out = mmm::xml::read_bytes(&xml).expect("read back");
+    let out = mmm::xml::from_bytes(&xml).expect("read back");
     let motion = &out.motions[0];
     let kinematic = motion.kinematic_sensors().next().expect("joint angles");
     assert_eq!(kinematic.joints, synthetic::ARM_JOINTS);

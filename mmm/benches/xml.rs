@@ -22,7 +22,7 @@ fn large_document() -> Option<(PathBuf, Vec<u8>)> {
     if let Ok(bytes) = std::fs::read(&path) {
         return Some((path, bytes));
     }
-    let file = mmm::xml::read_file(&source).expect("corpus file reads");
+    let file = mmm::xml::read(&source).expect("corpus file reads");
     let one = std::fs::metadata(&source).expect("size").len() as usize;
     let copies = TARGET_BYTES.div_ceil(one);
     let mut large = file.clone();
@@ -46,14 +46,14 @@ fn bench(c: &mut Criterion) {
         return;
     };
     eprintln!("{}: {:.1} MB", path.display(), bytes.len() as f64 / 1e6);
-    let file = mmm::xml::read_bytes(&bytes).expect("reads");
+    let file = mmm::xml::from_bytes(&bytes).expect("reads");
     let mut group = c.benchmark_group("mmm_xml");
     group.throughput(Throughput::Bytes(bytes.len() as u64));
     group
         .sample_size(10)
         .measurement_time(Duration::from_secs(20));
     group.bench_function("read", |b| {
-        b.iter(|| mmm::xml::read_bytes(&bytes).expect("reads"))
+        b.iter(|| mmm::xml::from_bytes(&bytes).expect("reads"))
     });
     let mut out = Vec::with_capacity(bytes.len() + (1 << 20));
     group.bench_function("write", |b| {

@@ -3,7 +3,7 @@
 //! --json`. Fields that do not apply are `None` and left out of the JSON.
 //!
 //! ```
-//! let file = mmm::xml::read_bytes(br#"<MMM version="2.0"><Motion name="wave"><Sensors>
+//! let file = mmm::xml::from_bytes(br#"<MMM version="2.0"><Motion name="wave"><Sensors>
 //!   <Sensor type="Kinematic" version="1.0"><Configuration><Joint name="RSx"/></Configuration>
 //!   <Data><Measurement timestep="0"><JointPosition>0.1</JointPosition></Measurement>
 //!   <Measurement timestep="0.01"><JointPosition>0.2</JointPosition></Measurement></Data>

@@ -88,7 +88,7 @@ fn virtual_markers_follow_the_recorded_ones() {
         let Some(path) = mmm_testdata::corpus(rel) else {
             return;
         };
-        let file = xml::read_file(&path).expect("read");
+        let file = xml::read(&path).expect("read");
         let mut checked = 0;
         for motion in human_true_motions(&file) {
             let (mean, per_label) = marker_errors(motion);
@@ -116,7 +116,7 @@ fn kit_ml_walk_stands_on_the_floor() {
     let Some(path) = mmm_testdata::corpus("mmm/legacy_kitml/00001_mmm.xml") else {
         return;
     };
-    let file = xml::read_file(&path).expect("read");
+    let file = xml::read(&path).expect("read");
     let motion = &file.motions[0];
     let tree = mmm::model::reference_model().scaled(motion.height_m().expect("height"), 1.0);
     let head_top = tree.node_index("HeadSegment_joint").expect("head top node");

@@ -19,14 +19,14 @@ fn corpus_files() -> Vec<PathBuf> {
 fn round_trip(file: &MotionFile, format: Format) -> MotionFile {
     let mut out = Vec::new();
     xml::write(file, &mut out, format).expect("write");
-    xml::read_bytes(&out).unwrap_or_else(|e| panic!("re-read: {e}"))
+    xml::from_bytes(&out).unwrap_or_else(|e| panic!("re-read: {e}"))
 }
 
 /// NaN-aware equality is not needed: corpus files have no NaN, so `PartialEq` is exact.
 #[test]
 fn every_corpus_file_round_trips_in_its_own_format() {
     for path in corpus_files() {
-        let file = xml::read_file(&path).unwrap_or_else(|e| panic!("{e}"));
+        let file = xml::read(&path).unwrap_or_else(|e| panic!("{e}"));
         assert_eq!(round_trip(&file, file.format), file, "{}", path.display());
     }
 }
@@ -36,7 +36,7 @@ fn legacy_file_has_the_documented_shape() {
     let Some(path) = mmm_testdata::corpus(FILES[0]) else {
         return;
     };
-    let file = xml::read_file(path).expect("read");
+    let file = xml::read(path).expect("read");
     assert_eq!(file.format, Format::Legacy);
     let motion = &file.motions[0];
     assert_eq!(motion.name, "subject_id_4");
@@ -60,7 +60,7 @@ fn v2_files_keep_motions_sensors_and_markers() {
     let Some(path) = mmm_testdata::corpus(FILES[2]) else {
         return;
     };
-    let file = xml::read_file(path).expect("read");
+    let file = xml::read(path).expect("read");
     assert_eq!(file.format, Format::V2);
     assert_eq!(file.motions.len(), 7);
     let human = file.motion("true_1480").expect("human");
@@ -88,7 +88,7 @@ fn legacy_to_v2_and_back_keeps_every_value() {
     let Some(path) = mmm_testdata::corpus(FILES[0]) else {
         return;
     };
-    let legacy = xml::read_file(path).expect("read");
+    let legacy = xml::read(path).expect("read");
     let v2 = round_trip(&mmm::convert::to_v2(&legacy), Format::V2);
     let back = mmm::convert::to_legacy(&v2);
     assert!(back.warnings.is_empty(), "{:?}", back.warnings);
@@ -115,7 +115,7 @@ fn v2_to_legacy_merges_hands_into_one_joint_list() {
     let Some(path) = mmm_testdata::corpus(FILES[1]) else {
         return;
     };
-    let file = xml::read_file(path).expect("read");
+    let file = xml::read(path).expect("read");
     let legacy = mmm::convert::to_legacy(&file);
     assert!(legacy
         .warnings

@@ -38,7 +38,7 @@ fn fk(c: &mut Criterion) {
 fn retarget(c: &mut Criterion) {
     let path = mmm_testdata::corpus("mmm/legacy_kitml/00001_mmm.xml")
         .unwrap_or_else(|| mmm_testdata::fixture("wave.xml"));
-    let file = mmm::xml::read_file(&path).unwrap();
+    let file = mmm::xml::read(&path).unwrap();
     let motion = mmm_robots::retarget::human_motion(&file).unwrap();
     let (human, _) = Human::for_motion(motion);
     let trajectory = motion.joint_trajectory();

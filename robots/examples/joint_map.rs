@@ -5,7 +5,7 @@ fn main() {
     let name = std::env::args().nth(1).unwrap_or_else(|| "g1".into());
     let path = mmm_testdata::corpus("mmm/legacy_kitml/00001_mmm.xml")
         .unwrap_or_else(|| mmm_testdata::fixture("wave.xml"));
-    let file = mmm::xml::read_file(&path).unwrap();
+    let file = mmm::xml::read(&path).unwrap();
     let motion = mmm_robots::retarget::human_motion(&file).unwrap();
     let (human, _) = mmm_robots::retarget::Human::for_motion(motion);
     let rt = mmm_robots::models::shipped(&name)

@@ -34,7 +34,7 @@ fn check(rel: &str) {
     let Some(path) = mmm_testdata::corpus(rel) else {
         return;
     };
-    let file = mmm::xml::read_file(&path).unwrap();
+    let file = mmm::xml::read(&path).unwrap();
     let motion = mmm_robots::retarget::human_motion(&file).unwrap();
     let (human, _) = Human::for_motion(motion);
     let robot = Robot::from_tree(

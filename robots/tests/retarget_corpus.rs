@@ -18,7 +18,7 @@ fn corpus_motions_to_every_shipped_robot_stay_within_limits() {
         let Some(path) = mmm_testdata::corpus(rel) else {
             return;
         };
-        let file = mmm::xml::read_file(&path).unwrap();
+        let file = mmm::xml::read(&path).unwrap();
         let motion = mmm_robots::retarget::human_motion(&file).expect("a human motion");
         let (human, _) = Human::for_motion(motion);
         let trajectory = motion.joint_trajectory();

@@ -23,7 +23,7 @@ pub struct Args {
 pub fn run(args: Args) -> exit::Result {
     let dir = &args.output;
     std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
-    let file = mmm::xml::read_bytes(WAVE)?;
+    let file = mmm::xml::from_bytes(WAVE)?;
     let motion = &file.motions[0];
     let (tree, _) = mmm::model::human_model(motion, None);
     let mut written = Vec::new();

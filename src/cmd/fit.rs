@@ -225,7 +225,7 @@ fn calibrate_on_static(path: &Path, options: &FitOptions) -> anyhow::Result<Cali
         .extension()
         .is_some_and(|e| e.eq_ignore_ascii_case("xml"));
     let markers = if is_mmm {
-        let file = mmm::xml::read_file(path)?;
+        let file = mmm::xml::read(path)?;
         let sensor = file
             .motions
             .iter()

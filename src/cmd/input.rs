@@ -58,7 +58,7 @@ pub fn read_motions(path: &Path) -> anyhow::Result<MotionFile> {
             path.display()
         );
     }
-    Ok(mmm::xml::read_file(path)?)
+    Ok(mmm::xml::read(path)?)
 }
 
 /// The motion named `name`, or the only motion, or the first human motion of a file.

@@ -468,7 +468,7 @@ fn a_trial_keeps_its_start_frame_and_events_through_c3d_and_mmm() {
     assert_eq!(events.events[0].subject, "BELT_C");
     let mut xml = Vec::new();
     mmm::xml::write(&file, &mut xml, mmm::Format::V2).expect("writes");
-    let again = mmm::xml::read_bytes(&xml).expect("reads back");
+    let again = mmm::xml::from_bytes(&xml).expect("reads back");
     assert_eq!(again.motions[0].events(), Some(events));
 }
 

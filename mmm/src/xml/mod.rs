@@ -5,13 +5,13 @@
 //!   <Sensor type="Kinematic" version="1.0"><Configuration><Joint name="BPx_joint"/></Configuration>
 //!   <Data><Measurement timestep="0"><JointPosition>0.25</JointPosition></Measurement></Data></Sensor>
 //! </Sensors></Motion></MMM>"#;
-//! let file = mmm::xml::read_bytes(text.as_bytes()).unwrap();
+//! let file = mmm::xml::from_bytes(text.as_bytes()).unwrap();
 //! let k = file.motions[0].kinematic_sensors().next().unwrap();
 //! assert_eq!(k.frame(0), &[0.25]);
 //!
 //! let mut out = Vec::new();
 //! mmm::xml::write(&file, &mut out, mmm::Format::V2).unwrap();
-//! assert_eq!(mmm::xml::read_bytes(&out).unwrap(), file);
+//! assert_eq!(mmm::xml::from_bytes(&out).unwrap(), file);
 //! ```
 
 mod events;
@@ -28,12 +28,22 @@ use crate::error::{Error, Problem, Result};
 use crate::motion::{Format, MotionFile};
 
 /// Read an MMM document from bytes. Fails with the first problem (and the count of all).
-pub fn read_bytes(bytes: &[u8]) -> Result<MotionFile> {
+pub fn from_bytes(bytes: &[u8]) -> Result<MotionFile> {
     read_impl(bytes, None)
 }
 
+/// Read an MMM document from a reader (a pipe, an archive member); [`from_bytes`] of all it gives.
+pub fn from_reader(mut reader: impl std::io::Read) -> Result<MotionFile> {
+    let mut bytes = Vec::new();
+    reader.read_to_end(&mut bytes).map_err(|source| Error::Io {
+        path: "<reader>".into(),
+        source,
+    })?;
+    read_impl(&bytes, None)
+}
+
 /// Read an MMM file. Errors name the file, line, column and element path.
-pub fn read_file(path: impl AsRef<Path>) -> Result<MotionFile> {
+pub fn read(path: impl AsRef<Path>) -> Result<MotionFile> {
     let path = path.as_ref();
     let bytes = std::fs::read(path).map_err(|source| Error::Io {
         path: path.to_path_buf(),

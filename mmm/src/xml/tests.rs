@@ -53,7 +53,7 @@ fn first_kind(text: &str) -> ProblemKind {
 
 #[test]
 fn reads_every_typed_and_unknown_part() {
-    let file = read_bytes(V2.as_bytes()).expect("valid");
+    let file = from_bytes(V2.as_bytes()).expect("valid");
     assert_eq!(file.attributes, [("name".to_string(), "seq".to_string())]);
     let m = &file.motions[0];
     assert_eq!(m.attributes, [("extra".to_string(), "kept".to_string())]);
@@ -84,10 +84,10 @@ fn reads_every_typed_and_unknown_part() {
 
 #[test]
 fn writes_back_what_it_read() {
-    let file = read_bytes(V2.as_bytes()).expect("valid");
+    let file = from_bytes(V2.as_bytes()).expect("valid");
     let mut out = Vec::new();
     write(&file, &mut out, Format::V2).expect("write");
-    assert_eq!(read_bytes(&out).expect("re-read"), file);
+    assert_eq!(from_bytes(&out).expect("re-read"), file);
 }
 
 #[test]
@@ -124,7 +124,7 @@ fn legacy_frames_become_pose_and_kinematic_sensors() {
         <JointPosition>0.1 0.2 </JointPosition><JointVelocity>0 0</JointVelocity></MotionFrame>\
         <MotionFrame><Timestep>0.01</Timestep><RootPosition>1 2 4</RootPosition><RootRotation>0 0 1.5</RootRotation>\
         <JointPosition>0.3 0.4</JointPosition></MotionFrame></MotionFrames></Motion></MMM>";
-    let file = read_bytes(text.as_bytes()).expect("valid");
+    let file = from_bytes(text.as_bytes()).expect("valid");
     assert_eq!(file.format, Format::Legacy);
     let m = &file.motions[0];
     assert_eq!(m.mass_kg(), Some(100.0));
@@ -139,7 +139,7 @@ fn legacy_frames_become_pose_and_kinematic_sensors() {
     assert!(velocities[2].is_nan());
     let mut out = Vec::new();
     write(&file, &mut out, Format::Legacy).expect("write");
-    let again = read_bytes(&out).expect("re-read");
+    let again = from_bytes(&out).expect("re-read");
     assert_eq!(again.motions[0].model_pose(), m.model_pose());
     let k2 = again.motions[0]
         .kinematic_sensors()
@@ -207,7 +207,7 @@ fn validate_lists_every_problem() {
         current: 0.0
     }));
     assert!(kinds.contains(&ProblemKind::MissingAttribute("name")));
-    let err = read_bytes(text.as_bytes()).expect_err("invalid");
+    let err = from_bytes(text.as_bytes()).expect_err("invalid");
     assert!(err.to_string().contains("more problems"), "{err}");
 }
 
@@ -233,8 +233,8 @@ fn truncated_files_never_panic() {
             let _ = validate_bytes(&V2.as_bytes()[..end], None);
         }
     }
-    assert!(read_bytes(&V2.as_bytes()[..V2.len() / 2]).is_err());
-    assert!(read_bytes(b"").is_err());
+    assert!(from_bytes(&V2.as_bytes()[..V2.len() / 2]).is_err());
+    assert!(from_bytes(b"").is_err());
 }
 
 #[test]
@@ -252,7 +252,7 @@ fn deep_nesting_is_refused_not_recursed() {
 fn huge_attribute_is_kept() {
     let value = "v".repeat(5_000_000);
     let text = format!("<MMM version=\"2.0\"><Motion name=\"{value}\"/></MMM>");
-    let file = read_bytes(text.as_bytes()).expect("valid");
+    let file = from_bytes(text.as_bytes()).expect("valid");
     assert_eq!(file.motions[0].name.len(), value.len());
 }
 
@@ -277,18 +277,18 @@ fn other_roots_and_missing_parts_are_reported() {
 
 #[test]
 fn unknown_entities_and_bad_utf8_are_errors() {
-    assert!(read_bytes(b"<MMM version=\"2.0\"><Motion name=\"&bogus;\"/></MMM>").is_err());
-    assert!(read_bytes(b"<MMM version=\"2.0\"><Motion name=\"\xff\xfe\"/></MMM>").is_err());
+    assert!(from_bytes(b"<MMM version=\"2.0\"><Motion name=\"&bogus;\"/></MMM>").is_err());
+    assert!(from_bytes(b"<MMM version=\"2.0\"><Motion name=\"\xff\xfe\"/></MMM>").is_err());
 }
 
 #[test]
 fn escaped_text_round_trips() {
     let text = "<MMM version=\"2.0\"><Motion name=\"a &lt;b&gt; &quot;c&quot;\"><Note k=\"line&#10;two\">x &amp; y<![CDATA[ <raw> ]]></Note></Motion></MMM>";
-    let file = read_bytes(text.as_bytes()).expect("valid");
+    let file = from_bytes(text.as_bytes()).expect("valid");
     assert_eq!(file.motions[0].name, "a <b> \"c\"");
     let mut out = Vec::new();
     write(&file, &mut out, Format::V2).expect("write");
-    assert_eq!(read_bytes(&out).expect("re-read"), file);
+    assert_eq!(from_bytes(&out).expect("re-read"), file);
 }
 
 #[test]
@@ -300,7 +300,7 @@ fn value_elements_of_every_shape_read_the_same() {
              </Data></Sensor></Sensors></Motion></MMM>\n<!-- after -->"
         )
     };
-    let plain = read_bytes(doc("<JointPosition>1.5 -2</JointPosition>").as_bytes()).expect("plain");
+    let plain = from_bytes(doc("<JointPosition>1.5 -2</JointPosition>").as_bytes()).expect("plain");
     for shape in [
         "<JointPosition >1.5 -2</JointPosition >",
         "<JointPosition>1.5&#32;-2</JointPosition>",
@@ -309,7 +309,7 @@ fn value_elements_of_every_shape_read_the_same() {
         "<JointPosition>\n\t1.5\n\t-2\n</JointPosition>",
     ] {
         assert_eq!(
-            read_bytes(doc(shape).as_bytes()).expect(shape),
+            from_bytes(doc(shape).as_bytes()).expect(shape),
             plain,
             "{shape}"
         );
@@ -348,13 +348,13 @@ fn markers_of_every_shape_read_the_same() {
              <Measurement timestep=\"0\">{markers}</Measurement></Data></Sensor></Sensors></Motion></MMM>"
         )
     };
-    let plain = read_bytes(doc("<MarkerPosition name=\"C7\">1 2 3</MarkerPosition>\n\t<MarkerPosition name=\"T10\">4 5 6</MarkerPosition>").as_bytes()).expect("plain");
+    let plain = from_bytes(doc("<MarkerPosition name=\"C7\">1 2 3</MarkerPosition>\n\t<MarkerPosition name=\"T10\">4 5 6</MarkerPosition>").as_bytes()).expect("plain");
     for shape in [
         "<MarkerPosition name='C7'>1 2 3</MarkerPosition><MarkerPosition name=\"T10\">4 5 6</MarkerPosition>",
         "<MarkerPosition name=\"C&#55;\">1 2 3</MarkerPosition><MarkerPosition  name=\"T10\" >4 5 6</MarkerPosition >",
         "<MarkerPosition name=\"C7\"> 1\n2 3 </MarkerPosition><!-- x --><MarkerPosition name=\"T10\">4 5 6</MarkerPosition>",
     ] {
-        assert_eq!(read_bytes(doc(shape).as_bytes()).expect(shape), plain, "{shape}");
+        assert_eq!(from_bytes(doc(shape).as_bytes()).expect(shape), plain, "{shape}");
     }
     let short = validate_bytes(doc("<MarkerPosition name=\"C7\">1 2 3</MarkerPosition><MarkerPosition name=\"T10\">4 5</MarkerPosition>").as_bytes(), None).1;
     assert_eq!(
@@ -375,7 +375,7 @@ fn markers_of_every_shape_read_the_same() {
     let twice = validate_bytes(doc("<MarkerPosition name=\"C7\">1 2 3</MarkerPosition><MarkerPosition name=\"C7\">1 2 3</MarkerPosition>").as_bytes(), None).1;
     assert_eq!(twice.len(), 1);
     let unlabelled =
-        read_bytes(doc("<MarkerPosition>7 8 9</MarkerPosition>").as_bytes()).expect("unlabelled");
+        from_bytes(doc("<MarkerPosition>7 8 9</MarkerPosition>").as_bytes()).expect("unlabelled");
     assert_eq!(
         unlabelled.motions[0].markers().expect("markers").unlabelled,
         [(0, [7.0, 8.0, 9.0])]
@@ -393,7 +393,7 @@ fn attributes_of_value_elements_round_trip() {
             "<JointPosition>0.5 -0.25 </JointPosition>",
             "<JointPosition q=\"x\">0.5 -0.25 </JointPosition>",
         );
-    let file = read_bytes(text.as_bytes()).expect("valid");
+    let file = from_bytes(text.as_bytes()).expect("valid");
     let pose = file.motions[0].model_pose().expect("pose");
     assert_eq!(
         pose.measurement_extra.attributes[0].element.as_deref(),
@@ -401,14 +401,14 @@ fn attributes_of_value_elements_round_trip() {
     );
     let mut out = Vec::new();
     write(&file, &mut out, Format::V2).expect("write");
-    assert_eq!(read_bytes(&out).expect("re-read"), file);
+    assert_eq!(from_bytes(&out).expect("re-read"), file);
     let legacy = "<MMM><Motion name='s'><JointOrder><Joint name='j'/></JointOrder><MotionFrames><MotionFrame>\
         <Timestep>0</Timestep><RootPosition a='1'>1 2 3</RootPosition><RootRotation>0 0 0</RootRotation>\
         <JointPosition b='2'>0.5</JointPosition></MotionFrame></MotionFrames></Motion></MMM>";
-    let file = read_bytes(legacy.as_bytes()).expect("valid legacy");
+    let file = from_bytes(legacy.as_bytes()).expect("valid legacy");
     let mut out = Vec::new();
     write(&file, &mut out, Format::Legacy).expect("write");
-    assert_eq!(read_bytes(&out).expect("re-read"), file);
+    assert_eq!(from_bytes(&out).expect("re-read"), file);
 }
 
 /// Issue 19.11: a UTF-8 byte order mark before the declaration is not content.
@@ -416,8 +416,8 @@ fn attributes_of_value_elements_round_trip() {
 fn a_utf8_bom_is_accepted() {
     let with_bom = [b"\xEF\xBB\xBF".as_slice(), V2.as_bytes()].concat();
     assert_eq!(
-        read_bytes(&with_bom).expect("BOM + 2.0"),
-        read_bytes(V2.as_bytes()).expect("2.0")
+        from_bytes(&with_bom).expect("BOM + 2.0"),
+        from_bytes(V2.as_bytes()).expect("2.0")
     );
     // Places stay byte offsets into the input as given, BOM included.
     let bad = b"\xEF\xBB\xBF<MMM version=\"2.0\"><Motion/></MMM>";
@@ -434,20 +434,20 @@ fn a_utf8_bom_is_accepted() {
 #[test]
 fn a_missing_version_is_detected_by_structure() {
     let unversioned = V2.replace(r#"<MMM version="2.0" name="seq">"#, r#"<MMM name="seq">"#);
-    let file = read_bytes(unversioned.as_bytes()).expect("2.0 without version");
+    let file = from_bytes(unversioned.as_bytes()).expect("2.0 without version");
     assert_eq!(file.format, Format::V2);
-    assert_eq!(file, read_bytes(V2.as_bytes()).expect("2.0"));
+    assert_eq!(file, from_bytes(V2.as_bytes()).expect("2.0"));
     let legacy =
         "<MMM><Motion name=\"m\"><JointOrder><Joint name=\"a\"/></JointOrder><MotionFrames>\
         <MotionFrame><Timestep>0</Timestep><JointPosition>1</JointPosition></MotionFrame>\
         </MotionFrames></Motion></MMM>";
-    let file = read_bytes(legacy.as_bytes()).expect("legacy");
+    let file = from_bytes(legacy.as_bytes()).expect("legacy");
     assert_eq!(file.format, Format::Legacy);
     assert_eq!(file.motions[0].kinematic_sensors().count(), 1);
     // A `Sensors` element outside a Motion decides nothing.
     let odd = "<MMM><Note><Sensors/></Note><Motion name=\"m\"><MotionFrames/></Motion></MMM>";
     assert_eq!(
-        read_bytes(odd.as_bytes()).expect("legacy").format,
+        from_bytes(odd.as_bytes()).expect("legacy").format,
         Format::Legacy
     );
 }
@@ -467,7 +467,7 @@ fn an_unknown_version_is_an_error() {
 /// Issue 19.9: an attribute is written once even when the model holds it twice.
 #[test]
 fn the_writer_never_duplicates_attributes() {
-    let mut file = read_bytes(V2.as_bytes()).expect("valid");
+    let mut file = from_bytes(V2.as_bytes()).expect("valid");
     file.attributes.push(("version".into(), "3.0".into()));
     file.attributes.push(("name".into(), "again".into()));
     file.motions[0]
@@ -484,7 +484,7 @@ fn the_writer_never_duplicates_attributes() {
         let root = text.lines().nth(1).expect("root line");
         assert_eq!(root.matches("name=").count(), 1, "{root}");
         assert!(root.matches("version=").count() <= 1, "{root}");
-        let back = read_bytes(text.as_bytes()).expect("well-formed and valid");
+        let back = from_bytes(text.as_bytes()).expect("well-formed and valid");
         assert_eq!(back.motions[0].name, "a");
     }
 }
@@ -513,7 +513,7 @@ fn fragment_markers(frames: usize, per_frame: usize) -> String {
 fn many_distinct_markers_read_in_linear_time() {
     let text = fragment_markers(500, 4);
     let started = std::time::Instant::now();
-    let file = read_bytes(text.as_bytes()).expect("valid");
+    let file = from_bytes(text.as_bytes()).expect("valid");
     let elapsed = started.elapsed();
     let m = file.motions[0].markers().expect("markers");
     assert_eq!((m.frames(), m.labels.len()), (500, 2000));
@@ -583,9 +583,15 @@ fn hostile_documents_fail_fast() {
     ];
     for (what, bytes) in cases {
         let started = std::time::Instant::now();
-        let result = std::panic::catch_unwind(|| read_bytes(&bytes));
+        let result = std::panic::catch_unwind(|| from_bytes(&bytes));
         let elapsed = started.elapsed();
         assert!(matches!(result, Ok(Err(_))), "{what}: expected an error");
         assert!(elapsed.as_secs_f64() < 2.0, "{what}: took {elapsed:?}");
     }
+}
+
+#[test]
+fn a_reader_reads_as_its_bytes() {
+    let from_reader = from_reader(V2.as_bytes()).expect("valid");
+    assert_eq!(from_reader, from_bytes(V2.as_bytes()).expect("valid"));
 }
