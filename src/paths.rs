@@ -214,21 +214,20 @@ mod tests {
         format!("{e:#}")
     }
 
-    #[cfg(unix)]
+    /// The role table and the guard together (the guard's cases are tested in mmm::io::guard).
     #[test]
-    fn outputs_may_not_be_inputs_configs_or_each_other() {
+    fn an_output_naming_an_input_is_a_usage_error() {
         let dir = tempfile::tempdir().unwrap();
         let w = dir.path().join("w.xml");
         std::fs::write(&w, "<MMM/>").unwrap();
         let w = w.to_str().unwrap();
         let f = dir.path().join("f.xml");
         let f = f.to_str().unwrap();
-        let m = is_usage(check_args(&[
+        let args = [
             "mmm", "retarget", w, "--robot", "g1", "-o", f, "--report", w,
-        ]));
+        ];
+        let m = is_usage(check_args(&args));
         assert!(m.contains("--report") && m.contains("is the input"), "{m}");
-        let m = is_usage(check_args(&["mmm", "convert", w, "-o", f, "--report", f]));
-        assert!(m.contains("both write"), "{m}");
         let m = is_usage(check_args(&[
             "mmm",
             "convert",
@@ -239,75 +238,12 @@ mod tests {
             w,
         ]));
         assert!(m.contains("--calibrate"), "{m}");
-        let m = is_usage(check_args(&["mmm", "convert", w, "-o", "-"]));
-        assert!(m.contains(".trc"), "{m}");
-        let m = is_usage(check_args(&[
-            "mmm",
-            "retarget",
-            w,
-            "--robot",
-            "g1",
-            "-o",
-            f,
-            "--report",
-            "-",
-            "--tcp-errors",
-            "-",
-        ]));
-        assert!(m.contains("stdout"), "{m}");
-        let m = is_usage(check_args(&[
-            "mmm",
-            "convert",
-            w,
-            "-o",
-            dir.path().to_str().unwrap(),
-        ]));
-        assert!(m.contains("is a directory"), "{m}");
         let m = is_usage(check_args(&["mmm", "convert", w, "-o", "out"]));
         assert!(
             m.contains("no extension") && m.contains(".bvh, .mcap, .trc"),
             "{m}"
         );
-        // Through a symlink and a `..`.
-        let link = dir.path().join("link.xml");
-        std::os::unix::fs::symlink(dir.path().join("w.xml"), &link).unwrap();
-        is_usage(check_args(&[
-            "mmm",
-            "view",
-            link.to_str().unwrap(),
-            "-o",
-            w,
-        ]));
-        let hard = dir.path().join("hard.xml");
-        std::fs::hard_link(dir.path().join("w.xml"), &hard).unwrap();
-        is_usage(check_args(&[
-            "mmm",
-            "view",
-            w,
-            "-o",
-            hard.to_str().unwrap(),
-        ]));
-        let dotted = format!(
-            "{}/../{}/w.xml",
-            dir.path().display(),
-            dir.path().file_name().unwrap().to_str().unwrap()
-        );
-        is_usage(check_args(&["mmm", "view", w, "-o", &dotted]));
         assert!(check_args(&["mmm", "convert", w, "-o", f, "--report", "-"]).is_ok());
-        assert!(check_args(&[
-            "mmm",
-            "retarget",
-            w,
-            "--robot",
-            "g1",
-            "-o",
-            f,
-            "--report",
-            "/dev/null",
-            "--tcp-errors",
-            "/dev/null"
-        ])
-        .is_ok());
     }
 
     #[test]

@@ -253,3 +253,102 @@ fn check_output(
         ))),
     }
 }
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::unwrap_used)]
+    use super::*;
+
+    const XML: Role = Role::Output {
+        formats: Some(&["xml", "csv"]),
+        stdout: false,
+    };
+    const ANY: Role = Role::Output {
+        formats: None,
+        stdout: true,
+    };
+    const INPUT: Role = Role::Input { folders: None };
+
+    fn refusal(paths: &[NamedPath]) -> String {
+        match check(paths) {
+            Err(GuardError::Refused(message)) => message,
+            other => panic!("expected a refusal, got {other:?}"),
+        }
+    }
+
+    #[cfg(unix)]
+    #[test]
+    fn an_output_may_not_be_an_input_a_config_or_another_output() {
+        let dir = tempfile::tempdir().unwrap();
+        let w = dir.path().join("w.xml");
+        std::fs::write(&w, "<MMM/>").unwrap();
+        let f = dir.path().join("f.xml");
+        let input = NamedPath::new(INPUT_LABEL, &w, INPUT);
+        let m = refusal(&[input.clone(), NamedPath::new("--report", &w, ANY)]);
+        assert!(m.contains("--report") && m.contains("is the input"), "{m}");
+        let config = NamedPath::new("--calibrate", &w, Role::Config);
+        let m = refusal(&[config, NamedPath::new("-o", &w, XML)]);
+        assert!(m.contains("the file given to --calibrate"), "{m}");
+        let twice = [
+            NamedPath::new("-o", &f, XML),
+            NamedPath::new("--report", &f, ANY),
+        ];
+        assert!(refusal(&twice).contains("both write"));
+        let stdout = [
+            NamedPath::new("--report", "-", ANY),
+            NamedPath::new("--tcp", "-", ANY),
+        ];
+        assert!(refusal(&stdout).contains("stdout"));
+        // Through a symlink, a hard link and a `..`: the same file.
+        let link = dir.path().join("link.xml");
+        std::os::unix::fs::symlink(&w, &link).unwrap();
+        refusal(&[
+            NamedPath::new(INPUT_LABEL, &link, INPUT),
+            NamedPath::new("-o", &w, XML),
+        ]);
+        let hard = dir.path().join("hard.xml");
+        std::fs::hard_link(&w, &hard).unwrap();
+        refusal(&[input.clone(), NamedPath::new("-o", &hard, XML)]);
+        let folder = dir.path().file_name().unwrap().to_str().unwrap();
+        let dotted = dir.path().join("..").join(folder).join("w.xml");
+        refusal(&[input.clone(), NamedPath::new("-o", &dotted, XML)]);
+        // Devices take several outputs; stdout where allowed.
+        let null = [
+            NamedPath::new("--report", "/dev/null", ANY),
+            NamedPath::new("--tcp", "/dev/null", ANY),
+        ];
+        assert!(check(&null).is_ok());
+        assert!(check(&[input, NamedPath::new("--report", "-", ANY)]).is_ok());
+    }
+
+    #[test]
+    fn an_output_needs_a_file_name_a_folder_and_a_known_extension() {
+        let dir = tempfile::tempdir().unwrap();
+        let m = refusal(&[NamedPath::new("-o", "-", XML)]);
+        assert!(m.contains("needs a file name") && m.contains(".csv"), "{m}");
+        let m = refusal(&[NamedPath::new("-o", dir.path(), XML)]);
+        assert!(m.contains("is a directory"), "{m}");
+        let m = refusal(&[NamedPath::new("-o", dir.path().join("out"), XML)]);
+        assert!(m.contains("no extension"), "{m}");
+        let m = refusal(&[NamedPath::new("-o", dir.path().join("out.png"), XML)]);
+        assert!(m.contains("cannot write .png"), "{m}");
+        let m = refusal(&[NamedPath::new("-o", dir.path().join("none/out.xml"), XML)]);
+        assert!(m.contains("does not exist"), "{m}");
+        assert!(check(&[NamedPath::new("-o", dir.path().join("OUT.XML"), XML)]).is_ok());
+    }
+
+    #[test]
+    fn an_output_may_not_replace_a_file_of_an_input_folder() {
+        let dir = tempfile::tempdir().unwrap();
+        let taken = dir.path().join("a.xml");
+        std::fs::write(&taken, "<MMM/>").unwrap();
+        let folder = Role::Input {
+            folders: Some(&["xml"]),
+        };
+        let paths = [
+            NamedPath::new(INPUT_LABEL, dir.path(), folder),
+            NamedPath::new("-o", &taken, XML),
+        ];
+        assert!(refusal(&paths).contains("one of the inputs in folder"));
+    }
+}
