@@ -14,6 +14,7 @@
 //! otherwise.
 
 pub mod convert;
+pub mod dom;
 pub mod element;
 pub mod error;
 pub mod events;

@@ -16,7 +16,7 @@
 //! removed from their names (`MARKER_LTOE` → `LTOE`). Visualisation, collision models, node sets
 //! and end effectors are ignored.
 
-mod dom;
+use crate::dom;
 mod error;
 mod parse;
 

@@ -6,9 +6,9 @@ use std::path::{Path, PathBuf};
 
 use nalgebra::{Matrix3, Matrix4, Quaternion, UnitQuaternion, Vector3};
 
-use super::dom::Elem;
 use super::error::{SimoxError, SimoxProblem};
 use super::{JointDescription, JointType, NodeDescription, PositionSensor, RobotDescription};
+use crate::dom::Elem;
 use crate::error::Location;
 use crate::kinematics::{rpy_matrix, Limits};
 

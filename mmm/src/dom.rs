@@ -1,17 +1,25 @@
-//! A minimal element tree for Simox files: names, attributes, text and byte offsets for error
-//! locations. Simox matches element and attribute names case-insensitively, so look-ups here do too.
+//! A minimal element tree for small XML model files (Simox robots, MuJoCo MJCF): names,
+//! attributes, text and byte offsets for error locations. Simox matches element and attribute
+//! names case-insensitively, so the look-ups here do too; [`Elem::name`] and the attribute keys
+//! keep the case as written. Nesting deeper than [`MAX_DEPTH`] is a [`SyntaxError`], so code
+//! walking the tree recursively cannot overflow the stack.
 
 use quick_xml::events::{BytesStart, Event};
 use quick_xml::Reader;
 
 /// Deepest nesting accepted; Simox files are shallow, deeper input is rejected.
-const MAX_DEPTH: usize = 128;
+pub const MAX_DEPTH: usize = 128;
 
+/// One element: its name, attributes in document order, child elements and text.
 #[derive(Debug, Clone, PartialEq, Default)]
-pub(crate) struct Elem {
+pub struct Elem {
+    /// The element name as written (with any namespace prefix).
     pub name: String,
+    /// `(key, value)` pairs in document order; values are unescaped and normalised.
     pub attributes: Vec<(String, String)>,
+    /// Child elements in document order.
     pub children: Vec<Elem>,
+    /// The text content (text and CDATA of this element, concatenated, unescaped).
     pub text: String,
     /// Byte offset of the start tag in the source.
     pub offset: usize,
@@ -31,6 +39,7 @@ impl Elem {
         self.children.iter().find(|c| c.is(name))
     }
 
+    /// Whether the element is named `name` (case-insensitive).
     pub fn is(&self, name: &str) -> bool {
         self.name.eq_ignore_ascii_case(name)
     }
@@ -38,13 +47,15 @@ impl Elem {
 
 /// A syntax error with its byte offset.
 #[derive(Debug)]
-pub(crate) struct SyntaxError {
+pub struct SyntaxError {
+    /// Byte offset of the problem in the source, 0-based.
     pub offset: usize,
+    /// What is wrong.
     pub message: String,
 }
 
 /// Parses a whole document and returns its root element.
-pub(crate) fn parse(src: &str) -> Result<Elem, SyntaxError> {
+pub fn parse(src: &str) -> Result<Elem, SyntaxError> {
     let mut reader = Reader::from_str(src);
     reader.config_mut().expand_empty_elements = true;
     reader.config_mut().check_end_names = true;
