@@ -31,6 +31,7 @@
 //! ```
 
 mod ground;
+mod mimic;
 pub mod models;
 pub mod profile;
 pub mod report;

@@ -24,7 +24,7 @@ use std::path::{Path, PathBuf};
 use nalgebra::{Rotation3, Translation3, Unit, Vector3};
 use quick_xml::events::Event;
 
-use mmm::kinematics::{JointKind, KinematicTree, Limits, Mimic, Node, RigidTransform};
+use mmm::kinematics::{JointKind, KinematicTree, Limits, Node, RigidTransform};
 
 use crate::robot::{Robot, RobotSource};
 
@@ -321,7 +321,7 @@ struct JointNode {
     velocity: f64,
     /// URDF 1.2 `acceleration` (rad/s² or mm/s²), infinite when not given.
     acceleration: f64,
-    mimic: Option<(String, f64, f64)>,
+    mimic: crate::mimic::MimicTag,
 }
 
 fn build(
@@ -377,7 +377,8 @@ fn build(
         mimics.push(jn.mimic);
     }
     if mode == MimicMode::Enforce {
-        resolve_mimics(&mut nodes, &mimics, &joint_names, file)?;
+        crate::mimic::resolve(&mut nodes, &mimics, &joint_names)
+            .map_err(|(joint, problem)| joint_error(file, &joint, problem))?;
     }
     let order_names: Vec<String> = nodes.iter().map(|n| n.name.clone()).collect();
     let tree =
@@ -578,66 +579,6 @@ fn velocity_limit(v: f64) -> f64 {
     } else {
         f64::INFINITY
     }
-}
-
-/// Turns the mimic tags into [`Mimic`] relations onto a non-mimic source, composing chains.
-fn resolve_mimics(
-    nodes: &mut [Node],
-    mimics: &[Option<(String, f64, f64)>],
-    joint_names: &HashMap<&str, usize>,
-    file: &str,
-) -> Result<(), UrdfError> {
-    for i in 0..nodes.len() {
-        let Some((source, multiplier, offset)) = &mimics[i] else {
-            continue;
-        };
-        let name = nodes[i].name.clone();
-        if !nodes[i].joint.is_movable() {
-            continue; // a mimic tag on a fixed joint has nothing to drive
-        }
-        let (mut multiplier, mut offset) = (*multiplier, *offset);
-        let mut current = source.clone();
-        let mut steps = 0;
-        let source_node = loop {
-            let &k = joint_names.get(current.as_str()).ok_or_else(|| {
-                joint_error(
-                    file,
-                    &name,
-                    format!("mimics `{current}`, which is not a joint"),
-                )
-            })?;
-            match &mimics[k] {
-                Some((next, m, o)) if nodes[k].joint.is_movable() => {
-                    // value = multiplier · (m · next + o) + offset
-                    offset += multiplier * o;
-                    multiplier *= m;
-                    current = next.clone();
-                }
-                _ => break k,
-            }
-            steps += 1;
-            if steps > mimics.len() {
-                return Err(joint_error(
-                    file,
-                    &name,
-                    "its mimic chain is a cycle".into(),
-                ));
-            }
-        };
-        if source_node == i || !nodes[source_node].joint.is_movable() {
-            return Err(joint_error(
-                file,
-                &name,
-                format!("mimics `{}`, which does not move", nodes[source_node].name),
-            ));
-        }
-        nodes[i].mimic = Some(Mimic {
-            source: source_node,
-            multiplier,
-            offset,
-        });
-    }
-    Ok(())
 }
 
 #[cfg(test)]
