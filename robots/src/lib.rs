@@ -5,6 +5,8 @@
 //!   `<gazebo>`, `<transmission>`, `<mujoco>`); revolute, continuous, prismatic, fixed and mimic
 //!   joints; other joint types are an error naming the joint.
 //! - [`simox`]: Simox robot XML (ARMAR-III) through `mmm::model::simox`, with velocity limits.
+//! - [`configuration`]: joint values by name (a floating base as `[x, y, z, qw, qx, qy, qz]`) →
+//!   the base transform and `q` for FK.
 //! - [`Robot`]: a kinematic tree (the `mmm` type, lengths in mm) with link names, joint and
 //!   velocity limits; FK of every link in metres ([`Robot::link_poses`]).
 //! - [`models`]: the shipped robots (G1, H1, Atlas v4, JVRC-1, ARMAR-III), embedded in the binary,
@@ -30,6 +32,7 @@
 //! # Ok::<(), mmm_robots::LoadError>(())
 //! ```
 
+pub mod configuration;
 mod ground;
 mod mimic;
 pub mod models;
@@ -44,7 +47,8 @@ pub mod urdf;
 
 use std::path::Path;
 
-pub use robot::{LinkPose, Robot, RobotSource};
+pub use configuration::{ConfigError, Configuration, JointValue};
+pub use robot::{FloatingBase, LinkPose, Robot, RobotSource};
 pub use urdf::{MimicMode, UrdfError};
 
 /// Why a robot (or its profile) could not be loaded.

@@ -5,7 +5,9 @@ use std::path::PathBuf;
 
 use nalgebra::{Matrix3, Vector3};
 
-use mmm::kinematics::{AttachedPoint, FkWorkspace, KinematicTree, ModelPose, TreeError};
+use mmm::kinematics::{
+    AttachedPoint, FkWorkspace, KinematicTree, ModelPose, RigidTransform, TreeError,
+};
 
 /// Where a robot model was loaded from.
 #[derive(Debug, Clone, PartialEq)]
@@ -44,6 +46,19 @@ pub struct Robot {
     velocity_limits: Vec<f64>,
     /// Per DoF: rad/s² or mm/s²; infinite when not given (URDF 1.2 `acceleration`, profile default).
     acceleration_limits: Vec<f64>,
+    /// The 6-DoF joint of the file that places the root (MJCF `<freejoint>`), if any.
+    floating_base: Option<FloatingBase>,
+}
+
+/// A floating base the model file declares as a joint (MJCF `<freejoint>`): its value is the root
+/// transform passed to FK ([`Robot::link_poses_from`]), not a DoF of the tree.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FloatingBase {
+    /// The joint's key: its name, or `#<joint id>` when the file gives none.
+    pub joint: String,
+    /// The root's pose in the world when the file's joints are at rest (MJCF `qpos0`: the body's
+    /// `pos` and orientation), translation in mm.
+    pub rest_mm: RigidTransform,
 }
 
 /// A link's world pose: position in metres and rotation matrix.
@@ -71,6 +86,7 @@ impl Robot {
             links,
             velocity_limits,
             acceleration_limits,
+            floating_base: None,
         }
     }
 
@@ -149,7 +165,21 @@ impl Robot {
         q: &[f64],
         ws: &mut FkWorkspace,
     ) -> Vec<(String, LinkPose)> {
-        self.tree.forward(base, q, ws);
+        self.link_poses_from(&base.transform(), q, ws)
+    }
+
+    /// Like [`Robot::link_poses`], with the base pose as a rigid transform (translation in mm),
+    /// e.g. a [`FloatingBase`] value.
+    ///
+    /// # Panics
+    /// When `q.len() != self.dof_count()`.
+    pub fn link_poses_from(
+        &self,
+        base_mm: &RigidTransform,
+        q: &[f64],
+        ws: &mut FkWorkspace,
+    ) -> Vec<(String, LinkPose)> {
+        self.tree.forward_from(base_mm, q, ws);
         self.links
             .iter()
             .map(|(name, node)| {
@@ -176,6 +206,16 @@ impl Robot {
     /// Acceleration limits per DoF (rad/s² or mm/s²; infinite when not given).
     pub fn acceleration_limits(&self) -> &[f64] {
         &self.acceleration_limits
+    }
+
+    pub(crate) fn set_floating_base(&mut self, base: Option<FloatingBase>) {
+        self.floating_base = base;
+    }
+
+    /// The floating base the file declares (MJCF `<freejoint>`); `None` for a fixed base and for
+    /// URDF and Simox robots, whose floating base is the pose given to FK.
+    pub fn floating_base(&self) -> Option<&FloatingBase> {
+        self.floating_base.as_ref()
     }
 }
 
