@@ -5,6 +5,9 @@
 //!   `<gazebo>`, `<transmission>`, `<mujoco>`); revolute, continuous, prismatic, fixed and mimic
 //!   joints; other joint types are an error naming the joint.
 //! - [`simox`]: Simox robot XML (ARMAR-III) through `mmm::model::simox`, with velocity limits.
+//! - [`mjcf`]: MuJoCo MJCF models (defaults and classes, every orientation form, frames, includes,
+//!   hinge and slide joints, a free joint as the [`FloatingBase`], joint equalities as mimics,
+//!   sites); `ball` joints are an error naming the joint.
 //! - [`configuration`]: joint values by name (a floating base as `[x, y, z, qw, qx, qy, qz]`) →
 //!   the base transform and `q` for FK.
 //! - [`Robot`]: a kinematic tree (the `mmm` type, lengths in mm) with link names, joint and
@@ -35,12 +38,15 @@
 pub mod configuration;
 mod ground;
 mod mimic;
+pub mod mjcf;
 pub mod models;
 pub mod profile;
 pub mod report;
 pub mod retarget;
 mod robot;
 pub mod robot_motion;
+#[cfg(test)]
+mod scratch;
 pub mod simox;
 pub mod smooth;
 pub mod urdf;
@@ -61,6 +67,9 @@ pub enum LoadError {
     /// A Simox robot could not be loaded.
     #[error(transparent)]
     Simox(#[from] simox::SimoxRobotError),
+    /// A MuJoCo MJCF model could not be loaded.
+    #[error(transparent)]
+    Mjcf(#[from] mjcf::MjcfError),
     /// The retargeting profile could not be read or parsed.
     #[error(transparent)]
     Profile(#[from] profile::ProfileError),
@@ -78,7 +87,7 @@ pub enum LoadError {
     },
     /// The robot given is no shipped name, and no existing file with a `.urdf` or `.xml` name;
     /// holds it as given.
-    #[error("`{0}` is neither a shipped robot ({names}) nor a .urdf or Simox .xml file", names = shipped_names())]
+    #[error("`{0}` is neither a shipped robot ({names}) nor a .urdf, Simox .xml or MuJoCo .xml file", names = shipped_names())]
     Unknown(String),
 }
 
@@ -90,7 +99,8 @@ fn shipped_names() -> String {
         .join(", ")
 }
 
-/// A robot by shipped name (`g1`), or from a `.urdf` or Simox `.xml` file.
+/// A robot by shipped name (`g1`), or from a `.urdf`, Simox `.xml` or MuJoCo MJCF file (any
+/// file whose root element is `<mujoco>`).
 pub fn load_robot(spec: &str, mimic: MimicMode) -> Result<Robot, LoadError> {
     if let Some(model) = models::shipped(spec) {
         return model.load(mimic);
@@ -99,6 +109,9 @@ pub fn load_robot(spec: &str, mimic: MimicMode) -> Result<Robot, LoadError> {
     let ext = path
         .extension()
         .map(|e| e.to_string_lossy().to_ascii_lowercase());
+    if ext.as_deref() != Some("urdf") && mjcf::is_mjcf_file(path) {
+        return Ok(mjcf::load_file(path, mimic)?);
+    }
     match ext.as_deref() {
         Some("urdf") => Ok(urdf::load_file(path, mimic)?),
         Some("xml") => Ok(simox::load_file(path)?),
@@ -112,13 +125,13 @@ pub fn load_robot(spec: &str, mimic: MimicMode) -> Result<Robot, LoadError> {
 pub struct MotionRobot {
     /// The robot, loaded with mimic joints enforced.
     pub robot: Robot,
-    /// The URDF document (for `/robot_description` in MCAP), `None` for a Simox robot.
+    /// The URDF document (for `/robot_description` in MCAP), `None` for a Simox or MJCF robot.
     pub urdf: Option<String>,
 }
 
 /// The robot of a robot motion: the inverse of [`RobotSource::model_path`], which `mmm retarget`
 /// writes as the motion's `Model`. A shipped robot by the model's file name, else a `.urdf` or
-/// Simox `.xml` file found by [`mmm::model::find_model_file`] (as written, or beside the motion
+/// `.xml` (Simox or MuJoCo MJCF) file found by [`mmm::model::find_model_file`] (as written, or beside the motion
 /// in `base_dir`). `Ok(None)` for a human motion, a motion naming no model or no robot file, and
 /// a Simox `.xml` that is no robot this crate reads (a plain Simox model, shown as a skeleton).
 pub fn robot_of_motion(
@@ -190,23 +203,7 @@ mod tests {
         assert!(robot_of_motion(&motion, None).expect("no error").is_none());
     }
 
-    /// A scratch directory of this process, removed at the end of the test.
-    struct Scratch(std::path::PathBuf);
-
-    impl Scratch {
-        fn new(name: &str) -> Scratch {
-            let dir =
-                std::env::temp_dir().join(format!("mmm-robots-{name}-{}", std::process::id()));
-            std::fs::create_dir_all(&dir).expect("scratch dir");
-            Scratch(dir)
-        }
-    }
-
-    impl Drop for Scratch {
-        fn drop(&mut self) {
-            let _ = std::fs::remove_dir_all(&self.0);
-        }
-    }
+    use crate::scratch::Scratch;
 
     /// Issue 19.3 and 19.5 through the path a robot motion's `<Model path>` takes: hostile robot
     /// files fail at once with an error naming them, never overflow the stack or read forever.
