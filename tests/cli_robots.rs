@@ -281,3 +281,42 @@ fn a_bad_profile_fails_without_output() {
         assert!(!output.exists());
     }
 }
+
+/// `mmm robots fk` on an MJCF model: the free joint takes `[x, y, z, qw, qx, qy, qz]`, bodies and
+/// sites are reported, and the result matches MuJoCo's (the oracle's second configuration).
+#[test]
+fn fk_of_an_mjcf_model_with_a_floating_base() {
+    let (Some(model), Some(oracle)) = (
+        mmm_testdata::corpus("mjcf/unitree_h1/h1.xml"),
+        mmm_testdata::oracle("mjcf/unitree_h1.json"),
+    ) else {
+        return;
+    };
+    let oracle: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(oracle).expect("oracle")).expect("json");
+    let result = &oracle["results"][1];
+    let dir = tempfile::tempdir().expect("tmp");
+    let q = dir.path().join("q.json");
+    std::fs::write(&q, result["qpos_by_joint"].to_string()).expect("write");
+    let doc = json(&mmm(&["robots", "fk", s(&model), "--config", s(&q)]));
+    let frames = doc["frames"].as_object().expect("frames");
+    for (name, theirs) in result["bodies"]
+        .as_object()
+        .expect("bodies")
+        .iter()
+        .chain(result["sites"].as_object().expect("sites"))
+    {
+        if name == "world" {
+            continue;
+        }
+        let ours = &frames[name]["p"];
+        for i in 0..3 {
+            let d = ours[i].as_f64().expect("p") - theirs["p"][i].as_f64().expect("p");
+            assert!(d.abs() < 1e-9, "{name}: {ours} vs {}", theirs["p"]);
+        }
+    }
+    std::fs::write(&q, r##"{"#0": [0, 0, 1]}"##).expect("write");
+    let out = mmm(&["robots", "fk", s(&model), "--config", s(&q)]);
+    assert_eq!(out.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("7 numbers"));
+}

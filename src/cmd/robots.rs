@@ -1,4 +1,5 @@
-//! `mmm robots`: the shipped robots; `mmm robots fk ROBOT --config Q.json`: world pose of every link.
+//! `mmm robots`: the shipped robots; `mmm robots fk ROBOT --config Q.json`: world pose of every link
+//! (and MJCF site).
 
 use std::path::PathBuf;
 
@@ -7,7 +8,7 @@ use clap::{Subcommand, ValueEnum};
 use serde_json::{json, Map, Value};
 
 use crate::exit::{self, print, Outcome};
-use mmm_robots::{load_robot, MimicMode};
+use mmm_robots::{load_robot, Configuration, JointValue, MimicMode};
 
 #[derive(clap::Args)]
 pub struct Args {
@@ -23,9 +24,11 @@ enum RobotsCommand {
 
 #[derive(clap::Args)]
 struct FkArgs {
-    /// A shipped robot name (see `mmm robots`), a .urdf file or a Simox .xml file.
+    /// A shipped robot name (see `mmm robots`), a .urdf file, a Simox .xml file or a MuJoCo
+    /// MJCF file.
     robot: String,
-    /// JSON object `{"joint": value}` (rad, m for prismatic joints); missing joints are 0.
+    /// JSON object `{"joint": value}` (rad, m for prismatic joints); missing joints are 0; an
+    /// MJCF free joint takes `[x, y, z, qw, qx, qy, qz]` (m), at rest when missing.
     #[arg(long)]
     config: PathBuf,
     /// `enforce`: mimic joints follow their source (values given for them are ignored);
@@ -78,41 +81,32 @@ fn forward(args: &FkArgs) -> exit::Result {
             args.config.display()
         )
     })?;
-    let tree = robot.tree();
-    let mut q = vec![0.0; robot.dof_count()];
-    let mut warnings = Vec::new();
+    let mut values = Vec::with_capacity(config.len());
     for (name, value) in &config {
-        let Some(v) = value.as_f64() else {
-            bail!(
-                "{}: joint `{name}`: {value} is not a number",
-                args.config.display()
-            );
-        };
-        match tree.joint_index(name) {
-            Some(d) => {
-                let prismatic = matches!(
-                    tree.node(tree.dof_nodes()[d]).joint,
-                    mmm::kinematics::JointKind::Prismatic { .. }
-                );
-                q[d] = if prismatic { v * 1000.0 } else { v };
-            }
-            None if tree
-                .node_index(name)
-                .is_some_and(|n| tree.node(n).mimic.is_some()) =>
-            {
-                warnings.push(mmm::Warning::new(mmm::WarningKind::DataDropped, format!("joint `{name}` is a mimic joint: its value follows its source and {v} is ignored")));
-            }
-            None => bail!(
-                "{}: `{name}` is not a joint of robot {}",
-                args.config.display(),
-                robot.name()
+        let value = match value {
+            Value::Array(items) => JointValue::Numbers(
+                items
+                    .iter()
+                    .map(|v| v.as_f64().unwrap_or(f64::NAN))
+                    .collect(),
             ),
-        }
+            _ => match value.as_f64() {
+                Some(v) => JointValue::Number(v),
+                None => bail!(
+                    "{}: joint `{name}`: {value} is not a number",
+                    args.config.display()
+                ),
+            },
+        };
+        values.push((name.as_str(), value));
     }
-    warnings.extend(outside_limits(&robot, &q));
-    let mut ws = tree.workspace();
+    let fk = Configuration::new(&robot, values)
+        .map_err(|e| anyhow::anyhow!("{}: {e}", args.config.display()))?;
+    let mut warnings = fk.warnings;
+    warnings.extend(outside_limits(&robot, &fk.q));
+    let mut ws = robot.tree().workspace();
     let mut frames = Map::new();
-    for (name, pose) in robot.link_poses(&mmm::ModelPose::IDENTITY, &q, &mut ws) {
+    for (name, pose) in robot.link_poses_from(&fk.base_mm, &fk.q, &mut ws) {
         let p = pose.position_m;
         let r = pose.rotation;
         let rows: Vec<Value> = (0..3)
