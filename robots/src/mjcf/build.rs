@@ -19,7 +19,7 @@ const MAIN: &str = "main";
 
 /// Attributes of one default class, per element type (`joint`, `geom`, `site`, …), with those
 /// of its parent classes merged in.
-type Class = HashMap<String, Vec<(String, String)>>;
+type Class = HashMap<String, HashMap<String, String>>;
 
 /// A body found by the walk; `bodies[0]` is the world.
 struct Body {
@@ -53,7 +53,7 @@ struct Site {
 /// One element with its class, for attribute look-ups in MuJoCo's precedence.
 struct Attrs<'a> {
     node: &'a Node,
-    class: Option<&'a [(String, String)]>,
+    class: Option<&'a HashMap<String, String>>,
     place: &'a str,
     file: String,
 }
@@ -61,12 +61,9 @@ struct Attrs<'a> {
 impl<'a> Attrs<'a> {
     /// The element's attribute, else its class's.
     fn get(&self, key: &str) -> Option<&'a str> {
-        self.node.attr(key).or_else(|| {
-            self.class?
-                .iter()
-                .find(|(k, _)| k == key)
-                .map(|(_, v)| v.as_str())
-        })
+        self.node
+            .attr(key)
+            .or_else(|| self.class?.get(key).map(String::as_str))
     }
 
     fn error(&self, key: &str, value: &str, problem: impl Into<String>) -> MjcfError {
@@ -240,7 +237,7 @@ fn attrs<'n>(
 ) -> Attrs<'n> {
     Attrs {
         node,
-        class: class.and_then(|c| c.get(&node.name)).map(Vec::as_slice),
+        class: class.and_then(|c| c.get(&node.name)),
         place,
         file: doc.file_of(node),
     }
@@ -314,10 +311,7 @@ impl<'a> Builder<'a> {
             if child.name != "default" {
                 let entry = class.entry(child.name.clone()).or_default();
                 for (k, v) in &child.attributes {
-                    match entry.iter_mut().find(|(key, _)| key == k) {
-                        Some(slot) => slot.1 = v.clone(),
-                        None => entry.push((k.clone(), v.clone())),
-                    }
+                    entry.insert(k.clone(), v.clone());
                 }
             }
         }
@@ -845,6 +839,11 @@ fn equalities(
     node_count: usize,
 ) -> Result<Vec<MimicTag>, MjcfError> {
     let mut mimics: Vec<MimicTag> = vec![None; node_count];
+    let by_name: HashMap<&str, &MjcfJoint> = joints
+        .iter()
+        .filter(|j| !j.name.is_empty())
+        .map(|j| (j.name.as_str(), j))
+        .collect();
     for (eq, place) in
         children_with_places(&doc.root, "mujoco").filter(|(n, _)| n.name == "equality")
     {
@@ -865,9 +864,9 @@ fn equalities(
                 let name = a
                     .get(attr)
                     .ok_or_else(|| a.model_error(format!("no `{attr}`")))?;
-                let joint = joints
-                    .iter()
-                    .find(|j| j.name == name)
+                let joint = by_name
+                    .get(name)
+                    .copied()
                     .ok_or_else(|| a.error(attr, name, "no joint has this name"))?;
                 if joint.kind == MjcfJointKind::Free {
                     return Err(a.unsupported(format!("an equality on the free joint `{name}`")));

@@ -34,6 +34,12 @@
 //! `<frame>`, `compiler coordinate="global"`, joint equalities with non-zero quadratic or higher
 //! coefficients or without `joint2`, unknown classes, missing includes, malformed numbers.
 //!
+//! Limits: files of at most [`mmm::file::MAX_MODEL_BYTES`], elements nested at most
+//! [`mmm::dom::MAX_DEPTH`] deep over the main file and its includes, includes at most
+//! [`MAX_INCLUDE_DEPTH`] deep; any input gives a model or an error, never a panic (the `mjcf` fuzz
+//! target checks this). Units: the tree is in mm and rad like every robot here; [`MjcfJoint`]
+//! ranges and references are MuJoCo's (rad, m).
+//!
 //! Names: every joint, body and site has a key, its name or `#<id>` (MuJoCo's id: bodies count
 //! `world` as 0, joints and sites from 0 in MuJoCo order) when unnamed. Nodes are named by the
 //! joint key for joints, else the body key, else the site key; a body or site whose key collides

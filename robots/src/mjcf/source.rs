@@ -2,6 +2,7 @@
 //! replaced by the children of the included files' `<mujoco>` roots, every element tagged with
 //! its file for error messages.
 
+use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 
 use mmm::dom::{self, Elem};
@@ -50,16 +51,13 @@ pub(super) fn children_with_places<'a>(
     node: &'a Node,
     place: &'a str,
 ) -> impl Iterator<Item = (&'a Node, String)> + 'a {
-    let mut totals: Vec<(&str, usize, usize)> = Vec::new();
+    let mut totals: HashMap<&str, (usize, usize)> = HashMap::new();
     for child in &node.children {
-        match totals.iter_mut().find(|(n, _, _)| *n == child.name) {
-            Some((_, total, _)) => *total += 1,
-            None => totals.push((&child.name, 1, 0)),
-        }
+        totals.entry(child.name.as_str()).or_default().0 += 1;
     }
     node.children.iter().map(move |child| {
-        let (total, index) = match totals.iter_mut().find(|(n, _, _)| *n == child.name) {
-            Some((_, total, seen)) => {
+        let (total, index) = match totals.get_mut(child.name.as_str()) {
+            Some((total, seen)) => {
                 *seen += 1;
                 (*total, *seen - 1)
             }

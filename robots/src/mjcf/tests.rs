@@ -428,3 +428,27 @@ fn deep_nesting_is_an_error() {
     );
     assert!(matches!(err(&xml), MjcfError::Xml { .. }));
 }
+
+/// Hostile width: many distinct elements, classes and equalities finish quickly.
+#[test]
+fn wide_documents_finish_fast() {
+    let n = 50_000;
+    let started = std::time::Instant::now();
+    let elements: String = (0..n).map(|i| format!("<x{i}/>")).collect();
+    let bodies: String = (0..n)
+        .map(|i| format!("<body name=\"b{i}\"><joint name=\"j{i}\"/></body>"))
+        .collect();
+    let equalities: String = (1..n)
+        .map(|i| format!("<joint joint1=\"j{i}\" joint2=\"j0\"/>"))
+        .collect();
+    let xml = format!(
+        "<mujoco><worldbody>{elements}{bodies}</worldbody><equality>{equalities}</equality></mujoco>"
+    );
+    let m = model(&xml);
+    assert_eq!(m.robot.dof_count(), 1);
+    assert!(
+        started.elapsed().as_secs_f64() < 10.0,
+        "{:?}",
+        started.elapsed()
+    );
+}
