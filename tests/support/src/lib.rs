@@ -5,6 +5,8 @@
 //! missing corpus skips such a test with a message; when `CI` is set it fails the test, so that a CI
 //! run can never pass by testing nothing.
 
+pub mod fuzz;
+
 use std::path::{Path, PathBuf};
 
 /// The workspace root (the folder of the top-level `Cargo.toml`).
