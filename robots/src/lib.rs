@@ -36,6 +36,7 @@
 //! ```
 
 pub mod configuration;
+pub mod fuzz;
 mod ground;
 mod mimic;
 pub mod mjcf;
