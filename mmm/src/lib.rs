@@ -15,6 +15,7 @@
 //! otherwise.
 
 pub mod convert;
+pub mod dom;
 pub mod element;
 pub mod error;
 pub mod events;

@@ -5,6 +5,11 @@
 //!   `<gazebo>`, `<transmission>`, `<mujoco>`); revolute, continuous, prismatic, fixed and mimic
 //!   joints; other joint types are an error naming the joint.
 //! - [`simox`]: Simox robot XML (ARMAR-III) through `mmm::model::simox`, with velocity limits.
+//! - [`mjcf`]: MuJoCo MJCF models (defaults and classes, every orientation form, frames, includes,
+//!   hinge and slide joints, a free joint as the [`FloatingBase`], joint equalities as mimics,
+//!   sites); `ball` joints are an error naming the joint.
+//! - [`configuration`]: joint values by name (a floating base as `[x, y, z, qw, qx, qy, qz]`) →
+//!   the base transform and `q` for FK.
 //! - [`Robot`]: a kinematic tree (the `mmm` type, lengths in mm) with link names, joint and
 //!   velocity limits; FK of every link in metres ([`Robot::link_poses`]).
 //! - [`models`]: the shipped robots (G1, H1, Atlas v4, JVRC-1, ARMAR-III), embedded in the binary,
@@ -32,8 +37,12 @@
 //! # Ok::<(), mmm_robots::LoadError>(())
 //! ```
 
+pub mod configuration;
+pub mod fuzz;
 mod ground;
 pub mod links;
+mod mimic;
+pub mod mjcf;
 pub mod models;
 mod motion_model;
 pub mod profile;
@@ -41,15 +50,18 @@ pub mod report;
 pub mod retarget;
 mod robot;
 pub mod robot_motion;
+#[cfg(test)]
+mod scratch;
 pub mod simox;
 pub mod smooth;
 pub mod urdf;
 
 use std::path::Path;
 
+pub use configuration::{ConfigError, Configuration, JointValue};
 pub use links::LinkTrajectories;
 pub use motion_model::{motion_model, MotionModelError};
-pub use robot::{LinkPose, Robot, RobotSource};
+pub use robot::{FloatingBase, LinkPose, Robot, RobotSource};
 pub use urdf::{MimicMode, UrdfError};
 
 /// Why a robot (or its profile) could not be loaded.
@@ -62,6 +74,9 @@ pub enum LoadError {
     /// A Simox robot could not be loaded.
     #[error(transparent)]
     Simox(#[from] simox::SimoxRobotError),
+    /// A MuJoCo MJCF model could not be loaded.
+    #[error(transparent)]
+    Mjcf(#[from] mjcf::MjcfError),
     /// The retargeting profile could not be read or parsed.
     #[error(transparent)]
     Profile(#[from] profile::ProfileError),
@@ -79,7 +94,7 @@ pub enum LoadError {
     },
     /// The robot given is no shipped name, and no existing file with a `.urdf` or `.xml` name;
     /// holds it as given.
-    #[error("`{0}` is neither a shipped robot ({names}) nor a .urdf or Simox .xml file", names = shipped_names())]
+    #[error("`{0}` is neither a shipped robot ({names}) nor a .urdf, Simox .xml or MuJoCo .xml file", names = shipped_names())]
     Unknown(String),
 }
 
@@ -91,7 +106,8 @@ fn shipped_names() -> String {
         .join(", ")
 }
 
-/// A robot by shipped name (`g1`), or from a `.urdf` or Simox `.xml` file.
+/// A robot by shipped name (`g1`), or from a `.urdf`, Simox `.xml` or MuJoCo MJCF file (any
+/// file whose root element is `<mujoco>`).
 pub fn load_robot(spec: &str, mimic: MimicMode) -> Result<Robot, LoadError> {
     if let Some(model) = models::shipped(spec) {
         return model.load(mimic);
@@ -100,6 +116,9 @@ pub fn load_robot(spec: &str, mimic: MimicMode) -> Result<Robot, LoadError> {
     let ext = path
         .extension()
         .map(|e| e.to_string_lossy().to_ascii_lowercase());
+    if ext.as_deref() != Some("urdf") && mjcf::is_mjcf_file(path) {
+        return Ok(mjcf::load_file(path, mimic)?);
+    }
     match ext.as_deref() {
         Some("urdf") => Ok(urdf::load_file(path, mimic)?),
         Some("xml") => Ok(simox::load_file(path)?),
@@ -113,13 +132,13 @@ pub fn load_robot(spec: &str, mimic: MimicMode) -> Result<Robot, LoadError> {
 pub struct MotionRobot {
     /// The robot, loaded with mimic joints enforced.
     pub robot: Robot,
-    /// The URDF document (for `/robot_description` in MCAP), `None` for a Simox robot.
+    /// The URDF document (for `/robot_description` in MCAP), `None` for a Simox or MJCF robot.
     pub urdf: Option<String>,
 }
 
 /// The robot of a robot motion: the inverse of [`RobotSource::model_path`], which `mmm retarget`
 /// writes as the motion's `Model`. A shipped robot by the model's file name, else a `.urdf` or
-/// Simox `.xml` file found by [`mmm::model::find_model_file`] (as written, or beside the motion
+/// `.xml` (Simox or MuJoCo MJCF) file found by [`mmm::model::find_model_file`] (as written, or beside the motion
 /// in `base_dir`). `Ok(None)` for a human motion, a motion naming no model or no robot file, and
 /// a Simox `.xml` that is no robot this crate reads (a plain Simox model, shown as a skeleton).
 pub fn robot_of_motion(
@@ -191,23 +210,7 @@ mod tests {
         assert!(robot_of_motion(&motion, None).expect("no error").is_none());
     }
 
-    /// A scratch directory of this process, removed at the end of the test.
-    struct Scratch(std::path::PathBuf);
-
-    impl Scratch {
-        fn new(name: &str) -> Scratch {
-            let dir =
-                std::env::temp_dir().join(format!("mmm-robots-{name}-{}", std::process::id()));
-            std::fs::create_dir_all(&dir).expect("scratch dir");
-            Scratch(dir)
-        }
-    }
-
-    impl Drop for Scratch {
-        fn drop(&mut self) {
-            let _ = std::fs::remove_dir_all(&self.0);
-        }
-    }
+    use crate::scratch::Scratch;
 
     /// Issue 19.3 and 19.5 through the path a robot motion's `<Model path>` takes: hostile robot
     /// files fail at once with an error naming them, never overflow the stack or read forever.
