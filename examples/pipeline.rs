@@ -39,13 +39,9 @@ pub fn run(input: &Path, out_dir: &Path) -> Result<Outputs, Box<dyn Error>> {
     // thread, so the thread count is part of the result).
     let capture = mmm_converters::capture::read(input)?;
     let captured = capture.markers.subject(None, input)?;
-    let subject = Subject {
-        name: captured.name,
-        sensor: captured.sensor,
-        events: captured.events,
-        height_m: captured.height_m,
-        mass_kg: captured.mass_kg,
-    };
+    let subject = Subject::new(captured.name, captured.sensor)
+        .with_events(captured.events)
+        .with_body(captured.height_m, captured.mass_kg);
     let options = FitOptions {
         threads: 0,
         ..FitOptions::default()

@@ -93,6 +93,30 @@ impl FittedSubject {
 }
 
 impl Subject {
+    /// A subject named `name` (the fitted motion's name) with its markers, no events, and no
+    /// body measures stated.
+    pub fn new(name: impl Into<String>, sensor: MarkerSensor) -> Subject {
+        Subject {
+            name: name.into(),
+            sensor,
+            ..Subject::default()
+        }
+    }
+
+    /// The subject with its `Events` sensor.
+    pub fn with_events(self, events: Option<EventSensor>) -> Subject {
+        Subject { events, ..self }
+    }
+
+    /// The subject with the body height (m) and mass (kg) its input states.
+    pub fn with_body(self, height_m: Option<f64>, mass_kg: Option<f64>) -> Subject {
+        Subject {
+            height_m,
+            mass_kg,
+            ..self
+        }
+    }
+
     /// The subject of an MMM motion: its name, a copy of its first `MoCapMarker` sensor with
     /// frames, and the height and mass of its `ModelProcessorConfig`. `None` when the motion has
     /// no markers to fit.

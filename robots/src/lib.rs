@@ -38,6 +38,7 @@
 //! ```
 
 pub mod configuration;
+mod file_error;
 pub mod fuzz;
 mod ground;
 pub mod links;
@@ -59,6 +60,7 @@ pub mod urdf;
 use std::path::Path;
 
 pub use configuration::{ConfigError, Configuration, JointValue};
+pub use file_error::FileError;
 pub use links::LinkTrajectories;
 pub use motion_model::{motion_model, MotionModelError};
 pub use robot::{FloatingBase, LinkPose, Robot, RobotSource};

@@ -42,24 +42,9 @@ pub enum MimicMode {
 #[derive(Debug, thiserror::Error)]
 #[non_exhaustive]
 pub enum UrdfError {
-    /// The file could not be read.
-    #[error("{file}: cannot read: {source}")]
-    Io {
-        /// The URDF file, or `<string>`.
-        file: String,
-        /// Why it could not be read.
-        source: std::io::Error,
-    },
-    /// The text is not well-formed XML.
-    #[error("{file}: not well-formed XML at byte {offset}: {message}")]
-    Xml {
-        /// The URDF file, or `<string>`.
-        file: String,
-        /// Byte offset of the error from the start of the file, 0-based.
-        offset: u64,
-        /// The XML parser's message.
-        message: String,
-    },
+    /// The file could not be read, is no well-formed XML or has no `<robot>` root.
+    #[error(transparent)]
+    File(#[from] crate::FileError),
     /// Well-formed XML that urdf-rs rejects (a missing attribute, a value of the wrong form).
     #[error("{file}: not a valid URDF: {message}")]
     Parse {
@@ -110,14 +95,6 @@ pub enum UrdfError {
         /// The nesting limit.
         max: usize,
     },
-    /// The root element is not `<robot>` (e.g. a Simox or MuJoCo file).
-    #[error("{file}: root element is <{root}>, expected <robot>")]
-    NotUrdf {
-        /// The URDF file, or `<string>`.
-        file: String,
-        /// The root element's name (its first 60 characters).
-        root: String,
-    },
     /// A link is unusable (defined twice).
     #[error("{file}: link `{link}`: {problem}")]
     Link {
@@ -148,7 +125,7 @@ pub fn load_file(path: impl AsRef<Path>, mimic: MimicMode) -> Result<Robot, Urdf
     let path = path.as_ref();
     let file = path.display().to_string();
     let bytes = mmm::file::read_regular(path, mmm::file::MAX_MODEL_BYTES).map_err(|source| {
-        UrdfError::Io {
+        crate::FileError::Io {
             file: file.clone(),
             source,
         }
@@ -201,10 +178,12 @@ pub fn strip_for_kinematics(xml: &str, file: &str) -> Result<String, UrdfError> 
     let mut skip_depth = 0usize;
     let mut depth = 0usize;
     let mut seen_root = false;
-    let xml_error = |offset: u64, message: String| UrdfError::Xml {
-        file: file.to_owned(),
-        offset,
-        message,
+    let xml_error = |offset: u64, message: String| {
+        UrdfError::from(crate::FileError::Xml {
+            file: file.to_owned(),
+            offset,
+            message,
+        })
     };
     loop {
         let before = reader.buffer_position();
@@ -261,10 +240,7 @@ fn check_root(name: &str, file: &str) -> Result<(), UrdfError> {
     if name == "robot" {
         return Ok(());
     }
-    Err(UrdfError::NotUrdf {
-        file: file.to_owned(),
-        root: name.chars().take(60).collect(),
-    })
+    Err(crate::FileError::wrong_root(file, name, "robot").into())
 }
 
 /// The joint or link holding an attribute that is not the number(s) it should be, and what is
@@ -822,8 +798,10 @@ mod tests {
             .replace("<robot name=\"arm\">", "<model name=\"arm\">")
             .replace("</robot>", "</model>");
         match load_str(&text, MimicMode::Enforce) {
-            Err(UrdfError::NotUrdf { root, .. }) => assert_eq!(root, "model"),
-            other => panic!("expected NotUrdf, got {other:?}"),
+            Err(UrdfError::File(crate::FileError::WrongRoot { root, .. })) => {
+                assert_eq!(root, "model")
+            }
+            other => panic!("expected a wrong root, got {other:?}"),
         }
         // A BOM and a declaration before the root are fine.
         let text = format!("\u{feff}<?xml version='1.0'?>{ARM}");

@@ -88,13 +88,9 @@ pub fn from_capture(mut capture: mmm_converters::Capture, job: &Job) -> anyhow::
             captured.name, captured.of
         ));
     }
-    let subject = Subject {
-        name: captured.name,
-        sensor: captured.sensor,
-        events: captured.events,
-        height_m: captured.height_m,
-        mass_kg: captured.mass_kg,
-    };
+    let subject = Subject::new(captured.name, captured.sensor)
+        .with_events(captured.events)
+        .with_body(captured.height_m, captured.mass_kg);
     let reader_warnings = std::mem::take(&mut capture.warnings);
     let notes = super::capture::not_in_mmm(&capture);
     drop(capture);

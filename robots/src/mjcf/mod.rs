@@ -87,32 +87,10 @@ pub const MAX_INCLUDE_DEPTH: usize = 8;
 #[derive(Debug, thiserror::Error)]
 #[non_exhaustive]
 pub enum MjcfError {
-    /// The file (or an included file) could not be read.
-    #[error("{file}: cannot read: {source}")]
-    Io {
-        /// The file.
-        file: String,
-        /// Why it could not be read.
-        source: std::io::Error,
-    },
-    /// The text is not well-formed XML, or nests deeper than [`mmm::dom::MAX_DEPTH`].
-    #[error("{file}: not well-formed XML at byte {offset}: {message}")]
-    Xml {
-        /// The file, or `<string>`.
-        file: String,
-        /// Byte offset of the problem, 0-based.
-        offset: usize,
-        /// The XML parser's message.
-        message: String,
-    },
-    /// The root element is not `<mujoco>`.
-    #[error("{file}: root element is <{root}>, expected <mujoco>")]
-    NotMjcf {
-        /// The file, or `<string>`.
-        file: String,
-        /// The root element's name (its first 60 characters).
-        root: String,
-    },
+    /// The file (or an included file) could not be read, is no well-formed XML (or nests deeper
+    /// than [`mmm::dom::MAX_DEPTH`]) or has no `<mujoco>` root.
+    #[error(transparent)]
+    File(#[from] crate::FileError),
     /// An `<include>` that cannot be followed: no `file`, a missing file, too deep, or in a model
     /// read from a string.
     #[error("{file}: {place}: {problem}")]

@@ -8,6 +8,7 @@ use std::path::{Path, PathBuf};
 use mmm::dom::{self, Elem};
 
 use super::{MjcfError, MAX_INCLUDE_DEPTH};
+use crate::FileError;
 
 /// One element of the merged document.
 #[derive(Debug, Clone, PartialEq)]
@@ -82,7 +83,7 @@ impl Document {
     /// The file at `path` and its includes (relative to its folder), read through `read`.
     pub fn load(path: &Path, read: &ReadFn<'_>) -> Result<Document, MjcfError> {
         let label = path.display().to_string();
-        let bytes = read(path).map_err(|source| MjcfError::Io {
+        let bytes = read(path).map_err(|source| FileError::Io {
             file: label.clone(),
             source,
         })?;
@@ -127,16 +128,13 @@ impl Loader<'_> {
         let label = self.files[file].clone();
         let text = String::from_utf8_lossy(bytes);
         let text = text.trim_end_matches(['\0', '\r', '\n', ' ', '\t']);
-        let root = dom::parse(text).map_err(|e| MjcfError::Xml {
+        let root = dom::parse(text).map_err(|e| FileError::Xml {
             file: label.clone(),
-            offset: e.offset,
+            offset: e.offset as u64,
             message: e.message,
         })?;
         if root.name != "mujoco" {
-            return Err(MjcfError::NotMjcf {
-                file: label,
-                root: root.name.chars().take(60).collect(),
-            });
+            return Err(FileError::wrong_root(&label, &root.name, "mujoco").into());
         }
         Ok(root)
     }

@@ -375,9 +375,12 @@ fn errors_name_the_file_the_place_and_the_problem() {
     assert!(e.to_string().contains("range"), "{e}");
     assert!(matches!(
         err("<robot name='r'/>"),
-        MjcfError::NotMjcf { .. }
+        MjcfError::File(crate::FileError::WrongRoot { .. })
     ));
-    assert!(matches!(err("<mujoco><worldbody>"), MjcfError::Xml { .. }));
+    assert!(matches!(
+        err("<mujoco><worldbody>"),
+        MjcfError::File(crate::FileError::Xml { .. })
+    ));
     let e = err(&doc("", r#"<body name="b"/><body name="b"/>"#));
     assert!(e.to_string().contains("used twice"), "{e}");
     let e = err(&doc("", r#"<replicate count="2"><body/></replicate>"#));
@@ -426,7 +429,10 @@ fn deep_nesting_is_an_error() {
         "<body>".repeat(n),
         "</body>".repeat(n)
     );
-    assert!(matches!(err(&xml), MjcfError::Xml { .. }));
+    assert!(matches!(
+        err(&xml),
+        MjcfError::File(crate::FileError::Xml { .. })
+    ));
 }
 
 /// Hostile width: many distinct elements, classes and equalities finish quickly.
