@@ -320,3 +320,58 @@ fn fk_of_an_mjcf_model_with_a_floating_base() {
     assert_eq!(out.status.code(), Some(1));
     assert!(String::from_utf8_lossy(&out.stderr).contains("7 numbers"));
 }
+
+/// The same robot read from its MJCF and from its URDF retargets alike with the shipped G1
+/// profile (joint and link names agree), and the MJCF robot motion is an input of view and MCAP.
+#[test]
+fn retarget_to_the_mjcf_g1_agrees_with_the_urdf_g1() {
+    let Some(model) = mmm_testdata::corpus("mjcf/unitree_g1/g1.xml") else {
+        return;
+    };
+    let dir = tempfile::tempdir().expect("tmp");
+    let human = fixture_motion();
+    let profile = Path::new(env!("CARGO_MANIFEST_DIR")).join("robots/models/g1/profile.toml");
+    let report = |robot: &str, profile: Option<&Path>, name: &str| {
+        let (out, json_path) = (
+            dir.path().join(format!("{name}.xml")),
+            dir.path().join(name),
+        );
+        let mut args = vec!["retarget", s(&human), "--robot", robot, "-o", s(&out)];
+        args.extend(["--report", s(&json_path)]);
+        if let Some(p) = profile {
+            args.extend(["--profile", s(p)]);
+        }
+        let run = mmm(&args);
+        assert!(
+            run.status.success(),
+            "{}",
+            String::from_utf8_lossy(&run.stderr)
+        );
+        let text = std::fs::read_to_string(&json_path).expect("report");
+        (
+            out,
+            serde_json::from_str::<serde_json::Value>(&text).expect("json"),
+        )
+    };
+    let (mjcf_motion, mjcf) = report(s(&model), Some(&profile), "mjcf");
+    let (_, urdf) = report("g1", None, "urdf");
+    assert_eq!(mjcf["dofs"], urdf["dofs"]);
+    assert_eq!(mjcf["limit_violations"], 0);
+    let tcp = |r: &serde_json::Value| r["tcp_error_mm_mean"].as_f64().expect("tcp");
+    assert!((tcp(&mjcf) - tcp(&urdf)).abs() < 0.01, "{mjcf} vs {urdf}");
+    for output in ["g1.html", "g1.mcap"] {
+        let out = dir.path().join(output);
+        let args = match output {
+            "g1.html" => vec!["view", s(&mjcf_motion), "-o", s(&out)],
+            _ => vec!["convert", s(&mjcf_motion), "-o", s(&out)],
+        };
+        let run = mmm(&args);
+        assert!(
+            run.status.success(),
+            "{}",
+            String::from_utf8_lossy(&run.stderr)
+        );
+    }
+    let page = std::fs::read_to_string(dir.path().join("g1.html")).expect("page");
+    assert!(page.contains(r#""robots":[{"name":"g1_29dof_rev_1_0""#));
+}

@@ -239,7 +239,7 @@ fn robot_to_mcap(
     let mut scene = mmm_view::robot::mcap_scene(robot, motion, &links);
     if robot.urdf.is_none() {
         notes.push(format!(
-            "robot {} is a Simox model: no URDF for /robot_description",
+            "robot {} is no URDF robot (a Simox or MJCF model): no /robot_description",
             robot.robot.name()
         ));
     }
