@@ -153,7 +153,9 @@ fn malformed_urdf_is_a_clear_error() {
 #[test]
 fn retarget_the_fixture_to_every_shipped_robot() {
     let dir = tempfile::tempdir().expect("tmp");
-    for robot in ["g1", "h1", "atlas_v4", "jvrc1", "armar3"] {
+    for robot in [
+        "g1", "h1", "g1_mjcf", "h1_mjcf", "atlas_v4", "jvrc1", "armar3",
+    ] {
         let output = dir.path().join(format!("{robot}.xml"));
         let report = dir.path().join(format!("{robot}.json"));
         let out = mmm(&[

@@ -15,6 +15,8 @@ pub enum ModelFormat {
     Urdf,
     /// A Simox robot XML file, with its `ChildFromRobot` includes.
     Simox,
+    /// A MuJoCo MJCF file.
+    Mjcf,
 }
 
 /// A shipped robot model.
@@ -69,6 +71,28 @@ pub const SHIPPED: &[ShippedModel] = &[
         licence_text: include_str!("../models/h1/LICENSE"),
         profile: include_str!("../models/h1/profile.toml"),
         files: &[model_file!("h1/h1.urdf")],
+    },
+    ShippedModel {
+        name: "g1_mjcf",
+        aliases: &["mujoco_g1"],
+        description: "Unitree G1, 29 DoF (rev 1.0), MuJoCo Menagerie MJCF",
+        format: ModelFormat::Mjcf,
+        path: "g1_mjcf/g1.xml",
+        licence: "BSD-3-Clause",
+        licence_text: include_str!("../models/g1_mjcf/LICENSE"),
+        profile: include_str!("../models/g1_mjcf/profile.toml"),
+        files: &[model_file!("g1_mjcf/g1.xml")],
+    },
+    ShippedModel {
+        name: "h1_mjcf",
+        aliases: &["mujoco_h1"],
+        description: "Unitree H1, 19 DoF, MuJoCo Menagerie MJCF",
+        format: ModelFormat::Mjcf,
+        path: "h1_mjcf/h1.xml",
+        licence: "BSD-3-Clause",
+        licence_text: include_str!("../models/h1_mjcf/LICENSE"),
+        profile: include_str!("../models/h1_mjcf/profile.toml"),
+        files: &[model_file!("h1_mjcf/h1.xml")],
     },
     ShippedModel {
         name: "atlas_v4",
@@ -175,6 +199,11 @@ impl ShippedModel {
             ModelFormat::Simox => {
                 let read = |p: &Path| self.file(p);
                 let robot = crate::simox::load_with(path, &read, source)?;
+                Ok(robot.renamed(self.name))
+            }
+            ModelFormat::Mjcf => {
+                let read = |p: &Path| self.file(p).map(String::into_bytes);
+                let robot = crate::mjcf::load_with(path, &read, mimic, source)?;
                 Ok(robot.renamed(self.name))
             }
         }

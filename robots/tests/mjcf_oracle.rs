@@ -179,3 +179,46 @@ fn load_robot_reads_mjcf() {
     assert_eq!((robot.name(), robot.dof_count()), ("h1", 19));
     assert_eq!(robot.floating_base().map(|b| b.joint.as_str()), Some("#0"));
 }
+
+/// The shipped MJCF G1 and H1 are the shipped URDF robots: the same joints (MJCF H1 names drop
+/// `_joint`), and at the same configuration every URDF link has the MJCF body's world pose.
+#[test]
+fn shipped_mjcf_robots_match_their_urdf_robots() {
+    use mmm_robots::models::shipped;
+    use mmm_robots::MimicMode::Enforce;
+    for (urdf, mjcf) in [("g1", "g1_mjcf"), ("h1", "h1_mjcf")] {
+        let urdf = shipped(urdf).unwrap().load(Enforce).unwrap();
+        let mjcf = shipped(mjcf).unwrap().load(Enforce).unwrap();
+        assert_eq!(urdf.dof_count(), mjcf.dof_count());
+        let q: Vec<f64> = (0..urdf.dof_count())
+            .map(|d| 0.1 * (d as f64 % 5.0 - 2.0))
+            .collect();
+        let by_name: Vec<f64> = mjcf
+            .joint_names()
+            .map(|name| {
+                let urdf_name = urdf
+                    .joint_names()
+                    .position(|n| n == name || n == format!("{name}_joint"))
+                    .unwrap_or_else(|| panic!("{name} not in the URDF"));
+                q[urdf_name]
+            })
+            .collect();
+        let pose = mmm::ModelPose::IDENTITY;
+        let mjcf_links: std::collections::HashMap<String, mmm_robots::LinkPose> = mjcf
+            .link_poses(&pose, &by_name, &mut mjcf.tree().workspace())
+            .into_iter()
+            .collect();
+        let mut compared = 0;
+        for (name, ours) in urdf.link_poses(&pose, &q, &mut urdf.tree().workspace()) {
+            let Some(theirs) = mjcf_links.get(&name) else {
+                continue;
+            };
+            let d = (ours.position_m - theirs.position_m).norm();
+            let r = (ours.rotation - theirs.rotation).abs().max();
+            // Menagerie writes the URDF's rpy as quaternions rounded to ~7 digits.
+            assert!(d < 1e-6 && r < 1e-5, "{name}: {d} m, {r}");
+            compared += 1;
+        }
+        assert!(compared > 15, "{compared} links compared");
+    }
+}

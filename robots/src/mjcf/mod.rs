@@ -262,6 +262,17 @@ pub fn read_file(path: impl AsRef<Path>, mimic: MimicMode) -> Result<MjcfModel, 
     build::build(&doc, mimic, RobotSource::File(path.to_path_buf()))
 }
 
+/// An MJCF model whose files `read` gives (a shipped model's, compiled in), as `source`.
+pub(crate) fn load_with(
+    path: &Path,
+    read: &source::ReadFn<'_>,
+    mimic: MimicMode,
+    robot_source: RobotSource,
+) -> Result<Robot, MjcfError> {
+    let doc = source::Document::load(path, read)?;
+    Ok(build::build(&doc, mimic, robot_source)?.robot)
+}
+
 /// Reads an MJCF document into a model, like [`load_str`].
 pub fn read_str(xml: &str, mimic: MimicMode) -> Result<MjcfModel, MjcfError> {
     let doc = source::Document::from_str(xml)?;

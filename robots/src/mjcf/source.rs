@@ -44,7 +44,7 @@ pub(super) struct Document {
     pub root: Node,
 }
 
-type ReadFn<'a> = dyn Fn(&Path) -> std::io::Result<Vec<u8>> + 'a;
+pub(crate) type ReadFn<'a> = dyn Fn(&Path) -> std::io::Result<Vec<u8>> + 'a;
 
 /// The children of `node` with their element paths below `place`: `name[<name attribute>]`,
 /// else `name[<index among the siblings of that name>]`, else just `name` for the only one.
