@@ -157,10 +157,8 @@ fn outcome(report: &Report) -> Outcome {
 /// input, whose job fails and says why.
 pub fn not_input(path: &Path) -> Option<String> {
     use mmm_converters::probe::{probe, Kind, Unrecognised};
-    let extension_is = |names: &[&str]| {
-        let e = path.extension().unwrap_or_default();
-        names.iter().any(|n| e.eq_ignore_ascii_case(n))
-    };
+    let extension = mmm::io::extension(path).unwrap_or_default();
+    let extension_is = |names: &[&str]| names.contains(&extension.as_str());
     let (table, xml) = (extension_is(&["csv", "tsv", "txt"]), extension_is(&["xml"]));
     if !table && !xml {
         return None;

@@ -9,13 +9,7 @@ use anyhow::Context;
 
 pub use mmm::io::check_distinct;
 
-/// The path that means standard output.
-pub const STDOUT: &str = "-";
-
-/// Whether `path` is `-`, standard output.
-pub fn is_stdout(path: &Path) -> bool {
-    path.as_os_str() == STDOUT
-}
+pub use mmm::io::is_stdout;
 
 /// Write `path` (or stdout for `-`) through `write`, which gets a buffered writer; its errors
 /// name the output.

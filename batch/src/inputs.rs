@@ -100,10 +100,7 @@ fn wanted(path: &Path, selection: &Selection) -> bool {
     if mmm::io::temp_target(path).is_some() {
         return false;
     }
-    path.extension().is_some_and(|e| {
-        let e = e.to_string_lossy().to_ascii_lowercase();
-        selection.extensions.contains(&e)
-    })
+    mmm::io::extension(path).is_some_and(|e| selection.extensions.contains(&e))
 }
 
 fn walk(

@@ -402,9 +402,7 @@ pub fn check_paths(
             summary.display()
         ));
     }
-    let input_extension = summary
-        .extension()
-        .is_some_and(|e| extensions.contains(&e.to_string_lossy().to_ascii_lowercase()));
+    let input_extension = mmm::io::extension(summary).is_some_and(|e| extensions.contains(&e));
     let out_dir = resolve(out_dir);
     for folder in arguments.iter().filter(|a| a.is_dir()) {
         if input_extension && target.starts_with(resolve(folder)) && !target.starts_with(&out_dir) {

@@ -65,7 +65,7 @@ impl OutputFormat {
 
     /// The format of a file name's extension (case-insensitive), `None` for another one.
     pub fn of_path(path: &Path) -> Option<Self> {
-        Self::from_extension(&extension(path)?)
+        Self::from_extension(&mmm::io::extension(path)?)
     }
 
     /// The format of an extension without its dot (`"trc"`, `"MCAP"`).
@@ -102,8 +102,6 @@ impl OutputFormat {
         }
     }
 }
-
-pub use mmm::io::extension;
 
 /// Why an export failed.
 #[derive(Debug, thiserror::Error)]

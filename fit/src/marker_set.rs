@@ -332,11 +332,7 @@ impl MarkerSet {
             return Ok(set);
         }
         let path = Path::new(arg);
-        if path
-            .extension()
-            .is_some_and(|e| e.eq_ignore_ascii_case("toml"))
-            || path.is_file()
-        {
+        if mmm::io::extension(path).as_deref() == Some("toml") || path.is_file() {
             return MarkerSet::from_file(path);
         }
         Err(FitError::UnknownMarkerSet(arg.to_owned()))

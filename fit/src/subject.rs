@@ -75,18 +75,23 @@ impl FittedSubject {
     }
 
     /// The MMM file `mmm convert MARKERS.xml -o OUT.xml` writes: `file` in MMM 2.0 with its
-    /// motion `source` (the one fitted) replaced by the fitted motion, which keeps the sensors the
-    /// fit does not make (events, unknown types).
-    pub fn replacing_in(&self, file: &MotionFile, source: &Motion) -> MotionFile {
-        let mut fitted = self.motion.clone();
+    /// motion `source` (the one fitted) replaced by `fitted`, which keeps the sensors the fit does
+    /// not make (events, unknown types). Takes the fitted motion, so it is not copied again.
+    pub fn replace_in(file: &MotionFile, source: &Motion, mut fitted: Motion) -> MotionFile {
         let kept = source
             .sensors
             .iter()
             .filter(|s| matches!(s, mmm::Sensor::Other(_)));
         fitted.sensors.extend(kept.cloned());
         let mut out = mmm::convert::to_v2(file);
-        for m in out.motions.iter_mut().filter(|m| m.name == source.name) {
-            *m = fitted.clone();
+        let same_name: Vec<usize> = (0..out.motions.len())
+            .filter(|&k| out.motions[k].name == source.name)
+            .collect();
+        if let Some((&last, others)) = same_name.split_last() {
+            for &k in others {
+                out.motions[k] = fitted.clone();
+            }
+            out.motions[last] = fitted;
         }
         out
     }

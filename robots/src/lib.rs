@@ -115,9 +115,7 @@ pub fn load_robot(spec: &str, mimic: MimicMode) -> Result<Robot, LoadError> {
         return model.load(mimic);
     }
     let path = Path::new(spec);
-    let ext = path
-        .extension()
-        .map(|e| e.to_string_lossy().to_ascii_lowercase());
+    let ext = mmm::io::extension(path);
     if ext.as_deref() != Some("urdf") && mjcf::is_mjcf_file(path) {
         return Ok(mjcf::load_file(path, mimic)?);
     }
@@ -161,9 +159,7 @@ pub fn robot_of_motion(
     let Some(found) = mmm::model::find_model_file(model, base_dir) else {
         return Ok(None);
     };
-    let ext = found
-        .extension()
-        .map(|e| e.to_string_lossy().to_ascii_lowercase());
+    let ext = mmm::io::extension(&found);
     let spec = found.to_string_lossy();
     match ext.as_deref() {
         Some("urdf") => {

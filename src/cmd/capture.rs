@@ -60,10 +60,3 @@ pub fn bvh_unit_hint(warnings: &[mmm::Warning]) {
 fn has(warnings: &[mmm::Warning], kind: mmm::WarningKind) -> bool {
     warnings.iter().any(|w| w.kind == kind)
 }
-
-/// What of a capture an MMM file has no place for (`mmm_converters::export::analog_not_in_mmm`).
-pub fn not_in_mmm(capture: &mmm_converters::Capture) -> Vec<String> {
-    mmm_converters::export::analog_not_in_mmm(capture)
-        .into_iter()
-        .collect()
-}

@@ -92,7 +92,9 @@ pub fn from_capture(mut capture: mmm_converters::Capture, job: &Job) -> anyhow::
         .with_events(captured.events)
         .with_body(captured.height_m, captured.mass_kg);
     let reader_warnings = std::mem::take(&mut capture.warnings);
-    let notes = super::capture::not_in_mmm(&capture);
+    let notes: Vec<String> = mmm_converters::export::analog_not_in_mmm(&capture)
+        .into_iter()
+        .collect();
     drop(capture);
     let mut fitted = run(subject, input, height_m, args)?;
     let report = std::mem::take(&mut fitted.report);
@@ -121,19 +123,16 @@ pub fn from_motion_file(file: &MotionFile, job: &Job) -> anyhow::Result<Fitted> 
             source.name
         )
     })?;
-    let fitted = run(subject, job.input, job.height_m, job.args)?;
-    let out = fitted.replacing_in(file, source);
-    write_outputs(
-        job.output,
-        &out,
-        job.args,
-        &fitted.report,
-        &fitted.warnings,
-        &[],
-    )?;
+    let FittedSubject {
+        motion: fitted,
+        report,
+        warnings,
+    } = run(subject, job.input, job.height_m, job.args)?;
+    let out = FittedSubject::replace_in(file, source, fitted);
+    write_outputs(job.output, &out, job.args, &report, &warnings, &[])?;
     Ok(Fitted {
-        rms_mm_mean: fitted.report.rms_mm_mean,
-        outcome: Outcome::Warnings(fitted.warnings),
+        rms_mm_mean: report.rms_mm_mean,
+        outcome: Outcome::Warnings(warnings),
     })
 }
 
@@ -217,9 +216,7 @@ fn run(
 /// Calibrate on the static trial at `path` (a capture, or an MMM file's first motion with markers)
 /// with the subject's `options`.
 fn calibrate_on_static(path: &Path, options: &FitOptions) -> anyhow::Result<Calibration> {
-    let is_mmm = path
-        .extension()
-        .is_some_and(|e| e.eq_ignore_ascii_case("xml"));
+    let is_mmm = mmm::io::extension(path).as_deref() == Some("xml");
     let markers = if is_mmm {
         let file = mmm::xml::read(path)?;
         let sensor = file

@@ -42,9 +42,7 @@ pub fn run(args: Args) -> exit::Result {
 }
 
 fn extension(path: &Path) -> String {
-    path.extension()
-        .map(|e| e.to_string_lossy().to_ascii_lowercase())
-        .unwrap_or_default()
+    mmm::io::extension(path).unwrap_or_default()
 }
 
 /// A JSON document (a report) rather than a motion.

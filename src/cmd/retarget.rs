@@ -137,7 +137,7 @@ fn write_output(
 
 /// The output's extension, `xml` or `csv`; anything else is a usage error, found before any work.
 fn output_extension(path: &Path) -> anyhow::Result<String> {
-    let extension = mmm_converters::export::extension(path).unwrap_or_default();
+    let extension = mmm::io::extension(path).unwrap_or_default();
     match extension.as_str() {
         "xml" | "csv" => Ok(extension),
         _ => Err(crate::exit::usage(format!(

@@ -17,7 +17,7 @@
 
 use std::path::{Path, PathBuf};
 
-use super::{extension, file_id, kind_of, require_regular, resolve};
+use super::{extension, file_id, is_stdout, kind_of, require_regular, resolve};
 
 /// The label of an input given without a flag (a positional argument), as messages name it.
 pub const INPUT_LABEL: &str = "input";
@@ -83,10 +83,6 @@ pub enum GuardError {
 
 fn refused(message: String) -> GuardError {
     GuardError::Refused(message)
-}
-
-fn is_stdout(path: &Path) -> bool {
-    path.as_os_str() == "-"
 }
 
 /// Check the paths of one run (see the module doc); the first problem found is the error.

@@ -343,6 +343,14 @@ fn output_permissions(_path: &Path) -> Option<std::fs::Permissions> {
     None
 }
 
+/// The path that means standard output where an output allows it.
+pub const STDOUT: &str = "-";
+
+/// Whether `path` is [`STDOUT`].
+pub fn is_stdout(path: &Path) -> bool {
+    path.as_os_str() == STDOUT
+}
+
 /// A path's extension in lower case (`None` without one): the one place extensions are compared.
 pub fn extension(path: &Path) -> Option<String> {
     Some(path.extension()?.to_string_lossy().to_ascii_lowercase())
