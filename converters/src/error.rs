@@ -29,6 +29,8 @@ pub enum Place {
     },
     /// A 0-based frame of the data section.
     Frame(usize),
+    /// A named member of an archive (an array of an `.npz`).
+    Member(String),
 }
 
 impl fmt::Display for Place {
@@ -40,6 +42,7 @@ impl fmt::Display for Place {
             Place::Line(l) => write!(f, "line {l}"),
             Place::Cell { line, column } => write!(f, "line {line}, column {column}"),
             Place::Frame(i) => write!(f, "frame {i}"),
+            Place::Member(name) => write!(f, "array `{name}`"),
         }
     }
 }

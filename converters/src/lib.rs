@@ -35,10 +35,12 @@ pub mod fuzz;
 pub mod marker;
 pub mod mcap;
 pub mod motion_csv;
+pub mod npz;
 pub mod probe;
 pub mod subject;
 pub mod text;
 pub mod trc;
+pub mod unitree_csv;
 
 pub use capture::{Capture, Format};
 pub use capture_summary::CaptureSummary;
