@@ -19,6 +19,8 @@
 //! - [`links`]: a robot's links over a robot motion ([`LinkTrajectories`]: each link's world
 //!   pose per frame after FK, missing samples held), for viewers and exports.
 //! - [`smooth`]: an optional trajectory QP (clarabel) enforcing velocity limits and removing jitter.
+//! - [`tracking`]: robot motions as the arrays RL motion-tracking trainers load (base, joints,
+//!   every body's world pose and velocity by FK, resampled to a rate) and back.
 //! - [`robot_motion`]: the retargeted motion, its limit checks, and its MMM and CSV files;
 //!   [`robot_of_motion`] finds the robot a robot motion names (the inverse of
 //!   [`RobotSource::model_path`]).
@@ -55,6 +57,7 @@ pub mod robot_motion;
 mod scratch;
 pub mod simox;
 pub mod smooth;
+pub mod tracking;
 pub mod urdf;
 
 use std::path::Path;

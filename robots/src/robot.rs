@@ -6,7 +6,7 @@ use std::path::PathBuf;
 use nalgebra::{Matrix3, Vector3};
 
 use mmm::kinematics::{
-    AttachedPoint, FkWorkspace, KinematicTree, ModelPose, RigidTransform, TreeError,
+    AttachedPoint, FkWorkspace, JointKind, KinematicTree, ModelPose, RigidTransform, TreeError,
 };
 
 /// Where a robot model was loaded from.
@@ -48,6 +48,8 @@ pub struct Robot {
     acceleration_limits: Vec<f64>,
     /// The 6-DoF joint of the file that places the root (MJCF `<freejoint>`), if any.
     floating_base: Option<FloatingBase>,
+    /// How many of the last `links` are sites (MJCF), not bodies.
+    site_links: usize,
 }
 
 /// A floating base the model file declares as a joint (MJCF `<freejoint>`): its value is the root
@@ -87,6 +89,7 @@ impl Robot {
             velocity_limits,
             acceleration_limits,
             floating_base: None,
+            site_links: 0,
         }
     }
 
@@ -135,6 +138,21 @@ impl Robot {
     /// Link names and their node indices, in file order.
     pub fn links(&self) -> &[(String, usize)] {
         &self.links
+    }
+
+    /// The links that are bodies, in file order: every link, less the sites of an MJCF model
+    /// (MuJoCo's body order without `world` for a floating base; URDF link order).
+    pub fn body_links(&self) -> &[(String, usize)] {
+        &self.links[..self.links.len() - self.site_links]
+    }
+
+    /// Per DoF: whether the joint is prismatic (its values in mm here, m in other tools' files).
+    pub fn prismatic_dofs(&self) -> Vec<bool> {
+        let tree = &self.tree;
+        tree.dof_nodes()
+            .iter()
+            .map(|&n| matches!(tree.nodes()[n].joint, JointKind::Prismatic { .. }))
+            .collect()
     }
 
     /// The node index of a link (URDF link name, Simox node name).
@@ -221,6 +239,11 @@ impl Robot {
     /// Acceleration limits per DoF (rad/s² or mm/s²; infinite when not given).
     pub fn acceleration_limits(&self) -> &[f64] {
         &self.acceleration_limits
+    }
+
+    /// The last `count` links are sites (MJCF), not bodies.
+    pub(crate) fn set_site_links(&mut self, count: usize) {
+        self.site_links = count.min(self.links.len());
     }
 
     pub(crate) fn set_floating_base(&mut self, base: Option<FloatingBase>) {

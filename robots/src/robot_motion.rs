@@ -5,8 +5,6 @@ use std::io::Write;
 
 use mmm::{KinematicSensor, ModelPoseSensor, ModelRef, Motion, MotionFile, Sensor, SensorInfo};
 
-use mmm::kinematics::JointKind;
-
 use mmm::kinematics::ModelPose;
 
 use crate::Robot;
@@ -152,12 +150,7 @@ impl RobotMotion {
             write!(out, ",{}", csv_field(j))?;
         }
         writeln!(out)?;
-        let tree = robot.tree();
-        let prismatic: Vec<bool> = tree
-            .dof_nodes()
-            .iter()
-            .map(|&n| matches!(tree.nodes()[n].joint, JointKind::Prismatic { .. }))
-            .collect();
+        let prismatic = robot.prismatic_dofs();
         for f in 0..self.frames() {
             write!(out, "{}", self.timesteps_s[f])?;
             if let Some(base) = &self.base {

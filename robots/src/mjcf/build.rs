@@ -795,6 +795,7 @@ impl<'a> Builder<'a> {
         let dofs = tree.dof_count();
         let name = doc.root.attr("model").unwrap_or("MuJoCo Model").to_owned();
         let mut robot = Robot::new(name, source, tree, links, vec![f64::INFINITY; dofs]);
+        robot.set_site_links(sites.len());
         robot.set_floating_base(floating.map(|f| FloatingBase {
             joint: joint_keys[f][0].clone(),
             rest_mm: self.bodies[f].local_mm,
