@@ -15,9 +15,9 @@ use mmm::io::guard::{self, GuardError, NamedPath};
 
 /// Formats of `mmm convert -o` and of `mmm batch convert --format` (one list, so a new format
 /// is added once).
-pub const CONVERT_FORMATS: &[&str] = &["xml", "csv", "c3d", "bvh", "mcap", "trc"];
+pub const CONVERT_FORMATS: &[&str] = &["xml", "csv", "c3d", "bvh", "mcap", "trc", "npz"];
 /// Formats of `mmm retarget -o` and `mmm batch retarget --format`.
-pub const RETARGET_FORMATS: &[&str] = &["xml", "csv"];
+pub const RETARGET_FORMATS: &[&str] = &["xml", "csv", "npz"];
 /// Formats of `mmm plot -o`.
 pub const PLOT_FORMATS: &[&str] = &["svg", "png"];
 /// What `mmm handover build|evaluate` take from folders.

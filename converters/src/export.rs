@@ -50,17 +50,20 @@ pub enum OutputFormat {
     Mcap,
     /// TRC markers (`.trc`).
     Trc,
+    /// The motion `.npz` of RL trainers ([`crate::npz`]): robot motions only.
+    Npz,
 }
 
 impl OutputFormat {
     /// Every format, in the order the `mmm` command lists them.
-    pub const ALL: [OutputFormat; 6] = [
+    pub const ALL: [OutputFormat; 7] = [
         OutputFormat::Xml,
         OutputFormat::Csv,
         OutputFormat::C3d,
         OutputFormat::Bvh,
         OutputFormat::Mcap,
         OutputFormat::Trc,
+        OutputFormat::Npz,
     ];
 
     /// The format of a file name's extension (case-insensitive), `None` for another one.
@@ -83,6 +86,7 @@ impl OutputFormat {
             OutputFormat::Bvh => "bvh",
             OutputFormat::Mcap => "mcap",
             OutputFormat::Trc => "trc",
+            OutputFormat::Npz => "npz",
         }
     }
 
@@ -99,6 +103,7 @@ impl OutputFormat {
             OutputFormat::Bvh => "BVH",
             OutputFormat::Mcap => "MCAP",
             OutputFormat::Trc => "TRC",
+            OutputFormat::Npz => "npz",
         }
     }
 }
@@ -178,6 +183,7 @@ pub fn markers(
             mcap::write(&scene, w)?;
         }
         OutputFormat::Bvh => return Err(ExportError::NoSkeleton),
+        OutputFormat::Npz => return Err(ExportError::Unsupported(format.name())),
     }
     Ok(())
 }
@@ -374,7 +380,9 @@ pub fn motion(
             out.frames = scene.skeleton.as_ref().map_or(0, |s| s.times_s.len());
             mcap::write(&scene, w)?;
         }
-        OutputFormat::Xml => return Err(ExportError::Unsupported(format.name())),
+        OutputFormat::Xml | OutputFormat::Npz => {
+            return Err(ExportError::Unsupported(format.name()))
+        }
         _ => {
             let marker_motion = in_capture_time(match recorded {
                 Some(sensor) => MarkerMotion::from_marker_sensor(sensor, None),

@@ -1,4 +1,4 @@
-//! Bodies of the fuzz targets, shared by `fuzz/fuzz_targets/{c3d,text}.rs` (libFuzzer) and the
+//! Bodies of the fuzz targets, shared by `fuzz/fuzz_targets/{c3d,text,bvh,npz}.rs` (libFuzzer) and the
 //! stable-Rust mutation smoke test (`tests/fuzz_smoke.rs`), so both exercise the same code.
 //! They panic only when a reader breaks its contract (a panic, or an inconsistent result).
 
@@ -7,7 +7,7 @@ use std::path::Path;
 use mmm::WarningKind;
 
 use crate::marker::MarkerMotion;
-use crate::{bvh, c3d, capture, text, trc};
+use crate::{bvh, c3d, capture, npz, text, trc, unitree_csv};
 
 /// C3D bytes: parse; when they parse, check the shape invariants, that fewer frames than
 /// `POINT:FRAMES` declares come with a `Truncated` warning, convert to MMM, and check that writing
@@ -112,6 +112,29 @@ pub fn bvh_target(data: &[u8]) {
     trc::write(&m, "f.trc", Default::default(), &mut trc_out).expect("TRC into memory");
     let scene = crate::mcap::Scene::from_bvh(&b, 0.01, bvh::UpAxis::Y);
     crate::mcap::write(&scene, &mut Vec::new()).expect("MCAP into memory");
+}
+
+/// Bytes as a motion `.npz` and as a Unitree CSV: whatever reads is consistent, and what we write
+/// of it reads back the same.
+pub fn npz_target(data: &[u8]) {
+    if let Ok(m) = npz::read(std::io::Cursor::new(data)) {
+        m.check().expect("a read npz is consistent");
+        let mut out = Vec::new();
+        npz::write(&m, &mut out).expect("writing a read npz");
+        let back = npz::read(std::io::Cursor::new(&out)).expect("re-reading our own npz");
+        // NaN != NaN: compare the bits.
+        let bits = |v: &[f32]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+        assert_eq!(bits(&back.body_pos_w), bits(&m.body_pos_w));
+        assert_eq!(back.joint_names, m.joint_names);
+    }
+    let text = String::from_utf8_lossy(data);
+    if let Ok(csv) = unitree_csv::parse(&text) {
+        assert_eq!(csv.joint_pos.len(), csv.frames() * csv.joints);
+        let mut out = Vec::new();
+        unitree_csv::write(&csv, &mut out).expect("writing a parsed Unitree CSV");
+        let back = unitree_csv::parse(&String::from_utf8_lossy(&out)).expect("re-reading it");
+        assert_eq!(back, csv);
+    }
 }
 
 fn check_shape(m: &MarkerMotion) {

@@ -3,7 +3,7 @@
 //! Ignored by default; run with
 //! `MMM_FUZZ_ITERS=200000 cargo test -p mmm-converters --release --test fuzz_smoke -- --ignored --nocapture`.
 
-use mmm_converters::{c3d, fuzz, MarkerMotion, PointKind, Positions};
+use mmm_converters::{c3d, fuzz, npz, MarkerMotion, PointKind, Positions};
 use mmm_testdata::fuzz::{mutate, run, shared, Rng};
 
 fn fixture_c3d() -> Vec<u8> {
@@ -69,15 +69,51 @@ fn bvh_mutations_never_panic() {
     run("bvh", seeds, fuzz::bvh_target);
 }
 
+/// A two-frame motion npz as `mmm retarget -o X.npz` writes it, and a Unitree CSV.
+fn fixture_npz() -> Vec<u8> {
+    let npz = npz::MotionNpz {
+        fps: 30.0,
+        joint_names: vec!["knee".into()],
+        body_names: vec!["pelvis".into()],
+        frames: 2,
+        joints: 1,
+        bodies: 1,
+        joint_pos: vec![0.1, 0.2],
+        joint_vel: vec![3.0, 3.0],
+        body_pos_w: vec![0.0, 0.0, 0.8, 0.1, 0.0, 0.8],
+        body_quat_w: vec![1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0],
+        body_lin_vel_w: vec![3.0, 0.0, 0.0, 3.0, 0.0, 0.0],
+        body_ang_vel_w: vec![0.0; 6],
+    };
+    let mut out = Vec::new();
+    npz::write(&npz, &mut out).expect("fixture");
+    out
+}
+
+const UNITREE: &str = "0,0,0.79,0,0,0,1,0.1,-0.2\n0.01,0,0.79,0,0,0.01,0.99995,0.1,-0.2\n";
+
+#[test]
+#[ignore = "fuzzing smoke run; see the module docs"]
+fn npz_mutations_never_panic() {
+    run(
+        "npz",
+        vec![fixture_npz(), UNITREE.as_bytes().to_vec()],
+        fuzz::npz_target,
+    );
+}
+
 /// A few hundred mutations in every normal test run, so a regression shows without `--ignored`.
 #[test]
 fn quick_mutation_pass() {
     let mut rng = Rng(7);
     let c3d = fixture_c3d();
+    let npz = fixture_npz();
     for _ in 0..300 {
         fuzz::c3d_target(&mutate(&mut rng, &c3d));
         let t = [TRC, TSV, VICON, MOTIVE, KTH][rng.below(5)];
         fuzz::text_target(&mutate(&mut rng, t.as_bytes()));
         fuzz::bvh_target(&mutate(&mut rng, BVH.as_bytes()));
+        fuzz::npz_target(&mutate(&mut rng, &npz));
+        fuzz::npz_target(&mutate(&mut rng, UNITREE.as_bytes()));
     }
 }

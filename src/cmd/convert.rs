@@ -11,6 +11,7 @@ use mmm_converters::probe::Kind;
 
 use super::export::{self, ExportOptions};
 use super::input::{self, InputKind};
+use super::tracking::{self, TrackingFormat};
 use super::{capture, fit, Converted};
 use crate::exit::{self, Outcome};
 use crate::output::{check_distinct, write_atomically};
@@ -24,7 +25,7 @@ pub struct Args {
     /// (--markers-only writes the markers alone). An MMM file with a MoCapMarker sensor is fitted
     /// when one of --marker-set, --mass, --calibrate or --report is given.
     pub input: PathBuf,
-    /// Output file; its extension chooses the format (.xml, .csv, .c3d, .bvh, .mcap, .trc).
+    /// Output file; its extension chooses the format (.xml, .csv, .c3d, .bvh, .mcap, .trc, .npz).
     #[arg(short, long)]
     pub output: PathBuf,
     #[command(flatten)]
@@ -37,9 +38,19 @@ pub struct Options {
     /// Write the legacy MMM dialect instead of 2.0.
     #[arg(long)]
     pub legacy: bool,
-    /// Which table to write to a CSV output.
+    /// Which table to write to a CSV output; `unitree` also names the layout of a CSV input (a
+    /// robot motion in the Unitree LAFAN1 layout, read with --robot).
     #[arg(long, value_enum)]
     pub csv: Option<CsvArg>,
+    /// The robot of an .npz or Unitree CSV, in or out: a shipped name or a model file (default
+    /// for a robot motion input: the robot its Model names).
+    #[arg(long)]
+    pub robot: Option<String>,
+    /// Frames per second of an .npz or Unitree CSV output, resampled (linear; slerp for
+    /// orientations; default: the motion's rate, 30 for Unitree CSV), or the rate of a Unitree
+    /// CSV input (default 30).
+    #[arg(long, value_parser = super::tracking::fps)]
+    pub fps: Option<f64>,
     /// The motion to use in a file with several motions (default: the only one, else the first
     /// human); for a capture with `Subject:` prefixes, the subject to fit.
     #[arg(long)]
@@ -78,15 +89,20 @@ pub enum CsvArg {
     VirtualMarkers,
     /// The recorded MoCapMarker data (mm, world frame).
     Markers,
+    /// A robot motion in the Unitree LAFAN1 retargeting layout (no header; base position m,
+    /// quaternion x y z w, joints), at 30 fps unless --fps.
+    Unitree,
 }
 
-impl From<CsvArg> for CsvKind {
-    fn from(a: CsvArg) -> Self {
-        match a {
-            CsvArg::Angles => CsvKind::Angles,
-            CsvArg::JointPositions => CsvKind::JointPositions,
-            CsvArg::VirtualMarkers => CsvKind::VirtualMarkers,
-            CsvArg::Markers => CsvKind::Markers,
+impl CsvArg {
+    /// The table of an MMM motion, `None` for the Unitree robot layout.
+    fn table(self) -> Option<CsvKind> {
+        match self {
+            CsvArg::Angles => Some(CsvKind::Angles),
+            CsvArg::JointPositions => Some(CsvKind::JointPositions),
+            CsvArg::VirtualMarkers => Some(CsvKind::VirtualMarkers),
+            CsvArg::Markers => Some(CsvKind::Markers),
+            CsvArg::Unitree => None,
         }
     }
 }
@@ -103,6 +119,8 @@ enum Source {
     Capture,
     /// MMM motions; any other XML goes to the MMM reader, whose error names what it found.
     Motion,
+    /// A robot motion in a trainer's file: `.npz`, or `.csv` with `--csv unitree`.
+    Tracking(TrackingFormat),
 }
 
 impl Source {
@@ -112,6 +130,26 @@ impl Source {
             (_, InputKind::Capture) => Source::Capture,
             _ => Source::Motion,
         }
+    }
+
+    /// A trainer file by the input's extension (npz is a zip, which the probe leaves unknown).
+    fn tracking(args: &Args) -> Option<Source> {
+        match mmm::io::extension(&args.input).as_deref() {
+            Some("npz") => Some(Source::Tracking(TrackingFormat::Npz)),
+            Some("csv") if matches!(args.csv, Some(CsvArg::Unitree)) => {
+                Some(Source::Tracking(TrackingFormat::UnitreeCsv))
+            }
+            _ => None,
+        }
+    }
+}
+
+/// The trainer file an output of `format` is, if any.
+fn tracking_output(args: &Args, format: OutputFormat) -> Option<TrackingFormat> {
+    match (format, args.csv) {
+        (OutputFormat::Npz, _) => Some(TrackingFormat::Npz),
+        (OutputFormat::Csv, Some(CsvArg::Unitree)) => Some(TrackingFormat::UnitreeCsv),
+        _ => None,
     }
 }
 
@@ -127,10 +165,26 @@ pub fn convert_file(args: &Args) -> anyhow::Result<Converted> {
             known.join(", .")
         )
     })?;
-    // The input's head is read once; every route below goes by what it holds.
-    let probed = input::probe(&args.input)?;
+    let source = match Source::tracking(args) {
+        Some(tracking) => tracking,
+        // The input's head is read once; every route below goes by what it holds.
+        None => Source::of(input::probe(&args.input)?.as_ref()),
+    };
+    let trainer_output = tracking_output(args, format);
+    if args.fps.is_some() && trainer_output.is_none() && !matches!(source, Source::Tracking(_)) {
+        return Err(exit::usage(
+            "--fps is for .npz and Unitree CSV files (an output, or a Unitree CSV input)".into(),
+        ));
+    }
     use OutputFormat as F;
-    match (Source::of(probed.as_ref()), format) {
+    match (source, format) {
+        (Source::Tracking(from), _) => from_tracking(args, from, trainer_output),
+        (Source::Bvh | Source::Capture, F::Npz) => bail!(
+            "an .npz holds a robot motion: fit and retarget first (mmm convert {} -o human.xml; \
+             mmm retarget human.xml --robot g1 -o {})",
+            args.input.display(),
+            args.output.display()
+        ),
         // A BVH file to MMM is fitted like a capture, unless its joints are wanted as markers.
         (Source::Bvh, F::Xml) if !args.markers_only => from_capture(args, format),
         (Source::Bvh, _) => exported(export::from_bvh(
@@ -146,8 +200,100 @@ pub fn convert_file(args: &Args) -> anyhow::Result<Converted> {
             format,
             &export_options(args),
         )?),
+        (Source::Motion, F::Csv) if trainer_output.is_some() => {
+            to_tracking(args, TrackingFormat::UnitreeCsv)
+        }
         (Source::Motion, F::Xml | F::Csv) => from_motions(args, format),
+        (Source::Motion, F::Npz) => to_tracking(args, TrackingFormat::Npz),
     }
+}
+
+/// The robot of a trainer file: `--robot`, else the robot `motion` names (a robot motion).
+fn tracking_robot(args: &Args, motion: Option<&Motion>) -> anyhow::Result<mmm_robots::Robot> {
+    if let Some(spec) = &args.robot {
+        return Ok(mmm_robots::load_robot(
+            spec,
+            mmm_robots::MimicMode::Enforce,
+        )?);
+    }
+    let named = match motion {
+        Some(m) => super::robot_motion::robot_model(m, &args.input)?,
+        None => None,
+    };
+    match (named, motion) {
+        (Some(found), _) => Ok(found.robot),
+        (None, Some(m)) if m.kind() == mmm::MotionKind::Human => bail!(
+            "{}: motion '{}' is a human motion; an .npz or Unitree CSV holds a robot motion: \
+             retarget it (mmm retarget {} --robot g1 -o {})",
+            args.input.display(),
+            m.name,
+            args.input.display(),
+            args.output.display()
+        ),
+        (None, _) => Err(exit::usage(format!(
+            "{}: an .npz or Unitree CSV needs the robot: give --robot NAME|FILE",
+            args.input.display()
+        ))),
+    }
+}
+
+/// A robot motion (as `mmm retarget` writes it) to an npz or Unitree CSV.
+fn to_tracking(args: &Args, to: TrackingFormat) -> anyhow::Result<Converted> {
+    let file = input::read_motions(&args.input)?;
+    let motion = select_motion(args, &file)?;
+    let robot = tracking_robot(args, Some(motion))?;
+    let warnings = tracking::write(&args.output, to, &robot, motion, args.fps)?;
+    Ok(Converted {
+        outcome: Outcome::Warnings(warnings),
+        frames: Some(motion_frames(motion)),
+        rms_mm_mean: None,
+    })
+}
+
+/// An npz or Unitree CSV to an MMM robot motion, or to the other trainer file.
+fn from_tracking(
+    args: &Args,
+    from: TrackingFormat,
+    to: Option<TrackingFormat>,
+) -> anyhow::Result<Converted> {
+    let to_xml = mmm::io::extension(&args.output).as_deref() == Some("xml");
+    if to.is_none() && !to_xml {
+        bail!(
+            "{}: an .npz or Unitree CSV converts to .xml (an MMM robot motion), .npz or .csv \
+             --csv unitree; convert the .xml further",
+            args.output.display()
+        );
+    }
+    if from == TrackingFormat::Npz && to.is_none() && args.fps.is_some() {
+        return Err(exit::usage(format!(
+            "{}: an npz holds its own rate; --fps resamples an .npz or Unitree CSV output",
+            args.input.display()
+        )));
+    }
+    let robot = tracking_robot(args, None)?;
+    let input_fps = (from == TrackingFormat::UnitreeCsv)
+        .then_some(args.fps)
+        .flatten();
+    let (file, mut warnings) = tracking::read(&args.input, from, &robot, input_fps)?;
+    let motion = &file.motions[0];
+    match to {
+        Some(to) => {
+            let output_fps = (from == TrackingFormat::Npz).then_some(args.fps).flatten();
+            warnings.extend(tracking::write(
+                &args.output,
+                to,
+                &robot,
+                motion,
+                output_fps,
+            )?);
+        }
+        None => write_atomically(&args.output, |w| Ok(mmm::xml::write(&file, w, Format::V2)?))?,
+    }
+    Ok(Converted {
+        outcome: Outcome::Warnings(warnings),
+        frames: Some(motion_frames(motion)),
+        rms_mm_mean: None,
+    })
 }
 
 fn export_options(args: &Args) -> ExportOptions {
@@ -179,9 +325,11 @@ fn from_motions(args: &Args, format: OutputFormat) -> anyhow::Result<Converted> 
         return Ok(converted(fitted, frames));
     }
     let outcome = match (format, args.csv) {
-        (OutputFormat::Csv, kind) => {
-            write_csv(args, &file, kind.map_or(CsvKind::Angles, CsvKind::from))
-        }
+        (OutputFormat::Csv, kind) => write_csv(
+            args,
+            &file,
+            kind.and_then(CsvArg::table).unwrap_or(CsvKind::Angles),
+        ),
         (_, Some(_)) => bail!("--csv needs a .csv output, not {}", args.output.display()),
         _ => write_mmm(args, &file),
     }?;

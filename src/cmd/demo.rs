@@ -105,6 +105,8 @@ fn pipeline(dir: &Path) -> anyhow::Result<Vec<String>> {
             smooth: true,
             report: None,
             tcp_errors: None,
+            csv: super::retarget::RobotCsv::Joints,
+            fps: None,
         },
     })?;
     done(robot, "retargeted to the Unitree G1 (MMM 2.0 robot motion)");

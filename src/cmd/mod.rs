@@ -14,6 +14,7 @@ pub mod plot;
 pub mod retarget;
 pub mod robot_motion;
 pub mod robots;
+pub mod tracking;
 pub mod validate;
 pub mod view;
 

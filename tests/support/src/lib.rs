@@ -62,6 +62,21 @@ pub fn oracle(rel: &str) -> Option<PathBuf> {
 /// `tools/check_mcap.py`): `$MMM_PYTHON`, the CI venv `.ci/venv`, or `python3`. `None` (the check is
 /// skipped) when there is none; under `CI` that is a failure, since `.ci/run` installs them.
 pub fn mcap_python() -> Option<PathBuf> {
+    python_with(
+        "mcap, mcap_protobuf, mcap_ros2",
+        "mcap mcap-protobuf-support mcap-ros2-support",
+    )
+}
+
+/// A Python with `numpy` and `mujoco` (`tools/check_npz.py`), found and required like
+/// [`mcap_python`].
+pub fn mujoco_python() -> Option<PathBuf> {
+    python_with("numpy, mujoco", "numpy mujoco")
+}
+
+/// The first of `$MMM_PYTHON`, `.ci/venv/bin/python` and `python3` that imports `modules`
+/// (comma-separated); `packages` is what to install, for the messages.
+fn python_with(modules: &str, packages: &str) -> Option<PathBuf> {
     let candidates = [
         std::env::var_os("MMM_PYTHON").map(PathBuf::from),
         Some(workspace_root().join(".ci/venv/bin/python")),
@@ -69,7 +84,7 @@ pub fn mcap_python() -> Option<PathBuf> {
     ];
     for python in candidates.into_iter().flatten() {
         let ok = std::process::Command::new(&python)
-            .args(["-c", "import mcap, mcap_protobuf, mcap_ros2"])
+            .args(["-c", &format!("import {modules}")])
             .output()
             .is_ok_and(|o| o.status.success());
         if ok {
@@ -77,8 +92,8 @@ pub fn mcap_python() -> Option<PathBuf> {
         }
     }
     if std::env::var_os("CI").is_some() {
-        panic!("CI is set but no Python with mcap, mcap-protobuf-support, mcap-ros2-support (.ci/run installs them)");
+        panic!("CI is set but no Python with {packages} (.ci/run installs them)");
     }
-    eprintln!("skipping the Python checks: no Python with the mcap packages (pip install mcap mcap-protobuf-support mcap-ros2-support)");
+    eprintln!("skipping the Python checks: no Python with {modules} (pip install {packages})");
     None
 }
