@@ -1,6 +1,7 @@
 //! Export speed on a typical motion: KIT-ML `00001_mmm.xml` (378 frames at 100 Hz, 44 joints,
 //! reference model with fingers), and BVH read speed on CMU `12_01` (524 frames, 38 joints).
 //! `cargo bench -p mmm-converters --bench exports`. Everything runs from memory (no disk).
+//! `npz_write/g1_378`: a trainer's motion npz of the G1's size (378 frames, 29 joints, 30 bodies).
 
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 use mmm_converters::bvh::{self, ExportOptions};
@@ -44,6 +45,15 @@ fn bench(c: &mut Criterion) {
             })
         });
     }
+    let npz = g1_sized_npz(378);
+    g.throughput(Throughput::Elements(npz.frames as u64));
+    g.bench_function("npz_write/g1_378", |b| {
+        b.iter(|| {
+            let mut out = Vec::with_capacity(1 << 20);
+            mmm_converters::npz::write(&npz, &mut out).expect("npz");
+            out
+        })
+    });
     if let Some(path) = mmm_testdata::corpus("bvh/pybvh__cmu_12_01_walk.bvh") {
         let text = std::fs::read_to_string(&path).expect("BVH");
         let parsed = bvh::parse(&text).expect("BVH parses");
@@ -57,6 +67,30 @@ fn bench(c: &mut Criterion) {
         });
     }
     g.finish();
+}
+
+/// A motion npz with the G1's 29 joints and 30 bodies, values varying per element.
+fn g1_sized_npz(frames: usize) -> mmm_converters::npz::MotionNpz {
+    let (joints, bodies) = (29, 30);
+    let values = |n: usize| {
+        (0..n)
+            .map(|i| (i as f32 * 0.001).sin())
+            .collect::<Vec<f32>>()
+    };
+    mmm_converters::npz::MotionNpz {
+        fps: 100.0,
+        joint_names: (0..joints).map(|j| format!("joint_{j}")).collect(),
+        body_names: (0..bodies).map(|b| format!("body_{b}")).collect(),
+        frames,
+        joints,
+        bodies,
+        joint_pos: values(frames * joints),
+        joint_vel: values(frames * joints),
+        body_pos_w: values(frames * bodies * 3),
+        body_quat_w: values(frames * bodies * 4),
+        body_lin_vel_w: values(frames * bodies * 3),
+        body_ang_vel_w: values(frames * bodies * 3),
+    }
 }
 
 criterion_group!(benches, bench);
