@@ -135,8 +135,11 @@ fn the_unitree_csv_is_30_fps_without_header_and_reads_back() {
     assert_eq!(read_npz(&npz_path).frames, rows.frames());
 }
 
+/// Resampled to 50 fps; numpy loads the npz with the layout trainers expect, and MuJoCo's FK of
+/// the shipped MJCF G1 at qpos = (body 0's pose, joint_pos) reproduces every body's pose within
+/// 1e-5.
 #[test]
-fn resampling_sets_the_frame_count_and_the_rate() {
+fn resampled_to_50_fps_numpy_and_mujoco_accept_the_npz() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("g1.npz");
     run(
@@ -162,6 +165,7 @@ fn resampling_sets_the_frame_count_and_the_rate() {
     let duration = kinematic(&xml).timesteps_s.last().copied().unwrap();
     assert_eq!(arrays.frames, (duration * 50.0 + 1e-6).floor() as usize + 1);
     assert_eq!(arrays.bodies, 30, "the MuJoCo G1's bodies");
+    check_with_mujoco(&out);
 }
 
 #[test]
@@ -224,28 +228,6 @@ fn options_that_do_not_apply_are_usage_errors() {
     let out = mmm(&["convert", s(&broken), "-o", s(&back), "--robot", "g1"]);
     assert_eq!(out.status.code(), Some(1));
     assert!(stderr(&out).contains("broken.npz"), "{}", stderr(&out));
-}
-
-/// numpy loads the npz with the layout trainers expect, and MuJoCo's FK of the shipped MJCF G1 at
-/// qpos = (body 0's pose, joint_pos) reproduces every body's pose within 1e-5.
-#[test]
-fn numpy_and_mujoco_accept_the_npz() {
-    let dir = tempfile::tempdir().unwrap();
-    let out = dir.path().join("g1.npz");
-    run(
-        &[
-            "retarget",
-            &wave(),
-            "--robot",
-            "g1_mjcf",
-            "-o",
-            s(&out),
-            "--fps",
-            "50",
-        ],
-        0,
-    );
-    check_with_mujoco(&out);
 }
 
 /// A KIT walk from the corpus (an MMM file: BVH to robot in one command is not there yet) to the

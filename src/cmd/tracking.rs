@@ -30,17 +30,7 @@ pub enum TrackingFormat {
 
 /// A `--fps` value: frames per second, finite, above 0 and at most 10,000.
 pub fn fps(text: &str) -> Result<f64, String> {
-    let fps: f64 = text
-        .trim()
-        .parse()
-        .map_err(|_| format!("{text:?} is no number"))?;
-    if fps.is_finite() && fps > 0.0 && fps <= 10_000.0 {
-        Ok(fps)
-    } else {
-        Err(format!(
-            "{text} is no frame rate: give frames per second, more than 0 and at most 10000"
-        ))
-    }
+    super::convert::positive_number(text, 10_000.0, "is no frame rate: give frames per second")
 }
 
 /// Write the robot motion `motion` of `robot` to `path` as `format`, at `fps` (default: the
