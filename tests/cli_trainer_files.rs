@@ -21,6 +21,13 @@ fn run(args: &[&str], code: i32) {
     assert_eq!(out.status.code(), Some(code), "{args:?}: {}", stderr(&out));
 }
 
+/// `mmm retarget wave.xml --robot ROBOT -o OUT EXTRA…`, expecting exit `code`.
+fn retarget_wave(robot: &str, out: &Path, extra: &[&str], code: i32) {
+    let wave = wave();
+    let args = ["retarget", &wave, "--robot", robot, "-o", s(out)];
+    run(&[&args[..], extra].concat(), code);
+}
+
 fn wave() -> String {
     mmm_testdata::fixture("wave.xml").display().to_string()
 }
@@ -51,7 +58,7 @@ fn a_retargeted_motion_as_npz_holds_the_joints_and_reads_back() {
         dir.path().join("g1.npz"),
         dir.path().join("back.xml"),
     );
-    run(&["retarget", &wave(), "--robot", "g1", "-o", s(&xml)], 0);
+    retarget_wave("g1", &xml, &[], 0);
     run(&["convert", s(&xml), "-o", s(&npz_path)], 0);
     let arrays = read_npz(&npz_path);
     let k = kinematic(&xml);
@@ -74,7 +81,7 @@ fn a_retargeted_motion_as_npz_holds_the_joints_and_reads_back() {
     }
     // What `mmm retarget -o X.npz` writes is the same file as the conversion's.
     let direct = dir.path().join("direct.npz");
-    run(&["retarget", &wave(), "--robot", "g1", "-o", s(&direct)], 0);
+    retarget_wave("g1", &direct, &[], 0);
     assert_eq!(read_npz(&direct), arrays);
 }
 
@@ -86,25 +93,13 @@ fn the_unitree_csv_is_30_fps_without_header_and_reads_back() {
         dir.path().join("back.xml"),
         dir.path().join("back.npz"),
     );
-    run(
-        &[
-            "retarget",
-            &wave(),
-            "--robot",
-            "g1",
-            "-o",
-            s(&csv),
-            "--csv",
-            "unitree",
-        ],
-        0,
-    );
+    retarget_wave("g1", &csv, &["--csv", "unitree"], 0);
     let text = std::fs::read_to_string(&csv).unwrap();
     let rows = unitree_csv::parse(&text).unwrap();
     assert_eq!(rows.joints, 29);
     let k = {
         let xml = dir.path().join("g1.xml");
-        run(&["retarget", &wave(), "--robot", "g1", "-o", s(&xml)], 0);
+        retarget_wave("g1", &xml, &[], 0);
         kinematic(&xml)
     };
     let duration = k.timesteps_s.last().unwrap();
@@ -142,26 +137,11 @@ fn the_unitree_csv_is_30_fps_without_header_and_reads_back() {
 fn resampled_to_50_fps_numpy_and_mujoco_accept_the_npz() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("g1.npz");
-    run(
-        &[
-            "retarget",
-            &wave(),
-            "--robot",
-            "g1_mjcf",
-            "-o",
-            s(&out),
-            "--fps",
-            "50",
-        ],
-        0,
-    );
+    retarget_wave("g1_mjcf", &out, &["--fps", "50"], 0);
     let arrays = read_npz(&out);
     assert_eq!(arrays.fps, 50.0);
     let xml = dir.path().join("g1.xml");
-    run(
-        &["retarget", &wave(), "--robot", "g1_mjcf", "-o", s(&xml)],
-        0,
-    );
+    retarget_wave("g1_mjcf", &xml, &[], 0);
     let duration = kinematic(&xml).timesteps_s.last().copied().unwrap();
     assert_eq!(arrays.frames, (duration * 50.0 + 1e-6).floor() as usize + 1);
     assert_eq!(arrays.bodies, 30, "the MuJoCo G1's bodies");
@@ -172,37 +152,10 @@ fn resampled_to_50_fps_numpy_and_mujoco_accept_the_npz() {
 fn options_that_do_not_apply_are_usage_errors() {
     let dir = tempfile::tempdir().unwrap();
     let (xml, npz_path) = (dir.path().join("g1.xml"), dir.path().join("g1.npz"));
-    run(
-        &[
-            "retarget",
-            &wave(),
-            "--robot",
-            "g1",
-            "-o",
-            s(&xml),
-            "--fps",
-            "50",
-        ],
-        2,
-    );
+    retarget_wave("g1", &xml, &["--fps", "50"], 2);
     assert!(!xml.exists(), "refused before any work");
-    run(
-        &[
-            "retarget",
-            &wave(),
-            "--robot",
-            "g1",
-            "-o",
-            s(&xml),
-            "--csv",
-            "unitree",
-        ],
-        2,
-    );
-    run(
-        &["retarget", &wave(), "--robot", "g1", "-o", s(&npz_path)],
-        0,
-    );
+    retarget_wave("g1", &xml, &["--csv", "unitree"], 2);
+    retarget_wave("g1", &npz_path, &[], 0);
     // An npz names no robot: --robot is needed, and its rate is its own.
     let back = dir.path().join("back.xml");
     run(&["convert", s(&npz_path), "-o", s(&back)], 2);
