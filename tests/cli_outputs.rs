@@ -732,13 +732,13 @@ fn messages_say_what_is_wrong_before_reading_the_input() {
     let cases: Vec<(Vec<&str>, &str)> = vec![
         (
             vec!["convert", w, "-o", "out.foo"],
-            "(known: .xml, .csv, .c3d, .bvh, .mcap, .trc)",
+            "(known: .xml, .csv, .c3d, .bvh, .mcap, .trc, .npz)",
         ),
         (vec!["convert", w, "-o", "out"], "no extension"),
         (vec!["convert", w, "-o", s(d)], "is a directory"),
         (
             vec!["retarget", w, "--robot", "g1", "-o", "r.bvh"],
-            "(known: .xml, .csv)",
+            "(known: .xml, .csv, .npz)",
         ),
         (vec!["plot", w, "-o", "p.pdf"], "(known: .svg, .png)"),
         (

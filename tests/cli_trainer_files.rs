@@ -108,6 +108,11 @@ fn the_unitree_csv_is_30_fps_without_header_and_reads_back() {
         let norm: f64 = q.iter().map(|v| v * v).sum();
         assert!((norm - 1.0).abs() < 1e-9);
     }
+    // One hemisphere: the loaders slerp between consecutive rows.
+    for pair in rows.root_quat_xyzw.windows(2) {
+        let dot: f64 = pair[0].iter().zip(&pair[1]).map(|(a, b)| a * b).sum();
+        assert!(dot > 0.0);
+    }
     // The file gives no rate: 30 fps is a guess, exit 3, unless --fps says it.
     let args = [
         "convert",

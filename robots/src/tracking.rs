@@ -280,8 +280,10 @@ impl TrackingMotion {
     }
 }
 
-/// Flips quaternions so that each body's sequence stays on one hemisphere, w ≥ 0 at the start.
-fn keep_hemisphere(quats: &mut [UnitQuaternion<f64>], per_frame: usize) {
+/// Flips quaternions so that each of the `per_frame` sequences (frames × `per_frame`) stays on one
+/// hemisphere, w ≥ 0 at the start: q and −q are one rotation, but interpolation and
+/// differences of a sequence that jumps between them are not.
+pub fn keep_hemisphere(quats: &mut [UnitQuaternion<f64>], per_frame: usize) {
     for b in 0..per_frame {
         let mut previous: Option<UnitQuaternion<f64>> = None;
         for q in quats.iter_mut().skip(b).step_by(per_frame.max(1)) {

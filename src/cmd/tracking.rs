@@ -95,10 +95,13 @@ fn npz_of(t: &TrackingMotion) -> MotionNpz {
     }
 }
 
-/// Base and joints (m for prismatic joints) as Unitree CSV rows.
+/// Base and joints (m for prismatic joints) as Unitree CSV rows; the base quaternions on one
+/// hemisphere (the loaders slerp between rows).
 fn unitree_of(robot: &Robot, frames: &RobotFrames) -> UnitreeCsv {
     let prismatic = robot.prismatic_dofs();
     let dofs = prismatic.len();
+    let mut base_quats: Vec<UnitQuaternion<f64>> = frames.base.iter().map(|b| b.rotation).collect();
+    tracking::keep_hemisphere(&mut base_quats, 1);
     UnitreeCsv {
         joints: dofs,
         root_pos_m: frames
@@ -106,11 +109,7 @@ fn unitree_of(robot: &Robot, frames: &RobotFrames) -> UnitreeCsv {
             .iter()
             .map(|b| b.translation.vector.into())
             .collect(),
-        root_quat_xyzw: frames
-            .base
-            .iter()
-            .map(|b| [b.rotation.i, b.rotation.j, b.rotation.k, b.rotation.w])
-            .collect(),
+        root_quat_xyzw: base_quats.iter().map(|q| [q.i, q.j, q.k, q.w]).collect(),
         joint_pos: frames
             .q
             .iter()
