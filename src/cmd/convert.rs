@@ -387,21 +387,7 @@ fn converted(fitted: fit::Fitted, frames: Option<usize>) -> Converted {
 /// A `--height` value: a body height in metres, finite, above 0 and at most 5 (no FK output or
 /// fit makes sense for NaN, infinite, zero or 1e308 m subjects).
 pub fn height_m(text: &str) -> Result<f64, String> {
-    positive_number(text, 5.0, "m is no body height: give metres")
-}
-
-/// A number of `text`, finite, above 0 and at most `max`; else an error saying `what` (after the
-/// text) and the range.
-pub fn positive_number(text: &str, max: f64, what: &str) -> Result<f64, String> {
-    let v: f64 = text
-        .trim()
-        .parse()
-        .map_err(|_| format!("{text:?} is no number"))?;
-    if v.is_finite() && v > 0.0 && v <= max {
-        Ok(v)
-    } else {
-        Err(format!("{text} {what}, more than 0 and at most {max}"))
-    }
+    super::positive_number(text, 5.0, "m is no body height: give metres")
 }
 
 /// The frames of a motion: those of its longest sensor.

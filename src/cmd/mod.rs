@@ -28,3 +28,17 @@ pub struct Converted {
     /// For a fit: its RMS (mm, mean over the frames).
     pub rms_mm_mean: Option<f64>,
 }
+
+/// A number of `text`, finite, above 0 and at most `max`; else an error saying `what` (after the
+/// text) and the range.
+pub fn positive_number(text: &str, max: f64, what: &str) -> Result<f64, String> {
+    let v: f64 = text
+        .trim()
+        .parse()
+        .map_err(|_| format!("{text:?} is no number"))?;
+    if v.is_finite() && v > 0.0 && v <= max {
+        Ok(v)
+    } else {
+        Err(format!("{text} {what}, more than 0 and at most {max}"))
+    }
+}

@@ -30,7 +30,7 @@ pub enum TrackingFormat {
 
 /// A `--fps` value: frames per second, finite, above 0 and at most 10,000.
 pub fn fps(text: &str) -> Result<f64, String> {
-    super::convert::positive_number(text, 10_000.0, "is no frame rate: give frames per second")
+    super::positive_number(text, 10_000.0, "is no frame rate: give frames per second")
 }
 
 /// Write the robot motion `motion` of `robot` to `path` as `format`, at `fps` (default: the
