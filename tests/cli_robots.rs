@@ -377,3 +377,47 @@ fn retarget_to_the_mjcf_g1_agrees_with_the_urdf_g1() {
     let page = std::fs::read_to_string(dir.path().join("g1.html")).expect("page");
     assert!(page.contains(r#""robots":[{"name":"g1_29dof_rev_1_0""#));
 }
+
+/// The worked profile of robots/models/README.md ("Writing a profile") on a robot we do not ship:
+/// the Booster T1 from the corpus follows the wave within the guide's figures and converts on.
+#[test]
+fn retarget_to_the_booster_t1_with_the_worked_profile() {
+    let Some(model) = mmm_testdata::corpus("mjcf/booster_t1/t1.xml") else {
+        return;
+    };
+    let dir = tempfile::tempdir().expect("tmp");
+    let profile =
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("robots/models/examples/booster_t1.toml");
+    let (out, json) = (dir.path().join("t1.xml"), dir.path().join("t1.json"));
+    let human = fixture_motion();
+    let run = mmm(&[
+        "retarget",
+        s(&human),
+        "--robot",
+        s(&model),
+        "--profile",
+        s(&profile),
+        "-o",
+        s(&out),
+        "--report",
+        s(&json),
+    ]);
+    assert!(
+        run.status.success(),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+    let report: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&json).expect("report")).expect("json");
+    assert_eq!(report["robot"], "T1");
+    assert_eq!(report["limit_violations"], 0);
+    let tcp_mean = report["tcp_error_mm_mean"].as_f64().expect("tcp mean");
+    assert!(tcp_mean < 2.0, "T1 hand error {tcp_mean} mm: {report}");
+    let mcap = dir.path().join("t1.mcap");
+    let run = mmm(&["convert", s(&out), "-o", s(&mcap)]);
+    assert!(
+        run.status.success(),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+}
