@@ -90,7 +90,7 @@ pub const DEFAULT_MASS_KG: f64 = 70.0;
 #[non_exhaustive]
 pub enum FitError {
     /// The marker-set argument is neither a built-in set name nor a `.toml` path or existing file.
-    #[error("unknown marker set `{0}` (built in: kit, plug-in-gait, plug-in-gait-lower, cmu; or a .toml file)")]
+    #[error("unknown marker set `{0}` (built in: kit, plug-in-gait, plug-in-gait-lower, cmu, cmu-bvh, mixamo, lafan1, opensim-gait2392, opensim-gait10dof18musc, opensim-rajagopal; or a .toml file)")]
     UnknownMarkerSet(String),
     #[error("{}: marker set: {what}", path.display())]
     /// A marker-set file could not be read, or its TOML is invalid.

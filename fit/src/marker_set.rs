@@ -122,8 +122,36 @@ pub struct MarkerSet {
     pub markers: Vec<MarkerDef>,
 }
 
-/// Names accepted by [`MarkerSet::builtin`].
-pub const BUILTIN_SETS: [&str; 4] = ["kit", "plug-in-gait", "plug-in-gait-lower", "cmu"];
+/// Names accepted by [`MarkerSet::builtin`], in the order [`MarkerSet::best_builtin`] breaks ties.
+pub const BUILTIN_SETS: [&str; 10] = [
+    "kit",
+    "plug-in-gait",
+    "plug-in-gait-lower",
+    "cmu",
+    "cmu-bvh",
+    "mixamo",
+    "lafan1",
+    "opensim-gait2392",
+    "opensim-gait10dof18musc",
+    "opensim-rajagopal",
+];
+
+/// The OpenSim sets shipped as TOML in `fit/marker_sets/`, built in so that a TRC of these
+/// pipelines is fitted without `--marker-set` (the file's `name` is the built-in name).
+const OPENSIM_SETS: [(&str, &str); 3] = [
+    (
+        "opensim-gait2392",
+        include_str!("../marker_sets/opensim-gait2392.toml"),
+    ),
+    (
+        "opensim-gait10dof18musc",
+        include_str!("../marker_sets/opensim-gait10dof18musc.toml"),
+    ),
+    (
+        "opensim-rajagopal",
+        include_str!("../marker_sets/opensim-rajagopal.toml"),
+    ),
+];
 
 /// Largest marker offset from its node accepted, normalised mm: ten body heights. Larger (1e300)
 /// or non-finite offsets overflow the residuals ("RMS mean inf mm") and the poses fitted to them.
@@ -268,6 +296,134 @@ const CMU: [(&str, &str); 41] = [
     ("RMT5", "RMT5"),
 ];
 
+/// Joint centres of a BVH skeleton (its joints' positions after BVH forward kinematics, which
+/// the BVH reader gives as points labelled with the joint names): label, model target (the
+/// `@NODE:x,y,z` of [`parse_target`]: a joint node's origin, or a point above one on the spine,
+/// normalised mm) and weight.
+///
+/// The limb joints are centres in every rig and map onto the reference model's joint of the same
+/// name (hip `LHx`, knee `LKx`, ankle `LAx`, shoulder `LSx`, elbow `LEx`, wrist `LWx`; the ball
+/// of the foot `LFx`) with weight 1, the toe with 0.5 (its height in the rig is an animator's
+/// choice). Rigs place the pelvis and spine joints differently and none matches the model's
+/// vertebrae, so they only steer the torso (0.2–0.3): the root `Hips` onto the pelvis joint `BPx`
+/// (40 above the hips' line), the spine joints at their share of the model's chain BPx → BTx (+60)
+/// → BLNx (+270) → BUNx (+300) → head top (+430, normalised), measured on each rig's rest pose.
+/// Joints at the same place as another (CMU's `LHipJoint`, `LowerBack`, `Neck`, `LeftShoulder`,
+/// `LeftFingerBase`) and the finger joints are known with weight 0, so that the rig is recognised
+/// by its names but nothing is counted twice.
+type JointCentre = (&'static str, &'static str, f64);
+
+/// The limb joints every rig below shares (Mixamo's and LAFAN1's names, CMU's too), and the
+/// ankles of all but CMU.
+const BVH_LIMBS: [JointCentre; 12] = [
+    ("LeftUpLeg", "@LHx_joint:0,0,0", 1.0),
+    ("LeftLeg", "@LKx_joint:0,0,0", 1.0),
+    ("RightUpLeg", "@RHx_joint:0,0,0", 1.0),
+    ("RightLeg", "@RKx_joint:0,0,0", 1.0),
+    ("LeftArm", "@LSx_joint:0,0,0", 1.0),
+    ("LeftForeArm", "@LEx_joint:0,0,0", 1.0),
+    ("LeftHand", "@LWx_joint:0,0,0", 1.0),
+    ("RightArm", "@RSx_joint:0,0,0", 1.0),
+    ("RightForeArm", "@REx_joint:0,0,0", 1.0),
+    ("RightHand", "@RWx_joint:0,0,0", 1.0),
+    ("Hips", "@BPx_joint:0,0,0", 0.3),
+    ("Head", "@BUNx_joint:0,0,0", 0.3),
+];
+
+/// The CMU database as cgspeed converted it to BVH (joint names as in
+/// `../shared/corpus/bvh/pybvh__cmu_12_01_walk.bvh`, and e.g. `yuki-koyama/bvh11`
+/// `resources/README.md`, "3dsmax-friendly release of cmu motion database"): `LHipJoint`,
+/// `LowerBack`, `Neck` and the clavicles `LeftShoulder` start where their parent is; `Spine1` is
+/// the mid-thorax (the clavicles branch there), `Neck1` the lower and `Head` the upper neck.
+/// Its ankle joints stand higher above the floor than the model's: in the one CMU walk at hand
+/// (`pybvh__cmu_12_01_walk.bvh`, which the tests also check) the stance ankles are some 85 mm above
+/// the floor its toe tips touch, the model's 59 mm at the fitted 1.51 m. The ankles sit 20
+/// normalised mm above the model's ankle centre, which brings the fitted feet onto the floor (the
+/// lower foot's median 36 → 22 mm above it, RMS 44 → 46 mm).
+const CMU_BVH: [JointCentre; 20] = [
+    ("LeftFoot", "@LAx_joint:0,0,20", 1.0),
+    ("RightFoot", "@RAx_joint:0,0,20", 1.0),
+    ("LHipJoint", "@BPx_joint:0,0,0", 0.0),
+    ("RHipJoint", "@BPx_joint:0,0,0", 0.0),
+    ("LowerBack", "@BPx_joint:0,0,0", 0.0),
+    ("Spine", "@BTx_joint:0,0,0", 0.3),
+    ("Spine1", "@BTx_joint:0,0,120", 0.2),
+    ("Neck", "@BTx_joint:0,0,120", 0.0),
+    ("Neck1", "@BLNx_joint:0,0,0", 0.2),
+    ("Head_End", "@BUNx_joint:0,0,100", 0.2),
+    ("LeftToeBase", "@LFx_joint:0,0,0", 0.5),
+    ("RightToeBase", "@RFx_joint:0,0,0", 0.5),
+    ("LeftShoulder", "@BTx_joint:0,0,120", 0.0),
+    ("RightShoulder", "@BTx_joint:0,0,120", 0.0),
+    ("LeftFingerBase", "@LWx_joint:0,0,0", 0.0),
+    ("RightFingerBase", "@RWx_joint:0,0,0", 0.0),
+    ("LeftHandIndex1", "@LWx_joint:0,0,-40", 0.0),
+    ("RightHandIndex1", "@RWx_joint:0,0,-40", 0.0),
+    ("LThumb", "@LWx_joint:0,0,0", 0.0),
+    ("RThumb", "@RWx_joint:0,0,0", 0.0),
+];
+
+/// Mixamo rigs (`mixamorig:Hips`, `mixamorig:LeftUpLeg`, …; the `mixamorig:` prefix is dropped
+/// like a subject prefix, so names with and without it match; names as in e.g.
+/// `jkbell-git/playAIdes` `incarnation/src/mixamoVRMRigMap.js`): `Spine`, `Spine1`, `Spine2`
+/// lumbar to upper chest, `Neck` its base, `HeadTop_End` the top of the head, `LeftShoulder` the
+/// clavicle.
+const MIXAMO: [JointCentre; 12] = [
+    ("LeftFoot", "@LAx_joint:0,0,0", 1.0),
+    ("RightFoot", "@RAx_joint:0,0,0", 1.0),
+    ("Spine", "@BTx_joint:0,0,0", 0.3),
+    ("Spine1", "@BTx_joint:0,0,60", 0.2),
+    ("Spine2", "@BTx_joint:0,0,130", 0.2),
+    ("Neck", "@BLNx_joint:0,0,0", 0.3),
+    ("HeadTop_End", "@HeadSegment_joint:0,0,0", 0.2),
+    ("LeftShoulder", "@LSCx_joint:0,0,0", 0.2),
+    ("RightShoulder", "@RSCx_joint:0,0,0", 0.2),
+    ("LeftToeBase", "@LFx_joint:0,0,0", 0.5),
+    ("RightToeBase", "@RFx_joint:0,0,0", 0.5),
+    ("LeftToe_End", "@LFx_joint:0,50,0", 0.0),
+];
+
+/// Ubisoft La Forge's LAFAN1 (22 joints; names as GMR's `bvh_lafan1_to_h1.json` and the LAFAN1
+/// loaders list them: `Hips`, `LeftUpLeg`, `LeftLeg`, `LeftFoot`, `LeftToe`, …, `Spine`,
+/// `Spine1`, `Spine2`, `Neck`, `Head`, `LeftShoulder`, `LeftArm`, `LeftForeArm`, `LeftHand`):
+/// `Spine` sits just above the hips, `Spine2` is the upper chest, `Head` the upper neck.
+const LAFAN1: [JointCentre; 10] = [
+    ("LeftFoot", "@LAx_joint:0,0,0", 1.0),
+    ("RightFoot", "@RAx_joint:0,0,0", 1.0),
+    ("Spine", "@BPx_joint:0,0,40", 0.2),
+    ("Spine1", "@BTx_joint:0,0,40", 0.2),
+    ("Spine2", "@BTx_joint:0,0,105", 0.2),
+    ("Neck", "@BLNx_joint:0,0,0", 0.3),
+    ("LeftShoulder", "@LSCx_joint:0,0,0", 0.2),
+    ("RightShoulder", "@RSCx_joint:0,0,0", 0.2),
+    ("LeftToe", "@LFx_joint:0,0,0", 0.5),
+    ("RightToe", "@RFx_joint:0,0,0", 0.5),
+];
+
+/// The joint-centre set `name` of a BVH rig (see [`JointCentre`]).
+fn bvh_set(name: &str) -> Option<MarkerSet> {
+    let rig: &[JointCentre] = match name {
+        "cmu-bvh" => &CMU_BVH,
+        "mixamo" => &MIXAMO,
+        "lafan1" => &LAFAN1,
+        _ => return None,
+    };
+    let markers = BVH_LIMBS
+        .iter()
+        .chain(rig)
+        .map(|&(label, target, weight)| MarkerDef {
+            label: label.to_owned(),
+            target: parse_target(target),
+            weight,
+            slide: None,
+        })
+        .collect();
+    Some(MarkerSet {
+        name: name.to_owned(),
+        markers,
+    })
+}
+
 impl MarkerSet {
     /// A built-in set by name (see [`BUILTIN_SETS`]).
     ///
@@ -301,7 +457,7 @@ impl MarkerSet {
                 .collect(),
             "plug-in-gait-lower" => PIG_LOWER.iter().chain(&PIG_UPPER[19..]).copied().collect(),
             "cmu" => CMU.to_vec(),
-            _ => return None,
+            _ => return bvh_set(name).or_else(|| opensim_set(name)),
         };
         let plug_in_gait = name.starts_with("plug-in-gait");
         Some(MarkerSet {
@@ -497,6 +653,14 @@ impl MarkerSet {
     }
 }
 
+/// A shipped OpenSim set by its built-in name (see [`OPENSIM_SETS`]).
+fn opensim_set(name: &str) -> Option<MarkerSet> {
+    let (_, text) = OPENSIM_SETS.iter().find(|(n, _)| *n == name)?;
+    let mut set = MarkerSet::from_toml(text, name).ok()?;
+    set.name = name.to_owned();
+    Some(set)
+}
+
 /// A capture label without its subject prefix (Vicon writes `Subject:Marker`): a marker set names
 /// the marker alone.
 ///
@@ -674,6 +838,7 @@ mod tests {
                 include_str!("../marker_sets/opensim-gait10dof18musc.toml"),
                 31,
             ),
+            (include_str!("../marker_sets/opensim-gait2392.toml"), 49),
         ] {
             let set = MarkerSet::from_toml(text, "x").unwrap();
             assert_eq!(set.markers.len(), count);
@@ -681,6 +846,70 @@ mod tests {
                 set.attach(i, &model).unwrap();
             }
         }
+    }
+
+    /// Each BVH rig's joint names, and OpenSim's TRC labels, choose their own set by label match.
+    #[test]
+    fn bvh_rigs_and_opensim_trcs_choose_their_set() {
+        let limbs = [
+            "LeftUpLeg",
+            "LeftLeg",
+            "LeftFoot",
+            "LeftArm",
+            "LeftForeArm",
+            "LeftHand",
+        ];
+        let with = |extra: &[&'static str]| -> Vec<&'static str> {
+            let right = limbs.map(|l| l.replacen("Left", "Right", 1).leak() as &str);
+            limbs.iter().chain(&right).chain(extra).copied().collect()
+        };
+        let cmu = with(&[
+            "Hips",
+            "LHipJoint",
+            "LowerBack",
+            "Spine",
+            "Spine1",
+            "Neck",
+            "Neck1",
+        ]);
+        let cmu = [
+            &cmu[..],
+            &["Head", "Head_End", "LeftToeBase", "LeftShoulder"],
+        ]
+        .concat();
+        assert_eq!(MarkerSet::best_builtin(cmu.iter().copied()).name, "cmu-bvh");
+        let mixamo = with(&["Hips", "Spine", "Spine1", "Spine2", "Neck", "Head"]);
+        let mixamo = [&mixamo[..], &["HeadTop_End", "LeftToeBase", "RightToeBase"]].concat();
+        assert_eq!(
+            MarkerSet::best_builtin(mixamo.iter().copied()).name,
+            "mixamo"
+        );
+        let prefixed: Vec<String> = mixamo.iter().map(|l| format!("mixamorig:{l}")).collect();
+        let best = MarkerSet::best_builtin(prefixed.iter().map(String::as_str));
+        assert_eq!(
+            (
+                best.name.as_str(),
+                best.matches(prefixed.iter().map(String::as_str))
+            ),
+            ("mixamo", prefixed.len())
+        );
+        let lafan = with(&["Hips", "Spine", "Spine1", "Spine2", "Neck", "Head"]);
+        let lafan = [&lafan[..], &["LeftToe", "RightToe", "LeftShoulder"]].concat();
+        assert_eq!(
+            MarkerSet::best_builtin(lafan.iter().copied()).name,
+            "lafan1"
+        );
+        let gait = [
+            "R.ASIS", "L.ASIS", "V.Sacral", "R.Heel", "R.Elbow", "R.Temple",
+        ];
+        assert_eq!(MarkerSet::best_builtin(gait).name, "opensim-gait2392");
+        let rajagopal = [
+            "R.ASIS", "L.ASIS", "R.PSIS", "S2", "R.TH1", "R.SH1", "R.MT5",
+        ];
+        assert_eq!(MarkerSet::best_builtin(rajagopal).name, "opensim-rajagopal");
+        let hips = MarkerSet::builtin("cmu-bvh").unwrap();
+        assert_eq!(hips.markers[hips.find("LHipJoint").unwrap()].weight, 0.0);
+        assert_eq!(hips.markers[hips.find("LeftLeg").unwrap()].weight, 1.0);
     }
 
     #[test]
