@@ -141,12 +141,14 @@ pub fn read_with(path: &Path, options: ReadOptions) -> Result<Capture, CaptureEr
         Format::QualisysTsv => qualisys_tsv::read(path)?,
         Format::MotiveCsv => motive_csv::read(path)?,
         Format::Bvh => {
+            let bvh = crate::bvh::read(path)?;
             let import = crate::bvh::ImportOptions {
-                up: bvh_up(options.up),
+                up: bvh_up(options.up, &bvh),
                 unit: options.bvh_unit,
             };
-            let (markers, warnings) = crate::bvh::read_markers(path, import)?;
+            let (markers, warnings) = bvh.to_marker_motion(import);
             reader_warnings = warnings;
+            reader_notes.push(bvh_axes_note(import, options.up.is_some(), &markers));
             markers
         }
         _ => {
@@ -161,12 +163,38 @@ pub fn read_with(path: &Path, options: ReadOptions) -> Result<Capture, CaptureEr
     Ok(capture)
 }
 
-/// BVH files are turned into MMM axes by their own reader, which knows y and z up.
-fn bvh_up(up: Option<Up>) -> crate::bvh::UpAxis {
+/// BVH files are turned into MMM axes by their own reader, which knows y and z up; without a
+/// given axis the rest pose tells ([`crate::bvh::UpAxis::of_rest_pose`]).
+fn bvh_up(up: Option<Up>, bvh: &crate::bvh::Bvh) -> crate::bvh::UpAxis {
     match up {
         Some(Up::Z) => crate::bvh::UpAxis::Z,
-        _ => crate::bvh::UpAxis::Y,
+        Some(_) => crate::bvh::UpAxis::Y,
+        None => crate::bvh::UpAxis::of_rest_pose(bvh),
     }
+}
+
+/// What the BVH reader did to the file's axes and lengths: the MMM world is z up, +y forward, +x
+/// to the subject's right, in mm (metres in the fitted motion's root).
+fn bvh_axes_note(
+    import: crate::bvh::ImportOptions,
+    up_given: bool,
+    markers: &MarkerMotion,
+) -> String {
+    let unit = markers.units_stored.as_deref().unwrap_or("mm");
+    format!(
+        "BVH axes {} ({}) turned into MMM's z up, +y forward; lengths in {unit} ({}) into mm",
+        import.up.describe(),
+        if up_given {
+            "given"
+        } else {
+            "from the rest pose"
+        },
+        if import.unit.is_some() {
+            "given"
+        } else {
+            "guessed"
+        },
+    )
 }
 
 /// Read a generic wide CSV through a TOML column map (see [`crate::text::generic_csv`]).

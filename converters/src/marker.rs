@@ -16,6 +16,10 @@ pub enum LengthUnit {
     M,
     /// Inches (25.4 mm).
     Inch,
+    /// The CMU motion-capture database's unit, 1/0.45 inch (56.444 mm): its ASF files declare
+    /// `:units length 0.45` (lengths in 1/0.45 inch), and the cgspeed BVH release keeps them (the
+    /// CMU FAQ, mocap.cs.cmu.edu/faqs.php: multiply by (1.0/0.45)·2.54/100 for metres).
+    Cmu,
 }
 
 impl LengthUnit {
@@ -26,16 +30,18 @@ impl LengthUnit {
             LengthUnit::Cm => 10.0,
             LengthUnit::M => 1000.0,
             LengthUnit::Inch => 25.4,
+            LengthUnit::Cmu => 25.4 / 0.45,
         }
     }
 
-    /// The short name (`mm`, `cm`, `m`, `in`).
+    /// The short name (`mm`, `cm`, `m`, `in`, `cmu`).
     pub fn as_str(self) -> &'static str {
         match self {
             LengthUnit::Mm => "mm",
             LengthUnit::Cm => "cm",
             LengthUnit::M => "m",
             LengthUnit::Inch => "in",
+            LengthUnit::Cmu => "cmu",
         }
     }
 
@@ -65,6 +71,7 @@ impl LengthUnit {
                 Some(LengthUnit::Cm)
             }
             "in" | "inch" | "inches" => Some(LengthUnit::Inch),
+            "cmu" => Some(LengthUnit::Cmu),
             // Peak writes "meters" into a 4-character field: "mete".
             _ if !s.is_empty() && ("meters".starts_with(&s) || "metres".starts_with(&s)) => {
                 Some(LengthUnit::M)

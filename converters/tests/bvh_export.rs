@@ -218,7 +218,7 @@ fn corpus_cmu_walk() {
     assert_eq!(b.joints[0].name, "Hips");
     assert_eq!(b.joints[0].channels.len(), 6);
     assert_round_trips(&b);
-    // Y up, in CMU/cgspeed units (about 1/0.45 inch): the guess says inch, the figure is ~17 units
+    // Y up, in CMU/cgspeed units (1/0.45 inch, which the guess picks): the figure is ~24 units
     // tall; the feet stay near the lowest point and the head above the hips in every frame.
     let (m, warnings) = b.to_marker_motion(Default::default());
     assert_eq!(warnings.len(), 1, "unit guessed");
@@ -247,4 +247,15 @@ fn corpus_standard_skeleton_z_up() {
     });
     let head = m.labels.iter().position(|l| l == "Head").unwrap();
     assert!(m.position_mm(0, head).unwrap()[2] > 0.0);
+    // Read as a capture, without an up axis given: the rest pose says z, and a note says so.
+    let path = mmm_testdata::corpus("bvh/pybvh__standard_skeleton.bvh").unwrap();
+    let capture = mmm_converters::capture::read(&path).unwrap();
+    let m = &capture.markers;
+    let hips = m.labels.iter().position(|l| l == "Hips").unwrap();
+    assert!(m.position_mm(0, head).unwrap()[2] > m.position_mm(0, hips).unwrap()[2] + 100.0);
+    assert!(
+        capture.notes.iter().any(|n| n.contains("BVH axes z up")),
+        "{:?}",
+        capture.notes
+    );
 }

@@ -319,18 +319,41 @@ pub fn read_markers(
     Ok(read(path)?.to_marker_motion(options))
 }
 
-/// A length unit from a rest-pose height in file units: under 3 → m, under 60 → inch (CMU/cgspeed
-/// files are 20–30 units tall in roughly inch-sized units), under 400 → cm (Mixamo, MocapBank:
-/// 160–176), else mm. A guess: callers report it.
+/// A length unit from a rest-pose height in file units: under 3 → m, under 40 → CMU's 1/0.45 inch
+/// (the cgspeed CMU files are 20–35 units tall: 1.1–2.0 m), under 60 → inch, under 400 → cm
+/// (Mixamo, LAFAN1, MocapBank: 160–180), else mm. A guess: callers report it.
 pub fn guess_unit(height: f64) -> LengthUnit {
     if height < 3.0 {
         LengthUnit::M
+    } else if height < 40.0 {
+        LengthUnit::Cmu
     } else if height < 60.0 {
         LengthUnit::Inch
     } else if height < 400.0 {
         LengthUnit::Cm
     } else {
         LengthUnit::Mm
+    }
+}
+
+impl UpAxis {
+    /// The up axis of a file that names none: Y (the convention), unless the rest pose stands
+    /// along Z (twice as tall along Z as along Y: along the other axis lie only the feet's and
+    /// the head's depth).
+    pub fn of_rest_pose(bvh: &Bvh) -> UpAxis {
+        if bvh.rest_height(UpAxis::Z) > 2.0 * bvh.rest_height(UpAxis::Y) {
+            UpAxis::Z
+        } else {
+            UpAxis::Y
+        }
+    }
+
+    /// How the file's axes become MMM's, for a note: `y up, facing +z`.
+    pub fn describe(self) -> &'static str {
+        match self {
+            UpAxis::Y => "y up, facing +z, +x to the left",
+            UpAxis::Z => "z up, facing +y, +x to the right",
+        }
     }
 }
 

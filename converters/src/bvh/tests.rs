@@ -152,6 +152,35 @@ fn writer_rejects_inconsistent_data() {
     assert!(write(&bvh, &mut Vec::new()).is_err());
 }
 
+/// The unit that makes a skeleton some 1.1–2 m tall: CMU's 1/0.45 inch for the cgspeed files'
+/// 20–35 units.
+#[test]
+fn unit_guesses_give_human_heights() {
+    for (height, unit) in [
+        (1.8, LengthUnit::M),
+        (24.2, LengthUnit::Cmu),
+        (45.0, LengthUnit::Inch),
+        (178.0, LengthUnit::Cm),
+        (1750.0, LengthUnit::Mm),
+    ] {
+        assert_eq!(guess_unit(height), unit, "{height}");
+    }
+    assert!((LengthUnit::Cmu.to_mm() - 56.444).abs() < 1e-3);
+    assert_eq!(LengthUnit::parse("CMU"), Some(LengthUnit::Cmu));
+}
+
+/// A file that stands along z is read z up; one along y (the convention) y up.
+#[test]
+fn the_rest_pose_tells_the_up_axis() {
+    let z_up = parse(SIMPLE).unwrap();
+    assert_eq!(UpAxis::of_rest_pose(&z_up), UpAxis::Z);
+    let mut y_up = z_up.clone();
+    for joint in &mut y_up.joints {
+        joint.offset = [joint.offset[0], joint.offset[2], -joint.offset[1]];
+    }
+    assert_eq!(UpAxis::of_rest_pose(&y_up), UpAxis::Y);
+}
+
 #[test]
 fn unit_guess_and_marker_motion_in_mmm_frame() {
     let bvh = parse(SIMPLE).unwrap();
