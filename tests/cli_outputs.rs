@@ -797,16 +797,13 @@ fn negative_heights_are_values_and_captures_are_named() {
     assert!(!text.contains("unexpected argument"), "{text}");
     let trc = d.join("w.trc");
     assert!(mmm(&["convert", w, "-o", s(&trc)]).status.success());
+    // A capture is fitted before it is retargeted (issue 15); the other commands name it.
+    let robot = d.join("r.csv");
+    let out = mmm(&["retarget", s(&trc), "--robot", "g1", "-o", s(&robot)]);
+    assert!(matches!(out.status.code(), Some(0 | 3)), "{}", stderr(&out));
+    assert!(robot.is_file());
     for args in [
         vec!["plot", s(&trc), "-o", s(&d.join("p.svg"))],
-        vec![
-            "retarget",
-            s(&trc),
-            "--robot",
-            "g1",
-            "-o",
-            s(&d.join("r.csv")),
-        ],
         vec!["validate", s(&trc)],
     ] {
         let out = mmm(&args);

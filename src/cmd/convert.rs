@@ -197,7 +197,7 @@ fn from_capture(args: &Args, format: OutputFormat) -> anyhow::Result<Converted> 
     if !matches!(args.csv, None | Some(CsvArg::Markers)) {
         bail!("a capture file has only markers: use --csv markers");
     }
-    let capture = capture::read(&args.input, args.mapping.as_deref(), args.export.up)?;
+    let capture = capture::read_with(&args.input, args.mapping.as_deref(), read_options(args))?;
     match format {
         OutputFormat::Xml if !args.markers_only => {
             let frames = capture.markers.frames;
@@ -217,6 +217,14 @@ fn from_capture(args: &Args, format: OutputFormat) -> anyhow::Result<Converted> 
     }
 }
 
+/// How to read a capture: the file's up axis and a BVH file's length unit, as given.
+fn read_options(args: &Args) -> mmm_converters::capture::ReadOptions {
+    mmm_converters::capture::ReadOptions {
+        up: args.export.up,
+        bvh_unit: args.export.bvh_unit.map(Into::into),
+    }
+}
+
 /// The fit `convert` was asked for.
 fn fit_job(args: &Args) -> fit::Job<'_> {
     fit::Job {
@@ -224,7 +232,8 @@ fn fit_job(args: &Args) -> fit::Job<'_> {
         output: &args.output,
         motion: args.motion.as_deref(),
         height_m: args.height,
-        args: &args.fit,
+        args: &args.fit.fitting,
+        report: args.fit.report.as_deref(),
     }
 }
 

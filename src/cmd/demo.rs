@@ -87,7 +87,7 @@ fn pipeline(dir: &Path) -> anyhow::Result<Vec<String>> {
     };
     let fitted = dir.join("wave_fitted.xml");
     let mut options = super::convert::Options::default();
-    options.fit.marker_set = Some("kit".into());
+    options.fit.fitting.marker_set = Some("kit".into());
     super::convert::convert_file(&super::convert::Args {
         input: wave.clone(),
         output: fitted.clone(),
@@ -105,6 +105,7 @@ fn pipeline(dir: &Path) -> anyhow::Result<Vec<String>> {
             smooth: true,
             report: None,
             tcp_errors: None,
+            capture: Default::default(),
         },
     })?;
     done(robot, "retargeted to the Unitree G1 (MMM 2.0 robot motion)");

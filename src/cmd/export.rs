@@ -44,6 +44,8 @@ pub enum UnitArg {
     Cm,
     Mm,
     In,
+    /// The CMU database's 1/0.45 inch (its cgspeed BVH files).
+    Cmu,
 }
 
 impl From<UnitArg> for LengthUnit {
@@ -53,6 +55,7 @@ impl From<UnitArg> for LengthUnit {
             UnitArg::Cm => LengthUnit::Cm,
             UnitArg::Mm => LengthUnit::Mm,
             UnitArg::In => LengthUnit::Inch,
+            UnitArg::Cmu => LengthUnit::Cmu,
         }
     }
 }

@@ -11,11 +11,24 @@ use mmm_fit::{self as fit, Calibration, FitOptions, FittedSubject, MarkerSet, Su
 use crate::exit::Outcome;
 use crate::output::write_atomically;
 
-/// The fitting flags of `mmm convert`.
+/// The fitting flags of `mmm convert`: how to fit, and where to report.
 #[derive(clap::Args, Debug, Clone, Default)]
 pub struct FitArgs {
-    /// Fitting: the capture's marker set (kit, plug-in-gait, plug-in-gait-lower, cmu) or a TOML
-    /// mapping file (see the README). Default: the built-in set matching most labels.
+    #[command(flatten)]
+    pub fitting: FitFlags,
+    /// Fitting: write the fit statistics (RMS per frame: mean, median, p95; per marker; frames/s;
+    /// limit violations) as JSON to this file.
+    #[arg(long, value_name = "REPORT.json")]
+    pub report: Option<PathBuf>,
+}
+
+/// How to fit, shared by `mmm convert` and `mmm retarget` (which fits a capture input first).
+#[derive(clap::Args, Debug, Clone, Default)]
+pub struct FitFlags {
+    /// Fitting: the capture's marker set (kit, plug-in-gait, plug-in-gait-lower, cmu; the BVH
+    /// skeletons cmu-bvh, mixamo, lafan1; opensim-gait2392, opensim-gait10dof18musc,
+    /// opensim-rajagopal) or a TOML mapping file (see the README). Default: the built-in set
+    /// matching most labels.
     #[arg(long, value_name = "SET|FILE.toml")]
     pub marker_set: Option<String>,
     /// Fitting: subject mass in kg, written to ModelProcessorConfig (default: the input MMM file's,
@@ -32,19 +45,16 @@ pub struct FitArgs {
     /// σ = 10 mm marker noise, 1e4 halves the joint-angle jitter; much more makes the motion lag).
     #[arg(long, value_name = "WEIGHT", allow_negative_numbers = true)]
     pub smoothness: Option<f64>,
-    /// Fitting: write the fit statistics (RMS per frame: mean, median, p95; per marker; frames/s;
-    /// limit violations) as JSON to this file.
-    #[arg(long, value_name = "REPORT.json")]
-    pub report: Option<PathBuf>,
 }
 
 impl FitArgs {
     /// Whether any fitting flag was given (an MMM input is then fitted instead of converted).
     pub fn requested(&self) -> bool {
-        self.marker_set.is_some()
-            || self.mass.is_some()
-            || self.calibrate.is_some()
-            || self.smoothness.is_some()
+        let f = &self.fitting;
+        f.marker_set.is_some()
+            || f.mass.is_some()
+            || f.calibrate.is_some()
+            || f.smoothness.is_some()
             || self.report.is_some()
     }
 }
@@ -58,7 +68,9 @@ pub struct Job<'a> {
     pub motion: Option<&'a str>,
     /// `--height`, m.
     pub height_m: Option<f64>,
-    pub args: &'a FitArgs,
+    pub args: &'a FitFlags,
+    /// `--report` of the fit (`None` for a fit that another command reports).
+    pub report: Option<&'a Path>,
 }
 
 /// What a fit did: its outcome, and its RMS (mm, mean over the frames) for `mmm batch`.
@@ -67,17 +79,52 @@ pub struct Fitted {
     pub rms_mm_mean: f64,
 }
 
+/// A capture's subject fitted and not yet written: the motion file, the fit's report, its
+/// warnings (the reader's first, then the fit's) and notes.
+pub struct FittedCapture {
+    pub file: MotionFile,
+    pub report: fit::FitReport,
+    pub warnings: Vec<mmm::Warning>,
+    pub notes: Vec<String>,
+}
+
+impl FittedCapture {
+    /// The report as `--report` writes it: the fit's fields, its warnings by kind and its notes.
+    pub fn report_json(&self) -> anyhow::Result<serde_json::Value> {
+        report_json(&self.report, &self.warnings, &self.notes)
+    }
+}
+
+/// Fit the markers of a capture and write the fitted motion (and the report) where `job` says.
+pub fn from_capture(capture: mmm_converters::Capture, job: &Job) -> anyhow::Result<Fitted> {
+    let fitted = fit_capture(capture, job)?;
+    write_outputs(
+        job,
+        &fitted.file,
+        &fitted.report,
+        &fitted.warnings,
+        &fitted.notes,
+    )?;
+    Ok(Fitted {
+        rms_mm_mean: fitted.report.rms_mm_mean,
+        outcome: Outcome::Warnings(fitted.warnings),
+    })
+}
+
 /// Fit the markers of a capture (one subject: `--motion` picks a `Subject:` prefix). Only that
 /// subject's `MoCapMarker` sensor is made (what `to_motion_file` would give it), the capture is
-/// dropped, and the sensor's samples are lent to the fit and then written out: one copy of the
-/// markers instead of four.
-pub fn from_capture(mut capture: mmm_converters::Capture, job: &Job) -> anyhow::Result<Fitted> {
+/// dropped, and the sensor's samples are lent to the fit and then kept in the motion: one copy of
+/// the markers instead of four.
+pub fn fit_capture(
+    mut capture: mmm_converters::Capture,
+    job: &Job,
+) -> anyhow::Result<FittedCapture> {
     let Job {
         input,
-        output,
         motion,
         height_m,
         args,
+        ..
     } = *job;
     // Nothing below reads C3D residuals.
     capture.markers.residuals = None;
@@ -98,17 +145,16 @@ pub fn from_capture(mut capture: mmm_converters::Capture, job: &Job) -> anyhow::
     drop(capture);
     let mut fitted = run(subject, input, height_m, args)?;
     let report = std::mem::take(&mut fitted.report);
-    // The reader's warnings (cut-off frames, a contradicted up axis) first, then the fit's.
     let mut warnings = reader_warnings;
     warnings.append(&mut fitted.warnings);
     for note in &notes {
         crate::log::note(note);
     }
-    let out = fitted.into_motion_file();
-    write_outputs(output, &out, args, &report, &warnings, &notes)?;
-    Ok(Fitted {
-        outcome: Outcome::Warnings(warnings),
-        rms_mm_mean: report.rms_mm_mean,
+    Ok(FittedCapture {
+        file: fitted.into_motion_file(),
+        report,
+        warnings,
+        notes,
     })
 }
 
@@ -129,7 +175,7 @@ pub fn from_motion_file(file: &MotionFile, job: &Job) -> anyhow::Result<Fitted> 
         warnings,
     } = run(subject, job.input, job.height_m, job.args)?;
     let out = FittedSubject::replace_in(file, source, fitted);
-    write_outputs(job.output, &out, job.args, &report, &warnings, &[])?;
+    write_outputs(job, &out, &report, &warnings, &[])?;
     Ok(Fitted {
         rms_mm_mean: report.rms_mm_mean,
         outcome: Outcome::Warnings(warnings),
@@ -141,7 +187,7 @@ fn run(
     subject: Subject,
     input: &Path,
     height_m: Option<f64>,
-    args: &FitArgs,
+    args: &FitFlags,
 ) -> anyhow::Result<FittedSubject> {
     let marker_set = args
         .marker_set
@@ -246,23 +292,33 @@ fn calibrate_on_static(path: &Path, options: &FitOptions) -> anyhow::Result<Cali
 
 /// The motion file, then the report (so a failed motion write leaves neither).
 fn write_outputs(
-    output: &Path,
+    job: &Job,
     file: &MotionFile,
-    args: &FitArgs,
     report: &fit::FitReport,
     warnings: &[mmm::Warning],
     notes: &[String],
 ) -> anyhow::Result<()> {
-    write_atomically(output, |w| Ok(mmm::xml::write(file, w, mmm::Format::V2)?))?;
-    if let Some(path) = &args.report {
-        let mut doc = serde_json::to_value(report)?;
-        doc["warnings"] = crate::batch::by_kind(warnings);
-        doc["notes"] = serde_json::json!(notes);
-        let json = serde_json::to_vec_pretty(&doc)?;
+    write_atomically(job.output, |w| {
+        Ok(mmm::xml::write(file, w, mmm::Format::V2)?)
+    })?;
+    if let Some(path) = job.report {
+        let json = serde_json::to_vec_pretty(&report_json(report, warnings, notes)?)?;
         write_atomically(path, |w| {
             w.write_all(&json)?;
             Ok(())
         })?;
     }
     Ok(())
+}
+
+/// The fit report's JSON: its fields, then the warnings by kind and the notes.
+fn report_json(
+    report: &fit::FitReport,
+    warnings: &[mmm::Warning],
+    notes: &[String],
+) -> anyhow::Result<serde_json::Value> {
+    let mut doc = serde_json::to_value(report)?;
+    doc["warnings"] = crate::batch::by_kind(warnings);
+    doc["notes"] = serde_json::json!(notes);
+    Ok(doc)
 }

@@ -1,10 +1,14 @@
-//! `mmm retarget MOTION.xml --robot NAME|FILE -o OUT.xml|OUT.csv`: an MMM human motion onto a robot.
+//! `mmm retarget IN --robot NAME|FILE -o OUT.xml|OUT.csv`: an MMM human motion onto a robot; a
+//! capture (C3D, TRC, CSV/TSV exports) or BVH input is fitted first, as `mmm convert` fits it.
 
 use std::path::{Path, PathBuf};
 
 use anyhow::{bail, Context};
+use mmm_converters::axes::Up;
+use mmm_converters::capture::ReadOptions;
 
-use super::input;
+use super::export::UnitArg;
+use super::input::{self, InputKind};
 use crate::exit::{self, Outcome};
 use crate::output::{check_distinct, write_atomically};
 use mmm_robots::profile::Profile;
@@ -14,7 +18,8 @@ use mmm_robots::{load_robot, MimicMode};
 
 #[derive(clap::Args)]
 pub struct Args {
-    /// The MMM motion file (legacy or 2.0).
+    /// The MMM motion file (legacy or 2.0), or a capture (C3D, TRC, CSV/TSV exports) or BVH file,
+    /// which is fitted first (the reference model to its markers or joints, as `mmm convert`).
     pub input: PathBuf,
     /// The robot motion: .xml (MMM 2.0) or .csv (joint angles).
     #[arg(short = 'o', long = "output")]
@@ -32,7 +37,8 @@ pub struct Options {
     /// The robot profile (TOML); shipped robots have one built in.
     #[arg(long)]
     pub profile: Option<PathBuf>,
-    /// Which motion of the file to retarget (default: the human motion).
+    /// Which motion of the file to retarget (default: the human motion); of a capture, the
+    /// subject (`Subject:` prefix) to fit.
     #[arg(long)]
     pub motion: Option<String>,
     /// Post-process with the trajectory QP: velocity limits from the robot file, less jitter.
@@ -44,6 +50,25 @@ pub struct Options {
     /// A CSV of the TCP errors per frame (mm).
     #[arg(long)]
     pub tcp_errors: Option<PathBuf>,
+    #[command(flatten)]
+    pub capture: CaptureArgs,
+}
+
+/// How to read and fit a capture or BVH input (ignored for an MMM motion).
+#[derive(clap::Args, Clone, Default)]
+pub struct CaptureArgs {
+    /// Capture input: the subject's height in metres (default: the capture's, else estimated).
+    #[arg(long, allow_negative_numbers = true, value_parser = super::convert::height_m)]
+    pub height: Option<f64>,
+    /// Capture input: the file's up axis (default: the format's; C3D: found in the markers; BVH:
+    /// from its rest pose). x, y or z, optionally signed (-y).
+    #[arg(long, value_name = "AXIS", allow_hyphen_values = true)]
+    pub up: Option<Up>,
+    /// BVH input: its length unit (default: guessed from the skeleton's height, with a warning).
+    #[arg(long, value_enum, value_name = "UNIT")]
+    pub bvh_unit: Option<UnitArg>,
+    #[command(flatten)]
+    pub fit: super::fit::FitFlags,
 }
 
 pub fn run(args: Args) -> exit::Result {
@@ -58,9 +83,17 @@ pub fn retarget_file(args: &Args) -> anyhow::Result<(Outcome, usize)> {
     output_extension(output)?;
     let robot = load_robot(&args.robot, MimicMode::Enforce)?;
     let profile = profile_for(args)?;
-    let file = input::read_motions(input)?;
-    let motion = input::select(&file, args.motion.as_deref(), input)?;
-    let mut warnings = Vec::new();
+    let HumanInput {
+        file,
+        fit_report,
+        mut warnings,
+    } = human_input(input, output, args)?;
+    // A fitted capture holds the one subject `--motion` chose.
+    let name = fit_report
+        .is_none()
+        .then_some(args.motion.as_deref())
+        .flatten();
+    let motion = input::select(&file, name, input)?;
     let (human, height_given) = Human::for_motion(motion);
     if !height_given {
         warnings.push(mmm::Warning::new(
@@ -91,13 +124,57 @@ pub fn retarget_file(args: &Args) -> anyhow::Result<(Outcome, usize)> {
         write_atomically(path, |w| Ok(result.write_tcp_csv(w)?))?;
     }
     if let Some(path) = &args.report {
-        let report = RetargetReport::of(robot, &result);
+        let mut report = serde_json::to_value(RetargetReport::of(robot, &result))?;
+        if let Some(fit) = fit_report {
+            report["fit"] = fit;
+        }
         write_atomically(path, |w| {
             serde_json::to_writer_pretty(&mut *w, &report)?;
             Ok(writeln!(w)?)
         })?;
     }
     Ok((Outcome::Warnings(warnings), result.frames()))
+}
+
+/// The human motions to retarget, and what fitting them said.
+struct HumanInput {
+    file: mmm::MotionFile,
+    /// For a fitted capture: the fit's report as `mmm convert --report` writes it.
+    fit_report: Option<serde_json::Value>,
+    /// The capture reader's and the fit's warnings.
+    warnings: Vec<mmm::Warning>,
+}
+
+/// An MMM motion file as it is, or a capture or BVH file fitted first (`mmm convert`'s fit, on
+/// the same code path).
+fn human_input(input: &Path, output: &Path, args: &Options) -> anyhow::Result<HumanInput> {
+    if input::kind(input)? != InputKind::Capture {
+        return Ok(HumanInput {
+            file: input::read_motions(input)?,
+            fit_report: None,
+            warnings: Vec::new(),
+        });
+    }
+    let c = &args.capture;
+    let options = ReadOptions {
+        up: c.up,
+        bvh_unit: c.bvh_unit.map(Into::into),
+    };
+    let capture = super::capture::read_with(input, None, options)?;
+    let job = super::fit::Job {
+        input,
+        output,
+        motion: args.motion.as_deref(),
+        height_m: c.height,
+        args: &c.fit,
+        report: None,
+    };
+    let fitted = super::fit::fit_capture(capture, &job)?;
+    Ok(HumanInput {
+        fit_report: Some(fitted.report_json()?),
+        file: fitted.file,
+        warnings: fitted.warnings,
+    })
 }
 
 fn profile_for(args: &Options) -> anyhow::Result<Profile> {
