@@ -270,4 +270,17 @@ fn a_mixamo_bvh_fixture_goes_to_the_g1() {
         "{}",
         stderr(&out)
     );
+    // `mmm batch retarget` takes captures too (it shares the options).
+    let batch = dir.path().join("batch");
+    let args = [
+        "batch",
+        "retarget",
+        s(&bvh),
+        "--robot",
+        "g1",
+        "-o",
+        s(&batch),
+    ];
+    run(&[&args[..], &["--bvh-unit", "cm", "-q"]].concat(), &[0]);
+    assert_robot_follows("g1", &batch.join("glide.xml"), &json, &path);
 }

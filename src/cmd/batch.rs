@@ -34,7 +34,8 @@ enum Command {
     Convert(ConvertBatchArgs),
     /// Export many files to the format of another tool, chosen by --format.
     Export(ExportBatchArgs),
-    /// `mmm retarget` over many MMM motions (default output: MMM 2.0 .xml robot motions).
+    /// `mmm retarget` over many MMM motions or captures (default output: MMM 2.0 .xml robot
+    /// motions).
     Retarget(RetargetBatchArgs),
 }
 

@@ -24,8 +24,8 @@ pub struct ExportArgs {
     #[arg(long, value_enum, value_name = "UNIT")]
     pub bvh_unit: Option<UnitArg>,
     /// The up axis of the file that is not MMM: of a capture or BVH input (default: the
-    /// format's convention, y for TRC, Motive and BVH, z for Vicon and Qualisys; C3D: found in
-    /// the markers), else of a BVH or TRC output (default y). x, y or z, optionally signed (-y).
+    /// format's convention, y for TRC and Motive, z for Vicon and Qualisys; C3D: found in
+    /// the markers; BVH: y, or z when its rest pose stands along z), else of a BVH or TRC output (default y). x, y or z, optionally signed (-y).
     #[arg(long, value_name = "AXIS", allow_hyphen_values = true)]
     pub up: Option<Up>,
     /// The up axis of a TRC or BVH output when the input is a capture or BVH too (default y,
@@ -124,7 +124,11 @@ pub fn from_bvh(
     let b = bvh::read(input)?;
     let import = bvh::ImportOptions {
         unit: options.export.bvh_unit.map(LengthUnit::from),
-        up: export::bvh_up(options.export.up.unwrap_or(Up::Y))?,
+        // Not given: the rest pose tells, as for a BVH that is fitted.
+        up: match options.export.up {
+            Some(up) => export::bvh_up(up)?,
+            None => bvh::UpAxis::of_rest_pose(&b),
+        },
     };
     // Joint positions are in the MMM frame (`--up` was the input's axis).
     let output_name = file_name(output);
