@@ -1,8 +1,11 @@
 //! Marker sets: which capture label stands for which point of the MMM reference model.
 //!
 //! Built in: `kit` (the 53 markers of the model, labels equal the model's), `plug-in-gait` (Vicon
-//! Plug-in Gait full body, 35 markers), `plug-in-gait-lower` (its 16 lower-body markers) and `cmu`
-//! (the 41 markers of the CMU motion-capture database). Anything else is described in a TOML file:
+//! Plug-in Gait full body, 35 markers), `plug-in-gait-lower` (its 16 lower-body markers), `cmu`
+//! (the 41 markers of the CMU motion-capture database), the joint centres of three BVH skeletons
+//! (`cmu-bvh`, `mixamo`, `lafan1`; see the notes on `JointCentre`) and OpenSim's `opensim-gait2392`,
+//! `opensim-gait10dof18musc` and `opensim-rajagopal` (the TOML files of `fit/marker_sets/`).
+//! Anything else is described in a TOML file:
 //!
 //! ```toml
 //! name = "my lab"            # optional, defaults to the file name
@@ -313,8 +316,8 @@ const CMU: [(&str, &str); 41] = [
 /// by its names but nothing is counted twice.
 type JointCentre = (&'static str, &'static str, f64);
 
-/// The limb joints every rig below shares (Mixamo's and LAFAN1's names, CMU's too), and the
-/// ankles of all but CMU.
+/// The limb joints every rig below shares (Mixamo's and LAFAN1's names, CMU's too); CMU's ankles
+/// are its own ([`CMU_BVH`]).
 const BVH_LIMBS: [JointCentre; 12] = [
     ("LeftUpLeg", "@LHx_joint:0,0,0", 1.0),
     ("LeftLeg", "@LKx_joint:0,0,0", 1.0),
@@ -368,16 +371,11 @@ const CMU_BVH: [JointCentre; 20] = [
 /// `jkbell-git/playAIdes` `incarnation/src/mixamoVRMRigMap.js`): `Spine`, `Spine1`, `Spine2`
 /// lumbar to upper chest, `Neck` its base, `HeadTop_End` the top of the head, `LeftShoulder` the
 /// clavicle.
-const MIXAMO: [JointCentre; 12] = [
-    ("LeftFoot", "@LAx_joint:0,0,0", 1.0),
-    ("RightFoot", "@RAx_joint:0,0,0", 1.0),
+const MIXAMO: [JointCentre; 7] = [
     ("Spine", "@BTx_joint:0,0,0", 0.3),
     ("Spine1", "@BTx_joint:0,0,60", 0.2),
     ("Spine2", "@BTx_joint:0,0,130", 0.2),
-    ("Neck", "@BLNx_joint:0,0,0", 0.3),
     ("HeadTop_End", "@HeadSegment_joint:0,0,0", 0.2),
-    ("LeftShoulder", "@LSCx_joint:0,0,0", 0.2),
-    ("RightShoulder", "@RSCx_joint:0,0,0", 0.2),
     ("LeftToeBase", "@LFx_joint:0,0,0", 0.5),
     ("RightToeBase", "@RFx_joint:0,0,0", 0.5),
     ("LeftToe_End", "@LFx_joint:0,50,0", 0.0),
@@ -387,29 +385,35 @@ const MIXAMO: [JointCentre; 12] = [
 /// loaders list them: `Hips`, `LeftUpLeg`, `LeftLeg`, `LeftFoot`, `LeftToe`, …, `Spine`,
 /// `Spine1`, `Spine2`, `Neck`, `Head`, `LeftShoulder`, `LeftArm`, `LeftForeArm`, `LeftHand`):
 /// `Spine` sits just above the hips, `Spine2` is the upper chest, `Head` the upper neck.
-const LAFAN1: [JointCentre; 10] = [
-    ("LeftFoot", "@LAx_joint:0,0,0", 1.0),
-    ("RightFoot", "@RAx_joint:0,0,0", 1.0),
+const LAFAN1: [JointCentre; 5] = [
     ("Spine", "@BPx_joint:0,0,40", 0.2),
     ("Spine1", "@BTx_joint:0,0,40", 0.2),
     ("Spine2", "@BTx_joint:0,0,105", 0.2),
-    ("Neck", "@BLNx_joint:0,0,0", 0.3),
-    ("LeftShoulder", "@LSCx_joint:0,0,0", 0.2),
-    ("RightShoulder", "@RSCx_joint:0,0,0", 0.2),
     ("LeftToe", "@LFx_joint:0,0,0", 0.5),
     ("RightToe", "@RFx_joint:0,0,0", 0.5),
 ];
 
+/// What Mixamo and LAFAN1 share besides [`BVH_LIMBS`]: the ankles, the neck's base, the
+/// clavicles.
+const MIXAMO_AND_LAFAN1: [JointCentre; 5] = [
+    ("LeftFoot", "@LAx_joint:0,0,0", 1.0),
+    ("RightFoot", "@RAx_joint:0,0,0", 1.0),
+    ("Neck", "@BLNx_joint:0,0,0", 0.3),
+    ("LeftShoulder", "@LSCx_joint:0,0,0", 0.2),
+    ("RightShoulder", "@RSCx_joint:0,0,0", 0.2),
+];
+
 /// The joint-centre set `name` of a BVH rig (see [`JointCentre`]).
 fn bvh_set(name: &str) -> Option<MarkerSet> {
-    let rig: &[JointCentre] = match name {
-        "cmu-bvh" => &CMU_BVH,
-        "mixamo" => &MIXAMO,
-        "lafan1" => &LAFAN1,
+    let (rig, shared): (&[JointCentre], &[JointCentre]) = match name {
+        "cmu-bvh" => (&CMU_BVH, &[]),
+        "mixamo" => (&MIXAMO, &MIXAMO_AND_LAFAN1),
+        "lafan1" => (&LAFAN1, &MIXAMO_AND_LAFAN1),
         _ => return None,
     };
     let markers = BVH_LIMBS
         .iter()
+        .chain(shared)
         .chain(rig)
         .map(|&(label, target, weight)| MarkerDef {
             label: label.to_owned(),
