@@ -18,10 +18,13 @@ const FOOT_HEIGHT_FRACTION: f64 = 0.15;
 pub(crate) struct Grounding {
     human_soles: Vec<usize>,
     robot_soles: Vec<usize>,
+    /// The TCP name of each foot, in the order of the soles.
+    feet: Vec<String>,
 }
 
-/// A foot TCP: its node and point in both trees.
+/// A foot TCP: its name and point in both trees.
 pub(crate) struct FootTcp {
+    pub name: String,
     pub human_point: usize,
     pub robot_point: usize,
 }
@@ -52,6 +55,7 @@ impl Grounding {
         let mut grounding = Grounding {
             human_soles: Vec::new(),
             robot_soles: Vec::new(),
+            feet: Vec::new(),
         };
         for t in tcps {
             if human_ws.point_world_mm(t.human_point).z > foot_limit_mm {
@@ -61,6 +65,7 @@ impl Grounding {
             human_points.push(sole_under(human, &human_ws, t.human_point, "human_sole"));
             grounding.robot_soles.push(robot_points.len());
             robot_points.push(sole_under(robot, &robot_ws, t.robot_point, "robot_sole"));
+            grounding.feet.push(t.name.clone());
         }
         if grounding.human_soles.is_empty() {
             return Ok(None);
@@ -68,6 +73,15 @@ impl Grounding {
         *human = KinematicTree::new(human.nodes().to_vec(), human_points)?;
         *robot = KinematicTree::new(robot.nodes().to_vec(), robot_points)?;
         Ok(Some(grounding))
+    }
+
+    /// Per foot: its TCP name, its sole point in the human tree and in the robot tree.
+    pub(crate) fn feet(&self) -> impl Iterator<Item = (&str, usize, usize)> + '_ {
+        self.feet
+            .iter()
+            .zip(&self.human_soles)
+            .zip(&self.robot_soles)
+            .map(|((name, &h), &r)| (name.as_str(), h, r))
     }
 
     /// The base height offset (mm) that puts the robot's lowest sole `scale` times as high above

@@ -38,6 +38,7 @@
 //! ```
 
 pub mod configuration;
+pub mod contact;
 mod file_error;
 pub mod fuzz;
 mod ground;

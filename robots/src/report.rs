@@ -1,6 +1,7 @@
 //! The retarget report (`mmm retarget --report REPORT.json`), beside the fit report: limit and
 //! velocity violations, hand (TCP) position errors and the joint-similarity term over the frames,
-//! the solve speed, and per-frame curves for plotting. Means and the 95th percentile are
+//! foot contact (skate, penetration, float, share of contact frames), the solve speed, and
+//! per-frame curves for plotting. Means and the 95th percentile are
 //! [`mmm::stats`]'s (percentile: type 7, linear interpolation); over no frames they are 0.
 
 use serde::ser::{Serialize, SerializeMap, Serializer};
@@ -27,6 +28,19 @@ pub struct RetargetReport {
     pub tcp_error_mm_p95: f64,
     /// Mean of the per-frame joint-angle similarity term.
     pub joint_term_mean: f64,
+    /// Mean horizontal speed of a foot sole in contact, mm/s (contacts detected on the human;
+    /// absent without feet or a floating base, as the three below).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub foot_skate_mm_per_s: Option<f64>,
+    /// Deepest foot sole below the floor (z = 0) over all frames, mm (0: none below).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub ground_penetration_mm_max: Option<f64>,
+    /// Highest foot sole in contact above the floor, mm.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub float_mm_max: Option<f64>,
+    /// Share of foot·frames in contact, 0–1.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub contact_share: Option<f64>,
     /// Frames solved per second of wall-clock time.
     pub frames_per_second: f64,
     /// Per-frame curves: `time_s`, then `{tcp}_error_mm` for each TCP.
@@ -50,6 +64,7 @@ impl Serialize for PerFrame {
 impl RetargetReport {
     /// The report of `motion`, retargeted onto `robot`.
     pub fn of(robot: &Robot, motion: &RobotMotion) -> RetargetReport {
+        let contact = crate::contact::quality(robot, motion);
         RetargetReport {
             robot: robot.name().to_string(),
             frames: motion.frames(),
@@ -59,6 +74,10 @@ impl RetargetReport {
             tcp_error_mm_mean: mean(&motion.tcp_error_mm),
             tcp_error_mm_p95: p95(&motion.tcp_error_mm),
             joint_term_mean: mean(&motion.joint_term),
+            foot_skate_mm_per_s: contact.map(|c| c.foot_skate_mm_per_s),
+            ground_penetration_mm_max: contact.map(|c| c.ground_penetration_mm_max),
+            float_mm_max: contact.map(|c| c.float_mm_max),
+            contact_share: contact.map(|c| c.contact_share),
             frames_per_second: motion.frames() as f64 / motion.solve_time_s.max(1e-9),
             per_frame: per_frame(motion),
         }

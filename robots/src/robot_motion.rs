@@ -31,6 +31,9 @@ pub struct RobotMotion {
     pub joint_term: Vec<f64>,
     /// Wall time of the per-frame optimisation, s.
     pub solve_time_s: f64,
+    /// The foot contacts the motion was retargeted with (detected on the human motion), for
+    /// `--smooth` and the report's contact figures; `None` without feet or a floating base.
+    pub contacts: Option<crate::contact::FootContacts>,
 }
 
 impl RobotMotion {

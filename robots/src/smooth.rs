@@ -9,6 +9,13 @@
 //!            |x_{t+1} − 2 x_t + x_{t−1}| ≤ a_max · Δt²                       (when known)
 //! ```
 //!
+//! With foot contacts (`RobotMotion::contacts`, the retargeting's pins), the joints of a standing
+//! leg are held to the per-frame result, whose pins keep the foot still: in the frames a foot is
+//! in contact, each DoF between the base and its sole tracks with weight
+//! 1 + [`STANCE_TRACKING_WEIGHT`]. (The foot's position term ‖J (x_t − y_t)‖² linearised at the
+//! per-frame result is bounded by ‖J‖² ‖x_t − y_t‖², so this keeps the QP one banded problem
+//! per DoF.)
+//!
 //! Acceleration limits come from URDF 1.2 `acceleration` attributes or the profile's
 //! `acceleration_limit`; the repair pass below guarantees the joint and velocity limits exactly,
 //! the acceleration limit holds to the solver's tolerance.
@@ -26,6 +33,10 @@ use clarabel::solver::{
 
 use crate::robot::Robot;
 use crate::robot_motion::RobotMotion;
+
+/// Extra tracking weight of a standing leg's joints in the frames its foot is in contact: large
+/// beside the jitter term, so the smoothing does not move a pinned foot (BENCHMARKS.md).
+pub const STANCE_TRACKING_WEIGHT: f64 = 1e4;
 
 /// Fraction of each velocity limit kept free, so the solver's tolerance cannot exceed it.
 pub const VELOCITY_MARGIN: f64 = 0.01;
@@ -68,6 +79,7 @@ pub fn smooth(
     }
     let (lo, hi) = (robot.tree().lower_limits(), robot.tree().upper_limits());
     let dt: Vec<f64> = motion.timesteps_s.windows(2).map(|w| w[1] - w[0]).collect();
+    let stance = stance_dofs(robot, motion);
     for d in 0..n {
         let y: Vec<f64> = (0..frames).map(|f| motion.positions[f * n + d]).collect();
         if lo[d] == hi[d] || y.windows(2).all(|w| w[0] == w[1]) {
@@ -79,13 +91,50 @@ pub fn smooth(
             velocity: robot.velocity_limits()[d],
             acceleration: robot.acceleration_limits()[d],
         };
-        let mut x = solve_joint(&y, &dt, limits, weight, &motion.joints[d])?;
+        let tracking: Vec<f64> = (0..frames)
+            .map(|f| 1.0 + STANCE_TRACKING_WEIGHT * f64::from(u8::from(stance[d][f])))
+            .collect();
+        let trajectory = Trajectory {
+            y: &y,
+            dt: &dt,
+            tracking: &tracking,
+        };
+        let mut x = solve_joint(&trajectory, limits, weight, &motion.joints[d])?;
         repair(&mut x, &dt, limits);
         for (f, v) in x.into_iter().enumerate() {
             out.positions[f * n + d] = v;
         }
     }
     Ok(out)
+}
+
+/// Per DoF and frame: is the DoF on the chain of a foot in contact at that frame.
+fn stance_dofs(robot: &Robot, motion: &RobotMotion) -> Vec<Vec<bool>> {
+    let tree = robot.tree();
+    let frames = motion.frames();
+    let mut stance = vec![vec![false; frames]; motion.joints.len()];
+    let Some(contacts) = &motion.contacts else {
+        return stance;
+    };
+    for foot in &contacts.feet {
+        let mut node = Some(tree.point(foot.sole_point).node);
+        while let Some(i) = node {
+            if let Some(d) = tree.node_dof(i).filter(|&d| d < stance.len()) {
+                for (s, &on) in stance[d].iter_mut().zip(&foot.stance) {
+                    *s |= on;
+                }
+            }
+            node = tree.node(i).parent;
+        }
+    }
+    stance
+}
+
+/// One DoF's trajectory: per-frame values, time steps, and per-frame tracking weights.
+struct Trajectory<'a> {
+    y: &'a [f64],
+    dt: &'a [f64],
+    tracking: &'a [f64],
 }
 
 /// Clamps into the box, then walks forward limiting each step to the velocity limit: a no-op for
@@ -136,15 +185,16 @@ impl Rows {
 
 /// One DoF's QP.
 fn solve_joint(
-    y: &[f64],
-    dt: &[f64],
+    trajectory: &Trajectory<'_>,
     limits: JointLimits,
     weight: f64,
     joint: &str,
 ) -> Result<Vec<f64>, SmoothError> {
+    let (y, dt) = (trajectory.y, trajectory.dt);
     let t = y.len();
-    // P = 2 (I + w DᵀD), D the second-difference operator; upper triangle, as triplets.
-    let mut diag = vec![2.0; t];
+    // P = 2 (W + w DᵀD), W the tracking weights, D the second-difference operator; upper
+    // triangle, as triplets.
+    let mut diag: Vec<f64> = trajectory.tracking.iter().map(|w| 2.0 * w).collect();
     let mut off1 = vec![0.0; t];
     let mut off2 = vec![0.0; t];
     for k in 1..t.saturating_sub(1) {
@@ -179,7 +229,11 @@ fn solve_joint(
         }
     }
     let p = CscMatrix::new_from_triplets(t, t, pi, pj, pv);
-    let q: Vec<f64> = y.iter().map(|v| -2.0 * v).collect();
+    let q: Vec<f64> = y
+        .iter()
+        .zip(trajectory.tracking)
+        .map(|(v, w)| -2.0 * w * v)
+        .collect();
     // A x + s = b, s ≥ 0.
     let mut rows = Rows::default();
     for k in 0..t {
@@ -268,6 +322,7 @@ mod tests {
             tcp_names: Vec::new(),
             joint_term: vec![0.0; frames],
             solve_time_s: 0.0,
+            contacts: None,
         }
     }
 

@@ -103,6 +103,7 @@ fn pipeline(dir: &Path) -> anyhow::Result<Vec<String>> {
             profile: None,
             motion: None,
             smooth: true,
+            ground: Default::default(),
             report: None,
             tcp_errors: None,
         },

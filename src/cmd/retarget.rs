@@ -7,6 +7,7 @@ use anyhow::{bail, Context};
 use super::input;
 use crate::exit::{self, Outcome};
 use crate::output::{check_distinct, write_atomically};
+use mmm_robots::contact::GroundMode;
 use mmm_robots::profile::Profile;
 use mmm_robots::report::RetargetReport;
 use mmm_robots::retarget::{Human, Retargeter, RobotMotion};
@@ -38,6 +39,13 @@ pub struct Options {
     /// Post-process with the trajectory QP: velocity limits from the robot file, less jitter.
     #[arg(long)]
     pub smooth: bool,
+    /// How the robot is placed on the floor (z = 0): `per-contact` (default) puts a foot in
+    /// contact on the floor in every frame, `lowest` shifts the whole motion once so that its
+    /// lowest standing foot is on the floor, `keep` keeps the human's heights (scaled). In every
+    /// mode, feet in contact (detected on the human: sole below 15 mm and 100 mm/s to start,
+    /// above 25 mm or 200 mm/s to end, at least 0.1 s) are pinned where they touched down.
+    #[arg(long, default_value = "per-contact", value_parser = parse_ground)]
+    pub ground: GroundMode,
     /// A JSON report: limit violations, TCP errors, speed.
     #[arg(long)]
     pub report: Option<PathBuf>,
@@ -82,9 +90,11 @@ pub fn retarget_file(args: &Args) -> anyhow::Result<(Outcome, usize)> {
         ));
     }
     let retargeter = Retargeter::new(&robot, &human, &profile)
-        .with_context(|| format!("robot {} with its profile", robot.name()))?;
+        .with_context(|| format!("robot {} with its profile", robot.name()))?
+        .with_ground(args.ground);
     let trajectory = motion.joint_trajectory();
     let result = retargeter.retarget(&trajectory, args.smooth)?;
+    warnings.extend(retargeter.contact_warning(&result));
     let robot = retargeter.robot();
     write_output(output, &result, robot, motion)?;
     if let Some(path) = &args.tcp_errors {
@@ -98,6 +108,10 @@ pub fn retarget_file(args: &Args) -> anyhow::Result<(Outcome, usize)> {
         })?;
     }
     Ok((Outcome::Warnings(warnings), result.frames()))
+}
+
+fn parse_ground(text: &str) -> Result<GroundMode, String> {
+    text.parse()
 }
 
 fn profile_for(args: &Options) -> anyhow::Result<Profile> {

@@ -1,7 +1,8 @@
 //! The least-squares problem of one frame: joint-angle and TCP-position terms and their
-//! Jacobians, minimised by `mmm::solve::BoundedLm` within the joint limits.
+//! Jacobians, minimised by `mmm::solve::BoundedLm` within the joint limits; with foot contacts,
+//! also the pins of the standing feet (world points) and the base offset they move.
 
-use nalgebra::{DMatrix, Matrix3, Vector3};
+use nalgebra::{DMatrix, Matrix3, Point3, Vector3};
 
 use mmm::kinematics::{FkWorkspace, KinematicTree, ModelPose};
 use mmm::solve::{LeastSquares, Prior};
@@ -31,7 +32,22 @@ pub(super) struct FrameProblem<'r> {
     pub(super) free: &'r [usize],
     pub(super) q: Vec<f64>,
     pub(super) r: Vec<f64>,
+    /// The pinned feet of this frame: robot sole point and world pin (mm).
+    pub(super) pins: Vec<(usize, Point3<f64>)>,
+    /// Residual factors of a pin (per mm): horizontal (x, y) and vertical (z).
+    pub(super) pin_factor: Vector3<f64>,
+    /// Whether the last [`BASE_OFFSET_PARAMS`] parameters are the base offset: world x, y, z (mm)
+    /// and a turn about the vertical through the base (rad).
+    pub(super) base_offset: bool,
+    /// The frame's base pose before the offset: rotation and position (world, mm).
+    pub(super) base_rotation: Matrix3<f64>,
+    pub(super) base_position_mm: Vector3<f64>,
+    /// The base rotation turned by the offset's turn, from the last residuals call.
+    pub(super) turned_rotation: Matrix3<f64>,
 }
+
+/// Parameters of the base offset: x, y, z (mm) and the turn about the vertical (rad).
+pub(super) const BASE_OFFSET_PARAMS: usize = 4;
 
 impl<'r> FrameProblem<'r> {
     pub(super) fn new(rt: &'r Retargeter) -> Self {
@@ -72,6 +88,31 @@ impl<'r> FrameProblem<'r> {
             free: &rt.free,
             q: rt.rest_q.clone(),
             r: vec![0.0; rt.pairs.len() + 3 * rt.tcps.len()],
+            pins: Vec::new(),
+            pin_factor: pin_factors(rt.contact_weight, two_l),
+            base_offset: false,
+            base_rotation: Matrix3::identity(),
+            base_position_mm: Vector3::zeros(),
+            turned_rotation: Matrix3::identity(),
+        }
+    }
+
+    /// Sets the frame's base pose (before the offset) and the pins.
+    pub(super) fn set_pins(&mut self, base: &ModelPose, pins: &[(usize, Point3<f64>)]) {
+        self.base_rotation = mmm::kinematics::rpy_matrix(base.root_rotation_rpy_rad);
+        self.base_position_mm = Vector3::from(base.root_position_mm);
+        self.pins.clear();
+        self.pins.extend_from_slice(pins);
+    }
+
+    /// The base offset within parameters `x` (zero when the problem has none).
+    fn offset(&self, x: &[f64]) -> (Vector3<f64>, Matrix3<f64>) {
+        if self.base_offset {
+            let n = self.free.len();
+            let turn = nalgebra::Rotation3::from_axis_angle(&Vector3::z_axis(), x[n + 3]);
+            (Vector3::new(x[n], x[n + 1], x[n + 2]), *turn.matrix())
+        } else {
+            (Vector3::zeros(), Matrix3::identity())
         }
     }
 
@@ -86,6 +127,7 @@ impl<'r> FrameProblem<'r> {
     /// ½‖r(x)‖² plus the prior: the solver's cost at `x`.
     pub(super) fn cost(&mut self, x: &[f64], prior: &Prior<'_>) -> f64 {
         let mut r = std::mem::take(&mut self.r);
+        r.resize(self.dims().0, 0.0);
         self.residuals(x, &mut r);
         let residual: f64 = 0.5 * r.iter().map(|v| v * v).sum::<f64>();
         self.r = r;
@@ -156,7 +198,15 @@ impl<'r> FrameProblem<'r> {
 
 impl LeastSquares for FrameProblem<'_> {
     fn dims(&self) -> (usize, usize) {
-        (self.pairs.len() + 3 * self.tcps.len(), self.free.len())
+        (
+            self.pairs.len() + 3 * self.tcps.len() + 3 * self.pins.len(),
+            self.free.len()
+                + if self.base_offset {
+                    BASE_OFFSET_PARAMS
+                } else {
+                    0
+                },
+        )
     }
 
     fn residuals(&mut self, x: &[f64], r: &mut [f64]) {
@@ -171,10 +221,19 @@ impl LeastSquares for FrameProblem<'_> {
             let d = (self.tcp_vector(k) - self.tcp_targets[k]) * self.tcp_factor[k];
             r[base + 3 * k..base + 3 * k + 3].copy_from_slice(d.as_slice());
         }
+        let base = base + 3 * self.tcps.len();
+        let (shift, turn) = self.offset(x);
+        self.turned_rotation = turn * self.base_rotation;
+        let translation = self.base_position_mm + shift;
+        for (k, (sole, pin)) in self.pins.iter().enumerate() {
+            let world = self.turned_rotation * self.ws.point_world_mm(*sole).coords + translation;
+            let d = (world - pin.coords).component_mul(&self.pin_factor);
+            r[base + 3 * k..base + 3 * k + 3].copy_from_slice(d.as_slice());
+        }
     }
 
     fn jacobian(&mut self, _x: &[f64], j: &mut [f64]) {
-        let n = self.free.len();
+        let n = self.dims().1;
         for (k, p) in self.pairs.iter().enumerate() {
             j[k * n + p.param] = self.joint_factor[k];
         }
@@ -197,6 +256,52 @@ impl LeastSquares for FrameProblem<'_> {
                         v -= self.jac[(3 * a + axis, root + d)];
                     }
                     j[row * n + col] = f * v;
+                }
+            }
+        }
+        self.pin_jacobian(base + 3 * self.tcps.len(), j);
+    }
+}
+
+/// The residual factors of a pin of weight `weight` (TCP normalisation `two_l`, mm): ½‖r‖² is
+/// `weight` times the squared horizontal distance over (2·arm)², plus [`VERTICAL_PIN_SHARE`] of
+/// that weight for the height.
+fn pin_factors(weight: f64, two_l: f64) -> Vector3<f64> {
+    let horizontal = (2.0 * weight / (two_l * two_l)).sqrt();
+    Vector3::new(
+        horizontal,
+        horizontal,
+        horizontal * VERTICAL_PIN_SHARE.sqrt(),
+    )
+}
+
+/// The weight of a pin's height relative to its horizontal position.
+const VERTICAL_PIN_SHARE: f64 = 1.0;
+
+impl FrameProblem<'_> {
+    /// The pin rows of the Jacobian from row `base` on: the base rotation times the sole's
+    /// base-frame Jacobian, and the identity for the base offset.
+    fn pin_jacobian(&self, base: usize, j: &mut [f64]) {
+        let n = self.dims().1;
+        let root = mmm::kinematics::ROOT_COLUMNS;
+        let f = self.pin_factor;
+        for (k, (sole, _)) in self.pins.iter().enumerate() {
+            for (col, &d) in self.free.iter().enumerate() {
+                let local = Vector3::from_fn(|axis, _| self.jac[(3 * sole + axis, root + d)]);
+                let world = (self.turned_rotation * local).component_mul(&f);
+                for axis in 0..3 {
+                    j[(base + 3 * k + axis) * n + col] = world[axis];
+                }
+            }
+            if self.base_offset {
+                let nf = self.free.len();
+                // d(turn · p)/d(angle) = e_z × (turn · p), p the sole relative to the base.
+                let p = self.turned_rotation * self.ws.point_world_mm(*sole).coords;
+                let dturn = Vector3::new(-p.y, p.x, 0.0).component_mul(&f);
+                for axis in 0..3 {
+                    let row = (base + 3 * k + axis) * n;
+                    j[row + nf + axis] = f[axis];
+                    j[row + nf + 3] = dturn[axis];
                 }
             }
         }

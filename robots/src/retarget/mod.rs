@@ -29,18 +29,21 @@ use std::time::Instant;
 use nalgebra::{Matrix3, Vector3};
 
 use mmm::kinematics::ModelPose;
-use mmm::solve::{BoundedLm, LmOptions, Prior};
+use mmm::solve::{BoundedLm, Bounds, LmOptions, Prior};
 use mmm::JointTrajectory;
 
+use crate::contact::{FootContacts, GroundMode};
+use crate::ground::Grounding;
 use crate::profile::RootMode;
 
+mod contact;
 mod error;
 mod frame;
 mod setup;
 
 pub use error::RetargetError;
-use frame::FrameProblem;
-pub use setup::{Human, Retargeter, ASSUMED_HUMAN_HEIGHT_M};
+use frame::{FrameProblem, BASE_OFFSET_PARAMS};
+pub use setup::{Human, Retargeter, ASSUMED_HUMAN_HEIGHT_M, DEFAULT_CONTACT_WEIGHT};
 
 pub use crate::robot_motion::{
     count_limit_violations, count_velocity_violations, RobotMotion, LIMIT_TOLERANCE,
@@ -56,8 +59,21 @@ impl Retargeter {
         }
         let columns = self.human_columns(motion);
         let n = self.robot.dof_count();
-        let params = self.free.len();
+        let contacts = self.detect_contacts(motion);
+        let pinned = contacts.as_ref().filter(|_| self.contact_weight > 0.0);
+        let nf = self.free.len();
+        let params = nf
+            + if pinned.is_some() {
+                BASE_OFFSET_PARAMS
+            } else {
+                0
+            };
         let mut problem = FrameProblem::new(self);
+        problem.base_offset = pinned.is_some();
+        let mut bounds = self.bounds_with_offset(params)?;
+        let mut pins =
+            contact::Pins::new(contacts.as_ref().map_or(0, |c| c.feet.len()), self.ground);
+        let mut fk = self.robot.tree().workspace();
         let mut lm = BoundedLm::new(LmOptions {
             max_iterations: 60,
             gtol: 1e-8,
@@ -67,7 +83,12 @@ impl Retargeter {
         })?;
         let mut human_q = vec![0.0; self.human.dof_count()];
         let mut previous = vec![0.0; params];
-        self.bounds.project(&mut previous);
+        bounds.project(&mut previous);
+        let mut prior_weights = vec![self.profile.temporal_weight; params];
+        if pinned.is_some() {
+            prior_weights[nf..nf + 3].fill(contact::OFFSET_PRIOR_WEIGHT);
+            prior_weights[nf + 3] = contact::TURN_PRIOR_WEIGHT;
+        }
         let mut out = RobotMotion {
             joints: self.robot.joint_names().map(str::to_owned).collect(),
             timesteps_s: motion.timesteps_s.clone(),
@@ -77,6 +98,7 @@ impl Retargeter {
             tcp_names: self.tcps.iter().map(|t| t.name.clone()).collect(),
             joint_term: Vec::with_capacity(frames),
             solve_time_s: 0.0,
+            contacts: contacts.clone(),
         };
         let mut candidate = vec![0.0; params];
         let mut best = vec![0.0; params];
@@ -84,11 +106,26 @@ impl Retargeter {
         for f in 0..frames {
             human_frame(&columns, motion.frame(f), &mut human_q);
             problem.set_targets(self, &human_q);
-            let prior = Prior::uniform(&previous, self.profile.temporal_weight);
+            let base = self.base_pose(motion, f);
+            if let Some(c) = pinned {
+                pins.release(c, f);
+                problem.set_pins(&base, &pins.active(c));
+                for a in 0..BASE_OFFSET_PARAMS {
+                    let v = previous[nf + a];
+                    let step = if a < 3 {
+                        contact::OFFSET_STEP_MM
+                    } else {
+                        contact::TURN_STEP_RAD
+                    };
+                    bounds.set(nf + a, v - step, v + step)?;
+                }
+            }
+            let prior = Prior::per_parameter(&previous, &prior_weights);
             let mut best_cost = f64::INFINITY;
             let full_restart = f % RESTART_EVERY == 0;
             for s in [Start::Previous, Start::Mapped, Start::Zero] {
                 self.start_point(s, &previous, &problem.joint_targets, &mut candidate);
+                bounds.project(&mut candidate);
                 // Between full restarts, another start is solved only if it already begins below
                 // the warm start's optimum (cheap: one FK); otherwise it cannot be expected to win.
                 let screened_out = !full_restart
@@ -97,19 +134,21 @@ impl Retargeter {
                 if screened_out {
                     continue;
                 }
-                let report =
-                    lm.solve_with_prior(&mut problem, &self.bounds, &prior, &mut candidate)?;
+                let report = lm.solve_with_prior(&mut problem, &bounds, &prior, &mut candidate)?;
                 if report.cost < best_cost {
                     best_cost = report.cost;
                     best.copy_from_slice(&candidate);
                 }
             }
-            previous.copy_from_slice(&best);
             let q = problem.full_q(&best).to_vec();
+            if let Some(c) = pinned {
+                self.place_pins(c, f, &base, &q, &mut best[nf..], &mut pins, &mut fk);
+            }
+            previous.copy_from_slice(&best);
             out.positions.extend_from_slice(&q);
             problem.record(self, &q, &mut out);
-            if let Some(base) = out.base.as_mut() {
-                base.push(self.base_pose(motion, f));
+            if let Some(poses) = out.base.as_mut() {
+                poses.push(offset_pose(&base, &best[nf..]));
             }
         }
         out.solve_time_s = start.elapsed().as_secs_f64();
@@ -117,32 +156,125 @@ impl Retargeter {
         Ok(out)
     }
 
-    /// Raises or lowers the floating base per frame so that the robot's lowest sole is as high
-    /// above the floor as the human's, scaled (the sole points of `ground.rs`).
+    /// The solver's bounds for `params` parameters: the joints', then (for the base offset)
+    /// unbounded until each frame sets its box.
+    fn bounds_with_offset(&self, params: usize) -> Result<Bounds, RetargetError> {
+        let mut lo = self.bounds.lo().to_vec();
+        let mut hi = self.bounds.hi().to_vec();
+        lo.resize(params, f64::NEG_INFINITY);
+        hi.resize(params, f64::INFINITY);
+        Ok(Bounds::new(lo, hi)?)
+    }
+
+    /// After frame `f` is solved: while no foot is pinned, puts a foot in contact on the floor
+    /// (`per-contact`: through the vertical base offset); then pins the feet whose contact starts.
+    #[allow(clippy::too_many_arguments)]
+    fn place_pins(
+        &self,
+        contacts: &FootContacts,
+        f: usize,
+        base: &ModelPose,
+        q: &[f64],
+        offset: &mut [f64],
+        pins: &mut contact::Pins,
+        fk: &mut mmm::kinematics::FkWorkspace,
+    ) {
+        let pose = offset_pose(base, offset);
+        let mut soles = contact::soles_world(self, contacts, &pose, q, fk);
+        if self.ground == GroundMode::PerContact && !pins.any() {
+            if let Some(lift) = contact::stance_lift_mm(contacts, f, &soles) {
+                offset[2] += lift;
+                soles.iter_mut().for_each(|p| p.z += lift);
+            }
+        }
+        pins.catch(contacts, f, &soles);
+    }
+
+    /// Places the motion on the floor by the ground mode: `per-contact` per frame (the lowest
+    /// sole in contact on z = 0, or without contact the lowest sole as high above the floor as
+    /// the human's, scaled: the sole points of `ground.rs`), `lowest` by one shift (the lowest
+    /// sole over the contact frames, or over all frames without contacts, on z = 0), `keep` not.
     fn ground(&self, motion: &JointTrajectory, out: &mut RobotMotion) {
-        let (Some(grounding), Some(base)) = (&self.grounding, out.base.as_mut()) else {
+        let (Some(grounding), Some(_)) = (&self.grounding, out.base.as_ref()) else {
             return;
         };
+        let lifts: Vec<f64> = match self.ground {
+            GroundMode::Keep => return,
+            GroundMode::Lowest => {
+                let shift = self.lowest_shift_mm(grounding, out);
+                vec![shift; out.frames()]
+            }
+            GroundMode::PerContact => self.per_frame_lifts_mm(grounding, motion, out),
+        };
+        if let Some(base) = out.base.as_mut() {
+            for (pose, lift) in base.iter_mut().zip(lifts) {
+                pose.root_position_mm[2] += lift;
+            }
+        }
+    }
+
+    /// The shift of `lowest`: minus the lowest sole over the contact frames (all frames without
+    /// contacts), mm.
+    fn lowest_shift_mm(&self, grounding: &Grounding, out: &RobotMotion) -> f64 {
+        let mut ws = self.robot.tree().workspace();
+        let mut lowest = f64::INFINITY;
+        let base = out.base.as_deref().unwrap_or_default();
+        for (f, pose) in base.iter().enumerate() {
+            self.robot
+                .tree()
+                .forward_points(pose, out.frame(f), &mut ws);
+            for (k, (_, _, sole)) in grounding.feet().enumerate() {
+                let in_contact = out
+                    .contacts
+                    .as_ref()
+                    .is_none_or(|c| c.feet.get(k).is_some_and(|foot| foot.stance[f]));
+                if in_contact {
+                    lowest = lowest.min(ws.point_world_mm(sole).z);
+                }
+            }
+        }
+        if lowest.is_finite() {
+            -lowest
+        } else {
+            0.0
+        }
+    }
+
+    /// The lifts of `per-contact`, per frame, mm.
+    fn per_frame_lifts_mm(
+        &self,
+        grounding: &Grounding,
+        motion: &JointTrajectory,
+        out: &RobotMotion,
+    ) -> Vec<f64> {
         let columns = self.human_columns(motion);
         let robot = self.robot.tree();
         let mut ws = (self.human.workspace(), robot.workspace());
         let mut human_q = vec![0.0; self.human.dof_count()];
-        let n = self.robot.dof_count();
-        for (f, pose) in base.iter_mut().enumerate().take(motion.frames()) {
-            human_frame(&columns, motion.frame(f), &mut human_q);
-            let q = &out.positions[f * n..(f + 1) * n];
-            let lift = grounding.lift_mm(
-                &self.human,
-                &human_root(motion, f),
-                &human_q,
-                robot,
-                pose,
-                q,
-                self.position_scale,
-                &mut ws,
-            );
-            pose.root_position_mm[2] += lift;
+        let base = out.base.as_deref().unwrap_or_default();
+        let mut lifts = Vec::with_capacity(base.len());
+        for (f, pose) in base.iter().enumerate().take(motion.frames()) {
+            let q = out.frame(f);
+            let stance = out.contacts.as_ref().and_then(|c| {
+                let soles = contact::soles_world(self, c, pose, q, &mut ws.1);
+                contact::stance_lift_mm(c, f, &soles)
+            });
+            let lift = stance.unwrap_or_else(|| {
+                human_frame(&columns, motion.frame(f), &mut human_q);
+                grounding.lift_mm(
+                    &self.human,
+                    &human_root(motion, f),
+                    &human_q,
+                    robot,
+                    pose,
+                    q,
+                    self.position_scale,
+                    &mut ws,
+                )
+            });
+            lifts.push(lift);
         }
+        lifts
     }
 
     /// Retargets a joint trajectory as `mmm retarget` does: [`Retargeter::run`], then with
@@ -206,18 +338,19 @@ impl Retargeter {
             .collect()
     }
 
+    /// A start point of the solve; the base offset (past the joints) always starts from the
+    /// previous frame's. The caller projects it into the frame's bounds.
     fn start_point(&self, start: Start, previous: &[f64], targets: &[f64], x: &mut [f64]) {
+        x.copy_from_slice(previous);
         match start {
-            Start::Previous => x.copy_from_slice(previous),
-            Start::Zero => x.iter_mut().for_each(|v| *v = 0.0),
+            Start::Previous => {}
+            Start::Zero => x[..self.free.len()].iter_mut().for_each(|v| *v = 0.0),
             Start::Mapped => {
-                x.copy_from_slice(previous);
                 for (pair, t) in self.pairs.iter().zip(targets) {
                     x[pair.param] = *t;
                 }
             }
         }
-        self.bounds.project(x);
     }
 
     /// The floating base at frame `f` in the MMM world: the human root position scaled (height
@@ -235,6 +368,21 @@ impl Retargeter {
         let r = mmm::kinematics::rpy_matrix(human.root_rotation_rpy_rad) * self.align.transpose();
         ModelPose::new([p.x, p.y, p.z], matrix_rpy(&r))
     }
+}
+
+/// `base` moved by the offset `offset` (world x, y, z in mm, then a turn about the vertical in
+/// rad; empty: none).
+fn offset_pose(base: &ModelPose, offset: &[f64]) -> ModelPose {
+    let mut pose = *base;
+    for (p, o) in pose.root_position_mm.iter_mut().zip(offset) {
+        *p += o;
+    }
+    if let Some(&turn) = offset.get(3) {
+        let r = mmm::kinematics::rpy_matrix(base.root_rotation_rpy_rad);
+        let turned = nalgebra::Rotation3::from_axis_angle(&Vector3::z_axis(), turn).matrix() * r;
+        pose.root_rotation_rpy_rad = matrix_rpy(&turned);
+    }
+    pose
 }
 
 /// The human root pose at frame `f` (mm, rpy rad); missing or NaN values are 0.

@@ -7,6 +7,7 @@ use mmm::kinematics::{AttachedPoint, KinematicTree, ModelPose};
 use mmm::solve::Bounds;
 
 use super::error::RetargetError;
+use crate::contact::{ContactThresholds, GroundMode};
 use crate::ground::{FootTcp, Grounding};
 use crate::profile::{Profile, RootMode, Scale};
 use crate::robot::Robot;
@@ -69,7 +70,20 @@ pub struct Retargeter {
     pub(super) rest_q: Vec<f64>,
     /// Sole points of the feet, when the robot has a floating base and feet.
     pub(super) grounding: Option<Grounding>,
+    /// How the motion is placed on the floor.
+    pub(super) ground: GroundMode,
+    /// Weight of the stance-foot pins (0: contacts detected and reported, feet not pinned).
+    pub(super) contact_weight: f64,
+    /// Thresholds of the contact detection on the human's soles.
+    pub(super) contact_thresholds: ContactThresholds,
 }
+
+/// Weight of the stance-foot pins relative to the TCP term (1: a pin error of d mm costs as much
+/// as a TCP error of d mm of a profile with `tcp_weight = 1` and one TCP). Chosen on the corpus
+/// walk (BENCHMARKS.md): 0.1 cuts foot skate 11–13× on G1 and H1 with the mean TCP error
+/// 0.3–6 % worse; 1 cuts it 40–50× but costs H1 22 % (its feet follow the human's within 1 mm
+/// without pins, so every mm the pins take counts).
+pub const DEFAULT_CONTACT_WEIGHT: f64 = 0.1;
 
 impl Retargeter {
     /// Resolves the profile's names against the human model and the robot.
@@ -90,6 +104,7 @@ impl Retargeter {
                 let feet: Vec<FootTcp> = tcps
                     .iter()
                     .map(|t| FootTcp {
+                        name: t.name.clone(),
                         human_point: t.human,
                         robot_point: t.robot,
                     })
@@ -160,7 +175,35 @@ impl Retargeter {
             free,
             rest_q,
             grounding,
+            ground: GroundMode::default(),
+            contact_weight: DEFAULT_CONTACT_WEIGHT,
+            contact_thresholds: ContactThresholds::default(),
         })
+    }
+
+    /// The same retargeter placing the motion on the floor by `mode` (default
+    /// [`GroundMode::PerContact`]).
+    pub fn with_ground(mut self, mode: GroundMode) -> Retargeter {
+        self.ground = mode;
+        self
+    }
+
+    /// The same retargeter with stance-foot pins of weight `weight` (≥ 0; 0 turns them off,
+    /// contacts are still detected and measured; default [`DEFAULT_CONTACT_WEIGHT`]).
+    pub fn with_contact_weight(mut self, weight: f64) -> Retargeter {
+        self.contact_weight = weight.max(0.0);
+        self
+    }
+
+    /// The same retargeter detecting contacts with `thresholds`.
+    pub fn with_contact_thresholds(mut self, thresholds: ContactThresholds) -> Retargeter {
+        self.contact_thresholds = thresholds;
+        self
+    }
+
+    /// How the motion is placed on the floor.
+    pub fn ground_mode(&self) -> GroundMode {
+        self.ground
     }
 
     /// The robot with the TCP points attached.
