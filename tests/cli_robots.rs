@@ -5,6 +5,14 @@ use std::path::Path;
 mod common;
 use common::{json, mmm, s};
 
+/// The contact fields, after `joint_term_mean`, for robots with feet (not ARMAR-III).
+const CONTACT_FIELDS: [&str; 4] = [
+    "foot_skate_mm_per_s",
+    "ground_penetration_mm_max",
+    "float_mm_max",
+    "contact_share",
+];
+
 const REPORT_FIELDS: [&str; 9] = [
     "robot",
     "frames",
@@ -183,7 +191,11 @@ fn retarget_the_fixture_to_every_shipped_robot() {
             .map(String::as_str)
             .collect();
         // The fields in its order, then the per-frame curves for `mmm plot`.
-        assert_eq!(keys[..keys.len() - 1], REPORT_FIELDS, "{robot}");
+        let mut expected = REPORT_FIELDS.to_vec();
+        if robot != "armar3" {
+            expected.splice(8..8, CONTACT_FIELDS);
+        }
+        assert_eq!(keys[..keys.len() - 1], expected, "{robot}");
         assert_eq!(keys.last(), Some(&"per_frame"), "{robot}");
         assert_eq!(doc["robot"], robot);
         assert_eq!(doc["limit_violations"], 0, "{robot}");
@@ -204,6 +216,60 @@ fn retarget_the_fixture_to_every_shipped_robot() {
             doc["dofs"].as_u64().expect("dofs")
         );
     }
+}
+
+#[test]
+fn retarget_places_the_feet_by_the_ground_mode_and_reports_contact() {
+    let dir = tempfile::tempdir().expect("tmp");
+    let output = dir.path().join("g1.xml");
+    let report = dir.path().join("r.json");
+    for mode in ["keep", "lowest", "per-contact"] {
+        let out = mmm(&[
+            "retarget",
+            s(&fixture_motion()),
+            "--robot",
+            "g1",
+            "--ground",
+            mode,
+            "-o",
+            s(&output),
+            "--report",
+            s(&report),
+        ]);
+        assert!(
+            out.status.success(),
+            "{mode}: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let doc: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(&report).expect("report")).expect("json");
+        // The fixture stands: both feet in contact throughout, none sunk into the floor.
+        assert!(
+            doc["contact_share"].as_f64().expect("share") > 0.95,
+            "{mode}"
+        );
+        let penetration = doc["ground_penetration_mm_max"]
+            .as_f64()
+            .expect("penetration");
+        if mode != "keep" {
+            assert!(penetration < 5.0, "{mode}: {penetration}");
+        }
+        assert!(doc["foot_skate_mm_per_s"].as_f64().expect("skate") >= 0.0);
+        assert!(doc["float_mm_max"].as_f64().expect("float") >= 0.0);
+        // The robot motion reads back.
+        mmm::xml::read(&output).expect("robot motion reads back");
+    }
+    let out = mmm(&[
+        "retarget",
+        s(&fixture_motion()),
+        "--robot",
+        "g1",
+        "--ground",
+        "floor",
+        "-o",
+        s(&output),
+    ]);
+    assert_eq!(out.status.code(), Some(2));
 }
 
 #[test]
