@@ -27,7 +27,11 @@ fn main() {
     let motion = mmm_robots::retarget::human_motion(&file).unwrap();
     let (human, _) = mmm_robots::retarget::Human::for_motion(motion);
     let t = motion.joint_trajectory();
-    println!("| robot | skate before → after, mm/s | ratio | TCP mean before → after, mm | penetration, mm | float, mm | contact share | limit violations |");
+    println!(
+        "| robot | skate before → after, mm/s | ratio | TCP mean before → after, mm | \
+         penetration max before → after, mm | float max before → after, mm | contact share | \
+         limit violations after |"
+    );
     for name in &args {
         let model = mmm_robots::models::shipped(name).unwrap();
         let rt = model
@@ -50,14 +54,17 @@ fn main() {
         }
         let skate = |r: &RetargetReport| r.foot_skate_mm_per_s.unwrap_or(f64::NAN);
         println!(
-            "| {name} | {:.1} → {:.1} | {:.1}× | {:.1} → {:.1} ({:+.1} %) | {:.1} | {:.1} | {:.2} | {} |",
+            "| {name} | {:.1} → {:.1} | {:.1}× | {:.1} → {:.1} ({:+.1} %) | {:.1} → {:.1} | \
+             {:.1} → {:.1} | {:.2} | {} |",
             skate(&before),
             skate(&after),
             skate(&before) / skate(&after),
             before.tcp_error_mm_mean,
             after.tcp_error_mm_mean,
             100.0 * (after.tcp_error_mm_mean / before.tcp_error_mm_mean - 1.0),
+            before.ground_penetration_mm_max.unwrap_or(f64::NAN),
             after.ground_penetration_mm_max.unwrap_or(f64::NAN),
+            before.float_mm_max.unwrap_or(f64::NAN),
             after.float_mm_max.unwrap_or(f64::NAN),
             after.contact_share.unwrap_or(f64::NAN),
             after.limit_violations,
