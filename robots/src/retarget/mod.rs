@@ -20,9 +20,13 @@
 //! (`robot_frame = "x_forward"`, the default); Simox robots such as ARMAR-III use MMM's axes
 //! (`robot_frame = "mmm"`). The robot moves in the human's world: its floating base follows the
 //! human root's path, scaled by `position_scale` about the world origin, with the same heading
-//! (the robot's forward axis where the human's +y points), and its base height is set per frame
-//! so that its lowest sole is as high above the floor z = 0 as the human's (scaled; see
-//! the sole points of `ground.rs`).
+//! (the robot's forward axis where the human's +y points), and it is placed on the floor z = 0 by
+//! the [`GroundMode`] (default: per frame, the lowest foot in contact on the floor; see the sole
+//! points of `ground.rs`).
+//!
+//! Foot contacts are detected on the human (`crate::contact`); a foot in contact is pinned to its
+//! touch-down point (world) by a term of the per-frame problem, with a base offset and turn the
+//! solver may move (see `contact.rs` in this module).
 
 use std::time::Instant;
 
