@@ -218,24 +218,24 @@ fn retarget_the_fixture_to_every_shipped_robot() {
     }
 }
 
+/// `mmm retarget` of the fixture onto the G1 with `--ground mode`, writing `output` and `report`.
+fn retarget_fixture_on_the_ground(
+    mode: &str,
+    output: &Path,
+    report: &Path,
+) -> std::process::Output {
+    let fixture = fixture_motion();
+    let args = ["retarget", s(&fixture), "--robot", "g1", "--ground", mode];
+    mmm(&[&args[..], &["-o", s(output), "--report", s(report)]].concat())
+}
+
 #[test]
 fn retarget_places_the_feet_by_the_ground_mode_and_reports_contact() {
     let dir = tempfile::tempdir().expect("tmp");
     let output = dir.path().join("g1.xml");
     let report = dir.path().join("r.json");
     for mode in ["keep", "lowest", "per-contact"] {
-        let out = mmm(&[
-            "retarget",
-            s(&fixture_motion()),
-            "--robot",
-            "g1",
-            "--ground",
-            mode,
-            "-o",
-            s(&output),
-            "--report",
-            s(&report),
-        ]);
+        let out = retarget_fixture_on_the_ground(mode, &output, &report);
         assert!(
             out.status.success(),
             "{mode}: {}",
@@ -243,32 +243,16 @@ fn retarget_places_the_feet_by_the_ground_mode_and_reports_contact() {
         );
         let doc: serde_json::Value =
             serde_json::from_str(&std::fs::read_to_string(&report).expect("report")).expect("json");
+        let field = |name: &str| doc[name].as_f64().unwrap_or(f64::NAN);
         // The fixture stands: both feet in contact throughout, none sunk into the floor.
-        assert!(
-            doc["contact_share"].as_f64().expect("share") > 0.95,
-            "{mode}"
-        );
-        let penetration = doc["ground_penetration_mm_max"]
-            .as_f64()
-            .expect("penetration");
+        assert!(field("contact_share") > 0.95, "{mode}");
         if mode != "keep" {
-            assert!(penetration < 5.0, "{mode}: {penetration}");
+            assert!(field("ground_penetration_mm_max") < 5.0, "{mode}");
         }
-        assert!(doc["foot_skate_mm_per_s"].as_f64().expect("skate") >= 0.0);
-        assert!(doc["float_mm_max"].as_f64().expect("float") >= 0.0);
-        // The robot motion reads back.
+        assert!(field("foot_skate_mm_per_s") >= 0.0 && field("float_mm_max") >= 0.0);
         mmm::xml::read(&output).expect("robot motion reads back");
     }
-    let out = mmm(&[
-        "retarget",
-        s(&fixture_motion()),
-        "--robot",
-        "g1",
-        "--ground",
-        "floor",
-        "-o",
-        s(&output),
-    ]);
+    let out = retarget_fixture_on_the_ground("floor", &output, &report);
     assert_eq!(out.status.code(), Some(2));
 }
 
