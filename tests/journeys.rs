@@ -328,7 +328,10 @@ fn an_opensim_trc_is_read_y_up_and_its_export_reads_back() {
     }
     let g1 = dir.path().join("g1.xml");
     let report = dir.path().join("g1.json");
-    run(
+    // The subject walks in a frame that moves with it: its standing heel (75 mm up) moves at
+    // 1.1 m/s in the TRC itself, so no foot stands still on the floor; the feet are not pinned,
+    // which is a `data_dropped` warning (exit 3).
+    let out = run(
         &[
             "retarget",
             s(&walk),
@@ -339,7 +342,12 @@ fn an_opensim_trc_is_read_y_up_and_its_export_reads_back() {
             "--report",
             s(&report),
         ],
-        &[0],
+        &[3],
+    );
+    assert!(
+        stderr(&out).contains("warning[data_dropped]"),
+        "{}",
+        stderr(&out)
     );
     let file = read(&g1);
     let pose = file.motions[0].model_pose().expect("floating base");

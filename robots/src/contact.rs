@@ -14,8 +14,8 @@
 //! - gaps in a contact and contacts shorter than [`ContactThresholds::min_duration_s`] are
 //!   dropped, so single-frame flickers neither start nor end one.
 //!
-//! The human's floor is the 5th percentile of the lowest sole per frame: recorded motions do not
-//! put the floor exactly at z = 0 (the KIT walk `00001` stands 10–20 mm above or below it).
+//! The human's floor is the 5th percentile of the lowest sole per frame: a recorded motion need
+//! not put its floor exactly at z = 0, and a few frames of marker noise must not set it.
 
 use std::str::FromStr;
 
@@ -90,7 +90,8 @@ impl ContactThresholds {
     /// below 75 mm/s; at heel-off it rises through 15–45 mm at 50–170 mm/s, then swings 40–190 mm
     /// high at 350–3,200 mm/s. Entering needs a sole below 15 mm and 100 mm/s; leaving, one above
     /// 25 mm or 200 mm/s, so the contact ends as the heel rises (a pin on a rising heel would pull
-    /// it back down against the leg's target); 0.1 s is a fifth of the shortest stance.
+    /// it back down against the leg's target); 0.1 s is well under the walk's shortest stance
+    /// (about 0.6 s) and drops one- to nine-frame flickers at 100 Hz.
     pub const WALKING: ContactThresholds = ContactThresholds {
         enter_height_mm: 15.0,
         leave_height_mm: 25.0,

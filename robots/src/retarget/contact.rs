@@ -51,7 +51,8 @@ impl Retargeter {
             _ if !legged => return None,
             None => "the profile has no foot TCP: foot contacts not detected, feet not pinned",
             Some(c) if !(0..result.frames()).any(|f| c.any(f)) => {
-                "no foot is ever in contact with the floor: feet not pinned"
+                "no foot ever stands still on the floor (a treadmill, or a frame moving with the \
+                 subject?): foot contacts not detected, feet not pinned"
             }
             Some(_) => return None,
         };
