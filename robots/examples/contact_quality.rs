@@ -1,5 +1,5 @@
 //! Foot contact with and without the stance-foot pins, per robot, on one motion (the corpus walk
-//! KIT 00001 by default): `cargo run --release -p mmm-robots --example contact_quality --
+//! KIT 00001 by default): `cargo run -p mmm-robots --example contact_quality --
 //! [MOTION.xml] [ROBOT...]`. Prints one Markdown table row per robot (BENCHMARKS.md).
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 

@@ -21,11 +21,6 @@ use std::str::FromStr;
 
 use nalgebra::Point3;
 
-use mmm::kinematics::ModelPose;
-
-use crate::robot_motion::RobotMotion;
-use crate::Robot;
-
 /// How a robot motion is placed on the floor (`--ground`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum GroundMode {
@@ -222,7 +217,8 @@ pub fn horizontal_distance(a: &Point3<f64>, b: &Point3<f64>) -> f64 {
     (a.xy() - b.xy()).norm()
 }
 
-/// How well a robot motion keeps its contact feet still and on the floor.
+/// How well a robot motion keeps its contact feet still and on the floor (computed by
+/// `report::contact_quality`).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ContactQuality {
     /// Mean horizontal speed of the sole of a foot in contact (over consecutive contact frames
@@ -234,59 +230,6 @@ pub struct ContactQuality {
     pub float_mm_max: f64,
     /// Share of foot·frames in contact.
     pub contact_share: f64,
-}
-
-/// The contact quality of `motion` (its base and joints, its contacts) on `robot` (the
-/// retargeter's robot, which holds the sole points); `None` without contacts or a floating base.
-pub fn quality(robot: &Robot, motion: &RobotMotion) -> Option<ContactQuality> {
-    let contacts = motion.contacts.as_ref()?;
-    let base = motion.base.as_ref()?;
-    let tracks = sole_tracks(robot, motion, base, contacts);
-    let (mut skate_sum, mut skate_pairs) = (0.0, 0usize);
-    let (mut penetration, mut float) = (0.0f64, 0.0f64);
-    for (foot, track) in contacts.feet.iter().zip(&tracks) {
-        for (f, p) in track.iter().enumerate() {
-            penetration = penetration.max(-p.z);
-            if !foot.stance[f] {
-                continue;
-            }
-            float = float.max(p.z);
-            let dt = f
-                .checked_sub(1)
-                .filter(|&g| foot.stance[g])
-                .map(|g| (g, motion.timesteps_s[f] - motion.timesteps_s[g]));
-            if let Some((g, dt)) = dt.filter(|(_, dt)| *dt > 0.0) {
-                skate_sum += horizontal_distance(p, &track[g]) / dt;
-                skate_pairs += 1;
-            }
-        }
-    }
-    Some(ContactQuality {
-        foot_skate_mm_per_s: skate_sum / skate_pairs.max(1) as f64,
-        ground_penetration_mm_max: penetration,
-        float_mm_max: float,
-        contact_share: contacts.share(),
-    })
-}
-
-/// Per foot, its sole point in the world at every frame, mm.
-fn sole_tracks(
-    robot: &Robot,
-    motion: &RobotMotion,
-    base: &[ModelPose],
-    contacts: &FootContacts,
-) -> Vec<Vec<Point3<f64>>> {
-    let tree = robot.tree();
-    let mut ws = tree.workspace();
-    let frames = motion.frames().min(base.len());
-    let mut tracks = vec![Vec::with_capacity(frames); contacts.feet.len()];
-    for (f, pose) in base.iter().enumerate().take(frames) {
-        tree.forward_points(pose, motion.frame(f), &mut ws);
-        for (track, foot) in tracks.iter_mut().zip(&contacts.feet) {
-            track.push(ws.point_world_mm(foot.sole_point));
-        }
-    }
-    tracks
 }
 
 #[cfg(test)]

@@ -20,7 +20,7 @@
 //!   pose per frame after FK, missing samples held), for viewers and exports.
 //! - [`smooth`]: an optional trajectory QP (clarabel) enforcing velocity limits and removing jitter.
 //! - [`contact`]: foot contacts detected on the human's soles, the `--ground` modes, and the
-//!   contact quality of a robot motion (foot skate, penetration, float).
+//!   contact quality figures (foot skate, penetration, float; computed by [`report`]).
 //! - [`robot_motion`]: the retargeted motion, its limit checks, and its MMM and CSV files;
 //!   [`robot_of_motion`] finds the robot a robot motion names (the inverse of
 //!   [`RobotSource::model_path`]).

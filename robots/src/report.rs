@@ -6,6 +6,11 @@
 
 use serde::ser::{Serialize, SerializeMap, Serializer};
 
+use nalgebra::Point3;
+
+use mmm::kinematics::ModelPose;
+
+use crate::contact::{horizontal_distance, ContactQuality, FootContacts};
 use crate::robot_motion::{count_limit_violations, count_velocity_violations, RobotMotion};
 use crate::Robot;
 
@@ -64,7 +69,7 @@ impl Serialize for PerFrame {
 impl RetargetReport {
     /// The report of `motion`, retargeted onto `robot`.
     pub fn of(robot: &Robot, motion: &RobotMotion) -> RetargetReport {
-        let contact = crate::contact::quality(robot, motion);
+        let contact = contact_quality(robot, motion);
         RetargetReport {
             robot: robot.name().to_string(),
             frames: motion.frames(),
@@ -82,6 +87,59 @@ impl RetargetReport {
             per_frame: per_frame(motion),
         }
     }
+}
+
+/// The contact quality of `motion` (its base and joints, its contacts) on `robot` (the
+/// retargeter's robot, which holds the sole points); `None` without contacts or a floating base.
+pub fn contact_quality(robot: &Robot, motion: &RobotMotion) -> Option<ContactQuality> {
+    let contacts = motion.contacts.as_ref()?;
+    let base = motion.base.as_ref()?;
+    let tracks = sole_tracks(robot, motion, base, contacts);
+    let (mut skate_sum, mut skate_pairs) = (0.0, 0usize);
+    let (mut penetration, mut float) = (0.0f64, 0.0f64);
+    for (foot, track) in contacts.feet.iter().zip(&tracks) {
+        for (f, p) in track.iter().enumerate() {
+            penetration = penetration.max(-p.z);
+            if !foot.stance[f] {
+                continue;
+            }
+            float = float.max(p.z);
+            let dt = f
+                .checked_sub(1)
+                .filter(|&g| foot.stance[g])
+                .map(|g| (g, motion.timesteps_s[f] - motion.timesteps_s[g]));
+            if let Some((g, dt)) = dt.filter(|(_, dt)| *dt > 0.0) {
+                skate_sum += horizontal_distance(p, &track[g]) / dt;
+                skate_pairs += 1;
+            }
+        }
+    }
+    Some(ContactQuality {
+        foot_skate_mm_per_s: skate_sum / skate_pairs.max(1) as f64,
+        ground_penetration_mm_max: penetration,
+        float_mm_max: float,
+        contact_share: contacts.share(),
+    })
+}
+
+/// Per foot, its sole point in the world at every frame, mm.
+fn sole_tracks(
+    robot: &Robot,
+    motion: &RobotMotion,
+    base: &[ModelPose],
+    contacts: &FootContacts,
+) -> Vec<Vec<Point3<f64>>> {
+    let tree = robot.tree();
+    let mut ws = tree.workspace();
+    let frames = motion.frames().min(base.len());
+    let mut tracks = vec![Vec::with_capacity(frames); contacts.feet.len()];
+    for (f, pose) in base.iter().enumerate().take(frames) {
+        tree.forward_points(pose, motion.frame(f), &mut ws);
+        for (track, foot) in tracks.iter_mut().zip(&contacts.feet) {
+            track.push(ws.point_world_mm(foot.sole_point));
+        }
+    }
+    tracks
 }
 
 fn per_frame(motion: &RobotMotion) -> PerFrame {
