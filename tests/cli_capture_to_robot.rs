@@ -34,14 +34,38 @@ fn assert_both_stages(path: &Path, marker_set: &str) {
     assert!(fit["rms_mm_mean"].as_f64().is_some() && fit["warnings"].is_object());
 }
 
-/// `mmm retarget CAPTURE` to each robot, exit `code`, checked against the human `mmm convert`
-/// fits from the same capture with the same flags.
-fn capture_to_robots(capture: &Path, flags: &[&str], marker_set: &str, code: i32) {
+/// The warning kind of a motion whose feet never stand still (a treadmill, a glide): the feet
+/// are not pinned.
+const FEET_NOT_PINNED: &str = "warning[data_dropped]";
+
+/// How a retargeting of a motion must end: exit 0, or exit 3 with the feet-not-pinned warning.
+#[derive(Clone, Copy, PartialEq)]
+enum Stance {
+    Found,
+    NeverStill,
+}
+
+/// `mmm retarget INPUT…`, ending as `stance` says.
+fn run_retarget(args: &[&str], stance: Stance) {
+    match stance {
+        Stance::Found => {
+            run(args, &[0]);
+        }
+        Stance::NeverStill => {
+            let out = run(args, &[3]);
+            assert!(stderr(&out).contains(FEET_NOT_PINNED), "{}", stderr(&out));
+        }
+    }
+}
+
+/// `mmm retarget CAPTURE` to each robot, checked against the human `mmm convert` fits from the
+/// same capture with the same flags (exit 0).
+fn capture_to_robots(capture: &Path, flags: &[&str], marker_set: &str, stance: Stance) {
     let dir = tempfile::tempdir().expect("tmp");
     let human = dir.path().join("human.xml");
     run(
         &[&["convert", s(capture), "-o", s(&human)], flags].concat(),
-        &[code],
+        &[0],
     );
     let path = assert_upright_on_the_floor(&human);
     let repo = Path::new(env!("CARGO_MANIFEST_DIR"));
@@ -60,13 +84,13 @@ fn capture_to_robots(capture: &Path, flags: &[&str], marker_set: &str, code: i32
             flags,
         ]
         .concat();
-        run(&args, &[code]);
+        run_retarget(&args, stance);
         run(&["validate", s(&xml)], &[0]);
         assert_both_stages(&json, marker_set);
         assert_robot_follows(name, &xml, &json, &path);
         // The robot motion of the fitted file is the same: one fit, one code path.
         let again = dir.path().join(format!("{name}-again.xml"));
-        run(&retarget(&human, &again, &robot), &[0]);
+        run_retarget(&retarget(&human, &again, &robot), stance);
         assert_same_robot_motion(&xml, &again);
     }
 }
@@ -116,7 +140,7 @@ fn a_vicon_c3d_goes_to_g1_and_h1_in_one_command() {
     let Some(c3d) = corpus("c3d/pig/PiG_Motion-FlatFoot-Full.c3d") else {
         return;
     };
-    capture_to_robots(&c3d, &[], "plug-in-gait", 0);
+    capture_to_robots(&c3d, &[], "plug-in-gait", Stance::Found);
 }
 
 /// OpenSim's subject01 walk: the physical checks with the 31 markers its Gait10dof18musc IK
@@ -130,11 +154,16 @@ fn an_opensim_trc_goes_to_g1_and_h1() {
         return;
     };
     let set = "opensim-gait10dof18musc";
-    capture_to_robots(&trc, &["--marker-set", set], set, 0);
+    // The subject walks on a treadmill (its standing heels move at 1.1 m/s in the TRC itself):
+    // no contact to pin, which the retargeting says.
+    capture_to_robots(&trc, &["--marker-set", set], set, Stance::NeverStill);
     let dir = tempfile::tempdir().expect("tmp");
     let (xml, json) = (dir.path().join("g1.xml"), dir.path().join("g1.json"));
     let args = ["retarget", s(&trc), "--robot", "g1", "-o", s(&xml)];
-    run(&[&args[..], &["--report", s(&json)]].concat(), &[0]);
+    run_retarget(
+        &[&args[..], &["--report", s(&json)]].concat(),
+        Stance::NeverStill,
+    );
     assert_both_stages(&json, "opensim-gait2392");
 }
 
@@ -143,7 +172,7 @@ fn a_cmu_bvh_goes_to_g1_and_h1_with_its_joint_centres() {
     let Some(bvh) = corpus("bvh/pybvh__cmu_12_01_walk.bvh") else {
         return;
     };
-    capture_to_robots(&bvh, &["--bvh-unit", "cmu"], "cmu-bvh", 0);
+    capture_to_robots(&bvh, &["--bvh-unit", "cmu"], "cmu-bvh", Stance::Found);
     // Without the unit it is guessed: the same motion, with a warning and exit 3.
     let dir = tempfile::tempdir().expect("tmp");
     let xml = dir.path().join("g1.xml");
@@ -259,7 +288,11 @@ fn a_mixamo_bvh_fixture_goes_to_the_g1() {
         "--report",
         s(&json),
     ];
-    run(&[&args[..], &["--bvh-unit", "cm"]].concat(), &[0]);
+    // A glide: the feet never stand still, so they are not pinned (exit 3 with that warning).
+    run_retarget(
+        &[&args[..], &["--bvh-unit", "cm"]].concat(),
+        Stance::NeverStill,
+    );
     assert_both_stages(&json, "mixamo");
     assert_eq!(report(&json)["frames"], 30);
     assert_robot_follows("g1", &xml, &json, &path);
@@ -281,6 +314,7 @@ fn a_mixamo_bvh_fixture_goes_to_the_g1() {
         "-o",
         s(&batch),
     ];
-    run(&[&args[..], &["--bvh-unit", "cm", "-q"]].concat(), &[0]);
+    // (-q: the summary line only, which counts the file "with warnings": exit 3.)
+    run(&[&args[..], &["--bvh-unit", "cm", "-q"]].concat(), &[3]);
     assert_robot_follows("g1", &batch.join("glide.xml"), &json, &path);
 }

@@ -5,6 +5,14 @@ use std::path::Path;
 mod common;
 use common::{json, mmm, s};
 
+/// The contact fields, after `joint_term_mean`, for robots with feet (not ARMAR-III).
+const CONTACT_FIELDS: [&str; 4] = [
+    "foot_skate_mm_per_s",
+    "ground_penetration_mm_max",
+    "float_mm_max",
+    "contact_share",
+];
+
 const REPORT_FIELDS: [&str; 9] = [
     "robot",
     "frames",
@@ -183,7 +191,11 @@ fn retarget_the_fixture_to_every_shipped_robot() {
             .map(String::as_str)
             .collect();
         // The fields in its order, then the per-frame curves for `mmm plot`.
-        assert_eq!(keys[..keys.len() - 1], REPORT_FIELDS, "{robot}");
+        let mut expected = REPORT_FIELDS.to_vec();
+        if robot != "armar3" {
+            expected.splice(8..8, CONTACT_FIELDS);
+        }
+        assert_eq!(keys[..keys.len() - 1], expected, "{robot}");
         assert_eq!(keys.last(), Some(&"per_frame"), "{robot}");
         assert_eq!(doc["robot"], robot);
         assert_eq!(doc["limit_violations"], 0, "{robot}");
@@ -204,6 +216,44 @@ fn retarget_the_fixture_to_every_shipped_robot() {
             doc["dofs"].as_u64().expect("dofs")
         );
     }
+}
+
+/// `mmm retarget` of the fixture onto the G1 with `--ground mode`, writing `output` and `report`.
+fn retarget_fixture_on_the_ground(
+    mode: &str,
+    output: &Path,
+    report: &Path,
+) -> std::process::Output {
+    let fixture = fixture_motion();
+    let args = ["retarget", s(&fixture), "--robot", "g1", "--ground", mode];
+    mmm(&[&args[..], &["-o", s(output), "--report", s(report)]].concat())
+}
+
+#[test]
+fn retarget_places_the_feet_by_the_ground_mode_and_reports_contact() {
+    let dir = tempfile::tempdir().expect("tmp");
+    let output = dir.path().join("g1.xml");
+    let report = dir.path().join("r.json");
+    for mode in ["keep", "lowest", "per-contact"] {
+        let out = retarget_fixture_on_the_ground(mode, &output, &report);
+        assert!(
+            out.status.success(),
+            "{mode}: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let doc: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(&report).expect("report")).expect("json");
+        let field = |name: &str| doc[name].as_f64().unwrap_or(f64::NAN);
+        // The fixture stands: both feet in contact throughout, none sunk into the floor.
+        assert!(field("contact_share") > 0.95, "{mode}");
+        if mode != "keep" {
+            assert!(field("ground_penetration_mm_max") < 5.0, "{mode}");
+        }
+        assert!(field("foot_skate_mm_per_s") >= 0.0 && field("float_mm_max") >= 0.0);
+        mmm::xml::read(&output).expect("robot motion reads back");
+    }
+    let out = retarget_fixture_on_the_ground("floor", &output, &report);
+    assert_eq!(out.status.code(), Some(2));
 }
 
 #[test]
