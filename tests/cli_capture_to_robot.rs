@@ -16,7 +16,7 @@ const RETARGET_FIELDS: [&str; 4] = ["robot", "frames", "limit_violations", "tcp_
 /// The shipped MuJoCo Menagerie G1, given as a file (not by name) with the G1 profile (the
 /// profile beside it names the robot `g1_mjcf`, the MJCF model itself `g1_29dof_rev_1_0`).
 const G1_MJCF: &str = "robots/models/g1_mjcf/g1.xml";
-const G1_PROFILE: &str = "robots/models/g1/profile.toml";
+const G1_PROFILE: &str = "robots/models/g1_mjcf/profile.toml";
 
 fn report(path: &Path) -> serde_json::Value {
     serde_json::from_slice(&std::fs::read(path).expect("report")).expect("json")

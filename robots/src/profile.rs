@@ -285,7 +285,14 @@ impl Profile {
         };
         let mut names = vec![stem(robot.name())];
         match robot.source() {
-            RobotSource::File(p) => names.push(stem(&p.to_string_lossy())),
+            RobotSource::File(p) => {
+                names.push(stem(&p.to_string_lossy()));
+                // A shipped model given by its path (`robots/models/g1_mjcf/g1.xml`) is named
+                // by its folder, as when it is given by name.
+                if let Some(folder) = p.parent().and_then(Path::file_name) {
+                    names.push(stem(&folder.to_string_lossy()));
+                }
+            }
             RobotSource::Embedded(p) => {
                 names.push(stem(&p.to_string_lossy()));
                 // Shipped models live in `<name>/…`: the directory is the shipped name.
@@ -405,5 +412,14 @@ mod tests {
         let anonymous =
             Profile::from_toml("[[tcp]]\nname = \"h\"\nmmm = \"a\"\nrobot = \"b\"\n", "p").unwrap();
         assert_eq!(anonymous.check_robot(&robot), Ok(()));
+    }
+
+    /// A shipped model given by its path keeps its shipped name (the folder).
+    #[test]
+    fn a_shipped_model_given_by_its_path_takes_its_profile() {
+        let path = concat!(env!("CARGO_MANIFEST_DIR"), "/models/g1_mjcf/g1.xml");
+        let robot = crate::load_robot(path, crate::urdf::MimicMode::Enforce).unwrap();
+        let shipped = crate::models::shipped("g1_mjcf").unwrap();
+        assert_eq!(shipped.load_profile().unwrap().check_robot(&robot), Ok(()));
     }
 }
