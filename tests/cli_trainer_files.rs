@@ -188,41 +188,49 @@ fn options_that_do_not_apply_are_usage_errors() {
     assert!(stderr(&out).contains("broken.npz"), "{}", stderr(&out));
 }
 
-/// A KIT walk from the corpus (an MMM file: BVH to robot in one command is not there yet) to the
-/// MuJoCo G1's npz at 50 fps, as trainers get it: upright in every frame (torso above pelvis
-/// above both ankles), a foot on the floor (the lower ankle's median height within 30 mm of its
-/// height when the robot stands at its profile's base height), walking the human's way (pelvis
-/// heading within 10° of the human root's), and accepted by numpy and MuJoCo.
+/// A KIT walk (MMM) and the CMU walk (BVH, fitted and retargeted in one command) from the corpus
+/// to the MuJoCo G1's npz at 50 fps, as trainers get them.
 #[test]
-fn a_kit_walk_becomes_the_npz_trainers_load() {
-    let Some(walk) = mmm_testdata::corpus("mmm/legacy_kitml/00001_mmm.xml") else {
+fn corpus_walks_become_the_npz_trainers_load() {
+    let (Some(kit), Some(cmu)) = (
+        mmm_testdata::corpus("mmm/legacy_kitml/00001_mmm.xml"),
+        mmm_testdata::corpus("bvh/pybvh__cmu_12_01_walk.bvh"),
+    ) else {
         return;
     };
     let dir = tempfile::tempdir().unwrap();
-    let out = dir.path().join("walk_g1.npz");
+    let human = dir.path().join("cmu_human.xml");
     run(
-        &[
-            "retarget",
-            s(&walk),
-            "--robot",
-            "g1_mjcf",
-            "-o",
-            s(&out),
-            "--fps",
-            "50",
-        ],
+        &["convert", s(&cmu), "-o", s(&human), "--bvh-unit", "cmu"],
         0,
     );
-    let a = read_npz(&out);
+    for (input, human, extra) in [
+        (&kit, &kit, &[][..]),
+        (&cmu, &human, &["--bvh-unit", "cmu"][..]),
+    ] {
+        let out = dir.path().join("walk_g1.npz");
+        let args = ["retarget", s(input), "--robot", "g1_mjcf", "-o", s(&out)];
+        run(&[&args[..], &["--fps", "50"], extra].concat(), 0);
+        assert_walks_like_the_human(&read_npz(&out), human);
+        check_with_mujoco(&out);
+    }
+}
+
+/// The journey checks on an npz: upright in every frame (torso above pelvis above both ankles), a
+/// foot on the floor (the lower ankle's median height within 30 mm of its height when the robot
+/// stands at its profile's base height), walking the human's way (pelvis heading within 10° of
+/// the human root's in the MMM file `human`).
+fn assert_walks_like_the_human(a: &npz::MotionNpz, human: &Path) {
     let body = |name: &str| a.body_names.iter().position(|n| n == name).unwrap();
     let z = |f: usize, b: usize| f64::from(a.body_pos_w[(f * a.bodies + b) * 3 + 2]);
     let (pelvis, torso) = (body("pelvis"), body("torso_link"));
     let ankles = [body("left_ankle_roll_link"), body("right_ankle_roll_link")];
     for f in 0..a.frames {
-        let low = ankles.iter().map(|&b| z(f, b)).fold(f64::MIN, f64::max);
+        let high = ankles.iter().map(|&b| z(f, b)).fold(f64::MIN, f64::max);
         assert!(
-            z(f, torso) > z(f, pelvis) && z(f, pelvis) > low,
-            "frame {f}: not upright"
+            z(f, torso) > z(f, pelvis) && z(f, pelvis) > high,
+            "{}: frame {f}: not upright",
+            human.display()
         );
     }
     let standing_ankle_m = standing_ankle_height_m();
@@ -233,7 +241,8 @@ fn a_kit_walk_becomes_the_npz_trainers_load() {
     let median = lower[lower.len() / 2];
     assert!(
         (median - standing_ankle_m).abs() <= 0.030,
-        "the lower ankle is at {median:.3} m, standing {standing_ankle_m:.3} m"
+        "{}: the lower ankle is at {median:.3} m, standing {standing_ankle_m:.3} m",
+        human.display()
     );
     let path = |f: usize| {
         let i = (f * a.bodies + pelvis) * 3;
@@ -241,20 +250,22 @@ fn a_kit_walk_becomes_the_npz_trainers_load() {
     };
     let (first, last) = (path(0), path(a.frames - 1));
     let robot_heading = (last[1] - first[1]).atan2(last[0] - first[0]);
-    let human = mmm::xml::read(&walk).unwrap();
-    let root = human.motions[0]
-        .joint_trajectory()
-        .root_position_mm
+    let file = mmm::xml::read(human).unwrap();
+    let motion = file
+        .motions
+        .iter()
+        .find(|m| m.kind() == mmm::MotionKind::Human)
         .unwrap();
+    let root = motion.joint_trajectory().root_position_mm.unwrap();
     let (h0, h1) = (root[0], root[root.len() - 1]);
     let human_heading = (h1[1] - h0[1]).atan2(h1[0] - h0[0]);
     let turn = (robot_heading - human_heading).rem_euclid(std::f64::consts::TAU);
     let turn = turn.min(std::f64::consts::TAU - turn).to_degrees();
     assert!(
         turn <= 10.0,
-        "the robot's path turns {turn:.1}° from the human's"
+        "{}: the robot's path turns {turn:.1}° from the human's",
+        human.display()
     );
-    check_with_mujoco(&out);
 }
 
 /// The G1's ankle roll links above the floor when it stands straight at its profile's base

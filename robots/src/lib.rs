@@ -21,6 +21,8 @@
 //! - [`smooth`]: an optional trajectory QP (clarabel) enforcing velocity limits and removing jitter.
 //! - [`tracking`]: robot motions as the arrays RL motion-tracking trainers load (base, joints,
 //!   every body's world pose and velocity by FK, resampled to a rate) and back.
+//! - [`contact`]: foot contacts detected on the human's soles, the `--ground` modes, and the
+//!   contact quality figures (foot skate, penetration, float; computed by [`report`]).
 //! - [`robot_motion`]: the retargeted motion, its limit checks, and its MMM and CSV files;
 //!   [`robot_of_motion`] finds the robot a robot motion names (the inverse of
 //!   [`RobotSource::model_path`]).
@@ -40,6 +42,7 @@
 //! ```
 
 pub mod configuration;
+pub mod contact;
 mod file_error;
 pub mod fuzz;
 mod ground;

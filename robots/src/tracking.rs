@@ -367,6 +367,7 @@ pub fn robot_motion_file(
         tcp_names: Vec::new(),
         joint_term: Vec::new(),
         solve_time_s: 0.0,
+        contacts: None,
     };
     Ok(motion.to_motion_file(robot.name(), &robot.source().model_path()))
 }
