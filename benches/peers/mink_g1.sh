@@ -2,7 +2,7 @@
 # Our retargeter and PyPI mink (differential IK, as GMR drives it) side by side on the G1 MJCF, on
 # the same targets, scored by one evaluator (benches/peers/mink_g1.py). Both on one core.
 #
-#   benches/peers/mink_g1.sh [MOTION.xml ...]    (default: the walk of ../shared/corpus)
+#   benches/peers/mink_g1.sh [MOTION.xml|CAPTURE ...]    (default: the walk of ../shared/corpus)
 #   RETARGET_ARGS='--smooth' benches/peers/mink_g1.sh   (extra options of our retarget)
 #
 # Needs a release build (`cargo build --release`), ../shared beside the repo, and installs mink,
@@ -27,7 +27,11 @@ motions=("$@")
 printf '%-24s %9s %9s %12s %12s %12s %12s %7s %7s\n' motion "ours f/s" "mink f/s" \
   "ours TCP mm" "mink TCP mm" "ours skate" "mink skate" "ours lv" "mink lv"
 for motion in "${motions[@]}"; do
-  name=$(basename "$motion" .xml)
+  name=$(basename "$motion"); name=${name%.*}
+  if [ "${motion##*.}" != xml ]; then  # a capture or BVH: fitted first, as mmm retarget does
+    $mmm convert "$motion" -o "$work/$name.xml" >/dev/null 2>&1 || [ $? = 3 ]
+    motion=$work/$name.xml
+  fi
   taskset -c 0 $mmm retarget "$motion" --robot g1_mjcf -o "$work/$name.robot.xml" \
     --report "$work/$name.report.json" ${RETARGET_ARGS:-} >/dev/null 2>&1 || [ $? = 3 ]
   $mmm convert "$motion" -o "$work/$name.human_angles.csv" --csv angles >/dev/null 2>&1 || [ $? = 3 ]

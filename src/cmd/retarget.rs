@@ -35,7 +35,8 @@ pub struct Args {
 /// The options of a retargeting besides input and output, shared with `mmm batch retarget`.
 #[derive(clap::Args, Clone)]
 pub struct Options {
-    /// A shipped robot (`mmm robots` lists them), a .urdf file or a Simox .xml file.
+    /// A shipped robot (`mmm robots` lists them), a .urdf file, a MuJoCo MJCF .xml or a Simox
+    /// .xml file (told apart by their root element).
     #[arg(long)]
     pub robot: String,
     /// The robot profile (TOML); shipped robots have one built in.
