@@ -32,18 +32,21 @@ for motion in "${motions[@]}"; do
     $mmm convert "$motion" -o "$work/$name.xml" >/dev/null 2>&1 || [ $? = 3 ]
     motion=$work/$name.xml
   fi
-  taskset -c 0 $mmm retarget "$motion" --robot g1_mjcf -o "$work/$name.robot.xml" \
-    --report "$work/$name.report.json" ${RETARGET_ARGS:-} >/dev/null 2>&1 || [ $? = 3 ]
+  for run in 1 2 3 4 5; do  # our frames/s: the median of 5 runs (one run's figure is noisy)
+    taskset -c 0 $mmm retarget "$motion" --robot g1_mjcf -o "$work/$name.robot.xml" \
+      --report "$work/$name.report.$run.json" ${RETARGET_ARGS:-} >/dev/null 2>&1 || [ $? = 3 ]
+  done
   $mmm convert "$motion" -o "$work/$name.human_angles.csv" --csv angles >/dev/null 2>&1 || [ $? = 3 ]
   $mmm convert "$motion" -o "$work/$name.human_joints.csv" --csv joint-positions >/dev/null 2>&1 || [ $? = 3 ]
   $mmm convert "$work/$name.robot.xml" -o "$work/$name.robot.csv" --csv angles >/dev/null
   taskset -c 0 $venv/bin/python benches/peers/mink_g1.py "$work/g1.xml" "$work/$name.human_angles.csv" \
     "$work/$name.human_joints.csv" "$work/$name.robot.csv" "$work/$name.peer.json" >/dev/null
-  $venv/bin/python - "$work/$name.report.json" "$work/$name.peer.json" "$name" <<'EOF'
-import json, sys
-ours, peer, name = json.load(open(sys.argv[1])), json.load(open(sys.argv[2])), sys.argv[3]
+  $venv/bin/python - "$work/$name" "$work/$name.peer.json" "$name" <<'EOF'
+import json, statistics, sys
+stem, peer, name = sys.argv[1], json.load(open(sys.argv[2])), sys.argv[3]
+fps = statistics.median(json.load(open(f"{stem}.report.{run}.json"))["frames_per_second"] for run in range(1, 6))
 o, m = peer["ours"], peer["mink"]
-print(f"{name:<24} {ours['frames_per_second']:9.0f} {m['frames_per_second']:9.0f} "
+print(f"{name:<24} {fps:9.0f} {m['frames_per_second']:9.0f} "
       f"{o['tcp_error_mm_mean']:5.1f} ({o['tcp_error_mm_p95']:4.1f}) {m['tcp_error_mm_mean']:5.1f} ({m['tcp_error_mm_p95']:4.1f}) "
       f"{o['foot_skate_mm_per_s']:12.1f} {m['foot_skate_mm_per_s']:12.1f} {o['limit_violations']:7d} {m['limit_violations']:7d}")
 EOF
