@@ -14,8 +14,9 @@
 //! - gaps in a contact and contacts shorter than [`ContactThresholds::min_duration_s`] are
 //!   dropped, so single-frame flickers neither start nor end one.
 //!
-//! The human's floor is the 5th percentile of the lowest sole per frame: a recorded motion need
-//! not put its floor exactly at z = 0, and a few frames of marker noise must not set it.
+//! The human's floor at a frame is the 5th percentile of the lowest sole per frame within 0.5 s
+//! of it: a recorded motion need not put its floor exactly at z = 0 nor keep it level (a fitted
+//! capture's floor drifts), and a few frames of marker noise must not set it.
 
 use std::str::FromStr;
 

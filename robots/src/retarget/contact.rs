@@ -79,12 +79,16 @@ impl Retargeter {
                 track.push(ws.point_world_mm(*human_sole));
             }
         }
-        let floor_mm = human_floor_mm(&tracks);
+        let floor_mm = human_floor_mm(&tracks, &motion.timesteps_s);
         let feet = feet
             .iter()
             .zip(&tracks)
             .map(|((name, _, robot_sole), track)| {
-                let heights: Vec<f64> = track.iter().map(|p| p.z - floor_mm).collect();
+                let heights: Vec<f64> = track
+                    .iter()
+                    .zip(&floor_mm)
+                    .map(|(p, floor)| p.z - floor)
+                    .collect();
                 let speeds = contact::horizontal_speeds(track, &motion.timesteps_s);
                 FootContact {
                     name: (*name).to_owned(),
@@ -102,18 +106,40 @@ impl Retargeter {
     }
 }
 
-/// The human's floor height: the 5th percentile of the lowest sole per frame (robust to a few
-/// frames of marker noise; in a walk the lowest sole is nearly always a standing one), mm.
-fn human_floor_mm(tracks: &[Vec<Point3<f64>>]) -> f64 {
+/// How far around a frame the human's floor height is taken from, s: within it a walking or
+/// standing subject has a foot on the floor (walking, at least one foot always stands).
+const FLOOR_HALF_WINDOW_S: f64 = 0.5;
+
+/// The human's floor height at each frame, mm: the 5th percentile of the lowest sole per frame
+/// within [`FLOOR_HALF_WINDOW_S`] of it (robust to a few frames of marker noise). A local floor
+/// rather than one height for the motion, because fitted captures drift: the CMU walk's
+/// standing ankles sink 30 mm over its 3 m, so one floor put the first steps' soles above the
+/// contact threshold.
+fn human_floor_mm(tracks: &[Vec<Point3<f64>>], timesteps_s: &[f64]) -> Vec<f64> {
     let frames = tracks.iter().map(Vec::len).min().unwrap_or(0);
     let lowest: Vec<f64> = (0..frames)
         .map(|f| tracks.iter().map(|t| t[f].z).fold(f64::INFINITY, f64::min))
-        .filter(|z| z.is_finite())
         .collect();
-    if lowest.is_empty() {
-        return 0.0;
-    }
-    mmm::stats::quantile(&lowest, 0.05)
+    let (mut first, mut end) = (0, 0);
+    let mut window = Vec::new();
+    (0..frames)
+        .map(|f| {
+            let t = timesteps_s[f];
+            while timesteps_s[first] < t - FLOOR_HALF_WINDOW_S {
+                first += 1;
+            }
+            while end < frames && timesteps_s[end] <= t + FLOOR_HALF_WINDOW_S {
+                end += 1;
+            }
+            window.clear();
+            window.extend(lowest[first..end].iter().copied().filter(|z| z.is_finite()));
+            if window.is_empty() {
+                0.0
+            } else {
+                mmm::stats::quantile(&window, 0.05)
+            }
+        })
+        .collect()
 }
 
 /// The pins of one retargeting as it goes through the frames.
@@ -199,4 +225,30 @@ pub(super) fn stance_lift_mm(
         .map(|(_, p)| p.z)
         .fold(f64::INFINITY, f64::min);
     lowest.is_finite().then_some(-lowest)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// On a floor that sinks 30 mm over the motion (as the fitted CMU walk's does), the local
+    /// floor follows it: a standing sole is at 0 mm above it at the start and at the end.
+    #[test]
+    fn the_floor_is_local_to_each_frame() {
+        let timesteps_s: Vec<f64> = (0..300).map(|f| f as f64 / 100.0).collect();
+        let floor = |f: usize| -30.0 * f as f64 / 299.0;
+        // One foot stands while the other swings 100 mm high, alternating every 0.5 s.
+        let foot = |phase: usize| -> Vec<Point3<f64>> {
+            (0..300)
+                .map(|f| {
+                    let up = if (f / 50) % 2 == phase { 100.0 } else { 0.0 };
+                    Point3::new(0.0, 0.0, floor(f) + up)
+                })
+                .collect()
+        };
+        let local = human_floor_mm(&[foot(0), foot(1)], &timesteps_s);
+        for f in [0, 150, 299] {
+            assert!((local[f] - floor(f)).abs() < 6.0, "frame {f}: {}", local[f]);
+        }
+    }
 }
