@@ -79,6 +79,29 @@ fn a_retargeted_motion_as_npz_holds_the_joints_and_reads_back() {
     for (a, b) in again.positions.iter().zip(&k.positions) {
         assert!((a - b).abs() < 1e-6);
     }
+    // Read back onto another model with the same joints (the G1 with a thigh 5 cm longer), the
+    // npz's bodies are not where that model's FK puts them: a `contradicted` warning, exit 3.
+    let urdf = Path::new(env!("CARGO_MANIFEST_DIR")).join("robots/models/g1/g1_29dof_rev_1_0.urdf");
+    let longer = std::fs::read_to_string(urdf).unwrap().replace(
+        r#"<origin xyz="-0.078273 0.0021489 -0.17734" rpy="0 0.1749 0"/>"#,
+        r#"<origin xyz="-0.078273 0.0021489 -0.22734" rpy="0 0.1749 0"/>"#,
+    );
+    let other = dir.path().join("g1_longer.urdf");
+    std::fs::write(&other, longer).unwrap();
+    let out = mmm(&[
+        "convert",
+        s(&npz_path),
+        "-o",
+        s(&back),
+        "--robot",
+        s(&other),
+    ]);
+    assert_eq!(out.status.code(), Some(3), "{}", stderr(&out));
+    assert!(
+        stderr(&out).contains("warning[contradicted]"),
+        "{}",
+        stderr(&out)
+    );
     // What `mmm retarget -o X.npz` writes is the same file as the conversion's.
     let direct = dir.path().join("direct.npz");
     retarget_wave("g1", &direct, &[], 0);

@@ -131,6 +131,7 @@ pub fn read(
     let bytes = mmm::file::read_regular(path, npz::MAX_MEMBER_BYTES)
         .with_context(|| format!("reading {}", path.display()))?;
     let mut warnings = Vec::new();
+    let mut npz_bodies = None;
     let (fps, base, joint_pos) = match format {
         TrackingFormat::Npz => {
             if fps.is_some() {
@@ -144,7 +145,9 @@ pub fn read(
                 "joint and body velocities and the other bodies' poses are not kept: the MMM \
                  motion holds the base and the joints (FK gives the bodies again)",
             );
-            npz_frames(path, &file, robot, &mut warnings)?
+            let frames = npz_frames(path, &file, robot, &mut warnings)?;
+            npz_bodies = Some(file);
+            frames
         }
         TrackingFormat::UnitreeCsv => {
             let text = String::from_utf8_lossy(&bytes);
@@ -182,7 +185,59 @@ pub fn read(
         }
     };
     let file = tracking::robot_motion_file(robot, fps, &base, &joint_pos)?;
+    if let Some(npz) = &npz_bodies {
+        warnings.extend(check_bodies(path, npz, robot, &file.motions[0])?);
+    }
     Ok((file, warnings))
+}
+
+/// How far (m) an npz body may be from where our FK puts it: float32 holds a few metres to
+/// about 1e-7 m, so anything beyond this is another robot or model, not rounding.
+const BODY_TOLERANCE_M: f64 = 1e-3;
+
+/// The npz's body poses against our FK of its base and joints: a `Contradicted` warning when a
+/// body of the robot is off by more than [`BODY_TOLERANCE_M`] (the npz was made for another
+/// robot, or another version of its model, than `--robot`) or when the npz has none of them.
+fn check_bodies(
+    path: &Path,
+    npz: &MotionNpz,
+    robot: &Robot,
+    motion: &Motion,
+) -> anyhow::Result<Option<Warning>> {
+    let (ours, _) = TrackingMotion::of_motion(robot, motion, Some(npz.fps))?;
+    let mut worst: Option<(f64, &str, usize)> = None;
+    let mut compared = 0;
+    for (b, name) in ours.bodies.iter().enumerate() {
+        let Some(column) = npz.body_names.iter().position(|n| n == name) else {
+            continue;
+        };
+        compared += 1;
+        for f in 0..npz.frames.min(ours.frames()) {
+            let at = (f * npz.bodies + column) * 3;
+            let theirs =
+                Vector3::from_iterator(npz.body_pos_w[at..at + 3].iter().map(|&v| f64::from(v)));
+            let off = (ours.body_pos_m[f * ours.bodies.len() + b] - theirs).norm();
+            if worst.is_none_or(|(w, _, _)| off > w) {
+                worst = Some((off, name, f));
+            }
+        }
+    }
+    let message = match worst {
+        _ if compared == 0 && !npz.body_names.is_empty() => format!(
+            "{}: none of its bodies is a body of robot {}: made for another robot?",
+            path.display(),
+            robot.name()
+        ),
+        Some((off, name, f)) if off > BODY_TOLERANCE_M => format!(
+            "{}: body '{name}' at frame {f} is {:.1} mm from where robot {}'s FK puts it \
+             (joint_pos and the base): made for another robot or model?",
+            path.display(),
+            off * 1000.0,
+            robot.name()
+        ),
+        _ => return Ok(None),
+    };
+    Ok(Some(Warning::new(WarningKind::Contradicted, message)))
 }
 
 /// An npz's rate, base (its root body) and joints in the robot's DoF order.
