@@ -8,7 +8,7 @@
 //! ```
 
 use mmm::kinematics::{ModelPose, ROOT_COLUMNS};
-use mmm_fit::marker_set::without_subject;
+use mmm_fit::marker_set::label_column;
 use mmm_fit::{fit, FitOptions, MarkerSet};
 use nalgebra::Vector3;
 
@@ -37,13 +37,7 @@ fn main() {
     let columns: Vec<usize> = tree
         .points()
         .iter()
-        .map(|p| {
-            markers
-                .labels
-                .iter()
-                .position(|l| without_subject(l) == p.name)
-                .expect("label")
-        })
+        .map(|p| label_column(&markers.labels, &p.name).expect("label"))
         .collect();
     let mut ws = tree.workspace();
     let n = tree.point_count();

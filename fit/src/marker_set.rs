@@ -676,6 +676,16 @@ pub fn without_subject(label: &str) -> &str {
     label.split_once(':').map_or(label, |(_, marker)| marker)
 }
 
+/// The column of `marker` among capture `labels`, their subject prefixes ignored.
+///
+/// ```
+/// let labels = ["Ann:LASI".to_owned(), "Ann:RASI".to_owned()];
+/// assert_eq!(mmm_fit::marker_set::label_column(&labels, "RASI"), Some(1));
+/// ```
+pub fn label_column(labels: &[String], marker: &str) -> Option<usize> {
+    labels.iter().position(|l| without_subject(l) == marker)
+}
+
 /// Labels are compared trimmed and ignoring ASCII case.
 fn same_label(a: &str, b: &str) -> bool {
     a.trim().eq_ignore_ascii_case(b.trim())

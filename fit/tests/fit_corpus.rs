@@ -5,7 +5,7 @@
 
 use mmm::kinematics::{KinematicTree, Limits, ROOT_COLUMNS};
 use mmm::MarkerSensor;
-use mmm_fit::marker_set::without_subject;
+use mmm_fit::marker_set::label_column;
 use mmm_fit::solver::{FrameFit, FrameSolver};
 use mmm_fit::{calibrate_on, fit, Fit, FitOptions, MarkerSet};
 
@@ -257,12 +257,7 @@ fn kit_observations(markers: &MarkerSensor, tree: &KinematicTree) -> Vec<Vec<Opt
     let columns: Vec<Option<usize>> = tree
         .points()
         .iter()
-        .map(|p| {
-            markers
-                .labels
-                .iter()
-                .position(|l| without_subject(l) == p.name)
-        })
+        .map(|p| label_column(&markers.labels, &p.name))
         .collect();
     (0..markers.frames())
         .map(|f| {
