@@ -1,0 +1,1 @@
+//! Continuous left-right hidden Markov models and common key points.
