@@ -1,1 +1,0 @@
-//! Continuous left-right hidden Markov models and common key points.
