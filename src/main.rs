@@ -39,6 +39,8 @@ enum Command {
     View(cmd::view::Args),
     /// Plot joint angles over time, or the per-frame errors of a report, as SVG or PNG.
     Plot(cmd::plot::Args),
+    /// HMM common key points of several demonstrations, and the generalised motion through them.
+    Keypoints(cmd::keypoints::Args),
     /// Write the embedded example motion and what the suite makes of it into a folder.
     Demo(cmd::demo::Args),
 }
@@ -63,6 +65,7 @@ fn main() {
         Command::Batch(args) => cmd::batch::run(args),
         Command::View(args) => cmd::view::run(args),
         Command::Plot(args) => cmd::plot::run(args),
+        Command::Keypoints(args) => cmd::keypoints::run(args),
     };
     std::process::exit(exit::report(outcome));
 }

@@ -50,6 +50,7 @@ pub fn role(command: &str, id: &str) -> Option<Role> {
         ("retarget", "output") => one(RETARGET_FORMATS),
         ("plot", "output") => one(PLOT_FORMATS),
         ("handover synthesize", "output") => one(&["xml"]),
+        ("keypoints", "output") => one(&["xml"]),
         ("view", "output") => any(true),
         // The build prints its summary on stdout.
         ("handover build", "output") => any(false),

@@ -9,6 +9,7 @@ pub mod fit;
 pub mod handover;
 pub mod info;
 pub mod input;
+pub mod keypoints;
 pub mod model;
 pub mod plot;
 pub mod retarget;
