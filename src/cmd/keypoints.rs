@@ -7,7 +7,9 @@ use std::path::{Path, PathBuf};
 use anyhow::{bail, Context};
 use mmm::{Motion, Warning, WarningKind};
 use mmm_primitives::hmm::{GaussianHmm, TrainOptions, MIN_COVARIANCE};
-use mmm_primitives::keypoints::{self, CommonKeyPoints, Demonstration, KeyPointError, LearnOptions};
+use mmm_primitives::keypoints::{
+    self, CommonKeyPoints, Demonstration, KeyPointError, LearnOptions,
+};
 use serde_json::{json, Value};
 
 use super::input;
@@ -29,7 +31,12 @@ pub struct Args {
     #[arg(long, value_parser = clap::value_parser!(u16).range(1..=200))]
     pub states: Option<u16>,
     /// Joints to use, comma-separated (default: the joints every demonstration has).
-    #[arg(long, value_delimiter = ',', value_name = "LIST", conflicts_with = "markers")]
+    #[arg(
+        long,
+        value_delimiter = ',',
+        value_name = "LIST",
+        conflicts_with = "markers"
+    )]
     pub joints: Vec<String>,
     /// Work on these recorded markers (mm) instead of joint angles, comma-separated.
     #[arg(long, value_delimiter = ',', value_name = "LIST")]
@@ -151,10 +158,18 @@ fn choose_channels(
         bail!(
             "the demonstrations share no joint ({} has {}); for marker-only motions give --markers",
             path.display(),
-            if joint_sets[0].is_empty() { "none" } else { "others" }
+            if joint_sets[0].is_empty() {
+                "none"
+            } else {
+                "others"
+            }
         );
     }
-    let mut dropped: Vec<&String> = joint_sets.iter().flatten().filter(|j| !shared.contains(j)).collect();
+    let mut dropped: Vec<&String> = joint_sets
+        .iter()
+        .flatten()
+        .filter(|j| !shared.contains(j))
+        .collect();
     dropped.sort();
     dropped.dedup();
     if !dropped.is_empty() {
@@ -298,7 +313,11 @@ fn name_demo(e: KeyPointError, demos: &[Demo]) -> anyhow::Error {
 
 /// The generalised motion as an MMM 2.0 file: a `Kinematic` sensor (with the first
 /// demonstration's model) or a `MoCapMarker` sensor.
-fn generalised_motion(learnt: &CommonKeyPoints, channels: &Channels, first: &Motion) -> mmm::MotionFile {
+fn generalised_motion(
+    learnt: &CommonKeyPoints,
+    channels: &Channels,
+    first: &Motion,
+) -> mmm::MotionFile {
     let (times, values) = learnt.reproduce();
     let info = mmm::SensorInfo {
         version: Some("1.0".into()),
