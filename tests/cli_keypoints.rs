@@ -9,6 +9,7 @@
 use std::path::{Path, PathBuf};
 
 use mmm::{MotionFile, Sensor};
+use mmm_primitives::keypoints::time_normalised_rms;
 use serde_json::Value;
 
 mod common;
@@ -255,4 +256,266 @@ fn marker_demonstrations_with_gaps_warn_and_validate() {
     assert!(end[1] > 900.0, "ends near the demonstrations' end: {end:?}");
     let o = run(&["keypoints", s(&a), "-o", s(&out), "--markers", "Q"], &[1]);
     assert!(stderr(&o).contains("no marker Q"), "{}", stderr(&o));
+}
+
+/// `(times, frames × channels)` of a file's motion (`motion` or the first) on `channels`: joint
+/// names, or `<marker>_x|_y|_z` of recorded markers.
+fn channel_samples(path: &Path, motion: Option<&str>, channels: &[String]) -> (Vec<f64>, Vec<f64>) {
+    let file = read(path);
+    let m = match motion {
+        Some(name) => file.motion(name).unwrap(),
+        None => &file.motions[0],
+    };
+    if let Some(markers) = m.markers().filter(|_| channels[0].ends_with("_x")) {
+        let mut values = Vec::new();
+        for f in 0..markers.frames() {
+            for c in channels.chunks(3) {
+                let label = c[0].trim_end_matches("_x");
+                let i = mmm_fit::marker_set::label_column(&markers.labels, label).unwrap();
+                values.extend(markers.position_mm(f, i).unwrap());
+            }
+        }
+        return (markers.timesteps_s.clone(), values);
+    }
+    let trajectory = m.joint_trajectory();
+    let columns: Vec<usize> = channels
+        .iter()
+        .map(|j| trajectory.joint_index(j).unwrap())
+        .collect();
+    let values = (0..trajectory.frames())
+        .flat_map(|f| columns.iter().map(move |&c| (f, c)))
+        .map(|(f, c)| trajectory.frame(f)[c])
+        .collect();
+    (trajectory.timesteps_s, values)
+}
+
+/// Leave each demonstration out in turn, learn from the others, and measure the time-normalised
+/// RMS distance of the held-back demonstration to the generalised motion and to each training
+/// demonstration. Returns the means over the folds: (generalised, average training demonstration).
+fn leave_one_out(demos: &[PathBuf], args: &[&str], motion: Option<&str>, dir: &Path) -> (f64, f64) {
+    let (mut generalised_sum, mut training_sum) = (0.0, 0.0);
+    for k in 0..demos.len() {
+        let training: Vec<PathBuf> = demos
+            .iter()
+            .enumerate()
+            .filter(|(i, _)| *i != k)
+            .map(|(_, p)| p.clone())
+            .collect();
+        let out = dir.join(format!("generalised_{k}.xml"));
+        let report = keypoints(&training, &out, args, &[0, 3]);
+        let channels: Vec<String> = report["channels"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|c| c.as_str().unwrap().to_owned())
+            .collect();
+        let n = channels.len();
+        let held = channel_samples(&demos[k], motion, &channels);
+        let g = channel_samples(&out, None, &channels);
+        let to_generalised = time_normalised_rms((&g.0, &g.1), (&held.0, &held.1), n, 100);
+        let to_training: Vec<f64> = training
+            .iter()
+            .map(|p| {
+                let t = channel_samples(p, motion, &channels);
+                time_normalised_rms((&t.0, &t.1), (&held.0, &held.1), n, 100)
+            })
+            .collect();
+        let mean_training = to_training.iter().sum::<f64>() / to_training.len() as f64;
+        println!(
+            "held back {}: generalised {to_generalised:.4}, training demonstrations {mean_training:.4} \
+             (common key points {})",
+            demos[k].file_name().unwrap().to_string_lossy(),
+            report["common_key_points"].as_array().unwrap().len()
+        );
+        generalised_sum += to_generalised;
+        training_sum += mean_training;
+    }
+    let n = demos.len() as f64;
+    (generalised_sum / n, training_sum / n)
+}
+
+/// KTH handovers of one pair (P2, session 1): the receiver's (taker's) right hand marker.
+#[test]
+fn handover_receiver_hand_generalises_over_trials() {
+    let Some(kth) = mmm_testdata::corpus("handover/kth_stl_handovers/learning_data") else {
+        return;
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let mut csvs: Vec<PathBuf> = std::fs::read_dir(&kth)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| {
+            p.file_name()
+                .unwrap()
+                .to_string_lossy()
+                .starts_with("P2_S1_")
+        })
+        .collect();
+    csvs.sort();
+    let demos: Vec<PathBuf> = csvs
+        .iter()
+        .take(10)
+        .map(|csv| {
+            let xml = dir
+                .path()
+                .join(csv.file_name().unwrap())
+                .with_extension("xml");
+            run(&["convert", s(csv), "-o", s(&xml), "--markers-only"], &[0]);
+            xml
+        })
+        .collect();
+    let args = ["--motion", "taker", "--markers", "RHand"];
+    let report = keypoints(&demos, &dir.path().join("all.xml"), &args, &[0]);
+    run(&["validate", s(&dir.path().join("all.xml"))], &[0]);
+    assert_hmmlearn_agrees(&dir.path().join("all.json"));
+    assert!(!report["common_key_points"].as_array().unwrap().is_empty());
+    let (generalised, training) = leave_one_out(&demos, &args, Some("taker"), dir.path());
+    println!(
+        "KTH P2_S1 taker RHand, {} trials, leave-one-out: generalised {generalised:.1} mm, \
+         average training trial {training:.1} mm",
+        demos.len()
+    );
+    assert!(generalised < training, "{generalised} vs {training}");
+}
+
+/// The strides of the Plug-in Gait walk (right foot strike to right foot strike), fitted.
+#[test]
+fn walk_strides_generalise() {
+    let Some(c3d) = mmm_testdata::corpus("c3d/pig/PiG_Motion-FlatFoot-Full.c3d") else {
+        return;
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let fitted = dir.path().join("walk.xml");
+    run(
+        &[
+            "convert",
+            s(&c3d),
+            "-o",
+            s(&fitted),
+            "--marker-set",
+            "plug-in-gait",
+        ],
+        &[0],
+    );
+    let file = read(&fitted);
+    let human = common::journey::human(&file);
+    let strikes: Vec<f64> = human
+        .events()
+        .unwrap()
+        .events
+        .iter()
+        .filter(|e| e.label == "Foot Strike" && e.context == "Right")
+        .map(|e| e.time_s)
+        .collect();
+    assert!(strikes.len() >= 4, "{strikes:?}");
+    let demos: Vec<PathBuf> = strikes
+        .windows(2)
+        .enumerate()
+        .map(|(i, w)| {
+            let path = dir.path().join(format!("stride_{i}.xml"));
+            write(&path, &stride(&file, human, w[0], w[1]));
+            path
+        })
+        .collect();
+    assert_hmmlearn_agrees(&{
+        let out = dir.path().join("all.xml");
+        keypoints(&demos, &out, &[], &[0]);
+        run(&["validate", s(&out)], &[0]);
+        out.with_extension("json")
+    });
+    let (generalised, training) = leave_one_out(&demos, &[], None, dir.path());
+    println!(
+        "Plug-in Gait walk, {} strides, leave-one-out: generalised {generalised:.4} rad, \
+         average training stride {training:.4} rad",
+        demos.len()
+    );
+    assert!(generalised < training, "{generalised} vs {training}");
+}
+
+/// The joint angles of `human` from `from_s` to `to_s`, as a motion starting at 0 s.
+fn stride(file: &MotionFile, human: &mmm::Motion, from_s: f64, to_s: f64) -> MotionFile {
+    let k = human.kinematic_sensors().next().unwrap();
+    let n = k.joints.len();
+    let frames: Vec<usize> = (0..k.frames())
+        .filter(|&f| k.timesteps_s[f] >= from_s - 1e-9 && k.timesteps_s[f] <= to_s + 1e-9)
+        .collect();
+    let sensor = mmm::KinematicSensor {
+        info: k.info.clone(),
+        joints: k.joints.clone(),
+        timesteps_s: frames.iter().map(|&f| k.timesteps_s[f] - from_s).collect(),
+        positions: frames
+            .iter()
+            .flat_map(|&f| k.positions[f * n..(f + 1) * n].to_vec())
+            .collect(),
+        ..Default::default()
+    };
+    MotionFile {
+        format: file.format,
+        motions: vec![mmm::Motion {
+            name: human.name.clone(),
+            model: human.model.clone(),
+            sensors: vec![Sensor::Kinematic(sensor)],
+            ..Default::default()
+        }],
+        ..Default::default()
+    }
+}
+
+/// The KIT bimanual motions: the recorded subject of a cut (`true_1723`) and the motion a
+/// generator made for it (`pred_1723`), 10 Hz, as two demonstrations; and the KIT legacy motion
+/// with them (a different action: the common key points are still computed, the joints all
+/// three have). The generalised motion lies between the two cut motions: closer to each than
+/// they are to each other.
+#[test]
+fn kit_motions_generalise_and_match_hmmlearn() {
+    let Some(cut) = mmm_testdata::corpus(
+        "mmm/mmm2_bimanual/Cut_files_motions_3021_Cut1_c_0_05cm_03__0000000000.xml",
+    ) else {
+        return;
+    };
+    let legacy = mmm_testdata::corpus("mmm/legacy_kitml/00001_mmm.xml").unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let file = read(&cut);
+    let demos: Vec<PathBuf> = ["true_1723", "pred_1723"]
+        .iter()
+        .map(|name| {
+            let motion = file.motion(name).unwrap().clone();
+            let path = dir.path().join(format!("{name}.xml"));
+            let one = MotionFile {
+                format: file.format,
+                motions: vec![motion],
+                ..Default::default()
+            };
+            write(&path, &one);
+            path
+        })
+        .collect();
+    let out = dir.path().join("cut.xml");
+    let report = keypoints(&demos, &out, &[], &[0, 3]);
+    run(&["validate", s(&out)], &[0]);
+    assert_hmmlearn_agrees(&out.with_extension("json"));
+    let channels: Vec<String> = report["channels"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|c| c.as_str().unwrap().to_owned())
+        .collect();
+    let n = channels.len();
+    let [a, b] = [&demos[0], &demos[1]].map(|p| channel_samples(p, None, &channels));
+    let g = channel_samples(&out, None, &channels);
+    let between = time_normalised_rms((&a.0, &a.1), (&b.0, &b.1), n, 100);
+    let to_a = time_normalised_rms((&g.0, &g.1), (&a.0, &a.1), n, 100);
+    let to_b = time_normalised_rms((&g.0, &g.1), (&b.0, &b.1), n, 100);
+    println!(
+        "KIT cut: recorded vs generated {between:.4} rad; generalised to recorded {to_a:.4}, \
+         to generated {to_b:.4} rad ({} common key points)",
+        report["common_key_points"].as_array().unwrap().len()
+    );
+    assert!(to_a < between && to_b < between);
+    let mixed = dir.path().join("mixed.xml");
+    let mut all = demos.clone();
+    all.push(legacy);
+    keypoints(&all, &mixed, &[], &[0, 3]);
+    run(&["validate", s(&mixed)], &[0]);
+    assert_hmmlearn_agrees(&mixed.with_extension("json"));
 }

@@ -27,7 +27,7 @@ pub struct Args {
     /// The generalised motion (.xml): joint angles, or the markers of `--markers`.
     #[arg(short, long)]
     pub output: PathBuf,
-    /// HMM states (default: the fewest key points of any demonstration).
+    /// HMM states (default: half the fewest key points of any demonstration, at least 2).
     #[arg(long, value_parser = clap::value_parser!(u16).range(1..=200))]
     pub states: Option<u16>,
     /// Joints to use, comma-separated (default: the joints every demonstration has).
@@ -405,7 +405,7 @@ fn report(
     let common: Vec<Value> = learnt
         .common
         .iter()
-        .map(|p| json!({"state": p.state, "time_s": p.time_s, "values": p.values}))
+        .map(|p| json!({"state": p.state, "time_s": p.time_s, "values": p.values, "velocities": p.velocities}))
         .collect();
     let mut doc = json!({
         "version": REPORT_VERSION,

@@ -55,8 +55,7 @@ pub fn key_frames(times_s: &[f64], values: &[f64], options: &DetectOptions) -> V
     let channels = values.len() / frames;
     let dt = median_step(times_s);
     let frames_of = |s: f64| ((s / dt).round() as usize).max(1);
-    let smooth = moving_average(values, channels, frames_of(options.smoothing_s));
-    let velocity = derivative(&smooth, channels, times_s);
+    let velocity = smoothed_velocity(times_s, values, options);
     let acceleration = derivative(&velocity, channels, times_s);
     let speed: Vec<f64> = velocity.chunks(channels).map(norm).collect();
     let peak = speed.iter().copied().fold(0.0, f64::max);
@@ -85,6 +84,19 @@ pub fn key_frames(times_s: &[f64], values: &[f64], options: &DetectOptions) -> V
     }
     keys.sort_unstable();
     thin(&keys, times_s, options.min_spacing_s)
+}
+
+/// `frames × channels`: the velocity (channel unit per s) of the channels smoothed over
+/// ±[`DetectOptions::smoothing_s`], by central differences (one-sided at the ends).
+pub fn smoothed_velocity(times_s: &[f64], values: &[f64], options: &DetectOptions) -> Vec<f64> {
+    let frames = times_s.len();
+    if frames < 2 {
+        return vec![0.0; values.len()];
+    }
+    let channels = values.len() / frames;
+    let half = ((options.smoothing_s / median_step(times_s)).round() as usize).max(1);
+    let smooth = moving_average(values, channels, half);
+    derivative(&smooth, channels, times_s)
 }
 
 /// `values[t]` beats its predecessor and no value within ±`w` beats it (`better(a, b)`: a beats

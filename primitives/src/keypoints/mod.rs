@@ -9,18 +9,25 @@
 //! 3. A left-right [`GaussianHmm`] ([`GaussianHmm::left_right`]: self, next and skip-one
 //!    transitions) with [`LearnOptions::states`] states is trained by Baum–Welch on the key-point
 //!    sequences of all demonstrations, and each sequence aligned to the states by Viterbi.
-//! 4. The common key points are the states every demonstration visits: for each, the key points
-//!    aligned to it are averaged per demonstration (channel values, normalised time), then over
-//!    the demonstrations; its time is the mean normalised time times the mean duration.
+//! 4. The common key points are the states every demonstration visits: for each, every
+//!    demonstration gives the key point aligned to it that the state's Gaussian explains best
+//!    (several key points of one demonstration may share a state: averaging them would mix
+//!    different moments); their channel values and normalised times are averaged over the
+//!    demonstrations, the time is the mean normalised time times the mean duration.
+//!    Its velocity is averaged the same way, in normalised time (the demonstrations' smoothed
+//!    velocity times their duration), and divided by the mean duration.
 //! 5. [`CommonKeyPoints::reproduce`] interpolates through the averaged first frame, the common
-//!    key points and the averaged last frame with a monotone piecewise-cubic Hermite curve per
-//!    channel (Fritsch–Carlson slopes: no overshoot between key points).
+//!    key points and the averaged last frame with a cubic Hermite curve per channel whose slopes
+//!    are those averaged velocities (key points include the speed extrema, so position and
+//!    velocity there carry the shape of the motion), limited as Fritsch–Carlson limit theirs:
+//!    zero at an extremum of the key points, never against an interval's secant, at most three
+//!    times it, so the curve does not overshoot between key points.
 
 pub mod detect;
 mod reproduce;
 
-pub use detect::{key_frames, DetectOptions};
-pub use reproduce::time_normalised_rms;
+pub use detect::{key_frames, smoothed_velocity, DetectOptions};
+pub use reproduce::{time_normalised_rms, Anchor};
 
 use crate::hmm::{GaussianHmm, HmmError, TrainOptions, Training};
 
@@ -116,8 +123,11 @@ impl Demonstration {
 /// training).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct LearnOptions {
-    /// Number of HMM states; `None`: the fewest key points of any demonstration (at least 2), so
-    /// every demonstration can visit every state.
+    /// Number of HMM states; `None`: half the fewest key points of any demonstration (at least
+    /// 2). With as many states as key points, demonstrations whose key points differ in number
+    /// spread over alternate states and share few; with half, each state gathers one or two key
+    /// points of every demonstration (on the KIT cut pair: 10 common key points of 12 states,
+    /// against 3 of 25).
     pub states: Option<usize>,
     /// The key-point detector's thresholds.
     pub detect: DetectOptions,
@@ -137,6 +147,9 @@ pub struct AlignedDemonstration {
     pub log_likelihood: f64,
     /// The Viterbi state of each key point.
     pub states: Vec<usize>,
+    /// `key points × channels`: the velocity at each key point in normalised time (channel unit
+    /// per duration).
+    pub key_velocities: Vec<f64>,
 }
 
 /// A key point every demonstration shares.
@@ -148,6 +161,8 @@ pub struct CommonKeyPoint {
     pub time_s: f64,
     /// Its channel values.
     pub values: Vec<f64>,
+    /// Its velocity (channel unit per s).
+    pub velocities: Vec<f64>,
 }
 
 /// The trained model, the alignment of every demonstration and the common key points.
@@ -169,8 +184,12 @@ pub struct CommonKeyPoints {
     pub common: Vec<CommonKeyPoint>,
     /// Mean first frame of the demonstrations.
     pub start_values: Vec<f64>,
+    /// Mean velocity at the first frame (channel unit per s).
+    pub start_velocities: Vec<f64>,
     /// Mean last frame of the demonstrations.
     pub end_values: Vec<f64>,
+    /// Mean velocity at the last frame (channel unit per s).
+    pub end_velocities: Vec<f64>,
     /// Mean duration of the demonstrations (s).
     pub duration_s: f64,
     /// Mean frame interval of the demonstrations (s).
@@ -204,24 +223,33 @@ pub fn learn(
         .collect();
     let sequences: Vec<&[f64]> = observations.iter().map(Vec::as_slice).collect();
     let fewest = keys.iter().map(Vec::len).min().unwrap_or(2);
-    let states = options.states.unwrap_or(fewest).max(1);
+    let states = options.states.unwrap_or((fewest / 2).max(2)).max(1);
     let features = channels + 1;
     let initial = GaussianHmm::left_right(states, features, &sequences)?;
     let mut model = initial.clone();
     let training = model.train(&sequences, options.train)?;
     let mut aligned = Vec::with_capacity(demos.len());
-    for (key_frames, observations) in keys.into_iter().zip(observations) {
+    for ((demo, key_frames), observations) in demos.iter().zip(keys).zip(observations) {
         let log_likelihood = model.score(&observations)?;
         let (_, states) = model.viterbi(&observations)?;
+        let key_velocities = normalised_velocities(demo, &key_frames, channels, &options.detect);
         aligned.push(AlignedDemonstration {
             key_frames,
             observations,
             log_likelihood,
             states,
+            key_velocities,
         });
     }
     let duration_s = mean(demos.iter().map(Demonstration::duration_s));
-    let common = common_points(&aligned, states, channels, time_weight, duration_s);
+    let common = common_points(&model, &aligned, channels, time_weight, duration_s);
+    let mean_velocity = |last: bool| {
+        let rows: Vec<&[f64]> = aligned
+            .iter()
+            .map(|a| end_velocity(a, channels, last))
+            .collect();
+        per_second(column_means(&rows, channels), duration_s)
+    };
     Ok(CommonKeyPoints {
         channels,
         time_weight,
@@ -229,7 +257,9 @@ pub fn learn(
         model,
         training,
         start_values: mean_frame(demos, channels, |_| 0),
+        start_velocities: mean_velocity(false),
         end_values: mean_frame(demos, channels, |d| d.frames() - 1),
+        end_velocities: mean_velocity(true),
         duration_s,
         frame_interval_s: mean(
             demos
@@ -239,6 +269,35 @@ pub fn learn(
         demonstrations: aligned,
         common,
     })
+}
+
+/// `key frames × channels`: the demonstration's smoothed velocity at its key frames, in
+/// normalised time (times its duration).
+fn normalised_velocities(
+    demo: &Demonstration,
+    keys: &[usize],
+    channels: usize,
+    detect: &DetectOptions,
+) -> Vec<f64> {
+    let velocity = smoothed_velocity(&demo.times_s, &demo.values, detect);
+    let duration = demo.duration_s();
+    keys.iter()
+        .flat_map(|&k| velocity[k * channels..(k + 1) * channels].iter())
+        .map(|v| v * duration)
+        .collect()
+}
+
+/// The velocity (normalised time) at the first or the `last` key point of a demonstration.
+fn end_velocity(a: &AlignedDemonstration, channels: usize, last: bool) -> &[f64] {
+    let k = if last { a.key_frames.len() - 1 } else { 0 };
+    &a.key_velocities[k * channels..(k + 1) * channels]
+}
+
+/// Velocities in normalised time as channel unit per s of a motion lasting `duration_s`.
+fn per_second(mut velocities: Vec<f64>, duration_s: f64) -> Vec<f64> {
+    let duration = duration_s.max(f64::MIN_POSITIVE);
+    velocities.iter_mut().for_each(|v| *v /= duration);
+    velocities
 }
 
 /// The mean over the channels of each channel's range over all demonstrations; 1 when every
@@ -276,40 +335,51 @@ fn observations(demo: &Demonstration, keys: &[usize], channels: usize, weight: f
 /// The states every demonstration visits, each with its key points averaged per demonstration
 /// and then over the demonstrations; sorted by time.
 fn common_points(
+    model: &GaussianHmm,
     aligned: &[AlignedDemonstration],
-    states: usize,
     channels: usize,
     time_weight: f64,
     duration_s: f64,
 ) -> Vec<CommonKeyPoint> {
     let features = channels + 1;
     let mut common = Vec::new();
-    for state in 0..states {
+    for state in 0..model.states {
+        // Per demonstration: its key point of this state that the state's Gaussian explains
+        // best (observation, then velocity).
         let per_demo: Option<Vec<Vec<f64>>> = aligned
             .iter()
             .map(|a| {
-                let rows: Vec<&[f64]> = a
-                    .states
-                    .iter()
-                    .zip(a.observations.chunks(features))
-                    .filter(|(s, _)| **s == state)
-                    .map(|(_, row)| row)
-                    .collect();
-                (!rows.is_empty()).then(|| column_means(&rows, features))
+                let best = representative(model, a, state)?;
+                let mut row = a.observations[best * features..(best + 1) * features].to_vec();
+                row.extend_from_slice(&a.key_velocities[best * channels..(best + 1) * channels]);
+                Some(row)
             })
             .collect();
         let Some(per_demo) = per_demo else { continue };
         let rows: Vec<&[f64]> = per_demo.iter().map(Vec::as_slice).collect();
-        let mut values = column_means(&rows, features);
+        let mut values = column_means(&rows, features + channels);
+        let velocities = per_second(values.split_off(features), duration_s);
         let time = values.pop().unwrap_or(0.0) / time_weight;
         common.push(CommonKeyPoint {
             state,
             time_s: time * duration_s,
             values,
+            velocities,
         });
     }
     common.sort_by(|a, b| a.time_s.total_cmp(&b.time_s));
     common
+}
+
+/// The key point of `a` aligned to `state` with the highest emission density under it; `None`
+/// when Viterbi aligned none.
+fn representative(model: &GaussianHmm, a: &AlignedDemonstration, state: usize) -> Option<usize> {
+    let log_b = model.log_emissions(&a.observations);
+    (0..a.states.len())
+        .filter(|&k| a.states[k] == state)
+        .max_by(|&i, &j| {
+            log_b[i * model.states + state].total_cmp(&log_b[j * model.states + state])
+        })
 }
 
 fn column_means(rows: &[&[f64]], width: usize) -> Vec<f64> {

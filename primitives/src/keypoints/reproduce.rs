@@ -1,20 +1,33 @@
-//! The generalised motion: monotone cubic Hermite interpolation through the common key points.
+//! The generalised motion: cubic Hermite interpolation through the common key points, with their
+//! averaged velocities as slopes, limited so that the curve does not overshoot.
 
 use super::CommonKeyPoints;
 
 impl CommonKeyPoints {
-    /// The anchors of the generalised motion: `(time_s, values)` of the averaged first frame, the
-    /// common key points strictly inside the motion, and the averaged last frame; times strictly
-    /// increasing (a key point within 1 µs of the previous anchor is left out).
-    pub fn anchors(&self) -> Vec<(f64, Vec<f64>)> {
-        let mut anchors = vec![(0.0, self.start_values.clone())];
+    /// The anchors of the generalised motion: the averaged first frame, the common key points
+    /// strictly inside the motion, and the averaged last frame; times strictly increasing (a key
+    /// point within 1 µs of the previous anchor is left out).
+    pub fn anchors(&self) -> Vec<Anchor> {
+        let mut anchors = vec![Anchor {
+            time_s: 0.0,
+            values: self.start_values.clone(),
+            velocities: self.start_velocities.clone(),
+        }];
         for point in &self.common {
-            let previous = anchors.last().map_or(0.0, |a| a.0);
+            let previous = anchors.last().map_or(0.0, |a| a.time_s);
             if point.time_s > previous + 1e-6 && point.time_s < self.duration_s - 1e-6 {
-                anchors.push((point.time_s, point.values.clone()));
+                anchors.push(Anchor {
+                    time_s: point.time_s,
+                    values: point.values.clone(),
+                    velocities: point.velocities.clone(),
+                });
             }
         }
-        anchors.push((self.duration_s.max(1e-6), self.end_values.clone()));
+        anchors.push(Anchor {
+            time_s: self.duration_s.max(1e-6),
+            values: self.end_values.clone(),
+            velocities: self.end_velocities.clone(),
+        });
         anchors
     }
 
@@ -33,11 +46,12 @@ impl CommonKeyPoints {
     /// The generalised motion at `times_s` (clamped to the motion's span): `frames × channels`.
     pub fn reproduce_at(&self, times_s: &[f64]) -> Vec<f64> {
         let anchors = self.anchors();
-        let knots: Vec<f64> = anchors.iter().map(|a| a.0).collect();
+        let knots: Vec<f64> = anchors.iter().map(|a| a.time_s).collect();
         let mut out = vec![0.0; times_s.len() * self.channels];
         for c in 0..self.channels {
-            let ys: Vec<f64> = anchors.iter().map(|a| a.1[c]).collect();
-            let slopes = monotone_slopes(&knots, &ys);
+            let ys: Vec<f64> = anchors.iter().map(|a| a.values[c]).collect();
+            let velocities: Vec<f64> = anchors.iter().map(|a| a.velocities[c]).collect();
+            let slopes = limit_slopes(&knots, &ys, velocities);
             for (i, &t) in times_s.iter().enumerate() {
                 out[i * self.channels + c] = hermite(&knots, &ys, &slopes, t);
             }
@@ -46,28 +60,49 @@ impl CommonKeyPoints {
     }
 }
 
-/// Fritsch–Carlson slopes: zero at a local extremum of the data, the weighted harmonic mean of
-/// the neighbouring secants elsewhere; one-sided secants at the ends.
-fn monotone_slopes(x: &[f64], y: &[f64]) -> Vec<f64> {
+/// A point the generalised motion passes through.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Anchor {
+    /// Time from the start (s).
+    pub time_s: f64,
+    /// Channel values.
+    pub values: Vec<f64>,
+    /// Channel velocities (unit per s).
+    pub velocities: Vec<f64>,
+}
+
+/// The averaged velocities as slopes, limited as Fritsch and Carlson limit theirs so that the
+/// curve does not overshoot the key points: zero where the data has an extremum or a flat
+/// interval, zero where a slope points against its interval's secant, and scaled down where
+/// the two slopes of an interval exceed three times its secant (in the α² + β² ≤ 9 sense).
+fn limit_slopes(x: &[f64], y: &[f64], mut m: Vec<f64>) -> Vec<f64> {
     let n = x.len();
     let secants: Vec<f64> = (0..n - 1)
         .map(|i| (y[i + 1] - y[i]) / (x[i + 1] - x[i]))
         .collect();
-    let mut m = vec![0.0; n];
-    m[0] = secants[0];
-    m[n - 1] = secants[n - 2];
     for i in 1..n - 1 {
-        let (a, b) = (secants[i - 1], secants[i]);
-        if a * b > 0.0 {
-            let (h0, h1) = (x[i] - x[i - 1], x[i + 1] - x[i]);
-            let (w0, w1) = (2.0 * h1 + h0, h1 + 2.0 * h0);
-            m[i] = (w0 + w1) / (w0 / a + w1 / b);
+        if secants[i - 1] * secants[i] <= 0.0 {
+            m[i] = 0.0;
         }
     }
-    for (i, s) in secants.iter().enumerate() {
-        if *s == 0.0 {
+    for (i, &d) in secants.iter().enumerate() {
+        if d == 0.0 {
             m[i] = 0.0;
             m[i + 1] = 0.0;
+            continue;
+        }
+        let (a, b) = (m[i] / d, m[i + 1] / d);
+        if a < 0.0 {
+            m[i] = 0.0;
+        }
+        if b < 0.0 {
+            m[i + 1] = 0.0;
+        }
+        let (a, b) = (m[i] / d, m[i + 1] / d);
+        let r = a.hypot(b);
+        if r > 3.0 {
+            m[i] *= 3.0 / r;
+            m[i + 1] *= 3.0 / r;
         }
     }
     m

@@ -33,6 +33,12 @@ fn demonstrations_share_their_via_point() {
     ];
     let learnt = learn(&demos, 2, &LearnOptions::default()).unwrap();
     assert!(learnt.common.len() >= 2, "{:?}", learnt.common);
+    for a in &learnt.demonstrations {
+        eprintln!("{:?} {:?}", a.key_frames, a.states);
+    }
+    for p in &learnt.common {
+        eprintln!("{:.3} {:?} {:?}", p.time_s, p.values, p.velocities);
+    }
     let via = learnt
         .common
         .iter()
@@ -55,13 +61,23 @@ fn demonstrations_share_their_via_point() {
     assert_eq!(values.len(), times.len() * 2);
     assert!((times.last().unwrap() - learnt.duration_s).abs() < 1e-9);
     let held_out = demo(2.2, 0.01, 100.0);
-    let d = time_normalised_rms(
-        (&times, &values),
-        (&held_out.times_s, &held_out.values),
-        2,
-        100,
-    );
-    assert!(d < 0.05, "generalised vs held-out: {d}");
+    let to_held_out = |times: &[f64], values: &[f64]| {
+        time_normalised_rms(
+            (times, values),
+            (&held_out.times_s, &held_out.values),
+            2,
+            100,
+        )
+    };
+    let generalised = to_held_out(&times, &values);
+    let training = demos
+        .iter()
+        .map(|d| to_held_out(&d.times_s, &d.values))
+        .sum::<f64>()
+        / 3.0;
+    // The training demonstrations differ from the held-out one only by offsets of 0.01–0.03
+    // (RMS about 0.017), less than the interpolation between a handful of key points costs.
+    assert!(generalised < 0.03, "{generalised} (training: {training})");
 }
 
 #[test]
