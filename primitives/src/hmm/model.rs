@@ -146,21 +146,48 @@ impl GaussianHmm {
         Ok(self.forward(&log_b).0)
     }
 
+    /// For each state, the states it can be reached from (a nonzero transition into it), in
+    /// increasing order; a left-right model has at most three, so the recursions skip the zeros.
+    pub(crate) fn predecessors(&self) -> Vec<Vec<usize>> {
+        let n = self.states;
+        (0..n)
+            .map(|j| {
+                (0..n)
+                    .filter(|&i| self.transitions[i * n + j] > 0.0)
+                    .collect()
+            })
+            .collect()
+    }
+
+    /// For each state, the states it can move to (a nonzero transition), in increasing order.
+    pub(crate) fn successors(&self) -> Vec<Vec<usize>> {
+        let n = self.states;
+        (0..n)
+            .map(|i| {
+                (0..n)
+                    .filter(|&j| self.transitions[i * n + j] > 0.0)
+                    .collect()
+            })
+            .collect()
+    }
+
     /// The forward lattice `ln α` (`frames × states`) of the log emissions `log_b`, and the
     /// sequence's log-likelihood.
     pub(crate) fn forward(&self, log_b: &[f64]) -> (f64, Vec<f64>) {
         let n = self.states;
         let (log_pi, log_a) = self.log_parameters();
+        let from = self.predecessors();
         let frames = log_b.len() / n;
         let mut alpha = vec![0.0; log_b.len()];
         for s in 0..n {
             alpha[s] = log_pi[s] + log_b[s];
         }
         for t in 1..frames {
+            let (done, rest) = alpha.split_at_mut(t * n);
+            let prev = &done[(t - 1) * n..];
             for j in 0..n {
-                let prev = &alpha[(t - 1) * n..t * n];
-                let into = log_sum_exp((0..n).map(|i| prev[i] + log_a[i * n + j]));
-                alpha[t * n + j] = into + log_b[t * n + j];
+                let into = log_sum_exp(from[j].iter().map(|&i| prev[i] + log_a[i * n + j]));
+                rest[j] = into + log_b[t * n + j];
             }
         }
         let log_prob = log_sum_exp(alpha[(frames - 1) * n..].iter().copied());
@@ -171,13 +198,18 @@ impl GaussianHmm {
     pub(crate) fn backward(&self, log_b: &[f64]) -> Vec<f64> {
         let n = self.states;
         let (_, log_a) = self.log_parameters();
+        let to = self.successors();
         let frames = log_b.len() / n;
         let mut beta = vec![0.0; log_b.len()];
         for t in (0..frames.saturating_sub(1)).rev() {
+            let (head, tail) = beta.split_at_mut((t + 1) * n);
+            let next = &tail[..n];
+            let b_next = &log_b[(t + 1) * n..(t + 2) * n];
             for i in 0..n {
-                let next = (t + 1) * n;
-                beta[t * n + i] = log_sum_exp(
-                    (0..n).map(|j| log_a[i * n + j] + log_b[next + j] + beta[next + j]),
+                head[t * n + i] = log_sum_exp(
+                    to[i]
+                        .iter()
+                        .map(|&j| log_a[i * n + j] + b_next[j] + next[j]),
                 );
             }
         }

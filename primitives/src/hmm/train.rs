@@ -136,16 +136,15 @@ impl GaussianHmm {
             }
         }
         if frames > 1 {
-            let xi = self.log_transition_counts(&log_b, &alpha, &beta, log_prob);
-            for (c, l) in counts.transitions.iter_mut().zip(xi) {
-                *c += l.exp();
-            }
+            let xi = self.transition_counts(&log_b, &alpha, &beta, log_prob);
+            add(&mut counts.transitions, &xi);
         }
         log_prob
     }
 
-    /// `ln Σₜ ξₜ(i, j)`: the log expected number of transitions `i → j` in one sequence.
-    fn log_transition_counts(
+    /// `Σₜ ξₜ(i, j)`: the expected number of transitions `i → j` in one sequence. Each term is a
+    /// probability (at most 1), so it is summed directly; zero transitions are skipped.
+    fn transition_counts(
         &self,
         log_b: &[f64],
         alpha: &[f64],
@@ -155,16 +154,16 @@ impl GaussianHmm {
         let n = self.states;
         let (_, log_a) = self.log_parameters();
         let frames = log_b.len() / n;
-        let mut out = vec![f64::NEG_INFINITY; n * n];
-        for i in 0..n {
-            for j in 0..n {
-                if log_a[i * n + j] == f64::NEG_INFINITY {
-                    continue;
-                }
-                out[i * n + j] = log_sum_exp((0..frames - 1).map(|t| {
-                    let next = (t + 1) * n + j;
-                    alpha[t * n + i] + log_a[i * n + j] + log_b[next] + beta[next] - log_prob
-                }));
+        let mut out = vec![0.0; n * n];
+        for (i, successors) in self.successors().iter().enumerate() {
+            for &j in successors {
+                let a = log_a[i * n + j] - log_prob;
+                out[i * n + j] = (0..frames - 1)
+                    .map(|t| {
+                        let next = (t + 1) * n + j;
+                        (alpha[t * n + i] + a + log_b[next] + beta[next]).exp()
+                    })
+                    .sum();
             }
         }
         out

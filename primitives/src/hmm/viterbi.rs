@@ -17,10 +17,12 @@ impl GaussianHmm {
         for s in 0..n {
             delta[s] = log_pi[s] + log_b[s];
         }
+        let from = self.predecessors();
         for t in 1..frames {
             for j in 0..n {
-                let best = (0..n)
-                    .map(|i| delta[(t - 1) * n + i] + log_a[i * n + j])
+                let best = from[j]
+                    .iter()
+                    .map(|&i| delta[(t - 1) * n + i] + log_a[i * n + j])
                     .fold(f64::NEG_INFINITY, f64::max);
                 delta[t * n + j] = best + log_b[t * n + j];
             }
