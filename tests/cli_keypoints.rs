@@ -258,6 +258,16 @@ fn marker_demonstrations_with_gaps_warn_and_validate() {
     assert!(stderr(&o).contains("no marker Q"), "{}", stderr(&o));
 }
 
+/// The report's channel names.
+fn report_channels(report: &Value) -> Vec<String> {
+    report["channels"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|c| c.as_str().unwrap().to_owned())
+        .collect()
+}
+
 /// `(times, frames × channels)` of a file's motion (`motion` or the first) on `channels`: joint
 /// names, or `<marker>_x|_y|_z` of recorded markers.
 fn channel_samples(path: &Path, motion: Option<&str>, channels: &[String]) -> (Vec<f64>, Vec<f64>) {
@@ -303,12 +313,7 @@ fn leave_one_out(demos: &[PathBuf], args: &[&str], motion: Option<&str>, dir: &P
             .collect();
         let out = dir.join(format!("generalised_{k}.xml"));
         let report = keypoints(&training, &out, args, &[0, 3]);
-        let channels: Vec<String> = report["channels"]
-            .as_array()
-            .unwrap()
-            .iter()
-            .map(|c| c.as_str().unwrap().to_owned())
-            .collect();
+        let channels = report_channels(&report);
         let n = channels.len();
         let held = channel_samples(&demos[k], motion, &channels);
         let g = channel_samples(&out, None, &channels);
@@ -494,12 +499,7 @@ fn kit_motions_generalise_and_match_hmmlearn() {
     let report = keypoints(&demos, &out, &[], &[0, 3]);
     run(&["validate", s(&out)], &[0]);
     assert_hmmlearn_agrees(&out.with_extension("json"));
-    let channels: Vec<String> = report["channels"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(|c| c.as_str().unwrap().to_owned())
-        .collect();
+    let channels = report_channels(&report);
     let n = channels.len();
     let [a, b] = [&demos[0], &demos[1]].map(|p| channel_samples(p, None, &channels));
     let g = channel_samples(&out, None, &channels);

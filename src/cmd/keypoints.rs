@@ -240,19 +240,9 @@ fn joint_rows(
     joints: &[String],
 ) -> anyhow::Result<(Vec<f64>, Vec<Vec<f64>>)> {
     let trajectory = motion.joint_trajectory();
-    let columns = joints
-        .iter()
-        .map(|j| {
-            trajectory.joint_index(j).with_context(|| {
-                format!(
-                    "{}: motion '{}' has no joint {j} (joints: {})",
-                    path.display(),
-                    motion.name,
-                    trajectory.joints.join(", ")
-                )
-            })
-        })
-        .collect::<anyhow::Result<Vec<usize>>>()?;
+    let columns = columns(path, motion, ("joint", joints), &trajectory.joints, |j| {
+        trajectory.joint_index(j)
+    })?;
     let rows = (0..trajectory.frames())
         .map(|f| columns.iter().map(|&c| trajectory.frame(f)[c]).collect())
         .collect();
@@ -272,19 +262,9 @@ fn marker_rows(
             motion.name
         )
     })?;
-    let columns = markers
-        .iter()
-        .map(|m| {
-            mmm_fit::marker_set::label_column(&sensor.labels, m).with_context(|| {
-                format!(
-                    "{}: motion '{}' has no marker {m} (markers: {})",
-                    path.display(),
-                    motion.name,
-                    sensor.labels.join(", ")
-                )
-            })
-        })
-        .collect::<anyhow::Result<Vec<usize>>>()?;
+    let columns = columns(path, motion, ("marker", markers), &sensor.labels, |m| {
+        mmm_fit::marker_set::label_column(&sensor.labels, m)
+    })?;
     let rows = (0..sensor.frames())
         .map(|f| {
             columns
@@ -294,6 +274,30 @@ fn marker_rows(
         })
         .collect();
     Ok((sensor.timesteps_s.clone(), rows))
+}
+
+/// The column of each `wanted` name (`what`: joint or marker) by `find`; an error naming the file,
+/// the motion and the names it has when one is missing.
+fn columns(
+    path: &Path,
+    motion: &Motion,
+    (what, wanted): (&str, &[String]),
+    available: &[String],
+    find: impl Fn(&str) -> Option<usize>,
+) -> anyhow::Result<Vec<usize>> {
+    wanted
+        .iter()
+        .map(|name| {
+            find(name).with_context(|| {
+                format!(
+                    "{}: motion '{}' has no {what} {name} ({what}s: {})",
+                    path.display(),
+                    motion.name,
+                    available.join(", ")
+                )
+            })
+        })
+        .collect()
 }
 
 /// A library error with the demonstration's file instead of its index.
