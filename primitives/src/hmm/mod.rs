@@ -65,13 +65,26 @@ pub enum HmmError {
     },
 }
 
-/// `ln Σ exp(xᵢ)`, exact for all-`-∞` inputs (then `-∞`).
-pub(crate) fn log_sum_exp(values: impl Iterator<Item = f64> + Clone) -> f64 {
-    let max = values.clone().fold(f64::NEG_INFINITY, f64::max);
-    if max == f64::NEG_INFINITY {
-        return max;
+/// `ln Σ exp(xᵢ)` in one pass (a running maximum, the sum rescaled when it rises), exact for
+/// all-`-∞` inputs (then `-∞`).
+pub(crate) fn log_sum_exp(values: impl Iterator<Item = f64>) -> f64 {
+    let (mut max, mut sum) = (f64::NEG_INFINITY, 0.0);
+    for v in values {
+        if v == f64::NEG_INFINITY {
+            continue;
+        }
+        if v > max {
+            sum = sum * (max - v).exp() + 1.0;
+            max = v;
+        } else {
+            sum += (v - max).exp();
+        }
     }
-    max + values.map(|v| (v - max).exp()).sum::<f64>().ln()
+    if max == f64::NEG_INFINITY {
+        max
+    } else {
+        max + sum.ln()
+    }
 }
 
 /// The index of the first largest value (ties go to the lowest index, like numpy's `argmax`).
