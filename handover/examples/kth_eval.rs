@@ -63,6 +63,24 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     if let Some(v) = env("HO_LAYER") {
         p.synth.search.layer = Some(v as usize);
     }
+    if let Ok(m) = std::env::var("HO_METHODS") {
+        p.methods = m.split(',').map(str::parse).collect::<Result<_, _>>()?;
+    }
+    if let Some(v) = env("HO_PROMP_K") {
+        p.promp.bases = v as usize;
+    }
+    if let Some(v) = env("HO_PROMP_WIDTH") {
+        p.promp.width = v;
+    }
+    if let Some(v) = env("HO_PROMP_RIDGE") {
+        p.promp.ridge = v;
+    }
+    if let Some(v) = env("HO_PROMP_NOISE_M") {
+        p.promp.obs_noise_m = v;
+    }
+    if std::env::var("HO_PROMP_MIXTURE").is_ok() {
+        p.promp.phase = mmm_handover::PhaseEstimate::Mixture;
+    }
     if std::env::var("HO_QUIET").is_ok() {
         p.timing_widths = vec![];
     }

@@ -15,6 +15,7 @@
 //! - [`synth`]: Eq. 4 non-negative weights (`mmm::solve::Nnls`) → receiver pose; streaming and batch.
 //! - [`db`]: building, the versioned checksummed file, [`Database::summary`] (what `mmm info` shows).
 //! - [`recognize`]: motion recognition, state estimation and prediction of [Y09].
+//! - [`promp`]: Interaction ProMP with phase estimation, the peer method of the evaluation.
 //! - [`mod@evaluate`]: leave-one-out / grouped evaluation against two baselines.
 //!
 //! ```
@@ -45,6 +46,7 @@ pub mod error;
 pub mod evaluate;
 pub mod graph;
 mod linalg;
+pub mod promp;
 pub mod recognize;
 pub mod search;
 pub mod state;
@@ -54,7 +56,8 @@ pub mod tree;
 
 pub use db::{build, BuildParams, ClipInfo, Database, Meta, Summary};
 pub use error::{Error, Result};
-pub use evaluate::{evaluate, evaluate_held_out, EvalParams, Evaluation};
+pub use evaluate::{evaluate, evaluate_held_out, EvalParams, Evaluation, Method};
+pub use promp::{Ipromp, PhaseEstimate, Promp, PrompParams};
 pub use search::{Candidate, SearchParams, SlidingSearch};
 pub use state::MarkerSelection;
 pub use synth::{synthesize, ReceiverPose, Report, SynthParams, Synthesizer};

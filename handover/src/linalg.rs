@@ -23,6 +23,33 @@ pub(crate) fn cholesky(a: &[f64], d: usize) -> Option<Vec<f64>> {
     Some(l)
 }
 
+/// Inverse and log-determinant of a symmetric positive definite `d × d` matrix (row-major), by its
+/// Cholesky factor; `None` if it is not positive definite.
+pub(crate) fn spd_inverse(a: &[f64], d: usize) -> Option<(Vec<f64>, f64)> {
+    let l = cholesky(a, d)?;
+    let log_det = 2.0 * (0..d).map(|i| l[i * d + i].ln()).sum::<f64>();
+    // Columns of L⁻¹ by forward substitution, then A⁻¹ = L⁻ᵀ L⁻¹.
+    let mut linv = vec![0.0; d * d];
+    for c in 0..d {
+        for i in c..d {
+            let mut s = if i == c { 1.0 } else { 0.0 };
+            for k in c..i {
+                s -= l[i * d + k] * linv[k * d + c];
+            }
+            linv[i * d + c] = s / l[i * d + i];
+        }
+    }
+    let mut inv = vec![0.0; d * d];
+    for i in 0..d {
+        for j in 0..=i {
+            let s: f64 = (i..d).map(|k| linv[k * d + i] * linv[k * d + j]).sum();
+            inv[i * d + j] = s;
+            inv[j * d + i] = s;
+        }
+    }
+    Some((inv, log_det))
+}
+
 /// ‖L⁻¹ r‖² by forward substitution, using `tmp` (length d) as scratch.
 pub(crate) fn mahalanobis_sq(l: &[f64], r: &[f64], tmp: &mut [f64]) -> f64 {
     let d = r.len();
@@ -99,6 +126,14 @@ mod tests {
         // rᵀA⁻¹r for r = (2, 1): x = A⁻¹ r, so r·x.
         let m = mahalanobis_sq(&l, &[2.0, 1.0], &mut tmp);
         assert!((m - (2.0 * x[0] + x[1])).abs() < 1e-12);
+    }
+
+    #[test]
+    fn spd_inverse_by_hand() {
+        let (inv, log_det) = spd_inverse(&[4.0, 2.0, 2.0, 3.0], 2).expect("spd");
+        let expected = [3.0 / 8.0, -2.0 / 8.0, -2.0 / 8.0, 4.0 / 8.0];
+        assert!(inv.iter().zip(expected).all(|(a, b)| (a - b).abs() < 1e-12));
+        assert!((log_det - 8f64.ln()).abs() < 1e-12);
     }
 
     #[test]

@@ -1,6 +1,6 @@
 //! The KTH handover corpus (shared data; skipped when absent): train on some pairs, test on others.
 
-use mmm_handover::{evaluate, EvalParams};
+use mmm_handover::{evaluate, EvalParams, Method};
 use std::path::Path;
 
 /// Trials of the given pairs in `dir`, read through the converters' KTH preset (giver =
@@ -36,7 +36,8 @@ fn database_beats_both_baselines_across_pairs() {
     };
     let e = evaluate(&clips, "giver", "taker", &p).expect("evaluate");
     println!("{e}");
-    let [db, mean, knn] = [0, 1, 2].map(|i| e.methods[i].rmse_mm);
+    let [db, mean, knn] =
+        [Method::Database, Method::Mean, Method::Knn].map(|m| e.score(m).expect("scored").rmse_mm);
     assert!(
         db < mean,
         "database {db:.1} mm vs mean trajectory {mean:.1} mm"
@@ -66,7 +67,8 @@ fn validation_pairs_held_out_beat_both_baselines() {
     };
     let e = evaluate(&clips, "giver", "taker", &p).expect("evaluate");
     println!("{e}");
-    let [db, mean, knn] = [0, 1, 2].map(|i| e.methods[i].rmse_mm);
+    let [db, mean, knn] =
+        [Method::Database, Method::Mean, Method::Knn].map(|m| e.score(m).expect("scored").rmse_mm);
     assert!(
         db < mean && db < knn,
         "database {db:.1} mm, mean {mean:.1} mm, kNN {knn:.1} mm"

@@ -4,7 +4,7 @@ use mmm_handover::recognize::{estimate_state, passer_states, predict, recognize}
 use mmm_handover::search::{DenseViterbi, SearchParams, Searcher};
 use mmm_handover::{
     build, evaluate, evaluate_held_out, synthesize, synthetic, BuildParams, Database, Error,
-    EvalParams, MarkerSelection, SynthParams, Synthesizer,
+    EvalParams, MarkerSelection, Method, SynthParams, Synthesizer,
 };
 
 fn fixture() -> (Vec<(String, mmm::MotionFile)>, Database) {
@@ -114,9 +114,21 @@ fn leave_one_out_evaluation_runs_and_prints() {
     };
     let e = evaluate(&clips, "passer", "receiver", &p).expect("evaluate");
     assert_eq!(e.folds, 10);
-    assert_eq!(e.methods.len(), 3);
+    assert_eq!(e.methods.len(), 5);
+    for m in &e.methods {
+        let i = m.figures.trial_rmse;
+        assert!(i.lo_mm <= i.mm && i.mm <= i.hi_mm, "{}: {i:?}", m.method);
+        assert_eq!(
+            m.told_duration,
+            matches!(m.id, Method::Mean | Method::IprompOracle)
+        );
+        assert!(m.figures.last_half_pooled_rmse.mm.is_finite());
+    }
+    assert_eq!(e.differences.len(), 4);
+    let ip = e.score(Method::Ipromp).expect("IProMP scored");
+    assert!(ip.clip_rmse_mm < 200.0, "IProMP {:.1} mm", ip.clip_rmse_mm);
     let text = e.to_string();
-    assert!(text.contains("kNN-5"));
+    assert!(text.contains("kNN-5") && text.contains("IProMP") && text.contains("oracle"));
     let json = serde_json::to_value(&e).expect("json");
     assert!(json["methods"][0]["rmse_mm"].as_f64().is_some());
 }
@@ -138,6 +150,10 @@ fn held_out_evaluation_excludes_the_test_group() {
     assert_eq!((e.folds, e.clips), (6, 6));
     // Every fold leaves out one or two of the 12 training clips (digits 0 and 1 occur twice).
     assert!(e.db_frames < 12.0 * 30.0 * 1.2 && e.db_frames > 10.0 * 30.0 * 0.8);
+    // Per-group figures: one row per test group, every test trial counted once.
+    let groups = &e.methods[0].groups;
+    assert_eq!(groups.len(), 6);
+    assert_eq!(groups.iter().map(|g| g.trials).sum::<usize>(), 6);
     let no_groups = EvalParams {
         group_by: None,
         ..p

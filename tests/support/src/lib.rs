@@ -74,6 +74,12 @@ pub fn mujoco_python() -> Option<PathBuf> {
     python_with("numpy, mujoco", "numpy mujoco")
 }
 
+/// A Python with `numpy` (numpy reference implementations in `tools/`), found and required like
+/// [`mcap_python`].
+pub fn numpy_python() -> Option<PathBuf> {
+    python_with("numpy", "numpy")
+}
+
 /// The first of `$MMM_PYTHON`, `.ci/venv/bin/python` and `python3` that imports `modules`
 /// (comma-separated); `packages` is what to install, for the messages.
 fn python_with(modules: &str, packages: &str) -> Option<PathBuf> {

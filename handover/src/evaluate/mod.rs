@@ -4,12 +4,76 @@
 
 use crate::db::{build, BuildParams, Database};
 use crate::error::{Error, Result};
+use crate::promp::{Demo, Ipromp, Promp, PrompParams};
 use crate::state::{self, Track};
 use crate::synth::{synthesize, SynthParams, Synthesizer};
 use mmm::MotionFile;
 use regex::Regex;
 use serde::{Deserialize, Serialize};
 use std::fmt;
+
+mod score;
+
+use score::TrialErrors;
+pub use score::{Bootstrap, Figures, Interval};
+
+/// A method of the evaluation.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Method {
+    /// The database of the seed papers (search + Eq. 4 synthesis), streaming.
+    Database,
+    /// Interaction ProMP with the duration estimated from the passer frames so far, streaming.
+    Ipromp,
+    /// Interaction ProMP told each test trial's duration (an oracle).
+    IprompOracle,
+    /// The time-normalised mean receiver trajectory (told the duration).
+    Mean,
+    /// kNN regression of the receiver from the passer's window of positions.
+    Knn,
+}
+
+impl Method {
+    /// Every method, in report order.
+    pub const ALL: [Method; 5] = [
+        Method::Database,
+        Method::Ipromp,
+        Method::IprompOracle,
+        Method::Mean,
+        Method::Knn,
+    ];
+
+    /// Whether the method is given each test trial's duration (an oracle the others lack).
+    pub fn told_duration(self) -> bool {
+        matches!(self, Method::IprompOracle | Method::Mean)
+    }
+
+    /// The name used on the command line (`--methods`).
+    pub fn name(self) -> &'static str {
+        match self {
+            Method::Database => "database",
+            Method::Ipromp => "ipromp",
+            Method::IprompOracle => "ipromp-oracle",
+            Method::Mean => "mean",
+            Method::Knn => "knn",
+        }
+    }
+}
+
+impl std::str::FromStr for Method {
+    type Err = Error;
+    fn from_str(s: &str) -> Result<Method> {
+        Method::ALL
+            .into_iter()
+            .find(|m| m.name() == s.trim())
+            .ok_or_else(|| {
+                Error::param(
+                    "methods",
+                    format!("unknown method {s:?} (database, ipromp, ipromp-oracle, mean, knn)"),
+                )
+            })
+    }
+}
 
 /// Parameters of [`evaluate()`].
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -21,8 +85,14 @@ pub struct EvalParams {
     /// Folds: clips whose names give the same key (first capture group, else the whole match) are
     /// left out together; `None` = leave one clip out.
     pub group_by: Option<String>,
+    /// The methods compared, in report order (differences are taken against the first).
+    pub methods: Vec<Method>,
     /// Neighbours of the kNN baseline.
     pub knn_k: usize,
+    /// The Interaction ProMP peer.
+    pub promp: PrompParams,
+    /// Resampling of the trials for the 95 % intervals.
+    pub bootstrap: Bootstrap,
     /// Window widths (frames) whose search time is measured (the paper's Fig. 7).
     pub timing_widths: Vec<usize>,
     /// Test clips of the first fold used for the timing sweep.
@@ -35,25 +105,64 @@ impl Default for EvalParams {
             build: BuildParams::default(),
             synth: SynthParams::default(),
             group_by: None,
+            methods: Method::ALL.to_vec(),
             knn_k: 5,
+            promp: PrompParams::default(),
+            bootstrap: Bootstrap {
+                resamples: 1000,
+                seed: 20,
+            },
             timing_widths: (1..=7).collect(),
             timing_clips: 20,
         }
     }
 }
 
-/// Error figures of one method over all test clips.
+/// Error figures of one method over all test clips (streaming: at each frame the methods have seen
+/// the passer up to that frame and predict the receiver at that frame).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct MethodScore {
     /// The method with its parameters, e.g. `database (m=10, wc=…)`, `mean trajectory
     /// (time-normalised)`, `kNN-5 on passer window`.
     pub method: String,
-    /// RMS receiver-marker distance over all test frames, mm.
+    /// Which method.
+    pub id: Method,
+    /// Whether it was given each test trial's duration.
+    pub told_duration: bool,
+    /// RMS receiver-marker distance over all test frames (pooled), mm.
     pub rmse_mm: f64,
     /// Mean over clips of each clip's RMSE, mm.
     pub clip_rmse_mm: f64,
+    /// All figures with bootstrap 95 % intervals over trials.
+    pub figures: Figures,
     /// Mean squared distance over the last 0.5 s of each clip, m² (\[Y13\] Table III).
     pub mse_last_0_5s_m2: f64,
+    /// Per group (`group_by` key, fold order): trials, mean per-trial RMSE and pooled RMSE, mm.
+    pub groups: Vec<GroupScore>,
+}
+
+/// One group's figures under one method.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct GroupScore {
+    /// The group key.
+    pub group: String,
+    /// Trials of the group.
+    pub trials: usize,
+    /// Mean of the trials' RMSEs, mm.
+    pub trial_rmse_mm: f64,
+    /// Pooled RMSE, mm.
+    pub pooled_rmse_mm: f64,
+}
+
+/// A method's mean per-trial RMSE minus the first method's, paired over the same trials.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Difference {
+    /// The method.
+    pub method: Method,
+    /// The method it is compared with (the first of [`EvalParams::methods`]).
+    pub against: Method,
+    /// Difference of the mean per-trial RMSE (positive: `against` is better), with its interval.
+    pub trial_rmse: Interval,
 }
 
 /// When the synthesised receiver starts moving relative to the passer's arrival.
@@ -97,12 +206,24 @@ pub struct Evaluation {
     pub db_layers: f64,
     /// Mean number of bottom-layer nodes of the fold databases.
     pub db_bottom_nodes: f64,
-    /// Scores of the database method and the two baselines, in that order.
+    /// Scores of [`EvalParams::methods`], in that order.
     pub methods: Vec<MethodScore>,
-    /// When the synthesised receiver starts moving relative to the passer.
+    /// Each further method's mean per-trial RMSE minus the first method's, paired.
+    pub differences: Vec<Difference>,
+    /// How the intervals were drawn.
+    pub bootstrap: Bootstrap,
+    /// When the synthesised receiver starts moving relative to the passer (database method; NaN
+    /// without it).
     pub lead_time: LeadTime,
     /// Search time per window width in [`EvalParams::timing_widths`].
     pub search_time: Vec<WidthTiming>,
+}
+
+impl Evaluation {
+    /// The score of `method`, if it was evaluated.
+    pub fn score(&self, method: Method) -> Option<&MethodScore> {
+        self.methods.iter().find(|m| m.id == method)
+    }
 }
 
 /// Leave-one-out (or leave-one-group-out) build-and-synthesise over `clips`.
@@ -115,7 +236,8 @@ pub fn evaluate(
     let groups = groups(clips, p.group_by.as_deref())?;
     let folds: Vec<Fold> = groups
         .iter()
-        .map(|(_, test)| Fold {
+        .map(|(key, test)| Fold {
+            key: key.clone(),
             train: (0..clips.len())
                 .filter(|i| !test.contains(i))
                 .map(|i| &clips[i])
@@ -144,6 +266,7 @@ pub fn evaluate_held_out(
     let folds: Vec<Fold> = groups(test, p.group_by.as_deref())?
         .into_iter()
         .map(|(key, idx)| Fold {
+            key: key.clone(),
             train: train_groups
                 .iter()
                 .filter(|g| g.0 != key)
@@ -157,6 +280,7 @@ pub fn evaluate_held_out(
 
 /// One fold: the clips the database is built from and the clips it is tested on.
 struct Fold<'a> {
+    key: String,
     train: Vec<&'a (String, MotionFile)>,
     test: Vec<&'a (String, MotionFile)>,
 }
@@ -170,7 +294,10 @@ fn run_folds(
     if folds.len() < 2 {
         return Err(Error::param("group_by", "need at least two folds"));
     }
-    let mut acc = Accumulator::default();
+    if p.methods.is_empty() {
+        return Err(Error::param("methods", "no method to evaluate"));
+    }
+    let mut acc = Accumulator::new(p.methods.len());
     let mut timing = Vec::new();
     let mut stats = [0.0; 3];
     for (f, fold) in folds.iter().enumerate() {
@@ -180,16 +307,18 @@ fn run_folds(
         stats[1] += db.tree.layers.len() as f64;
         stats[2] += db.tree.layers[db.bottom()].len() as f64;
         let base = Baselines::fit(&db, &train, p)?;
+        acc.groups.push(fold.key.clone());
         for &clip in &fold.test {
             evaluate_clip(&db, &base, clip, p, &mut acc)?;
         }
-        if f == 0 {
+        if f == 0 && p.methods.contains(&Method::Database) {
             let sample: Vec<&(String, MotionFile)> =
                 fold.test.iter().take(p.timing_clips).copied().collect();
             timing = time_widths(&db, &sample, p)?;
         }
     }
     let nf = folds.len() as f64;
+    let draws = score::resamples(acc.trial_group.len(), &p.bootstrap);
     Ok(Evaluation {
         clips,
         folds: folds.len(),
@@ -198,7 +327,9 @@ fn run_folds(
         db_frames: stats[0] / nf,
         db_layers: stats[1] / nf,
         db_bottom_nodes: stats[2] / nf,
-        methods: acc.scores(p),
+        methods: acc.scores(p, &draws),
+        differences: acc.differences(p, &draws),
+        bootstrap: p.bootstrap,
         lead_time: acc.lead_time(),
         search_time: timing,
     })
@@ -246,6 +377,8 @@ struct Baselines {
     features: Vec<f64>,
     targets: Vec<Vec<[f64; 3]>>,
     width: usize,
+    /// The Interaction ProMP over the training clips (when an IProMP method is evaluated).
+    promp: Option<Ipromp>,
 }
 
 impl Baselines {
@@ -256,9 +389,12 @@ impl Baselines {
             features: Vec::new(),
             targets: Vec::new(),
             width,
+            promp: None,
         };
+        let mut demos = Vec::new();
         for (name, file) in train {
             let (pt, rt) = tracks(db, name, file)?;
+            demos.push(demo(&pt, &rt));
             for (s, row) in b.mean.iter_mut().enumerate() {
                 let at = resample(&rt, s as f64 / (MEAN_SAMPLES - 1) as f64);
                 row.iter_mut()
@@ -275,6 +411,17 @@ impl Baselines {
             .iter_mut()
             .flatten()
             .for_each(|m| m.iter_mut().for_each(|v| *v /= n));
+        let promp = [Method::Ipromp, Method::IprompOracle]
+            .iter()
+            .any(|m| p.methods.contains(m));
+        if promp {
+            let dims = (
+                3 * db.meta.passer_labels.len(),
+                3 * db.meta.receiver_labels.len(),
+            );
+            let model = Promp::fit(&demos, dims.0, dims.1, &p.promp)?;
+            b.promp = Some(Ipromp::new(model)?);
+        }
         Ok(b)
     }
 
@@ -350,11 +497,23 @@ fn window_features(t: &Track, i: usize, w: usize) -> Vec<f64> {
         .collect()
 }
 
-/// Per-method squared errors (m², mean over markers) per frame, plus clip timing figures.
-#[derive(Default)]
+/// A clip's tracks as a ProMP demonstration (positions, m).
+fn demo(pt: &Track, rt: &Track) -> Demo {
+    let flat = |t: &Track| t.positions_m.iter().flatten().copied().collect();
+    Demo {
+        passer: flat(pt),
+        receiver: flat(rt),
+    }
+}
+
+/// Per-method, per-trial errors, plus clip timing figures.
 struct Accumulator {
-    /// Per method: (Σ sq over frames, per-clip RMSEs, per-clip last-0.5 s MSEs).
-    sums: [(f64, Vec<f64>, Vec<f64>); 3],
+    /// Per method (in [`EvalParams::methods`] order), per trial.
+    trials: Vec<Vec<TrialErrors>>,
+    /// Group (index into `groups`) of each trial.
+    trial_group: Vec<usize>,
+    /// Fold keys.
+    groups: Vec<String>,
     frames: usize,
     fps: f64,
     leads: Vec<f64>,
@@ -369,43 +528,70 @@ fn evaluate_clip(
     acc: &mut Accumulator,
 ) -> Result<()> {
     let (pt, rt) = tracks(db, &clip.0, &clip.1)?;
-    let (synth, _) = synthesize(db, &clip.1, &p.synth)?;
-    let synth_m: Track = state::track(&synth.motions[0], &db.meta.receiver_labels)?;
     let n = pt.frames();
-    let times = &pt.times_s;
-    let end = times[n - 1];
-    let predictions: [Vec<Vec<[f64; 3]>>; 3] = [
-        (0..n).map(|i| synth_m.frame(i).to_vec()).collect(),
-        (0..n)
-            .map(|i| base.mean_at(i as f64 / (n - 1).max(1) as f64))
-            .collect(),
-        (0..n)
-            .map(|i| base.knn(&window_features(&pt, i, base.width), p.knn_k.max(1)))
-            .collect(),
-    ];
-    for (m, pred) in predictions.iter().enumerate() {
+    for (m, &method) in p.methods.iter().enumerate() {
+        let pred = predict(db, base, clip, (&pt, &rt), method, p, acc)?;
         let sq: Vec<f64> = (0..n).map(|i| sq_m2(&pred[i], rt.frame(i))).collect();
-        let tail: Vec<f64> = (0..n)
-            .filter(|&i| times[i] >= end - 0.5 - 1e-9)
-            .map(|i| sq[i])
-            .collect();
-        let s = &mut acc.sums[m];
-        s.0 += sq.iter().sum::<f64>();
-        s.1.push((sq.iter().sum::<f64>() / n as f64).sqrt());
-        s.2.push(tail.iter().sum::<f64>() / tail.len().max(1) as f64);
+        acc.trials[m].push(TrialErrors::of(&sq, &pt.times_s));
     }
+    acc.trial_group.push(acc.groups.len() - 1);
     acc.frames += n;
     acc.fps = db.meta.fps;
-    let arrival = arrival_frame(&pt);
-    let scale = dist(rt.frame(0)[0], rt.frame(n - 1)[0]);
-    let dt = 1.0 / db.meta.fps.max(1e-9);
-    if let Some(o) = onset_frame(&synth_m, scale) {
-        acc.leads.push((arrival as f64 - o as f64) * dt);
-    }
-    if let Some(o) = onset_frame(&rt, scale) {
-        acc.true_leads.push((arrival as f64 - o as f64) * dt);
-    }
     Ok(())
+}
+
+/// The receiver positions (m) `method` predicts at every frame of a test clip, streaming.
+fn predict(
+    db: &Database,
+    base: &Baselines,
+    clip: &(String, MotionFile),
+    (pt, rt): (&Track, &Track),
+    method: Method,
+    p: &EvalParams,
+    acc: &mut Accumulator,
+) -> Result<Vec<Vec<[f64; 3]>>> {
+    let n = pt.frames();
+    Ok(match method {
+        Method::Database => {
+            let (synth, _) = synthesize(db, &clip.1, &p.synth)?;
+            let synth_m: Track = state::track(&synth.motions[0], &db.meta.receiver_labels)?;
+            acc.lead_times(db, pt, &synth_m, rt);
+            (0..n).map(|i| synth_m.frame(i).to_vec()).collect()
+        }
+        Method::Ipromp | Method::IprompOracle => {
+            let Some(ip) = &base.promp else {
+                return Err(Error::param("methods", "IProMP not fitted"));
+            };
+            let oracle;
+            let ip = match method {
+                Method::IprompOracle => {
+                    oracle = Ipromp::oracle(ip.model().clone(), n)?;
+                    &oracle
+                }
+                _ => ip,
+            };
+            promp_predictions(ip, pt, db.meta.receiver_labels.len())
+        }
+        Method::Mean => (0..n)
+            .map(|i| base.mean_at(i as f64 / (n - 1).max(1) as f64))
+            .collect(),
+        Method::Knn => (0..n)
+            .map(|i| base.knn(&window_features(pt, i, base.width), p.knn_k.max(1)))
+            .collect(),
+    })
+}
+
+/// IProMP receiver predictions at every frame, conditioned on the passer up to that frame.
+fn promp_predictions(ip: &Ipromp, pt: &Track, markers: usize) -> Vec<Vec<[f64; 3]>> {
+    let mut stream = ip.stream();
+    let mut out = vec![0.0; 3 * markers];
+    (0..pt.frames())
+        .map(|i| {
+            let passer: Vec<f64> = pt.frame(i).iter().flatten().copied().collect();
+            stream.push(&passer, &mut out);
+            out.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect()
+        })
+        .collect()
 }
 
 fn sq_m2(pred: &[[f64; 3]], truth: &[[f64; 3]]) -> f64 {
@@ -442,23 +628,79 @@ fn onset_frame(t: &Track, scale: f64) -> Option<usize> {
 }
 
 impl Accumulator {
-    fn scores(&self, p: &EvalParams) -> Vec<MethodScore> {
-        let names = [
-            format!(
-                "database (m={}, wc={})",
-                p.synth.search.m, p.synth.search.wc
-            ),
-            "mean trajectory (time-normalised)".to_string(),
-            format!("kNN-{} on passer window", p.knn_k),
-        ];
-        names
-            .into_iter()
-            .zip(&self.sums)
-            .map(|(method, s)| MethodScore {
-                method,
-                rmse_mm: (s.0 / self.frames.max(1) as f64).sqrt() * 1e3,
-                clip_rmse_mm: mean(&s.1) * 1e3,
-                mse_last_0_5s_m2: mean(&s.2),
+    fn new(methods: usize) -> Accumulator {
+        Accumulator {
+            trials: vec![Vec::new(); methods],
+            trial_group: Vec::new(),
+            groups: Vec::new(),
+            frames: 0,
+            fps: 0.0,
+            leads: Vec::new(),
+            true_leads: Vec::new(),
+        }
+    }
+
+    /// Lead times of the synthesised (`synth`) and true (`rt`) receiver against the passer `pt`.
+    fn lead_times(&mut self, db: &Database, pt: &Track, synth: &Track, rt: &Track) {
+        let n = pt.frames();
+        let arrival = arrival_frame(pt);
+        let scale = dist(rt.frame(0)[0], rt.frame(n - 1)[0]);
+        let dt = 1.0 / db.meta.fps.max(1e-9);
+        if let Some(o) = onset_frame(synth, scale) {
+            self.leads.push((arrival as f64 - o as f64) * dt);
+        }
+        if let Some(o) = onset_frame(rt, scale) {
+            self.true_leads.push((arrival as f64 - o as f64) * dt);
+        }
+    }
+
+    fn scores(&self, p: &EvalParams, draws: &[Vec<usize>]) -> Vec<MethodScore> {
+        p.methods
+            .iter()
+            .zip(&self.trials)
+            .map(|(&id, trials)| {
+                let figures = score::figures(trials, draws);
+                MethodScore {
+                    method: method_label(id, p),
+                    id,
+                    told_duration: id.told_duration(),
+                    rmse_mm: figures.pooled_rmse.mm,
+                    clip_rmse_mm: figures.trial_rmse.mm,
+                    figures,
+                    mse_last_0_5s_m2: mean(
+                        &trials.iter().map(|t| t.last_0_5s_m2).collect::<Vec<_>>(),
+                    ),
+                    groups: self.group_scores(trials, p),
+                }
+            })
+            .collect()
+    }
+
+    fn group_scores(&self, trials: &[TrialErrors], p: &EvalParams) -> Vec<GroupScore> {
+        if p.group_by.is_none() {
+            return Vec::new();
+        }
+        (0..self.groups.len())
+            .map(|g| {
+                let idx: Vec<usize> = (0..trials.len())
+                    .filter(|&i| self.trial_group[i] == g)
+                    .collect();
+                GroupScore {
+                    group: self.groups[g].clone(),
+                    trials: idx.len(),
+                    trial_rmse_mm: score::trial_rmse_mm(trials, &idx),
+                    pooled_rmse_mm: score::pooled_rmse_mm(trials, &idx),
+                }
+            })
+            .collect()
+    }
+
+    fn differences(&self, p: &EvalParams, draws: &[Vec<usize>]) -> Vec<Difference> {
+        (1..p.methods.len())
+            .map(|m| Difference {
+                method: p.methods[m],
+                against: p.methods[0],
+                trial_rmse: score::difference(&self.trials[m], &self.trials[0], draws),
             })
             .collect()
     }
@@ -470,6 +712,25 @@ impl Accumulator {
                 / self.leads.len().max(1) as f64,
             true_receiver_median_s: median(&self.true_leads),
         }
+    }
+}
+
+/// A method's label with its parameters.
+fn method_label(m: Method, p: &EvalParams) -> String {
+    let pp = &p.promp;
+    let promp = format!(
+        "K={}, width={}, ridge={:e}, noise={} m",
+        pp.bases, pp.width, pp.ridge, pp.obs_noise_m
+    );
+    match m {
+        Method::Database => format!(
+            "database (m={}, wc={})",
+            p.synth.search.m, p.synth.search.wc
+        ),
+        Method::Ipromp => format!("IProMP, estimated phase ({promp}, {:?})", pp.phase),
+        Method::IprompOracle => format!("IProMP, duration given ({promp})"),
+        Method::Mean => "mean trajectory (time-normalised, duration given)".to_string(),
+        Method::Knn => format!("kNN-{} on passer window", p.knn_k),
     }
 }
 
@@ -529,14 +790,61 @@ impl fmt::Display for Evaluation {
             "fold databases: {:.0} frames, {:.1} layers, {:.0} bottom nodes (mean)",
             self.db_frames, self.db_layers, self.db_bottom_nodes
         )?;
-        let methods = self.methods.iter().map(|m| {
-            let mut row = vec![m.method.clone()];
-            row.extend([m.rmse_mm, m.clip_rmse_mm].map(|e| format!("{e:.1}")));
-            row.push(format!("{:.3e}", m.mse_last_0_5s_m2));
-            row
-        });
-        let header = ["method", "rmse_mm", "clip_rmse_mm", "mse_last_0.5s_m2"];
-        write_table(f, &header, &[-36, 10, 13, 18], methods)?;
+        let b = &self.bootstrap;
+        writeln!(
+            f,
+            "mm, [95 % interval over trials, {} bootstrap resamples, seed {}]; streaming: at each frame the passer up to that frame is known",
+            b.resamples, b.seed
+        )?;
+        for told in [false, true] {
+            let rows = self.methods.iter().filter(|m| m.told_duration == told);
+            let rows: Vec<Vec<String>> = rows.map(method_row).collect();
+            if rows.is_empty() {
+                continue;
+            }
+            let title = match told {
+                false => "not told the trial's duration",
+                true => "told each trial's duration (oracle)",
+            };
+            let header = [
+                title,
+                "trial_rmse",
+                "pooled_rmse",
+                "last50%_trial_rmse",
+                "mse_last_0.5s_m2",
+            ];
+            write_table(f, &header, &[-50, 22, 22, 22, 17], rows.into_iter())?;
+        }
+        for d in &self.differences {
+            let i = &d.trial_rmse;
+            writeln!(
+                f,
+                "{} - {}: {:+.1} mm [{:+.1}, {:+.1}] (mean per-trial RMSE, paired)",
+                d.method.name(),
+                d.against.name(),
+                i.mm,
+                i.lo_mm,
+                i.hi_mm
+            )?;
+        }
+        if self.methods.first().is_some_and(|m| !m.groups.is_empty()) {
+            let mut header = vec!["group".to_string(), "trials".to_string()];
+            header.extend(self.methods.iter().map(|m| m.id.name().to_string()));
+            let header: Vec<&str> = header.iter().map(String::as_str).collect();
+            let mut widths = vec![-8, 7];
+            widths.extend(self.methods.iter().map(|_| 14));
+            let rows = (0..self.methods[0].groups.len()).map(|g| {
+                let first = &self.methods[0].groups[g];
+                let mut row = vec![first.group.clone(), first.trials.to_string()];
+                row.extend(
+                    self.methods
+                        .iter()
+                        .map(|m| format!("{:.1}", m.groups[g].trial_rmse_mm)),
+                );
+                row
+            });
+            write_table(f, &header, &widths, rows)?;
+        }
         let l = &self.lead_time;
         writeln!(f, "lead time (passer arrival - receiver onset): synthesised median {:.3} s ({:.0} % early), true receiver {:.3} s", l.median_s, 100.0 * l.positive_share, l.true_receiver_median_s)?;
         let times = self.search_time.iter().map(|t| {
@@ -548,6 +856,19 @@ impl fmt::Display for Evaluation {
         let header = ["window", "median_us", "p95_us", "rmse_mm"];
         write_table(f, &header, &[7, 11, 9, 9], times)
     }
+}
+
+/// A method's row: label, the three RMSE figures with intervals, the last-0.5 s MSE.
+fn method_row(m: &MethodScore) -> Vec<String> {
+    let cell = |i: &Interval| format!("{:.1} [{:.1}, {:.1}]", i.mm, i.lo_mm, i.hi_mm);
+    let fig = &m.figures;
+    vec![
+        m.method.clone(),
+        cell(&fig.trial_rmse),
+        cell(&fig.pooled_rmse),
+        cell(&fig.last_half_trial_rmse),
+        format!("{:.3e}", m.mse_last_0_5s_m2),
+    ]
 }
 
 /// A table of `header` and `rows`, columns space-separated in `widths` (right-aligned; a
