@@ -399,16 +399,20 @@ impl Stream<'_> {
                 continue;
             };
             let mean = &mut self.means[c];
-            for a in 0..dp {
-                let predicted: f64 = dot(&step.phi, &mean[a * k..(a + 1) * k]);
-                self.innovation[a] = passer[a] - predicted;
+            for ((e, m), &y) in self
+                .innovation
+                .iter_mut()
+                .zip(mean.chunks_exact(k))
+                .zip(passer)
+            {
+                *e = y - dot(&step.phi, m);
             }
-            for a in 0..dp {
-                self.scaled[a] = dot(&step.s_inv[a * dp..(a + 1) * dp], &self.innovation);
+            for (s, row) in self.scaled.iter_mut().zip(step.s_inv.chunks_exact(dp)) {
+                *s = dot(row, &self.innovation);
             }
             self.log_lik[c] += step.log_norm - 0.5 * dot(&self.innovation, &self.scaled);
-            for (r, m) in mean.iter_mut().enumerate() {
-                *m += dot(&step.gain[r * dp..(r + 1) * dp], &self.innovation);
+            for (m, g) in mean.iter_mut().zip(step.gain.chunks_exact(dp)) {
+                *m += dot(g, &self.innovation);
             }
         }
         self.frame += 1;
@@ -418,26 +422,27 @@ impl Stream<'_> {
     /// Log posterior (unnormalised) of each candidate still possible after the frames seen, in
     /// candidate order; `None` for ruled-out ones.
     pub fn log_posterior(&self) -> Vec<Option<f64>> {
-        self.ipromp
-            .candidates
-            .iter()
-            .zip(&self.log_lik)
-            .map(|(c, l)| (c.frames >= self.frame).then_some(c.log_prior + l))
+        (0..self.ipromp.candidates.len())
+            .map(|c| self.alive_log_posterior(c))
             .collect()
+    }
+
+    /// Log posterior of candidate `c` if it is still possible.
+    fn alive_log_posterior(&self, c: usize) -> Option<f64> {
+        let cand = &self.ipromp.candidates[c];
+        (cand.frames >= self.frame).then(|| cand.log_prior + self.log_lik[c])
     }
 
     /// The receiver at frame `t` from the candidates alive after it.
     fn predict(&self, t: usize, receiver: &mut [f64]) {
         receiver.fill(0.0);
-        let post = self.log_posterior();
-        let best = post
-            .iter()
-            .enumerate()
-            .filter_map(|(c, l)| l.map(|l| (c, l)))
+        let count = self.ipromp.candidates.len();
+        let best = (0..count)
+            .filter_map(|c| self.alive_log_posterior(c).map(|l| (c, l)))
             .max_by(|a, b| a.1.total_cmp(&b.1));
         let Some((best, best_l)) = best else {
             // Longer than every candidate: the longest one, held at its end.
-            let last = self.ipromp.candidates.len() - 1;
+            let last = count - 1;
             let steps = &self.ipromp.candidates[last].steps;
             self.add_receiver(last, steps.len() - 1, 1.0, receiver);
             return;
@@ -445,11 +450,12 @@ impl Stream<'_> {
         match self.ipromp.model.params.phase {
             PhaseEstimate::Map => self.add_receiver(best, t, 1.0, receiver),
             PhaseEstimate::Mixture => {
-                let total: f64 = post.iter().flatten().map(|l| (l - best_l).exp()).sum();
-                for (c, l) in post.iter().enumerate() {
-                    if let Some(l) = l {
-                        self.add_receiver(c, t, (l - best_l).exp() / total, receiver);
-                    }
+                let weights: Vec<(usize, f64)> = (0..count)
+                    .filter_map(|c| self.alive_log_posterior(c).map(|l| (c, (l - best_l).exp())))
+                    .collect();
+                let total: f64 = weights.iter().map(|w| w.1).sum();
+                for (c, w) in weights {
+                    self.add_receiver(c, t, w / total, receiver);
                 }
             }
         }

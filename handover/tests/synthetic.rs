@@ -114,7 +114,7 @@ fn leave_one_out_evaluation_runs_and_prints() {
     };
     let e = evaluate(&clips, "passer", "receiver", &p).expect("evaluate");
     assert_eq!(e.folds, 10);
-    assert_eq!(e.methods.len(), 5);
+    assert_eq!(e.methods.len(), 6);
     for m in &e.methods {
         let i = m.figures.trial_rmse;
         assert!(i.lo_mm <= i.mm && i.mm <= i.hi_mm, "{}: {i:?}", m.method);
@@ -124,7 +124,7 @@ fn leave_one_out_evaluation_runs_and_prints() {
         );
         assert!(m.figures.last_half_pooled_rmse.mm.is_finite());
     }
-    assert_eq!(e.differences.len(), 4);
+    assert_eq!(e.differences.len(), 5);
     let ip = e.score(Method::Ipromp).expect("IProMP scored");
     assert!(ip.clip_rmse_mm < 200.0, "IProMP {:.1} mm", ip.clip_rmse_mm);
     let text = e.to_string();

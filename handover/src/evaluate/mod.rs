@@ -23,6 +23,9 @@ pub use score::{Bootstrap, Figures, Interval};
 pub enum Method {
     /// The database of the seed papers (search + Eq. 4 synthesis), streaming.
     Database,
+    /// The database's synthesis blended with the estimated-phase Interaction ProMP's prediction
+    /// ([`EvalParams::promp_blend`]), streaming; not told the duration.
+    DatabaseIpromp,
     /// Interaction ProMP with the duration estimated from the passer frames so far, streaming.
     Ipromp,
     /// Interaction ProMP told each test trial's duration (an oracle).
@@ -35,8 +38,9 @@ pub enum Method {
 
 impl Method {
     /// Every method, in report order.
-    pub const ALL: [Method; 5] = [
+    pub const ALL: [Method; 6] = [
         Method::Database,
+        Method::DatabaseIpromp,
         Method::Ipromp,
         Method::IprompOracle,
         Method::Mean,
@@ -52,6 +56,7 @@ impl Method {
     pub fn name(self) -> &'static str {
         match self {
             Method::Database => "database",
+            Method::DatabaseIpromp => "database+ipromp",
             Method::Ipromp => "ipromp",
             Method::IprompOracle => "ipromp-oracle",
             Method::Mean => "mean",
@@ -69,7 +74,10 @@ impl std::str::FromStr for Method {
             .ok_or_else(|| {
                 Error::param(
                     "methods",
-                    format!("unknown method {s:?} (database, ipromp, ipromp-oracle, mean, knn)"),
+                    format!(
+                        "unknown method {s:?} (database, database+ipromp, ipromp, ipromp-oracle, \
+                         mean, knn)"
+                    ),
                 )
             })
     }
@@ -91,6 +99,8 @@ pub struct EvalParams {
     pub knn_k: usize,
     /// The Interaction ProMP peer.
     pub promp: PrompParams,
+    /// Weight of the IProMP prediction in [`Method::DatabaseIpromp`] (0 = the database alone).
+    pub promp_blend: f64,
     /// Resampling of the trials for the 95 % intervals.
     pub bootstrap: Bootstrap,
     /// Window widths (frames) whose search time is measured (the paper's Fig. 7).
@@ -108,6 +118,7 @@ impl Default for EvalParams {
             methods: Method::ALL.to_vec(),
             knn_k: 5,
             promp: PrompParams::default(),
+            promp_blend: 0.3,
             bootstrap: Bootstrap {
                 resamples: 1000,
                 seed: 20,
@@ -411,7 +422,7 @@ impl Baselines {
             .iter_mut()
             .flatten()
             .for_each(|m| m.iter_mut().for_each(|v| *v /= n));
-        let promp = [Method::Ipromp, Method::IprompOracle]
+        let promp = [Method::Ipromp, Method::IprompOracle, Method::DatabaseIpromp]
             .iter()
             .any(|m| p.methods.contains(m));
         if promp {
@@ -530,7 +541,10 @@ fn evaluate_clip(
     let (pt, rt) = tracks(db, &clip.0, &clip.1)?;
     let n = pt.frames();
     for (m, &method) in p.methods.iter().enumerate() {
-        let pred = predict(db, base, clip, (&pt, &rt), method, p, acc)?;
+        let pred = predict(db, base, clip, &pt, method, p)?;
+        if method == Method::Database {
+            acc.lead_times(db, &pt, &pred, &rt);
+        }
         let sq: Vec<f64> = (0..n).map(|i| sq_m2(&pred[i], rt.frame(i))).collect();
         acc.trials[m].push(TrialErrors::of(&sq, &pt.times_s));
     }
@@ -545,18 +559,21 @@ fn predict(
     db: &Database,
     base: &Baselines,
     clip: &(String, MotionFile),
-    (pt, rt): (&Track, &Track),
+    pt: &Track,
     method: Method,
     p: &EvalParams,
-    acc: &mut Accumulator,
 ) -> Result<Vec<Vec<[f64; 3]>>> {
     let n = pt.frames();
     Ok(match method {
         Method::Database => {
             let (synth, _) = synthesize(db, &clip.1, &p.synth)?;
             let synth_m: Track = state::track(&synth.motions[0], &db.meta.receiver_labels)?;
-            acc.lead_times(db, pt, &synth_m, rt);
             (0..n).map(|i| synth_m.frame(i).to_vec()).collect()
+        }
+        Method::DatabaseIpromp => {
+            let db_pred = predict(db, base, clip, pt, Method::Database, p)?;
+            let ip_pred = predict(db, base, clip, pt, Method::Ipromp, p)?;
+            blend(&db_pred, &ip_pred, p.promp_blend)
         }
         Method::Ipromp | Method::IprompOracle => {
             let Some(ip) = &base.promp else {
@@ -579,6 +596,19 @@ fn predict(
             .map(|i| base.knn(&window_features(pt, i, base.width), p.knn_k.max(1)))
             .collect(),
     })
+}
+
+/// (1 − `alpha`) · `a` + `alpha` · `b`, frame by frame and marker by marker.
+fn blend(a: &[Vec<[f64; 3]>], b: &[Vec<[f64; 3]>], alpha: f64) -> Vec<Vec<[f64; 3]>> {
+    a.iter()
+        .zip(b)
+        .map(|(fa, fb)| {
+            fa.iter()
+                .zip(fb)
+                .map(|(x, y)| [0, 1, 2].map(|k| (1.0 - alpha) * x[k] + alpha * y[k]))
+                .collect()
+        })
+        .collect()
 }
 
 /// IProMP receiver predictions at every frame, conditioned on the passer up to that frame.
@@ -622,9 +652,9 @@ fn arrival_frame(t: &Track) -> usize {
 }
 
 /// First frame where the first marker has moved 10 % of `scale` from its first position.
-fn onset_frame(t: &Track, scale: f64) -> Option<usize> {
-    let start = t.frame(0)[0];
-    (0..t.frames()).find(|&i| dist(t.frame(i)[0], start) >= MOTION_SHARE * scale)
+fn onset_frame(frames: &[Vec<[f64; 3]>], scale: f64) -> Option<usize> {
+    let start = frames.first()?[0];
+    (0..frames.len()).find(|&i| dist(frames[i][0], start) >= MOTION_SHARE * scale)
 }
 
 impl Accumulator {
@@ -641,7 +671,7 @@ impl Accumulator {
     }
 
     /// Lead times of the synthesised (`synth`) and true (`rt`) receiver against the passer `pt`.
-    fn lead_times(&mut self, db: &Database, pt: &Track, synth: &Track, rt: &Track) {
+    fn lead_times(&mut self, db: &Database, pt: &Track, synth: &[Vec<[f64; 3]>], rt: &Track) {
         let n = pt.frames();
         let arrival = arrival_frame(pt);
         let scale = dist(rt.frame(0)[0], rt.frame(n - 1)[0]);
@@ -649,7 +679,8 @@ impl Accumulator {
         if let Some(o) = onset_frame(synth, scale) {
             self.leads.push((arrival as f64 - o as f64) * dt);
         }
-        if let Some(o) = onset_frame(rt, scale) {
+        let truth: Vec<Vec<[f64; 3]>> = (0..n).map(|i| rt.frame(i).to_vec()).collect();
+        if let Some(o) = onset_frame(&truth, scale) {
             self.true_leads.push((arrival as f64 - o as f64) * dt);
         }
     }
@@ -729,6 +760,10 @@ fn method_label(m: Method, p: &EvalParams) -> String {
         ),
         Method::Ipromp => format!("IProMP, estimated phase ({promp}, {:?})", pp.phase),
         Method::IprompOracle => format!("IProMP, duration given ({promp})"),
+        Method::DatabaseIpromp => format!(
+            "database + IProMP (weight {}, estimated phase)",
+            p.promp_blend
+        ),
         Method::Mean => "mean trajectory (time-normalised, duration given)".to_string(),
         Method::Knn => format!("kNN-{} on passer window", p.knn_k),
     }
