@@ -78,3 +78,64 @@ fn build_info_and_synthesize() {
         ["RHand"]
     );
 }
+
+/// `mmm handover evaluate --methods … --json`: every method on the same pair folds, with intervals,
+/// the methods told the duration flagged, per-pair rows; an unknown method is a usage error.
+#[test]
+fn evaluate_compares_methods_on_pair_folds() {
+    let Some(kth) = mmm_testdata::corpus("handover/kth_stl_handovers/validation_data") else {
+        return;
+    };
+    // Every 6th trial: about 24 trials of the 8 pairs, to keep a debug build quick.
+    let trials: Vec<PathBuf> = csvs(&kth, usize::MAX).into_iter().step_by(6).collect();
+    let mut args = vec![
+        "handover",
+        "evaluate",
+        "--passer",
+        "giver",
+        "--receiver",
+        "taker",
+        "--group-by",
+        r"^(P\d+)_",
+        "--methods",
+        "database,ipromp,mean,knn",
+        "--json",
+    ];
+    args.extend(trials.iter().map(|p| s(p)));
+    let out = mmm(&args);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let e: serde_json::Value = serde_json::from_slice(&out.stdout).expect("JSON");
+    let methods = e["methods"].as_array().expect("methods");
+    let ids: Vec<&str> = methods.iter().filter_map(|m| m["id"].as_str()).collect();
+    assert_eq!(ids, ["database", "ipromp", "mean", "knn"]);
+    for m in methods {
+        let i = &m["figures"]["trial_rmse"];
+        let [lo, mm, hi] = ["lo_mm", "mm", "hi_mm"].map(|k| i[k].as_f64().expect("figure"));
+        assert!(lo <= mm && mm <= hi && mm > 10.0 && mm < 300.0, "{m}");
+        assert_eq!(m["told_duration"], m["id"] == "mean", "{m}");
+        assert_eq!(m["groups"].as_array().map(Vec::len), Some(8));
+    }
+    assert_eq!(e["differences"].as_array().map(Vec::len), Some(3));
+    let bad = mmm(&[
+        "handover",
+        "evaluate",
+        s(&trials[0]),
+        s(&trials[1]),
+        "--passer",
+        "giver",
+        "--receiver",
+        "taker",
+        "--methods",
+        "database,promp",
+    ]);
+    assert_eq!(
+        bad.status.code(),
+        Some(2),
+        "{}",
+        String::from_utf8_lossy(&bad.stderr)
+    );
+}

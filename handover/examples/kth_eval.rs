@@ -78,6 +78,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     if let Some(v) = env("HO_PROMP_NOISE_M") {
         p.promp.obs_noise_m = v;
     }
+    if let Some(v) = env("HO_PASSER_OFFSET") {
+        p.synth.passer_offset = v;
+    }
     if let Some(v) = env("HO_PROMP_BLEND") {
         p.promp_blend = v;
     }

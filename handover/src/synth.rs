@@ -26,6 +26,11 @@ pub struct SynthParams {
     /// towards the data frame's origin whenever the passer means do not span the observed state.
     #[serde(default)]
     pub sum_to_one: f64,
+    /// Share β of the passer's residual (observed hand position − the weighted passer node means,
+    /// averaged over the passer markers) added to every synthesised receiver marker: 0 = Eq. 4's
+    /// receiver means alone, 1 = receiver coordinates relative to the passer's hand.
+    #[serde(default)]
+    pub passer_offset: f64,
 }
 
 impl Default for SynthParams {
@@ -34,6 +39,7 @@ impl Default for SynthParams {
             window_s: 0.1,
             search: SearchParams::default(),
             sum_to_one: 3.0,
+            passer_offset: 0.0,
         }
     }
 }
@@ -171,7 +177,7 @@ impl<'a> Synthesizer<'a> {
             layer,
             &nodes,
             current,
-            self.params.sum_to_one,
+            (self.params.sum_to_one, self.params.passer_offset),
         );
         let positions_mm = positions_m
             .iter()
@@ -214,7 +220,7 @@ impl WeightSolver {
         layer: usize,
         nodes: &[u32],
         x: &[f64],
-        sum_to_one: f64,
+        (sum_to_one, passer_offset): (f64, f64),
     ) -> (Vec<f64>, Vec<[f64; 3]>, Vec<f64>) {
         let markers = db.meta.receiver_labels.len();
         let clusters: Vec<_> = nodes.iter().map(|&n| db.cluster(layer, n)).collect();
@@ -260,8 +266,31 @@ impl WeightSolver {
                 .zip(&c.receiver_joints)
                 .for_each(|(q, m)| *q += w * m);
         }
+        if passer_offset != 0.0 {
+            let residual = passer_residual(&clusters, &weights, x);
+            out.iter_mut()
+                .for_each(|o| (0..3).for_each(|a| o[a] += passer_offset * residual[a]));
+        }
         (weights, out, joints)
     }
+}
+
+/// Observed passer positions minus the weighted passer node means, averaged over the passer markers
+/// (states hold position then velocity per marker), m.
+fn passer_residual(clusters: &[&crate::tree::Cluster], weights: &[f64], x: &[f64]) -> [f64; 3] {
+    let markers = x.len() / 6;
+    let mut r = [0.0; 3];
+    for j in 0..markers {
+        for (a, ra) in r.iter_mut().enumerate() {
+            let fitted: f64 = clusters
+                .iter()
+                .zip(weights)
+                .map(|(c, w)| w * c.passer.mean[6 * j + a])
+                .sum();
+            *ra += (x[6 * j + a] - fitted) / markers as f64;
+        }
+    }
+    r
 }
 
 /// What `mmm handover synthesize --report` writes.

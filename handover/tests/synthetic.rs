@@ -42,6 +42,44 @@ fn batch_equals_streaming_and_beats_doing_nothing() {
     assert!(report.mean_sq_error_m2_last_0_5s.expect("tail") < 0.1);
 }
 
+/// `passer_offset` = 1 moves the synthesised receiver by the passer's residual: the observed hand
+/// minus the weighted passer means of the same nodes (the search is unchanged).
+#[test]
+fn passer_offset_adds_the_passer_residual() {
+    let (clips, db) = fixture();
+    let relative = SynthParams {
+        passer_offset: 1.0,
+        ..SynthParams::default()
+    };
+    let mut plain = Synthesizer::new(&db, SynthParams::default());
+    let mut shifted = Synthesizer::new(&db, relative);
+    let passer = clips[1]
+        .1
+        .motion("passer")
+        .and_then(|m| m.markers())
+        .expect("passer");
+    let layer = db.bottom();
+    for i in 0..passer.frames() {
+        let (t, p) = (passer.timesteps_s[i], [passer.positions_mm[i]]);
+        let (a, b) = (plain.push(t, &p), shifted.push(t, &p));
+        assert_eq!((&a.nodes, &a.weights), (&b.nodes, &b.weights));
+        for k in 0..3 {
+            let fitted: f64 = a
+                .nodes
+                .iter()
+                .zip(&a.weights)
+                .map(|(&n, w)| w * db.cluster(layer, n).passer.mean[k])
+                .sum();
+            let residual_mm = p[0][k] - 1e3 * fitted;
+            let moved = b.positions_mm[0][k] - a.positions_mm[0][k];
+            assert!(
+                (moved - residual_mm).abs() < 1e-6,
+                "frame {i}: {moved} vs {residual_mm}"
+            );
+        }
+    }
+}
+
 #[test]
 fn save_load_round_trip_and_corruption() {
     let (_, db) = fixture();

@@ -5,7 +5,7 @@ use std::path::{Path, PathBuf};
 use anyhow::Context;
 use mmm::MotionFile;
 use mmm_converters::export::OutputFormat;
-use mmm_handover::{BuildParams, Database, EvalParams, MarkerSelection, SynthParams};
+use mmm_handover::{BuildParams, Database, EvalParams, MarkerSelection, Method, SynthParams};
 
 use super::input::{self, InputKind};
 use crate::exit::{self, Outcome};
@@ -23,7 +23,7 @@ pub enum Command {
     Build(BuildArgs),
     /// Synthesise the receiver for an observed passer motion.
     Synthesize(SynthArgs),
-    /// Leave-one-out (or per group) build-and-synthesise against two baselines.
+    /// Leave-one-out (or per group) build-and-synthesise against Interaction ProMP and two baselines.
     Evaluate(EvalArgs),
 }
 
@@ -92,6 +92,15 @@ pub struct EvalArgs {
     /// of the MOTIONS of the other groups (needs --group-by).
     #[arg(long, num_args = 1..)]
     pub test: Vec<PathBuf>,
+    /// Methods compared on the same folds, comma-separated: database, database+ipromp (the two
+    /// blended), ipromp (Interaction ProMP, estimated phase), ipromp-oracle (duration given), mean
+    /// (mean trajectory, duration given), knn.
+    #[arg(
+        long,
+        value_delimiter = ',',
+        default_value = "database,database+ipromp,ipromp,ipromp-oracle,mean,knn"
+    )]
+    pub methods: Vec<String>,
     /// Print the evaluation as JSON.
     #[arg(long)]
     pub json: bool,
@@ -159,8 +168,15 @@ fn synthesize(args: SynthArgs) -> exit::Result {
 
 fn evaluate(args: EvalArgs) -> exit::Result {
     let clips = load_clips(&args.motions)?;
+    let methods = args
+        .methods
+        .iter()
+        .map(|m| m.parse::<Method>())
+        .collect::<Result<Vec<_>, _>>()
+        .map_err(|e| exit::usage(format!("--methods: {e}")))?;
     let params = EvalParams {
         group_by: args.group_by,
+        methods,
         ..EvalParams::default()
     };
     let (passer, receiver) = (&args.roles.passer, &args.roles.receiver);
