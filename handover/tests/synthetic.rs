@@ -63,14 +63,14 @@ fn passer_offset_adds_the_passer_residual() {
         let (t, p) = (passer.timesteps_s[i], [passer.positions_mm[i]]);
         let (a, b) = (plain.push(t, &p), shifted.push(t, &p));
         assert_eq!((&a.nodes, &a.weights), (&b.nodes, &b.weights));
-        for k in 0..3 {
+        for (k, observed_mm) in p[0].iter().enumerate() {
             let fitted: f64 = a
                 .nodes
                 .iter()
                 .zip(&a.weights)
                 .map(|(&n, w)| w * db.cluster(layer, n).passer.mean[k])
                 .sum();
-            let residual_mm = p[0][k] - 1e3 * fitted;
+            let residual_mm = observed_mm - 1e3 * fitted;
             let moved = b.positions_mm[0][k] - a.positions_mm[0][k];
             assert!(
                 (moved - residual_mm).abs() < 1e-6,
