@@ -16,7 +16,8 @@
 //! - [`db`]: building, the versioned checksummed file, [`Database::summary`] (what `mmm info` shows).
 //! - [`recognize`]: motion recognition, state estimation and prediction of [Y09].
 //! - [`promp`]: Interaction ProMP with phase estimation, the peer method of the evaluation.
-//! - [`mod@evaluate`]: leave-one-out / grouped evaluation against two baselines.
+//! - [`mod@evaluate`]: leave-one-out / grouped evaluation against IProMP and two baselines, with
+//!   bootstrap intervals.
 //!
 //! ```
 //! use mmm_handover::{build, synthesize, synthetic, BuildParams, Database, SynthParams};

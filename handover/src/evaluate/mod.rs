@@ -1,6 +1,10 @@
-//! Leave-one-out / leave-one-group-out evaluation of the database against two baselines computed on
-//! the same split: the time-normalised mean receiver trajectory (duration known) and k-nearest-
-//! neighbour regression of the receiver from the passer's window of positions.
+//! Leave-one-out / leave-one-group-out evaluation of the database against its peer and two baselines
+//! computed on the same folds ([`Method`]): Interaction ProMP with estimated phase (and, told the
+//! duration, its oracle variant), the time-normalised mean receiver trajectory (told the duration)
+//! and k-nearest-neighbour regression of the receiver from the passer's window of positions.
+//! Streaming for every method: at each frame the passer up to that frame is known and the receiver
+//! at that frame is predicted. Figures per trial, pooled, over the last 50 % of each trial, with
+//! bootstrap intervals over trials and per group (`score.rs`).
 
 use crate::db::{build, BuildParams, Database};
 use crate::error::{Error, Result};
