@@ -4,7 +4,7 @@ use mmm_handover::recognize::{estimate_state, passer_states, predict, recognize}
 use mmm_handover::search::{DenseViterbi, SearchParams, Searcher};
 use mmm_handover::{
     build, evaluate, evaluate_held_out, synthesize, synthetic, BuildParams, Database, Error,
-    EvalParams, MarkerSelection, SynthParams, Synthesizer,
+    EvalParams, MarkerSelection, Method, SynthParams, Synthesizer,
 };
 
 fn fixture() -> (Vec<(String, mmm::MotionFile)>, Database) {
@@ -40,6 +40,44 @@ fn batch_equals_streaming_and_beats_doing_nothing() {
     let rmse = report.rmse_mm.expect("truth present");
     assert!(rmse < 250.0, "rmse {rmse} mm"); // sanity only; accuracy is checked by the evaluations
     assert!(report.mean_sq_error_m2_last_0_5s.expect("tail") < 0.1);
+}
+
+/// `passer_offset` = 1 moves the synthesised receiver by the passer's residual: the observed hand
+/// minus the weighted passer means of the same nodes (the search is unchanged).
+#[test]
+fn passer_offset_adds_the_passer_residual() {
+    let (clips, db) = fixture();
+    let relative = SynthParams {
+        passer_offset: 1.0,
+        ..SynthParams::default()
+    };
+    let mut plain = Synthesizer::new(&db, SynthParams::default());
+    let mut shifted = Synthesizer::new(&db, relative);
+    let passer = clips[1]
+        .1
+        .motion("passer")
+        .and_then(|m| m.markers())
+        .expect("passer");
+    let layer = db.bottom();
+    for i in 0..passer.frames() {
+        let (t, p) = (passer.timesteps_s[i], [passer.positions_mm[i]]);
+        let (a, b) = (plain.push(t, &p), shifted.push(t, &p));
+        assert_eq!((&a.nodes, &a.weights), (&b.nodes, &b.weights));
+        for (k, observed_mm) in p[0].iter().enumerate() {
+            let fitted: f64 = a
+                .nodes
+                .iter()
+                .zip(&a.weights)
+                .map(|(&n, w)| w * db.cluster(layer, n).passer.mean[k])
+                .sum();
+            let residual_mm = observed_mm - 1e3 * fitted;
+            let moved = b.positions_mm[0][k] - a.positions_mm[0][k];
+            assert!(
+                (moved - residual_mm).abs() < 1e-6,
+                "frame {i}: {moved} vs {residual_mm}"
+            );
+        }
+    }
 }
 
 #[test]
@@ -114,9 +152,21 @@ fn leave_one_out_evaluation_runs_and_prints() {
     };
     let e = evaluate(&clips, "passer", "receiver", &p).expect("evaluate");
     assert_eq!(e.folds, 10);
-    assert_eq!(e.methods.len(), 3);
+    assert_eq!(e.methods.len(), 6);
+    for m in &e.methods {
+        let i = m.figures.trial_rmse;
+        assert!(i.lo_mm <= i.mm && i.mm <= i.hi_mm, "{}: {i:?}", m.method);
+        assert_eq!(
+            m.told_duration,
+            matches!(m.id, Method::Mean | Method::IprompOracle)
+        );
+        assert!(m.figures.last_half_pooled_rmse.mm.is_finite());
+    }
+    assert_eq!(e.differences.len(), 5);
+    let ip = e.score(Method::Ipromp).expect("IProMP scored");
+    assert!(ip.clip_rmse_mm < 200.0, "IProMP {:.1} mm", ip.clip_rmse_mm);
     let text = e.to_string();
-    assert!(text.contains("kNN-5"));
+    assert!(text.contains("kNN-5") && text.contains("IProMP") && text.contains("oracle"));
     let json = serde_json::to_value(&e).expect("json");
     assert!(json["methods"][0]["rmse_mm"].as_f64().is_some());
 }
@@ -138,6 +188,10 @@ fn held_out_evaluation_excludes_the_test_group() {
     assert_eq!((e.folds, e.clips), (6, 6));
     // Every fold leaves out one or two of the 12 training clips (digits 0 and 1 occur twice).
     assert!(e.db_frames < 12.0 * 30.0 * 1.2 && e.db_frames > 10.0 * 30.0 * 0.8);
+    // Per-group figures: one row per test group, every test trial counted once.
+    let groups = &e.methods[0].groups;
+    assert_eq!(groups.len(), 6);
+    assert_eq!(groups.iter().map(|g| g.trials).sum::<usize>(), 6);
     let no_groups = EvalParams {
         group_by: None,
         ..p
