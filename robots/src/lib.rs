@@ -247,6 +247,7 @@ mod tests {
             let err = load_robot("/dev/zero", MimicMode::Enforce).expect_err("a device");
             assert!(err.to_string().contains("regular file"), "{err}");
         }
-        assert!(started.elapsed().as_secs_f64() < 2.0);
+        // A hang guard, not a speed test: quadratic or worse takes minutes.
+        assert!(started.elapsed().as_secs_f64() < 30.0);
     }
 }

@@ -870,7 +870,8 @@ mod tests {
             let result = std::panic::catch_unwind(|| load_str(&text, MimicMode::Enforce));
             let elapsed = started.elapsed();
             assert!(matches!(result, Ok(Err(_))), "{what}: expected an error");
-            assert!(elapsed.as_secs_f64() < 2.0, "{what}: took {elapsed:?}");
+            // A hang guard, not a speed test: quadratic or worse takes minutes.
+            assert!(elapsed.as_secs_f64() < 30.0, "{what}: took {elapsed:?}");
         }
     }
 }

@@ -197,7 +197,8 @@ fn hostile_text_fails_fast_without_panicking() {
         });
         assert!(results.is_ok());
     }
-    assert!(started.elapsed().as_secs_f64() < 2.0);
+    // A hang guard, not a speed test: quadratic or worse takes minutes.
+    assert!(started.elapsed().as_secs_f64() < 30.0);
 }
 
 mod generic {

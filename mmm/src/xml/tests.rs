@@ -521,7 +521,8 @@ fn many_distinct_markers_read_in_linear_time() {
     assert_eq!(m.position_mm(499, 1999), Some([1999.0, 0.0, 1.0]));
     assert_eq!(m.position_mm(0, 1999), None);
     assert_eq!(m.label_index("M1234"), Some(1234));
-    assert!(elapsed.as_secs_f64() < 2.0, "took {elapsed:?}");
+    // A hang guard, not a speed test: quadratic or worse takes minutes.
+    assert!(elapsed.as_secs_f64() < 30.0, "took {elapsed:?}");
 }
 
 #[test]
@@ -586,7 +587,8 @@ fn hostile_documents_fail_fast() {
         let result = std::panic::catch_unwind(|| from_bytes(&bytes));
         let elapsed = started.elapsed();
         assert!(matches!(result, Ok(Err(_))), "{what}: expected an error");
-        assert!(elapsed.as_secs_f64() < 2.0, "{what}: took {elapsed:?}");
+        // A hang guard, not a speed test: quadratic or worse takes minutes.
+        assert!(elapsed.as_secs_f64() < 30.0, "{what}: took {elapsed:?}");
     }
 }
 

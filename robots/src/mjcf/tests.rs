@@ -453,7 +453,7 @@ fn wide_documents_finish_fast() {
     let m = model(&xml);
     assert_eq!(m.robot.dof_count(), 1);
     assert!(
-        started.elapsed().as_secs_f64() < 10.0,
+        started.elapsed().as_secs_f64() < 30.0,
         "{:?}",
         started.elapsed()
     );

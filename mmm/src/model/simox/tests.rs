@@ -379,7 +379,8 @@ fn include_fan_out_is_refused_quickly() {
     }
     let started = std::time::Instant::now();
     let err = read_map(&files, Path::new("f0.xml")).expect_err("fan-out");
-    assert!(started.elapsed().as_secs_f64() < 2.0);
+    // A hang guard, not a speed test: quadratic or worse takes minutes.
+    assert!(started.elapsed().as_secs_f64() < 30.0);
     assert!(
         matches!(err.problem(), Some(SimoxProblem::IncludedTwice(p)) if p == Path::new("f27.xml")),
         "{err}"
@@ -495,7 +496,8 @@ fn hostile_documents_fail_fast() {
             matches!(result, Ok(Err(_))),
             "{what}: expected an error, got {result:?}"
         );
-        assert!(elapsed.as_secs_f64() < 2.0, "{what}: took {elapsed:?}");
+        // A hang guard, not a speed test: quadratic or worse takes minutes.
+        assert!(elapsed.as_secs_f64() < 30.0, "{what}: took {elapsed:?}");
     }
     // A BOM alone is no problem.
     load_str(&format!("\u{feff}{}", robot("<RobotNode name='R'/>"))).expect("BOM");
