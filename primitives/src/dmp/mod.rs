@@ -61,6 +61,7 @@ mod file;
 mod learn;
 mod reproduce;
 mod segment;
+mod source;
 
 pub use basis::Basis;
 pub use canonical::{phase, phase_constant};
@@ -70,6 +71,7 @@ pub use file::{
 pub use learn::{learn, resample_cubic};
 pub use reproduce::{shape_correlation, Reproduction, Trajectory, DEFAULT_RATE_HZ};
 pub use segment::{segment, Segment, SegmentOptions, Segmentation};
+pub use source::{joint_demonstration, marker_demonstration, SourceError};
 
 use mmm::Warning;
 

@@ -97,3 +97,9 @@ fn python_with(modules: &str, packages: &str) -> Option<PathBuf> {
     eprintln!("skipping the Python checks: no Python with {modules} (pip install {packages})");
     None
 }
+
+/// A Python with `numpy` and PyPI `movement_primitives` (`tools/dmp_peer.py`, the DMP peer test
+/// and benchmark), found and required like [`mcap_python`].
+pub fn dmp_python() -> Option<PathBuf> {
+    python_with("numpy, movement_primitives", "numpy movement-primitives")
+}
