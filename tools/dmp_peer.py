@@ -5,7 +5,8 @@ usage: dmp_peer.py DEMO.csv OUT.csv --basis N --formulation 2002|2013 [--goal GO
 
 DEMO.csv: a header, then `time` and one column per channel. GOAL.csv: one line of goal values,
 one per channel. OUT.csv: `time` and the channels of the reproduction (movement_primitives'
-`open_loop` with Euler integration at --int-dt, samples every --dt). The 2013 formulation is
+`dmp_open_loop` with Euler integration at --int-dt, samples every --dt, starting with the
+demonstration's first finite difference as velocity, as ours does). The 2013 formulation is
 `smooth_scaling=True`; the 2002 one is `smooth_scaling=False`, whose forcing term lacks the
 (g - x0) factor, the same trajectory as ours for the demonstration's own start and goal.
 --repeat K learns and reproduces K times and prints the mean seconds of one (the benchmark).
@@ -15,6 +16,7 @@ import time
 
 import numpy as np
 from movement_primitives.dmp import DMP
+from movement_primitives.dmp._dmp import dmp_open_loop, dmp_step_euler
 
 
 def run(T, Y, args, goal):
@@ -29,7 +31,14 @@ def run(T, Y, args, goal):
     dmp.imitate(T - T[0], Y)
     if goal is not None:
         dmp.configure(goal_y=goal)
-    return dmp.open_loop(step_function="euler")
+    # DMP.open_loop starts at rest; ours starts with the demonstration's first finite
+    # difference, which dmp_open_loop takes as start_yd.
+    start_yd = (Y[1] - Y[0]) / (T[1] - T[0])
+    return dmp_open_loop(
+        dmp.execution_time_, 0.0, dmp.dt_, dmp.start_y, dmp.goal_y,
+        dmp.alpha_y, dmp.beta_y, dmp.forcing_term, int_dt=dmp.int_dt,
+        step_function=dmp_step_euler, smooth_scaling=dmp.smooth_scaling,
+        start_yd=start_yd)
 
 
 def main():

@@ -6,7 +6,8 @@ use std::path::Path;
 use std::process::Command;
 
 use mmm_primitives::dmp::{
-    joint_demonstration, learn, Demonstration, Formulation, Parameters, Reproduction, Trajectory,
+    joint_demonstration, learn, BasisCount, Demonstration, Formulation, Parameters, Reproduction,
+    Trajectory,
 };
 
 const JOINTS: [&str; 6] = [
@@ -22,7 +23,13 @@ fn kit_demo() -> Option<Demonstration> {
     let path = mmm_testdata::corpus("mmm/legacy_kitml/00001_mmm.xml")?;
     let file = mmm::xml::read(&path).expect("the KIT motion reads");
     let joints: Vec<String> = JOINTS.iter().map(|j| j.to_string()).collect();
-    Some(joint_demonstration(&file.motions[0], Some(&joints)).expect("joints"))
+    let demo = joint_demonstration(&file.motions[0], Some(&joints)).expect("joints");
+    let learned = learn(std::slice::from_ref(&demo), &Parameters::default()).expect("learn");
+    assert!(
+        learned.warnings.is_empty(),
+        "these joints start without a jump"
+    );
+    Some(demo)
 }
 
 fn write_csv(path: &Path, demo: &Demonstration) {
@@ -99,11 +106,12 @@ fn trajectories_match_movement_primitives() {
     };
     let dir = tempfile::tempdir().expect("tempdir");
     write_csv(&dir.path().join("demo.csv"), &demo);
-    for basis in [10, 50] {
+    // 76: the default count (20 per second) for this 3.77 s motion.
+    for basis in [10, 76] {
         for formulation in [Formulation::Ijspeert2002, Formulation::Ijspeert2013] {
             let p = Parameters {
                 formulation,
-                basis_count: basis,
+                basis_count: BasisCount::Fixed(basis),
                 resample_hz: None,
                 ..Parameters::default()
             };

@@ -18,7 +18,7 @@
 //!   "duration_s": 3.77,
 //!   "demonstrations": 1,
 //!   "channels": [
-//!     { "name": "BLNx_joint", "unit": "rad", "start": 0.1, "goal": 0.2,
+//!     { "name": "BLNx_joint", "unit": "rad", "start": 0.1, "goal": 0.2, "start_velocity": 0.0,
 //!       "weights": [0.0, "…"], "spread": [0.0, "…"] }
 //!   ],
 //!   "source": { "motion": "subject_id_4", "files": ["walk.xml"] }
@@ -32,7 +32,7 @@
 //!   none. `integration.step_s`: the fixed Euler step of reproduction.
 //! - `duration_s` > 0: the (mean) demonstration duration; `demonstrations` ≥ 1: how many.
 //! - per channel: `name` (joint name, or marker label + `_x`/`_y`/`_z`), `unit` (`rad` or
-//!   `mm`), `start` and `goal` in that unit, `weights` and `spread` (standard deviation over the
+//!   `mm`), `start` and `goal` in that unit, `start_velocity` in that unit per second, `weights` and `spread` (standard deviation over the
 //!   demonstrations), `basis_count` numbers each. In the 2002 formulation the weights are per
 //!   unit goal offset.
 //! - `source`: any JSON object (the CLI writes the motion, files and subject); kept verbatim.
@@ -49,7 +49,8 @@
 use serde_json::{json, Map, Value};
 
 use super::{
-    Channel, ChannelPrimitive, Formulation, Parameters, Primitive, Segment, Segmentation, Unit,
+    BasisCount, Channel, ChannelPrimitive, Formulation, Parameters, Primitive, Segment,
+    Segmentation, Unit,
 };
 
 /// The `format` of a primitive file.
@@ -105,6 +106,7 @@ impl Primitive {
                     "unit": c.channel.unit.as_str(),
                     "start": c.start,
                     "goal": c.goal,
+                    "start_velocity": c.start_velocity,
                     "weights": c.weights,
                     "spread": c.spread,
                 })
@@ -114,7 +116,7 @@ impl Primitive {
             "format": FORMAT,
             "version": VERSION,
             "formulation": p.formulation.as_str(),
-            "basis_count": p.basis_count,
+            "basis_count": p.basis_count.resolve(self.duration_s),
             "alpha_y": p.alpha_y,
             "beta_y": p.beta_y,
             "final_phase": p.final_phase,
@@ -254,7 +256,7 @@ fn primitive(file: &Node) -> Result<Primitive, PrimitiveFileError> {
     let resample = file.get("resample_hz")?;
     let parameters = Parameters {
         formulation,
-        basis_count,
+        basis_count: BasisCount::Fixed(basis_count),
         alpha_y: file.get("alpha_y")?.number()?,
         beta_y: file.get("beta_y")?.number()?,
         final_phase: file.get("final_phase")?.number()?,
@@ -318,6 +320,7 @@ fn channel(node: &Node, basis_count: usize) -> Result<ChannelPrimitive, Primitiv
         },
         start: node.get("start")?.number()?,
         goal: node.get("goal")?.number()?,
+        start_velocity: node.get("start_velocity")?.number()?,
         weights: numbers("weights")?,
         spread: numbers("spread")?,
     })
@@ -421,7 +424,7 @@ mod tests {
             values,
         };
         let p = Parameters {
-            basis_count: 5,
+            basis_count: BasisCount::Fixed(5),
             ..Parameters::default()
         };
         learn(&[demo], &p).unwrap().primitive

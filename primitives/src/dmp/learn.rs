@@ -6,7 +6,8 @@ use nalgebra::{DMatrix, DVector};
 
 use super::canonical::{phase, phase_constant};
 use super::{
-    Basis, ChannelPrimitive, Demonstration, DmpError, Formulation, Learned, Parameters, Primitive,
+    Basis, BasisCount, ChannelPrimitive, Demonstration, DmpError, Formulation, Learned, Parameters,
+    Primitive,
 };
 
 /// Below this goal offset (channel unit) the 2002 formulation cannot scale a channel's shape.
@@ -34,21 +35,34 @@ pub fn learn(demos: &[Demonstration], parameters: &Parameters) -> Result<Learned
     if first.channels.is_empty() {
         return Err(DmpError::Empty);
     }
+    let mut warnings = Vec::new();
+    let mut cleaned = Vec::with_capacity(demos.len());
+    for (d, demo) in demos.iter().enumerate() {
+        check_demo(d, demo, first)?;
+        let (demo, warning) = without_leading_jump(d, demo);
+        warnings.extend(warning);
+        cleaned.push(match parameters.resample_hz {
+            Some(hz) if rate_hz(&demo) < hz * (1.0 - RATE_TOLERANCE) => resample_demo(&demo, hz),
+            _ => demo,
+        });
+    }
+    let duration = |d: &Demonstration| d.times_s[d.frames() - 1] - d.times_s[0];
+    let duration_s = cleaned.iter().map(duration).sum::<f64>() / cleaned.len() as f64;
+    let basis_count = parameters.basis_count.resolve(duration_s);
+    let parameters = Parameters {
+        basis_count: BasisCount::Fixed(basis_count),
+        ..*parameters
+    };
+    parameters.check()?;
     let basis = Basis::new(
-        parameters.basis_count,
+        basis_count,
         phase_constant(parameters.final_phase),
         parameters.overlap,
     );
-    let mut fits = Vec::with_capacity(demos.len());
-    for (d, demo) in demos.iter().enumerate() {
-        check_demo(d, demo, first)?;
-        let demo = match parameters.resample_hz {
-            Some(hz) if rate_hz(demo) < hz * (1.0 - RATE_TOLERANCE) => resample_demo(demo, hz),
-            _ => demo.clone(),
-        };
-        fits.push(fit_demo(&demo, &basis, parameters));
-    }
-    let mut warnings = Vec::new();
+    let fits: Vec<DemoFit> = cleaned
+        .iter()
+        .map(|demo| fit_demo(demo, &basis, &parameters))
+        .collect();
     let channels = first
         .channels
         .iter()
@@ -61,16 +75,65 @@ pub fn learn(demos: &[Demonstration], parameters: &Parameters) -> Result<Learned
             average(channel.clone(), &per_demo)
         })
         .collect();
-    let duration_s = fits.iter().map(|f| f.duration_s).sum::<f64>() / fits.len() as f64;
     Ok(Learned {
         primitive: Primitive {
-            parameters: *parameters,
+            parameters,
             duration_s,
             demonstrations: demos.len(),
             channels,
         },
         warnings,
     })
+}
+
+/// A first step this many times larger than every later one nearby is a glitch of the first
+/// frame, not motion.
+const JUMP_RATIO: f64 = 10.0;
+/// The later steps a first step is compared with.
+const JUMP_WINDOW: usize = 10;
+
+/// The demonstration without its first frame when that frame jumps: some channel's first step is
+/// more than [`JUMP_RATIO`] times its largest step over the next [`JUMP_WINDOW`] frames and its
+/// median step (the KIT legacy motion starts with the neck 15° off). No second-order system
+/// starting at rest can follow such a step; it would ruin the whole fit. Dropped with a
+/// `DataDropped` warning naming the channels.
+fn without_leading_jump(d: usize, demo: &Demonstration) -> (Demonstration, Option<Warning>) {
+    let (n, width) = (demo.frames(), demo.channels.len());
+    if n < JUMP_WINDOW + 3 {
+        return (demo.clone(), None);
+    }
+    let jumping: Vec<&str> = (0..width)
+        .filter(|&c| {
+            let y = demo.column(c);
+            let mut steps: Vec<f64> = y.windows(2).map(|w| (w[1] - w[0]).abs()).collect();
+            let first = steps[0];
+            let nearby = steps[1..=JUMP_WINDOW]
+                .iter()
+                .fold(0.0_f64, |a, b| a.max(*b));
+            steps.sort_by(f64::total_cmp);
+            let median = steps[steps.len() / 2];
+            first > 0.0 && first > JUMP_RATIO * nearby && first > JUMP_RATIO * median
+        })
+        .map(|c| demo.channels[c].name.as_str())
+        .collect();
+    if jumping.is_empty() {
+        return (demo.clone(), None);
+    }
+    let warning = Warning::new(
+        WarningKind::DataDropped,
+        format!(
+            "demonstration {d}: frame 0 jumps away from the rest of the motion in {}; learned \
+             from frame 1",
+            jumping.join(", ")
+        ),
+    )
+    .at("frame 0");
+    let trimmed = Demonstration {
+        channels: demo.channels.clone(),
+        times_s: demo.times_s[1..].to_vec(),
+        values: demo.values[width..].to_vec(),
+    };
+    (trimmed, Some(warning))
 }
 
 fn unscalable_warning(channel: &str) -> Warning {
@@ -199,6 +262,7 @@ fn spline_moments(t: &[f64], y: &[f64]) -> Vec<f64> {
 struct ChannelFit {
     start: f64,
     goal: f64,
+    start_velocity: f64,
     weights: Vec<f64>,
     /// 2002 formulation and no goal offset: the weights were set to zero.
     unscalable: bool,
@@ -206,7 +270,6 @@ struct ChannelFit {
 
 /// The fit of one demonstration.
 struct DemoFit {
-    duration_s: f64,
     channels: Vec<ChannelFit>,
 }
 
@@ -224,6 +287,7 @@ fn fit_demo(demo: &Demonstration, basis: &Basis, parameters: &Parameters) -> Dem
             let y = demo.column(c);
             let forces = target_forces(times, &y, &phases, parameters);
             let (start, goal) = (y[0], y[y.len() - 1]);
+            let start_velocity = (y[1] - y[0]) / (times[1] - times[0]);
             let mut weights = solver.solve(&forces);
             let mut unscalable = false;
             if parameters.formulation == Formulation::Ijspeert2002 {
@@ -238,15 +302,13 @@ fn fit_demo(demo: &Demonstration, basis: &Basis, parameters: &Parameters) -> Dem
             ChannelFit {
                 start,
                 goal,
+                start_velocity,
                 weights,
                 unscalable,
             }
         })
         .collect();
-    DemoFit {
-        duration_s,
-        channels,
-    }
+    DemoFit { channels }
 }
 
 /// Finite-difference derivative in the manner of a second-order central gradient: central in
@@ -364,6 +426,7 @@ fn average(channel: super::Channel, fits: &[&ChannelFit]) -> ChannelPrimitive {
         channel,
         start: mean(&|f| f.start),
         goal: mean(&|f| f.goal),
+        start_velocity: mean(&|f| f.start_velocity),
         weights,
         spread,
     }

@@ -49,11 +49,13 @@
 //!
 //! # Reproduction
 //!
-//! [`Primitive::reproduce`] integrates from rest at the start with **semi-implicit Euler at a
+//! [`Primitive::reproduce`] integrates from the start, with the demonstrations' start velocity
+//! (zero for a demonstration that starts at rest, scaled by the duration ratio), with **semi-implicit Euler at a
 //! fixed step** of `integration_step_s` (1 ms; stored in the primitive file): v += Δt·a,
 //! x += Δt·v, with the phase and forcing term taken at the end of each step. Output samples are
 //! at k/rate for k = 0, 1, … up to the duration; the last step before a sample is shortened to
-//! land on it.
+//! land on it. [`Reproduction::settle_s`] integrates on past the duration with the phase taken
+//! as 0 (no forcing term, attractor at the goal), so that a new goal is reached.
 
 mod basis;
 mod canonical;
@@ -194,8 +196,8 @@ impl Demonstration {
 pub struct Parameters {
     /// Which transformation system.
     pub formulation: Formulation,
-    /// Number of Gaussian bases per channel (≥ 2).
-    pub basis_count: usize,
+    /// Number of Gaussian bases per channel; a learned primitive holds a [`BasisCount::Fixed`].
+    pub basis_count: BasisCount,
     /// α_y = D of the transformation system.
     pub alpha_y: f64,
     /// β_y = K/D of the transformation system.
@@ -211,15 +213,43 @@ pub struct Parameters {
     pub integration_step_s: f64,
 }
 
-/// Basis count of [`Parameters::default`]: a basis every 0.1 s over a 5 s motion; the corpus
-/// tests reproduce the KIT motions within 0.5° RMS with it.
-pub const DEFAULT_BASIS_COUNT: usize = 50;
+/// How many bases a primitive gets.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum BasisCount {
+    /// This many (2 to [`MAX_BASIS_COUNT`]).
+    Fixed(usize),
+    /// This many per second of the (mean) demonstration duration, rounded up, at least
+    /// [`MIN_BASIS_COUNT`].
+    PerSecond(f64),
+}
+
+/// The default: 20 bases per second (one every 50 ms). The KIT motions of the corpus need it:
+/// a fixed 50 leaves 1.5° RMS on a 10.6 s bimanual motion, 20 per second 0.06° (see
+/// `primitives/tests/corpus.rs`).
+pub const DEFAULT_BASES_PER_S: f64 = 20.0;
+/// The fewest bases [`BasisCount::PerSecond`] gives.
+pub const MIN_BASIS_COUNT: usize = 10;
+/// The most bases a primitive may have.
+pub const MAX_BASIS_COUNT: usize = 10_000;
+
+impl BasisCount {
+    /// The count for a primitive of `duration_s`.
+    pub fn resolve(self, duration_s: f64) -> usize {
+        match self {
+            BasisCount::Fixed(n) => n,
+            BasisCount::PerSecond(rate) => {
+                let n = (rate * duration_s).ceil();
+                (n.min(MAX_BASIS_COUNT as f64) as usize).max(MIN_BASIS_COUNT)
+            }
+        }
+    }
+}
 
 impl Default for Parameters {
     fn default() -> Parameters {
         Parameters {
             formulation: Formulation::Ijspeert2013,
-            basis_count: DEFAULT_BASIS_COUNT,
+            basis_count: BasisCount::PerSecond(DEFAULT_BASES_PER_S),
             alpha_y: 25.0,
             beta_y: 25.0 / 4.0,
             final_phase: 0.01,
@@ -239,6 +269,10 @@ pub struct ChannelPrimitive {
     pub start: f64,
     /// The (mean) goal (final) value of the demonstrations, channel unit.
     pub goal: f64,
+    /// The (mean) velocity at the start of the demonstrations, channel unit per second (the
+    /// first finite difference): a demonstration cut from a longer motion starts moving, and
+    /// reproduction starts with this velocity (scaled by the duration ratio), not at rest.
+    pub start_velocity: f64,
     /// The (mean) weights, one per basis.
     pub weights: Vec<f64>,
     /// Standard deviation of each weight over the demonstrations (zeros for one).
@@ -267,7 +301,7 @@ impl Primitive {
     /// The bases of this primitive (their placement depends only on count and constants).
     pub fn basis(&self) -> Basis {
         Basis::new(
-            self.parameters.basis_count,
+            self.parameters.basis_count.resolve(self.duration_s),
             phase_constant(self.parameters.final_phase),
             self.parameters.overlap,
         )
@@ -364,8 +398,14 @@ impl Parameters {
     /// Check the constants; the error names the first one out of range.
     pub fn check(&self) -> Result<(), DmpError> {
         let bad = |name, value, why| Err(DmpError::Parameter { name, value, why });
-        if self.basis_count < 2 || self.basis_count > 10_000 {
-            return bad("basis_count", self.basis_count as f64, "must be 2 to 10000");
+        match self.basis_count {
+            BasisCount::Fixed(n) if !(2..=MAX_BASIS_COUNT).contains(&n) => {
+                return bad("basis_count", n as f64, "must be 2 to 10000");
+            }
+            BasisCount::PerSecond(rate) if !(rate.is_finite() && rate > 0.0) => {
+                return bad("basis_count", rate, "bases per second must be above 0");
+            }
+            _ => {}
         }
         let positive = [
             ("alpha_y", self.alpha_y),

@@ -17,9 +17,14 @@ pub struct Reproduction {
     pub rate_hz: Option<f64>,
     /// How long to keep integrating after the duration, s (default 0). The phase has fallen to
     /// `final_phase` at the duration, but with a new goal the system still lags it by a few per
-    /// cent of the goal change; about a third of the duration more lets it settle.
+    /// cent of the goal change. After the duration the phase is taken as 0 (the forcing term
+    /// off, the attractor at the goal) and the critically damped system relaxes onto the goal:
+    /// half the duration more brings a lag of 1e-2 within 1e-4.
     pub settle_s: Option<f64>,
 }
+
+/// Times closer than this are the same instant, s.
+const SAME_TIME_S: f64 = 1e-9;
 
 /// Output rate when none is asked for, Hz.
 pub const DEFAULT_RATE_HZ: f64 = 100.0;
@@ -91,6 +96,8 @@ impl Primitive {
             .iter()
             .zip(starts.iter().zip(&goals))
             .map(|(c, (&start, &goal))| {
+                // The same motion over another duration moves proportionally slower or faster.
+                let velocity = c.start_velocity * self.duration_s / tau;
                 let (force_scale, attractor_offset) = match p.formulation {
                     Formulation::Ijspeert2002 => (goal - start, 0.0),
                     Formulation::Ijspeert2013 => (1.0, p.beta_y * (goal - start)),
@@ -102,7 +109,7 @@ impl Primitive {
                     force_scale,
                     attractor_offset,
                     position: start,
-                    velocity: 0.0,
+                    velocity,
                 }
             })
             .collect();
@@ -180,7 +187,13 @@ impl Integrator {
                 self.step_s
             };
             t += dt;
-            let z = phase(t, self.alpha_z, self.tau);
+            // Past the duration the phase is taken as 0: no forcing term, the attractor at the
+            // goal (see `Reproduction::settle_s`).
+            let z = if t > self.tau + SAME_TIME_S {
+                0.0
+            } else {
+                phase(t, self.alpha_z, self.tau)
+            };
             self.basis.regressors(z, &mut scratch);
             for s in states.iter_mut() {
                 let f: f64 = scratch.iter().zip(s.weights).map(|(r, w)| r * w).sum();
@@ -273,7 +286,7 @@ mod tests {
         ] {
             let p = Parameters {
                 formulation,
-                basis_count: 10,
+                basis_count: crate::dmp::BasisCount::Fixed(10),
                 ..Parameters::default()
             };
             let prim = learn(&[offset_bump_demo(0.2)], &p).unwrap().primitive;
