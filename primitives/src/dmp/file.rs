@@ -215,6 +215,37 @@ impl Segmentation {
     }
 }
 
+/// The fuzz target of both readers (`fuzz/fuzz_targets/primitives_json.rs`, and the smoke test
+/// on stable): any bytes give a file or a typed error, a file read back writes the same file,
+/// and a small one reproduces without panicking.
+pub fn fuzz_target(data: &[u8]) {
+    if let Ok((primitive, source)) = read_primitive(data) {
+        let again = serde_json::to_vec(&primitive.to_json(source.as_ref()));
+        let again = again.map(|bytes| read_primitive(&bytes));
+        assert!(
+            matches!(&again, Ok(Ok((p, _))) if *p == primitive),
+            "a primitive file read back differs"
+        );
+        let small = primitive.duration_s <= 5.0
+            && primitive.channels.len() <= 16
+            && primitive.parameters.integration_step_s >= 1e-4
+            && primitive.channels[0].weights.len() <= 100;
+        if small {
+            let _ = primitive.reproduce(&super::Reproduction {
+                rate_hz: Some(20.0),
+                ..super::Reproduction::default()
+            });
+        }
+    }
+    if let Ok(segments) = read_segments(data) {
+        let again = serde_json::to_vec(&segments.to_json()).map(|bytes| read_segments(&bytes));
+        assert!(
+            matches!(&again, Ok(Ok(s)) if *s == segments),
+            "a segments file read back differs"
+        );
+    }
+}
+
 fn parse(bytes: &[u8]) -> Result<Value, PrimitiveFileError> {
     serde_json::from_slice(bytes).map_err(|e| PrimitiveFileError::Syntax {
         message: e.to_string(),

@@ -68,7 +68,8 @@ mod source;
 pub use basis::Basis;
 pub use canonical::{phase, phase_constant};
 pub use file::{
-    read_primitive, read_segments, PrimitiveFileError, FORMAT, SEGMENTS_FORMAT, VERSION,
+    fuzz_target, read_primitive, read_segments, PrimitiveFileError, FORMAT, SEGMENTS_FORMAT,
+    VERSION,
 };
 pub use learn::{learn, resample_cubic};
 pub use reproduce::{shape_correlation, Reproduction, Trajectory, DEFAULT_RATE_HZ};
