@@ -41,6 +41,9 @@ enum Command {
     Plot(cmd::plot::Args),
     /// Write the embedded example motion and what the suite makes of it into a folder.
     Demo(cmd::demo::Args),
+    /// Dynamic movement primitives: learn from demonstrations, reproduce towards a new goal,
+    /// segment a motion into point-to-point primitives.
+    Primitives(cmd::primitives::Args),
 }
 
 fn main() {
@@ -63,6 +66,7 @@ fn main() {
         Command::Batch(args) => cmd::batch::run(args),
         Command::View(args) => cmd::view::run(args),
         Command::Plot(args) => cmd::plot::run(args),
+        Command::Primitives(args) => cmd::primitives::run(args),
     };
     std::process::exit(exit::report(outcome));
 }

@@ -50,6 +50,9 @@ pub fn role(command: &str, id: &str) -> Option<Role> {
         ("retarget", "output") => one(RETARGET_FORMATS),
         ("plot", "output") => one(PLOT_FORMATS),
         ("handover synthesize", "output") => one(&["xml"]),
+        ("primitives learn" | "primitives segment", "output") => one(&["json"]),
+        ("primitives reproduce", "output") => one(&["xml", "csv"]),
+        ("primitives reproduce", "start" | "goal") => Role::Config,
         ("view", "output") => any(true),
         // The build prints its summary on stdout.
         ("handover build", "output") => any(false),

@@ -51,6 +51,7 @@ struct Scratch {
     input: PathBuf,
     pair: PathBuf,
     db: Option<PathBuf>,
+    prim: Option<PathBuf>,
 }
 
 impl Scratch {
@@ -65,6 +66,7 @@ impl Scratch {
             input,
             pair,
             db: None,
+            prim: None,
         }
     }
 
@@ -94,11 +96,36 @@ impl Scratch {
         db
     }
 
+    /// The primitive file of `{PRIM}` (two joints of `{IN}`), learned once.
+    fn prim(&mut self) -> PathBuf {
+        if let Some(prim) = &self.prim {
+            return prim.clone();
+        }
+        let prim = self.d().join("prim.json");
+        let out = mmm(&[
+            "primitives",
+            "learn",
+            s(&self.input),
+            "--joints",
+            "RSx_joint,REx_joint",
+            "-o",
+            s(&prim),
+        ]);
+        assert!(out.status.success(), "{}", stderr(&out));
+        self.prim = Some(prim.clone());
+        prim
+    }
+
     /// The arguments of `case` with the output under test `x` (a path without its extension, or
     /// `None` to keep the table's).
     fn args(&mut self, case: &Case, x: &dyn Fn(Option<&str>) -> String) -> Vec<String> {
         let db = if case.arguments.contains("{DB}") {
             s(&self.db()).to_owned()
+        } else {
+            String::new()
+        };
+        let prim = if case.arguments.contains("{PRIM}") {
+            s(&self.prim()).to_owned()
         } else {
             String::new()
         };
@@ -114,6 +141,7 @@ impl Scratch {
                 word.replace("{IN}", s(&self.input))
                     .replace("{PAIR}", s(&self.pair))
                     .replace("{DB}", &db)
+                    .replace("{PRIM}", &prim)
                     .replace("{D}", s(self.d()))
             })
             .collect()
@@ -149,6 +177,8 @@ fn no_output_flag_may_name_the_input() {
         // The command's own (first) input.
         let input = if case.arguments.contains("{DB}") {
             scratch.db()
+        } else if case.arguments.contains("{PRIM}") {
+            scratch.prim()
         } else if case.arguments.contains("{PAIR}") {
             scratch.pair.clone()
         } else {

@@ -11,6 +11,7 @@ pub mod info;
 pub mod input;
 pub mod model;
 pub mod plot;
+pub mod primitives;
 pub mod retarget;
 pub mod robot_motion;
 pub mod robots;

@@ -226,6 +226,31 @@ fn profile_for(args: &Options) -> anyhow::Result<Profile> {
     }
 }
 
+/// Retarget an in-memory human motion (`mmm primitives reproduce --robot`) onto `robot` (a
+/// shipped robot, which has a built-in profile) and write it as MMM XML;
+/// returns the retargeter's warnings.
+pub(crate) fn retarget_motion(
+    motion: &mmm::Motion,
+    output: &Path,
+    robot_name: &str,
+) -> anyhow::Result<Vec<mmm::Warning>> {
+    let robot = load_robot(robot_name, MimicMode::Enforce)?;
+    let profile = match mmm_robots::models::shipped(robot_name) {
+        Some(model) => model.load_profile()?,
+        None => bail!(
+            "robot {} has no built-in profile: reproduce to .xml and run mmm retarget --profile",
+            robot.name()
+        ),
+    };
+    let (human, _) = Human::for_motion(motion);
+    let retargeter = Retargeter::new(&robot, &human, &profile)
+        .with_context(|| format!("robot {} with its profile", robot.name()))?;
+    let result = retargeter.retarget(&motion.joint_trajectory(), false)?;
+    let file = result.to_robot_motion_file(retargeter.robot(), motion);
+    write_atomically(output, |w| Ok(mmm::xml::write(&file, w, mmm::Format::V2)?))?;
+    Ok(retargeter.contact_warning(&result).into_iter().collect())
+}
+
 /// The robot motion as MMM (with the human motion's events, on the same timesteps), CSV or npz;
 /// returns the warnings of the trainer files.
 fn write_output(

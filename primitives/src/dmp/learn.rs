@@ -122,8 +122,7 @@ fn without_leading_jump(d: usize, demo: &Demonstration) -> (Demonstration, Optio
     let warning = Warning::new(
         WarningKind::DataDropped,
         format!(
-            "demonstration {d}: frame 0 jumps away from the rest of the motion in {}; learned \
-             from frame 1",
+            "demonstration {d} jumps away from the rest of its motion in {}; learned from frame 1",
             jumping.join(", ")
         ),
     )
