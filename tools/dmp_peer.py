@@ -1,7 +1,7 @@
 """The DMP peer: PyPI movement_primitives learns and reproduces a demonstration.
 
 usage: dmp_peer.py DEMO.csv OUT.csv --basis N --formulation 2002|2013 [--goal GOAL.csv]
-                   [--dt S] [--int-dt S] [--repeat K]
+                   [--dt S] [--int-dt S] [--repeat K] [--step euler|euler-cython]
 
 DEMO.csv: a header, then `time` and one column per channel. GOAL.csv: one line of goal values,
 one per channel. OUT.csv: `time` and the channels of the reproduction (movement_primitives'
@@ -10,13 +10,14 @@ demonstration's first finite difference as velocity, as ours does). The 2013 for
 `smooth_scaling=True`; the 2002 one is `smooth_scaling=False`, whose forcing term lacks the
 (g - x0) factor, the same trajectory as ours for the demonstration's own start and goal.
 --repeat K learns and reproduces K times and prints the mean seconds of one (the benchmark).
+--step euler-cython: the same Euler scheme, compiled (movement_primitives' dmp_fast).
 """
 import argparse
 import time
 
 import numpy as np
 from movement_primitives.dmp import DMP
-from movement_primitives.dmp._dmp import dmp_open_loop, dmp_step_euler
+from movement_primitives.dmp._dmp import DMP_STEP_FUNCTIONS, dmp_open_loop
 
 
 def run(T, Y, args, goal):
@@ -37,7 +38,7 @@ def run(T, Y, args, goal):
     return dmp_open_loop(
         dmp.execution_time_, 0.0, dmp.dt_, dmp.start_y, dmp.goal_y,
         dmp.alpha_y, dmp.beta_y, dmp.forcing_term, int_dt=dmp.int_dt,
-        step_function=dmp_step_euler, smooth_scaling=dmp.smooth_scaling,
+        step_function=DMP_STEP_FUNCTIONS[args.step], smooth_scaling=dmp.smooth_scaling,
         start_yd=start_yd)
 
 
@@ -51,6 +52,7 @@ def main():
     parser.add_argument("--dt", type=float, default=0.01)
     parser.add_argument("--int-dt", type=float, default=0.001)
     parser.add_argument("--repeat", type=int, default=0)
+    parser.add_argument("--step", choices=["euler", "euler-cython"], default="euler")
     args = parser.parse_args()
     demo = np.loadtxt(args.demo, delimiter=",", skiprows=1, ndmin=2)
     T, Y = demo[:, 0], demo[:, 1:]

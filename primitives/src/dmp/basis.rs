@@ -2,6 +2,9 @@
 
 use super::canonical::phase;
 
+/// Exponents above this are negligible bases (see [`Basis::active_regressors`]).
+pub const NEGLIGIBLE: f64 = 50.0;
+
 /// N Gaussian bases ψᵢ(z) = exp(−hᵢ(z − cᵢ)²) over the phase.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Basis {
@@ -51,6 +54,34 @@ impl Basis {
         }
     }
 
+    /// [`Self::regressors`] for reproduction: bases whose exponent is below −[`NEGLIGIBLE`]
+    /// (ψ < 2e-22, a relative 1e-21 of the nearest basis, which overlaps its neighbours at the
+    /// overlap value) are set to zero without evaluating them. Returns the range of the others
+    /// (contiguous: the centres fall monotonically), the only ones a weighted sum needs.
+    pub fn active_regressors(&self, z: f64, row: &mut [f64]) -> std::ops::Range<usize> {
+        let (mut first, mut last, mut sum) = (usize::MAX, 0, 0.0);
+        for (i, (c, h)) in self.centres.iter().zip(&self.widths).enumerate() {
+            let exponent = h * (z - c).powi(2);
+            if exponent > NEGLIGIBLE {
+                row[i] = 0.0;
+                continue;
+            }
+            row[i] = (-exponent).exp();
+            sum += row[i];
+            first = first.min(i);
+            last = i;
+        }
+        if first == usize::MAX {
+            // Far outside every basis (cannot happen for a phase in (0, 1]): the full formula.
+            self.regressors(z, row);
+            return 0..row.len();
+        }
+        for r in &mut row[first..=last] {
+            *r *= z / sum;
+        }
+        first..last + 1
+    }
+
     /// The forcing term f(z) = z·Σψᵢwᵢ/Σψᵢ of `weights`, using `scratch` (one per basis).
     pub fn forcing(&self, z: f64, weights: &[f64], scratch: &mut [f64]) -> f64 {
         self.regressors(z, scratch);
@@ -75,6 +106,21 @@ mod tests {
             assert!((at_next - 0.8).abs() < 1e-12);
         }
         assert_eq!(basis.widths[9], basis.widths[8]);
+    }
+
+    #[test]
+    fn active_regressors_are_the_regressors() {
+        let basis = Basis::new(40, phase_constant(0.01), 0.8);
+        let (mut all, mut active) = (vec![0.0; 40], vec![0.0; 40]);
+        for k in 0..=100 {
+            let z = 0.005 + k as f64 * 0.01;
+            basis.regressors(z, &mut all);
+            let range = basis.active_regressors(z, &mut active);
+            assert!(active[..range.start].iter().all(|r| *r == 0.0));
+            for i in 0..40 {
+                assert!((all[i] - active[i]).abs() < 1e-20, "{z} {i}");
+            }
+        }
     }
 
     #[test]

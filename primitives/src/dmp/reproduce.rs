@@ -194,9 +194,11 @@ impl Integrator {
             } else {
                 phase(t, self.alpha_z, self.tau)
             };
-            self.basis.regressors(z, &mut scratch);
+            let active = self.basis.active_regressors(z, &mut scratch);
+            let regressors = &scratch[active.clone()];
             for s in states.iter_mut() {
-                let f: f64 = scratch.iter().zip(s.weights).map(|(r, w)| r * w).sum();
+                let weights = &s.weights[active.clone()];
+                let f: f64 = regressors.iter().zip(weights).map(|(r, w)| r * w).sum();
                 let spring = self.beta_y * (s.goal - s.position)
                     - self.tau * s.velocity
                     - s.attractor_offset * z;
