@@ -35,6 +35,13 @@ fn warned(out: &std::process::Output, kind: &str) {
     );
 }
 
+/// `mmm primitives reproduce PRIM -o OUT` with `extra` options.
+fn reproduce(prim: &Path, output: &Path, extra: &[&str]) -> std::process::Output {
+    let mut args = vec!["primitives", "reproduce", s(prim), "-o", s(output)];
+    args.extend(extra);
+    mmm(&args)
+}
+
 fn learn(dir: &Path, inputs: &[&Path], extra: &[&str]) -> (PathBuf, std::process::Output) {
     let prim = dir.join("prim.json");
     let mut args = vec!["primitives", "learn"];
@@ -50,7 +57,7 @@ fn learned_markers_reproduce_into_a_valid_motion() {
     let (prim, out) = learn(dir.path(), &[&wave()], &["--markers", "LSHO,RSHO"]);
     ok(&out);
     let xml = dir.path().join("out.xml");
-    ok(&mmm(&["primitives", "reproduce", s(&prim), "-o", s(&xml)]));
+    ok(&reproduce(&prim, &xml, &[]));
     ok(&mmm(&["validate", s(&xml)]));
     let info = mmm(&["info", s(&xml)]);
     ok(&info);
@@ -83,26 +90,13 @@ fn joints_reproduce_to_xml_and_csv_and_onto_a_robot() {
     assert_eq!(file.0.channels.len(), 44 + 6, "44 joints and the root pose");
     // The knees sit on their limit; the reproduction overshoots it by about 1 mrad, clamped.
     let xml = dir.path().join("out.xml");
-    warned(
-        &mmm(&["primitives", "reproduce", s(&prim), "-o", s(&xml)]),
-        "value_clamped",
-    );
+    warned(&reproduce(&prim, &xml, &[]), "value_clamped");
     ok(&mmm(&["validate", s(&xml)]));
     let motion = &mmm::xml::read(&xml).unwrap().motions[0];
     assert_eq!(motion.kind(), mmm::MotionKind::Human);
     assert!(motion.model_pose().is_some());
     let csv = dir.path().join("out.csv");
-    let out = mmm(&[
-        "primitives",
-        "reproduce",
-        s(&prim),
-        "-o",
-        s(&csv),
-        "--rate",
-        "25",
-        "--duration",
-        "4",
-    ]);
+    let out = reproduce(&prim, &csv, &["--rate", "25", "--duration", "4"]);
     warned(&out, "value_clamped");
     let text = std::fs::read_to_string(&csv).unwrap();
     let header: Vec<&str> = text.lines().next().unwrap().split(',').collect();
@@ -110,15 +104,7 @@ fn joints_reproduce_to_xml_and_csv_and_onto_a_robot() {
     assert_eq!(header[1], "BLNx_joint");
     assert_eq!(text.lines().count(), 1 + 101, "4 s at 25 Hz");
     let robot = dir.path().join("g1.xml");
-    let out = mmm(&[
-        "primitives",
-        "reproduce",
-        s(&prim),
-        "-o",
-        s(&robot),
-        "--robot",
-        "g1",
-    ]);
+    let out = reproduce(&prim, &robot, &["--robot", "g1"]);
     assert!(matches!(out.status.code(), Some(0 | 3)), "{}", stderr(&out));
     ok(&mmm(&["validate", s(&robot)]));
     let robot_motion = &mmm::xml::read(&robot).unwrap().motions[0];
@@ -133,17 +119,7 @@ fn a_goal_outside_the_limits_is_clamped_and_reached() {
     let goal = dir.path().join("goal.json");
     std::fs::write(&goal, r#"{"LSy_joint": 9.0, "RSx_joint": -0.5}"#).unwrap();
     let csv = dir.path().join("out.csv");
-    let out = mmm(&[
-        "primitives",
-        "reproduce",
-        s(&prim),
-        "-o",
-        s(&csv),
-        "--goal",
-        s(&goal),
-        "--settle",
-        "1",
-    ]);
+    let out = reproduce(&prim, &csv, &["--goal", s(&goal), "--settle", "1"]);
     warned(&out, "value_clamped");
     let text = std::fs::read_to_string(&csv).unwrap();
     let last: Vec<f64> = text
@@ -162,15 +138,7 @@ fn a_goal_outside_the_limits_is_clamped_and_reached() {
     // A channel the primitive does not have is an error, and nothing is written.
     std::fs::write(&goal, r#"{"NoSuch_joint": 0.1}"#).unwrap();
     let other = dir.path().join("other.csv");
-    let out = mmm(&[
-        "primitives",
-        "reproduce",
-        s(&prim),
-        "-o",
-        s(&other),
-        "--goal",
-        s(&goal),
-    ]);
+    let out = reproduce(&prim, &other, &["--goal", s(&goal)]);
     assert_eq!(out.status.code(), Some(1), "{}", stderr(&out));
     assert!(!other.exists());
 }
@@ -267,7 +235,7 @@ fn a_primitive_file_with_a_bad_field_is_an_error_naming_it() {
     json["channels"][0]["unit"] = "deg".into();
     std::fs::write(&prim, serde_json::to_vec(&json).unwrap()).unwrap();
     let csv = dir.path().join("out.csv");
-    let out = mmm(&["primitives", "reproduce", s(&prim), "-o", s(&csv)]);
+    let out = reproduce(&prim, &csv, &[]);
     assert_eq!(out.status.code(), Some(1), "{}", stderr(&out));
     assert!(
         stderr(&out).contains("$.channels[0].unit"),
@@ -337,6 +305,6 @@ fn kit_handover_trials_learn_as_one_cartesian_primitive() {
     assert_eq!(primitive.demonstrations, 3);
     assert!(primitive.channels[0].spread.iter().any(|s| *s > 0.0));
     let xml = scratch.path().join("hand.xml");
-    ok(&mmm(&["primitives", "reproduce", s(&prim), "-o", s(&xml)]));
+    ok(&reproduce(&prim, &xml, &[]));
     ok(&mmm(&["validate", s(&xml)]));
 }

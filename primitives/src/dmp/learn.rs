@@ -435,17 +435,8 @@ fn average(channel: super::Channel, fits: &[&ChannelFit]) -> ChannelPrimitive {
 mod tests {
     #![allow(clippy::unwrap_used)]
     use super::*;
-    use crate::dmp::Channel;
 
-    fn demo(frames: usize, f: impl Fn(f64) -> f64) -> Demonstration {
-        let times_s: Vec<f64> = (0..frames).map(|i| i as f64 / 100.0).collect();
-        let values = times_s.iter().map(|&t| f(t)).collect();
-        Demonstration {
-            channels: vec![Channel::joint("j")],
-            times_s,
-            values,
-        }
-    }
+    use crate::dmp::sampled_joint as demo;
 
     #[test]
     fn a_spline_through_a_cubic_is_close_and_passes_through_the_knots() {

@@ -432,3 +432,15 @@ impl Parameters {
         Ok(())
     }
 }
+
+/// One joint `j` sampled at 100 Hz: `f` of time at `frames` frames from 0 (unit tests).
+#[cfg(test)]
+pub(crate) fn sampled_joint(frames: usize, f: impl Fn(f64) -> f64) -> Demonstration {
+    let times_s: Vec<f64> = (0..frames).map(|i| i as f64 / 100.0).collect();
+    let values = times_s.iter().map(|&t| f(t)).collect();
+    Demonstration {
+        channels: vec![Channel::joint("j")],
+        times_s,
+        values,
+    }
+}

@@ -238,7 +238,7 @@ pub fn shape_correlation(a: &[f64], b: &[f64]) -> f64 {
 mod tests {
     #![allow(clippy::unwrap_used)]
     use super::*;
-    use crate::dmp::{learn, Channel, Demonstration, Parameters};
+    use crate::dmp::{learn, Demonstration, Parameters};
 
     fn bump_demo() -> Demonstration {
         offset_bump_demo(1.0)
@@ -246,19 +246,10 @@ mod tests {
 
     /// 0 → `goal` with a bump of 0.5 on the way, at rest at both ends, 2 s at 100 Hz.
     fn offset_bump_demo(goal: f64) -> Demonstration {
-        let times_s: Vec<f64> = (0..=200).map(|i| i as f64 / 100.0).collect();
-        let values = times_s
-            .iter()
-            .map(|&t| {
-                let s = t / 2.0;
-                goal * s * s * (3.0 - 2.0 * s) + 0.5 * (std::f64::consts::PI * s).sin().powi(2)
-            })
-            .collect();
-        Demonstration {
-            channels: vec![Channel::joint("j")],
-            times_s,
-            values,
-        }
+        crate::dmp::sampled_joint(201, |t| {
+            let s = t / 2.0;
+            goal * s * s * (3.0 - 2.0 * s) + 0.5 * (std::f64::consts::PI * s).sin().powi(2)
+        })
     }
 
     #[test]

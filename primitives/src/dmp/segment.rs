@@ -169,20 +169,11 @@ fn smoothed_speed(demo: &Demonstration, smoothing_s: f64) -> Vec<f64> {
 mod tests {
     #![allow(clippy::unwrap_used)]
     use super::*;
-    use crate::dmp::{read_segments, Channel};
+    use crate::dmp::read_segments;
 
     /// There and back twice: 0 → 1 → 0 → 1 over 3 s, stopping at each turn.
     fn back_and_forth() -> Demonstration {
-        let times_s: Vec<f64> = (0..=300).map(|i| i as f64 / 100.0).collect();
-        let values = times_s
-            .iter()
-            .map(|&t| (1.0 - (std::f64::consts::PI * t).cos()) / 2.0)
-            .collect();
-        Demonstration {
-            channels: vec![Channel::joint("j")],
-            times_s,
-            values,
-        }
+        crate::dmp::sampled_joint(301, |t| (1.0 - (std::f64::consts::PI * t).cos()) / 2.0)
     }
 
     #[test]
