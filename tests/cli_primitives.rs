@@ -308,3 +308,41 @@ fn kit_handover_trials_learn_as_one_cartesian_primitive() {
     ok(&reproduce(&prim, &xml, &[]));
     ok(&mmm(&["validate", s(&xml)]));
 }
+
+#[test]
+fn a_reproduced_kit_walk_stays_upright_and_walks_the_same_way() {
+    let Some(walk) = mmm_testdata::corpus("mmm/legacy_kitml/00001_mmm.xml") else {
+        return;
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let (prim, out) = learn(dir.path(), &[&walk], &[]);
+    warned(&out, "data_dropped"); // the walk's first frame jumps
+    let xml = dir.path().join("walk.xml");
+    let out = reproduce(&prim, &xml, &[]);
+    assert!(matches!(out.status.code(), Some(0 | 3)), "{}", stderr(&out));
+    let original = common::journey::assert_upright_on_the_floor(&walk);
+    let reproduced = common::journey::assert_upright_on_the_floor(&xml);
+    let turn = common::journey::angle_between(
+        common::journey::heading(&original),
+        common::journey::heading(&reproduced),
+    );
+    assert!(
+        turn.to_degrees() < 2.0,
+        "heading off by {:.1}°",
+        turn.to_degrees()
+    );
+    // A new goal for the whole body: the walk ends 300 mm further along x.
+    let goal = dir.path().join("goal.json");
+    let (p, _) = mmm_primitives::dmp::read_primitive(&std::fs::read(&prim).unwrap()).unwrap();
+    let root_x = &p.channels[p.channel_index("root_x").unwrap()];
+    std::fs::write(&goal, format!(r#"{{"root_x": {}}}"#, root_x.goal + 300.0)).unwrap();
+    let further = dir.path().join("further.xml");
+    let out = reproduce(&prim, &further, &["--goal", s(&goal), "--settle", "1.5"]);
+    assert!(matches!(out.status.code(), Some(0 | 3)), "{}", stderr(&out));
+    let path = common::journey::assert_upright_on_the_floor(&further);
+    let end = path[path.len() - 1][0];
+    assert!(
+        (end - reproduced[reproduced.len() - 1][0] - 300.0).abs() < 5.0,
+        "{end}"
+    );
+}
