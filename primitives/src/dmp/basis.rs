@@ -54,7 +54,7 @@ impl Basis {
         }
     }
 
-    /// [`Self::regressors`] for reproduction: bases whose exponent is below −[`NEGLIGIBLE`]
+    /// [`Self::regressors`] for reproduction: bases whose exponent is below −50
     /// (ψ < 2e-22, a relative 1e-21 of the nearest basis, which overlaps its neighbours at the
     /// overlap value) are set to zero without evaluating them. Returns the range of the others
     /// (contiguous: the centres fall monotonically), the only ones a weighted sum needs.

@@ -1,21 +1,12 @@
-//! Segmentation of a motion into point-to-point primitives at its velocity minima.
-//!
-//! Each channel's velocity (central differences) is divided by that channel's peak absolute
-//! velocity, so joints in rad/s and markers in mm/s weigh the same and a still channel weighs
-//! nothing; the speed of a frame is the Euclidean norm over the channels, smoothed by a centred
-//! moving average of `smoothing_s` (0.1 s). A frame is a cut when its smoothed speed is a local
-//! minimum below `speed_fraction` (0.2) of the peak smoothed speed: the channels stop or turn
-//! there together (for a single channel, a velocity zero crossing is exactly such a minimum).
-//! Cuts closer than `min_duration_s` (0.25 s) to the previous cut or to the end are dropped, the
-//! slower of two kept. Every segment, from one cut to the next (the cut frame belongs to both),
-//! is learned as a primitive of its own.
+//! Segmentation of a motion into point-to-point primitives at its velocity minima (see
+//! [`segment`]).
 
 use mmm::Warning;
 use serde_json::Value;
 
 use super::{learn, Demonstration, DmpError, Parameters, Primitive};
 
-/// The thresholds of [`segment`] (see the [module docs](self)).
+/// The thresholds of [`segment`] (see there).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SegmentOptions {
     /// A cut's smoothed speed is below this fraction of the peak.
@@ -63,6 +54,16 @@ pub struct Segmentation {
 }
 
 /// Split `demo` at its velocity minima and learn one primitive per segment.
+///
+/// Each channel's velocity (central differences) is divided by that channel's peak absolute
+/// velocity, so joints in rad/s and markers in mm/s weigh the same and a still channel weighs
+/// nothing; the speed of a frame is the Euclidean norm over the channels, smoothed by a centred
+/// moving average of `smoothing_s` (0.1 s). A frame is a cut when its smoothed speed is a local
+/// minimum below `speed_fraction` (0.2) of the peak smoothed speed: the channels stop or turn
+/// there together (for a single channel, a velocity zero crossing is exactly such a minimum).
+/// Cuts closer than `min_duration_s` (0.25 s) to the previous cut or to the end are dropped, the
+/// slower of two kept. Every segment, from one cut to the next (the cut frame belongs to both),
+/// is learned as a primitive of its own.
 pub fn segment(
     demo: &Demonstration,
     parameters: &Parameters,
@@ -135,7 +136,7 @@ fn cut_frames(demo: &Demonstration, options: &SegmentOptions) -> Vec<usize> {
     cuts
 }
 
-/// The normalised speed of each frame, smoothed (see the [module docs](self)).
+/// The normalised speed of each frame, smoothed (see [`segment`]).
 fn smoothed_speed(demo: &Demonstration, smoothing_s: f64) -> Vec<f64> {
     let n = demo.frames();
     let mut squared = vec![0.0; n];
