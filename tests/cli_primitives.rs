@@ -59,6 +59,11 @@ fn learned_markers_reproduce_into_a_valid_motion() {
     let xml = dir.path().join("out.xml");
     ok(&reproduce(&prim, &xml, &[]));
     ok(&mmm(&["validate", s(&xml)]));
+    // A robot is retargeted from joint angles: markers alone are an error, with no output.
+    let robot = dir.path().join("robot.xml");
+    let out = reproduce(&prim, &robot, &["--robot", "g1"]);
+    assert_eq!(out.status.code(), Some(1), "{}", stderr(&out));
+    assert!(!robot.exists());
     let info = mmm(&["info", s(&xml)]);
     ok(&info);
     let text = String::from_utf8_lossy(&info.stdout);

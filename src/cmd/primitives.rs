@@ -330,6 +330,13 @@ fn reproduce(args: &ReproduceArgs) -> exit::Result {
     let subject = source.as_ref().and_then(|s| s.get("subject")).cloned();
     let motion = to_motion(&trajectory, subject.as_ref());
     if let Some(robot) = &args.robot {
+        if motion.kinematic_sensors().next().is_none() {
+            bail!(
+                "{}: the primitive has no joint channels: a robot motion is retargeted from joint \
+                 angles (learn with --joints)",
+                args.file.display()
+            );
+        }
         warnings.extend(super::retarget::retarget_motion(
             &motion,
             &args.output,
