@@ -109,7 +109,10 @@ fn joints_reproduce_to_xml_and_csv_and_onto_a_robot() {
     assert_eq!(header[1], "BLNx_joint");
     assert_eq!(text.lines().count(), 1 + 101, "4 s at 25 Hz");
     // wave.xml holds BLNx_joint at 0 throughout: a constant joint is a flat primitive.
-    assert!(text.lines().skip(1).all(|l| l.split(',').nth(1) == Some("0")));
+    assert!(text
+        .lines()
+        .skip(1)
+        .all(|l| l.split(',').nth(1) == Some("0")));
     let robot = dir.path().join("g1.xml");
     let out = reproduce(&prim, &robot, &["--robot", "g1"]);
     assert!(matches!(out.status.code(), Some(0 | 3)), "{}", stderr(&out));
