@@ -43,6 +43,9 @@ enum Command {
     Keypoints(cmd::keypoints::Args),
     /// Write the embedded example motion and what the suite makes of it into a folder.
     Demo(cmd::demo::Args),
+    /// Dynamic movement primitives: learn from demonstrations, reproduce towards a new goal,
+    /// segment a motion into point-to-point primitives.
+    Primitives(cmd::primitives::Args),
 }
 
 fn main() {
@@ -66,6 +69,7 @@ fn main() {
         Command::View(args) => cmd::view::run(args),
         Command::Plot(args) => cmd::plot::run(args),
         Command::Keypoints(args) => cmd::keypoints::run(args),
+        Command::Primitives(args) => cmd::primitives::run(args),
     };
     std::process::exit(exit::report(outcome));
 }

@@ -12,6 +12,7 @@ pub mod input;
 pub mod keypoints;
 pub mod model;
 pub mod plot;
+pub mod primitives;
 pub mod retarget;
 pub mod robot_motion;
 pub mod robots;
