@@ -73,59 +73,10 @@ pub fn report(outcome: Result) -> i32 {
     }
 }
 
-/// The error and its causes, `a: b: c`, each cause said once: an I/O error wrapped by a library
-/// error that prints it too would otherwise read "Is a directory (os error 21): Is a directory
-/// (os error 21)".
+/// The error and its causes, `a: b: c`, each said once, long words shortened
+/// ([`mmm::error::message`], which the Python package's exceptions carry too).
 pub fn message(e: &anyhow::Error) -> String {
-    let mut text = String::new();
-    for cause in e.chain() {
-        let part = cause.to_string();
-        if part.is_empty() || text.contains(&part) {
-            continue;
-        }
-        if !text.is_empty() {
-            text.push_str(": ");
-        }
-        text.push_str(&part);
-    }
-    shorten_long_words(&text)
-}
-
-/// Words (paths, labels) longer than this are shortened in messages.
-const LONG_WORD: usize = 120;
-
-/// Every word longer than [`LONG_WORD`] characters as its start, `…` and its end, so that a
-/// 4,000-character path or label cannot bury the message.
-fn shorten_long_words(text: &str) -> String {
-    if text
-        .split_whitespace()
-        .all(|w| w.chars().count() <= LONG_WORD)
-    {
-        return text.to_owned();
-    }
-    let mut out = String::with_capacity(text.len().min(4096));
-    let mut word = String::new();
-    let flush = |word: &mut String, out: &mut String| {
-        let n = word.chars().count();
-        if n > LONG_WORD {
-            let head: String = word.chars().take(50).collect();
-            let tail: String = word.chars().skip(n - 50).collect();
-            out.push_str(&format!("{head}…{tail}"));
-        } else {
-            out.push_str(word);
-        }
-        word.clear();
-    };
-    for c in text.chars() {
-        if c.is_whitespace() {
-            flush(&mut word, &mut out);
-            out.push(c);
-        } else {
-            word.push(c);
-        }
-    }
-    flush(&mut word, &mut out);
-    out
+    mmm::error::message(e.as_ref())
 }
 
 /// Print to stdout; a closed pipe (`mmm info … | head`) ends the program quietly instead of
@@ -139,21 +90,6 @@ pub fn print(text: &str) {
         }
         eprintln!("error: cannot write to stdout: {e}");
         std::process::exit(1);
-    }
-}
-
-#[cfg(test)]
-mod long_word_tests {
-    #[test]
-    fn long_words_are_shortened() {
-        let long = "a".repeat(4000);
-        let text = super::shorten_long_words(&format!("{long}.xml: not found"));
-        assert!(text.chars().count() < 120, "{text}");
-        assert!(text.ends_with("a.xml: not found") && text.contains('…'));
-        assert_eq!(
-            super::shorten_long_words("short words stay"),
-            "short words stay"
-        );
     }
 }
 
