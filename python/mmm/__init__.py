@@ -21,10 +21,17 @@ from ._mmm import (
     Capture,
     Motion,
     MotionFile,
+    Robot,
+    RobotMotion,
+    fit,
+    joint_positions,
     read,
     read_capture,
+    retarget,
+    virtual_markers,
     write,
 )
+from . import handover
 
 globals().update({cls.__name__: cls for cls in _errors.WARNINGS.values()})
 
@@ -41,7 +48,14 @@ __all__ = [
     "OutputError",
     "ReadError",
     "RobotError",
+    "Robot",
+    "RobotMotion",
+    "fit",
+    "handover",
+    "joint_positions",
     "read",
     "read_capture",
+    "retarget",
+    "virtual_markers",
     "write",
 ] + [cls.__name__ for cls in _errors.WARNINGS.values()]

@@ -103,6 +103,12 @@ impl Capture {
         Ok(list)
     }
 
+    /// The capture as an MMM MotionFile: a MoCapMarker sensor (mm) per subject prefix, as
+    /// `mmm convert CAPTURE -o OUT.xml` writes it without fitting.
+    fn to_motion_file(&self, py: Python<'_>) -> PyResult<crate::motion::MotionFile> {
+        crate::motion::MotionFile::from_file(py, self.inner.to_motion_file())
+    }
+
     fn __repr__(&self) -> String {
         let m = &self.inner.markers;
         format!(

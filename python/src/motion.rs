@@ -3,11 +3,13 @@
 use std::path::PathBuf;
 use std::sync::Arc;
 
-use numpy::{PyArray1, PyArray2, PyArray3, PyReadonlyArray1, PyReadonlyArray2, PyReadonlyArray3};
+use numpy::{
+    AllowTypeChange, PyArray1, PyArray2, PyArray3, PyArrayLike1, PyArrayLike2, PyArrayLike3,
+};
 use pyo3::prelude::*;
 
 use crate::arrays;
-use crate::errors::{raise_message, Kind, OrRaise};
+use crate::errors::{raise_message, warn_all, Kind, OrRaise};
 
 /// An MMM document: its motions in file order (`mmm.read` gives one, `MotionFile([...])` makes
 /// one).
@@ -127,13 +129,13 @@ impl Motion {
     #[allow(clippy::too_many_arguments)]
     fn py_new(
         name: String,
-        timesteps: PyReadonlyArray1<'_, f64>,
-        root_position: Option<PyReadonlyArray2<'_, f64>>,
-        root_rotation: Option<PyReadonlyArray2<'_, f64>>,
+        timesteps: PyArrayLike1<'_, f64, AllowTypeChange>,
+        root_position: Option<PyArrayLike2<'_, f64, AllowTypeChange>>,
+        root_rotation: Option<PyArrayLike2<'_, f64, AllowTypeChange>>,
         joint_names: Option<Vec<String>>,
-        joint_angles: Option<PyReadonlyArray2<'_, f64>>,
+        joint_angles: Option<PyArrayLike2<'_, f64, AllowTypeChange>>,
         marker_names: Option<Vec<String>>,
-        markers: Option<PyReadonlyArray3<'_, f64>>,
+        markers: Option<PyArrayLike3<'_, f64, AllowTypeChange>>,
         model: Option<String>,
         height_m: Option<f64>,
         mass_kg: Option<f64>,
@@ -315,7 +317,7 @@ pub fn marker_positions(m: &mmm::MarkerSensor) -> Vec<[f64; 3]> {
 }
 
 fn marker_sensor(
-    markers: PyReadonlyArray3<'_, f64>,
+    markers: PyArrayLike3<'_, f64, AllowTypeChange>,
     labels: Vec<String>,
     timesteps_s: &[f64],
 ) -> PyResult<mmm::MarkerSensor> {
@@ -345,7 +347,7 @@ fn marker_sensor(
 }
 
 fn shaped3(
-    array: Option<PyReadonlyArray2<'_, f64>>,
+    array: Option<PyArrayLike2<'_, f64, AllowTypeChange>>,
     frames: usize,
     what: &str,
 ) -> PyResult<Vec<[f64; 3]>> {
@@ -370,8 +372,10 @@ pub fn read(py: Python<'_>, path: PathBuf) -> PyResult<MotionFile> {
     MotionFile::from_file(py, file)
 }
 
-/// Writes `motion_file` to `path` atomically (a failed write leaves no file): MMM 2.0, or the
-/// legacy dialect with `legacy=True`.
+/// Writes `motion_file` to `path` atomically (a failed write leaves no file) in MMM 2.0, or with
+/// `legacy=True` in the legacy dialect (markers and other sensors dropped, with a warning). A file
+/// read in the other dialect is converted as `mmm convert IN.xml -o OUT.xml [--legacy]` converts
+/// it; a 2.0 document (a fit's, a retargeting's) is written as the CLI writes it.
 #[pyfunction]
 #[pyo3(signature = (motion_file, path, legacy=false))]
 pub fn write(
@@ -381,12 +385,16 @@ pub fn write(
     legacy: bool,
 ) -> PyResult<()> {
     let file = motion_file.to_file();
-    let format = if legacy {
-        mmm::Format::Legacy
+    let (file, warnings, format) = if legacy {
+        let converted = mmm::convert::to_legacy(&file);
+        (converted.file, converted.warnings, mmm::Format::Legacy)
+    } else if file.format == mmm::Format::Legacy {
+        (mmm::convert::to_v2(&file), Vec::new(), mmm::Format::V2)
     } else {
-        mmm::Format::V2
+        (file, Vec::new(), mmm::Format::V2)
     };
-    py.detach(|| write_file(&path, |w| mmm::xml::write(&file, w, format)))
+    py.detach(|| write_file(&path, |w| mmm::xml::write(&file, w, format)))?;
+    warn_all(py, &warnings)
 }
 
 /// Writes `path` atomically through `write`; an error says `writing PATH: …` as the CLI does.

@@ -4,7 +4,7 @@
 
 use std::path::{Path, PathBuf};
 
-use anyhow::{bail, Context};
+use anyhow::bail;
 use mmm_converters::axes::Up;
 use mmm_converters::capture::ReadOptions;
 
@@ -16,7 +16,7 @@ use crate::output::{check_distinct, write_atomically};
 use mmm_robots::contact::GroundMode;
 use mmm_robots::profile::Profile;
 use mmm_robots::report::RetargetReport;
-use mmm_robots::retarget::{Human, Retargeter, RobotMotion};
+use mmm_robots::retarget::{retarget_motion, RobotMotion};
 use mmm_robots::{load_robot, MimicMode};
 
 #[derive(clap::Args)]
@@ -124,32 +124,9 @@ pub fn retarget_file(args: &Args) -> anyhow::Result<(Outcome, usize)> {
         .then_some(args.motion.as_deref())
         .flatten();
     let motion = input::select(&file, name, input)?;
-    let (human, height_given) = Human::for_motion(motion);
-    if !height_given {
-        warnings.push(mmm::Warning::new(
-            mmm::WarningKind::Guessed,
-            format!(
-                "{}: motion `{}` gives no subject height; assuming {} m",
-                input.display(),
-                motion.name,
-                human.height_m
-            ),
-        ));
-    }
-    // A profile written for another robot works when the joints and links it names exist (a
-    // user's copy of a shipped URDF); otherwise the retargeter refuses it below.
-    if let Err(mismatch) = profile.check_robot(&robot) {
-        warnings.push(mmm::Warning::new(
-            mmm::WarningKind::Contradicted,
-            format!("{mismatch}: retargeting with it, its joints and links exist"),
-        ));
-    }
-    let retargeter = Retargeter::new(&robot, &human, &profile)
-        .with_context(|| format!("robot {} with its profile", robot.name()))?
-        .with_ground(args.ground);
-    let trajectory = motion.joint_trajectory();
-    let result = retargeter.retarget(&trajectory, args.smooth)?;
-    warnings.extend(retargeter.contact_warning(&result));
+    let retargeted = retarget_motion(&robot, &profile, motion, input, args.ground, args.smooth)?;
+    warnings.extend(retargeted.warnings);
+    let (retargeter, result) = (retargeted.retargeter, retargeted.result);
     let robot = retargeter.robot();
     warnings.extend(write_output(output, &result, robot, motion, args)?);
     if let Some(path) = &args.tcp_errors {

@@ -43,10 +43,12 @@ use crate::profile::RootMode;
 mod contact;
 mod error;
 mod frame;
+mod motion;
 mod setup;
 
 pub use error::RetargetError;
 use frame::{FrameProblem, BASE_OFFSET_PARAMS};
+pub use motion::{retarget_motion, RetargetMotionError, Retargeted};
 pub use setup::{Human, Retargeter, ASSUMED_HUMAN_HEIGHT_M, DEFAULT_CONTACT_WEIGHT};
 
 pub use crate::robot_motion::{

@@ -1,0 +1,206 @@
+//! `mmm.fit`, `mmm.joint_positions`, `mmm.virtual_markers`: the reference model fitted to markers,
+//! and forward kinematics over a motion's frames.
+
+use std::path::{Path, PathBuf};
+
+use mmm::kinematics::motion::{Missing, MotionFk};
+use mmm_fit::{Calibration, FitOptions, FittedSubject, MarkerSet, Subject};
+use numpy::PyArray3;
+use pyo3::prelude::*;
+
+use crate::arrays;
+use crate::capture::Capture;
+use crate::errors::{raise_message, warn_all, Kind, OrRaise};
+use crate::json;
+use crate::motion::{marker_positions, Motion, MotionFile};
+
+/// Fits the MMM reference model to the markers of a capture (one subject: `subject` picks a
+/// `Subject:` prefix) or of a motion's MoCapMarker sensor, as `mmm convert` does. `marker_set`: a
+/// built-in set (`kit`, `plug-in-gait`, `cmu`, …) or a TOML mapping file; default: the built-in
+/// set matching most labels. `height` m, `mass` kg (default: the file's, else estimated / 70).
+/// `calibrate`: True calibrates the marker offsets on the fitted data, a Capture or Motion on that
+/// static trial. `smoothness`: joint-velocity penalty (mm² per rad²). Returns the fitted
+/// MotionFile and the report dict of `mmm convert --report`.
+#[pyfunction]
+#[pyo3(signature = (capture_or_motion, marker_set=None, height=None, mass=None, calibrate=None,
+    subject=None, smoothness=0.0))]
+#[allow(clippy::too_many_arguments)]
+pub fn fit(
+    py: Python<'_>,
+    capture_or_motion: &Bound<'_, PyAny>,
+    marker_set: Option<String>,
+    height: Option<f64>,
+    mass: Option<f64>,
+    calibrate: Option<&Bound<'_, PyAny>>,
+    subject: Option<String>,
+    smoothness: f64,
+) -> PyResult<(MotionFile, Py<PyAny>)> {
+    let (subject, path, warnings) = subject_of(capture_or_motion, subject.as_deref())?;
+    let marker_set = marker_set
+        .as_deref()
+        .map(MarkerSet::by_name_or_file)
+        .transpose()
+        .or_raise(Kind::Fit)?;
+    let options = FitOptions {
+        marker_set,
+        height_m: height,
+        mass_kg: mass,
+        calibrate: calibrate.is_some_and(|c| c.is_truthy().unwrap_or(false)),
+        smoothness,
+        threads: 0,
+    };
+    let static_trial = calibrate.map(static_markers).transpose()?.flatten();
+    let name = subject.name.clone();
+    let fitted = py.detach(|| {
+        let calibration = match &static_trial {
+            Some(markers) => Some(calibrate_on(markers, &subject.options(&options))?),
+            None => None,
+        };
+        subject
+            .fit(&options, calibration.as_ref())
+            .map_err(|e| fit_error(&path, &name, &e))
+    })?;
+    let FittedSubject {
+        motion,
+        report,
+        warnings: fit_warnings,
+    } = fitted;
+    warn_all(py, &warnings)?;
+    warn_all(py, &fit_warnings)?;
+    let report = json::to_py(py, &report)?;
+    let file = FittedSubject {
+        motion,
+        report: Default::default(),
+        warnings: Vec::new(),
+    }
+    .into_motion_file();
+    Ok((MotionFile::from_file(py, file)?, report))
+}
+
+/// The subject to fit, the path messages name, and the capture reader's warnings.
+fn subject_of(
+    input: &Bound<'_, PyAny>,
+    name: Option<&str>,
+) -> PyResult<(Subject, PathBuf, Vec<mmm::Warning>)> {
+    if let Ok(capture) = input.cast::<Capture>() {
+        let capture = capture.get();
+        let path = capture.path.clone();
+        let captured = capture
+            .inner
+            .markers
+            .subject(name, &path)
+            .or_raise(Kind::Fit)?;
+        let subject = Subject::new(captured.name, captured.sensor)
+            .with_events(captured.events)
+            .with_body(captured.height_m, captured.mass_kg);
+        return Ok((subject, path, Vec::new()));
+    }
+    let motion = input
+        .cast::<Motion>()
+        .map_err(|_| raise_message(Kind::Usage, "fit takes a Capture or a Motion".to_string()))?;
+    let motion = &motion.get().inner;
+    let subject = Subject::of_motion(motion).ok_or_else(|| {
+        let message = format!("motion '{}' has no MoCapMarker data to fit", motion.name);
+        raise_message(Kind::Fit, message)
+    })?;
+    Ok((subject, PathBuf::from(&motion.name), Vec::new()))
+}
+
+/// The markers of the static trial `calibrate` names (a Capture or Motion); None for a bool.
+fn static_markers(calibrate: &Bound<'_, PyAny>) -> PyResult<Option<mmm::MarkerSensor>> {
+    if let Ok(capture) = calibrate.cast::<Capture>() {
+        return Ok(Some(capture.get().inner.markers.to_marker_sensor()));
+    }
+    if let Ok(motion) = calibrate.cast::<Motion>() {
+        let motion = &motion.get().inner;
+        let markers = motion.markers().filter(|m| m.frames() > 0).ok_or_else(|| {
+            let message = format!("{}: no MoCapMarker data to calibrate on", motion.name);
+            raise_message(Kind::Fit, message)
+        })?;
+        return Ok(Some(markers.clone()));
+    }
+    Ok(None)
+}
+
+fn calibrate_on(markers: &mmm::MarkerSensor, options: &FitOptions) -> PyResult<Calibration> {
+    mmm_fit::calibrate_on(markers, options).map_err(|e| {
+        let message = format!(
+            "calibrating on the static trial: {}",
+            mmm::error::message(&e)
+        );
+        raise_message(Kind::Fit, message)
+    })
+}
+
+/// The CLI's message: `PATH: fitting motion 'NAME': why`.
+fn fit_error(path: &Path, name: &str, e: &mmm_fit::FitError) -> PyErr {
+    let why = mmm::error::message(e);
+    raise_message(
+        Kind::Fit,
+        format!("{}: fitting motion '{name}': {why}", path.display()),
+    )
+}
+
+/// The motion's kinematic model: the reference model scaled to its subject, or the robot or
+/// model file it names (found beside `base_dir`). A guessed height is a warning.
+fn model_of(
+    py: Python<'_>,
+    motion: &mmm::Motion,
+    base_dir: Option<&Path>,
+) -> PyResult<mmm::KinematicTree> {
+    let (tree, warning) = mmm_robots::motion_model(motion, base_dir, None).or_raise(Kind::Model)?;
+    warn_all(py, warning.as_slice())?;
+    Ok(tree)
+}
+
+/// (names, (T, N, 3) mm): the world position of every joint of the motion that its model has,
+/// after forward kinematics per `motion.timesteps` (the CLI's `--csv joint-positions`); NaN in
+/// frames with a missing value. `model_dir`: where a non-reference model file is looked for.
+#[pyfunction]
+#[pyo3(signature = (motion, model_dir=None))]
+pub fn joint_positions<'py>(
+    py: Python<'py>,
+    motion: &Motion,
+    model_dir: Option<PathBuf>,
+) -> PyResult<(Vec<String>, Bound<'py, PyArray3<f64>>)> {
+    let motion = &motion.inner;
+    let tree = model_of(py, motion, model_dir.as_deref())?;
+    let (names, xyz) = py.detach(|| {
+        let t = motion.joint_trajectory();
+        let nodes: Vec<(String, usize)> = t
+            .joints
+            .iter()
+            .filter_map(|j| tree.node_index(j).map(|n| (j.clone(), n)))
+            .collect();
+        let mut xyz = Vec::with_capacity(t.frames() * nodes.len());
+        MotionFk::new(&tree, &t, Missing::Skip).for_each(|frame| {
+            for (_, node) in &nodes {
+                let p = frame
+                    .fk
+                    .map_or([f64::NAN; 3], |ws| ws.node_origin_mm(*node).coords.into());
+                xyz.push(p);
+            }
+        });
+        let names: Vec<String> = nodes.into_iter().map(|(n, _)| n).collect();
+        (names, xyz)
+    });
+    let per_frame = names.len();
+    Ok((names, arrays::points(py, xyz, per_frame)))
+}
+
+/// (names, (T, N, 3) mm): the model's virtual markers after forward kinematics per
+/// `motion.timesteps` (the CLI's `--csv virtual-markers`); NaN in frames with a missing value.
+#[pyfunction]
+#[pyo3(signature = (motion, model_dir=None))]
+pub fn virtual_markers<'py>(
+    py: Python<'py>,
+    motion: &Motion,
+    model_dir: Option<PathBuf>,
+) -> PyResult<(Vec<String>, Bound<'py, PyArray3<f64>>)> {
+    let motion = &motion.inner;
+    let tree = model_of(py, motion, model_dir.as_deref())?;
+    let sensor = py.detach(|| mmm::kinematics::motion::virtual_markers(motion, &tree));
+    let per_frame = sensor.labels.len();
+    let xyz = marker_positions(&sensor);
+    Ok((sensor.labels, arrays::points(py, xyz, per_frame)))
+}
