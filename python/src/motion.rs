@@ -1,7 +1,7 @@
 //! `mmm.read`, `mmm.write`, `MotionFile` and `Motion`: MMM motion files with numpy arrays.
 
 use std::path::PathBuf;
-use std::sync::Arc;
+use std::sync::{Arc, OnceLock};
 
 use numpy::{
     AllowTypeChange, PyArray1, PyArray2, PyArray3, PyArrayLike1, PyArrayLike2, PyArrayLike3,
@@ -25,6 +25,8 @@ pub struct MotionFile {
 #[pyclass(module = "mmm", frozen)]
 pub struct Motion {
     pub inner: Arc<mmm::Motion>,
+    /// The joint data on one time base, merged once for all the array getters.
+    trajectory: OnceLock<mmm::JointTrajectory>,
 }
 
 impl MotionFile {
@@ -55,7 +57,13 @@ impl Motion {
     pub fn new(motion: mmm::Motion) -> Motion {
         Motion {
             inner: Arc::new(motion),
+            trajectory: OnceLock::new(),
         }
+    }
+
+    fn trajectory(&self) -> &mmm::JointTrajectory {
+        self.trajectory
+            .get_or_init(|| self.inner.joint_trajectory())
     }
 }
 
@@ -230,21 +238,22 @@ impl Motion {
     /// for a motion with markers only, the markers' timesteps.
     #[getter]
     fn timesteps<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
-        let t = self.inner.joint_trajectory();
+        let t = self.trajectory();
         if t.timesteps_s.is_empty() {
             if let Some(m) = self.inner.markers() {
                 return arrays::vector(py, m.timesteps_s.clone());
             }
         }
-        arrays::vector(py, t.timesteps_s)
+        arrays::vector(py, t.timesteps_s.clone())
     }
 
     /// (T, 3) mm, world frame: the root position per `timesteps` (NaN without a sample).
     #[getter]
     fn root_position<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
-        let t = self.inner.joint_trajectory();
+        let t = self.trajectory();
         let rows = t
             .root_position_mm
+            .clone()
             .unwrap_or_else(|| vec![[f64::NAN; 3]; t.timesteps_s.len()]);
         arrays::matrix(py, rows.into_flattened(), 3)
     }
@@ -252,9 +261,10 @@ impl Motion {
     /// (T, 3) rad: the root orientation as roll, pitch, yaw (R = Rz(yaw)·Ry(pitch)·Rx(roll)).
     #[getter]
     fn root_rotation<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
-        let t = self.inner.joint_trajectory();
+        let t = self.trajectory();
         let rows = t
             .root_rotation_rpy_rad
+            .clone()
             .unwrap_or_else(|| vec![[f64::NAN; 3]; t.timesteps_s.len()]);
         arrays::matrix(py, rows.into_flattened(), 3)
     }
@@ -262,14 +272,14 @@ impl Motion {
     /// The joint names, the columns of `joint_angles`.
     #[getter]
     fn joint_names(&self) -> Vec<String> {
-        self.inner.joint_trajectory().joints
+        self.trajectory().joints.clone()
     }
 
     /// (T, J) rad (mm for prismatic joints), per `timesteps`; NaN without a sample.
     #[getter]
     fn joint_angles<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
-        let t = self.inner.joint_trajectory();
-        arrays::matrix(py, t.values, t.joints.len())
+        let t = self.trajectory();
+        arrays::matrix(py, t.values.clone(), t.joints.len())
     }
 
     /// The labels of the recorded markers (MoCapMarker sensor), the columns of `markers`.

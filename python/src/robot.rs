@@ -11,6 +11,7 @@ use mmm_robots::{load_robot, MimicMode};
 use numpy::ndarray::Array4;
 use numpy::{
     AllowTypeChange, IntoPyArray, PyArray1, PyArray2, PyArray4, PyArrayLike1, PyArrayLike2,
+    PyArrayMethods, PyUntypedArrayMethods,
 };
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
@@ -113,22 +114,40 @@ impl Robot {
     }
 
     /// Forward kinematics of every row of `Q` (T, dof) rad, base at the world origin: (T, L, 4, 4)
-    /// homogeneous link poses in the world frame, translation in m, links as `link_names`.
+    /// homogeneous link poses in the world frame, translation in m, links as `link_names`. `out`:
+    /// a C-contiguous float64 (T, L, 4, 4) array to fill and return instead of a new one (reusing
+    /// it saves the allocation in loops). Frames are split over the cores.
+    #[pyo3(signature = (q, out=None))]
     fn fk_batch<'py>(
         &self,
         py: Python<'py>,
         q: PyArrayLike2<'_, f64, AllowTypeChange>,
+        out: Option<Bound<'py, PyArray4<f64>>>,
     ) -> PyResult<Bound<'py, PyArray4<f64>>> {
         let q = q.as_array();
         let (frames, dof) = q.dim();
         self.check_dof(dof)?;
         let rows: Vec<f64> = q.iter().copied().collect();
         let robot = &self.inner;
-        let poses = py.detach(|| link_matrices(robot, &rows, frames));
-        let links = robot.links().len();
-        let array = Array4::from_shape_vec((frames, links, 4, 4), poses)
-            .map_err(|e| raise_message(Kind::Usage, e.to_string()))?;
-        Ok(array.into_pyarray(py))
+        let shape = [frames, robot.links().len(), 4, 4];
+        let out = match out {
+            Some(out) => out,
+            None => Array4::<f64>::zeros(shape).into_pyarray(py),
+        };
+        {
+            let mut view = out.try_readwrite()?;
+            let slice = view
+                .as_slice_mut()
+                .ok()
+                .filter(|_| out.shape() == shape)
+                .ok_or_else(|| {
+                    let message =
+                        format!("out: expected a C-contiguous float64 array of shape {shape:?}");
+                    raise_message(Kind::Usage, message)
+                })?;
+            py.detach(|| link_matrices(robot, &rows, slice));
+        }
+        Ok(out)
     }
 
     fn __repr__(&self) -> String {
@@ -151,25 +170,41 @@ impl Robot {
     }
 }
 
-/// frames × links × 4 × 4 row-major link poses (m) of the configurations `rows` (frames × dof).
-fn link_matrices(robot: &mmm_robots::Robot, rows: &[f64], frames: usize) -> Vec<f64> {
+/// Fills `out` (frames × links × 4 × 4, row-major) with the link poses (m) of the configurations
+/// `rows` (frames × dof), the frames split over the available cores.
+fn link_matrices(robot: &mmm_robots::Robot, rows: &[f64], out: &mut [f64]) {
+    let (dof, per_frame) = (robot.dof_count(), robot.links().len() * 16);
+    let frames = out.len().checked_div(per_frame).unwrap_or(0);
+    let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
+    // Below a few hundred frames a thread costs more than it saves.
+    let chunk = frames.div_ceil(threads).max(256);
+    std::thread::scope(|scope| {
+        for (k, block) in out.chunks_mut(chunk * per_frame).enumerate() {
+            let rows = &rows[k * chunk * dof..];
+            scope.spawn(move || link_matrices_serial(robot, rows, block));
+        }
+    });
+}
+
+fn link_matrices_serial(robot: &mmm_robots::Robot, rows: &[f64], out: &mut [f64]) {
     let tree = robot.tree();
     let dof = robot.dof_count();
     let mut ws = tree.workspace();
-    let mut out = Vec::with_capacity(frames * robot.links().len() * 16);
     let base = RigidTransform::identity();
-    for f in 0..frames {
-        tree.forward_from(&base, &rows[f * dof..(f + 1) * dof], &mut ws);
-        for (_, node) in robot.links() {
+    for (q, frame) in rows
+        .chunks_exact(dof)
+        .zip(out.chunks_exact_mut(robot.links().len() * 16))
+    {
+        tree.forward_from(&base, q, &mut ws);
+        for ((_, node), m) in robot.links().iter().zip(frame.chunks_exact_mut(16)) {
             let tf = ws.node_world(*node);
             let (r, t) = (tf.rotation.matrix(), tf.translation.vector / 1000.0);
             for i in 0..3 {
-                out.extend([r[(i, 0)], r[(i, 1)], r[(i, 2)], t[i]]);
+                m[4 * i..4 * i + 4].copy_from_slice(&[r[(i, 0)], r[(i, 1)], r[(i, 2)], t[i]]);
             }
-            out.extend([0.0, 0.0, 0.0, 1.0]);
+            m[12..].copy_from_slice(&[0.0, 0.0, 0.0, 1.0]);
         }
     }
-    out
 }
 
 /// A human motion retargeted onto a robot: joint values per frame, the floating base, the TCP
