@@ -143,6 +143,10 @@ class RobotMotion:
         """(T, K) mm."""
     def to_motion_file(self) -> MotionFile: ...
     def write_csv(self, path: _Path) -> None: ...
+    def tracking(self, fps: Optional[float] = None) -> dict[str, Any]:
+        """The trainers' npz arrays as float64 (joint_pos (T, J) rad, body_pos_w (T, B, 3) m, …)."""
+    def to_npz(self, path: _Path, fps: Optional[float] = None) -> None:
+        """The BeyondMimic / mjlab motion npz (float32), as `mmm retarget -o OUT.npz`."""
 
 class Database:
     @staticmethod

@@ -7,8 +7,10 @@ use mmm::kinematics::RigidTransform;
 use mmm_robots::profile::Profile;
 use mmm_robots::report::RetargetReport;
 use mmm_robots::retarget::{retarget_motion, RobotMotion as Retargeted};
+use mmm_robots::tracking::TrackingMotion;
 use mmm_robots::{load_robot, MimicMode};
-use numpy::ndarray::Array4;
+use nalgebra::Vector3;
+use numpy::ndarray::{Array3, Array4};
 use numpy::{
     AllowTypeChange, IntoPyArray, PyArray1, PyArray2, PyArray4, PyArrayLike1, PyArrayLike2,
     PyArrayMethods, PyUntypedArrayMethods,
@@ -275,6 +277,49 @@ impl RobotMotion {
     fn to_motion_file(&self, py: Python<'_>) -> PyResult<MotionFile> {
         let file = self.result.to_robot_motion_file(&self.robot, &self.human);
         MotionFile::from_file(py, file)
+    }
+
+    /// The arrays of the RL trainers' motion file (BeyondMimic / mjlab npz, `mmm retarget -o
+    /// OUT.npz`) as float64, at `fps` (default: the motion's rate): `fps`, `joint_names`,
+    /// `body_names`, `joint_pos` (T, J) rad (m for prismatic joints), `joint_vel` (T, J) rad/s,
+    /// `body_pos_w` (T, B, 3) m, `body_quat_w` (T, B, 4) w x y z, `body_lin_vel_w` (T, B, 3) m/s,
+    /// `body_ang_vel_w` (T, B, 3) rad/s; world frame, z up. `to_npz` writes them.
+    #[pyo3(signature = (fps=None))]
+    fn tracking<'py>(&self, py: Python<'py>, fps: Option<f64>) -> PyResult<Bound<'py, PyDict>> {
+        let file = self.result.to_robot_motion_file(&self.robot, &self.human);
+        let (t, warnings) = py
+            .detach(|| TrackingMotion::of_motion(&self.robot, &file.motions[0], fps))
+            .or_raise(Kind::Robot)?;
+        warn_all(py, &warnings)?;
+        let (frames, bodies) = (t.frames(), t.bodies.len());
+        let xyz = |v: &[Vector3<f64>]| v.iter().flat_map(|p| [p.x, p.y, p.z]).collect::<Vec<_>>();
+        let quat: Vec<f64> = t
+            .body_quat
+            .iter()
+            .flat_map(|q| [q.w, q.i, q.j, q.k])
+            .collect();
+        let out = PyDict::new(py);
+        out.set_item("fps", t.fps)?;
+        out.set_item("joint_names", &t.joints)?;
+        out.set_item("body_names", &t.bodies)?;
+        out.set_item(
+            "joint_pos",
+            arrays::matrix(py, t.joint_pos.clone(), t.joints.len()),
+        )?;
+        out.set_item(
+            "joint_vel",
+            arrays::matrix(py, t.joint_vel.clone(), t.joints.len()),
+        )?;
+        let per_frame = |values: Vec<f64>, width: usize| {
+            let array = Array3::from_shape_vec((frames, bodies, width), values)
+                .map_err(|e| raise_message(Kind::Usage, e.to_string()))?;
+            Ok::<_, PyErr>(array.into_pyarray(py))
+        };
+        out.set_item("body_pos_w", per_frame(xyz(&t.body_pos_m), 3)?)?;
+        out.set_item("body_quat_w", per_frame(quat, 4)?)?;
+        out.set_item("body_lin_vel_w", per_frame(xyz(&t.body_lin_vel_m_s), 3)?)?;
+        out.set_item("body_ang_vel_w", per_frame(xyz(&t.body_ang_vel_rad_s), 3)?)?;
+        Ok(out)
     }
 
     /// Writes the joint CSV of `mmm retarget -o OUT.csv` (time, base, joints) atomically.

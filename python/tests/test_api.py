@@ -159,6 +159,21 @@ def test_retarget_equals_cli(pig_fit, cli):
     assert np.all(robot_motion.base_position[:, 2] > 0)
 
 
+def test_npz_equals_cli(pig_fit, cli):
+    tmp, file, _ = pig_fit
+    cli("retarget", tmp / "cli.xml", "--robot", "g1", "-o", tmp / "g1_cli.npz")
+    robot_motion, _ = mmm.retarget(file.motions[0], mmm.Robot("g1"))
+    robot_motion.to_npz(tmp / "g1_py.npz")
+    ours, theirs = np.load(tmp / "g1_py.npz"), np.load(tmp / "g1_cli.npz")
+    assert sorted(ours.files) == sorted(theirs.files)
+    for name in theirs.files:
+        assert ours[name].dtype == theirs[name].dtype, name
+        np.testing.assert_array_equal(ours[name], theirs[name], err_msg=name)
+    # The pelvis stays above the floor, its quaternions are unit.
+    assert np.all(ours["body_pos_w"][:, 0, 2] > 0.3)
+    np.testing.assert_allclose(np.linalg.norm(ours["body_quat_w"], axis=-1), 1, atol=1e-6)
+
+
 def test_robot_fk_batch_matches_fk():
     robot = mmm.Robot("g1")
     lo, hi = robot.limits[:, 0], robot.limits[:, 1]
@@ -173,8 +188,13 @@ def test_robot_fk_batch_matches_fk():
             p, rotation = poses[link]
             np.testing.assert_array_equal(batch[k, i, :3, 3], p)
             np.testing.assert_array_equal(batch[k, i, :3, :3], rotation)
+    out = np.empty_like(batch)
+    assert robot.fk_batch(q, out=out) is out
+    np.testing.assert_array_equal(out, batch)
     with pytest.raises(mmm.Error, match="DoF"):
         robot.fk(np.zeros(robot.dof + 1))
+    with pytest.raises(mmm.Error, match="out"):
+        robot.fk_batch(q, out=np.empty((3, 1, 4, 4)))
 
 
 def test_handover_database(corpus, tmp_path):
