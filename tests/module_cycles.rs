@@ -6,7 +6,7 @@ use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
 
 /// The source folders of the workspace's crates.
-const CRATES: [&str; 8] = [
+const CRATES: [&str; 9] = [
     "mmm/src",
     "converters/src",
     "fit/src",
@@ -14,6 +14,7 @@ const CRATES: [&str; 8] = [
     "handover/src",
     "batch/src",
     "view/src",
+    "python/src",
     "src",
 ];
 
