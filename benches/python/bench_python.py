@@ -110,18 +110,28 @@ def etree_arrays(path):
     ]
 
 
-def pin_fk(urdf, q):
+def pin_fk(urdf, q, links):
+    """pinocchio per configuration: FK only, and FK plus the (T, L, 4, 4) link poses."""
     import pinocchio as pin
 
     model = pin.buildModelFromUrdf(str(urdf))
     data = model.createData()
+    frames = [model.getFrameId(name, pin.BODY) for name in links]
 
     def run():
         for row in q:
             pin.forwardKinematics(model, data, row)
             pin.updateFramePlacements(model, data)
 
-    return model, run
+    def arrays():
+        out = np.empty((len(q), len(frames), 4, 4))
+        for k, row in enumerate(q):
+            pin.forwardKinematics(model, data, row)
+            pin.updateFramePlacements(model, data)
+            out[k] = [data.oMf[f].homogeneous for f in frames]
+        return out
+
+    return model, run, arrays
 
 
 def main():
@@ -157,13 +167,19 @@ def main():
     fresh = best(lambda: robot.fk_batch(q), repeats)
     out = robot.fk_batch(q)
     reused = best(lambda: robot.fk_batch(q, out=out), repeats)
-    model, run = pin_fk(urdf, q)
+    model, run, arrays = pin_fk(urdf, q, robot.link_names)
     assert model.nq == robot.dof, (model.nq, robot.dof)
     pin_t = best(run, repeats)
+    pin_arrays = best(arrays, max(1, repeats // 2))
+    # Same configuration, same poses (our joint order is pinocchio's for this URDF).
+    np.testing.assert_allclose(arrays()[:3], robot.fk_batch(q[:3]), atol=1e-9)
     each = lambda t: f"{t * 1e3:.1f} ms ({t / frames * 1e6:.2f} µs each)"  # noqa: E731
     print(f"\n| G1 FK, {frames} configurations, {robot.dof} DoF, {len(robot.link_names)} links | "
           f"fk_batch(Q) {each(fresh)} | fk_batch(Q, out=) {each(reused)} | "
-          f"pinocchio loop {each(pin_t)} | {pin_t / fresh:.1f}× / {pin_t / reused:.1f}× |")
+          f"pinocchio FK loop {each(pin_t)} | pinocchio FK + poses into an array {each(pin_arrays)} |")
+    print(f"| ratios | pin loop ÷ fk_batch: {pin_t / fresh:.1f}× (new array), "
+          f"{pin_t / reused:.1f}× (out=) | pin with poses ÷ fk_batch: {pin_arrays / fresh:.1f}×, "
+          f"{pin_arrays / reused:.1f}× (out=) |")
 
 
 if __name__ == "__main__":
