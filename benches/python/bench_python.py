@@ -42,11 +42,13 @@ LARGE_BYTES = 50 << 20
 
 
 def best(f, repeats):
+    """The best wall time of `repeats` calls; freeing the result is not timed."""
     times = []
     for _ in range(repeats):
         t0 = time.perf_counter()
-        f()
+        result = f()
         times.append(time.perf_counter() - t0)
+        del result
     return min(times)
 
 
