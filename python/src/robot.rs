@@ -10,7 +10,7 @@ use mmm_robots::retarget::{retarget_motion, RobotMotion as Retargeted};
 use mmm_robots::tracking::TrackingMotion;
 use mmm_robots::{load_robot, MimicMode};
 use nalgebra::Vector3;
-use numpy::ndarray::{Array3, Array4};
+use numpy::ndarray::Array3;
 use numpy::{
     AllowTypeChange, IntoPyArray, PyArray1, PyArray2, PyArray4, PyArrayLike1, PyArrayLike2,
     PyArrayMethods, PyUntypedArrayMethods,
@@ -134,7 +134,9 @@ impl Robot {
         let shape = [frames, robot.links().len(), 4, 4];
         let out = match out {
             Some(out) => out,
-            None => Array4::<f64>::zeros(shape).into_pyarray(py),
+            // numpy's allocator: it asks for huge pages, which spares most page faults of the
+            // 600 doubles per frame.
+            None => PyArray4::<f64>::zeros(py, shape, false),
         };
         {
             let mut view = out.try_readwrite()?;
