@@ -337,8 +337,9 @@ fn reproduce(args: &ReproduceArgs) -> exit::Result {
                 args.file.display()
             );
         }
-        warnings.extend(super::retarget::retarget_motion(
+        warnings.extend(super::retarget::retarget_to_xml(
             &motion,
+            &args.file,
             &args.output,
             robot,
         )?);

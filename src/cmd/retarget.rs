@@ -203,11 +203,12 @@ fn profile_for(args: &Options) -> anyhow::Result<Profile> {
     }
 }
 
-/// Retarget an in-memory human motion (`mmm primitives reproduce --robot`) onto `robot` (a
-/// shipped robot, which has a built-in profile) and write it as MMM XML;
+/// Retarget an in-memory human motion (`mmm primitives reproduce --robot`, made from `source`)
+/// onto a shipped robot with its built-in profile, grounded per contact, and write it as MMM XML;
 /// returns the retargeter's warnings.
-pub(crate) fn retarget_motion(
+pub(crate) fn retarget_to_xml(
     motion: &mmm::Motion,
+    source: &Path,
     output: &Path,
     robot_name: &str,
 ) -> anyhow::Result<Vec<mmm::Warning>> {
@@ -219,13 +220,19 @@ pub(crate) fn retarget_motion(
             robot.name()
         ),
     };
-    let (human, _) = Human::for_motion(motion);
-    let retargeter = Retargeter::new(&robot, &human, &profile)
-        .with_context(|| format!("robot {} with its profile", robot.name()))?;
-    let result = retargeter.retarget(&motion.joint_trajectory(), false)?;
-    let file = result.to_robot_motion_file(retargeter.robot(), motion);
+    let retargeted = retarget_motion(
+        &robot,
+        &profile,
+        motion,
+        source,
+        GroundMode::default(),
+        false,
+    )?;
+    let file = retargeted
+        .result
+        .to_robot_motion_file(retargeted.retargeter.robot(), motion);
     write_atomically(output, |w| Ok(mmm::xml::write(&file, w, mmm::Format::V2)?))?;
-    Ok(retargeter.contact_warning(&result).into_iter().collect())
+    Ok(retargeted.warnings)
 }
 
 /// The robot motion as MMM (with the human motion's events, on the same timesteps), CSV or npz;
