@@ -6,6 +6,8 @@ use std::path::{Path, PathBuf};
 use anyhow::Context;
 use mmm_converters::motion_csv::{self, CsvKind};
 
+use mmm_view::page::PagePlot;
+
 use crate::exit::{self, Outcome};
 use crate::output::write_atomically;
 
@@ -67,12 +69,27 @@ pub fn run(args: Args) -> exit::Result {
         },
     )?;
     let page = dir.join("wave.html");
-    super::view::write_motion_page(&file, "wave (mmm demo)", &page)?;
+    let angles = || mmm_view::chart::joint_angles(motion, &[]).map(PagePlot::of);
+    super::view::write_motion_page(&[&file], "wave (mmm demo)", vec![angles()?], &page)?;
     written.push(format!(
-        "  {:<40} the motion playing in a browser (skeleton and markers; no network needed)",
+        "  {:<40} the motion playing in a browser (skeleton, markers, joint angles; no network needed)",
         page.display()
     ));
+    let plot = dir.join("wave_angles.svg");
+    let chart = angles()?.chart;
+    write_atomically(&plot, &|w: &mut dyn std::io::Write| Ok(chart.write_svg(w)?))?;
+    written.push(format!(
+        "  {:<40} the 6 joints that move most, degrees over time",
+        plot.display()
+    ));
     written.extend(pipeline(dir)?);
+    let robot = mmm::xml::read(dir.join("wave_g1.xml"))?;
+    let page = dir.join("wave_g1.html");
+    super::view::write_motion_page(&[&file, &robot], "wave + G1 (mmm demo)", vec![], &page)?;
+    written.push(format!(
+        "  {:<40} the human and its G1 motion together in one world",
+        page.display()
+    ));
     exit::print(&summary(dir, &file, &written));
     Ok(Outcome::Ok)
 }

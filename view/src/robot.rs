@@ -24,6 +24,7 @@ pub fn page_track(motion: &Motion, links: &LinkTrajectories) -> Track {
                 Some([p.x, p.y, p.z])
             })
             .collect(),
+        ..Track::default()
     }
 }
 

@@ -5,21 +5,17 @@
 //! A robot is just another [`Track`] with parents: [`crate::robot::page_track`] makes one from a
 //! robot's link trajectories.
 
+mod encode;
+mod json;
 mod of;
-
-use std::io::{self, Write};
+mod points;
 
 use mmm::kinematics::motion::{Missing, MotionFk};
 use mmm::kinematics::KinematicTree;
 use mmm::{MarkerSensor, Motion};
-#[cfg(test)]
-use serde_json::{json, Value};
 
 pub use of::{capture, motions, Made};
-
-const TEMPLATE: &str = include_str!("viewer.html");
-const DATA_SLOT: &str = "/*MMM_VIEW_DATA*/null";
-const TITLE_SLOT: &str = "<title>mmm view</title>";
+pub use points::is_model_output;
 
 /// At most this many frames of a track go on a page; longer tracks keep every k-th frame (with
 /// their times, so playback keeps its speed). A browser plays 20,000 frames of a 125-node
@@ -56,6 +52,12 @@ pub fn decimation_note(track: &Track, frames: usize) -> Option<String> {
 pub struct Track {
     /// What the page calls the track: the motion's or subject's name.
     pub name: String,
+    /// The motion the track belongs to: an index into [`Scene::motions`] (its colour and its
+    /// entry in the legend).
+    pub motion: usize,
+    /// Points that are model outputs rather than markers ([`is_model_output`]): hidden unless the
+    /// page's "model outputs" toggle is on. Empty: none.
+    pub outputs: Vec<bool>,
     /// Point names: nodes, markers or links.
     pub points: Vec<String>,
     /// Parent point of each point, for the lines drawn between them; `None` for none.
@@ -66,11 +68,55 @@ pub struct Track {
     pub positions_mm: Vec<Option<[f64; 3]>>,
 }
 
+/// A motion as the legend lists it.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct MotionEntry {
+    /// The motion's or subject's name.
+    pub name: String,
+    /// `human`, `robot`, `object` or `markers` (a capture's subject).
+    pub kind: String,
+}
+
+/// A labelled instant on the time slider, in the scene's time base (s).
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct PageEvent {
+    /// When, s.
+    pub time_s: f64,
+    /// What, e.g. `Foot Strike`.
+    pub label: String,
+    /// The side or context (`Left`, `Right`), empty where absent.
+    pub context: String,
+}
+
+/// A chart drawn under the 3-D view, its cursor following playback.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PagePlot {
+    /// The curves.
+    pub chart: crate::chart::Chart,
+    /// True when the chart's x axis is time in s (the scene's time base); false when it is a
+    /// frame number of the first motion.
+    pub x_is_time: bool,
+}
+
+impl PagePlot {
+    /// A chart on the page: its x axis is time when it is labelled so (`time (s)`), else frames.
+    pub fn of(chart: crate::chart::Chart) -> PagePlot {
+        let x_is_time = chart.x_label.starts_with("time");
+        PagePlot { chart, x_is_time }
+    }
+}
+
 /// What a page shows.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct Scene {
     /// The page's title (the input's file name).
     pub title: String,
+    /// The motions, in the legend's order; tracks refer to them by index.
+    pub motions: Vec<MotionEntry>,
+    /// Events shown on the time slider, in time order.
+    pub events: Vec<PageEvent>,
+    /// Charts under the view.
+    pub plots: Vec<PagePlot>,
     /// Skeletons: the nodes of a model after forward kinematics, lines to parents.
     pub skeletons: Vec<Track>,
     /// Recorded markers, without lines.
@@ -79,30 +125,58 @@ pub struct Scene {
     pub robots: Vec<Track>,
 }
 
-/// The skeleton of a motion: every node of `tree` after forward kinematics, lines to parents.
-/// Only the frames a page shows are kept ([`page_stride`]); also returns the motion's frame count.
+/// The skeleton of a motion: the nodes of `tree` after forward kinematics, lines to parents;
+/// a node at its parent's origin (the 2nd and 3rd joint of a ball joint) is left out, its
+/// children drawn from the parent. A frame without FK (missing values) is a gap. Only the frames
+/// a page shows are kept ([`page_stride`]); also returns the motion's frame count.
 pub fn skeleton_track(motion: &Motion, tree: &KinematicTree) -> (Track, usize) {
     let t = motion.joint_trajectory();
     let nodes = tree.nodes();
-    let stride = page_stride(t.frames(), nodes.len());
+    let (kept_nodes, parents) = distinct_nodes(tree);
+    let stride = page_stride(t.frames(), kept_nodes.len());
     let kept = t.frames().div_ceil(stride);
-    let mut positions_mm = Vec::with_capacity(kept * nodes.len());
+    let mut positions_mm = Vec::with_capacity(kept * kept_nodes.len());
     MotionFk::new(tree, &t, Missing::Origin).for_each(|frame| match frame.fk {
         _ if frame.index % stride != 0 => {}
-        Some(ws) => positions_mm.extend((0..nodes.len()).map(|n| {
+        Some(ws) => positions_mm.extend(kept_nodes.iter().map(|&n| {
             let p = ws.node_origin_mm(n);
             Some([p.x, p.y, p.z])
         })),
-        None => positions_mm.extend(std::iter::repeat_n(None, nodes.len())),
+        None => positions_mm.extend(std::iter::repeat_n(None, kept_nodes.len())),
     });
     let track = Track {
         name: motion.name.clone(),
-        points: nodes.iter().map(|n| n.name.clone()).collect(),
-        parents: nodes.iter().map(|n| n.parent).collect(),
+        points: kept_nodes.iter().map(|&n| nodes[n].name.clone()).collect(),
+        parents,
         times_s: t.timesteps_s.iter().step_by(stride).copied().collect(),
         positions_mm,
+        ..Track::default()
     };
     (track, t.frames())
+}
+
+/// The nodes a skeleton draws (indices into the tree) and each one's parent among them: a node
+/// with no offset from its parent's joint frame and no prismatic joint always sits at its
+/// parent's origin, so it is merged into it.
+fn distinct_nodes(tree: &KinematicTree) -> (Vec<usize>, Vec<Option<usize>>) {
+    let nodes = tree.nodes();
+    // For each tree node, the kept node it is drawn as.
+    let mut drawn_as = vec![0usize; nodes.len()];
+    let mut kept = Vec::new();
+    let mut parents = Vec::new();
+    for (n, node) in nodes.iter().enumerate() {
+        let at_parent = node.pre_transform_mm.translation.vector.norm() < 1e-9
+            && !matches!(node.joint, mmm::kinematics::JointKind::Prismatic { .. });
+        match node.parent {
+            Some(p) if at_parent => drawn_as[n] = drawn_as[p],
+            parent => {
+                drawn_as[n] = kept.len();
+                kept.push(n);
+                parents.push(parent.map(|p| drawn_as[p]));
+            }
+        }
+    }
+    (kept, parents)
 }
 
 /// Recorded markers as a track without lines; only the frames a page shows ([`page_stride`]).
@@ -120,6 +194,8 @@ pub fn marker_track(name: &str, sensor: &MarkerSensor) -> Track {
         parents: vec![None; n],
         times_s: sensor.timesteps_s.iter().step_by(stride).copied().collect(),
         positions_mm,
+        outputs: sensor.labels.iter().map(|l| is_model_output(l)).collect(),
+        ..Track::default()
     }
 }
 
@@ -147,6 +223,14 @@ pub fn capture_marker_track(
         parents: vec![None; points.len()],
         times_s: frames.map(|f| markers.time_s(f)).collect(),
         positions_mm,
+        outputs: points
+            .iter()
+            .map(|&p| {
+                markers.kinds.get(p) == Some(&mmm_converters::PointKind::ModeledMarker)
+                    || is_model_output(&markers.labels[p])
+            })
+            .collect(),
+        ..Track::default()
     }
 }
 
@@ -168,202 +252,19 @@ impl Track {
         }
         self
     }
-
-    /// `{"name", "points", "parents", "times", "frames": [[x, y, z, …] per frame]}`; positions
-    /// rounded to 0.1 mm, a missing point as nulls. (The reference of [`Track::write_json`].)
-    #[cfg(test)]
-    fn to_json(&self) -> Value {
-        let n = self.points.len().max(1);
-        let round = |v: f64| (v * 10.0).round() / 10.0;
-        let frames: Vec<Value> = self
-            .positions_mm
-            .chunks(n)
-            .map(|frame| {
-                let flat: Vec<Value> = frame
-                    .iter()
-                    .flat_map(|p| match p {
-                        Some(p) => p.map(|v| json!(round(v))),
-                        None => [Value::Null, Value::Null, Value::Null],
-                    })
-                    .collect();
-                Value::Array(flat)
-            })
-            .collect();
-        let parents: Vec<Value> = self
-            .parents
-            .iter()
-            .map(|p| p.map_or(json!(-1), |p| json!(p)))
-            .collect();
-        let times: Vec<f64> = self
-            .times_s
-            .iter()
-            .map(|t| (t * 1e6).round() / 1e6)
-            .collect();
-        json!({
-            "name": self.name,
-            "points": self.points,
-            "parents": parents,
-            "times": times,
-            "frames": frames,
-        })
-    }
-}
-
-impl Scene {
-    /// The page's data as a JSON tree (the reference of [`Scene::write_html`]).
-    #[cfg(test)]
-    pub fn to_json(&self) -> Value {
-        let tracks = |t: &[Track]| Value::Array(t.iter().map(Track::to_json).collect());
-        json!({
-            "title": self.title,
-            "skeletons": tracks(&self.skeletons),
-            "markers": tracks(&self.markers),
-            "robots": tracks(&self.robots),
-        })
-    }
-
-    /// The page: the template with the scene's JSON in place. `</` is escaped so that no name can
-    /// end the script element. (The page in memory; [`Scene::write_html`] streams it.)
-    #[cfg(test)]
-    pub fn to_html(&self) -> String {
-        let mut page = Vec::new();
-        self.write_html(&mut page)
-            .expect("writing to memory cannot fail");
-        String::from_utf8(page).expect("the page is UTF-8")
-    }
-
-    /// Write the page to `w` as it is made, frame by frame: the same bytes as `Scene::to_html`
-    /// (the compact JSON of `Scene::to_json`, `</` escaped; both test-only), without the JSON tree
-    /// or the page in memory (they took ~25× the data: 4.3 GB for a 150 MB capture).
-    pub fn write_html(&self, w: &mut dyn Write) -> io::Result<()> {
-        let (before, after) = TEMPLATE
-            .split_once(DATA_SLOT)
-            .expect("the template has a data slot");
-        // The title slot is before the data (the data cannot contain `</title>`: `</` is escaped).
-        w.write_all(
-            before
-                .replacen(TITLE_SLOT, &title_element(&self.title), 1)
-                .as_bytes(),
-        )?;
-        // Keys in the order of `to_json` (serde_json keeps insertion order in this build).
-        let mut out = Vec::with_capacity(1 << 16);
-        out.extend_from_slice(b"{\"title\":");
-        json_string(&mut out, &self.title);
-        for (key, tracks) in [
-            ("skeletons", &self.skeletons),
-            ("markers", &self.markers),
-            ("robots", &self.robots),
-        ] {
-            out.extend_from_slice(format!(",\"{key}\":[").as_bytes());
-            for (k, track) in tracks.iter().enumerate() {
-                if k > 0 {
-                    out.push(b',');
-                }
-                track.write_json(&mut out, w)?;
-            }
-            out.push(b']');
-        }
-        out.push(b'}');
-        w.write_all(&out)?;
-        w.write_all(after.as_bytes())
-    }
-}
-
-/// `s` as a JSON string, `</` written `<\/` (only strings can hold a `<`).
-fn json_string(out: &mut Vec<u8>, s: &str) {
-    let start = out.len();
-    serde_json::to_writer(&mut *out, s).expect("writing to memory cannot fail");
-    if out[start..].windows(2).any(|p| p == b"</") {
-        let escaped = String::from_utf8_lossy(&out[start..]).replace("</", "<\\/");
-        out.truncate(start);
-        out.extend_from_slice(escaped.as_bytes());
-    }
-}
-
-/// A number as serde_json writes an `f64` (shortest round trip; `null` when not finite).
-fn json_f64(out: &mut Vec<u8>, v: f64) {
-    serde_json::to_writer(&mut *out, &v).expect("writing to memory cannot fail");
-}
-
-impl Track {
-    /// `Track::to_json` as compact text into `out`, passed on to `w` every 64 KiB.
-    fn write_json(&self, out: &mut Vec<u8>, w: &mut dyn Write) -> io::Result<()> {
-        out.extend_from_slice(b"{\"name\":");
-        json_string(out, &self.name);
-        out.extend_from_slice(b",\"points\":[");
-        for (k, p) in self.points.iter().enumerate() {
-            if k > 0 {
-                out.push(b',');
-            }
-            json_string(out, p);
-        }
-        out.extend_from_slice(b"],\"parents\":[");
-        for (k, p) in self.parents.iter().enumerate() {
-            if k > 0 {
-                out.push(b',');
-            }
-            match p {
-                Some(p) => out.extend_from_slice(p.to_string().as_bytes()),
-                None => out.extend_from_slice(b"-1"),
-            }
-        }
-        out.extend_from_slice(b"],\"times\":[");
-        for (k, t) in self.times_s.iter().enumerate() {
-            if k > 0 {
-                out.push(b',');
-            }
-            json_f64(out, (t * 1e6).round() / 1e6);
-            if out.len() > 1 << 16 {
-                w.write_all(out)?;
-                out.clear();
-            }
-        }
-        out.extend_from_slice(b"],\"frames\":[");
-        let n = self.points.len().max(1);
-        for (f, frame) in self.positions_mm.chunks(n).enumerate() {
-            if f > 0 {
-                out.push(b',');
-            }
-            out.push(b'[');
-            for (k, p) in frame.iter().enumerate() {
-                if k > 0 {
-                    out.push(b',');
-                }
-                match p {
-                    Some(p) => {
-                        for (c, v) in p.iter().enumerate() {
-                            if c > 0 {
-                                out.push(b',');
-                            }
-                            json_f64(out, (v * 10.0).round() / 10.0);
-                        }
-                    }
-                    None => out.extend_from_slice(b"null,null,null"),
-                }
-            }
-            out.push(b']');
-            if out.len() > 1 << 16 {
-                w.write_all(out)?;
-                out.clear();
-            }
-        }
-        out.extend_from_slice(b"]}");
-        Ok(())
-    }
-}
-
-fn title_element(title: &str) -> String {
-    let escaped = title
-        .replace('&', "&amp;")
-        .replace('<', "&lt;")
-        .replace('>', "&gt;");
-    format!("<title>mmm view: {escaped}</title>")
 }
 
 #[cfg(test)]
 mod tests {
     #![allow(clippy::unwrap_used)]
     use super::*;
+
+    /// A track's positions as the page decodes them.
+    fn positions_on_page(track: &serde_json::Value) -> Vec<Option<[f64; 3]>> {
+        let bytes = json::unbase64(track["data"].as_str().unwrap());
+        let points = track["points"].as_array().unwrap().len();
+        encode::decode(&bytes, points).unwrap()
+    }
 
     #[test]
     fn the_page_embeds_the_scene_and_loads_nothing() {
@@ -373,70 +274,86 @@ mod tests {
             parents: vec![None, Some(0)],
             times_s: vec![0.0, 0.5],
             positions_mm: vec![Some([1.0, 2.0, 3.04]), None, Some([0.0; 3]), Some([1.0; 3])],
-        };
-        let scene = Scene {
-            title: "t".into(),
-            skeletons: vec![track],
-            ..Default::default()
-        };
-        let json = scene.to_json();
-        assert_eq!(json["skeletons"][0]["frames"][0][2], 3.0);
-        assert!(json["skeletons"][0]["frames"][0][3].is_null());
-        assert_eq!(json["skeletons"][0]["parents"][0], -1);
-        let html = scene.to_html();
-        assert!(!html.contains(DATA_SLOT) && !html.contains("a</script>"));
-        for remote in ["http://", "https://", "src=\"//"] {
-            assert!(!html.contains(remote), "{remote}");
-        }
-    }
-
-    /// The page as it was made before it was streamed: the whole JSON tree, then the template.
-    fn page_from_json_tree(scene: &Scene) -> String {
-        let data = scene.to_json().to_string().replace("</", "<\\/");
-        TEMPLATE
-            .replacen(DATA_SLOT, &data, 1)
-            .replacen(TITLE_SLOT, &title_element(&scene.title), 1)
-    }
-
-    #[test]
-    fn the_streamed_page_is_byte_identical_to_the_json_tree_page() {
-        let odd = Track {
-            name: "m\u{e4}</x> \"q\"\\\n".into(),
-            points: vec!["a</b".into(), "\u{1f600}".into(), String::new()],
-            parents: vec![None, Some(0), Some(1)],
-            times_s: vec![0.0, 1e-7, f64::NAN, 12_345.678_912_3],
-            positions_mm: (0..12)
-                .map(|k| match k % 4 {
-                    0 => None,
-                    1 => Some([-0.04, 1e21, 0.05]),
-                    2 => Some([-1234.56789, 7.0, f64::MIN_POSITIVE]),
-                    _ => Some([0.0, -0.0, 99999.95]),
-                })
-                .collect(),
-        };
-        let empty = Track {
-            name: "e".into(),
-            ..Track::default()
+            outputs: vec![false, true],
+            motion: 0,
         };
         let scene = Scene {
             title: "t</title>&<".into(),
-            skeletons: vec![odd.clone(), empty.clone()],
-            markers: vec![odd.clone()],
-            robots: vec![empty, odd],
+            skeletons: vec![track.clone()],
+            motions: vec![MotionEntry {
+                name: "m".into(),
+                kind: "human".into(),
+            }],
+            events: vec![PageEvent {
+                time_s: 0.25,
+                label: "Foot Strike".into(),
+                context: "Left".into(),
+            }],
+            ..Default::default()
         };
-        let (a, b) = (scene.to_html(), page_from_json_tree(&scene));
-        let at = a.bytes().zip(b.bytes()).take_while(|(x, y)| x == y).count();
+        let html = scene.to_html();
+        assert!(!html.contains("/*MMM_VIEW_DATA*/") && !html.contains("a</script>"));
+        assert!(html.contains("<title>mmm view: t&lt;/title&gt;&amp;&lt;</title>"));
+        for remote in ["http://", "https://", "src=\"//"] {
+            assert!(!html.contains(remote), "{remote}");
+        }
+        let data = json::data_of(&html);
+        let on_page = &data["skeletons"][0];
+        assert_eq!(on_page["name"], "a</script>");
+        assert_eq!(on_page["parents"], serde_json::json!([-1, 0]));
+        assert_eq!(on_page["outputs"], serde_json::json!([1]));
         assert_eq!(
-            a,
-            b,
-            "first difference at {at}: {:?} vs {:?}",
-            &a[at.saturating_sub(40)..(at + 40).min(a.len())],
-            &b[at.saturating_sub(40)..(at + 40).min(b.len())]
+            (on_page["t0"].as_f64(), on_page["dt"].as_f64()),
+            (Some(0.0), Some(0.5))
         );
         assert_eq!(
-            Scene::default().to_html(),
-            page_from_json_tree(&Scene::default())
+            positions_on_page(on_page),
+            vec![Some([1.0, 2.0, 3.0]), None, Some([0.0; 3]), Some([1.0; 3])]
         );
+        assert_eq!(data["events"][0]["label"], "Foot Strike");
+        assert_eq!(data["motions"][0]["kind"], "human");
+        // Uneven times are written out.
+        let uneven = Scene {
+            markers: vec![Track {
+                times_s: vec![0.0, 0.1, 0.35],
+                points: vec!["p".into()],
+                parents: vec![None],
+                positions_mm: vec![Some([1.0; 3]); 3],
+                ..Track::default()
+            }],
+            ..Scene::default()
+        };
+        let data = json::data_of(&uneven.to_html());
+        assert_eq!(
+            data["markers"][0]["times"],
+            serde_json::json!([0.0, 0.1, 0.35])
+        );
+        assert_eq!(
+            json::data_of(&Scene::default().to_html())["robots"],
+            serde_json::json!([])
+        );
+    }
+
+    /// A track longer than one streamed piece decodes whole (pieces of base64 concatenate).
+    #[test]
+    fn a_long_track_survives_streaming() {
+        let frames = 70_000;
+        let track = Track {
+            times_s: (0..frames).map(|f| f as f64 * 0.01).collect(),
+            points: vec!["p".into()],
+            parents: vec![None],
+            positions_mm: (0..frames)
+                .map(|f| (f % 7 != 0).then_some([f as f64, -(f as f64) * 3.0, 1.0]))
+                .collect(),
+            ..Track::default()
+        };
+        let scene = Scene {
+            markers: vec![track.clone()],
+            ..Scene::default()
+        };
+        let data = json::data_of(&scene.to_html());
+        assert_eq!(positions_on_page(&data["markers"][0]), track.positions_mm);
+        assert_eq!(encode::STEP_MM, 1.0);
     }
 
     /// Issue 19: a long motion's page holds at most the frame cap, spread over the whole motion
@@ -491,7 +408,7 @@ mod tests {
     fn a_capture_track_is_the_track_of_its_sensor() {
         let frames = 2 * MAX_PAGE_FRAMES + 1;
         let m = mmm_converters::MarkerMotion {
-            labels: vec!["S:A".into(), "x".into(), "S:B".into()],
+            labels: vec!["S:A".into(), "x".into(), "S:LFEO".into()],
             kinds: vec![mmm_converters::PointKind::Marker; 3],
             rate_hz: 100.0,
             frames,
@@ -508,6 +425,34 @@ mod tests {
             let via_sensor = marker_track(&name, &m.subject_sensor(&points));
             assert_eq!(direct, via_sensor);
             assert_eq!(direct.times_s.len(), frames.div_ceil(3));
+            if name == "S" {
+                assert_eq!(direct.outputs, vec![false, true], "LFEO is a PiG output");
+            }
+        }
+    }
+
+    #[test]
+    fn a_skeleton_draws_each_joint_centre_once() {
+        let file =
+            mmm::xml::from_bytes(include_bytes!("../../../tests/fixtures/wave.xml")).unwrap();
+        let motion = &file.motions[0];
+        let (tree, _) = mmm::model::human_model(motion, None);
+        let (track, frames) = skeleton_track(motion, &tree);
+        assert_eq!(track.times_s.len(), frames);
+        assert!(
+            track.points.len() < tree.nodes().len(),
+            "co-located nodes merged"
+        );
+        let n = track.points.len();
+        for frame in track.positions_mm.chunks(n).take(3) {
+            for (k, p) in track.parents.iter().enumerate() {
+                let (Some(p), Some(a)) = (p, frame[k]) else {
+                    continue;
+                };
+                let b = frame[*p].unwrap();
+                let gap = (0..3).map(|c| (a[c] - b[c]).powi(2)).sum::<f64>().sqrt();
+                assert!(gap > 1e-6, "{} sits on its parent", track.points[k]);
+            }
         }
     }
 }

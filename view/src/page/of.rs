@@ -8,7 +8,10 @@ use std::path::Path;
 use mmm::{Motion, Warning, WarningKind};
 use mmm_converters::Capture;
 
-use super::{capture_marker_track, decimation_note, marker_track, skeleton_track, Scene, Track};
+use super::{
+    capture_marker_track, decimation_note, marker_track, skeleton_track, MotionEntry, PageEvent,
+    Scene, Track,
+};
 
 /// A scene and what making it found.
 #[derive(Debug, Default)]
@@ -22,7 +25,8 @@ pub struct Made {
 }
 
 impl Made {
-    fn titled(title: &str) -> Made {
+    /// An empty scene titled `title`, to add motions and captures to.
+    pub fn titled(title: &str) -> Made {
         let scene = Scene {
             title: title.to_string(),
             ..Scene::default()
@@ -36,23 +40,54 @@ impl Made {
     fn note_decimation(&mut self, track: &Track, frames: usize) {
         self.notes.extend(decimation_note(track, frames));
     }
+
+    /// A new legend entry; its index for the motion's tracks.
+    fn add_motion(&mut self, name: &str, kind: &str) -> usize {
+        self.scene.motions.push(MotionEntry {
+            name: name.to_string(),
+            kind: kind.to_string(),
+        });
+        self.scene.motions.len() - 1
+    }
+
+    fn add_events(&mut self, events: &[mmm::events::Event]) {
+        self.scene.events.extend(events.iter().map(|e| PageEvent {
+            time_s: e.time_s,
+            label: e.label.clone(),
+            context: e.context.clone(),
+        }));
+        self.scene
+            .events
+            .sort_by(|a, b| a.time_s.total_cmp(&b.time_s));
+    }
 }
 
-/// The scene of `motions` (model files they name are looked for as written, then in `base_dir`;
-/// `height_m` overrides a human subject's height). A robot that cannot be loaded is an error; a
-/// motion without a model is drawn without its skeleton, with a warning.
+/// `motions` added to the scene, each its own legend entry (model files they name are looked for
+/// as written, then in `base_dir`; `height_m` overrides a human subject's height). A robot that
+/// cannot be loaded is an error; a motion without a model is drawn without its skeleton, with a
+/// warning.
 pub fn motions(
+    made: &mut Made,
     motions: &[&Motion],
-    title: &str,
     base_dir: Option<&Path>,
     height_m: Option<f64>,
-) -> Result<Made, mmm_robots::LoadError> {
-    let mut made = Made::titled(title);
+) -> Result<(), mmm_robots::LoadError> {
     for motion in motions {
-        if let Some(robot) = mmm_robots::robot_of_motion(motion, base_dir)? {
+        let robot = mmm_robots::robot_of_motion(motion, base_dir)?;
+        let kind = match (&robot, motion.kind()) {
+            (Some(_), _) => "robot",
+            (None, mmm::MotionKind::Human) => "human",
+            (None, _) => "object",
+        };
+        let index = made.add_motion(&motion.name, kind);
+        if let Some(events) = motion.events() {
+            made.add_events(&events.events);
+        }
+        if let Some(robot) = robot {
             let (links, warnings) = mmm_robots::LinkTrajectories::of(&robot.robot, motion);
             made.warnings.extend(warnings);
-            let track = crate::robot::page_track(motion, &links);
+            let mut track = crate::robot::page_track(motion, &links);
+            track.motion = index;
             let all = track.times_s.len();
             let track = track.for_page();
             made.note_decimation(&track, all);
@@ -61,7 +96,8 @@ pub fn motions(
             match mmm_robots::motion_model(motion, base_dir, height_m) {
                 Ok((tree, warning)) => {
                     made.warnings.extend(warning);
-                    let (track, frames) = skeleton_track(motion, &tree);
+                    let (mut track, frames) = skeleton_track(motion, &tree);
+                    track.motion = index;
                     made.note_decimation(&track, frames);
                     made.scene.skeletons.push(track);
                 }
@@ -72,27 +108,32 @@ pub fn motions(
             }
         }
         if let Some(markers) = motion.markers() {
-            let track = marker_track(&motion.name, markers);
+            let mut track = marker_track(&motion.name, markers);
+            track.motion = index;
             made.note_decimation(&track, markers.frames());
             made.scene.markers.push(track);
         }
     }
-    Ok(made)
+    Ok(())
 }
 
-/// The scene of a capture: one marker track per subject (`Subject:` prefix), or only the subject
-/// at `subject` (an index into [`mmm_converters::MarkerMotion::subject_groups`]).
-pub fn capture(capture: &Capture, title: &str, subject: Option<usize>) -> Made {
-    let mut made = Made::titled(title);
+/// A capture added to the scene: one marker track (and legend entry) per subject (`Subject:`
+/// prefix), or only the subject at `subject` (an index into
+/// [`mmm_converters::MarkerMotion::subject_groups`]); its events on the time slider.
+pub fn capture(made: &mut Made, capture: &Capture, subject: Option<usize>) {
     made.warnings.extend(capture.warnings.iter().cloned());
+    // In the page's time base (the capture's first stored frame at 0 s), all subjects'.
+    if let Some(events) = capture.markers.event_sensor(None) {
+        made.add_events(&events.events);
+    }
     let groups = capture.markers.subject_groups();
     for (k, (name, points)) in groups.iter().enumerate() {
         if subject.is_some_and(|s| s != k) {
             continue;
         }
-        let track = capture_marker_track(name, &capture.markers, points);
+        let mut track = capture_marker_track(name, &capture.markers, points);
+        track.motion = made.add_motion(name, "markers");
         made.note_decimation(&track, capture.markers.frames);
         made.scene.markers.push(track);
     }
-    made
 }
