@@ -36,6 +36,22 @@ fn chromium() -> Option<PathBuf> {
 
 /// Run headless Chromium on a local page with a virtual-time budget.
 fn headless(browser: &Path, profile: &Path, page: &Path, budget_ms: u32, extra: &[&str]) -> String {
+    headless_url(browser, profile, &url(page, ""), budget_ms, extra)
+}
+
+/// The `file://` address of a page with a hash (`#t=0.5&hide=1`, which the page honours).
+fn url(page: &Path, hash: &str) -> String {
+    format!("file://{}{hash}", page.display())
+}
+
+/// Run headless Chromium on an address with a virtual-time budget.
+fn headless_url(
+    browser: &Path,
+    profile: &Path,
+    url: &str,
+    budget_ms: u32,
+    extra: &[&str],
+) -> String {
     let out = Command::new(browser)
         .args([
             "--headless",
@@ -46,7 +62,7 @@ fn headless(browser: &Path, profile: &Path, page: &Path, budget_ms: u32, extra: 
         .arg(format!("--user-data-dir={}", profile.display()))
         .arg(format!("--virtual-time-budget={budget_ms}"))
         .args(extra)
-        .arg(format!("file://{}", page.display()))
+        .arg(url)
         .output()
         .expect("run chromium");
     assert!(
@@ -122,6 +138,151 @@ fn view_plays_in_headless_chromium() {
     };
     assert!(near([0x23, 0x58, 0xa6]) > 500, "skeleton pixels");
     assert!(near([0xe0, 0x7b, 0x00]) > 100, "marker pixels");
+}
+
+/// A screenshot of `url` (900 × 700), after the page has run 600 ms of virtual time.
+struct Shot {
+    width: usize,
+    rgb: Vec<u8>,
+}
+
+/// The 3-D view's height in a 900 × 700 window without plots: the window less the 44 px bar.
+const VIEW_HEIGHT: usize = 656;
+
+impl Shot {
+    fn take(browser: &Path, dir: &Path, url: &str) -> Shot {
+        let shot = dir.join("shot.png");
+        let _ = std::fs::remove_file(&shot);
+        let screenshot = format!("--screenshot={}", shot.display());
+        let profile = dir.join("profile");
+        headless_url(
+            browser,
+            &profile,
+            url,
+            600,
+            &[&screenshot, "--window-size=900,700"],
+        );
+        let (width, height, rgb) = decode_rgb(&shot);
+        assert_eq!((width, height), (900, 700), "{url}");
+        Shot {
+            width: width as usize,
+            rgb,
+        }
+    }
+
+    /// Pixels of the 3-D view within 40 of `colour` in every channel.
+    fn near(&self, colour: [u8; 3]) -> usize {
+        self.pixels()
+            .filter(|p| p.iter().zip(colour).all(|(&a, b)| a.abs_diff(b) < 40))
+            .count()
+    }
+
+    /// Pixels of the 3-D view darker than 90 in every channel (labels; the overlays' text too).
+    fn dark(&self) -> usize {
+        self.pixels().filter(|p| p.iter().all(|&v| v < 90)).count()
+    }
+
+    fn pixels(&self) -> impl Iterator<Item = &[u8]> {
+        self.rgb[..3 * self.width * VIEW_HEIGHT].chunks(3)
+    }
+}
+
+const SKELETON_BLUE: [u8; 3] = [0x23, 0x58, 0xa6];
+const MARKER_ORANGE: [u8; 3] = [0xe0, 0x7b, 0x00];
+const SECOND_GREEN: [u8; 3] = [0x2a, 0x8a, 0x3e];
+
+/// The page ran without a script error (`<body data-errors="0">`, counted by the page).
+fn assert_no_script_errors(browser: &Path, dir: &Path, url: &str) {
+    let dom = headless_url(browser, &dir.join("profile"), url, 300, &["--dump-dom"]);
+    assert!(dom.contains("data-errors=\"0\""), "{url}: script errors");
+    assert!(dom.contains("data-ready=\"1\""), "{url}: never drawn");
+}
+
+/// Issue 18: the camera fits the whole walk, so the subject never leaves the view.
+#[test]
+fn the_fitted_pig_walk_stays_in_view_from_start_to_end() {
+    let Some(c3d) = mmm_testdata::corpus("c3d/pig/PiG_Motion-FlatFoot-Full.c3d") else {
+        return;
+    };
+    let Some(browser) = chromium() else {
+        return;
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let walk = dir.path().join("walk.xml");
+    let out = mmm(&[
+        "convert",
+        s(&c3d),
+        "-o",
+        s(&walk),
+        "--marker-set",
+        "plug-in-gait",
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let page = dir.path().join("walk.html");
+    let out = mmm(&["view", s(&walk), "-o", s(&page)]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let html = std::fs::read_to_string(&page).unwrap();
+    // Plug-in Gait's segment axes and centre of mass are model outputs (hidden by default), and
+    // the capture's gait events are on the slider.
+    assert!(html.contains(r#""outputs":[3"#) || html.contains(r#""outputs":["#));
+    assert!(html.contains("\"Foot Strike\""));
+    for at in ["0", "0.5", "1"] {
+        let shot = Shot::take(&browser, dir.path(), &url(&page, &format!("#t={at}")));
+        assert!(shot.near(SKELETON_BLUE) > 150, "t={at}: skeleton pixels");
+        assert!(shot.near(MARKER_ORANGE) > 50, "t={at}: marker pixels");
+    }
+    assert_no_script_errors(&browser, dir.path(), &url(&page, "#t=0.5&follow=1"));
+}
+
+/// Issue 18: a human and its G1 motion in one page (the demo's `wave_g1.html`), each its own
+/// colour; hiding one removes its colour; labels appear on toggle.
+#[test]
+fn a_human_and_its_robot_share_a_page_with_a_legend_and_labels() {
+    let Some(browser) = chromium() else {
+        return;
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let out = mmm(&["demo", "-o", s(dir.path())]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let page = dir.path().join("wave_g1.html");
+    let both = Shot::take(&browser, dir.path(), &url(&page, "#t=0.5"));
+    assert!(both.near(SKELETON_BLUE) > 300, "human");
+    assert!(both.near(SECOND_GREEN) > 300, "robot");
+    let human = Shot::take(&browser, dir.path(), &url(&page, "#t=0.5&hide=1"));
+    assert!(human.near(SKELETON_BLUE) > 300, "human still shown");
+    assert_eq!(
+        human.near(SECOND_GREEN),
+        0,
+        "the hidden robot's colour is gone"
+    );
+    let robot = Shot::take(&browser, dir.path(), &url(&page, "#t=0.5&hide=0"));
+    assert!(robot.near(SECOND_GREEN) > 300);
+    assert!(
+        robot.near(SKELETON_BLUE) < 20,
+        "the hidden human's colour is gone"
+    );
+    let labelled = Shot::take(&browser, dir.path(), &url(&page, "#t=0.5&labels=1"));
+    assert!(
+        labelled.dark() > both.dark() + 500,
+        "labels: {} dark pixels, {} without",
+        labelled.dark(),
+        both.dark()
+    );
+    for page in ["wave_g1.html", "wave.html"] {
+        assert_no_script_errors(&browser, dir.path(), &url(&dir.path().join(page), ""));
+    }
 }
 
 fn decode_rgb(path: &Path) -> (u32, u32, Vec<u8>) {
@@ -230,4 +391,45 @@ fn demo_writes_the_html_view() {
     assert!(String::from_utf8_lossy(&out.stdout).contains("wave.html"));
     let html = std::fs::read_to_string(dir.path().join("wave.html")).unwrap();
     assert!(html.contains("\"skeletons\":[{"));
+    assert!(html.contains("\"plots\":[{\"title\":\"wave: joint angles\""));
+    let both = std::fs::read_to_string(dir.path().join("wave_g1.html")).unwrap();
+    assert!(both.contains("\"kind\":\"human\"") && both.contains("\"kind\":\"robot\""));
+    let svg = std::fs::read_to_string(dir.path().join("wave_angles.svg")).unwrap();
+    assert_eq!(svg.matches("<polyline").count(), 6);
+}
+
+/// `mmm view A B --plot … --report …`: several files on one page, curves under the view.
+#[test]
+fn view_shows_several_files_with_plots() {
+    let dir = tempfile::tempdir().unwrap();
+    let wave = wave();
+    let report = dir.path().join("r.json");
+    std::fs::write(
+        &report,
+        r#"{"per_frame": {"time_s": [0, 1], "rmse_mm": [1, 2]}}"#,
+    )
+    .unwrap();
+    let page = dir.path().join("two.html");
+    let args = [
+        "view",
+        s(&wave),
+        s(&wave),
+        "-o",
+        s(&page),
+        "--plot",
+        "RSx_joint",
+    ];
+    let out = mmm(&[&args[..], &["--report", s(&report)]].concat());
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let html = std::fs::read_to_string(&page).unwrap();
+    assert_eq!(html.matches("\"kind\":\"human\"").count(), 2);
+    assert!(html.contains("\"motion\":1,"));
+    assert!(html.contains("\"name\":\"RSx_joint\"") && html.contains("\"name\":\"rmse_mm\""));
+    let bad = mmm(&["view", s(&wave), "-o", s(&page), "--plot", "Nope_joint"]);
+    assert_eq!(bad.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&bad.stderr).contains("Nope_joint"));
 }
