@@ -433,3 +433,121 @@ fn view_shows_several_files_with_plots() {
     assert_eq!(bad.status.code(), Some(1));
     assert!(String::from_utf8_lossy(&bad.stderr).contains("Nope_joint"));
 }
+
+/// A binary STL box of `size_m` (ours, written by the test), centred on the origin.
+fn stl_box(size_m: [f32; 3]) -> Vec<u8> {
+    let h = size_m.map(|s| s / 2.0);
+    let corner = |k: usize| [0, 1, 2].map(|c| if k >> c & 1 == 1 { h[c] } else { -h[c] });
+    let quads = [
+        [0, 2, 3, 1],
+        [4, 5, 7, 6],
+        [0, 1, 5, 4],
+        [2, 6, 7, 3],
+        [0, 4, 6, 2],
+        [1, 3, 7, 5],
+    ];
+    let mut out = vec![0u8; 80];
+    out.extend(12u32.to_le_bytes());
+    for q in quads {
+        for t in [[q[0], q[1], q[2]], [q[0], q[2], q[3]]] {
+            out.extend([0u8; 12]);
+            for v in t {
+                for c in corner(v) {
+                    out.extend(c.to_le_bytes());
+                }
+            }
+            out.extend([0u8; 2]);
+        }
+    }
+    out
+}
+
+/// A two-link robot: a torso as an STL mesh beside the URDF, an arm as a cylinder; and a
+/// 1-second robot motion of it swinging the arm.
+fn mesh_robot(dir: &Path) -> PathBuf {
+    std::fs::create_dir_all(dir.join("meshes")).unwrap();
+    std::fs::write(dir.join("meshes/torso.stl"), stl_box([0.3, 0.2, 0.6])).unwrap();
+    std::fs::write(
+        dir.join("boxbot.urdf"),
+        r#"<robot name="boxbot">
+  <link name="torso"><visual><origin xyz="0 0 0.3"/><geometry><mesh filename="package://boxbot/meshes/torso.stl"/></geometry></visual></link>
+  <link name="arm"><visual><origin xyz="0 0 -0.25"/><geometry><cylinder radius="0.04" length="0.5"/></geometry></visual></link>
+  <joint name="shoulder" type="revolute"><parent link="torso"/><child link="arm"/>
+    <origin xyz="0 0.15 0.55"/><axis xyz="0 1 0"/><limit lower="-3" upper="3" effort="1" velocity="10"/></joint>
+</robot>"#,
+    )
+    .unwrap();
+    let (mut pose, mut joints) = (String::new(), String::new());
+    for k in 0..=50 {
+        let t = k as f64 / 50.0;
+        pose.push_str(&format!(
+            "<Measurement timestep=\"{t}\"><RootPosition>{} 0 400</RootPosition><RootRotation>0 0 0</RootRotation></Measurement>\n",
+            200.0 * t
+        ));
+        joints.push_str(&format!(
+            "<Measurement timestep=\"{t}\"><JointPosition>{}</JointPosition></Measurement>\n",
+            t * 1.5
+        ));
+    }
+    let motion = dir.join("boxbot_motion.xml");
+    std::fs::write(
+        &motion,
+        format!(
+            r#"<?xml version="1.0" encoding="UTF-8"?>
+<MMM version="2.0"><Motion name="boxbot" type="robot"><Model path="boxbot.urdf"/><Sensors>
+<Sensor type="ModelPose" name="ModelPose" version="1.0"><Configuration/><Data>{pose}</Data></Sensor>
+<Sensor type="Kinematic" name="Kinematic" version="1.0"><Configuration><Joint name="shoulder"/></Configuration><Data>{joints}</Data></Sensor>
+</Sensors></Motion></MMM>"#
+        ),
+    )
+    .unwrap();
+    motion
+}
+
+/// Issue 18: a robot's URDF shapes are drawn — the STL mesh beside the model and the cylinder —
+/// instead of sticks; without the mesh file the torso is a stick again (with a note).
+#[test]
+fn a_mesh_robot_page_draws_its_meshes() {
+    let dir = tempfile::tempdir().unwrap();
+    let motion = mesh_robot(dir.path());
+    let page = dir.path().join("boxbot.html");
+    let out = mmm(&["view", s(&motion), "-o", s(&page)]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let html = std::fs::read_to_string(&page).unwrap();
+    assert!(
+        html.contains("\"shapes\":[{\"point\":"),
+        "shapes on the page"
+    );
+    assert_eq!(
+        html.matches("\"point\":").count(),
+        2,
+        "torso mesh and arm cylinder"
+    );
+    let Some(browser) = chromium() else {
+        return;
+    };
+    // The robot is the page's first motion (blue), flat-shaded: blue well above red and green.
+    let shaded = |shot: &Shot| {
+        shot.pixels()
+            .filter(|p| {
+                p[2] > 60 && p[2] as i32 > p[0] as i32 + 40 && p[2] as i32 > p[1] as i32 + 20
+            })
+            .count()
+    };
+    let meshes = Shot::take(&browser, dir.path(), &url(&page, "#t=0.5&view=front"));
+    assert_no_script_errors(&browser, dir.path(), &url(&page, "#t=0.5"));
+    std::fs::remove_file(dir.path().join("meshes/torso.stl")).unwrap();
+    let out = mmm(&["view", s(&motion), "-o", s(&page)]);
+    assert!(String::from_utf8_lossy(&out.stderr).contains("torso.stl"));
+    let sticks = Shot::take(&browser, dir.path(), &url(&page, "#t=0.5&view=front"));
+    assert!(
+        shaded(&meshes) > 3 * shaded(&sticks) + 2000,
+        "mesh pixels: {} with the mesh, {} without",
+        shaded(&meshes),
+        shaded(&sticks)
+    );
+}

@@ -10,6 +10,8 @@
 //! - [`chart`]: line charts (`mmm plot`): a [`chart::Chart`] of named series written as SVG or
 //!   PNG over [`std::io::Write`]; the charts of a motion's joint angles and of a report's
 //!   per-frame errors.
+//! - [`geometry`]: robot links' shapes (URDF visuals, MJCF geoms; primitives and STL/OBJ meshes
+//!   beside the model, decimated) as small meshes for the page.
 //! - [`robot`]: a robot motion's [`mmm_robots::LinkTrajectories`] as a page track and as the
 //!   MCAP scene of `mmm convert … -o .mcap`.
 //!
@@ -34,5 +36,6 @@
 //! ```
 
 pub mod chart;
+pub mod geometry;
 pub mod page;
 pub mod robot;

@@ -6,12 +6,24 @@ use mmm::Motion;
 use mmm_converters::mcap;
 use mmm_robots::{LinkTrajectories, MotionRobot};
 
-use crate::page::Track;
+use nalgebra::Point3;
 
-/// The robot's links as a page track (world, mm; lines to parent links), all frames: the caller
-/// keeps those a page shows with [`Track::for_page`].
-pub fn page_track(motion: &Motion, links: &LinkTrajectories) -> Track {
-    Track {
+use crate::geometry::{LinkShape, Mesh};
+use crate::page::{Track, AXIS_MM};
+
+/// The robot's links as a page track (world, mm; lines to parent links), with `shapes` on their
+/// links (those of links the robot lacks are left out), all frames: the caller keeps those a page
+/// shows with [`Track::for_page`].
+pub fn page_track(motion: &Motion, links: &LinkTrajectories, shapes: &[LinkShape]) -> Track {
+    let shapes: Vec<(usize, Mesh)> = shapes
+        .iter()
+        .filter_map(|s| {
+            let link = links.links.iter().position(|l| *l == s.link)?;
+            Some((link, s.mesh.clone()))
+        })
+        .collect();
+    let mut track = Track {
+        shapes,
         name: motion.name.clone(),
         points: links.links.clone(),
         parents: links.parents.clone(),
@@ -25,7 +37,33 @@ pub fn page_track(motion: &Motion, links: &LinkTrajectories) -> Track {
             })
             .collect(),
         ..Track::default()
+    };
+    track.axes_mm = axis_tips(links, &track.shaped_points());
+    track
+}
+
+/// frames × `points` × [x tip, y tip] of the link frames ([`crate::page::AXIS_MM`] out).
+fn axis_tips(links: &LinkTrajectories, points: &[usize]) -> Vec<Option<[f64; 3]>> {
+    let n = links.links.len();
+    if points.is_empty() || n == 0 {
+        return Vec::new();
     }
+    let tips = [
+        Point3::new(AXIS_MM, 0.0, 0.0),
+        Point3::new(0.0, AXIS_MM, 0.0),
+    ];
+    links
+        .world
+        .chunks(n)
+        .flat_map(|frame| {
+            points.iter().flat_map(move |&p| {
+                tips.map(|tip| {
+                    let w = frame[p] * tip;
+                    Some([w.x, w.y, w.z])
+                })
+            })
+        })
+        .collect()
 }
 
 /// The MCAP scene of a robot motion: the URDF on `/robot_description` (none for Simox robots),

@@ -217,7 +217,57 @@ impl Track {
                 out.clear();
             }
         }
-        out.extend_from_slice(b"\"}");
+        out.push(b'"');
+        if !self.shapes.is_empty() {
+            self.write_shapes(out, w)?;
+        }
+        out.push(b'}');
+        Ok(())
+    }
+
+    /// `,"shapes": [{"point", "v": [x, y, z, …] (whole mm, point frame), "f": [a, b, c, …]}],
+    /// "axes": "…"` ([`Track::axes_mm`], encoded like the positions).
+    fn write_shapes(&self, out: &mut Vec<u8>, w: &mut dyn Write) -> io::Result<()> {
+        out.extend_from_slice(b",\"shapes\":[");
+        for (k, (point, mesh)) in self.shapes.iter().enumerate() {
+            if k > 0 {
+                out.push(b',');
+            }
+            let v: Vec<String> = mesh
+                .vertices_mm
+                .iter()
+                .flatten()
+                .map(|v| {
+                    if v.is_finite() {
+                        format!("{}", v.round() as i64)
+                    } else {
+                        "0".into()
+                    }
+                })
+                .collect();
+            let f: Vec<String> = mesh
+                .triangles
+                .iter()
+                .flatten()
+                .map(u32::to_string)
+                .collect();
+            out.extend_from_slice(
+                format!(
+                    "{{\"point\":{point},\"v\":[{}],\"f\":[{}]}}",
+                    v.join(","),
+                    f.join(",")
+                )
+                .as_bytes(),
+            );
+            if out.len() > CHUNK {
+                w.write_all(out)?;
+                out.clear();
+            }
+        }
+        out.extend_from_slice(b"],\"axes\":\"");
+        let axes = 2 * self.shaped_points().len();
+        out.extend_from_slice(&encode::base64(&encode::positions(&self.axes_mm, axes)));
+        out.push(b'"');
         Ok(())
     }
 }

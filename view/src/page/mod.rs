@@ -66,6 +66,29 @@ pub struct Track {
     pub times_s: Vec<f64>,
     /// frames × points; `None` where the point is missing in that frame.
     pub positions_mm: Vec<Option<[f64; 3]>>,
+    /// Shapes drawn on points (robot links): the point's index and its mesh in the point's frame.
+    pub shapes: Vec<(usize, crate::geometry::Mesh)>,
+    /// The frames of the points that carry shapes, as the world positions of two points on their
+    /// axes: frames × (points with shapes, in order of first shape) × [x tip, y tip], each
+    /// [`AXIS_MM`] from the origin. With the origin (in `positions_mm`) they give the rotation.
+    pub axes_mm: Vec<Option<[f64; 3]>>,
+}
+
+/// How far along its x and y axes a shaped point's frame is sampled ([`Track::axes_mm`]): at
+/// 1 mm quantisation, 1 m gives the rotation to 0.06°.
+pub const AXIS_MM: f64 = 1000.0;
+
+impl Track {
+    /// The points that carry shapes, in order of first shape (the layout of [`Track::axes_mm`]).
+    pub fn shaped_points(&self) -> Vec<usize> {
+        let mut out: Vec<usize> = Vec::new();
+        for (p, _) in &self.shapes {
+            if !out.contains(p) {
+                out.push(*p);
+            }
+        }
+        out
+    }
 }
 
 /// A motion as the legend lists it.
@@ -96,6 +119,15 @@ pub struct PagePlot {
     /// True when the chart's x axis is time in s (the scene's time base); false when it is a
     /// frame number of the first motion.
     pub x_is_time: bool,
+}
+
+fn every_kth_frame<T: Copy>(values: &[T], per_frame: usize, k: usize) -> Vec<T> {
+    values
+        .chunks(per_frame.max(1))
+        .step_by(k)
+        .flatten()
+        .copied()
+        .collect()
 }
 
 impl PagePlot {
@@ -242,13 +274,11 @@ impl Track {
         let stride = page_stride(frames, n);
         if stride > 1 && self.positions_mm.len() == frames * n {
             self.times_s = self.times_s.iter().step_by(stride).copied().collect();
-            self.positions_mm = self
-                .positions_mm
-                .chunks(n.max(1))
-                .step_by(stride)
-                .flatten()
-                .copied()
-                .collect();
+            self.positions_mm = every_kth_frame(&self.positions_mm, n, stride);
+            let axes = 2 * self.shaped_points().len();
+            if axes > 0 && self.axes_mm.len() == frames * axes {
+                self.axes_mm = every_kth_frame(&self.axes_mm, axes, stride);
+            }
         }
         self
     }

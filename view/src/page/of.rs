@@ -86,7 +86,8 @@ pub fn motions(
         if let Some(robot) = robot {
             let (links, warnings) = mmm_robots::LinkTrajectories::of(&robot.robot, motion);
             made.warnings.extend(warnings);
-            let mut track = crate::robot::page_track(motion, &links);
+            let shapes = robot_shapes(made, motion, &robot, base_dir);
+            let mut track = crate::robot::page_track(motion, &links, &shapes);
             track.motion = index;
             let all = track.times_s.len();
             let track = track.for_page();
@@ -136,4 +137,44 @@ pub fn capture(made: &mut Made, capture: &Capture, subject: Option<usize>) {
         made.note_decimation(&track, capture.markers.frames);
         made.scene.markers.push(track);
     }
+}
+
+/// The shapes of a robot motion's model: URDF visuals, or the geoms of an MJCF file found on
+/// disk; meshes read from beside the model file (a shipped robot has none: sticks and primitives).
+/// What could not be drawn becomes one note.
+fn robot_shapes(
+    made: &mut Made,
+    motion: &Motion,
+    robot: &mmm_robots::MotionRobot,
+    base_dir: Option<&Path>,
+) -> Vec<crate::geometry::LinkShape> {
+    let model = motion.model.as_ref();
+    let shipped =
+        model.is_some_and(|m| mmm_robots::models::shipped_by_file_name(&m.path).is_some());
+    let file = model
+        .filter(|_| !shipped)
+        .and_then(|m| mmm::model::find_model_file(m, base_dir));
+    let dir = file.as_deref().and_then(Path::parent);
+    let shapes = match (&robot.urdf, &file) {
+        (Some(urdf), _) => crate::geometry::of_urdf(urdf, dir),
+        (None, Some(path)) if mmm_robots::mjcf::is_mjcf_file(path) => {
+            match mmm_robots::mjcf::read_file(path, mmm_robots::MimicMode::Enforce) {
+                Ok(model) => crate::geometry::of_mjcf(&model.geoms, dir),
+                Err(_) => crate::geometry::Shapes::default(),
+            }
+        }
+        _ => crate::geometry::Shapes::default(),
+    };
+    if !shipped {
+        if let Some(first) = shapes.notes.first() {
+            let more = shapes.notes.len() - 1;
+            let more = if more > 0 {
+                format!(" (and {more} more)")
+            } else {
+                String::new()
+            };
+            made.notes.push(format!("'{}': {first}{more}", motion.name));
+        }
+    }
+    shapes.shapes
 }
