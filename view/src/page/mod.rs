@@ -306,6 +306,7 @@ mod tests {
             positions_mm: vec![Some([1.0, 2.0, 3.04]), None, Some([0.0; 3]), Some([1.0; 3])],
             outputs: vec![false, true],
             motion: 0,
+            ..Track::default()
         };
         let scene = Scene {
             title: "t</title>&<".into(),
@@ -362,6 +363,36 @@ mod tests {
             json::data_of(&Scene::default().to_html())["robots"],
             serde_json::json!([])
         );
+    }
+
+    /// Shapes go on the page with their points' frames (two axis points per shaped point).
+    #[test]
+    fn shapes_and_their_frames_are_on_the_page() {
+        let frames = 3 * MAX_PAGE_FRAMES;
+        let track = Track {
+            points: vec!["a".into(), "b".into()],
+            parents: vec![None, Some(0)],
+            times_s: (0..frames).map(|f| f as f64).collect(),
+            positions_mm: vec![Some([0.0; 3]); 2 * frames],
+            shapes: vec![(1, crate::geometry::box_mesh([10.0, 20.0, 30.0]))],
+            axes_mm: (0..2 * frames)
+                .map(|k| Some([(k / 2) as f64, 0.0, AXIS_MM]))
+                .collect(),
+            ..Track::default()
+        }
+        .for_page();
+        assert_eq!(track.axes_mm.len(), 2 * track.times_s.len());
+        assert_eq!(track.axes_mm[2], Some([3.0, 0.0, AXIS_MM]), "frame 3 kept");
+        let scene = Scene {
+            robots: vec![track.clone()],
+            ..Scene::default()
+        };
+        let data = json::data_of(&scene.to_html());
+        let robot = &data["robots"][0];
+        assert_eq!(robot["shapes"][0]["point"], 1);
+        assert_eq!(robot["shapes"][0]["f"].as_array().unwrap().len(), 36);
+        let axes = encode::decode(&json::unbase64(robot["axes"].as_str().unwrap()), 2).unwrap();
+        assert_eq!(axes, track.axes_mm);
     }
 
     /// A track longer than one streamed piece decodes whole (pieces of base64 concatenate).
