@@ -6,6 +6,7 @@
 //! - `view_page/demo-wave-g1`: the demo's `wave_g1.html` (the wave and its G1 motion);
 //! - `view_page/pig-walk`: the fitted Plug-in Gait walk of `../shared/corpus/c3d/pig` (315
 //!   frames at 100 Hz, 112 points, skeleton);
+//! - `view_page/pig-walk-30s`: that walk repeated to 31.5 s (3,150 frames);
 //! - `view_page/pig-walk-10min`: that walk repeated to 10 minutes (60,165 frames; the page keeps
 //!   every 4th frame: 20,000 frames);
 //! - `view_page/wave-30s`: the wave repeated to 30 s (1,515 frames, 53 markers + skeleton).
@@ -114,10 +115,11 @@ fn view_page(c: &mut Criterion) {
             "plug-in-gait",
         ]);
         let walk = mmm::xml::read(&walk).unwrap();
-        let long = repeated(&walk, 191);
-        walk_files = [walk, long];
+        let (half_minute, long) = (repeated(&walk, 10), repeated(&walk, 191));
+        walk_files = [walk, half_minute, long];
         cases.push(("pig-walk", vec![&walk_files[0]], false));
-        cases.push(("pig-walk-10min", vec![&walk_files[1]], false));
+        cases.push(("pig-walk-30s", vec![&walk_files[1]], false));
+        cases.push(("pig-walk-10min", vec![&walk_files[2]], false));
     } else {
         eprintln!("no ../shared: the PiG walk cases are left out");
     }

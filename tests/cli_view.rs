@@ -280,6 +280,8 @@ fn a_human_and_its_robot_share_a_page_with_a_legend_and_labels() {
         labelled.dark(),
         both.dark()
     );
+    let apart = Shot::take(&browser, dir.path(), &url(&page, "#t=0.5&offset=1500"));
+    assert!(apart.near(SKELETON_BLUE) > 300 && apart.near(SECOND_GREEN) > 300, "side by side");
     for page in ["wave_g1.html", "wave.html"] {
         assert_no_script_errors(&browser, dir.path(), &url(&dir.path().join(page), ""));
     }
@@ -434,30 +436,19 @@ fn view_shows_several_files_with_plots() {
     assert!(String::from_utf8_lossy(&bad.stderr).contains("Nope_joint"));
 }
 
-/// A binary STL box of `size_m` (ours, written by the test), centred on the origin.
-fn stl_box(size_m: [f32; 3]) -> Vec<u8> {
-    let h = size_m.map(|s| s / 2.0);
-    let corner = |k: usize| [0, 1, 2].map(|c| if k >> c & 1 == 1 { h[c] } else { -h[c] });
-    let quads = [
-        [0, 2, 3, 1],
-        [4, 5, 7, 6],
-        [0, 1, 5, 4],
-        [2, 6, 7, 3],
-        [0, 4, 6, 2],
-        [1, 3, 7, 5],
-    ];
+/// A binary STL (written by the test) of the viewer's own box of `size_mm`, in metres.
+fn stl_box(size_mm: [f64; 3]) -> Vec<u8> {
+    let mesh = mmm_view::geometry::box_mesh(size_mm);
     let mut out = vec![0u8; 80];
-    out.extend(12u32.to_le_bytes());
-    for q in quads {
-        for t in [[q[0], q[1], q[2]], [q[0], q[2], q[3]]] {
-            out.extend([0u8; 12]);
-            for v in t {
-                for c in corner(v) {
-                    out.extend(c.to_le_bytes());
-                }
+    out.extend((mesh.triangles.len() as u32).to_le_bytes());
+    for t in &mesh.triangles {
+        out.extend([0u8; 12]);
+        for &v in t {
+            for c in mesh.vertices_mm[v as usize] {
+                out.extend(((c / 1000.0) as f32).to_le_bytes());
             }
-            out.extend([0u8; 2]);
         }
+        out.extend([0u8; 2]);
     }
     out
 }
@@ -466,7 +457,7 @@ fn stl_box(size_m: [f32; 3]) -> Vec<u8> {
 /// 1-second robot motion of it swinging the arm.
 fn mesh_robot(dir: &Path) -> PathBuf {
     std::fs::create_dir_all(dir.join("meshes")).unwrap();
-    std::fs::write(dir.join("meshes/torso.stl"), stl_box([0.3, 0.2, 0.6])).unwrap();
+    std::fs::write(dir.join("meshes/torso.stl"), stl_box([300.0, 200.0, 600.0])).unwrap();
     std::fs::write(
         dir.join("boxbot.urdf"),
         r#"<robot name="boxbot">
