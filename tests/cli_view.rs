@@ -281,7 +281,10 @@ fn a_human_and_its_robot_share_a_page_with_a_legend_and_labels() {
         both.dark()
     );
     let apart = Shot::take(&browser, dir.path(), &url(&page, "#t=0.5&offset=1500"));
-    assert!(apart.near(SKELETON_BLUE) > 300 && apart.near(SECOND_GREEN) > 300, "side by side");
+    assert!(
+        apart.near(SKELETON_BLUE) > 300 && apart.near(SECOND_GREEN) > 300,
+        "side by side"
+    );
     for page in ["wave_g1.html", "wave.html"] {
         assert_no_script_errors(&browser, dir.path(), &url(&dir.path().join(page), ""));
     }

@@ -77,7 +77,7 @@ pub fn run(args: Args) -> exit::Result {
     ));
     let plot = dir.join("wave_angles.svg");
     let chart = angles()?.chart;
-    write_atomically(&plot, &|w: &mut dyn std::io::Write| Ok(chart.write_svg(w)?))?;
+    write_atomically(&plot, |w: &mut dyn std::io::Write| Ok(chart.write_svg(w)?))?;
     written.push(format!(
         "  {:<40} the 6 joints that move most, degrees over time",
         plot.display()
