@@ -149,3 +149,43 @@ fn find_mesh(dir: &Path, file: &str) -> Option<PathBuf> {
 fn point(p: &[f64; 3]) -> Point3<f64> {
     Point3::new(p[0], p[1], p[2])
 }
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::unwrap_used)]
+    use super::*;
+
+    #[test]
+    fn mjcf_geoms_become_shapes_and_meshes_are_found_beside_the_model() {
+        let xml = r#"<mujoco><worldbody><geom type="plane" size="1 1 0.1"/>
+          <body name="torso" pos="0 0 1"><freejoint/>
+            <geom type="box" size="0.1 0.1 0.2"/><geom type="capsule" fromto="0 0 0 0 0 0.4" size="0.05"/>
+            <geom type="mesh" mesh="m"/></body></worldbody>
+          <asset><mesh name="m" file="part.obj"/></asset></mujoco>"#;
+        let model = mmm_robots::mjcf::read_str(xml, mmm_robots::MimicMode::Enforce).unwrap();
+        let none = of_mjcf(&model.geoms, None);
+        let kinds: Vec<usize> = none.shapes.iter().map(|s| s.mesh.triangles.len()).collect();
+        assert_eq!(
+            kinds.len(),
+            2,
+            "box and capsule; the plane is not drawn: {kinds:?}"
+        );
+        assert!(none.shapes.iter().all(|s| s.link == "torso"));
+        assert_eq!(none.notes.len(), 1, "the mesh file is not there");
+        let dir = tempfile::tempdir().unwrap();
+        std::fs::create_dir(dir.path().join("assets")).unwrap();
+        std::fs::write(
+            dir.path().join("assets/part.obj"),
+            "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n",
+        )
+        .unwrap();
+        let found = of_mjcf(&model.geoms, Some(dir.path()));
+        assert_eq!((found.shapes.len(), found.notes.len()), (3, 0));
+        // The OBJ is in metres, like the model.
+        assert_eq!(found.shapes[2].mesh.vertices_mm[1], [1000.0, 0.0, 0.0]);
+        assert_eq!(
+            find_mesh(dir.path(), "package://pkg/assets/part.obj"),
+            Some(dir.path().join("assets/part.obj"))
+        );
+    }
+}
