@@ -44,6 +44,8 @@ pub fn role(command: &str, id: &str) -> Option<Role> {
         },
         // Folders and patterns; the batch checks its outputs against the files it lists.
         (_, "inputs") if batch => Role::Input { folders: Some(&[]) },
+        // `mmm view A B …` and the reports it plots under the view.
+        ("view", "inputs" | "report") => Role::Input { folders: None },
         (_, "mapping" | "profile" | "calibrate") => Role::Config,
         (_, "marker_set" | "robot") => Role::NameOrConfig,
         ("convert", "output") => one(CONVERT_FORMATS),

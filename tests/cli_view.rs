@@ -434,6 +434,16 @@ fn view_shows_several_files_with_plots() {
     assert_eq!(html.matches("\"kind\":\"human\"").count(), 2);
     assert!(html.contains("\"motion\":1,"));
     assert!(html.contains("\"name\":\"RSx_joint\"") && html.contains("\"name\":\"rmse_mm\""));
+    // An output that is one of the inputs, or the report, is refused before any work.
+    let copy = dir.path().join("w.xml");
+    std::fs::copy(&wave, &copy).unwrap();
+    for args in [
+        vec!["view", s(&wave), s(&copy), "-o", s(&copy)],
+        vec!["view", s(&wave), "-o", s(&report), "--report", s(&report)],
+    ] {
+        assert_eq!(mmm(&args).status.code(), Some(2), "{args:?}");
+    }
+    assert_eq!(std::fs::read(&copy).unwrap(), std::fs::read(&wave).unwrap());
     let bad = mmm(&["view", s(&wave), "-o", s(&page), "--plot", "Nope_joint"]);
     assert_eq!(bad.status.code(), Some(1));
     assert!(String::from_utf8_lossy(&bad.stderr).contains("Nope_joint"));
