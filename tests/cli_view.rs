@@ -555,3 +555,32 @@ fn a_mesh_robot_page_draws_its_meshes() {
         shaded(&sticks)
     );
 }
+
+/// Issue 18: a shipped MJCF robot draws the primitive geoms of its compiled-in file (the G1's
+/// foot spheres and cylinders; its meshes are not shipped, so those links stay sticks, silently).
+#[test]
+fn a_shipped_mjcf_robot_page_draws_its_primitive_geoms() {
+    let dir = tempfile::tempdir().unwrap();
+    let robot_motion = dir.path().join("g1.xml");
+    let out = mmm(&[
+        "retarget",
+        s(&wave()),
+        "--robot",
+        "g1_mjcf",
+        "-o",
+        s(&robot_motion),
+    ]);
+    assert!(out.status.code() == Some(0) || out.status.code() == Some(3));
+    let page = dir.path().join("g1.html");
+    let out = mmm(&["view", s(&robot_motion), "-o", s(&page)]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let html = std::fs::read_to_string(&page).unwrap();
+    assert!(
+        html.matches("\"point\":").count() >= 4,
+        "the G1's primitive geoms on the page"
+    );
+}

@@ -201,12 +201,25 @@ impl ShippedModel {
                 let robot = crate::simox::load_with(path, &read, source)?;
                 Ok(robot.renamed(self.name))
             }
-            ModelFormat::Mjcf => {
-                let read = |p: &Path| self.file(p).map(String::into_bytes);
-                let robot = crate::mjcf::load_with(path, &read, mimic, source)?;
-                Ok(robot.renamed(self.name))
-            }
+            ModelFormat::Mjcf => Ok(self.read_mjcf(mimic)?.robot.renamed(self.name)),
         }
+    }
+
+    /// The whole MJCF model of an MJCF robot (geoms, sites, qpos layout); `None` for the others.
+    pub fn mjcf_model(
+        &self,
+        mimic: MimicMode,
+    ) -> Option<Result<crate::mjcf::MjcfModel, LoadError>> {
+        (self.format == ModelFormat::Mjcf).then(|| Ok(self.read_mjcf(mimic)?))
+    }
+
+    fn read_mjcf(
+        &self,
+        mimic: MimicMode,
+    ) -> Result<crate::mjcf::MjcfModel, crate::mjcf::MjcfError> {
+        let source = RobotSource::Embedded(PathBuf::from(self.path));
+        let read = |p: &Path| self.file(p).map(String::into_bytes);
+        crate::mjcf::read_with(Path::new(self.path), &read, mimic, source)
     }
 
     /// The model and its profile, prepared to retarget motions of `human`.

@@ -263,14 +263,14 @@ pub fn read_file(path: impl AsRef<Path>, mimic: MimicMode) -> Result<MjcfModel, 
 }
 
 /// An MJCF model whose files `read` gives (a shipped model's, compiled in), as `source`.
-pub(crate) fn load_with(
+pub(crate) fn read_with(
     path: &Path,
     read: &source::ReadFn<'_>,
     mimic: MimicMode,
     robot_source: RobotSource,
-) -> Result<Robot, MjcfError> {
+) -> Result<MjcfModel, MjcfError> {
     let doc = source::Document::load(path, read)?;
-    Ok(build::build(&doc, mimic, robot_source)?.robot)
+    build::build(&doc, mimic, robot_source)
 }
 
 /// Reads an MJCF document into a model, like [`load_str`].

@@ -149,15 +149,17 @@ fn robot_shapes(
     base_dir: Option<&Path>,
 ) -> Vec<crate::geometry::LinkShape> {
     let model = motion.model.as_ref();
-    let shipped =
-        model.is_some_and(|m| mmm_robots::models::shipped_by_file_name(&m.path).is_some());
+    let shipped = model.and_then(|m| mmm_robots::models::shipped_by_file_name(&m.path));
     let file = model
-        .filter(|_| !shipped)
+        .filter(|_| shipped.is_none())
         .and_then(|m| mmm::model::find_model_file(m, base_dir));
     let dir = file.as_deref().and_then(Path::parent);
-    let shapes = match (&robot.urdf, &file) {
-        (Some(urdf), _) => crate::geometry::of_urdf(urdf, dir),
-        (None, Some(path)) if mmm_robots::mjcf::is_mjcf_file(path) => {
+    // A shipped MJCF robot's geoms come from its compiled-in file (its meshes are not shipped).
+    let shipped_mjcf = shipped.and_then(|s| s.mjcf_model(mmm_robots::MimicMode::Enforce));
+    let shapes = match (&robot.urdf, &file, shipped_mjcf) {
+        (Some(urdf), _, _) => crate::geometry::of_urdf(urdf, dir),
+        (None, _, Some(Ok(model))) => crate::geometry::of_mjcf(&model.geoms, None),
+        (None, Some(path), None) if mmm_robots::mjcf::is_mjcf_file(path) => {
             match mmm_robots::mjcf::read_file(path, mmm_robots::MimicMode::Enforce) {
                 Ok(model) => crate::geometry::of_mjcf(&model.geoms, dir),
                 Err(_) => crate::geometry::Shapes::default(),
@@ -165,7 +167,7 @@ fn robot_shapes(
         }
         _ => crate::geometry::Shapes::default(),
     };
-    if !shipped {
+    if shipped.is_none() {
         if let Some(first) = shapes.notes.first() {
             let more = shapes.notes.len() - 1;
             let more = if more > 0 {
