@@ -481,6 +481,11 @@ fn mesh_robot(dir: &Path) -> PathBuf {
 </robot>"#,
     )
     .unwrap();
+    boxbot_motion(dir, "boxbot.urdf")
+}
+
+/// A 1-second motion of the boxbot (model file `model`) swinging its `shoulder`.
+fn boxbot_motion(dir: &Path, model: &str) -> PathBuf {
     let (mut pose, mut joints) = (String::new(), String::new());
     for k in 0..=50 {
         let t = k as f64 / 50.0;
@@ -498,7 +503,7 @@ fn mesh_robot(dir: &Path) -> PathBuf {
         &motion,
         format!(
             r#"<?xml version="1.0" encoding="UTF-8"?>
-<MMM version="2.0"><Motion name="boxbot" type="robot"><Model path="boxbot.urdf"/><Sensors>
+<MMM version="2.0"><Motion name="boxbot" type="robot"><Model path="{model}"/><Sensors>
 <Sensor type="ModelPose" name="ModelPose" version="1.0"><Configuration/><Data>{pose}</Data></Sensor>
 <Sensor type="Kinematic" name="Kinematic" version="1.0"><Configuration><Joint name="shoulder"/></Configuration><Data>{joints}</Data></Sensor>
 </Sensors></Motion></MMM>"#
@@ -583,4 +588,43 @@ fn a_shipped_mjcf_robot_page_draws_its_primitive_geoms() {
         html.matches("\"point\":").count() >= 4,
         "the G1's primitive geoms on the page"
     );
+}
+
+/// Issue 18: a Simox robot's `<Visualization><Primitives>` are drawn (a box in mm, a cylinder in
+/// m); a node with only an Inventor file stays a stick, with a note naming the file.
+#[test]
+fn a_simox_robot_page_draws_its_primitives() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(
+        dir.path().join("boxbot.xml"),
+        r#"<Robot Type="boxbot" RootNode="torso">
+  <RobotNode name="torso">
+    <Visualization><Primitives>
+      <Box width="300" height="200" depth="600"><Transform><Translation x="0" y="0" z="300"/></Transform></Box>
+    </Primitives></Visualization>
+    <Child name="shoulder"/>
+  </RobotNode>
+  <RobotNode name="shoulder">
+    <Transform><Translation x="0" y="150" z="550"/></Transform>
+    <Joint type="revolute"><Axis x="0" y="1" z="0"/><Limits lo="-3" hi="3" units="radian"/></Joint>
+    <Visualization><Primitives><Cylinder radius="0.04" height="0.5" units="m"/></Primitives></Visualization>
+    <Child name="hand"/>
+  </RobotNode>
+  <RobotNode name="hand">
+    <Visualization><File type="Inventor">hand.wrl</File></Visualization>
+  </RobotNode>
+</Robot>"#,
+    )
+    .unwrap();
+    let motion = boxbot_motion(dir.path(), "boxbot.xml");
+    let page = dir.path().join("boxbot.html");
+    let out = mmm(&["view", s(&motion), "-o", s(&page)]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(String::from_utf8_lossy(&out.stderr).contains("hand.wrl"));
+    let html = std::fs::read_to_string(&page).unwrap();
+    assert_eq!(html.matches("\"point\":").count(), 2, "box and cylinder");
 }

@@ -1,11 +1,12 @@
 //! Robot geometry for the page: the shapes a model file gives its links (URDF `<visual>`, MJCF
-//! `<geom>`), as small triangle meshes in the link frame (mm). Primitives (box, cylinder,
+//! `<geom>`, Simox `<Visualization><Primitives>`), as small triangle meshes in the link frame (mm). Primitives (box, cylinder,
 //! capsule, sphere) are tessellated here; mesh files (STL binary and ASCII, OBJ) are read when
 //! they are beside the model ([`mesh`]) and decimated ([`Mesh::decimated`]) so the page stays
 //! small. A link without geometry is drawn as a stick.
 
 pub mod mesh;
 mod primitives;
+mod simox;
 mod urdf;
 
 use std::path::{Path, PathBuf};
@@ -122,6 +123,12 @@ pub fn of_mjcf(geoms: &[mmm_robots::mjcf::MjcfGeom], model_dir: Option<&Path>) -
         shapes.push(&g.body, &g.local_mm, mesh);
     }
     shapes.capped()
+}
+
+/// The `<Visualization>` primitives of a Simox model's nodes (their Inventor/VRML files are not
+/// read: a note each).
+pub fn of_simox(robot: &mmm::model::simox::RobotDescription) -> Shapes {
+    simox::shapes(robot).capped()
 }
 
 /// `file` (a URDF `filename`, maybe `package://pkg/…` or `file://…`) beside the model: as

@@ -139,9 +139,10 @@ pub fn capture(made: &mut Made, capture: &Capture, subject: Option<usize>) {
     }
 }
 
-/// The shapes of a robot motion's model: URDF visuals, or the geoms of an MJCF file found on
-/// disk; meshes read from beside the model file (a shipped robot has none: sticks and primitives).
-/// What could not be drawn becomes one note.
+/// The shapes of a robot motion's model: URDF visuals, the geoms of an MJCF file (found on disk
+/// or shipped) or the visualisation primitives of a Simox file found on disk; meshes read from
+/// beside the model file (a shipped robot has none: sticks and primitives). What could not be
+/// drawn becomes one note.
 fn robot_shapes(
     made: &mut Made,
     motion: &Motion,
@@ -165,6 +166,10 @@ fn robot_shapes(
                 Err(_) => crate::geometry::Shapes::default(),
             }
         }
+        (None, Some(path), None) => match mmm::model::simox::read_file(path) {
+            Ok(model) => crate::geometry::of_simox(&model),
+            Err(_) => crate::geometry::Shapes::default(),
+        },
         _ => crate::geometry::Shapes::default(),
     };
     if shipped.is_none() {

@@ -77,8 +77,57 @@ pub struct NodeDescription {
     pub children: Vec<String>,
     /// `PropagateJointValue` targets and factors.
     pub propagate: Vec<(String, f64)>,
+    /// What `<Visualization>` draws on the node (not used by the kinematics; the viewer's).
+    pub visualization: Visualization,
     /// Where the node is defined.
     pub location: Location,
+}
+
+/// A node's `<Visualization>`: its `<Primitives>`, in the node frame, and the files it names.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Visualization {
+    /// `<Primitives>` children, in file order.
+    pub primitives: Vec<VisualPrimitive>,
+    /// `<File>` contents as written (Inventor / VRML scenes, which the suite does not read).
+    pub files: Vec<String>,
+    /// `<Primitives>` children of a type Simox does not know (Simox skips them too).
+    pub skipped: Vec<String>,
+}
+
+/// One primitive shape of a node's visualisation.
+#[derive(Debug, Clone, PartialEq)]
+pub struct VisualPrimitive {
+    /// The shape, centred on its frame.
+    pub shape: PrimitiveShape,
+    /// The shape's frame in the node frame (its `<Transform>`), translation in mm.
+    pub transform_mm: Matrix4<f64>,
+}
+
+/// Simox's primitive shapes (mm, or `units="m"` in the file), as Coin draws them: a box of
+/// `width` × `height` × `depth` along x, y, z; a cylinder along its y axis.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum PrimitiveShape {
+    /// `<Box width height depth>`.
+    Box {
+        /// Along x, mm.
+        width_mm: f64,
+        /// Along y, mm.
+        height_mm: f64,
+        /// Along z, mm.
+        depth_mm: f64,
+    },
+    /// `<Sphere radius>`.
+    Sphere {
+        /// mm.
+        radius_mm: f64,
+    },
+    /// `<Cylinder radius height>`, its axis along y.
+    Cylinder {
+        /// mm.
+        radius_mm: f64,
+        /// Along y, mm.
+        height_mm: f64,
+    },
 }
 
 /// A `<Joint>`.

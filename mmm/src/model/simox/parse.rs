@@ -7,7 +7,10 @@ use std::path::{Path, PathBuf};
 use nalgebra::{Matrix3, Matrix4, Quaternion, UnitQuaternion, Vector3};
 
 use super::error::{SimoxError, SimoxProblem};
-use super::{JointDescription, JointType, NodeDescription, PositionSensor, RobotDescription};
+use super::{
+    JointDescription, JointType, NodeDescription, PositionSensor, PrimitiveShape, RobotDescription,
+    VisualPrimitive, Visualization,
+};
 use crate::dom::Elem;
 use crate::error::Location;
 use crate::kinematics::{rpy_matrix, Limits};
@@ -137,6 +140,7 @@ fn node(doc: &Doc<'_>, at: &At<'_>, includes: &mut Vec<Include>) -> Result<NodeD
         sensors: Vec::new(),
         children: Vec::new(),
         propagate: Vec::new(),
+        visualization: Visualization::default(),
         location: doc.location(at.elem.offset, &at.path),
     };
     let mut seen = Seen::default();
@@ -160,11 +164,61 @@ fn node(doc: &Doc<'_>, at: &At<'_>, includes: &mut Vec<Include>) -> Result<NodeD
                 .children
                 .push(required_attr(doc, &c, "name")?.to_owned()),
             "childfromrobot" => includes.extend(child_from_robot(doc, &c, &node.name)?),
-            "visualization" | "collisionmodel" | "primitivemodel" | "graspset" => {}
+            "visualization" => visualization(doc, &c, &mut node.visualization)?,
+            "collisionmodel" | "primitivemodel" | "graspset" => {}
             _ => return Err(doc.error(&c, SimoxProblem::UnsupportedElement(child.name.clone()))),
         }
     }
     Ok(node)
+}
+
+/// `<Visualization>`: the `<File>`s it names and its `<Primitives>` (each with an optional
+/// `<Transform>`; mm unless a length unit says otherwise).
+fn visualization(doc: &Doc<'_>, at: &At<'_>, out: &mut Visualization) -> Result<()> {
+    for child in &at.elem.children {
+        let c = at.child(child);
+        if child.is("File") {
+            out.files.push(child.text.trim().to_owned());
+        } else if child.is("Primitives") {
+            for shape in &child.children {
+                let s = c.child(shape);
+                match primitive(doc, &s)? {
+                    Some(p) => out.primitives.push(p),
+                    None => out.skipped.push(shape.name.clone()),
+                }
+            }
+        }
+    }
+    Ok(())
+}
+
+/// A `<Box>`, `<Sphere>` or `<Cylinder>`; `None` for another element.
+fn primitive(doc: &Doc<'_>, at: &At<'_>) -> Result<Option<VisualPrimitive>> {
+    let k = unit_factor(doc, at, Quantity::Length)?;
+    let len = |name: &'static str| Ok::<_, SimoxError>(num(doc, at, name)? * k);
+    let shape = match at.elem.name.to_ascii_lowercase().as_str() {
+        "box" => PrimitiveShape::Box {
+            width_mm: len("width")?,
+            height_mm: len("height")?,
+            depth_mm: len("depth")?,
+        },
+        "sphere" => PrimitiveShape::Sphere {
+            radius_mm: len("radius")?,
+        },
+        "cylinder" => PrimitiveShape::Cylinder {
+            radius_mm: len("radius")?,
+            height_mm: len("height")?,
+        },
+        _ => return Ok(None),
+    };
+    let transform_mm = match at.elem.children.iter().find(|c| c.is("Transform")) {
+        Some(t) => transform(doc, &at.child(t))?,
+        None => Matrix4::identity(),
+    };
+    Ok(Some(VisualPrimitive {
+        shape,
+        transform_mm,
+    }))
 }
 
 /// Which once-only elements a RobotNode had.

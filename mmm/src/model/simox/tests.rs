@@ -510,3 +510,45 @@ fn an_error_inside_a_bom_is_located_without_panicking() {
     let text = String::from_utf8_lossy(&[0xef, 0xbb, 0xbf, 0x1d, 0x26, 0xbf]).into_owned();
     assert!(super::load_str(&text).is_err());
 }
+
+#[test]
+fn visualisation_primitives_are_read_in_mm_with_their_transforms() {
+    let robot = parse_str(
+        r#"<Robot RootNode="a"><RobotNode name="a"><Visualization enable="true">
+             <File type="Inventor">a.wrl</File>
+             <Primitives>
+               <Box width="1" height="2" depth="3"><Transform><Translation x="0" y="0" z="5"/></Transform></Box>
+               <Sphere radius="0.1" units="m"/>
+               <Cylinder radius="4" height="6"/>
+               <Cone radius="1"/>
+             </Primitives></Visualization></RobotNode></Robot>"#,
+    )
+    .unwrap();
+    let visual = &robot.nodes[0].visualization;
+    assert_eq!(visual.files, ["a.wrl"]);
+    assert_eq!(visual.skipped, ["Cone"]);
+    let shapes: Vec<_> = visual.primitives.iter().map(|p| p.shape).collect();
+    assert_eq!(
+        shapes,
+        [
+            PrimitiveShape::Box {
+                width_mm: 1.0,
+                height_mm: 2.0,
+                depth_mm: 3.0
+            },
+            PrimitiveShape::Sphere { radius_mm: 100.0 },
+            PrimitiveShape::Cylinder {
+                radius_mm: 4.0,
+                height_mm: 6.0
+            },
+        ]
+    );
+    assert_eq!(visual.primitives[0].transform_mm[(2, 3)], 5.0);
+    let missing = parse_str(
+        r#"<Robot RootNode="a"><RobotNode name="a"><Visualization><Primitives><Box width="1"/></Primitives></Visualization></RobotNode></Robot>"#,
+    );
+    assert!(matches!(
+        missing.unwrap_err().problem(),
+        Some(SimoxProblem::MissingAttribute("height"))
+    ));
+}
