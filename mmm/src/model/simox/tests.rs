@@ -523,7 +523,7 @@ fn visualisation_primitives_are_read_in_mm_with_their_transforms() {
                <Cone radius="1"/>
              </Primitives></Visualization></RobotNode></Robot>"#,
     )
-    .unwrap();
+    .expect("parses");
     let visual = &robot.nodes[0].visualization;
     assert_eq!(visual.files, ["a.wrl"]);
     assert_eq!(visual.skipped, ["Cone"]);
@@ -548,7 +548,7 @@ fn visualisation_primitives_are_read_in_mm_with_their_transforms() {
         r#"<Robot RootNode="a"><RobotNode name="a"><Visualization><Primitives><Box width="1"/></Primitives></Visualization></RobotNode></Robot>"#,
     );
     assert!(matches!(
-        missing.unwrap_err().problem(),
+        missing.as_ref().err().and_then(SimoxError::problem),
         Some(SimoxProblem::MissingAttribute("height"))
     ));
 }
