@@ -154,7 +154,10 @@ impl Shot {
         let shot = dir.join("shot.png");
         let _ = std::fs::remove_file(&shot);
         let screenshot = format!("--screenshot={}", shot.display());
-        let profile = dir.join("profile");
+        // A profile per shot: a browser just closed may still hold the last one.
+        static SHOTS: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
+        let n = SHOTS.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+        let profile = dir.join(format!("profile-shot-{n}"));
         headless_url(
             browser,
             &profile,
@@ -192,8 +195,18 @@ const MARKER_ORANGE: [u8; 3] = [0xe0, 0x7b, 0x00];
 const SECOND_GREEN: [u8; 3] = [0x2a, 0x8a, 0x3e];
 
 /// The page ran without a script error (`<body data-errors="0">`, counted by the page).
+/// A loaded machine (the CI's 2 cores running tests in parallel) may need more virtual time
+/// before the first draw, and a browser just closed may still hold its profile: each try has a
+/// profile of its own and a larger budget, until the page says it is drawn.
 fn assert_no_script_errors(browser: &Path, dir: &Path, url: &str) {
-    let dom = headless_url(browser, &dir.join("profile"), url, 300, &["--dump-dom"]);
+    let mut dom = String::new();
+    for budget_ms in [300, 2_000, 8_000] {
+        let profile = dir.join(format!("profile-{budget_ms}"));
+        dom = headless_url(browser, &profile, url, budget_ms, &["--dump-dom"]);
+        if dom.contains("data-ready=\"1\"") {
+            break;
+        }
+    }
     assert!(dom.contains("data-errors=\"0\""), "{url}: script errors");
     assert!(dom.contains("data-ready=\"1\""), "{url}: never drawn");
 }
