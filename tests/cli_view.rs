@@ -39,6 +39,14 @@ fn headless(browser: &Path, profile: &Path, page: &Path, budget_ms: u32, extra: 
     headless_url(browser, profile, &url(page, ""), budget_ms, extra)
 }
 
+/// `mmm view INPUT -o PAGE`, which must succeed: the page's HTML and the command's stderr.
+fn view(input: &Path, page: &Path) -> (String, String) {
+    let out = mmm(&["view", s(input), "-o", s(page)]);
+    let stderr = String::from_utf8_lossy(&out.stderr).into_owned();
+    assert!(out.status.success(), "{stderr}");
+    (std::fs::read_to_string(page).unwrap(), stderr)
+}
+
 /// The `file://` address of a page with a hash (`#t=0.5&hide=1`, which the page honours).
 fn url(page: &Path, hash: &str) -> String {
     format!("file://{}{hash}", page.display())
@@ -88,13 +96,7 @@ fn shown_frame(dom: &str) -> usize {
 fn view_writes_one_self_contained_page() {
     let dir = tempfile::tempdir().unwrap();
     let page = dir.path().join("wave.html");
-    let out = mmm(&["view", s(&wave()), "-o", s(&page)]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let html = std::fs::read_to_string(&page).unwrap();
+    let (html, _) = view(&wave(), &page);
     assert!(html.contains("\"skeletons\":[{\"name\":\"wave\""));
     assert!(html.contains("MARKER_") || html.contains("\"markers\":[{"));
     for remote in ["http:", "https:", "src=", "<link", "import("] {
@@ -236,13 +238,7 @@ fn the_fitted_pig_walk_stays_in_view_from_start_to_end() {
         String::from_utf8_lossy(&out.stderr)
     );
     let page = dir.path().join("walk.html");
-    let out = mmm(&["view", s(&walk), "-o", s(&page)]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let html = std::fs::read_to_string(&page).unwrap();
+    let (html, _) = view(&walk, &page);
     // Plug-in Gait's segment axes and centre of mass are model outputs (hidden by default), and
     // the capture's gait events are on the slider.
     assert!(html.contains(r#""outputs":[3"#) || html.contains(r#""outputs":["#));
@@ -533,13 +529,7 @@ fn a_mesh_robot_page_draws_its_meshes() {
     let dir = tempfile::tempdir().unwrap();
     let motion = mesh_robot(dir.path());
     let page = dir.path().join("boxbot.html");
-    let out = mmm(&["view", s(&motion), "-o", s(&page)]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let html = std::fs::read_to_string(&page).unwrap();
+    let (html, _) = view(&motion, &page);
     assert!(
         html.contains("\"shapes\":[{\"point\":"),
         "shapes on the page"
@@ -590,13 +580,7 @@ fn a_shipped_mjcf_robot_page_draws_its_primitive_geoms() {
     ]);
     assert!(out.status.code() == Some(0) || out.status.code() == Some(3));
     let page = dir.path().join("g1.html");
-    let out = mmm(&["view", s(&robot_motion), "-o", s(&page)]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let html = std::fs::read_to_string(&page).unwrap();
+    let (html, _) = view(&robot_motion, &page);
     assert!(
         html.matches("\"point\":").count() >= 4,
         "the G1's primitive geoms on the page"
@@ -631,13 +615,7 @@ fn a_simox_robot_page_draws_its_primitives() {
     .unwrap();
     let motion = boxbot_motion(dir.path(), "boxbot.xml");
     let page = dir.path().join("boxbot.html");
-    let out = mmm(&["view", s(&motion), "-o", s(&page)]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    assert!(String::from_utf8_lossy(&out.stderr).contains("hand.wrl"));
-    let html = std::fs::read_to_string(&page).unwrap();
+    let (html, stderr) = view(&motion, &page);
+    assert!(stderr.contains("hand.wrl"));
     assert_eq!(html.matches("\"point\":").count(), 2, "box and cylinder");
 }

@@ -3,7 +3,6 @@
 
 use std::path::{Path, PathBuf};
 
-use mmm::kinematics::motion::{Missing, MotionFk};
 use mmm_fit::{Calibration, FitOptions, FittedSubject, MarkerSet, Subject};
 use numpy::PyArray3;
 use pyo3::prelude::*;
@@ -165,25 +164,7 @@ pub fn joint_positions<'py>(
 ) -> PyResult<(Vec<String>, Bound<'py, PyArray3<f64>>)> {
     let motion = &motion.inner;
     let tree = model_of(py, motion, model_dir.as_deref())?;
-    let (names, xyz) = py.detach(|| {
-        let t = motion.joint_trajectory();
-        let nodes: Vec<(String, usize)> = t
-            .joints
-            .iter()
-            .filter_map(|j| tree.node_index(j).map(|n| (j.clone(), n)))
-            .collect();
-        let mut xyz = Vec::with_capacity(t.frames() * nodes.len());
-        MotionFk::new(&tree, &t, Missing::Skip).for_each(|frame| {
-            for (_, node) in &nodes {
-                let p = frame
-                    .fk
-                    .map_or([f64::NAN; 3], |ws| ws.node_origin_mm(*node).coords.into());
-                xyz.push(p);
-            }
-        });
-        let names: Vec<String> = nodes.into_iter().map(|(n, _)| n).collect();
-        (names, xyz)
-    });
+    let (names, xyz) = py.detach(|| mmm::kinematics::motion::joint_positions(motion, &tree));
     let per_frame = names.len();
     Ok((names, arrays::points(py, xyz, per_frame)))
 }

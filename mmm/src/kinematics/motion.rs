@@ -186,6 +186,30 @@ pub fn joints_not_in<'t>(tree: &KinematicTree, trajectory: &'t JointTrajectory) 
         .collect()
 }
 
+/// The world position (mm) of every joint of the motion that `tree` has, over the motion's
+/// frames: the joint names and frames × joints positions, NaN in frames with a missing root or
+/// joint value ([`Missing::Skip`]); the columns of `mmm convert --csv joint-positions`.
+pub fn joint_positions(motion: &Motion, tree: &KinematicTree) -> (Vec<String>, Vec<[f64; 3]>) {
+    let t = motion.joint_trajectory();
+    let nodes: Vec<(String, usize)> = t
+        .joints
+        .iter()
+        .filter_map(|j| tree.node_index(j).map(|n| (j.clone(), n)))
+        .collect();
+    let mut positions_mm = Vec::with_capacity(t.frames() * nodes.len());
+    MotionFk::new(tree, &t, Missing::Skip).for_each(|frame| {
+        positions_mm.extend(nodes.iter().map(|(_, node)| {
+            frame
+                .fk
+                .map_or([f64::NAN; 3], |ws| ws.node_origin_mm(*node).coords.into())
+        }));
+    });
+    (
+        nodes.into_iter().map(|(name, _)| name).collect(),
+        positions_mm,
+    )
+}
+
 /// The virtual markers of `tree` (already scaled to the subject) over the motion's frames, as a
 /// `MoCapMarker` sensor: what a capture of the model would record. Frames with a missing root or
 /// joint value, and every frame of a motion without a root pose, have no marker samples
