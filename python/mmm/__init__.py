@@ -60,32 +60,3 @@ __all__ = [
     "write",
 ] + [cls.__name__ for cls in _errors.WARNINGS.values()]
 
-
-def _to_npz(self, path, fps=None):
-    """Writes the RL trainers' motion file (BeyondMimic / mjlab ``.npz``) of the arrays of
-    :meth:`RobotMotion.tracking`, float32 as ``mmm retarget -o OUT.npz`` writes them (``fps`` as
-    float64, names as unicode arrays). The file is written beside its target and renamed into
-    place: a failed write leaves no partial file."""
-    import os
-    import tempfile
-
-    import numpy as np
-
-    arrays = self.tracking(fps)
-    members = {"fps": np.array([arrays.pop("fps")], dtype=np.float64)}
-    for name in ("joint_names", "body_names"):
-        members[name] = np.asarray(arrays.pop(name))
-    members.update({name: value.astype(np.float32) for name, value in arrays.items()})
-    path = os.fspath(path)
-    folder = os.path.dirname(os.path.abspath(path))
-    handle, temp = tempfile.mkstemp(prefix=".mmm-", suffix=".npz", dir=folder)
-    try:
-        with os.fdopen(handle, "wb") as f:
-            np.savez(f, **members)
-        os.replace(temp, path)
-    except BaseException:
-        os.unlink(temp)
-        raise
-
-
-RobotMotion.to_npz = _to_npz

@@ -2,7 +2,7 @@
 angles rad, times s; robot link positions m. NaN marks a missing sample."""
 
 from os import PathLike
-from typing import Any, Optional, Sequence, Union
+from typing import Any, Literal, Optional, Sequence, Union, overload
 
 import numpy as np
 import numpy.typing as npt
@@ -119,8 +119,14 @@ class Robot:
         """(dof,) rad/s (mm/s)."""
     def fk(self, q: _ArrayLike) -> dict[str, tuple[_F64, _F64]]:
         """{link: (position (3,) m, rotation (3, 3))}, base at the world origin."""
-    def fk_batch(self, q: _ArrayLike) -> _F64:
-        """(T, dof) rad → (T, L, 4, 4) link poses, translation m."""
+    def fk_batch(
+        self,
+        q: _ArrayLike,
+        links: Optional[Sequence[str]] = None,
+        out: Optional[_F64] = None,
+    ) -> _F64:
+        """(T, dof) rad → (T, L, 4, 4) link poses (all links, or `links` in that order),
+        translation m."""
 
 class RobotMotion:
     @property
@@ -173,21 +179,32 @@ def write(motion_file: MotionFile, path: _Path, legacy: bool = False) -> None: .
 def read_capture(path: _Path, up: Optional[str] = None) -> Capture: ...
 def fit(
     capture_or_motion: Union[Capture, Motion],
-    marker_set: Optional[str] = None,
+    marker_set: Optional[str] = "kit",
     height: Optional[float] = None,
     mass: Optional[float] = None,
-    calibrate: Union[None, bool, Capture, Motion] = None,
+    calibrate: Union[None, bool, _Path, Capture, Motion] = None,
     subject: Optional[str] = None,
     smoothness: float = 0.0,
-) -> tuple[MotionFile, dict[str, Any]]: ...
+) -> tuple[MotionFile, dict[str, Any]]:
+    """`marker_set="auto"` (or None) picks the built-in set matching most labels."""
+@overload
 def joint_positions(
-    motion: Motion, model_dir: Optional[_Path] = None
-) -> tuple[list[str], _F64]:
-    """(names, (T, N, 3) mm)."""
+    motion: Motion, return_names: Literal[False] = False, model_dir: Optional[_Path] = None
+) -> _F64:
+    """(T, N, 3) mm."""
+@overload
+def joint_positions(
+    motion: Motion, return_names: Literal[True], model_dir: Optional[_Path] = None
+) -> tuple[_F64, list[str]]: ...
+@overload
 def virtual_markers(
-    motion: Motion, model_dir: Optional[_Path] = None
-) -> tuple[list[str], _F64]:
-    """(names, (T, N, 3) mm)."""
+    motion: Motion, return_names: Literal[False] = False, model_dir: Optional[_Path] = None
+) -> _F64:
+    """(T, N, 3) mm."""
+@overload
+def virtual_markers(
+    motion: Motion, return_names: Literal[True], model_dir: Optional[_Path] = None
+) -> tuple[_F64, list[str]]: ...
 def retarget(
     motion: Motion,
     robot: Robot,

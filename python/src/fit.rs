@@ -15,13 +15,14 @@ use crate::motion::{marker_positions, Motion, MotionFile};
 
 /// Fits the MMM reference model to the markers of a capture (one subject: `subject` picks a
 /// `Subject:` prefix) or of a motion's MoCapMarker sensor, as `mmm convert` does. `marker_set`: a
-/// built-in set (`kit`, `plug-in-gait`, `cmu`, …) or a TOML mapping file; default: the built-in
-/// set matching most labels. `height` m, `mass` kg (default: the file's, else estimated / 70).
-/// `calibrate`: True calibrates the marker offsets on the fitted data, a Capture or Motion on that
-/// static trial. `smoothness`: joint-velocity penalty (mm² per rad²). Returns the fitted
-/// MotionFile and the report dict of `mmm convert --report`.
+/// built-in set (`kit`, the default, `plug-in-gait`, `cmu`, …), a TOML mapping file, or `"auto"`
+/// (or None) for the built-in set matching most labels, the CLI's default. `height` m, `mass` kg
+/// (default: the file's, else estimated / 70). `calibrate`: True calibrates the marker offsets on
+/// the fitted data; a path (capture or MMM file), Capture or Motion calibrates them on that static
+/// trial (`mmm convert --calibrate [STATIC]`). `smoothness`: joint-velocity penalty (mm² per
+/// rad²). Returns the fitted MotionFile and the report dict of `mmm convert --report`.
 #[pyfunction]
-#[pyo3(signature = (capture_or_motion, marker_set=None, height=None, mass=None, calibrate=None,
+#[pyo3(signature = (capture_or_motion, marker_set=Some("kit".to_owned()), height=None, mass=None, calibrate=None,
     subject=None, smoothness=0.0))]
 #[allow(clippy::too_many_arguments)]
 pub fn fit(
@@ -37,9 +38,13 @@ pub fn fit(
     let (subject, path, warnings) = subject_of(capture_or_motion, subject.as_deref())?;
     let marker_set = marker_set
         .as_deref()
+        .filter(|name| *name != "auto")
         .map(MarkerSet::by_name_or_file)
         .transpose()
         .or_raise(Kind::Fit)?;
+    let set_warning = marker_set
+        .as_ref()
+        .and_then(|set| better_builtin_set(set, &subject.sensor.labels));
     let options = FitOptions {
         marker_set,
         height_m: height,
@@ -65,6 +70,7 @@ pub fn fit(
         warnings: fit_warnings,
     } = fitted;
     warn_all(py, &warnings)?;
+    warn_all(py, set_warning.as_slice())?;
     warn_all(py, &fit_warnings)?;
     let report = json::to_py(py, &report)?;
     let file = FittedSubject {
@@ -74,6 +80,26 @@ pub fn fit(
     }
     .into_motion_file();
     Ok((MotionFile::from_file(py, file)?, report))
+}
+
+/// A `Contradicted` warning when the KIT set (the default) was used on labels another built-in
+/// set knows more of: a Plug-in Gait capture fits with a few KIT-named markers, badly.
+fn better_builtin_set(set: &MarkerSet, labels: &[String]) -> Option<mmm::Warning> {
+    let labels = || labels.iter().map(String::as_str);
+    let best = MarkerSet::best_builtin(labels());
+    let (known, best_known) = (set.matches(labels()), best.matches(labels()));
+    (set.name == "kit" && best_known > known).then(|| {
+        mmm::Warning::new(
+            mmm::WarningKind::Contradicted,
+            format!(
+                "marker set kit knows {known} of the {} labels, {} knows {best_known}: \
+                 marker_set='{}' (or 'auto') fits with it",
+                labels().count(),
+                best.name,
+                best.name
+            ),
+        )
+    })
 }
 
 /// The subject to fit, the path messages name, and the capture reader's warnings.
@@ -105,20 +131,56 @@ fn subject_of(
     Ok((subject, PathBuf::from(&motion.name), Vec::new()))
 }
 
-/// The markers of the static trial `calibrate` names (a Capture or Motion); None for a bool.
+/// The markers of the static trial `calibrate` names (a path, Capture or Motion); None for a bool.
 fn static_markers(calibrate: &Bound<'_, PyAny>) -> PyResult<Option<mmm::MarkerSensor>> {
     if let Ok(capture) = calibrate.cast::<Capture>() {
         return Ok(Some(capture.get().inner.markers.to_marker_sensor()));
     }
     if let Ok(motion) = calibrate.cast::<Motion>() {
-        let motion = &motion.get().inner;
-        let markers = motion.markers().filter(|m| m.frames() > 0).ok_or_else(|| {
-            let message = format!("{}: no MoCapMarker data to calibrate on", motion.name);
-            raise_message(Kind::Fit, message)
-        })?;
-        return Ok(Some(markers.clone()));
+        return motion_markers(&motion.get().inner, &motion.get().inner.name).map(Some);
     }
-    Ok(None)
+    if calibrate.is_instance_of::<pyo3::types::PyBool>() {
+        return Ok(None);
+    }
+    match calibrate.extract::<PathBuf>() {
+        Ok(path) => static_trial_file(calibrate.py(), &path).map(Some),
+        Err(_) => Err(raise_message(
+            Kind::Usage,
+            "calibrate takes True, a path, a Capture or a Motion".to_string(),
+        )),
+    }
+}
+
+/// The markers of a static trial file: an MMM file's first motion with MoCapMarker data, else a
+/// capture's markers (every subject, as labelled), as `--calibrate STATIC` reads them.
+fn static_trial_file(py: Python<'_>, path: &Path) -> PyResult<mmm::MarkerSensor> {
+    if mmm::io::extension(path).as_deref() == Some("xml") {
+        let file = py.detach(|| mmm::xml::read(path)).or_read_error()?;
+        let markers = file
+            .motions
+            .iter()
+            .find_map(|m| m.markers().filter(|s| s.frames() > 0));
+        return markers
+            .cloned()
+            .ok_or_else(|| no_static_markers(&path.display().to_string()));
+    }
+    let capture = py
+        .detach(|| mmm_converters::capture::read_with(path, Default::default()))
+        .or_read_error()?;
+    warn_all(py, &capture.warnings)?;
+    Ok(capture.markers.to_marker_sensor())
+}
+
+fn motion_markers(motion: &mmm::Motion, source: &str) -> PyResult<mmm::MarkerSensor> {
+    let markers = motion.markers().filter(|m| m.frames() > 0);
+    markers.cloned().ok_or_else(|| no_static_markers(source))
+}
+
+fn no_static_markers(source: &str) -> PyErr {
+    raise_message(
+        Kind::Fit,
+        format!("{source}: no MoCapMarker data to calibrate on"),
+    )
 }
 
 fn calibrate_on(markers: &mmm::MarkerSensor, options: &FitOptions) -> PyResult<Calibration> {
@@ -152,36 +214,53 @@ fn model_of(
     Ok(tree)
 }
 
-/// (names, (T, N, 3) mm): the world position of every joint of the motion that its model has,
-/// after forward kinematics per `motion.timesteps` (the CLI's `--csv joint-positions`); NaN in
-/// frames with a missing value. `model_dir`: where a non-reference model file is looked for.
+/// (T, N, 3) mm: the world position of every joint of the motion that its model has, after
+/// forward kinematics per `motion.timesteps` (the CLI's `--csv joint-positions`); NaN in frames
+/// with a missing value. `return_names=True` returns `(array, joint names)`. `model_dir`: where a
+/// non-reference model file is looked for.
 #[pyfunction]
-#[pyo3(signature = (motion, model_dir=None))]
+#[pyo3(signature = (motion, return_names=false, model_dir=None))]
 pub fn joint_positions<'py>(
     py: Python<'py>,
     motion: &Motion,
+    return_names: bool,
     model_dir: Option<PathBuf>,
-) -> PyResult<(Vec<String>, Bound<'py, PyArray3<f64>>)> {
+) -> PyResult<Bound<'py, PyAny>> {
     let motion = &motion.inner;
     let tree = model_of(py, motion, model_dir.as_deref())?;
     let (names, xyz) = py.detach(|| mmm::kinematics::motion::joint_positions(motion, &tree));
-    let per_frame = names.len();
-    Ok((names, arrays::points(py, xyz, per_frame)))
+    let array = arrays::points(py, xyz, names.len());
+    with_names(py, array, names, return_names)
 }
 
-/// (names, (T, N, 3) mm): the model's virtual markers after forward kinematics per
-/// `motion.timesteps` (the CLI's `--csv virtual-markers`); NaN in frames with a missing value.
+/// (T, N, 3) mm: the model's virtual markers after forward kinematics per `motion.timesteps` (the
+/// CLI's `--csv virtual-markers`); NaN in frames with a missing value. `return_names=True` returns
+/// `(array, marker names)`.
 #[pyfunction]
-#[pyo3(signature = (motion, model_dir=None))]
+#[pyo3(signature = (motion, return_names=false, model_dir=None))]
 pub fn virtual_markers<'py>(
     py: Python<'py>,
     motion: &Motion,
+    return_names: bool,
     model_dir: Option<PathBuf>,
-) -> PyResult<(Vec<String>, Bound<'py, PyArray3<f64>>)> {
+) -> PyResult<Bound<'py, PyAny>> {
     let motion = &motion.inner;
     let tree = model_of(py, motion, model_dir.as_deref())?;
     let sensor = py.detach(|| mmm::kinematics::motion::virtual_markers(motion, &tree));
-    let per_frame = sensor.labels.len();
-    let xyz = marker_positions(&sensor);
-    Ok((sensor.labels, arrays::points(py, xyz, per_frame)))
+    let array = arrays::points(py, marker_positions(&sensor), sensor.labels.len());
+    with_names(py, array, sensor.labels, return_names)
+}
+
+/// The array, or `(array, names)` when they were asked for.
+fn with_names<'py>(
+    py: Python<'py>,
+    array: Bound<'py, PyArray3<f64>>,
+    names: Vec<String>,
+    return_names: bool,
+) -> PyResult<Bound<'py, PyAny>> {
+    if return_names {
+        Ok((array, names).into_pyobject(py)?.into_any())
+    } else {
+        Ok(array.into_any())
+    }
 }

@@ -116,26 +116,28 @@ impl Robot {
     }
 
     /// Forward kinematics of every row of `Q` (T, dof) rad, base at the world origin: (T, L, 4, 4)
-    /// homogeneous link poses in the world frame, translation in m, links as `link_names`. `out`:
-    /// a C-contiguous float64 (T, L, 4, 4) array to fill and return instead of a new one (reusing
-    /// it saves the allocation in loops). Frames are split over the cores.
-    #[pyo3(signature = (q, out=None))]
+    /// homogeneous link poses in the world frame, translation in m, links as `link_names` or, with
+    /// `links`, those links in that order (the end effectors only, say: less to write). `out`: a
+    /// C-contiguous float64 (T, L, 4, 4) array to fill and return instead of a new one (reusing it
+    /// saves the allocation in loops). Frames are split over the cores.
+    #[pyo3(signature = (q, links=None, out=None))]
     fn fk_batch<'py>(
         &self,
         py: Python<'py>,
         q: PyArrayLike2<'_, f64, AllowTypeChange>,
+        links: Option<Vec<String>>,
         out: Option<Bound<'py, PyArray4<f64>>>,
     ) -> PyResult<Bound<'py, PyArray4<f64>>> {
         let q = q.as_array();
         let (frames, dof) = q.dim();
         self.check_dof(dof)?;
+        let nodes = self.link_nodes(links.as_deref())?;
         let rows: Vec<f64> = q.iter().copied().collect();
-        let robot = &self.inner;
-        let shape = [frames, robot.links().len(), 4, 4];
+        let shape = [frames, nodes.len(), 4, 4];
         let out = match out {
             Some(out) => out,
             // numpy's allocator: it asks for huge pages, which spares most page faults of the
-            // 600 doubles per frame.
+            // 16 doubles per link and frame.
             None => PyArray4::<f64>::zeros(py, shape, false),
         };
         {
@@ -149,7 +151,7 @@ impl Robot {
                         format!("out: expected a C-contiguous float64 array of shape {shape:?}");
                     raise_message(Kind::Usage, message)
                 })?;
-            py.detach(|| link_matrices(robot, &rows, slice));
+            py.detach(|| link_matrices(&self.inner, &nodes, &rows, slice));
         }
         Ok(out)
     }
@@ -164,6 +166,24 @@ impl Robot {
 }
 
 impl Robot {
+    /// The tree nodes of `links` (every link when None), or an error naming the unknown one.
+    fn link_nodes(&self, links: Option<&[String]>) -> PyResult<Vec<usize>> {
+        let all = self.inner.links();
+        let Some(names) = links else {
+            return Ok(all.iter().map(|(_, node)| *node).collect());
+        };
+        names
+            .iter()
+            .map(|name| {
+                let found = all.iter().find(|(link, _)| link == name);
+                found.map(|(_, node)| *node).ok_or_else(|| {
+                    let message = format!("robot {} has no link '{name}'", self.inner.name());
+                    raise_message(Kind::Usage, message)
+                })
+            })
+            .collect()
+    }
+
     fn check_dof(&self, given: usize) -> PyResult<()> {
         let dof = self.inner.dof_count();
         if given == dof {
@@ -174,34 +194,36 @@ impl Robot {
     }
 }
 
-/// Fills `out` (frames × links × 4 × 4, row-major) with the link poses (m) of the configurations
-/// `rows` (frames × dof), the frames split over the available cores.
-fn link_matrices(robot: &mmm_robots::Robot, rows: &[f64], out: &mut [f64]) {
-    let (dof, per_frame) = (robot.dof_count(), robot.links().len() * 16);
-    let frames = out.len().checked_div(per_frame).unwrap_or(0);
+/// Fills `out` (frames × nodes × 4 × 4, row-major) with the poses (m) of the tree `nodes` in the
+/// configurations `rows` (frames × dof), the frames split over the available cores.
+fn link_matrices(robot: &mmm_robots::Robot, nodes: &[usize], rows: &[f64], out: &mut [f64]) {
+    let (dof, per_frame) = (robot.dof_count(), nodes.len() * 16);
+    if per_frame == 0 {
+        return; // no link asked for: nothing to write
+    }
+    let frames = out.len() / per_frame;
     let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
     // Below a few hundred frames a thread costs more than it saves.
     let chunk = frames.div_ceil(threads).max(256);
     std::thread::scope(|scope| {
         for (k, block) in out.chunks_mut(chunk * per_frame).enumerate() {
             let rows = &rows[k * chunk * dof..];
-            scope.spawn(move || link_matrices_serial(robot, rows, block));
+            scope.spawn(move || link_matrices_serial(robot, nodes, rows, block));
         }
     });
 }
 
-fn link_matrices_serial(robot: &mmm_robots::Robot, rows: &[f64], out: &mut [f64]) {
+fn link_matrices_serial(robot: &mmm_robots::Robot, nodes: &[usize], rows: &[f64], out: &mut [f64]) {
     let tree = robot.tree();
-    let dof = robot.dof_count();
     let mut ws = tree.workspace();
     let base = RigidTransform::identity();
-    for (q, frame) in rows
-        .chunks_exact(dof)
-        .zip(out.chunks_exact_mut(robot.links().len() * 16))
-    {
+    let frames = rows
+        .chunks_exact(robot.dof_count())
+        .zip(out.chunks_exact_mut(nodes.len() * 16));
+    for (q, frame) in frames {
         tree.forward_from(&base, q, &mut ws);
-        for ((_, node), m) in robot.links().iter().zip(frame.chunks_exact_mut(16)) {
-            let tf = ws.node_world(*node);
+        for (&node, m) in nodes.iter().zip(frame.chunks_exact_mut(16)) {
+            let tf = ws.node_world(node);
             let (r, t) = (tf.rotation.matrix(), tf.translation.vector / 1000.0);
             for i in 0..3 {
                 m[4 * i..4 * i + 4].copy_from_slice(&[r[(i, 0)], r[(i, 1)], r[(i, 2)], t[i]]);
@@ -322,6 +344,21 @@ impl RobotMotion {
         out.set_item("body_lin_vel_w", per_frame(xyz(&t.body_lin_vel_m_s), 3)?)?;
         out.set_item("body_ang_vel_w", per_frame(xyz(&t.body_ang_vel_rad_s), 3)?)?;
         Ok(out)
+    }
+
+    /// Writes the RL trainers' motion file (BeyondMimic / mjlab `.npz`) of the arrays of
+    /// `tracking(fps)`, byte for byte what `mmm retarget -o OUT.npz` writes (float32 arrays, `fps`
+    /// float64, names as unicode arrays). Written beside its target and renamed into place: a
+    /// failed write leaves no partial file.
+    #[pyo3(signature = (path, fps=None))]
+    fn to_npz(&self, py: Python<'_>, path: PathBuf, fps: Option<f64>) -> PyResult<()> {
+        let file = self.result.to_robot_motion_file(&self.robot, &self.human);
+        let (arrays, warnings) = py
+            .detach(|| TrackingMotion::of_motion(&self.robot, &file.motions[0], fps))
+            .or_raise(Kind::Robot)?;
+        warn_all(py, &warnings)?;
+        let npz = arrays.to_npz();
+        py.detach(|| crate::motion::write_file(&path, |w| mmm_converters::npz::write(&npz, w)))
     }
 
     /// Writes the joint CSV of `mmm retarget -o OUT.csv` (time, base, joints) atomically.

@@ -10,6 +10,7 @@ from conftest import read_csv
 
 KIT_LEGACY = "mmm/legacy_kitml/00001_mmm.xml"
 PIG_WALK = "c3d/pig/PiG_Motion-FlatFoot-Full.c3d"
+CUT = "mmm/mmm2_bimanual/Cut_files_motions_3021_Cut1_c_0_05cm_03__0000000000.xml"
 
 
 def test_read_equals_cli_angles(corpus, cli, tmp_path):
@@ -39,15 +40,16 @@ def test_fk_equals_cli(corpus, cli, tmp_path, kind):
     names, expected = fk_table(cli, path, kind, tmp_path / "fk.csv")
     motion = mmm.read(path).motions[0]
     compute = mmm.joint_positions if kind == "joint-positions" else mmm.virtual_markers
-    got_names, got = compute(motion)
+    got, got_names = compute(motion, return_names=True)
     assert got_names == names
+    np.testing.assert_array_equal(compute(motion), got)
     np.testing.assert_allclose(got, expected, rtol=1e-12, atol=1e-9)
     # Physical sense: the model stands upright, head above the feet.
     assert np.nanmean(got[:, :, 2]) > 0
 
 
 def test_markers_equal_cli(corpus, cli, tmp_path):
-    path = corpus / "mmm/mmm2_bimanual/Cut_files_motions_3021_Cut1_c_0_05cm_03__0000000000.xml"
+    path = corpus / CUT
     file = mmm.read(path)
     motion = next(m for m in file.motions if m.marker_names)
     cli("convert", path, "-o", tmp_path / "m.csv", "--csv", "markers", "--motion", motion.name)
@@ -128,7 +130,7 @@ def pig_fit(corpus, cli, tmp_path_factory):
     cli("convert", corpus / PIG_WALK, "-o", tmp / "cli.xml", "--report", tmp / "cli.json")
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", mmm.MmmWarning)
-        file, report = mmm.fit(mmm.read_capture(corpus / PIG_WALK))
+        file, report = mmm.fit(mmm.read_capture(corpus / PIG_WALK), marker_set="auto")
     mmm.write(file, tmp / "py.xml")
     return tmp, file, report
 
@@ -141,6 +143,46 @@ def test_fit_equals_cli(pig_fit):
     np.testing.assert_allclose(motion.joint_angles, cli_motion.joint_angles, rtol=0, atol=1e-12)
     np.testing.assert_allclose(motion.root_position, cli_motion.root_position, atol=1e-9)
     assert (tmp / "py.xml").read_bytes() == (tmp / "cli.xml").read_bytes()
+
+
+def test_fit_marker_set_default_is_kit(corpus):
+    """The default set is KIT's; a Plug-in Gait capture names it or says "auto"."""
+    capture = mmm.read_capture(corpus / PIG_WALK)
+    with pytest.warns(mmm.ContradictedWarning, match="plug-in-gait"):
+        _, report = mmm.fit(capture)
+    assert report["marker_set"] == "kit"
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", mmm.MmmWarning)
+        _, named = mmm.fit(capture, marker_set="plug-in-gait", height=1.8)
+        _, auto = mmm.fit(capture, marker_set=None, height=1.8)
+    assert named["marker_set"] == auto["marker_set"] == "plug-in-gait"
+    assert named["rms_mm_mean"] == auto["rms_mm_mean"]
+    # A KIT subject fits with the default, and nothing is said.
+    kit_subject = mmm.read(corpus / CUT).motion("true_1723")
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        _, report = mmm.fit(kit_subject)
+    assert not [w for w in caught if issubclass(w.category, mmm.ContradictedWarning)]
+    assert report["marker_set"] == "kit" and report["rms_mm_mean"] < 50  # 37.5 mm uncalibrated
+
+
+def test_fit_calibrated_on_a_static_trial_file_equals_cli(corpus, cli, tmp_path):
+    static = corpus / "c3d/pig/PiG_Calibration-FlatFoot-Full.c3d"
+    flags = ["--marker-set", "plug-in-gait", "--calibrate", static]
+    cli("convert", corpus / PIG_WALK, "-o", tmp_path / "cli.xml", *flags)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", mmm.MmmWarning)
+        file, report = mmm.fit(
+            mmm.read_capture(corpus / PIG_WALK), marker_set="plug-in-gait", calibrate=static
+        )
+    assert report["calibrated"] is True and report["rms_mm_mean"] <= 20
+    mmm.write(file, tmp_path / "py.xml")
+    assert (tmp_path / "py.xml").read_bytes() == (tmp_path / "cli.xml").read_bytes()
+    capture = mmm.read_capture(corpus / PIG_WALK)
+    with pytest.raises(mmm.ReadError, match="missing.c3d"):
+        mmm.fit(capture, marker_set="plug-in-gait", calibrate=tmp_path / "missing.c3d")
+    with pytest.raises(mmm.FitError, match="no MoCapMarker data to calibrate on"):
+        mmm.fit(capture, marker_set="plug-in-gait", calibrate=str(corpus / KIT_LEGACY))
 
 
 def test_retarget_equals_cli(pig_fit, cli):
@@ -164,11 +206,10 @@ def test_npz_equals_cli(pig_fit, cli):
     cli("retarget", tmp / "cli.xml", "--robot", "g1", "-o", tmp / "g1_cli.npz")
     robot_motion, _ = mmm.retarget(file.motions[0], mmm.Robot("g1"))
     robot_motion.to_npz(tmp / "g1_py.npz")
-    ours, theirs = np.load(tmp / "g1_py.npz"), np.load(tmp / "g1_cli.npz")
-    assert sorted(ours.files) == sorted(theirs.files)
-    for name in theirs.files:
-        assert ours[name].dtype == theirs[name].dtype, name
-        np.testing.assert_array_equal(ours[name], theirs[name], err_msg=name)
+    assert (tmp / "g1_py.npz").read_bytes() == (tmp / "g1_cli.npz").read_bytes()
+    ours, tracking = np.load(tmp / "g1_py.npz"), robot_motion.tracking()
+    for name in ("joint_pos", "body_pos_w", "body_quat_w"):
+        np.testing.assert_array_equal(ours[name], tracking[name].astype(np.float32), err_msg=name)
     # The pelvis stays above the floor, its quaternions are unit.
     assert np.all(ours["body_pos_w"][:, 0, 2] > 0.3)
     np.testing.assert_allclose(np.linalg.norm(ours["body_quat_w"], axis=-1), 1, atol=1e-6)
@@ -195,6 +236,12 @@ def test_robot_fk_batch_matches_fk():
         robot.fk(np.zeros(robot.dof + 1))
     with pytest.raises(mmm.Error, match="out"):
         robot.fk_batch(q, out=np.empty((3, 1, 4, 4)))
+    # A subset of links, in the order asked for.
+    hands = [robot.link_names[-1], robot.link_names[0]]
+    np.testing.assert_array_equal(robot.fk_batch(q, links=hands), batch[:, [-1, 0]])
+    assert robot.fk_batch(q, links=[]).shape == (4, 0, 4, 4)
+    with pytest.raises(mmm.Error, match="no link 'nose'"):
+        robot.fk_batch(q, links=["nose"])
 
 
 def test_handover_database(corpus, tmp_path):

@@ -18,6 +18,7 @@ use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
 
 use mmm::kinematics::{ModelPose, RigidTransform};
 use mmm::{Motion, MotionFile, Warning, WarningKind};
+use mmm_converters::npz::MotionNpz;
 
 use crate::robot_motion::RobotMotion;
 use crate::{LinkTrajectories, Robot};
@@ -181,6 +182,32 @@ pub struct TrackingMotion {
 }
 
 impl TrackingMotion {
+    /// The arrays as the `.npz` file holds them (float32, quaternions w x y z), for
+    /// [`mmm_converters::npz::write`].
+    pub fn to_npz(&self) -> MotionNpz {
+        let f32s = |v: &[f64]| v.iter().map(|&x| x as f32).collect();
+        let flat3 =
+            |v: &[Vector3<f64>]| v.iter().flat_map(|p| p.iter().map(|&x| x as f32)).collect();
+        MotionNpz {
+            fps: self.fps,
+            joint_names: self.joints.clone(),
+            body_names: self.bodies.clone(),
+            frames: self.frames(),
+            joints: self.joints.len(),
+            bodies: self.bodies.len(),
+            joint_pos: f32s(&self.joint_pos),
+            joint_vel: f32s(&self.joint_vel),
+            body_pos_w: flat3(&self.body_pos_m),
+            body_quat_w: self
+                .body_quat
+                .iter()
+                .flat_map(|q| [q.w, q.i, q.j, q.k].map(|x| x as f32))
+                .collect(),
+            body_lin_vel_w: flat3(&self.body_lin_vel_m_s),
+            body_ang_vel_w: flat3(&self.body_ang_vel_rad_s),
+        }
+    }
+
     /// A robot motion at `fps` (default: its own rate; a single frame: 30 fps, with a `Guessed`
     /// warning; uneven timesteps are resampled at their mean rate with a `ValueClamped` one).
     ///

@@ -55,7 +55,7 @@ pub fn write(
     match format {
         TrackingFormat::Npz => {
             let (arrays, warnings) = TrackingMotion::of_motion(robot, motion, fps)?;
-            let file = npz_of(&arrays);
+            let file = arrays.to_npz();
             write_atomically(path, |w| Ok(npz::write(&file, w)?))?;
             Ok(warnings)
         }
@@ -68,30 +68,6 @@ pub fn write(
             write_atomically(path, |w| Ok(unitree_csv::write(&csv, w)?))?;
             Ok(warnings)
         }
-    }
-}
-
-/// The arrays as the file's float32.
-fn npz_of(t: &TrackingMotion) -> MotionNpz {
-    let flat3 = |v: &[Vector3<f64>]| v.iter().flat_map(|p| p.iter().map(|&x| x as f32)).collect();
-    let f32s = |v: &[f64]| v.iter().map(|&x| x as f32).collect();
-    MotionNpz {
-        fps: t.fps,
-        joint_names: t.joints.clone(),
-        body_names: t.bodies.clone(),
-        frames: t.frames(),
-        joints: t.joints.len(),
-        bodies: t.bodies.len(),
-        joint_pos: f32s(&t.joint_pos),
-        joint_vel: f32s(&t.joint_vel),
-        body_pos_w: flat3(&t.body_pos_m),
-        body_quat_w: t
-            .body_quat
-            .iter()
-            .flat_map(|q| [q.w, q.i, q.j, q.k].map(|x| x as f32))
-            .collect(),
-        body_lin_vel_w: flat3(&t.body_lin_vel_m_s),
-        body_ang_vel_w: flat3(&t.body_ang_vel_rad_s),
     }
 }
 
