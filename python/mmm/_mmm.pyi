@@ -38,6 +38,7 @@ class Motion:
     def height_m(self) -> Optional[float]: ...
     @property
     def mass_kg(self) -> Optional[float]: ...
+    # The array properties are made on first access and then shared read-only.
     @property
     def timesteps(self) -> _F64:
         """(T,) s."""

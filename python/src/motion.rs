@@ -7,6 +7,8 @@ use numpy::{
     AllowTypeChange, PyArray1, PyArray2, PyArray3, PyArrayLike1, PyArrayLike2, PyArrayLike3,
 };
 use pyo3::prelude::*;
+use pyo3::sync::PyOnceLock;
+use pyo3::types::PyDict;
 
 use crate::arrays;
 use crate::errors::{raise_message, warn_all, Kind, OrRaise};
@@ -27,6 +29,60 @@ pub struct Motion {
     pub inner: Arc<mmm::Motion>,
     /// The joint data on one time base, merged once for all the array getters.
     trajectory: OnceLock<mmm::JointTrajectory>,
+    /// The arrays the getters return, made on first access.
+    arrays: MotionArrays,
+}
+
+/// A motion's numpy arrays, each made once and then returned read-only, so that a getter in a
+/// loop (`motion.joint_angles[i]`) copies nothing.
+struct MotionArrays {
+    timesteps: PyOnceLock<Py<PyArray1<f64>>>,
+    root_position: PyOnceLock<Py<PyArray2<f64>>>,
+    root_rotation: PyOnceLock<Py<PyArray2<f64>>>,
+    joint_angles: PyOnceLock<Py<PyArray2<f64>>>,
+    marker_timesteps: PyOnceLock<Py<PyArray1<f64>>>,
+    markers: PyOnceLock<Py<PyArray3<f64>>>,
+}
+
+impl Default for MotionArrays {
+    fn default() -> Self {
+        MotionArrays {
+            timesteps: PyOnceLock::new(),
+            root_position: PyOnceLock::new(),
+            root_rotation: PyOnceLock::new(),
+            joint_angles: PyOnceLock::new(),
+            marker_timesteps: PyOnceLock::new(),
+            markers: PyOnceLock::new(),
+        }
+    }
+}
+
+/// (T, 3) root rows, all NaN when the motion has no root pose.
+fn root_rows<'py>(
+    py: Python<'py>,
+    rows: Option<&[[f64; 3]]>,
+    frames: usize,
+) -> Bound<'py, PyArray2<f64>> {
+    let rows = rows.map_or_else(|| vec![[f64::NAN; 3]; frames], <[_]>::to_vec);
+    arrays::matrix(py, rows.into_flattened(), 3)
+}
+
+/// The array in `cell`, made by `make` (and set read-only: the Motion is immutable) the first time.
+fn shared<'py, A>(
+    py: Python<'py>,
+    cell: &PyOnceLock<Py<A>>,
+    make: impl FnOnce() -> Bound<'py, A>,
+) -> PyResult<Bound<'py, A>> {
+    let array = cell.get_or_try_init(py, || {
+        let array = make();
+        let read_only = PyDict::new(py);
+        read_only.set_item("write", false)?;
+        array
+            .as_any()
+            .call_method("setflags", (), Some(&read_only))?;
+        Ok::<_, PyErr>(array.unbind())
+    })?;
+    Ok(array.bind(py).clone())
 }
 
 impl MotionFile {
@@ -58,6 +114,7 @@ impl Motion {
         Motion {
             inner: Arc::new(motion),
             trajectory: OnceLock::new(),
+            arrays: MotionArrays::default(),
         }
     }
 
@@ -237,36 +294,32 @@ impl Motion {
     /// (T,) s: the joint and root-pose time base (the Kinematic and ModelPose sensors merged);
     /// for a motion with markers only, the markers' timesteps.
     #[getter]
-    fn timesteps<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
-        let t = self.trajectory();
-        if t.timesteps_s.is_empty() {
-            if let Some(m) = self.inner.markers() {
-                return arrays::vector(py, m.timesteps_s.clone());
+    fn timesteps<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        shared(py, &self.arrays.timesteps, || {
+            let t = self.trajectory();
+            match self.inner.markers() {
+                Some(m) if t.timesteps_s.is_empty() => arrays::vector(py, m.timesteps_s.clone()),
+                _ => arrays::vector(py, t.timesteps_s.clone()),
             }
-        }
-        arrays::vector(py, t.timesteps_s.clone())
+        })
     }
 
     /// (T, 3) mm, world frame: the root position per `timesteps` (NaN without a sample).
     #[getter]
-    fn root_position<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
-        let t = self.trajectory();
-        let rows = t
-            .root_position_mm
-            .clone()
-            .unwrap_or_else(|| vec![[f64::NAN; 3]; t.timesteps_s.len()]);
-        arrays::matrix(py, rows.into_flattened(), 3)
+    fn root_position<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        shared(py, &self.arrays.root_position, || {
+            let t = self.trajectory();
+            root_rows(py, t.root_position_mm.as_deref(), t.timesteps_s.len())
+        })
     }
 
     /// (T, 3) rad: the root orientation as roll, pitch, yaw (R = Rz(yaw)·Ry(pitch)·Rx(roll)).
     #[getter]
-    fn root_rotation<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
-        let t = self.trajectory();
-        let rows = t
-            .root_rotation_rpy_rad
-            .clone()
-            .unwrap_or_else(|| vec![[f64::NAN; 3]; t.timesteps_s.len()]);
-        arrays::matrix(py, rows.into_flattened(), 3)
+    fn root_rotation<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        shared(py, &self.arrays.root_rotation, || {
+            let t = self.trajectory();
+            root_rows(py, t.root_rotation_rpy_rad.as_deref(), t.timesteps_s.len())
+        })
     }
 
     /// The joint names, the columns of `joint_angles`.
@@ -277,9 +330,11 @@ impl Motion {
 
     /// (T, J) rad (mm for prismatic joints), per `timesteps`; NaN without a sample.
     #[getter]
-    fn joint_angles<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
-        let t = self.trajectory();
-        arrays::matrix(py, t.values.clone(), t.joints.len())
+    fn joint_angles<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        shared(py, &self.arrays.joint_angles, || {
+            let t = self.trajectory();
+            arrays::matrix(py, t.values.clone(), t.joints.len())
+        })
     }
 
     /// The labels of the recorded markers (MoCapMarker sensor), the columns of `markers`.
@@ -293,22 +348,20 @@ impl Motion {
 
     /// (T_m,) s: the recorded markers' timesteps.
     #[getter]
-    fn marker_timesteps<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
-        let t = self
-            .inner
-            .markers()
-            .map(|m| m.timesteps_s.clone())
-            .unwrap_or_default();
-        arrays::vector(py, t)
+    fn marker_timesteps<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        shared(py, &self.arrays.marker_timesteps, || {
+            let t = self.inner.markers().map(|m| m.timesteps_s.clone());
+            arrays::vector(py, t.unwrap_or_default())
+        })
     }
 
     /// (T_m, M, 3) mm, world frame: the recorded markers; NaN where a marker was not recorded.
     #[getter]
-    fn markers<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray3<f64>> {
-        match self.inner.markers() {
+    fn markers<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray3<f64>>> {
+        shared(py, &self.arrays.markers, || match self.inner.markers() {
             Some(m) => arrays::points(py, marker_positions(m), m.labels.len()),
             None => arrays::points(py, Vec::new(), 0),
-        }
+        })
     }
 
     fn __repr__(&self) -> String {

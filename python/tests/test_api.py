@@ -25,6 +25,10 @@ def test_read_equals_cli_angles(corpus, cli, tmp_path):
     np.testing.assert_array_equal(motion.root_rotation, table[:, 4:7])
     np.testing.assert_array_equal(motion.joint_angles, table[:, 7:])
     assert motion.joint_angles.dtype == np.float64
+    # Made once, then shared read-only: a getter in a loop copies nothing.
+    assert motion.joint_angles is motion.joint_angles
+    with pytest.raises(ValueError, match="read-only"):
+        motion.joint_angles[0, 0] = 1.0
 
 
 def fk_table(cli, path, kind, out):
