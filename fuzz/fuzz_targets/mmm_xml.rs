@@ -1,11 +1,18 @@
 //! The MMM XML reader on arbitrary bytes: it must return a motion file or problems, never panic,
-//! and whatever it reads must survive a write and a second read unchanged.
+//! read the same when the root's children are cut into pieces read on several threads, and
+//! whatever it reads must survive a write and a second read unchanged.
 #![no_main]
 
 use libfuzzer_sys::fuzz_target;
 
 fuzz_target!(|data: &[u8]| {
     let (file, problems) = mmm::xml::validate_bytes(data, None);
+    // Small inputs are read serially unless forced into pieces (Debug: NaN samples compare equal).
+    let serial = format!("{:?}", (&file, &problems));
+    for pieces in [2, 3, 7] {
+        let in_pieces = mmm::xml::validate_bytes_in_pieces(data, None, pieces);
+        assert!(serial == format!("{in_pieces:?}"), "{pieces} pieces read differently");
+    }
     if !problems.is_empty() {
         return;
     }

@@ -46,6 +46,16 @@ struct Level<'a> {
     child_counts: Vec<(&'a [u8], usize)>,
 }
 
+/// The step of an element path that names a child of the root (`Motion[3]` in
+/// `MMM/Motion[3]/Sensors`), kept beside each problem so a piece read on its own thread, which
+/// counts the root's children from zero, can be renumbered once the pieces before it are known.
+struct RootStep<'a> {
+    name: &'a [u8],
+    index: usize,
+    /// Where the step is in the problem's element path.
+    at: std::ops::Range<usize>,
+}
+
 /// Maps byte offsets to 1-based line and column, scanning forward incrementally.
 struct LineIndex {
     offset: usize,
@@ -87,6 +97,8 @@ pub(crate) struct Events<'a> {
     lines: LineIndex,
     file: Option<PathBuf>,
     pub problems: Vec<Problem>,
+    /// The root-child step of each of `problems` (same length), for [`Events::merge_pieces`].
+    root_steps: Vec<Option<RootStep<'a>>>,
     pub problem_count: usize,
     stopped: bool,
     seen_root: bool,
@@ -94,6 +106,8 @@ pub(crate) struct Events<'a> {
     skipped: usize,
     /// The element closed last, for problems found after its content was read.
     closed: Option<Level<'a>>,
+    /// Pieces read by other readers were merged in (see [`Events::merge_pieces`]).
+    merged_pieces: bool,
 }
 
 impl<'a> Events<'a> {
@@ -105,16 +119,9 @@ impl<'a> Events<'a> {
         } else {
             0
         };
-        let mut reader = Reader::from_reader(&src[bom..]);
-        let config = reader.config_mut();
-        config.expand_empty_elements = true;
-        // End names are checked against our own stack (see `next`), which lets `value_text` step
-        // over a value element without quick-xml seeing its end tag.
-        config.check_end_names = false;
-        config.trim_text(false);
         Events {
             src,
-            reader,
+            reader: configured_reader(&src[bom..]),
             stack: Vec::with_capacity(16),
             top_counts: Vec::new(),
             lines: LineIndex {
@@ -124,17 +131,121 @@ impl<'a> Events<'a> {
             },
             file: file.map(Path::to_path_buf),
             problems: Vec::new(),
+            root_steps: Vec::new(),
             problem_count: 0,
             stopped: false,
             seen_root: false,
             skipped: bom,
             closed: None,
+            merged_pieces: false,
         }
     }
 
     /// Byte offset in the input of the next unread byte.
-    fn position(&self) -> usize {
+    pub fn position(&self) -> usize {
         self.reader.buffer_position() as usize + self.skipped
+    }
+
+    /// Whether the element whose `Start` was just returned was written `<Name/>` (its `End`
+    /// follows without reading input).
+    pub fn just_opened_empty(&self) -> bool {
+        self.src[..self.position().min(self.src.len())].ends_with(b"/>")
+    }
+
+    /// A reader of the same document starting at `start`, a `<` among the children of the open
+    /// root element (the only element open here), as if everything before had been read: the root
+    /// is on its stack, its children are counted from zero (see [`Events::merge_pieces`]).
+    /// At a `<` between elements quick-xml keeps no state a fresh reader lacks.
+    pub fn piece_at(&self, start: usize) -> Events<'a> {
+        let src: &'a [u8] = self.src;
+        let root = self.stack.first().map(|root| Level {
+            name: root.name,
+            index: root.index,
+            start: root.start,
+            child_counts: Vec::new(),
+        });
+        Events {
+            src,
+            reader: configured_reader(&src[start.min(src.len())..]),
+            stack: root.into_iter().collect(),
+            top_counts: Vec::new(),
+            lines: LineIndex {
+                offset: 0,
+                line: 1,
+                line_start: 0,
+            },
+            file: self.file.clone(),
+            problems: Vec::new(),
+            root_steps: Vec::new(),
+            problem_count: 0,
+            stopped: false,
+            seen_root: true,
+            skipped: start,
+            closed: None,
+            merged_pieces: false,
+        }
+    }
+
+    /// Step forward to `offset`, a `<` among the children of the open root element, leaving the
+    /// bytes before it to [`Events::piece_at`] readers; false (nothing done) if it is behind.
+    pub fn skip_to(&mut self, offset: usize) -> bool {
+        let Some(ahead) = offset.checked_sub(self.position()) else {
+            return false;
+        };
+        let unread = self.reader.get_mut();
+        if unread.len() < ahead {
+            return false;
+        }
+        *unread = &unread[ahead..];
+        self.skipped += ahead;
+        self.closed = None;
+        true
+    }
+
+    /// Put the problems of the pieces read by [`Events::piece_at`] readers (in document order,
+    /// all of them before the place this reader skipped to at the time it held `mark` problems)
+    /// where they belong, and renumber the root's children in every element path by the ones
+    /// the pieces before counted. Afterwards the problems are exactly those of a serial read.
+    pub fn merge_pieces(&mut self, mark: usize, pieces: Vec<Events<'a>>) {
+        let mark = mark.min(self.problems.len());
+        let own = (
+            self.problems.split_off(mark),
+            self.root_steps.split_off(mark),
+        );
+        let mut before: Vec<(&'a [u8], usize)> = Vec::new();
+        for piece in pieces {
+            self.problem_count += piece.problem_count;
+            self.append_renumbered(piece.problems, piece.root_steps, &before);
+            for &(name, count) in piece.stack.first().map_or(&[][..], |r| &r.child_counts) {
+                match before.iter_mut().find(|(n, _)| *n == name) {
+                    Some((_, c)) => *c += count,
+                    None => before.push((name, count)),
+                }
+            }
+        }
+        self.append_renumbered(own.0, own.1, &before);
+        self.merged_pieces = true;
+    }
+
+    /// Whether the document was read in pieces.
+    pub fn read_in_pieces(&self) -> bool {
+        self.merged_pieces
+    }
+
+    fn append_renumbered(
+        &mut self,
+        problems: Vec<Problem>,
+        steps: Vec<Option<RootStep<'a>>>,
+        before: &[(&'a [u8], usize)],
+    ) {
+        for (mut problem, step) in problems.into_iter().zip(steps) {
+            if self.problems.len() >= MAX_PROBLEMS {
+                return;
+            }
+            let step = step.map(|step| renumber(&mut problem.location.element_path, step, before));
+            self.problems.push(problem);
+            self.root_steps.push(step);
+        }
     }
 
     /// The text of a value element whose `Start` was just returned, consuming the element, when it
@@ -145,7 +256,7 @@ impl<'a> Events<'a> {
         let src: &'a [u8] = self.src;
         let pos = self.position();
         // After a start tag; `<Name/>` (expanded into Start + End by quick-xml) takes the slow path.
-        if pos < 2 || src.get(pos - 1) != Some(&b'>') || src[pos - 2] == b'/' {
+        if src.get(pos.wrapping_sub(1)) != Some(&b'>') || self.just_opened_empty() {
             return None;
         }
         let rest = &src[pos..];
@@ -366,26 +477,6 @@ impl<'a> Events<'a> {
         self.stopped
     }
 
-    /// The element path of the open elements.
-    pub fn path(&self) -> String {
-        self.path_of(self.stack.iter())
-    }
-
-    fn path_of<'l>(&self, levels: impl Iterator<Item = &'l Level<'l>>) -> String {
-        let mut path = String::new();
-        for level in levels {
-            if !path.is_empty() {
-                path.push('/');
-            }
-            let name = String::from_utf8_lossy(level.name);
-            path.push_str(&name);
-            if level.index > 1 || always_indexed(&name) {
-                path.push_str(&format!("[{}]", level.index));
-            }
-        }
-        path
-    }
-
     /// Record a problem at the start of the innermost open element.
     pub fn problem(&mut self, kind: ProblemKind) {
         let offset = self.stack.last().map_or(0, |l| l.start);
@@ -398,21 +489,27 @@ impl<'a> Events<'a> {
             return self.problem(kind);
         };
         let offset = closed.start;
-        let path = self.path_of(self.stack.iter().chain(std::iter::once(closed)));
+        let path = path_of(self.stack.iter().chain(std::iter::once(closed)));
         self.record(offset, path, kind);
     }
 
     /// Record a problem at a byte offset, with the current element path.
     pub fn problem_at(&mut self, offset: usize, kind: ProblemKind) {
-        let path = self.path();
+        let path = path_of(self.stack.iter());
         self.record(offset, path, kind);
     }
 
-    fn record(&mut self, offset: usize, element_path: String, kind: ProblemKind) {
+    fn record(
+        &mut self,
+        offset: usize,
+        (element_path, root_step): (String, Option<RootStep<'a>>),
+        kind: ProblemKind,
+    ) {
         self.problem_count += 1;
         if self.problems.len() >= MAX_PROBLEMS {
             return;
         }
+        self.root_steps.push(root_step);
         let (line, column) = self.lines.locate(self.src, offset);
         let location = Location {
             file: self.file.clone(),
@@ -526,6 +623,71 @@ impl<'a> Events<'a> {
             }
         }
         out
+    }
+}
+
+fn configured_reader(input: &[u8]) -> Reader<&[u8]> {
+    let mut reader = Reader::from_reader(input);
+    let config = reader.config_mut();
+    config.expand_empty_elements = true;
+    // End names are checked against our own stack (see `next`), which lets `value_text` step
+    // over a value element without quick-xml seeing its end tag.
+    config.check_end_names = false;
+    config.trim_text(false);
+    reader
+}
+
+/// The element path of `levels` (outermost first), with the step of the root's child.
+fn path_of<'l, 'a: 'l>(
+    mut levels: impl Iterator<Item = &'l Level<'a>>,
+) -> (String, Option<RootStep<'a>>) {
+    let mut path = String::new();
+    if let Some(root) = levels.next() {
+        push_step(&mut path, root.name, root.index);
+    }
+    let root_step = levels.next().map(|child| {
+        path.push('/');
+        let from = path.len();
+        push_step(&mut path, child.name, child.index);
+        RootStep {
+            name: child.name,
+            index: child.index,
+            at: from..path.len(),
+        }
+    });
+    for level in levels {
+        path.push('/');
+        push_step(&mut path, level.name, level.index);
+    }
+    (path, root_step)
+}
+
+/// One step of an element path: the name, and the index among same-named siblings when needed.
+fn push_step(path: &mut String, name: &[u8], index: usize) {
+    let name = String::from_utf8_lossy(name);
+    path.push_str(&name);
+    if index > 1 || always_indexed(&name) {
+        path.push_str(&format!("[{index}]"));
+    }
+}
+
+/// Rewrite the root-child step of `path` for the same-named children counted `before` it.
+fn renumber<'a>(
+    path: &mut String,
+    step: RootStep<'a>,
+    before: &[(&'a [u8], usize)],
+) -> RootStep<'a> {
+    let Some(&(_, earlier)) = before.iter().find(|(name, _)| *name == step.name) else {
+        return step;
+    };
+    let index = step.index + earlier;
+    let mut renamed = String::new();
+    push_step(&mut renamed, step.name, index);
+    path.replace_range(step.at.clone(), &renamed);
+    RootStep {
+        name: step.name,
+        index,
+        at: step.at.start..step.at.start + renamed.len(),
     }
 }
 

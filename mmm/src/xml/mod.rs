@@ -68,14 +68,53 @@ pub fn validate_bytes(bytes: &[u8], path: Option<&Path>) -> (MotionFile, Vec<Pro
     (file, problems)
 }
 
+/// [`validate_bytes`] with the root's children cut into at most `pieces` parts read on their
+/// own threads whatever the document's size. For fuzzing and tests: it must equal the serial read.
+#[doc(hidden)]
+pub fn validate_bytes_in_pieces(
+    bytes: &[u8],
+    path: Option<&Path>,
+    pieces: usize,
+) -> (MotionFile, Vec<Problem>) {
+    let parsed = parse_with(bytes, path, reader::Split::Forced(pieces));
+    (parsed.file, parsed.problems)
+}
+
 fn parse(bytes: &[u8], path: Option<&Path>) -> (MotionFile, Vec<Problem>, usize) {
+    let parsed = parse_with(bytes, path, reader::Split::Machine);
+    (parsed.file, parsed.problems, parsed.count)
+}
+
+/// A read document: what could be read, the problems kept, the count of all, how it was read.
+struct Parsed {
+    file: MotionFile,
+    problems: Vec<Problem>,
+    count: usize,
+    /// Read in pieces on several threads (false: serially, at once or after a failed split).
+    #[cfg_attr(not(test), allow(dead_code))]
+    in_pieces: bool,
+}
+
+fn parse_with(bytes: &[u8], path: Option<&Path>, split: reader::Split) -> Parsed {
     let mut events = events::Events::new(bytes, path);
-    let file = reader::parse(&mut events);
+    let (file, in_pieces) = match reader::parse(&mut events, split) {
+        Ok(file) => (file, events.read_in_pieces()),
+        Err(reader::Fallback) => {
+            events = events::Events::new(bytes, path);
+            // A serial read never falls back.
+            let file = reader::parse(&mut events, reader::Split::Serial).unwrap_or_default();
+            (file, false)
+        }
+    };
     if !events.seen_root() && events.problems.is_empty() {
         events.problem_at(0, crate::error::ProblemKind::MissingElement("MMM"));
     }
-    let count = events.problem_count;
-    (file, events.problems, count)
+    Parsed {
+        file,
+        count: events.problem_count,
+        problems: events.problems,
+        in_pieces,
+    }
 }
 
 /// Write a document in the given dialect.

@@ -14,8 +14,37 @@ use crate::element::XmlElement;
 use crate::error::ProblemKind;
 use crate::motion::*;
 
+/// How a document may be cut into pieces read on their own threads.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum Split {
+    /// One thread.
+    Serial,
+    /// On every core when the root's content is at least [`PARALLEL_MIN_BYTES`].
+    Machine,
+    /// Into (at most) this many pieces whatever the size: tests and fuzzing.
+    Forced(usize),
+}
+
+/// Below this much content one thread is faster than starting others (about 10 ms of parsing).
+const PARALLEL_MIN_BYTES: usize = 2 << 20;
+
+impl Split {
+    fn pieces(self, content_bytes: usize) -> usize {
+        match self {
+            Split::Serial => 1,
+            Split::Machine if content_bytes < PARALLEL_MIN_BYTES => 1,
+            Split::Machine => std::thread::available_parallelism().map_or(1, usize::from),
+            Split::Forced(pieces) => pieces,
+        }
+    }
+}
+
+/// A parallel read that could not prove it read what a serial one would (a syntax error, or a
+/// cut that was not between two children of the root): read the document again on one thread.
+pub(crate) struct Fallback;
+
 /// Parse a whole document. Returns what could be read and every problem found.
-pub(crate) fn parse(events: &mut Events<'_>) -> MotionFile {
+pub(crate) fn parse(events: &mut Events<'_>, split: Split) -> Result<MotionFile, Fallback> {
     let mut file = MotionFile::default();
     loop {
         match events.next() {
@@ -26,7 +55,7 @@ pub(crate) fn parse(events: &mut Events<'_>) -> MotionFile {
                     events.skip();
                     continue;
                 }
-                parse_root(events, &start, &mut file);
+                parse_root(events, &start, &mut file, split)?;
             }
             Ev::Stop => break,
             Ev::Text(t) if !t.trim().is_empty() => {
@@ -35,10 +64,15 @@ pub(crate) fn parse(events: &mut Events<'_>) -> MotionFile {
             _ => {}
         }
     }
-    file
+    Ok(file)
 }
 
-fn parse_root<'a>(events: &mut Events<'a>, start: &BytesStart<'a>, file: &mut MotionFile) {
+fn parse_root<'a>(
+    events: &mut Events<'a>,
+    start: &BytesStart<'a>,
+    file: &mut MotionFile,
+    split: Split,
+) -> Result<(), Fallback> {
     let mut version = None;
     for (k, v) in events.attributes(start) {
         if k == "version" {
@@ -57,17 +91,200 @@ fn parse_root<'a>(events: &mut Events<'a>, start: &BytesStart<'a>, file: &mut Mo
         // Files written by hand or by other tools often omit it: go by the content.
         None => sniff_dialect(events.rest()),
     };
+    let cuts = cut_points(events, split);
+    if !cuts.is_empty() {
+        return parse_root_in_pieces(events, &cuts, file);
+    }
     let format = file.format;
-    for_each_child(events, |events, child| match child.name().as_ref() {
-        "Motion" => {
-            let motion = match format {
-                Format::V2 => parse_motion_v2(events, &child),
-                Format::Legacy => parse_motion_legacy(events, &child),
-            };
-            file.motions.push(motion);
-        }
-        _ => file.extra.push(events.capture(&child)),
+    for_each_child(events, |events, child| {
+        root_child(events, child, format, file)
     });
+    Ok(())
+}
+
+/// A child of the root element: a motion in the document's dialect, or anything else kept.
+fn root_child<'a>(
+    events: &mut Events<'a>,
+    child: BytesStart<'a>,
+    format: Format,
+    file: &mut MotionFile,
+) {
+    if child.name().as_ref() == "Motion" {
+        let motion = match format {
+            Format::V2 => parse_motion_v2(events, &child),
+            Format::Legacy => parse_motion_legacy(events, &child),
+        };
+        file.motions.push(motion);
+    } else {
+        file.extra.push(events.capture(&child));
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+// The root's children on several threads
+//
+// Real captures store several motions per file (subject and objects), the large ones hundreds.
+// The content of the root is cut before `<Motion` starts near equal byte shares; every piece but
+// the last is read by a reader of its own (`Events::piece_at`) on its own thread, the last by the
+// document's reader, and the results are joined in document order. The cuts are only guesses (a
+// `<Motion` may sit in a comment or deeper down): a piece is good when its reader ends exactly at
+// the next cut, between children of the root, without a fatal error; then every reader saw what
+// the serial read sees there, and `Events::merge_pieces` makes problems and element paths
+// identical to it. Anything else reads the whole document again serially.
+
+/// Where to cut the root's content (just read: the reader is right after the root's start tag),
+/// empty for a serial read.
+fn cut_points(events: &Events<'_>, split: Split) -> Vec<usize> {
+    let content_start = events.position();
+    let content = events.rest();
+    let pieces = split.pieces(content.len());
+    // `<MMM/>` has no content (its reader still owes the end event).
+    if pieces < 2 || events.just_opened_empty() {
+        return Vec::new();
+    }
+    let mut cuts: Vec<usize> = Vec::with_capacity(pieces - 1);
+    for k in 1..pieces {
+        // A cut after the previous one (and after the content's start: an empty first piece
+        // would leave the work to one thread), the first one at or after an equal share, else
+        // the last one before it.
+        let after = cuts.last().map_or(0, |&last| last - content_start) + 1;
+        let share = (content.len() * k / pieces).max(after);
+        let cut =
+            next_motion_start(content, share).or_else(|| last_motion_start(content, after, share));
+        match cut {
+            Some(at) => cuts.push(content_start + at),
+            None => break,
+        }
+    }
+    cuts
+}
+
+const MOTION_TAG: &[u8] = b"<Motion";
+
+/// Whether a `<Motion` found at `at` is the whole tag name (not `<MotionFrame`) with only white
+/// space after the previous tag, as between children of the root (not in a comment's text).
+fn is_motion_tag(content: &[u8], at: usize) -> bool {
+    let ends_name = match content.get(at + MOTION_TAG.len()) {
+        Some(b) => matches!(b, b'>' | b'/') || b.is_ascii_whitespace(),
+        None => false,
+    };
+    let before = content[..at]
+        .iter()
+        .rev()
+        .find(|b| !b.is_ascii_whitespace());
+    ends_name && before == Some(&b'>')
+}
+
+/// The first `<Motion` tag in `content` at or after `from`.
+fn next_motion_start(content: &[u8], mut from: usize) -> Option<usize> {
+    let finder = memchr::memmem::Finder::new(MOTION_TAG);
+    while let Some(found) = finder.find(content.get(from..)?) {
+        let at = from + found;
+        if is_motion_tag(content, at) {
+            return Some(at);
+        }
+        from = at + MOTION_TAG.len();
+    }
+    None
+}
+
+/// The last `<Motion` tag in `content` starting in `from..to`.
+fn last_motion_start(content: &[u8], from: usize, mut to: usize) -> Option<usize> {
+    let finder = memchr::memmem::FinderRev::new(MOTION_TAG);
+    loop {
+        let window = content.get(from..(to + MOTION_TAG.len()).min(content.len()))?;
+        let at = from + finder.rfind(window)?;
+        if is_motion_tag(content, at) {
+            return Some(at);
+        }
+        to = at.checked_sub(1)?;
+    }
+}
+
+/// The root's children read in pieces: `[start, cuts[0])`, …, each on its own thread, and the
+/// last one, `[cuts[last], end of the root)`, by `events` itself.
+fn parse_root_in_pieces<'a>(
+    events: &mut Events<'a>,
+    cuts: &[usize],
+    file: &mut MotionFile,
+) -> Result<(), Fallback> {
+    let format = file.format;
+    let starts = std::iter::once(events.position()).chain(cuts.iter().copied());
+    let readers: Vec<(Events<'a>, usize)> = starts
+        .zip(cuts.iter().copied())
+        .map(|(start, end)| (events.piece_at(start), end))
+        .collect();
+    let last = cuts[cuts.len() - 1];
+    let mark = events.problems.len();
+    if !events.skip_to(last) {
+        return Err(Fallback);
+    }
+    let pieces = std::thread::scope(|scope| {
+        let handles: Vec<_> = readers
+            .into_iter()
+            .map(|(mut piece, end)| {
+                scope.spawn(move || {
+                    let mut part = MotionFile::default();
+                    let good = read_piece(&mut piece, end, format, &mut part);
+                    good.then_some((piece, part))
+                })
+            })
+            .collect();
+        for_each_child(events, |events, child| {
+            root_child(events, child, format, file)
+        });
+        handles
+            .into_iter()
+            .map(|h| h.join().ok().flatten())
+            .collect::<Vec<_>>()
+    });
+    // A fatal error anywhere: the serial read stops there, and reports it exactly.
+    if events.stopped() {
+        return Err(Fallback);
+    }
+    let pieces: Vec<(Events<'a>, MotionFile)> =
+        pieces.into_iter().collect::<Option<_>>().ok_or(Fallback)?;
+    let own = (
+        std::mem::take(&mut file.motions),
+        std::mem::take(&mut file.extra),
+    );
+    let mut readers = Vec::with_capacity(pieces.len());
+    for (piece, part) in pieces {
+        file.motions.extend(part.motions);
+        file.extra.extend(part.extra);
+        readers.push(piece);
+    }
+    file.motions.extend(own.0);
+    file.extra.extend(own.1);
+    events.merge_pieces(mark, readers);
+    Ok(())
+}
+
+/// Read children of the root with a piece's reader until `end`; true when it got there exactly,
+/// between children of the root, without a fatal error.
+fn read_piece<'a>(
+    events: &mut Events<'a>,
+    end: usize,
+    format: Format,
+    file: &mut MotionFile,
+) -> bool {
+    loop {
+        let at = events.position();
+        if at >= end {
+            return at == end;
+        }
+        match events.next() {
+            Ev::Start(child) => {
+                root_child(events, child, format, file);
+                if events.stopped() || events.depth() != 1 {
+                    return false;
+                }
+            }
+            // The root's end (the cut was past it) or a fatal error.
+            Ev::End | Ev::Stop => return false,
+            _ => {}
+        }
+    }
 }
 
 /// The dialect of a document without a (known) version, from its structure: a `<Motion>` with

@@ -597,3 +597,454 @@ fn a_reader_reads_as_its_bytes() {
     let from_reader = from_reader(V2.as_bytes()).expect("valid");
     assert_eq!(from_reader, from_bytes(V2.as_bytes()).expect("valid"));
 }
+
+// ---------------------------------------------------------------------------------------------
+// The root's children read in pieces on several threads: always exactly the serial read.
+
+use reader::Split;
+
+/// Equal, NaN samples (which `==` never finds equal) included.
+fn same<T: PartialEq + std::fmt::Debug>(a: &T, b: &T) -> bool {
+    a == b || format!("{a:?}") == format!("{b:?}")
+}
+
+/// The read in (at most) `pieces` pieces equals the serial one: the file, every problem with its
+/// place, the count. Returns whether it was read in pieces (false: serially after a failed cut).
+fn pieces_agree(what: &str, bytes: &[u8], pieces: usize) -> bool {
+    let path = Some(std::path::Path::new("doc.xml"));
+    let serial = parse_with(bytes, path, Split::Serial);
+    let cut = parse_with(bytes, path, Split::Forced(pieces));
+    assert!(!serial.in_pieces, "{what}");
+    assert!(
+        same(&serial.file, &cut.file),
+        "{what}: files differ ({pieces} pieces)"
+    );
+    assert!(
+        same(&serial.problems, &cut.problems),
+        "{what}: problems differ ({pieces} pieces)\nserial: {:#?}\npieces: {:#?}",
+        serial.problems,
+        cut.problems
+    );
+    assert_eq!(serial.count, cut.count, "{what}: problem counts differ");
+    cut.in_pieces
+}
+
+/// Where the content of the root element is: after `<MMM …>`, before the last `</MMM`.
+fn content_range(bytes: &[u8]) -> Option<std::ops::Range<usize>> {
+    let root = memchr::memmem::find(bytes, b"<MMM")?;
+    let end = memchr::memmem::rfind(bytes, b"</MMM")?;
+    let open_end = root + memchr::memchr(b'>', &bytes[root..])? + 1;
+    Some(open_end.min(end)..end)
+}
+
+fn root_content(bytes: &[u8]) -> Vec<u8> {
+    content_range(bytes).map_or_else(Vec::new, |r| bytes[r].to_vec())
+}
+
+/// `bytes` with the content of its root element repeated until it holds at least `min_len` bytes.
+fn repeat_content(bytes: &[u8], min_len: usize) -> Vec<u8> {
+    let Some(range) = content_range(bytes) else {
+        return bytes.to_vec();
+    };
+    let content = &bytes[range.clone()];
+    let copies = min_len.div_ceil(content.len().max(1)).max(2);
+    let mut out = bytes[..range.start].to_vec();
+    for _ in 0..copies {
+        out.extend_from_slice(content);
+    }
+    out.extend_from_slice(&bytes[range.end..]);
+    out
+}
+
+/// A 2.0 motion with a pose, a kinematic and a marker sensor; `inject` goes into its second
+/// measurement of joint angles.
+fn motion_v2(name: &str, frames: usize, inject: &str) -> String {
+    let mut pose = String::new();
+    let mut joints = String::new();
+    let mut markers = String::new();
+    for f in 0..frames {
+        let t = f as f64 * 0.01;
+        pose.push_str(&format!(
+            "<Measurement timestep=\"{t}\"><RootPosition>{f} 2 3</RootPosition><RootRotation>0 0 0.5</RootRotation></Measurement>\n"
+        ));
+        let extra = if f == 1 { inject } else { "" };
+        joints.push_str(&format!(
+            "<Measurement timestep=\"{t}\"><JointPosition>0.{f} -1.5</JointPosition>{extra}</Measurement>\n"
+        ));
+        markers.push_str(&format!(
+            "<Measurement timestep=\"{t}\"><MarkerPosition name=\"C7\">1 {f} 3</MarkerPosition><MarkerPosition name=\"LTOE\">4 5 6</MarkerPosition></Measurement>\n"
+        ));
+    }
+    format!(
+        "\t<Motion name=\"{name}\" type=\"object\">\n\t\t<Model path=\"{name}.xml\"/>\n\t\t<Sensors>\n\
+         <Sensor type=\"ModelPose\" version=\"1.0\"><Configuration/><Data>\n{pose}</Data></Sensor>\n\
+         <Sensor type=\"Kinematic\" version=\"1.0\"><Configuration><Joint name=\"a\"/><Joint name=\"b\"/></Configuration><Data>\n{joints}</Data></Sensor>\n\
+         <Sensor type=\"MoCapMarker\" version=\"1.0\"><Configuration/><Data>\n{markers}</Data></Sensor>\n\
+         \t\t</Sensors>\n\t</Motion>\n"
+    )
+}
+
+/// A legacy motion of `frames` frames; `inject` goes into its second frame.
+fn motion_legacy(name: &str, frames: usize, inject: &str) -> String {
+    let mut text = format!(
+        "<Motion name='{name}'><Model><File>mmm.xml</File></Model>\n\
+         <JointOrder><Joint name='a'/><Joint name='b'/></JointOrder><MotionFrames>\n"
+    );
+    for f in 0..frames {
+        let extra = if f == 1 { inject } else { "" };
+        text.push_str(&format!(
+            "<MotionFrame><Timestep>{}</Timestep><RootPosition>{f} 2 3</RootPosition>\
+             <RootRotation>0 0 1</RootRotation><JointPosition>0.{f} 1 </JointPosition>{extra}</MotionFrame>\n",
+            f as f64 * 0.01
+        ));
+    }
+    text + "</MotionFrames></Motion>\n"
+}
+
+/// A document of `motions` motions; `between(i)` is written before the i-th (0-based) and, for
+/// `i == motions`, before the root's end; `inject(i)` goes into the i-th motion.
+fn multi_motion(
+    legacy: bool,
+    motions: usize,
+    between: impl Fn(usize) -> String,
+    inject: impl Fn(usize) -> String,
+) -> String {
+    let mut text = String::from("<?xml version=\"1.0\"?>\n");
+    text.push_str(if legacy {
+        "<MMM>\n"
+    } else {
+        "<MMM version=\"2.0\">\n"
+    });
+    for i in 0..motions {
+        text.push_str(&between(i));
+        let name = format!("m{i}");
+        text.push_str(&if legacy {
+            motion_legacy(&name, 6, &inject(i))
+        } else {
+            motion_v2(&name, 6, &inject(i))
+        });
+    }
+    text.push_str(&between(motions));
+    text + "</MMM>\n"
+}
+
+/// The piece counts every check runs with: two (a 2-core machine) up to one cut per motion.
+const PIECE_COUNTS: [usize; 6] = [2, 3, 4, 7, 16, 64];
+
+#[test]
+fn pieces_read_clean_documents_exactly() {
+    for legacy in [false, true] {
+        let text = multi_motion(legacy, 20, |_| String::new(), |_| String::new());
+        let (file, problems) = validate_bytes(text.as_bytes(), None);
+        assert!(problems.is_empty(), "{problems:?}");
+        assert_eq!(file.motions.len(), 20);
+        for pieces in PIECE_COUNTS {
+            assert!(
+                pieces_agree("clean", text.as_bytes(), pieces),
+                "{pieces} pieces"
+            );
+        }
+    }
+}
+
+/// Problems in the first, a middle and the last motion keep their order, places and element
+/// paths (`MMM/Motion[13]/…`, `MMM/Comments[2]`) when the motions are read on several threads.
+#[test]
+fn pieces_keep_every_problem_in_place() {
+    let inject_v2 = |i: usize| match i {
+        0 => "<JointVelocity>1 x</JointVelocity>".to_string(), // not a number
+        12 => "<Note a=\"&nope;\">kept</Note>".to_string(),    // bad attribute in an extra
+        19 => "<Note>kept as extra</Note>".to_string(),
+        _ => String::new(),
+    };
+    let inject_legacy = |i: usize| match i {
+        0 => "<JointVelocity>1 x</JointVelocity>".to_string(),
+        12 => "<JointAcceleration>1</JointAcceleration>".to_string(),
+        19 => "<Note>kept as extra</Note>".to_string(),
+        _ => String::new(),
+    };
+    // Root-level extras of the same name in different pieces, one with a problem; a motion
+    // without a name; text and comments between motions, one holding a `<Motion` tag.
+    let between = |i: usize| match i {
+        3 => "<Comments><Text>one</Text></Comments>\n".to_string(),
+        8 => "<!-- <Motion name=\"in a comment\"> -->\n loose text \n".to_string(),
+        10 => "<Comments b=\"&nope;\"/>\n".to_string(),
+        15 => "<Motion/>\n".to_string(),
+        20 => "<Comments><Text>last</Text></Comments>\n".to_string(),
+        _ => String::new(),
+    };
+    for (legacy, inject) in [
+        (false, &inject_v2 as &dyn Fn(usize) -> String),
+        (true, &inject_legacy),
+    ] {
+        let text = multi_motion(legacy, 20, between, inject);
+        let found = problems(&text);
+        assert!(found.len() >= 4, "{found:?}");
+        let paths: Vec<&str> = found
+            .iter()
+            .map(|p| p.location.element_path.as_str())
+            .collect();
+        assert!(
+            paths.iter().any(|p| p.starts_with("MMM/Motion[1]/")),
+            "{paths:?}"
+        );
+        assert!(
+            paths.iter().any(|p| p.starts_with("MMM/Motion[16]")),
+            "{paths:?}"
+        );
+        assert!(paths.contains(&"MMM/Comments[2]"), "{paths:?}");
+        let mut read_in_pieces = false;
+        for pieces in PIECE_COUNTS {
+            read_in_pieces |= pieces_agree("problems", text.as_bytes(), pieces);
+        }
+        assert!(read_in_pieces, "never read in pieces");
+    }
+}
+
+/// A syntax error stops the serial read where it is; in pieces it is found and the document
+/// read again serially, so the result and the one problem are the serial ones.
+#[test]
+fn a_syntax_error_falls_back_to_the_serial_read() {
+    let errors = [
+        "<Broken></Mismatch>",
+        "<!-- never closed",
+        "&unknown;",
+        "</Sensors>",
+    ];
+    for error in errors {
+        let text = multi_motion(
+            false,
+            12,
+            |_| String::new(),
+            |i| {
+                if i == 6 {
+                    error.to_string()
+                } else {
+                    String::new()
+                }
+            },
+        );
+        assert_eq!(problems(&text).len(), 1, "{error}");
+        for pieces in PIECE_COUNTS {
+            assert!(!pieces_agree(error, text.as_bytes(), pieces), "{error}");
+        }
+        // Truncated anywhere: never a panic, always the serial result.
+        for cut in (0..text.len()).step_by(997) {
+            pieces_agree("truncated", &text.as_bytes()[..cut], 3);
+        }
+    }
+}
+
+/// Cuts at `<Motion` tags that are not children of the root (in a comment, CDATA, a processing
+/// instruction, an attribute, a nested element) are found out, whatever the piece count.
+#[test]
+fn false_cuts_are_found_out() {
+    let between = |i: usize| match i % 5 {
+        1 => "<![CDATA[ <Motion name=\"x\"> ]]>".to_string(),
+        2 => "<?note <Motion ?>".to_string(),
+        3 => "<Group note=\"<Motion \"><Motion name=\"nested\"><Sensors/></Motion></Group>"
+            .to_string(),
+        4 => "<!-- <Motion> -->".to_string(),
+        _ => String::new(),
+    };
+    let text = multi_motion(false, 15, between, |_| String::new());
+    for pieces in PIECE_COUNTS {
+        pieces_agree("false cuts", text.as_bytes(), pieces);
+    }
+}
+
+#[test]
+fn pieces_after_a_bom_and_around_odd_roots() {
+    let text = multi_motion(
+        false,
+        8,
+        |_| String::new(),
+        |i| {
+            if i == 7 {
+                "<JointPosition>2</JointPosition>".into()
+            } else {
+                String::new()
+            }
+        },
+    );
+    let with_bom = [b"\xEF\xBB\xBF".as_slice(), text.as_bytes()].concat();
+    assert!(pieces_agree("BOM", &with_bom, 3));
+    let motion = motion_v2("m", 3, "");
+    let odd = [
+        format!("<MMM version=\"2.0\"/>{motion}"),
+        format!("<MMM version=\"2.0\"/> text {motion}"),
+        format!("<MMM>{motion}{motion}</MMM><MMM>{motion}</MMM>"),
+        format!("<MMM>{motion}{motion}</MMM> trailing text <!-- {motion} -->"),
+        format!("<Other>{motion}{motion}</Other>"),
+        format!("<MMM version=\"2.0\">{motion}{motion}"),
+        format!("<MMM version=\"2.0\"><Motion name=\"m\">{motion}</Motion>{motion}</MMM>"),
+    ];
+    for text in odd {
+        for pieces in PIECE_COUNTS {
+            pieces_agree(&text[..40], text.as_bytes(), pieces);
+        }
+    }
+}
+
+/// The problem cap: problems past `MAX_PROBLEMS` are counted, not kept, in pieces as serially.
+#[test]
+fn pieces_keep_the_problem_cap() {
+    let bad = "<JointVelocity>x</JointVelocity>".repeat(600);
+    let text = multi_motion(false, 40, |_| String::new(), |_| bad.clone());
+    let (serial_count, kept) = {
+        let parsed = parse_with(text.as_bytes(), None, Split::Serial);
+        (parsed.count, parsed.problems.len())
+    };
+    assert!(serial_count > kept, "{serial_count} problems, {kept} kept");
+    for pieces in [2, 5] {
+        assert!(pieces_agree("cap", text.as_bytes(), pieces));
+    }
+}
+
+/// Every MMM file of the shared corpus, its root's content repeated past the size at which a
+/// machine with several cores reads it in pieces.
+#[test]
+fn corpus_files_read_the_same_in_pieces() {
+    let Some(dir) = mmm_testdata::corpus("mmm") else {
+        return;
+    };
+    let mut paths = Vec::new();
+    let mut dirs = vec![dir];
+    while let Some(dir) = dirs.pop() {
+        for entry in std::fs::read_dir(&dir).expect("corpus folder").flatten() {
+            let path = entry.path();
+            if path.is_dir() {
+                dirs.push(path);
+            } else if path.extension().is_some_and(|e| e == "xml") {
+                paths.push(path);
+            }
+        }
+    }
+    assert!(paths.len() >= 3, "{paths:?}");
+    let mut read_in_pieces = 0;
+    for path in &paths {
+        let what = path.display().to_string();
+        let large = repeat_content(&std::fs::read(path).expect("corpus file"), 600_000);
+        for pieces in [2, 3, 8] {
+            read_in_pieces += usize::from(pieces_agree(&what, &large, pieces));
+        }
+    }
+    assert!(read_in_pieces >= 9, "{read_in_pieces} reads in pieces");
+    // Above the size threshold the machine's cores are used without asking.
+    let cut = mmm_testdata::corpus(
+        "mmm/mmm2_bimanual/Cut_files_motions_3021_Cut1_c_0_05cm_03__0000000000.xml",
+    )
+    .expect("the Cut file");
+    let large = repeat_content(&std::fs::read(cut).expect("Cut file"), 3 << 20);
+    let machine = parse_with(&large, None, Split::Machine);
+    let serial = parse_with(&large, None, Split::Serial);
+    assert!(same(&machine.file, &serial.file));
+    assert!(same(&machine.problems, &serial.problems));
+    let cores = std::thread::available_parallelism().map_or(1, usize::from);
+    assert_eq!(machine.in_pieces, cores > 1);
+}
+
+fn fuzz_seeds() -> Vec<Vec<u8>> {
+    let dir = mmm_testdata::workspace_root().join("fuzz/seeds/mmm_xml");
+    let seeds: Vec<Vec<u8>> = std::fs::read_dir(&dir)
+        .expect("fuzz/seeds/mmm_xml")
+        .flatten()
+        .filter_map(|e| std::fs::read(e.path()).ok())
+        .collect();
+    assert!(seeds.len() >= 3, "{}", dir.display());
+    seeds
+}
+
+/// The xml fuzz target's seeds, made large, and mutations of them (what the fuzz target checks
+/// on every input, here on stable Rust).
+#[test]
+fn fuzz_seeds_read_the_same_in_pieces() {
+    let seeds = fuzz_seeds();
+    let mut read_in_pieces = 0;
+    for seed in &seeds {
+        let large = repeat_content(seed, 200_000);
+        for pieces in PIECE_COUNTS {
+            read_in_pieces += usize::from(pieces_agree("seed", &large, pieces));
+        }
+    }
+    // Cuts after the processing instruction of a seed fail (the reader steps over it unseen).
+    assert!(read_in_pieces >= 2 * PIECE_COUNTS.len(), "{read_in_pieces}");
+    // Mutations: one mutated copy among clean ones, or the mutated seed repeated.
+    let mut rng = mmm_testdata::fuzz::Rng(0x5eed);
+    let mut mutants_in_pieces = 0;
+    for round in 0..4000 {
+        let seed = &seeds[rng.below(seeds.len())];
+        let mutant = mmm_testdata::fuzz::mutate(&mut rng, seed);
+        let input = if round % 2 == 0 {
+            // Before a motion of the clean document, the mutant's root content.
+            let clean = repeat_content(seed, 3000);
+            let starts: Vec<usize> = memchr::memmem::find_iter(&clean, b"<Motion ").collect();
+            let at = starts.get(rng.below(starts.len())).copied().unwrap_or(0);
+            [&clean[..at], &root_content(&mutant), &clean[at..]].concat()
+        } else {
+            repeat_content(&mutant, 3000)
+        };
+        let pieces = 2 + rng.below(6);
+        mutants_in_pieces += usize::from(pieces_agree("mutated seed", &input, pieces));
+    }
+    assert!(
+        mutants_in_pieces > 400,
+        "{mutants_in_pieces} mutants read in pieces"
+    );
+}
+
+/// Problems of every kind the reader reports without stopping, at random motions and between
+/// them, in random piece counts: always the serial result, and read in pieces.
+#[test]
+fn random_problems_read_the_same_in_pieces() {
+    const IN_MEASUREMENT: [&str; 7] = [
+        "<JointVelocity>1 nan</JointVelocity>",
+        "<JointAcceleration>1</JointAcceleration>",
+        "<Note a=\"&nope;\">x</Note>",
+        "<JointVelocity>1 2</JointVelocity><JointVelocity>1 2</JointVelocity>",
+        "<Note><Motion name=\"deep\"/></Note>",
+        "<!-- <Motion> -->",
+        "<JointPosition>3 4</JointPosition>",
+    ];
+    const BETWEEN: [&str; 6] = [
+        "<Comments c=\"&nope;\"/>",
+        "<Motion/>",
+        "<Motion name=\"empty\"></Motion>",
+        " text &amp; more ",
+        "<!-- a comment -->",
+        "<Comments><Motion name=\"nested\"/></Comments>",
+    ];
+    let mut rng = mmm_testdata::fuzz::Rng(0xdec0de);
+    let mut read_in_pieces = 0;
+    for round in 0..150 {
+        let legacy = round % 3 == 0;
+        let motions = 2 + rng.below(30);
+        let picks: Vec<(usize, usize, usize)> = (0..=motions)
+            .map(|_| {
+                (
+                    rng.below(4),
+                    rng.below(IN_MEASUREMENT.len()),
+                    rng.below(BETWEEN.len()),
+                )
+            })
+            .collect();
+        let text = multi_motion(
+            legacy,
+            motions,
+            |i| match picks[i] {
+                (0, _, b) => BETWEEN[b].to_string(),
+                _ => String::new(),
+            },
+            |i| match picks[i] {
+                (1, m, _) => IN_MEASUREMENT[m].to_string(),
+                _ => String::new(),
+            },
+        );
+        let pieces = 2 + rng.below(8);
+        read_in_pieces += usize::from(pieces_agree("random problems", text.as_bytes(), pieces));
+    }
+    assert!(
+        read_in_pieces > 50,
+        "{read_in_pieces} of 150 read in pieces"
+    );
+}

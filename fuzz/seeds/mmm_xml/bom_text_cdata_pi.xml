@@ -1,0 +1,1 @@
+﻿<MMM version="2.0"><Motion name="a"><Sensors><Sensor type="Kinematic"><Configuration><Joint name="j"/></Configuration><Data><Measurement timestep="0"><JointPosition>1</JointPosition></Measurement></Data></Sensor></Sensors></Motion>text between<![CDATA[<Motion name="c">]]><?pi <Motion ?><Motion/><Motion name="b"><Extra><Motion name="nested"/></Extra></Motion></MMM>
