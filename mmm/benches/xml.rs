@@ -3,6 +3,10 @@
 //! `cargo bench -p mmm --bench xml`. The large file is written to `target/bench-data/` (or
 //! `$MMM_BENCH_DATA`), where `benches/python/etree_parse.py` times Python's `xml.etree` on the same
 //! bytes for the side-by-side figure in BENCHMARKS.md.
+//!
+//! `mmm_xml_motions`: the file `benches/python/bench_python.py` reads with `mmm.read` (the Cut
+//! file's 9 motions repeated as text, 315 motions, 53 MB) on one thread and in pieces on the
+//! machine's cores.
 
 use std::path::PathBuf;
 use std::time::Duration;
@@ -15,9 +19,7 @@ const TARGET_BYTES: usize = 50 << 20;
 /// The corpus file with its motions repeated (renamed) until the document is ≥ 50 MB.
 fn large_document() -> Option<(PathBuf, Vec<u8>)> {
     let source = mmm_testdata::corpus(SOURCE)?;
-    let dir = std::env::var_os("MMM_BENCH_DATA")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| mmm_testdata::workspace_root().join("target/bench-data"));
+    let dir = bench_dir();
     let path = dir.join("mmm_large.xml");
     if let Ok(bytes) = std::fs::read(&path) {
         return Some((path, bytes));
@@ -36,9 +38,90 @@ fn large_document() -> Option<(PathBuf, Vec<u8>)> {
     }
     let mut bytes = Vec::new();
     mmm::xml::write(&large, &mut bytes, mmm::Format::V2).expect("write");
-    std::fs::create_dir_all(&dir).expect("bench data folder");
     std::fs::write(&path, &bytes).expect("write bench data");
     Some((path, bytes))
+}
+
+/// The document `benches/python/bench_python.py` makes: the Cut file's text with its motions
+/// repeated (renamed `<name>_<copy>`) until it is ≥ 50 MB.
+fn python_document() -> Option<(PathBuf, Vec<u8>)> {
+    let source = mmm_testdata::corpus(SOURCE)?;
+    let path = bench_dir().join("mmm_large_python.xml");
+    if let Ok(bytes) = std::fs::read(&path) {
+        return Some((path, bytes));
+    }
+    let text = std::fs::read_to_string(source).expect("corpus file reads");
+    let start = text.find("<Motion ").expect("a motion");
+    let end = text.rfind("</Motion>").expect("a motion's end") + "</Motion>".len();
+    let motions = &text[start..end];
+    let copies = TARGET_BYTES.div_ceil(text.len());
+    let body: Vec<String> = (0..copies).map(|c| renamed(motions, c)).collect();
+    let bytes = [&text[..start], &body.join("\n"), &text[end..]]
+        .concat()
+        .into_bytes();
+    std::fs::write(&path, &bytes).expect("write bench data");
+    Some((path, bytes))
+}
+
+/// `motions` with `_<copy>` after the name of every `<Motion …>` tag.
+fn renamed(motions: &str, copy: usize) -> String {
+    let mut out = String::with_capacity(motions.len() + 64);
+    let mut rest = motions;
+    while let Some(tag) = rest.find("<Motion ") {
+        let name = rest[tag..]
+            .find('>')
+            .and_then(|close| rest[tag..tag + close].find("name=\""))
+            .map(|n| tag + n + "name=\"".len());
+        let Some(quote) = name.and_then(|n| rest[n..].find('"').map(|q| n + q)) else {
+            break;
+        };
+        out.push_str(&rest[..quote]);
+        out.push_str(&format!("_{copy}"));
+        rest = &rest[quote..];
+    }
+    out.push_str(rest);
+    out
+}
+
+fn bench_dir() -> PathBuf {
+    let dir = std::env::var_os("MMM_BENCH_DATA")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| mmm_testdata::workspace_root().join("target/bench-data"));
+    std::fs::create_dir_all(&dir).expect("bench data folder");
+    dir
+}
+
+/// The many-motion document on one thread and in pieces on the machine's cores.
+fn bench_motions(c: &mut Criterion) {
+    let Some((path, bytes)) = python_document() else {
+        return;
+    };
+    let cores = std::thread::available_parallelism().map_or(1, usize::from);
+    eprintln!(
+        "{}: {:.1} MB, {cores} cores",
+        path.display(),
+        bytes.len() as f64 / 1e6
+    );
+    let serial = mmm::xml::validate_bytes_in_pieces(&bytes, None, 1);
+    assert!(serial.1.is_empty(), "{:?}", serial.1.first());
+    assert!(mmm::xml::from_bytes(&bytes).expect("reads") == serial.0);
+    let mut group = c.benchmark_group("mmm_xml_motions");
+    group.throughput(Throughput::Bytes(bytes.len() as u64));
+    group
+        .sample_size(10)
+        .measurement_time(Duration::from_secs(10));
+    group.bench_function("read_serial", |b| {
+        b.iter(|| mmm::xml::validate_bytes_in_pieces(&bytes, None, 1))
+    });
+    // What `mmm::xml::read` does: as many pieces as cores.
+    group.bench_function("read_in_pieces", |b| {
+        b.iter(|| mmm::xml::from_bytes(&bytes).expect("reads"))
+    });
+    // Two pieces whatever the cores (on one core: the cost of cutting and merging).
+    group.bench_function("read_2_pieces", |b| {
+        b.iter(|| mmm::xml::validate_bytes_in_pieces(&bytes, None, 2))
+    });
+    group.finish();
 }
 
 fn bench(c: &mut Criterion) {
@@ -65,5 +148,5 @@ fn bench(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, bench);
+criterion_group!(benches, bench, bench_motions);
 criterion_main!(benches);
