@@ -220,22 +220,25 @@ fn parse_root_in_pieces<'a>(
         return Err(Fallback);
     }
     let pieces = std::thread::scope(|scope| {
+        // A thread the system refuses is a fallback too, not a panic.
         let handles: Vec<_> = readers
             .into_iter()
             .map(|(mut piece, end)| {
-                scope.spawn(move || {
+                std::thread::Builder::new().spawn_scoped(scope, move || {
                     let mut part = MotionFile::default();
                     let good = read_piece(&mut piece, end, format, &mut part);
                     good.then_some((piece, part))
                 })
             })
             .collect();
-        for_each_child(events, |events, child| {
-            root_child(events, child, format, file)
-        });
+        if handles.iter().all(Result::is_ok) {
+            for_each_child(events, |events, child| {
+                root_child(events, child, format, file)
+            });
+        }
         handles
             .into_iter()
-            .map(|h| h.join().ok().flatten())
+            .map(|h| h.ok().and_then(|h| h.join().ok().flatten()))
             .collect::<Vec<_>>()
     });
     // A fatal error anywhere: the serial read stops there, and reports it exactly.
