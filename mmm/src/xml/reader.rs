@@ -25,7 +25,8 @@ pub(crate) enum Split {
     Forced(usize),
 }
 
-/// Below this much content one thread is faster than starting others (about 10 ms of parsing).
+/// Below this much content (about 5 ms of parsing) a read stays on one thread: a thread costs far
+/// less, but small files are read by the thousand in `batch`, which has its own jobs in parallel.
 const PARALLEL_MIN_BYTES: usize = 2 << 20;
 
 impl Split {
