@@ -5,8 +5,10 @@
   files of the C3D reading table;
 - `mmm.read` of a large MMM file plus its arrays (every motion's timesteps, root pose, joint angles
   and markers) vs the pure-Python `xml.etree` reader of `etree_parse.py` on the same file;
-- `Robot.fk_batch` vs pinocchio's Python FK per configuration (`forwardKinematics` +
-  `updateFramePlacements` in a loop) on the G1 URDF.
+- `Robot.fk_batch` (all links into a new array, into `out=`, four end effectors with `links=`) vs
+  pinocchio's Python FK per configuration (`forwardKinematics` + `updateFramePlacements` in a
+  loop, and that loop copying the poses into the same array) on the G1 URDF; `np.ones` of the
+  output's shape as the floor of any new array.
 
 Best of N wall times, same process. Usage (a release build of the package in the venv:
 `pip install ./python`):
@@ -169,6 +171,10 @@ def main():
     fresh = best(lambda: robot.fk_batch(q), repeats)
     out = robot.fk_batch(q)
     reused = best(lambda: robot.fk_batch(q, out=out), repeats)
+    ends = ["left_rubber_hand", "right_rubber_hand", "left_ankle_roll_link", "right_ankle_roll_link"]
+    subset = best(lambda: robot.fk_batch(q, links=ends), repeats)
+    # The floor of a new array: numpy making and filling one of the same shape (fresh pages).
+    floor = best(lambda: np.ones(out.shape), repeats)
     model, run, arrays = pin_fk(urdf, q, robot.link_names)
     assert model.nq == robot.dof, (model.nq, robot.dof)
     pin_t = best(run, repeats)
@@ -179,9 +185,11 @@ def main():
     print(f"\n| G1 FK, {frames} configurations, {robot.dof} DoF, {len(robot.link_names)} links | "
           f"fk_batch(Q) {each(fresh)} | fk_batch(Q, out=) {each(reused)} | "
           f"pinocchio FK loop {each(pin_t)} | pinocchio FK + poses into an array {each(pin_arrays)} |")
+    print(f"| | fk_batch(Q, links=4 end effectors) {each(subset)} | np.ones(({frames}, "
+          f"{len(robot.link_names)}, 4, 4)) {each(floor)} |")
     print(f"| ratios | pin loop ÷ fk_batch: {pin_t / fresh:.1f}× (new array), "
-          f"{pin_t / reused:.1f}× (out=) | pin with poses ÷ fk_batch: {pin_arrays / fresh:.1f}×, "
-          f"{pin_arrays / reused:.1f}× (out=) |")
+          f"{pin_t / reused:.1f}× (out=), {pin_t / subset:.1f}× (4 links) | pin with poses ÷ "
+          f"fk_batch: {pin_arrays / fresh:.1f}×, {pin_arrays / reused:.1f}× (out=) |")
 
 
 if __name__ == "__main__":
