@@ -22,8 +22,10 @@ use crate::motion::{marker_positions, Motion, MotionFile};
 /// trial (`mmm convert --calibrate [STATIC]`). `smoothness`: joint-velocity penalty (mm² per
 /// rad²). Returns the fitted MotionFile and the report dict of `mmm convert --report`.
 #[pyfunction]
-#[pyo3(signature = (capture_or_motion, marker_set=Some("kit".to_owned()), height=None, mass=None, calibrate=None,
-    subject=None, smoothness=0.0))]
+#[pyo3(signature = (capture_or_motion, marker_set=Some("kit".to_owned()), height=None, mass=None,
+    calibrate=None, subject=None, smoothness=0.0),
+    text_signature = "(capture_or_motion, marker_set='kit', height=None, mass=None, \
+    calibrate=None, subject=None, smoothness=0.0)")]
 #[allow(clippy::too_many_arguments)]
 pub fn fit(
     py: Python<'_>,
@@ -44,7 +46,7 @@ pub fn fit(
         .or_raise(Kind::Fit)?;
     let set_warning = marker_set
         .as_ref()
-        .and_then(|set| better_builtin_set(set, &subject.sensor.labels));
+        .and_then(|set| kit_contradicted(set, &subject.sensor.labels));
     let options = FitOptions {
         marker_set,
         height_m: height,
@@ -84,7 +86,7 @@ pub fn fit(
 
 /// A `Contradicted` warning when the KIT set (the default) was used on labels another built-in
 /// set knows more of: a Plug-in Gait capture fits with a few KIT-named markers, badly.
-fn better_builtin_set(set: &MarkerSet, labels: &[String]) -> Option<mmm::Warning> {
+fn kit_contradicted(set: &MarkerSet, labels: &[String]) -> Option<mmm::Warning> {
     let labels = || labels.iter().map(String::as_str);
     let best = MarkerSet::best_builtin(labels());
     let (known, best_known) = (set.matches(labels()), best.matches(labels()));
