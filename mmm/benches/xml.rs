@@ -122,6 +122,17 @@ fn bench_motions(c: &mut Criterion) {
         b.iter(|| mmm::xml::validate_bytes_in_pieces(&bytes, None, 2))
     });
     group.finish();
+    // The file into memory, before any parsing: one read, or a piece per core.
+    let mut group = c.benchmark_group("file_into_memory");
+    group.throughput(Throughput::Bytes(bytes.len() as u64));
+    group.sample_size(20);
+    group.bench_function("std_fs_read", |b| {
+        b.iter(|| std::fs::read(&path).expect("reads"))
+    });
+    group.bench_function("mmm_file_read_all", |b| {
+        b.iter(|| mmm::file::read_all(&path).expect("reads"))
+    });
+    group.finish();
 }
 
 fn bench(c: &mut Criterion) {

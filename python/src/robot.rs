@@ -132,7 +132,11 @@ impl Robot {
         let (frames, dof) = q.dim();
         self.check_dof(dof)?;
         let nodes = self.link_nodes(links.as_deref())?;
-        let rows: Vec<f64> = q.iter().copied().collect();
+        // Read in place when C-contiguous (the usual case), else copied once.
+        let rows: std::borrow::Cow<[f64]> = match q.as_slice() {
+            Some(rows) => rows.into(),
+            None => q.iter().copied().collect::<Vec<_>>().into(),
+        };
         let shape = [frames, nodes.len(), 4, 4];
         let out = match out {
             Some(out) => out,
@@ -203,25 +207,35 @@ fn link_matrices(robot: &mmm_robots::Robot, nodes: &[usize], rows: &[f64], out: 
     }
     let frames = out.len() / per_frame;
     let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
-    // Below a few hundred frames a thread costs more than it saves.
-    let chunk = frames.div_ceil(threads).max(256);
+    // Blocks of frames handed out one at a time: a core that is late (another process, the
+    // hypervisor) does fewer of them instead of holding up the whole call. Below a few hundred
+    // frames a thread costs more than it saves.
+    const BLOCK_FRAMES: usize = 256;
+    let blocks = std::sync::Mutex::new(out.chunks_mut(BLOCK_FRAMES * per_frame).enumerate());
+    let work = || loop {
+        let next = blocks.lock().map(|mut blocks| blocks.next());
+        let Ok(Some((k, block))) = next else {
+            return;
+        };
+        let rows = &rows[k * BLOCK_FRAMES * dof..];
+        link_matrices_serial(robot, nodes, rows, block);
+    };
     std::thread::scope(|scope| {
-        for (k, block) in out.chunks_mut(chunk * per_frame).enumerate() {
-            let rows = &rows[k * chunk * dof..];
-            scope.spawn(move || link_matrices_serial(robot, nodes, rows, block));
+        for _ in 1..threads.min(frames / BLOCK_FRAMES) {
+            scope.spawn(work);
         }
+        work();
     });
 }
 
+/// [`link_matrices`] on one thread: `out` holds the frames of the first configurations of `rows`.
 fn link_matrices_serial(robot: &mmm_robots::Robot, nodes: &[usize], rows: &[f64], out: &mut [f64]) {
     let tree = robot.tree();
+    let dof = robot.dof_count();
     let mut ws = tree.workspace();
     let base = RigidTransform::identity();
-    let frames = rows
-        .chunks_exact(robot.dof_count())
-        .zip(out.chunks_exact_mut(nodes.len() * 16));
-    for (q, frame) in frames {
-        tree.forward_from(&base, q, &mut ws);
+    for (f, frame) in out.chunks_exact_mut(nodes.len() * 16).enumerate() {
+        tree.forward_from(&base, &rows[f * dof..(f + 1) * dof], &mut ws);
         for (&node, m) in nodes.iter().zip(frame.chunks_exact_mut(16)) {
             let tf = ws.node_world(node);
             let (r, t) = (tf.rotation.matrix(), tf.translation.vector / 1000.0);

@@ -248,6 +248,20 @@ def test_robot_fk_batch_matches_fk():
         robot.fk_batch(q, links=["nose"])
 
 
+def test_fk_batch_of_a_robot_without_joints(tmp_path):
+    """A post: two links, one fixed joint, no DoF (Q has no columns)."""
+    (tmp_path / "post.urdf").write_text(
+        '<robot name="post"><link name="base"/><link name="top"/>'
+        '<joint name="j" type="fixed"><parent link="base"/><child link="top"/>'
+        '<origin xyz="0 0 1"/></joint></robot>'
+    )
+    robot = mmm.Robot(str(tmp_path / "post.urdf"))
+    assert robot.dof == 0 and robot.link_names == ["base", "top"]
+    poses = robot.fk_batch(np.zeros((600, 0)))
+    assert poses.shape == (600, 2, 4, 4)
+    np.testing.assert_array_equal(poses[:, 1, :3, 3], np.tile([0.0, 0.0, 1.0], (600, 1)))
+
+
 def test_handover_database(corpus, tmp_path):
     kth = corpus / "handover/kth_stl_handovers"
     train = sorted((kth / "learning_data").glob("*.csv"))[:20]

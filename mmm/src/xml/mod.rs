@@ -45,7 +45,7 @@ pub fn from_reader(mut reader: impl std::io::Read) -> Result<MotionFile> {
 /// Read an MMM file. Errors name the file, line, column and element path.
 pub fn read(path: impl AsRef<Path>) -> Result<MotionFile> {
     let path = path.as_ref();
-    let bytes = std::fs::read(path).map_err(|source| Error::Io {
+    let bytes = crate::file::read_all(path).map_err(|source| Error::Io {
         path: path.to_path_buf(),
         source,
     })?;
