@@ -87,18 +87,20 @@ pub fn fit(
 /// A `Contradicted` warning when the KIT set (the default) was used on labels another built-in
 /// set knows more of: a Plug-in Gait capture fits with a few KIT-named markers, badly.
 fn kit_contradicted(set: &MarkerSet, labels: &[String]) -> Option<mmm::Warning> {
+    if set.name != "kit" {
+        return None; // a set the caller chose on purpose
+    }
     let labels = || labels.iter().map(String::as_str);
     let best = MarkerSet::best_builtin(labels());
     let (known, best_known) = (set.matches(labels()), best.matches(labels()));
-    (set.name == "kit" && best_known > known).then(|| {
+    (best_known > known).then(|| {
         mmm::Warning::new(
             mmm::WarningKind::Contradicted,
             format!(
-                "marker set kit knows {known} of the {} labels, {} knows {best_known}: \
-                 marker_set='{}' (or 'auto') fits with it",
+                "marker set kit knows {known} of the {} labels, {name} knows {best_known}: \
+                 marker_set='{name}' (or 'auto') fits with it",
                 labels().count(),
-                best.name,
-                best.name
+                name = best.name,
             ),
         )
     })
